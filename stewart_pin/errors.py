@@ -1,0 +1,134 @@
+"""The library's exceptions: one base class, one child per kind of failure.
+
+Every error says what was wrong and what is allowed, so that a user (or the command line, which
+turns any :class:`StewartPinError` into exit code 2 and a one-line message) never has to read a
+traceback to understand a bad input.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "StewartPinError",
+    "ParameterError",
+    "UnitError",
+    "ConfigFileError",
+    "KinematicsError",
+    "UnreachablePoseError",
+    "StrokeLimitError",
+    "SingularityError",
+    "ForwardKinematicsError",
+    "NonFiniteError",
+    "DynamicsError",
+    "HydraulicsError",
+    "ShipMotionError",
+    "RecordedMotionError",
+    "ControllerError",
+    "SimulationError",
+    "SimulationDivergedError",
+    "ResultsError",
+    "OptionalDependencyError",
+]
+
+
+class StewartPinError(Exception):
+    """Base class of every error raised on purpose by stewart-pin."""
+
+
+class ParameterError(StewartPinError, ValueError):
+    """A parameter is missing, unknown, of the wrong type or non-physical.
+
+    Attributes:
+        field: Dotted path of the offending field (``"payload.mass"``), or ``""``.
+    """
+
+    def __init__(self, message: str, field: str = "") -> None:
+        self.field = field
+        super().__init__(f"{field}: {message}" if field else message)
+
+
+class UnitError(ParameterError):
+    """A quantity was given in a unit of the wrong dimension or an unknown unit."""
+
+
+class ConfigFileError(StewartPinError):
+    """A file could not be read or parsed (TOML syntax, CSV layout, missing file)."""
+
+
+class KinematicsError(StewartPinError):
+    """Base class of kinematic failures."""
+
+
+class UnreachablePoseError(KinematicsError):
+    """A platform pose cannot be assembled (a leg would leave its stroke, or no assembly)."""
+
+
+class StrokeLimitError(UnreachablePoseError):
+    """A leg length lies outside ``[stroke_min, stroke_max]``.
+
+    Attributes:
+        leg_lengths: The six leg lengths that were asked for [m].
+        legs: Zero-based indices of the legs out of their stroke.
+    """
+
+    def __init__(self, message: str, leg_lengths=None, legs=()) -> None:
+        self.leg_lengths = leg_lengths
+        self.legs = tuple(legs)
+        super().__init__(message)
+
+
+class SingularityError(KinematicsError):
+    """The leg Jacobian is singular or too badly conditioned at this pose."""
+
+
+class ForwardKinematicsError(KinematicsError):
+    """Newton's method for the forward kinematics did not converge."""
+
+
+class NonFiniteError(StewartPinError, ValueError):
+    """An input or a state holds NaN or infinity."""
+
+
+class DynamicsError(StewartPinError):
+    """A dynamics computation failed (singular constraint system, bad state)."""
+
+
+class HydraulicsError(StewartPinError):
+    """A hydraulic model was given an invalid state or command."""
+
+
+class ShipMotionError(StewartPinError):
+    """A ship-motion source or spec is invalid."""
+
+
+class RecordedMotionError(ShipMotionError, ConfigFileError):
+    """A recorded motion file is malformed (columns, units, time axis, values)."""
+
+
+class ControllerError(StewartPinError):
+    """A controller was given invalid gains, a bad spec or a non-finite measurement."""
+
+
+class SimulationError(StewartPinError):
+    """A simulation could not be set up or run."""
+
+
+class SimulationDivergedError(SimulationError):
+    """The simulated state left its physical bounds or became non-finite.
+
+    Attributes:
+        time: Simulated time at which divergence was detected [s].
+        state: A dictionary describing the state at that time.
+    """
+
+    def __init__(self, message: str, time: float = float("nan"), state=None) -> None:
+        self.time = time
+        self.state = state or {}
+        super().__init__(f"t = {time:.6f} s: {message}")
+
+
+class ResultsError(StewartPinError):
+    """A results directory is missing, partial or corrupt."""
+
+
+class OptionalDependencyError(StewartPinError, ImportError):
+    """An optional extra (meshcat for the browser view) is not installed."""

@@ -1,0 +1,269 @@
+"""Frozen parameter dataclasses that read and write themselves as TOML.
+
+Every physical number of the library lives in exactly one frozen dataclass derived from
+:class:`Params`. Each field is declared with :func:`quantity` (a scalar with an SI unit), or
+:func:`array_field` (a fixed-shape array with an SI unit), or :func:`option` (anything else:
+strings, booleans, nested parameter groups). The declaration carries the unit and the allowed
+range, so that validation, TOML reading and writing, and the documentation printed by the command
+line all come from one place.
+
+Reading (:meth:`Params.from_dict`, :meth:`Params.from_toml`) rejects unknown keys and missing
+keys (unless the field has a default), converts ``"<number> <unit>"`` strings, and raises
+:class:`~stewart_pin.errors.ParameterError` naming the dotted field path. Writing
+(:meth:`Params.to_toml`) is atomic.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+import tomli_w
+
+from .._atomic import atomic_write_text
+from ..errors import ConfigFileError, ParameterError
+from .units import convert_to_si
+
+__all__ = ["Params", "quantity", "array_field", "option", "MISSING"]
+
+MISSING = dataclasses.MISSING
+P = TypeVar("P", bound="Params")
+
+
+def quantity(
+    default: float | Any = MISSING,
+    *,
+    unit: str,
+    doc: str,
+    min: float | None = None,  # noqa: A002
+    max: float | None = None,  # noqa: A002
+    min_exclusive: bool = False,
+    max_exclusive: bool = False,
+) -> Any:
+    """A scalar physical quantity in ``unit`` (SI, or mA for valve currents)."""
+    meta = {
+        "kind": "quantity",
+        "unit": unit,
+        "doc": doc,
+        "min": min,
+        "max": max,
+        "min_exclusive": min_exclusive,
+        "max_exclusive": max_exclusive,
+    }
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def array_field(
+    default: Any = MISSING, *, shape: tuple[int, ...], unit: str, doc: str
+) -> Any:
+    """A fixed-shape float array (stored as a read-only ``numpy.ndarray``) in ``unit``."""
+    meta = {"kind": "array", "unit": unit, "doc": doc, "shape": shape}
+    if default is MISSING:
+        return dataclasses.field(metadata=meta)
+    default_array = np.asarray(default, dtype=float)
+    return dataclasses.field(default_factory=lambda: default_array.copy(), metadata=meta)
+
+
+def option(default: Any = MISSING, *, doc: str, choices: tuple | None = None) -> Any:
+    """A non-numeric field (string, boolean, integer) or a nested :class:`Params` group."""
+    meta = {"kind": "option", "doc": doc, "choices": choices}
+    if isinstance(default, Params):
+        value = default
+        return dataclasses.field(default_factory=lambda: value, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def _join(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
+
+
+class Params:
+    """Base of every parameter dataclass (subclasses are ``@dataclass(frozen=True)``)."""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            kind = f.metadata.get("kind")
+            value = getattr(self, f.name)
+            if kind == "quantity":
+                self._check_quantity(f, value)
+            elif kind == "array":
+                array = np.array(value, dtype=float)
+                if array.shape != f.metadata["shape"]:
+                    raise ParameterError(
+                        f"expected shape {f.metadata['shape']}, got {array.shape}", f.name
+                    )
+                if not np.all(np.isfinite(array)):
+                    raise ParameterError("holds a non-finite value", f.name)
+                array.flags.writeable = False
+                object.__setattr__(self, f.name, array)
+            elif kind == "option":
+                choices = f.metadata.get("choices")
+                if choices is not None and value not in choices:
+                    raise ParameterError(f"{value!r} is not one of {list(choices)}", f.name)
+        self.validate()
+
+    @staticmethod
+    def _check_quantity(f: dataclasses.Field, value: Any) -> None:
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+            raise ParameterError(
+                f"expected a number in {f.metadata['unit']}, got {type(value).__name__}", f.name
+            )
+        if not math.isfinite(value):
+            raise ParameterError(f"must be finite, got {value}", f.name)
+        lo, hi = f.metadata["min"], f.metadata["max"]
+        unit = f.metadata["unit"]
+        if lo is not None:
+            bad = value <= lo if f.metadata["min_exclusive"] else value < lo
+            if bad:
+                op = ">" if f.metadata["min_exclusive"] else ">="
+                raise ParameterError(f"must be {op} {lo} {unit}, got {value}", f.name)
+        if hi is not None:
+            bad = value >= hi if f.metadata["max_exclusive"] else value > hi
+            if bad:
+                op = "<" if f.metadata["max_exclusive"] else "<="
+                raise ParameterError(f"must be {op} {hi} {unit}, got {value}", f.name)
+
+    def validate(self) -> None:
+        """Cross-field checks; subclasses raise :class:`ParameterError` naming the field."""
+
+    # ------------------------------------------------------------------ dict / TOML
+    def to_dict(self) -> dict[str, Any]:
+        """A plain, TOML-ready dictionary (numbers in SI units, arrays as nested lists)."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, Params):
+                out[f.name] = value.to_dict()
+            elif isinstance(value, np.ndarray):
+                out[f.name] = value.tolist()
+            elif value is None:
+                continue
+            elif isinstance(value, tuple):
+                out[f.name] = list(value)
+            else:
+                out[f.name] = value
+        return out
+
+    @classmethod
+    def from_dict(cls: type[P], data: Any, prefix: str = "") -> P:
+        """Build from a dictionary as read from TOML; raises :class:`ParameterError`."""
+        if not isinstance(data, dict):
+            raise ParameterError(
+                f"expected a table of {cls.__name__} fields, got {type(data).__name__}", prefix
+            )
+        data = cls._preprocess(dict(data), prefix)
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - set(fields))
+        if unknown:
+            raise ParameterError(
+                f"unknown key(s) {unknown}; allowed: {sorted(fields)}",
+                _join(prefix, unknown[0]),
+            )
+        hints = typing.get_type_hints(cls)
+        kwargs: dict[str, Any] = {}
+        for name, f in fields.items():
+            path = _join(prefix, name)
+            if name not in data:
+                if f.default is MISSING and f.default_factory is MISSING:
+                    raise ParameterError(
+                        f"missing; {f.metadata.get('doc', '')} [{f.metadata.get('unit', '')}]",
+                        path,
+                    )
+                continue
+            kwargs[name] = cls._read_value(f, hints.get(name), data[name], path)
+        try:
+            return cls(**kwargs)
+        except ParameterError as error:
+            if prefix and error.field and not error.field.startswith(prefix):
+                raise type(error)(str(error).split(": ", 1)[-1], _join(prefix, error.field)) from None
+            raise
+
+    @classmethod
+    def _preprocess(cls, data: dict[str, Any], prefix: str) -> dict[str, Any]:
+        """Hook for subclasses that accept an alternative form of their table."""
+        return data
+
+    @staticmethod
+    def _read_value(f: dataclasses.Field, hint: Any, raw: Any, path: str) -> Any:
+        kind = f.metadata.get("kind")
+        if kind == "quantity":
+            return convert_to_si(raw, f.metadata["unit"], path)
+        if kind == "array":
+            shape = f.metadata["shape"]
+            try:
+                array = np.vectorize(
+                    lambda x: convert_to_si(x, f.metadata["unit"], path), otypes=[float]
+                )(np.array(raw, dtype=object))
+            except ParameterError:
+                raise
+            except Exception as error:  # ragged lists and the like
+                raise ParameterError(f"expected an array of shape {shape}: {error}", path) from None
+            if array.shape != shape:
+                raise ParameterError(f"expected shape {shape}, got {array.shape}", path)
+            return array
+        if isinstance(hint, type) and issubclass(hint, Params):
+            return hint.from_dict(raw, path)
+        return raw
+
+    @classmethod
+    def from_toml(cls: type[P], path: str | Path, table: str | None = None) -> P:
+        """Read from a TOML file (optionally one of its tables)."""
+        data = read_toml(path)
+        if table is not None:
+            if table not in data:
+                raise ParameterError(f"no [{table}] table in {path}", table)
+            data = data[table]
+        return cls.from_dict(data, table or "")
+
+    def to_toml(self, path: str | Path) -> Path:
+        """Write atomically as TOML; returns the path."""
+        return atomic_write_text(path, tomli_w.dumps(self.to_dict()))
+
+    def to_toml_string(self) -> str:
+        """The TOML text of these parameters."""
+        return tomli_w.dumps(self.to_dict())
+
+    def replace(self: P, **changes: Any) -> P:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def describe(cls) -> list[tuple[str, str, str]]:
+        """(field, unit, description) for every field, for documentation and ``--help``."""
+        return [
+            (f.name, f.metadata.get("unit", ""), f.metadata.get("doc", ""))
+            for f in dataclasses.fields(cls)
+        ]
+
+    def __eq__(self, other: object) -> bool:
+        if type(self) is not type(other):
+            return NotImplemented
+        for f in dataclasses.fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if isinstance(a, np.ndarray):
+                if not np.array_equal(a, b):
+                    return False
+            elif a != b:
+                return False
+        return True
+
+    def __hash__(self) -> int:
+        return hash(self.to_toml_string())
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file; raises :class:`ConfigFileError` with the file and the parser's reason."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ConfigFileError(f"cannot read {path}: {error.strerror or error}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigFileError(f"{path} is not valid TOML: {error}") from None

@@ -1,0 +1,99 @@
+"""Plain values passed between the layers: the ship's state and the platform's state.
+
+Conventions (also in the README):
+
+* The inertial frame ``world`` and the ship frame ``ship`` have z **down** (north-east-down
+  style); gravity is ``+g`` along the world's z.
+* Rotations follow Eq. (1) of the paper, the Z-Y-X (yaw, pitch, roll) sequence of marine
+  practice: ``R = Rz(yaw) Ry(pitch) Rx(roll)``, which is :func:`pinocchio.rpy.rpyToMatrix`.
+* The ship's twist and acceleration use Pinocchio's free-flyer convention: a :class:`pin.Motion`
+  in the ship's own (body) frame, linear part = velocity of the ship origin, angular part =
+  angular velocity, both in ship axes; the acceleration is the time derivative of that body
+  twist (what Pinocchio's free-flyer ``a`` is). :meth:`ShipState.classical_acceleration_in_world`
+  gives the textbook point acceleration.
+* The platform's twist relative to the ship is the paper's ``qdot_p = (t_dot, omega)``: the
+  velocity of the platform origin and the platform's angular velocity relative to the ship, both
+  in **ship axes** (Pinocchio's LOCAL_WORLD_ALIGNED with the ship as "world"), packed as
+  :class:`pin.Motion` (linear first). Its acceleration is ``(t_ddot, omega_dot)``, the plain time
+  derivatives of those ship-frame vectors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import NonFiniteError
+
+__all__ = ["ShipState", "PlatformState", "rotation_from_rpy", "rpy_from_rotation"]
+
+
+def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """``Rz(yaw) Ry(pitch) Rx(roll)`` (Eq. 1 of the paper), angles in rad."""
+    return pin.rpy.rpyToMatrix(float(roll), float(pitch), float(yaw))
+
+
+def rpy_from_rotation(rotation: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) [rad] of a rotation matrix, inverse of :func:`rotation_from_rpy`."""
+    return pin.rpy.matrixToRpy(np.asarray(rotation, dtype=float))
+
+
+def _check_finite(name: str, *arrays: np.ndarray) -> None:
+    for array in arrays:
+        if not np.all(np.isfinite(array)):
+            raise NonFiniteError(f"{name} holds a non-finite value: {np.asarray(array).tolist()}")
+
+
+@dataclass(frozen=True)
+class ShipState:
+    """The ship's motion at one instant, in the inertial frame.
+
+    Attributes:
+        pose_ship_in_world: Placement of the ship frame in the world frame.
+        twist_ship_in_ship: Body twist (m/s, rad/s) in ship axes.
+        acceleration_ship_in_ship: Time derivative of the body twist (m/s^2, rad/s^2).
+    """
+
+    pose_ship_in_world: pin.SE3 = field(default_factory=pin.SE3.Identity)
+    twist_ship_in_ship: pin.Motion = field(default_factory=pin.Motion.Zero)
+    acceleration_ship_in_ship: pin.Motion = field(default_factory=pin.Motion.Zero)
+
+    def __post_init__(self) -> None:
+        _check_finite(
+            "ship state",
+            self.pose_ship_in_world.homogeneous,
+            self.twist_ship_in_ship.vector,
+            self.acceleration_ship_in_ship.vector,
+        )
+
+    @classmethod
+    def at_rest(cls) -> ShipState:
+        """The ship still, its frame on the world frame."""
+        return cls()
+
+    def configuration(self) -> np.ndarray:
+        """Free-flyer configuration (x, y, z, qx, qy, qz, qw) of the ship joint."""
+        return pin.SE3ToXYZQUAT(self.pose_ship_in_world)
+
+    def classical_acceleration_in_world(self) -> np.ndarray:
+        """Point acceleration of the ship origin in world axes [m/s^2]."""
+        v, w = self.twist_ship_in_ship.linear, self.twist_ship_in_ship.angular
+        a = self.acceleration_ship_in_ship.linear
+        return self.pose_ship_in_world.rotation @ (a + np.cross(w, v))
+
+
+@dataclass(frozen=True)
+class PlatformState:
+    """The platform's motion relative to the ship (see the module docstring for frames).
+
+    Attributes:
+        pose_platform_in_ship: Placement of the platform frame in the ship frame.
+        twist: (t_dot [m/s], omega [rad/s]) in ship axes, as a :class:`pin.Motion`.
+        acceleration: (t_ddot [m/s^2], omega_dot [rad/s^2]) in ship axes.
+    """
+
+    pose_platform_in_ship: pin.SE3
+    twist: pin.Motion = field(default_factory=pin.Motion.Zero)
+    acceleration: pin.Motion = field(default_factory=pin.Motion.Zero)
