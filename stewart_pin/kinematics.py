@@ -87,7 +87,9 @@ class LegKinematics:
         return jac
 
 
-def _legs(geometry, rotation_platform_to_ship: np.ndarray, translation: np.ndarray) -> LegKinematics:
+def _legs(
+    geometry, rotation_platform_to_ship: np.ndarray, translation: np.ndarray
+) -> LegKinematics:
     base, top = _hinges(geometry)
     arms = top @ rotation_platform_to_ship.T
     upper = arms + translation
@@ -115,7 +117,9 @@ def inverse_kinematics(geometry, pose_platform_in_ship: pin.SE3) -> LegKinematic
 
 def leg_jacobian_at(geometry, rotation_platform_to_ship, translation) -> np.ndarray:
     """Leg Jacobian J (6x6) at a pose given by its rotation and translation."""
-    return _legs(geometry, np.asarray(rotation_platform_to_ship), np.asarray(translation)).jacobian()
+    return _legs(
+        geometry, np.asarray(rotation_platform_to_ship), np.asarray(translation)
+    ).jacobian()
 
 
 def leg_jacobian(geometry, pose_platform_in_ship: pin.SE3) -> np.ndarray:
@@ -123,9 +127,7 @@ def leg_jacobian(geometry, pose_platform_in_ship: pin.SE3) -> np.ndarray:
     return inverse_kinematics(geometry, pose_platform_in_ship).jacobian()
 
 
-def leg_jacobian_derivative(
-    legs: LegKinematics, twist: pin.Motion | np.ndarray
-) -> np.ndarray:
+def leg_jacobian_derivative(legs: LegKinematics, twist: pin.Motion | np.ndarray) -> np.ndarray:
     """dJ/dt (6x6) along a motion with platform twist ``(t_dot, omega)`` in ship axes.
 
     With ``r_i = R A_i`` and ``n_i = l_vec_i / l_i``: ``r_dot = omega x r``,
@@ -263,8 +265,11 @@ def forward_kinematics(
             raise ForwardKinematicsError(
                 f"singular Jacobian after {iterations} iterations (residual {residual:.3g} m)"
             ) from None
-        scale = min(1.0, 0.2 / max(np.linalg.norm(delta[:3]), 1e-300),
-                    0.3 / max(np.linalg.norm(delta[3:]), 1e-300))
+        scale = min(
+            1.0,
+            0.2 / max(np.linalg.norm(delta[:3]), 1e-300),
+            0.3 / max(np.linalg.norm(delta[3:]), 1e-300),
+        )
         pose = integrate_pose(pose, scale * delta)
     result = ForwardKinematicsResult(pose, False, iterations, residual)
     if raise_on_failure:

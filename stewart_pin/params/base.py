@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 import typing
 from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
 import tomli_w
+import tomllib
 
 from .._atomic import atomic_write_text
 from ..errors import ConfigFileError, ParameterError
@@ -58,9 +58,7 @@ def quantity(
     return dataclasses.field(default=default, metadata=meta)
 
 
-def array_field(
-    default: Any = MISSING, *, shape: tuple[int, ...], unit: str, doc: str
-) -> Any:
+def array_field(default: Any = MISSING, *, shape: tuple[int, ...], unit: str, doc: str) -> Any:
     """A fixed-shape float array (stored as a read-only ``numpy.ndarray``) in ``unit``."""
     meta = {"kind": "array", "unit": unit, "doc": doc, "shape": shape}
     if default is MISSING:
@@ -180,7 +178,9 @@ class Params:
             return cls(**kwargs)
         except ParameterError as error:
             if prefix and error.field and not error.field.startswith(prefix):
-                raise type(error)(str(error).split(": ", 1)[-1], _join(prefix, error.field)) from None
+                raise type(error)(
+                    str(error).split(": ", 1)[-1], _join(prefix, error.field)
+                ) from None
             raise
 
     @classmethod

@@ -70,8 +70,13 @@ def circular_hinges(
     # base hinge centre-half joins the top pair centred 60 deg before, centre+half 60 deg after
     for k in range(3):
         centre = math.radians(120.0 * k)
-        top_angles += [centre - math.radians(60.0) + half_top, centre + math.radians(60.0) - half_top]
-    base = np.array([[radius_base * math.cos(a), radius_base * math.sin(a), 0.0] for a in base_angles])
+        top_angles += [
+            centre - math.radians(60.0) + half_top,
+            centre + math.radians(60.0) - half_top,
+        ]
+    base = np.array(
+        [[radius_base * math.cos(a), radius_base * math.sin(a), 0.0] for a in base_angles]
+    )
     top = np.array(
         [[radius_platform * math.cos(a), radius_platform * math.sin(a), 0.0] for a in top_angles]
     )
@@ -96,8 +101,11 @@ class GeometryParams(Params):
         _PAPER_TOP, shape=(6, 3), unit="m", doc="upper hinge centres A_i in the platform frame"
     )
     neutral_height: float = quantity(
-        PAPER_H, unit="m", doc="height h of the upper hinge plane above the base one at neutral",
-        min=0.0, min_exclusive=True,
+        PAPER_H,
+        unit="m",
+        doc="height h of the upper hinge plane above the base one at neutral",
+        min=0.0,
+        min_exclusive=True,
     )
 
     @classmethod
@@ -118,9 +126,7 @@ class GeometryParams(Params):
                 )
             from .units import convert_to_si
 
-            values = {
-                k: convert_to_si(v, "m", f"{prefix}.circular.{k}") for k, v in circ.items()
-            }
+            values = {k: convert_to_si(v, "m", f"{prefix}.circular.{k}") for k, v in circ.items()}
             base, top = circular_hinges(**values)
             data["base_hinges_in_ship"] = base.tolist()
             data["platform_hinges_in_platform"] = top.tolist()
@@ -181,11 +187,15 @@ class PayloadParams(Params):
 
     mass: float = quantity(16000.0, unit="kg", doc="payload mass", min=0.0, min_exclusive=True)
     com_in_platform: np.ndarray = array_field(
-        (0.0, 0.0, -0.35), shape=(3,), unit="m",
+        (0.0, 0.0, -0.35),
+        shape=(3,),
+        unit="m",
         doc="centre of mass in the platform frame (z down: -0.35 is 0.35 m above the hinges)",
     )
     inertia_about_com: np.ndarray = array_field(
-        np.diag([2047.0, 2047.0, 954.2844]), shape=(3, 3), unit="kg m^2",
+        np.diag([2047.0, 2047.0, 954.2844]),
+        shape=(3, 3),
+        unit="kg m^2",
         doc="rotational inertia about the centre of mass, platform axes",
     )
 
@@ -219,28 +229,46 @@ def _cylinder_inertia(mass: float, length: float, radius: float) -> np.ndarray:
 class LegParams(Params):
     """One leg's bodies and stroke (all six legs are alike). Axes: z along the leg, base to top."""
 
-    barrel_mass: float = quantity(45.0, unit="kg", doc="barrel mass (with the base universal joint)", min=0.0)
+    barrel_mass: float = quantity(
+        45.0, unit="kg", doc="barrel mass (with the base universal joint)", min=0.0
+    )
     barrel_com_from_base: float = quantity(
-        0.4, unit="m", doc="barrel centre of mass, distance from the base hinge along the leg", min=0.0
+        0.4,
+        unit="m",
+        doc="barrel centre of mass, distance from the base hinge along the leg",
+        min=0.0,
     )
     barrel_inertia_about_com: np.ndarray = array_field(
-        _cylinder_inertia(45.0, 0.8, 0.05), shape=(3, 3), unit="kg m^2",
+        _cylinder_inertia(45.0, 0.8, 0.05),
+        shape=(3, 3),
+        unit="kg m^2",
         doc="barrel inertia about its centre of mass (across, across, along the leg)",
     )
     rod_mass: float = quantity(15.0, unit="kg", doc="rod mass (slides in the barrel)", min=0.0)
     rod_com_from_top: float = quantity(
-        0.5, unit="m", doc="rod centre of mass, distance from the upper hinge along the leg", min=0.0
+        0.5,
+        unit="m",
+        doc="rod centre of mass, distance from the upper hinge along the leg",
+        min=0.0,
     )
     rod_inertia_about_com: np.ndarray = array_field(
-        _cylinder_inertia(15.0, 1.0, 0.0225), shape=(3, 3), unit="kg m^2",
+        _cylinder_inertia(15.0, 1.0, 0.0225),
+        shape=(3, 3),
+        unit="kg m^2",
         doc="rod inertia about its centre of mass (across, across, along the leg)",
     )
     length_min: float = quantity(
-        1.35, unit="m", doc="shortest hinge-to-hinge leg length (end of stroke)", min=0.0,
+        1.35,
+        unit="m",
+        doc="shortest hinge-to-hinge leg length (end of stroke)",
+        min=0.0,
         min_exclusive=True,
     )
     length_max: float = quantity(
-        1.95, unit="m", doc="longest hinge-to-hinge leg length (end of stroke)", min=0.0,
+        1.95,
+        unit="m",
+        doc="longest hinge-to-hinge leg length (end of stroke)",
+        min=0.0,
         min_exclusive=True,
     )
 
@@ -281,7 +309,9 @@ class PlatformParams(Params):
     payload: PayloadParams = option(PayloadParams(), doc="payload on the upper platform")
     legs: LegParams = option(LegParams(), doc="leg bodies and stroke")
     gravity: float = quantity(
-        9.81, unit="m/s^2", doc="gravitational acceleration (along the inertial +z, which is down)",
+        9.81,
+        unit="m/s^2",
+        doc="gravitational acceleration (along the inertial +z, which is down)",
         min=0.0,
     )
 

@@ -1,0 +1,124 @@
+"""Parameter dataclasses: defaults, TOML round trip, and clear errors (issue 2)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stewart_pin.errors import ConfigFileError, ParameterError, UnitError
+from stewart_pin.params import GeometryParams, LegParams, PayloadParams, PlatformParams
+
+
+def test_paper_defaults():
+    params = PlatformParams.paper()
+    assert params.payload.mass == 16000.0
+    np.testing.assert_allclose(params.payload.com_in_platform, [0, 0, -0.35])
+    np.testing.assert_allclose(np.diag(params.payload.inertia_about_com), [2047, 2047, 954.2844])
+    assert params.legs.length_min == 1.35 and params.legs.length_max == 1.95
+    assert PayloadParams.paper_plant().mass == 21000.0
+    # cylinder inertias of PARAMETERS.md
+    np.testing.assert_allclose(
+        np.diag(params.legs.barrel_inertia_about_com), [2.42813, 2.42813, 0.05625], atol=1e-5
+    )
+    np.testing.assert_allclose(
+        np.diag(params.legs.rod_inertia_about_com), [1.25190, 1.25190, 0.00380], atol=1e-5
+    )
+
+
+def test_toml_round_trip(tmp_path):
+    params = PlatformParams.paper().with_payload(PayloadParams.paper_plant())
+    path = params.to_toml(tmp_path / "platform.toml")
+    assert PlatformParams.from_toml(path) == params
+
+
+def test_toml_accepts_units_and_circular_layout(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text(
+        """
+[geometry]
+neutral_height = "1203 mm"
+circular = { radius_platform = 1.01, chord_platform = "15 cm", radius_base = 1.43, chord_base = 0.2 }
+[payload]
+mass = "21 t"
+"""
+    )
+    params = PlatformParams.from_toml(path)
+    assert params.payload.mass == 21000.0
+    assert params.geometry == GeometryParams.paper()
+
+
+def test_hinge_points_given_directly():
+    base = GeometryParams.paper().base_hinges_in_ship * 1.1
+    top = GeometryParams.paper().platform_hinges_in_platform
+    geometry = GeometryParams(base_hinges_in_ship=base, platform_hinges_in_platform=top)
+    assert geometry.neutral_leg_lengths().shape == (6,)
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "match"),
+    [
+        ("[payload]\nmass = -5.0\n", "payload.mass", "must be >"),
+        ("[payload]\nmasss = 5.0\n", "payload.masss", "unknown key"),
+        ('[payload]\nmass = "16 m"\n', "payload.mass", "m unit"),
+        ('[payload]\nmass = "16 furlong"\n', "payload.mass", "unknown unit"),
+        (
+            "[payload]\ninertia_about_com = [[1,0,0],[0,-1,0],[0,0,1]]\n",
+            "inertia_about_com",
+            "positive",
+        ),
+        (
+            "[payload]\ninertia_about_com = [[1,0,0],[0,1,0],[0,0,5]]\n",
+            "inertia_about_com",
+            "triangle",
+        ),
+        ("[legs]\nlength_max = 1.0\n", "legs.length_max", "exceed"),
+        ("[geometry]\nneutral_height = 0.0\n", "geometry.neutral_height", "must be >"),
+        ("gravity = true\n", "gravity", "boolean"),
+    ],
+)
+def test_bad_values_name_the_field(tmp_path, text, field, match):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ParameterError, match=match) as info:
+        PlatformParams.from_toml(path)
+    assert field in str(info.value)
+
+
+def test_degenerate_hinges_raise():
+    top = GeometryParams.paper().platform_hinges_in_platform.copy()
+    top[1] = top[0]
+    with pytest.raises(ParameterError, match="coincide"):
+        GeometryParams(platform_hinges_in_platform=top)
+    collinear = np.array([[x, 0.0, 0.0] for x in np.linspace(-1, 1, 6)])
+    with pytest.raises(ParameterError, match="collinear"):
+        GeometryParams(base_hinges_in_ship=collinear)
+    # upper hinges right above the base hinges: six vertical legs cannot hold x, y or yaw
+    base = GeometryParams.paper().base_hinges_in_ship
+    with pytest.raises(ParameterError, match="singular"):
+        GeometryParams(platform_hinges_in_platform=base)
+
+
+def test_missing_key_and_wrong_unit_type(tmp_path):
+    with pytest.raises(UnitError, match="L/min|kg"):
+        PayloadParams.from_dict({"mass": "3 L/min"})
+    with pytest.raises(ParameterError, match="shape"):
+        PayloadParams.from_dict({"com_in_platform": [0.0, 0.0]})
+    with pytest.raises(ParameterError, match="expected a table"):
+        PlatformParams.from_dict({"legs": 3})
+
+
+def test_malformed_toml_raises_config_error(tmp_path):
+    path = tmp_path / "broken.toml"
+    path.write_text("[payload\nmass = 3\n")
+    with pytest.raises(ConfigFileError, match="not valid TOML"):
+        PlatformParams.from_toml(path)
+    with pytest.raises(ConfigFileError, match="cannot read"):
+        PlatformParams.from_toml(tmp_path / "absent.toml")
+
+
+def test_params_are_frozen():
+    legs = LegParams()
+    with pytest.raises(AttributeError):
+        legs.rod_mass = 3.0  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        legs.rod_inertia_about_com[0, 0] = 3.0

@@ -1,0 +1,1 @@
+../stewart_pin/data/stewart_paper.urdf
