@@ -26,7 +26,7 @@ from .params import PayloadParams, PlatformParams
 from .states import PlatformState, ShipState
 from .urdf import generate_urdf, leg_base_rotations
 
-__all__ = ["StewartModel", "StewartData", "TreeState", "payload_inertia"]
+__all__ = ["StewartModel", "StewartData", "TreeMap", "TreeState", "payload_inertia"]
 
 
 def payload_inertia(payload: PayloadParams) -> pin.Inertia:
@@ -36,6 +36,25 @@ def payload_inertia(payload: PayloadParams) -> pin.Inertia:
         np.asarray(payload.com_in_platform),
         np.asarray(payload.inertia_about_com),
     )
+
+
+@dataclass(frozen=True)
+class TreeMap:
+    """The platform-to-tree velocity map at one state (see :meth:`StewartModel.tree_map`).
+
+    Attributes:
+        q: Tree configuration (ship rows from the ship pose given, identity by default).
+        xi: Platform twist (t_dot, omega) in ship axes.
+        G: (nv, 6) map, ``v_rel = G xi`` (ship rows zero).
+        G_dot: (nv, 6) its time derivative along the motion.
+        legs: The leg kinematics at this pose (lengths, unit vectors, J via ``legs.jacobian()``).
+    """
+
+    q: np.ndarray
+    xi: np.ndarray
+    G: np.ndarray  # noqa: N815
+    G_dot: np.ndarray  # noqa: N815
+    legs: LegKinematics
 
 
 @dataclass(frozen=True)
@@ -185,73 +204,95 @@ class StewartModel:
         q[self.platform_q] = pin.SE3ToXYZQUAT(pose_platform_in_ship)
         return q
 
-    def tree_state(self, platform: PlatformState, ship: ShipState | None = None) -> TreeState:
-        """Every tree joint's q, v, a for a platform state relative to the ship and a ship state.
+    def tree_map(
+        self, pose_platform_in_ship: pin.SE3, twist: pin.Motion | np.ndarray,
+        pose_ship_in_world: pin.SE3 | None = None,
+    ) -> TreeMap:
+        """The linear map from the platform twist to the tree velocity, and its rate.
 
-        The leg joints' rates solve, leg by leg, ``J_leg qd_leg = p_dot`` with ``p`` the rod tip
-        in the leg's base frame (``p = Rx(a) Ry(b) (0, 0, L)``); their accelerations solve
-        ``J_leg qdd_leg = p_ddot - Jdot_leg qd_leg``. The platform's free-flyer rates are its
-        body twist ``(R^T t_dot, R^T omega)`` and that twist's derivative
-        ``(R^T t_ddot - w_b x v_b, R^T omega_dot)``.
+        Relative to the ship, every tree velocity is ``v_rel = G xi`` with ``xi = (t_dot,
+        omega)`` the platform twist in ship axes; accelerations are ``a_rel = G xi_dot +
+        G_dot xi``. Per leg ``k``, with ``p`` the rod tip in the leg's base frame
+        (``p = Rx(a) Ry(b) (0, 0, L)``) and ``J_leg = [e_x x p, u2 x p, n]`` (``u2 = Rx(a) e_y``):
+        ``G_k = J_leg^-1 R_k^T [I, -[r]x]``; the platform free flyer's block is
+        ``diag(R^T, R^T)``. ``G_dot`` is differentiated analytically (tests compare it with
+        finite differences).
+
+        Raises:
+            NonFiniteError: non-finite pose or twist.
+            UnreachablePoseError: a universal joint past its range.
         """
-        ship = ship or ShipState.at_rest()
-        pose = platform.pose_platform_in_ship
-        legs = inverse_kinematics(self.params.geometry, pose)
-        q = self._configuration(legs, pose, ship.pose_ship_in_world)
-        xi = platform.twist.vector
-        xi_dot = platform.acceleration.vector
-        if not (np.all(np.isfinite(xi)) and np.all(np.isfinite(xi_dot))):
-            raise NonFiniteError("platform twist or acceleration holds a non-finite value")
+        xi = twist.vector if isinstance(twist, pin.Motion) else np.asarray(twist, dtype=float)
+        if not np.all(np.isfinite(xi)):
+            raise NonFiniteError(f"platform twist holds a non-finite value: {xi.tolist()}")
+        legs = inverse_kinematics(self.params.geometry, pose_platform_in_ship)
+        q = self._configuration(legs, pose_platform_in_ship, pose_ship_in_world)
         t_dot, omega = xi[:3], xi[3:]
-        t_ddot, omega_dot = xi_dot[:3], xi_dot[3:]
         arms = legs.arms
-        # velocity and acceleration of each upper hinge relative to the ship, ship axes
-        w_rows = np.broadcast_to(omega, arms.shape)
-        w_x_r = _cross(w_rows, arms)
-        hinge_velocity = t_dot + w_x_r
-        hinge_acceleration = (
-            t_ddot + _cross(np.broadcast_to(omega_dot, arms.shape), arms) + _cross(w_rows, w_x_r)
-        )
         rot = self.rotations_leg_base_to_ship
-        p = np.einsum("kji,kj->ki", rot, legs.vectors)
-        p_dot = np.einsum("kji,kj->ki", rot, hinge_velocity)
-        p_ddot = np.einsum("kji,kj->ki", rot, hinge_acceleration)
+        rot_t = np.transpose(rot, (0, 2, 1))  # ship -> leg base
+        p = np.einsum("kij,kj->ki", rot_t, legs.vectors)
         angle_x = q[self.leg_q_indices[:, 0]]
+        cos_x, sin_x = np.cos(angle_x), np.sin(angle_x)
         ex = np.zeros_like(p)
         ex[:, 0] = 1.0
         u2 = np.zeros_like(p)
-        u2[:, 1] = np.cos(angle_x)
-        u2[:, 2] = np.sin(angle_x)
+        u2[:, 1] = cos_x
+        u2[:, 2] = sin_x
         n = p / legs.lengths[:, None]
-        jac_leg = np.stack([_cross(ex, p), _cross(u2, p), n], axis=2)  # (6, 3, 3), columns
-        qd_leg = np.linalg.solve(jac_leg, p_dot[:, :, None])[:, :, 0]
-        a_dot, b_dot, l_dot = qd_leg[:, 0], qd_leg[:, 1], qd_leg[:, 2]
+        jac_leg = np.stack([_cross(ex, p), _cross(u2, p), n], axis=2)  # (6, 3, 3)
+        jac_leg_inv = np.linalg.inv(jac_leg)
+        a_mat = jac_leg_inv @ rot_t  # (6, 3, 3)
+        h_mat = np.zeros((6, 3, 6))
+        h_mat[:, 0, 0] = h_mat[:, 1, 1] = h_mat[:, 2, 2] = 1.0
+        h_mat[:, :, 3:] = -_skew(arms)
+        g_legs = a_mat @ h_mat  # (6, 3, 6)
+        qd_leg = g_legs @ xi  # (6, 3)
+        # rates
+        w_rows = np.broadcast_to(omega, arms.shape)
+        arms_dot = _cross(w_rows, arms)
+        p_dot = np.einsum("kij,kj->ki", rot_t, t_dot + arms_dot)
+        a_dot = qd_leg[:, 0]
         u2_dot = np.zeros_like(p)
-        u2_dot[:, 1] = -np.sin(angle_x) * a_dot
-        u2_dot[:, 2] = np.cos(angle_x) * a_dot
+        u2_dot[:, 1] = -sin_x * a_dot
+        u2_dot[:, 2] = cos_x * a_dot
         n_dot = (p_dot - n * np.einsum("ij,ij->i", n, p_dot)[:, None]) / legs.lengths[:, None]
-        drift = (
-            _cross(ex, p_dot) * a_dot[:, None]
-            + (_cross(u2_dot, p) + _cross(u2, p_dot)) * b_dot[:, None]
-            + n_dot * l_dot[:, None]
+        jac_leg_dot = np.stack(
+            [_cross(ex, p_dot), _cross(u2_dot, p) + _cross(u2, p_dot), n_dot], axis=2
         )
-        qdd_leg = np.linalg.solve(jac_leg, (p_ddot - drift)[:, :, None])[:, :, 0]
-        v = np.empty(self.model.nv)
-        a = np.empty(self.model.nv)
+        h_dot = np.zeros((6, 3, 6))
+        h_dot[:, :, 3:] = -_skew(arms_dot)
+        g_legs_dot = -jac_leg_inv @ (jac_leg_dot @ g_legs) + a_mat @ h_dot
+        nv = self.model.nv
+        g_full = np.zeros((nv, 6))
+        g_dot = np.zeros((nv, 6))
+        g_full[self.leg_v_indices] = g_legs
+        g_dot[self.leg_v_indices] = g_legs_dot
+        rotation_ship_to_platform = pose_platform_in_ship.rotation.T
+        pv = self.platform_v.start
+        g_full[pv : pv + 3, :3] = rotation_ship_to_platform
+        g_full[pv + 3 : pv + 6, 3:] = rotation_ship_to_platform
+        r_t_skew_w = -rotation_ship_to_platform @ _skew(omega[None, :])[0]
+        g_dot[pv : pv + 3, :3] = r_t_skew_w
+        g_dot[pv + 3 : pv + 6, 3:] = r_t_skew_w
+        return TreeMap(q=q, xi=xi.copy(), G=g_full, G_dot=g_dot, legs=legs)
+
+    def tree_state(self, platform: PlatformState, ship: ShipState | None = None) -> TreeState:
+        """Every tree joint's q, v, a for a platform state relative to the ship and a ship state.
+
+        ``v = v_ship + G xi`` and ``a = a_ship + G xi_dot + G_dot xi`` with the map of
+        :meth:`tree_map`; the ship's rows carry the ship's free-flyer velocity and acceleration.
+        """
+        ship = ship or ShipState.at_rest()
+        xi_dot = platform.acceleration.vector
+        if not np.all(np.isfinite(xi_dot)):
+            raise NonFiniteError("platform acceleration holds a non-finite value")
+        tmap = self.tree_map(platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world)
+        v = tmap.G @ tmap.xi
+        a = tmap.G @ xi_dot + tmap.G_dot @ tmap.xi
         v[self.ship_v] = ship.twist_ship_in_ship.vector
         a[self.ship_v] = ship.acceleration_ship_in_ship.vector
-        v[self.leg_v_indices] = qd_leg
-        a[self.leg_v_indices] = qdd_leg
-        rotation_ship_to_platform = pose.rotation.T
-        v_body = rotation_ship_to_platform @ t_dot
-        w_body = rotation_ship_to_platform @ omega
-        v[self.platform_v.start : self.platform_v.start + 3] = v_body
-        v[self.platform_v.start + 3 : self.platform_v.stop] = w_body
-        a[self.platform_v.start : self.platform_v.start + 3] = (
-            rotation_ship_to_platform @ t_ddot - np.cross(w_body, v_body)
-        )
-        a[self.platform_v.start + 3 : self.platform_v.stop] = rotation_ship_to_platform @ omega_dot
-        return TreeState(q, v, a)
+        return TreeState(tmap.q, v, a)
 
     # ------------------------------------------------------------------ tree -> platform
     def platform_state(
@@ -317,6 +358,18 @@ class StewartModel:
                 ]
             )
         return position, velocity, acceleration
+
+
+def _skew(vectors: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) skew matrices [v]x of (N, 3) vectors."""
+    out = np.zeros((vectors.shape[0], 3, 3))
+    out[:, 0, 1] = -vectors[:, 2]
+    out[:, 0, 2] = vectors[:, 1]
+    out[:, 1, 0] = vectors[:, 2]
+    out[:, 1, 2] = -vectors[:, 0]
+    out[:, 2, 0] = -vectors[:, 1]
+    out[:, 2, 1] = vectors[:, 0]
+    return out
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -1,0 +1,379 @@
+"""Closed-chain dynamics of the platform on a moving ship (section 2.2 of the paper).
+
+Everything is computed by Pinocchio on the tree of :mod:`stewart_pin.model` and projected onto
+the platform's six relative degrees of freedom through the loop-closure map ``G`` of
+:meth:`StewartModel.tree_map` (``v_rel = G xi``; Kane's method / the principle of virtual work:
+loop-closure forces do no work along ``G``).
+
+Task space (Eq. 5, our signs): with ``xi = (t_dot, omega)`` in ship axes,
+
+    M_p xi_dot + C_p xi + G_p + h_b = J^T f
+
+* ``M_p = G^T M_rr G``, ``M_rr`` the relative-joint block of the tree's mass matrix (``crba``);
+* ``C_p = G^T M_rr G_dot + G^T C_rr G``, ``C_rr`` Pinocchio's Coriolis matrix of the relative
+  motion alone (``computeCoriolisMatrix`` with the ship's velocity rows zero), so that
+  ``M_p_dot - 2 C_p`` is skew-symmetric;
+* ``G_p = G^T g_r(q)`` the gravity force the actuators must supply (it depends on the ship's
+  orientation). The paper writes ``-G_p``: its G is minus ours;
+* ``h_b = G^T [rnea_r(q, v, (a_ship, 0)) - rnea_r(q, v_rel, 0)]``: everything the ship's motion
+  adds (the paper's ``M_b qdd_b + C_b qd_b``), one vector, from two RNEA passes;
+* ``f`` the six actuator forces along the legs (positive pushes the platform away from the
+  base), and ``J`` the leg Jacobian.
+
+Joint (leg-length) space (Eq. 6 / 8): with ``l_dot = J xi``,
+``M_l = J^-T M_p J^-1``, ``C_l = J^-T (C_p - M_p J^-1 J_dot) J^-1``, ``G_l = J^-T G_p``,
+``h_l = J^-T h_b``, and ``M_l l_ddot + C_l l_dot + G_l + h_l = f``.
+
+Inverse dynamics needs one RNEA: ``f = J^-T G^T rnea_r(q, v, a)``. Forward dynamics solves the
+task-space equation for ``xi_dot`` (:meth:`StewartDynamics.forward_dynamics`), or, as an
+independent second way, Pinocchio's ``constraintDynamics`` with the six loop closures and the
+ship's motion imposed by a 6D constraint on the ship joint
+(:meth:`StewartDynamics.constrained_forward_dynamics`), which also returns the force at every
+spherical joint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import DynamicsError, NonFiniteError
+from .model import StewartModel, TreeMap
+from .params import PayloadParams
+from .states import PlatformState, ShipState
+
+__all__ = [
+    "StewartDynamics",
+    "TaskSpaceTerms",
+    "JointSpaceTerms",
+    "ConstrainedDynamicsResult",
+    "payload_parameters",
+]
+
+
+def payload_parameters(payload: PayloadParams) -> np.ndarray:
+    """Pinocchio's 10 dynamic parameters of the payload about the platform origin.
+
+    ``(m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)`` with the inertia taken
+    about the platform frame's origin (``pin.Inertia.toDynamicParameters``).
+    """
+    inertia = pin.Inertia(
+        float(payload.mass),
+        np.asarray(payload.com_in_platform),
+        np.asarray(payload.inertia_about_com),
+    )
+    return inertia.toDynamicParameters()
+
+
+@dataclass(frozen=True)
+class TaskSpaceTerms:
+    """Eq. (5) at one state: ``M xi_dot + C xi + gravity + coupling = J^T f`` (SI units).
+
+    Attributes:
+        mass: M_p (6x6) [kg, kg m, kg m^2 blocks].
+        coriolis: C_p (6x6).
+        gravity: G_p (6,) [N, N m], what the actuators must supply against gravity.
+        coupling: h_b (6,), the ship's motion's contribution (paper: M_b qdd_b + C_b qd_b).
+        jacobian: J (6x6), ``l_dot = J xi``.
+        jacobian_dot: dJ/dt (6x6).
+        tree: The tree map at this state.
+    """
+
+    mass: np.ndarray
+    coriolis: np.ndarray
+    gravity: np.ndarray
+    coupling: np.ndarray
+    jacobian: np.ndarray
+    jacobian_dot: np.ndarray
+    tree: TreeMap
+
+
+@dataclass(frozen=True)
+class JointSpaceTerms:
+    """Eq. (6) / (8): ``M l_ddot + C l_dot + gravity + coupling = f`` in leg space (SI).
+
+    Attributes:
+        mass: M_l (6x6) [kg].
+        coriolis: C_l (6x6) [kg/s].
+        gravity: G_l (6,) [N].
+        coupling: h_l (6,) [N].
+        leg_lengths: l (6,) [m].
+        leg_rates: l_dot (6,) [m/s].
+        jacobian: J (6x6); jacobian_dot: dJ/dt.
+    """
+
+    mass: np.ndarray
+    coriolis: np.ndarray
+    gravity: np.ndarray
+    coupling: np.ndarray
+    leg_lengths: np.ndarray
+    leg_rates: np.ndarray
+    jacobian: np.ndarray
+    jacobian_dot: np.ndarray
+
+
+@dataclass(frozen=True)
+class ConstrainedDynamicsResult:
+    """Pinocchio's constrained forward dynamics at one state.
+
+    Attributes:
+        a: Tree acceleration (nv,).
+        platform_acceleration: (t_ddot, omega_dot) in ship axes.
+        spherical_joint_forces: (6, 3) force of each loop constraint [N], in the constraint's
+            LOCAL frame (rod-tip frame), as Pinocchio reports it.
+        ship_wrench: (6,) the wrench the ship exerts on the mechanism through its joint, in the
+            ship frame (linear [N], angular [N m]).
+    """
+
+    a: np.ndarray
+    platform_acceleration: np.ndarray
+    spherical_joint_forces: np.ndarray
+    ship_wrench: np.ndarray
+
+
+def _check(name: str, array: np.ndarray) -> None:
+    if not np.all(np.isfinite(array)):
+        raise NonFiniteError(f"{name} holds a non-finite value: {np.asarray(array).tolist()}")
+
+
+class StewartDynamics:
+    """Dynamics of one :class:`StewartModel` (owns its Pinocchio workspace; not thread-safe)."""
+
+    def __init__(self, stewart: StewartModel) -> None:
+        self.stewart = stewart
+        self.model = stewart.model
+        self.data = stewart.model.createData()
+        nv = self.model.nv
+        self._rel = np.arange(stewart.ship_v.stop, nv)
+        self._ship = np.arange(stewart.ship_v.start, stewart.ship_v.stop)
+        self._zero_nv = np.zeros(nv)
+        self._prismatic = stewart.prismatic_v_indices
+        self._platform_joint = stewart.platform_joint_id
+        # constrained dynamics: six loop closures + the ship joint held to the prescribed motion
+        self._cmodels = pin.StdVec_RigidConstraintModel()
+        for cmodel in stewart.loop_constraints:
+            self._cmodels.append(cmodel)
+        ship_constraint = pin.RigidConstraintModel(
+            pin.ContactType.CONTACT_6D, self.model, stewart.ship_joint_id, pin.SE3.Identity(),
+            0, pin.SE3.Identity(), pin.LOCAL,
+        )
+        ship_constraint.name = "ship_motion"
+        self._cmodels.append(ship_constraint)
+        self._cdatas = pin.StdVec_RigidConstraintData()
+        for cmodel in self._cmodels:
+            self._cdatas.append(cmodel.createData())
+        self._cdata_ship = self._cdatas[6]
+        self._cdata_loops = [self._cdatas[k] for k in range(6)]
+        self._constraint_data = self.model.createData()
+        pin.initConstraintDynamics(self.model, self._constraint_data, self._cmodels, self._cdatas)
+        self.proximal_settings = pin.ProximalSettings(1e-14, 1e-12, 3)
+
+    # ------------------------------------------------------------------ helpers
+    def _ship_rows(self, ship: ShipState) -> tuple[np.ndarray, np.ndarray]:
+        return ship.twist_ship_in_ship.vector, ship.acceleration_ship_in_ship.vector
+
+    def _full_velocity(self, tmap: TreeMap, ship: ShipState) -> np.ndarray:
+        v = tmap.G @ tmap.xi
+        v[self._ship] = ship.twist_ship_in_ship.vector
+        return v
+
+    # ------------------------------------------------------------------ task space
+    def task_space_terms(
+        self, pose_platform_in_ship: pin.SE3, twist: pin.Motion | np.ndarray,
+        ship: ShipState | None = None,
+    ) -> TaskSpaceTerms:
+        """M_p, C_p, G_p and the ship-coupling vector at a state (see the module docstring)."""
+        ship = ship or ShipState.at_rest()
+        model, data = self.model, self.data
+        tmap = self.stewart.tree_map(pose_platform_in_ship, twist, ship.pose_ship_in_world)
+        q, xi, g_map, g_dot = tmap.q, tmap.xi, tmap.G, tmap.G_dot
+        rel = self._rel
+        g_rel, g_dot_rel = g_map[rel], g_dot[rel]
+        v_rel = g_map @ xi
+        mass_tree = pin.crba(model, data, q)
+        mass_rr = mass_tree[np.ix_(rel, rel)]
+        # crba fills the upper triangle only
+        mass_rr = np.triu(mass_rr) + np.triu(mass_rr, 1).T
+        coriolis_rr = pin.computeCoriolisMatrix(model, data, q, v_rel)[np.ix_(rel, rel)]
+        gravity_rel = pin.computeGeneralizedGravity(model, data, q)[rel]
+        v_full = v_rel.copy()
+        v_full[self._ship] = ship.twist_ship_in_ship.vector
+        a_ship_only = self._zero_nv.copy()
+        a_ship_only[self._ship] = ship.acceleration_ship_in_ship.vector
+        with_ship = pin.rnea(model, data, q, v_full, a_ship_only)[rel]
+        without_ship = pin.rnea(model, data, q, v_rel, self._zero_nv)[rel]
+        g_t_mass = g_rel.T @ mass_rr
+        mass_p = g_t_mass @ g_rel
+        coriolis_p = g_t_mass @ g_dot_rel + g_rel.T @ coriolis_rr @ g_rel
+        gravity_p = g_rel.T @ gravity_rel
+        coupling_p = g_rel.T @ (with_ship - without_ship)
+        from .kinematics import leg_jacobian_derivative
+
+        jac = tmap.legs.jacobian()
+        jac_dot = leg_jacobian_derivative(tmap.legs, xi)
+        return TaskSpaceTerms(
+            mass=0.5 * (mass_p + mass_p.T),
+            coriolis=coriolis_p,
+            gravity=gravity_p,
+            coupling=coupling_p,
+            jacobian=jac,
+            jacobian_dot=jac_dot,
+            tree=tmap,
+        )
+
+    # ------------------------------------------------------------------ joint space
+    def joint_space_terms(
+        self, pose_platform_in_ship: pin.SE3, twist: pin.Motion | np.ndarray,
+        ship: ShipState | None = None,
+    ) -> JointSpaceTerms:
+        """M_l, C_l, G_l and the coupling vector in leg space (Eq. 6 / 8)."""
+        task = self.task_space_terms(pose_platform_in_ship, twist, ship)
+        jac, jac_dot = task.jacobian, task.jacobian_dot
+        jac_inv = np.linalg.inv(jac)
+        jac_inv_t = jac_inv.T
+        mass_l = jac_inv_t @ task.mass @ jac_inv
+        coriolis_l = jac_inv_t @ (task.coriolis - task.mass @ jac_inv @ jac_dot) @ jac_inv
+        return JointSpaceTerms(
+            mass=0.5 * (mass_l + mass_l.T),
+            coriolis=coriolis_l,
+            gravity=jac_inv_t @ task.gravity,
+            coupling=jac_inv_t @ task.coupling,
+            leg_lengths=task.tree.legs.lengths.copy(),
+            leg_rates=jac @ task.tree.xi,
+            jacobian=jac,
+            jacobian_dot=jac_dot,
+        )
+
+    # ------------------------------------------------------------------ inverse dynamics
+    def inverse_dynamics(self, platform: PlatformState, ship: ShipState | None = None) -> np.ndarray:
+        """The six actuator forces [N] that produce a platform trajectory on a moving ship.
+
+        ``f = J^-T G^T rnea_r(q, v, a)`` with the tree state of :meth:`StewartModel.tree_state`.
+        """
+        ship = ship or ShipState.at_rest()
+        tmap = self.stewart.tree_map(
+            platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world
+        )
+        xi_dot = platform.acceleration.vector
+        _check("platform acceleration", xi_dot)
+        v = self._full_velocity(tmap, ship)
+        a = tmap.G @ xi_dot + tmap.G_dot @ tmap.xi
+        a[self._ship] = ship.acceleration_ship_in_ship.vector
+        tau = pin.rnea(self.model, self.data, tmap.q, v, a)
+        wrench = tmap.G[self._rel].T @ tau[self._rel]
+        return np.linalg.solve(tmap.legs.jacobian().T, wrench)
+
+    # ------------------------------------------------------------------ forward dynamics
+    def forward_dynamics(
+        self,
+        pose_platform_in_ship: pin.SE3,
+        twist: pin.Motion | np.ndarray,
+        forces: np.ndarray,
+        ship: ShipState | None = None,
+    ) -> np.ndarray:
+        """Platform acceleration (t_ddot, omega_dot) in ship axes for given actuator forces [N].
+
+        Solves ``M_p xi_dot = J^T f - h`` with ``h = G^T rnea_r(q, v, a_ship + G_dot xi)`` (one
+        RNEA and one CRBA). Use :meth:`StewartModel.tree_state` for every tree joint's
+        acceleration.
+
+        Raises:
+            NonFiniteError: non-finite forces or state.
+            DynamicsError: a singular mass matrix.
+        """
+        ship = ship or ShipState.at_rest()
+        forces = np.asarray(forces, dtype=float)
+        _check("actuator forces", forces)
+        model, data = self.model, self.data
+        tmap = self.stewart.tree_map(pose_platform_in_ship, twist, ship.pose_ship_in_world)
+        rel = self._rel
+        v = self._full_velocity(tmap, ship)
+        drift = tmap.G_dot @ tmap.xi
+        drift[self._ship] = ship.acceleration_ship_in_ship.vector
+        bias = pin.rnea(model, data, tmap.q, v, drift)[rel]
+        mass_tree = pin.crba(model, data, tmap.q)
+        mass_rr = mass_tree[np.ix_(rel, rel)]
+        mass_rr = np.triu(mass_rr) + np.triu(mass_rr, 1).T
+        g_rel = tmap.G[rel]
+        mass_p = g_rel.T @ mass_rr @ g_rel
+        rhs = tmap.legs.jacobian().T @ forces - g_rel.T @ bias
+        try:
+            return np.linalg.solve(mass_p, rhs)
+        except np.linalg.LinAlgError as error:
+            raise DynamicsError(f"singular task-space mass matrix: {error}") from None
+
+    def constrained_forward_dynamics(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        forces: np.ndarray,
+        ship: ShipState | None = None,
+    ) -> ConstrainedDynamicsResult:
+        """Pinocchio's ``constraintDynamics`` with the loops closed and the ship's motion imposed.
+
+        ``q, v`` are a full tree state (ship rows included; they must agree with ``ship``'s
+        pose and twist). The ship joint is held by a 6D constraint whose desired acceleration is
+        the ship's acceleration; the actuator forces act on the prismatic joints.
+        """
+        ship = ship or ShipState.at_rest()
+        forces = np.asarray(forces, dtype=float)
+        _check("actuator forces", forces)
+        _check("configuration", q)
+        _check("velocity", v)
+        tau = self._zero_nv.copy()
+        tau[self._prismatic] = forces
+        # the ship joint's frame coincides with the contact frame: its desired acceleration,
+        # in LOCAL coordinates, is the free-flyer acceleration itself
+        self._cdata_ship.contact_acceleration_desired = pin.Motion(
+            ship.acceleration_ship_in_ship.vector
+        )
+        a = pin.constraintDynamics(
+            self.model, self._constraint_data, q, v, tau, self._cmodels, self._cdatas,
+            self.proximal_settings,
+        )
+        lam = self._constraint_data.lambda_c
+        spherical = lam[:18].reshape(6, 3).copy()
+        ship_wrench = lam[18:24].copy()
+        pv = self.stewart.platform_v
+        pose = pin.XYZQUATToSE3(q[self.stewart.platform_q])
+        w_body, v_body = v[pv.start + 3 : pv.stop], v[pv.start : pv.start + 3]
+        a_body = a[pv.start : pv.start + 3]
+        platform_acc = np.concatenate(
+            [pose.rotation @ (a_body + np.cross(w_body, v_body)), pose.rotation @ a[pv.start + 3 : pv.stop]]
+        )
+        return ConstrainedDynamicsResult(a.copy(), platform_acc, spherical, ship_wrench)
+
+    # ------------------------------------------------------------------ payload regressor
+    def payload_regressor(
+        self, platform: PlatformState, ship: ShipState | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Leg-space regressor of the payload: ``f = f_rest + Y theta`` (``theta`` 10-vector).
+
+        Returns ``(Y, f_rest)``: ``Y`` (6x10) maps the payload's dynamic parameters
+        (:func:`payload_parameters`, about the platform origin, platform axes) to the actuator
+        forces that carry it; ``f_rest`` (6,) is what the legs' own bodies need. The model's
+        own payload is removed from ``f_rest``, so the split is exact for any payload.
+        """
+        ship = ship or ShipState.at_rest()
+        tmap = self.stewart.tree_map(
+            platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world
+        )
+        xi_dot = platform.acceleration.vector
+        _check("platform acceleration", xi_dot)
+        v = self._full_velocity(tmap, ship)
+        a = tmap.G @ xi_dot + tmap.G_dot @ tmap.xi
+        a[self._ship] = ship.acceleration_ship_in_ship.vector
+        tau = pin.rnea(self.model, self.data, tmap.q, v, a)
+        body = pin.jointBodyRegressor(self.model, self.data, self._platform_joint)  # (6, 10)
+        rotation = tmap.q  # placeholder to keep names explicit below
+        rotation = pin.XYZQUATToSE3(tmap.q[self.stewart.platform_q]).rotation
+        wrench_body_to_ship = np.zeros((6, 6))
+        wrench_body_to_ship[:3, :3] = rotation
+        wrench_body_to_ship[3:, 3:] = rotation
+        jac_inv_t = np.linalg.inv(tmap.legs.jacobian().T)
+        regressor = jac_inv_t @ wrench_body_to_ship @ body
+        theta_model = self.model.inertias[self._platform_joint].toDynamicParameters()
+        total = jac_inv_t @ (tmap.G[self._rel].T @ tau[self._rel])
+        return regressor, total - regressor @ theta_model
