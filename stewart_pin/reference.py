@@ -1,0 +1,109 @@
+"""The reference a compensating controller tracks (Eq. 14), and what a controller measures.
+
+The platform is to stay still in the inertial frame at ``pose_platform_in_world`` (by default
+where it sits at the neutral pose when the ship is at its initial pose). From the ship's state
+as the motion sensor reports it, the platform's desired pose relative to the ship is
+``X_sp = X_ws^-1 X_wp``; its desired twist and acceleration relative to the ship follow from
+the ship's body twist ``(v_s, w_s)`` and its derivative ``(dv_s, dw_s)`` (both in ship axes):
+
+    t_dot  = -v_s - w_s x t                      omega     = -w_s
+    t_ddot = -dv_s - dw_s x t - w_s x t_dot      omega_dot = -dw_s
+
+and the desired leg lengths and their rates are ``l_d = IK(X_sp)``, ``l_dot_d = J xi_d``,
+``l_ddot_d = J xi_dot_d + J_dot xi_d``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .kinematics import check_stroke, inverse_kinematics, leg_jacobian_derivative
+from .params import PlatformParams
+from .states import PlatformState, ShipState
+
+__all__ = ["Reference", "Measurement", "ReferenceGenerator"]
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Desired leg motion and the desired platform state it comes from.
+
+    Attributes:
+        leg_lengths: l_d (6,) [m].
+        leg_rates: dl_d/dt (6,) [m/s].
+        leg_accelerations: d2l_d/dt2 (6,) [m/s^2].
+        platform: Desired platform state relative to the ship (pose, twist, acceleration).
+    """
+
+    leg_lengths: np.ndarray
+    leg_rates: np.ndarray
+    leg_accelerations: np.ndarray
+    platform: PlatformState
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What a real controller measures at one sample.
+
+    Attributes:
+        time: Sample time [s].
+        leg_lengths: Hinge-to-hinge leg lengths from the displacement sensors (6,) [m].
+        chamber_pressures: (6, 2) cap-side P1 and rod-side P2 pressures [Pa].
+        ship: The ship's state as the motion sensor reports it.
+        supply_pressure: Measured supply pressure [Pa] (nan when not measured).
+    """
+
+    time: float
+    leg_lengths: np.ndarray
+    chamber_pressures: np.ndarray
+    ship: ShipState
+    supply_pressure: float = float("nan")
+
+
+class ReferenceGenerator:
+    """Turns the (measured) ship state into the desired leg motion that holds the platform still.
+
+    Args:
+        params: The platform's parameters (geometry and stroke).
+        pose_platform_in_world: Where the platform should stay; default: the neutral pose with
+            the ship frame on the world frame.
+        check_stroke: Raise :class:`~stewart_pin.errors.StrokeLimitError` when the reference
+            leaves the stroke (the supervisor may rather clip: set False and check yourself).
+    """
+
+    def __init__(
+        self,
+        params: PlatformParams,
+        pose_platform_in_world: pin.SE3 | None = None,
+        check_stroke: bool = True,
+    ) -> None:
+        self.params = params
+        self.pose_platform_in_world = pose_platform_in_world or pin.SE3(
+            np.eye(3), np.array([0.0, 0.0, -params.geometry.neutral_height])
+        )
+        self.check_stroke = check_stroke
+
+    def platform_state(self, ship: ShipState) -> PlatformState:
+        """Desired platform state relative to the ship for a world-fixed platform."""
+        pose = ship.pose_ship_in_world.actInv(self.pose_platform_in_world)
+        v_s, w_s = ship.twist_ship_in_ship.linear, ship.twist_ship_in_ship.angular
+        dv_s, dw_s = ship.acceleration_ship_in_ship.linear, ship.acceleration_ship_in_ship.angular
+        t = pose.translation
+        t_dot = -v_s - np.cross(w_s, t)
+        t_ddot = -dv_s - np.cross(dw_s, t) - np.cross(w_s, t_dot)
+        return PlatformState(pose, pin.Motion(t_dot, -w_s), pin.Motion(t_ddot, -dw_s))
+
+    def __call__(self, ship: ShipState) -> Reference:
+        """The reference for one ship state."""
+        platform = self.platform_state(ship)
+        legs = inverse_kinematics(self.params.geometry, platform.pose_platform_in_ship)
+        if self.check_stroke:
+            check_stroke(self.params.legs, legs.lengths)
+        jac = legs.jacobian()
+        xi, xi_dot = platform.twist.vector, platform.acceleration.vector
+        rates = jac @ xi
+        accelerations = jac @ xi_dot + leg_jacobian_derivative(legs, xi) @ xi
+        return Reference(legs.lengths, rates, accelerations, platform)
