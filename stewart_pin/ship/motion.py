@@ -1,0 +1,350 @@
+"""The ship-motion source interface and the conversion from six coordinates to a ship state.
+
+Every source describes the motion by six generalised coordinates as analytic functions of time,
+
+    q(t) = (x, y, z, roll, pitch, yaw)   [m, m, m, rad, rad, rad]
+
+with their first and second time derivatives (this order, Pinocchio's (xyz, rpy), is the
+library's; the paper writes (psi, theta, phi, x, y, z)). The coordinates are those of a frame
+``C`` attached to the hull at the point ``c`` of the ship frame (the *centre*, default the ship
+frame's origin), with the ship's orientation:
+
+* ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (:func:`pinocchio.rpy.rpyToMatrix`), world and ship z down;
+* the point ``c`` sits at ``c + (x, y, z)`` in the world (at rest the ship frame is on the world
+  frame), so the rotations act *about* ``c``: a roll centre below the deck makes the ship frame
+  sway and heave as it rolls. The ship frame origin is at ``p = (x, y, z) + c - R c``.
+
+From ``q, q', q''`` the state is exact, never differenced:
+
+* body angular velocity ``w = E(roll, pitch) (roll', pitch', yaw')`` (ZYX Euler-rate matrix, the
+  same as ``pin.rpy.computeRpyJacobian(rpy, pin.LOCAL)``) and its analytic derivative ``w'``;
+* body twist of ``C``: ``v_C = R^T p_C'``; body acceleration ``a_C = R^T p_C'' - w x v_C``,
+  ``w'`` (the time derivative of the body twist, Pinocchio's free-flyer convention);
+* transported to the ship frame, a constant offset ``-c`` from ``C``: ``v = v_C - w x c``,
+  ``a = a_C - w' x c``.
+
+A source may also start with a smooth ramp: its coordinates are multiplied by the quintic
+smoothstep ``r(s) = 10 s^3 - 15 s^4 + 6 s^5``, ``s = t / T_ramp`` clipped to [0, 1], which is C2
+(position, velocity and acceleration all start from zero); ``T_ramp = 0`` (the default) is no
+ramp. Times before 0 are then at rest.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ShipMotionError
+from ..states import ShipState
+
+__all__ = [
+    "DOFS",
+    "ShipMotion",
+    "MotionSamples",
+    "RestMotion",
+    "smooth_ramp",
+    "coordinates_to_samples",
+    "state_from_coordinates",
+]
+
+DOFS: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
+"""Names of the six coordinates, in the library's order."""
+
+DOF_UNITS: dict[str, str] = {
+    "x": "m",
+    "y": "m",
+    "z": "m",
+    "roll": "rad",
+    "pitch": "rad",
+    "yaw": "rad",
+}
+# aliases accepted in specs
+DOF_ALIASES: dict[str, str] = {
+    "surge": "x",
+    "sway": "y",
+    "heave": "z",
+    **{name: name for name in DOFS},
+}
+
+
+def dof_index(name: str, field: str) -> int:
+    if name not in DOF_ALIASES:
+        raise ShipMotionError(
+            f"{field}: unknown degree of freedom {name!r}; allowed: {list(DOF_ALIASES)}"
+        )
+    return DOFS.index(DOF_ALIASES[name])
+
+
+def smooth_ramp(times: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quintic smoothstep ``r``, ``r'``, ``r''`` over ``[0, duration]`` (C2 at both ends)."""
+    t = np.asarray(times, dtype=float)
+    if duration <= 0.0:
+        one = np.ones_like(t)
+        return one, np.zeros_like(t), np.zeros_like(t)
+    s = np.clip(t / duration, 0.0, 1.0)
+    inside = (t > 0.0) & (t < duration)
+    r = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+    rd = np.where(inside, 30.0 * s**2 * (1.0 - s) ** 2 / duration, 0.0)
+    rdd = np.where(inside, 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / duration**2, 0.0)
+    return r, rd, rdd
+
+
+@dataclass(frozen=True)
+class MotionSamples:
+    """The ship's motion at many instants (arrays, first axis = time).
+
+    Attributes:
+        time: (n,) [s].
+        position: (n, 3) ship-frame origin in the world [m].
+        rpy: (n, 3) roll, pitch, yaw [rad] (``R = Rz(yaw) Ry(pitch) Rx(roll)``).
+        rotation: (n, 3, 3) ship axes in the world.
+        twist: (n, 6) body twist (linear m/s, angular rad/s), ship axes, Pinocchio order.
+        acceleration: (n, 6) time derivative of the body twist (m/s^2, rad/s^2).
+        coordinates: (n, 6) the source's coordinates (x, y, z, roll, pitch, yaw) of the centre.
+        coordinate_rates: (n, 6) their first time derivatives.
+        coordinate_accelerations: (n, 6) their second time derivatives.
+    """
+
+    time: np.ndarray
+    position: np.ndarray
+    rpy: np.ndarray
+    rotation: np.ndarray
+    twist: np.ndarray
+    acceleration: np.ndarray
+    coordinates: np.ndarray
+    coordinate_rates: np.ndarray
+    coordinate_accelerations: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    def state(self, index: int) -> ShipState:
+        """The :class:`ShipState` of one sample."""
+        return ShipState(
+            pose_ship_in_world=pin.SE3(self.rotation[index].copy(), self.position[index].copy()),
+            twist_ship_in_ship=pin.Motion(self.twist[index].copy()),
+            acceleration_ship_in_ship=pin.Motion(self.acceleration[index].copy()),
+        )
+
+    def classical_acceleration_in_world(self) -> np.ndarray:
+        """(n, 3) point acceleration of the ship origin in world axes [m/s^2]."""
+        v, w, a = self.twist[:, :3], self.twist[:, 3:], self.acceleration[:, :3]
+        return np.einsum("nij,nj->ni", self.rotation, a + _cross(w, v))
+
+
+def state_from_coordinates(q, qd, qdd, centre=(0.0, 0.0, 0.0)) -> ShipState:
+    """The scalar twin of :func:`coordinates_to_samples` for one instant (fast path)."""
+    x, y, z, r, p, yw = (float(v) for v in q)
+    dx, dy_, dz, dr, dp, dy = (float(v) for v in qd)
+    ddx, ddy_, ddz, ddr, ddp, ddy = (float(v) for v in qdd)
+    cx, cy, cz = (float(v) for v in centre)
+    sr, cr, sp, cp = math.sin(r), math.cos(r), math.sin(p), math.cos(p)
+    R = pin.rpy.rpyToMatrix(r, p, yw)
+    wx, wy, wz = dr - sp * dy, cr * dp + sr * cp * dy, -sr * dp + cr * cp * dy
+    ax_ = ddr - sp * ddy - cp * dp * dy
+    ay_ = cr * ddp - sr * dr * dp + sr * cp * ddy + cr * cp * dr * dy - sr * sp * dp * dy
+    az_ = -sr * ddp - cr * dr * dp + cr * cp * ddy - sr * cp * dr * dy - cr * sp * dp * dy
+    Rt = R.T
+    vx, vy, vz = Rt @ np.array([dx, dy_, dz])
+    lx, ly, lz = Rt @ np.array([ddx, ddy_, ddz])
+    # a_C = R^T p'' - w x v_C ;  ship frame: v = v_C - w x c, a = a_C - w' x c
+    acx = lx - (wy * vz - wz * vy)
+    acy = ly - (wz * vx - wx * vz)
+    acz = lz - (wx * vy - wy * vx)
+    v = np.array([vx - (wy * cz - wz * cy), vy - (wz * cx - wx * cz), vz - (wx * cy - wy * cx)])
+    a = np.array(
+        [
+            acx - (ay_ * cz - az_ * cy),
+            acy - (az_ * cx - ax_ * cz),
+            acz - (ax_ * cy - ay_ * cx),
+        ]
+    )
+    c = np.array([cx, cy, cz])
+    position = np.array([x, y, z]) + c - R @ c
+    return ShipState(
+        pose_ship_in_world=pin.SE3(R, position),
+        twist_ship_in_ship=pin.Motion(v, np.array([wx, wy, wz])),
+        acceleration_ship_in_ship=pin.Motion(a, np.array([ax_, ay_, az_])),
+    )
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays (or with one (3,) operand); np.cross is slow."""
+    a, b = np.broadcast_arrays(a, b)
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
+
+
+def _rotations(rpy: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) ``Rz(yaw) Ry(pitch) Rx(roll)``."""
+    cr, sr = np.cos(rpy[:, 0]), np.sin(rpy[:, 0])
+    cp, sp = np.cos(rpy[:, 1]), np.sin(rpy[:, 1])
+    cy, sy = np.cos(rpy[:, 2]), np.sin(rpy[:, 2])
+    R = np.empty((len(rpy), 3, 3))
+    R[:, 0, 0] = cy * cp
+    R[:, 0, 1] = cy * sp * sr - sy * cr
+    R[:, 0, 2] = cy * sp * cr + sy * sr
+    R[:, 1, 0] = sy * cp
+    R[:, 1, 1] = sy * sp * sr + cy * cr
+    R[:, 1, 2] = sy * sp * cr - cy * sr
+    R[:, 2, 0] = -sp
+    R[:, 2, 1] = cp * sr
+    R[:, 2, 2] = cp * cr
+    return R
+
+
+def coordinates_to_samples(
+    times: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    centre: np.ndarray | None = None,
+) -> MotionSamples:
+    """Exact ship-frame pose, body twist and body acceleration from ``q, q', q''`` (n, 6)."""
+    q, qd, qdd = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, qd, qdd))
+    c = np.zeros(3) if centre is None else np.asarray(centre, dtype=float)
+    rpy, rpy_d, rpy_dd = q[:, 3:], qd[:, 3:], qdd[:, 3:]
+    R = _rotations(rpy)
+    sr, cr = np.sin(rpy[:, 0]), np.cos(rpy[:, 0])
+    sp, cp = np.sin(rpy[:, 1]), np.cos(rpy[:, 1])
+    dr, dp, dy = rpy_d[:, 0], rpy_d[:, 1], rpy_d[:, 2]
+    ddr, ddp, ddy = rpy_dd[:, 0], rpy_dd[:, 1], rpy_dd[:, 2]
+    w = np.stack([dr - sp * dy, cr * dp + sr * cp * dy, -sr * dp + cr * cp * dy], axis=1)
+    wd = np.stack(
+        [
+            ddr - sp * ddy - cp * dp * dy,
+            cr * ddp - sr * dr * dp + sr * cp * ddy + cr * cp * dr * dy - sr * sp * dp * dy,
+            -sr * ddp - cr * dr * dp + cr * cp * ddy - sr * cp * dr * dy - cr * sp * dp * dy,
+        ],
+        axis=1,
+    )
+    v_c = np.einsum("nji,nj->ni", R, qd[:, :3])
+    a_c = np.einsum("nji,nj->ni", R, qdd[:, :3]) - _cross(w, v_c)
+    position = q[:, :3] + c - np.einsum("nij,j->ni", R, c)
+    v = v_c - _cross(w, c)
+    a = a_c - _cross(wd, c)
+    return MotionSamples(
+        time=np.asarray(times, dtype=float).reshape(-1),
+        position=position,
+        rpy=rpy.copy(),
+        rotation=R,
+        twist=np.concatenate([v, w], axis=1),
+        acceleration=np.concatenate([a, wd], axis=1),
+        coordinates=q,
+        coordinate_rates=qd,
+        coordinate_accelerations=qdd,
+    )
+
+
+class ShipMotion(abc.ABC):
+    """A ship-motion source: the ship's state at any time, exact and self-consistent.
+
+    Subclasses implement :meth:`_coordinates` (the six coordinates and their derivatives, before
+    the start ramp) and :meth:`_spec_body` (the keys of their spec besides ``type``, ``ramp`` and
+    ``centre``).
+
+    Attributes:
+        ramp: Duration of the C2 start ramp [s] (0: none).
+        centre: The point ``c`` of the ship frame whose motion the coordinates describe and
+            about which the rotations act [m], ship axes.
+    """
+
+    type_name: str = ""
+
+    def __init__(self, *, ramp: float = 0.0, centre: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        ramp = float(ramp)
+        if not np.isfinite(ramp) or ramp < 0.0:
+            raise ShipMotionError(f"ramp: must be a finite duration >= 0 s, got {ramp}")
+        centre_array = np.array(centre, dtype=float).reshape(-1)
+        if centre_array.shape != (3,) or not np.all(np.isfinite(centre_array)):
+            raise ShipMotionError(f"centre: expected 3 finite coordinates in m, got {centre!r}")
+        centre_array.flags.writeable = False
+        self.ramp = ramp
+        self.centre = centre_array
+
+    # ---------------------------------------------------------------- to implement
+    @abc.abstractmethod
+    def _coordinates(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(n, 6) coordinates, rates and accelerations at ``times`` (n,), before the ramp."""
+
+    @abc.abstractmethod
+    def _spec_body(self) -> dict[str, Any]:
+        """The source-specific keys of :meth:`to_spec`, numbers in SI units."""
+
+    # ---------------------------------------------------------------- public API
+    def coordinates(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(n, 6) coordinates ``q, q', q''`` of the centre at ``times``, ramp included."""
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        if t.ndim != 1:
+            raise ShipMotionError(f"times must be a scalar or a 1-D array, got shape {t.shape}")
+        if not np.all(np.isfinite(t)):
+            raise ShipMotionError("times hold a non-finite value")
+        q, qd, qdd = self._coordinates(t)
+        if self.ramp > 0.0:
+            r, rd, rdd = (a[:, None] for a in smooth_ramp(t, self.ramp))
+            q, qd, qdd = r * q, rd * q + r * qd, rdd * q + 2.0 * rd * qd + r * qdd
+        return q, qd, qdd
+
+    def sample(self, times) -> MotionSamples:
+        """The motion at many times at once (vectorised; for plots and batch work)."""
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        q, qd, qdd = self.coordinates(t)
+        return coordinates_to_samples(t, q, qd, qdd, self.centre)
+
+    def state(self, t: float) -> ShipState:
+        """The ship's pose, body twist and body acceleration at time ``t`` [s]."""
+        q, qd, qdd = self.coordinates(np.array([float(t)]))
+        return state_from_coordinates(q[0], qd[0], qdd[0], self.centre)
+
+    def __call__(self, t: float) -> ShipState:
+        return self.state(t)
+
+    @property
+    def spec(self) -> dict[str, Any]:
+        """The spec (plain dict, SI numbers, TOML-ready) that rebuilds this source."""
+        return self.to_spec()
+
+    def to_spec(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"type": self.type_name}
+        out.update(self._spec_body())
+        out["ramp"] = self.ramp
+        out["centre"] = self.centre.tolist()
+        return out
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.to_spec()!r})"
+
+
+class RestMotion(ShipMotion):
+    """The ship at rest on the world frame (spec ``{"type": "rest"}``)."""
+
+    type_name = "rest"
+
+    def _coordinates(self, times):
+        z = np.zeros((len(times), 6))
+        return z, z.copy(), z.copy()
+
+    def _spec_body(self) -> dict[str, Any]:
+        return {}
+
+
+def common_options(spec: Mapping[str, Any], path: str = "") -> dict[str, Any]:
+    """``ramp`` and ``centre`` read from a source spec."""
+    from . import _spec
+
+    return {
+        "ramp": _spec.quantity(spec, "ramp", "s", path, 0.0, min=0.0),
+        "centre": _spec.vector3(spec, "centre", "m", path),
+    }
