@@ -1,0 +1,15 @@
+"""Hydraulic actuators: servo valves and asymmetric cylinders, the plant and the design model."""
+
+from .design_model import DesignModel
+from .params import LPM, HydraulicParams
+from .plant import HydraulicPlant, piston_position, regularised_sqrt, static_pressures
+
+__all__ = [
+    "HydraulicParams",
+    "HydraulicPlant",
+    "DesignModel",
+    "static_pressures",
+    "piston_position",
+    "regularised_sqrt",
+    "LPM",
+]
