@@ -133,6 +133,9 @@ class ConstrainedDynamicsResult:
     ship_wrench: np.ndarray
 
 
+_AT_REST = ShipState.at_rest()
+
+
 def _check(name: str, array: np.ndarray) -> None:
     if not np.all(np.isfinite(array)):
         raise NonFiniteError(f"{name} holds a non-finite value: {np.asarray(array).tolist()}")
@@ -146,8 +149,8 @@ class StewartDynamics:
         self.model = stewart.model
         self.data = stewart.model.createData()
         nv = self.model.nv
-        self._rel = np.arange(stewart.ship_v.stop, nv)
-        self._ship = np.arange(stewart.ship_v.start, stewart.ship_v.stop)
+        self._rel = slice(stewart.ship_v.stop, nv)  # legs and platform: contiguous after the ship
+        self._ship = stewart.ship_v
         self._zero_nv = np.zeros(nv)
         self._prismatic = stewart.prismatic_v_indices
         self._platform_joint = stewart.platform_joint_id
@@ -156,8 +159,13 @@ class StewartDynamics:
         for cmodel in stewart.loop_constraints:
             self._cmodels.append(cmodel)
         ship_constraint = pin.RigidConstraintModel(
-            pin.ContactType.CONTACT_6D, self.model, stewart.ship_joint_id, pin.SE3.Identity(),
-            0, pin.SE3.Identity(), pin.LOCAL,
+            pin.ContactType.CONTACT_6D,
+            self.model,
+            stewart.ship_joint_id,
+            pin.SE3.Identity(),
+            0,
+            pin.SE3.Identity(),
+            pin.LOCAL,
         )
         ship_constraint.name = "ship_motion"
         self._cmodels.append(ship_constraint)
@@ -181,22 +189,21 @@ class StewartDynamics:
 
     # ------------------------------------------------------------------ task space
     def task_space_terms(
-        self, pose_platform_in_ship: pin.SE3, twist: pin.Motion | np.ndarray,
+        self,
+        pose_platform_in_ship: pin.SE3,
+        twist: pin.Motion | np.ndarray,
         ship: ShipState | None = None,
     ) -> TaskSpaceTerms:
         """M_p, C_p, G_p and the ship-coupling vector at a state (see the module docstring)."""
-        ship = ship or ShipState.at_rest()
+        ship = ship or _AT_REST
         model, data = self.model, self.data
         tmap = self.stewart.tree_map(pose_platform_in_ship, twist, ship.pose_ship_in_world)
-        q, xi, g_map, g_dot = tmap.q, tmap.xi, tmap.G, tmap.G_dot
+        q, xi = tmap.q, tmap.xi
         rel = self._rel
-        g_rel, g_dot_rel = g_map[rel], g_dot[rel]
-        v_rel = g_map @ xi
-        mass_tree = pin.crba(model, data, q)
-        mass_rr = mass_tree[np.ix_(rel, rel)]
-        # crba fills the upper triangle only
-        mass_rr = np.triu(mass_rr) + np.triu(mass_rr, 1).T
-        coriolis_rr = pin.computeCoriolisMatrix(model, data, q, v_rel)[np.ix_(rel, rel)]
+        g_rel, g_dot_rel = tmap.G[rel], tmap.G_dot[rel]
+        v_rel = tmap.G @ xi
+        mass_rr = self._mass_rr(q)
+        coriolis_rr = pin.computeCoriolisMatrix(model, data, q, v_rel)[rel, rel]
         gravity_rel = pin.computeGeneralizedGravity(model, data, q)[rel]
         v_full = v_rel.copy()
         v_full[self._ship] = ship.twist_ship_in_ship.vector
@@ -204,28 +211,31 @@ class StewartDynamics:
         a_ship_only[self._ship] = ship.acceleration_ship_in_ship.vector
         with_ship = pin.rnea(model, data, q, v_full, a_ship_only)[rel]
         without_ship = pin.rnea(model, data, q, v_rel, self._zero_nv)[rel]
-        g_t_mass = g_rel.T @ mass_rr
+        g_t = g_rel.T
+        g_t_mass = g_t @ mass_rr
         mass_p = g_t_mass @ g_rel
-        coriolis_p = g_t_mass @ g_dot_rel + g_rel.T @ coriolis_rr @ g_rel
-        gravity_p = g_rel.T @ gravity_rel
-        coupling_p = g_rel.T @ (with_ship - without_ship)
-        from .kinematics import leg_jacobian_derivative
-
-        jac = tmap.legs.jacobian()
-        jac_dot = leg_jacobian_derivative(tmap.legs, xi)
         return TaskSpaceTerms(
             mass=0.5 * (mass_p + mass_p.T),
-            coriolis=coriolis_p,
-            gravity=gravity_p,
-            coupling=coupling_p,
-            jacobian=jac,
-            jacobian_dot=jac_dot,
+            coriolis=g_t_mass @ g_dot_rel + g_t @ (coriolis_rr @ g_rel),
+            gravity=g_t @ gravity_rel,
+            coupling=g_t @ (with_ship - without_ship),
+            jacobian=tmap.jacobian,
+            jacobian_dot=tmap.jacobian_dot,
             tree=tmap,
         )
 
+    def _mass_rr(self, q: np.ndarray) -> np.ndarray:
+        """The relative-joint block of the tree's mass matrix, symmetric (crba fills the upper
+        triangle only)."""
+        block = pin.crba(self.model, self.data, q)[self._rel, self._rel]
+        upper = np.triu(block)  # the strict lower triangle of data.M holds stale values
+        return upper + np.triu(block, 1).T
+
     # ------------------------------------------------------------------ joint space
     def joint_space_terms(
-        self, pose_platform_in_ship: pin.SE3, twist: pin.Motion | np.ndarray,
+        self,
+        pose_platform_in_ship: pin.SE3,
+        twist: pin.Motion | np.ndarray,
         ship: ShipState | None = None,
     ) -> JointSpaceTerms:
         """M_l, C_l, G_l and the coupling vector in leg space (Eq. 6 / 8)."""
@@ -233,8 +243,9 @@ class StewartDynamics:
         jac, jac_dot = task.jacobian, task.jacobian_dot
         jac_inv = np.linalg.inv(jac)
         jac_inv_t = jac_inv.T
-        mass_l = jac_inv_t @ task.mass @ jac_inv
-        coriolis_l = jac_inv_t @ (task.coriolis - task.mass @ jac_inv @ jac_dot) @ jac_inv
+        mass_jinv = task.mass @ jac_inv
+        mass_l = jac_inv_t @ mass_jinv
+        coriolis_l = jac_inv_t @ ((task.coriolis - mass_jinv @ jac_dot) @ jac_inv)
         return JointSpaceTerms(
             mass=0.5 * (mass_l + mass_l.T),
             coriolis=coriolis_l,
@@ -247,12 +258,14 @@ class StewartDynamics:
         )
 
     # ------------------------------------------------------------------ inverse dynamics
-    def inverse_dynamics(self, platform: PlatformState, ship: ShipState | None = None) -> np.ndarray:
+    def inverse_dynamics(
+        self, platform: PlatformState, ship: ShipState | None = None
+    ) -> np.ndarray:
         """The six actuator forces [N] that produce a platform trajectory on a moving ship.
 
         ``f = J^-T G^T rnea_r(q, v, a)`` with the tree state of :meth:`StewartModel.tree_state`.
         """
-        ship = ship or ShipState.at_rest()
+        ship = ship or _AT_REST
         tmap = self.stewart.tree_map(
             platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world
         )
@@ -263,7 +276,7 @@ class StewartDynamics:
         a[self._ship] = ship.acceleration_ship_in_ship.vector
         tau = pin.rnea(self.model, self.data, tmap.q, v, a)
         wrench = tmap.G[self._rel].T @ tau[self._rel]
-        return np.linalg.solve(tmap.legs.jacobian().T, wrench)
+        return np.linalg.solve(tmap.jacobian.T, wrench)
 
     # ------------------------------------------------------------------ forward dynamics
     def forward_dynamics(
@@ -283,7 +296,7 @@ class StewartDynamics:
             NonFiniteError: non-finite forces or state.
             DynamicsError: a singular mass matrix.
         """
-        ship = ship or ShipState.at_rest()
+        ship = ship or _AT_REST
         forces = np.asarray(forces, dtype=float)
         _check("actuator forces", forces)
         model, data = self.model, self.data
@@ -293,12 +306,10 @@ class StewartDynamics:
         drift = tmap.G_dot @ tmap.xi
         drift[self._ship] = ship.acceleration_ship_in_ship.vector
         bias = pin.rnea(model, data, tmap.q, v, drift)[rel]
-        mass_tree = pin.crba(model, data, tmap.q)
-        mass_rr = mass_tree[np.ix_(rel, rel)]
-        mass_rr = np.triu(mass_rr) + np.triu(mass_rr, 1).T
         g_rel = tmap.G[rel]
-        mass_p = g_rel.T @ mass_rr @ g_rel
-        rhs = tmap.legs.jacobian().T @ forces - g_rel.T @ bias
+        g_t = g_rel.T
+        mass_p = g_t @ (self._mass_rr(tmap.q) @ g_rel)
+        rhs = tmap.jacobian.T @ forces - g_t @ bias
         try:
             return np.linalg.solve(mass_p, rhs)
         except np.linalg.LinAlgError as error:
@@ -317,7 +328,7 @@ class StewartDynamics:
         pose and twist). The ship joint is held by a 6D constraint whose desired acceleration is
         the ship's acceleration; the actuator forces act on the prismatic joints.
         """
-        ship = ship or ShipState.at_rest()
+        ship = ship or _AT_REST
         forces = np.asarray(forces, dtype=float)
         _check("actuator forces", forces)
         _check("configuration", q)
@@ -330,7 +341,13 @@ class StewartDynamics:
             ship.acceleration_ship_in_ship.vector
         )
         a = pin.constraintDynamics(
-            self.model, self._constraint_data, q, v, tau, self._cmodels, self._cdatas,
+            self.model,
+            self._constraint_data,
+            q,
+            v,
+            tau,
+            self._cmodels,
+            self._cdatas,
             self.proximal_settings,
         )
         lam = self._constraint_data.lambda_c
@@ -341,7 +358,10 @@ class StewartDynamics:
         w_body, v_body = v[pv.start + 3 : pv.stop], v[pv.start : pv.start + 3]
         a_body = a[pv.start : pv.start + 3]
         platform_acc = np.concatenate(
-            [pose.rotation @ (a_body + np.cross(w_body, v_body)), pose.rotation @ a[pv.start + 3 : pv.stop]]
+            [
+                pose.rotation @ (a_body + np.cross(w_body, v_body)),
+                pose.rotation @ a[pv.start + 3 : pv.stop],
+            ]
         )
         return ConstrainedDynamicsResult(a.copy(), platform_acc, spherical, ship_wrench)
 
@@ -356,7 +376,7 @@ class StewartDynamics:
         forces that carry it; ``f_rest`` (6,) is what the legs' own bodies need. The model's
         own payload is removed from ``f_rest``, so the split is exact for any payload.
         """
-        ship = ship or ShipState.at_rest()
+        ship = ship or _AT_REST
         tmap = self.stewart.tree_map(
             platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world
         )
@@ -367,12 +387,11 @@ class StewartDynamics:
         a[self._ship] = ship.acceleration_ship_in_ship.vector
         tau = pin.rnea(self.model, self.data, tmap.q, v, a)
         body = pin.jointBodyRegressor(self.model, self.data, self._platform_joint)  # (6, 10)
-        rotation = tmap.q  # placeholder to keep names explicit below
-        rotation = pin.XYZQUATToSE3(tmap.q[self.stewart.platform_q]).rotation
+        rotation = platform.pose_platform_in_ship.rotation
         wrench_body_to_ship = np.zeros((6, 6))
         wrench_body_to_ship[:3, :3] = rotation
         wrench_body_to_ship[3:, 3:] = rotation
-        jac_inv_t = np.linalg.inv(tmap.legs.jacobian().T)
+        jac_inv_t = np.linalg.inv(tmap.jacobian.T)
         regressor = jac_inv_t @ wrench_body_to_ship @ body
         theta_model = self.model.inertias[self._platform_joint].toDynamicParameters()
         total = jac_inv_t @ (tmap.G[self._rel].T @ tau[self._rel])

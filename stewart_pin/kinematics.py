@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ._kernels import legs_kernel
 from .errors import (
     ForwardKinematicsError,
     NonFiniteError,
@@ -34,6 +35,7 @@ __all__ = [
     "leg_jacobian",
     "leg_jacobian_at",
     "leg_jacobian_derivative",
+    "legs_and_jacobians",
     "ForwardKinematicsResult",
     "forward_kinematics",
     "check_stroke",
@@ -42,6 +44,8 @@ __all__ = [
     "difference_pose",
     "DEFAULT_MAX_CONDITION",
 ]
+
+_ZERO_TWIST = np.zeros(6)
 
 DEFAULT_MAX_CONDITION = 1e4
 """cond(J) above which a pose is treated as singular (the neutral pose of the paper's layout
@@ -90,12 +94,35 @@ class LegKinematics:
 def _legs(
     geometry, rotation_platform_to_ship: np.ndarray, translation: np.ndarray
 ) -> LegKinematics:
-    base, top = _hinges(geometry)
-    arms = top @ rotation_platform_to_ship.T
-    upper = arms + translation
-    vectors = upper - base
-    lengths = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
-    return LegKinematics(lengths, vectors / lengths[:, None], vectors, arms, upper)
+    vectors, lengths, units, arms, _, _ = legs_kernel(
+        geometry.base_hinges_in_ship,
+        geometry.platform_hinges_in_platform,
+        np.asarray(rotation_platform_to_ship, dtype=float),
+        np.asarray(translation, dtype=float),
+        _ZERO_TWIST,
+    )
+    return LegKinematics(lengths, units, vectors, arms, arms + translation)
+
+
+def legs_and_jacobians(geometry, pose_platform_in_ship: pin.SE3, twist: np.ndarray):
+    """Fast path: ``(LegKinematics, J, dJ/dt)`` in one compiled pass (no stroke check).
+
+    Raises:
+        NonFiniteError: non-finite pose or twist.
+    """
+    _check_pose(pose_platform_in_ship)
+    xi = np.asarray(twist, dtype=float)
+    if not np.all(np.isfinite(xi)):
+        raise NonFiniteError(f"platform twist holds a non-finite value: {xi.tolist()}")
+    translation = pose_platform_in_ship.translation
+    vectors, lengths, units, arms, jac, jac_dot = legs_kernel(
+        geometry.base_hinges_in_ship,
+        geometry.platform_hinges_in_platform,
+        pose_platform_in_ship.rotation,
+        translation,
+        xi,
+    )
+    return LegKinematics(lengths, units, vectors, arms, arms + translation), jac, jac_dot
 
 
 def _check_pose(pose: pin.SE3) -> None:

@@ -20,11 +20,14 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ._kernels import tree_map_kernel
 from .errors import NonFiniteError, UnreachablePoseError
 from .kinematics import LegKinematics, inverse_kinematics
 from .params import PayloadParams, PlatformParams
 from .states import PlatformState, ShipState
 from .urdf import generate_urdf, leg_base_rotations
+
+_IDENTITY_XYZQUAT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
 
 __all__ = ["StewartModel", "StewartData", "TreeMap", "TreeState", "payload_inertia"]
 
@@ -47,7 +50,8 @@ class TreeMap:
         xi: Platform twist (t_dot, omega) in ship axes.
         G: (nv, 6) map, ``v_rel = G xi`` (ship rows zero).
         G_dot: (nv, 6) its time derivative along the motion.
-        legs: The leg kinematics at this pose (lengths, unit vectors, J via ``legs.jacobian()``).
+        legs: The leg kinematics at this pose (lengths, unit vectors).
+        jacobian: The leg Jacobian J (6x6); jacobian_dot: dJ/dt along the twist.
     """
 
     q: np.ndarray
@@ -55,6 +59,8 @@ class TreeMap:
     G: np.ndarray  # noqa: N815
     G_dot: np.ndarray  # noqa: N815
     legs: LegKinematics
+    jacobian: np.ndarray
+    jacobian_dot: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -205,7 +211,9 @@ class StewartModel:
         return q
 
     def tree_map(
-        self, pose_platform_in_ship: pin.SE3, twist: pin.Motion | np.ndarray,
+        self,
+        pose_platform_in_ship: pin.SE3,
+        twist: pin.Motion | np.ndarray,
         pose_ship_in_world: pin.SE3 | None = None,
     ) -> TreeMap:
         """The linear map from the platform twist to the tree velocity, and its rate.
@@ -223,59 +231,44 @@ class StewartModel:
             UnreachablePoseError: a universal joint past its range.
         """
         xi = twist.vector if isinstance(twist, pin.Motion) else np.asarray(twist, dtype=float)
-        if not np.all(np.isfinite(xi)):
-            raise NonFiniteError(f"platform twist holds a non-finite value: {xi.tolist()}")
-        legs = inverse_kinematics(self.params.geometry, pose_platform_in_ship)
-        q = self._configuration(legs, pose_platform_in_ship, pose_ship_in_world)
-        t_dot, omega = xi[:3], xi[3:]
-        arms = legs.arms
-        rot = self.rotations_leg_base_to_ship
-        rot_t = np.transpose(rot, (0, 2, 1))  # ship -> leg base
-        p = np.einsum("kij,kj->ki", rot_t, legs.vectors)
-        angle_x = q[self.leg_q_indices[:, 0]]
-        cos_x, sin_x = np.cos(angle_x), np.sin(angle_x)
-        ex = np.zeros_like(p)
-        ex[:, 0] = 1.0
-        u2 = np.zeros_like(p)
-        u2[:, 1] = cos_x
-        u2[:, 2] = sin_x
-        n = p / legs.lengths[:, None]
-        jac_leg = np.stack([_cross(ex, p), _cross(u2, p), n], axis=2)  # (6, 3, 3)
-        jac_leg_inv = np.linalg.inv(jac_leg)
-        a_mat = jac_leg_inv @ rot_t  # (6, 3, 3)
-        h_mat = np.zeros((6, 3, 6))
-        h_mat[:, 0, 0] = h_mat[:, 1, 1] = h_mat[:, 2, 2] = 1.0
-        h_mat[:, :, 3:] = -_skew(arms)
-        g_legs = a_mat @ h_mat  # (6, 3, 6)
-        qd_leg = g_legs @ xi  # (6, 3)
-        # rates
-        w_rows = np.broadcast_to(omega, arms.shape)
-        arms_dot = _cross(w_rows, arms)
-        p_dot = np.einsum("kij,kj->ki", rot_t, t_dot + arms_dot)
-        a_dot = qd_leg[:, 0]
-        u2_dot = np.zeros_like(p)
-        u2_dot[:, 1] = -sin_x * a_dot
-        u2_dot[:, 2] = cos_x * a_dot
-        n_dot = (p_dot - n * np.einsum("ij,ij->i", n, p_dot)[:, None]) / legs.lengths[:, None]
-        jac_leg_dot = np.stack(
-            [_cross(ex, p_dot), _cross(u2_dot, p) + _cross(u2, p_dot), n_dot], axis=2
+        translation = pose_platform_in_ship.translation
+        q_ship = (
+            _IDENTITY_XYZQUAT
+            if pose_ship_in_world is None
+            else pin.SE3ToXYZQUAT(pose_ship_in_world)
         )
-        h_dot = np.zeros((6, 3, 6))
-        h_dot[:, :, 3:] = -_skew(arms_dot)
-        g_legs_dot = -jac_leg_inv @ (jac_leg_dot @ g_legs) + a_mat @ h_dot
-        nv = self.model.nv
-        g_full = np.zeros((nv, 6))
-        g_dot = np.zeros((nv, 6))
-        g_full[self.leg_v_indices] = g_legs
-        g_dot[self.leg_v_indices] = g_legs_dot
-        rotation_ship_to_platform = pose_platform_in_ship.rotation.T
-        pv = self.platform_v.start
-        g_full[pv : pv + 3, :3] = rotation_ship_to_platform
-        g_full[pv + 3 : pv + 6, 3:] = rotation_ship_to_platform
-        r_t_skew_w = -rotation_ship_to_platform @ _skew(omega[None, :])[0]
-        g_dot[pv : pv + 3, :3] = r_t_skew_w
-        g_dot[pv + 3 : pv + 6, 3:] = r_t_skew_w
-        return TreeMap(q=q, xi=xi.copy(), G=g_full, G_dot=g_dot, legs=legs)
+        geometry = self.params.geometry
+        status, q, g_map, g_dot, lengths, units, vectors, arms, jac, jac_dot = tree_map_kernel(
+            geometry.base_hinges_in_ship,
+            geometry.platform_hinges_in_platform,
+            self.rotations_leg_base_to_ship,
+            self.neutral_leg_lengths,
+            pose_platform_in_ship.rotation,
+            translation,
+            xi,
+            q_ship,
+            self.leg_q_indices,
+            self.leg_v_indices,
+            self.platform_q.start,
+            self.platform_v.start,
+            self.model.nq,
+            self.model.nv,
+        )
+        if status == 1:
+            raise NonFiniteError(
+                f"platform pose or twist holds a non-finite value:\n"
+                f"{pose_platform_in_ship.homogeneous}\n{np.asarray(xi).tolist()}"
+            )
+        if status == 2:
+            raise UnreachablePoseError(
+                "a leg would turn its universal joint past its range (|angle| <= 1.2 rad)"
+            )
+        if pose_ship_in_world is not None and not np.all(np.isfinite(q_ship)):
+            raise NonFiniteError("ship pose holds a non-finite value")
+        legs = LegKinematics(lengths, units, vectors, arms, arms + translation)
+        return TreeMap(
+            q=q, xi=xi, G=g_map, G_dot=g_dot, legs=legs, jacobian=jac, jacobian_dot=jac_dot
+        )
 
     def tree_state(self, platform: PlatformState, ship: ShipState | None = None) -> TreeState:
         """Every tree joint's q, v, a for a platform state relative to the ship and a ship state.
@@ -287,7 +280,9 @@ class StewartModel:
         xi_dot = platform.acceleration.vector
         if not np.all(np.isfinite(xi_dot)):
             raise NonFiniteError("platform acceleration holds a non-finite value")
-        tmap = self.tree_map(platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world)
+        tmap = self.tree_map(
+            platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world
+        )
         v = tmap.G @ tmap.xi
         a = tmap.G @ xi_dot + tmap.G_dot @ tmap.xi
         v[self.ship_v] = ship.twist_ship_in_ship.vector
@@ -358,23 +353,3 @@ class StewartModel:
                 ]
             )
         return position, velocity, acceleration
-
-
-def _skew(vectors: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) skew matrices [v]x of (N, 3) vectors."""
-    out = np.zeros((vectors.shape[0], 3, 3))
-    out[:, 0, 1] = -vectors[:, 2]
-    out[:, 0, 2] = vectors[:, 1]
-    out[:, 1, 0] = vectors[:, 2]
-    out[:, 1, 2] = -vectors[:, 0]
-    out[:, 2, 0] = -vectors[:, 1]
-    out[:, 2, 1] = vectors[:, 0]
-    return out
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return out

@@ -1,0 +1,279 @@
+"""Compiled kernels (numba) for the small-array geometry that runs in the hot loop.
+
+NumPy costs microseconds per call on 3-vectors; these loops over six legs cost well under a
+microsecond each once compiled. Each kernel has a plain-NumPy counterpart elsewhere in the
+library or in the tests that it is checked against. Compilation is cached on disk (first import
+in a fresh environment takes a few seconds).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["legs_kernel", "tree_map_kernel"]
+
+
+@njit(cache=True, fastmath=False)
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True)
+def legs_kernel(base, top, rotation, translation, xi):
+    """IK (Eq. 2), J (Eq. 4) and dJ/dt for a pose and a twist, all in ship axes.
+
+    Returns (vectors, lengths, units, arms, jac, jac_dot).
+    """
+    vectors = np.empty((6, 3))
+    lengths = np.empty(6)
+    units = np.empty((6, 3))
+    arms = np.empty((6, 3))
+    jac = np.empty((6, 6))
+    jac_dot = np.empty((6, 6))
+    w0, w1, w2 = xi[3], xi[4], xi[5]
+    for k in range(6):
+        r0 = rotation[0, 0] * top[k, 0] + rotation[0, 1] * top[k, 1] + rotation[0, 2] * top[k, 2]
+        r1 = rotation[1, 0] * top[k, 0] + rotation[1, 1] * top[k, 1] + rotation[1, 2] * top[k, 2]
+        r2 = rotation[2, 0] * top[k, 0] + rotation[2, 1] * top[k, 1] + rotation[2, 2] * top[k, 2]
+        arms[k, 0], arms[k, 1], arms[k, 2] = r0, r1, r2
+        l0 = r0 + translation[0] - base[k, 0]
+        l1 = r1 + translation[1] - base[k, 1]
+        l2 = r2 + translation[2] - base[k, 2]
+        vectors[k, 0], vectors[k, 1], vectors[k, 2] = l0, l1, l2
+        length = math.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
+        lengths[k] = length
+        n0, n1, n2 = l0 / length, l1 / length, l2 / length
+        units[k, 0], units[k, 1], units[k, 2] = n0, n1, n2
+        c0, c1, c2 = _cross(r0, r1, r2, n0, n1, n2)
+        jac[k, 0], jac[k, 1], jac[k, 2] = n0, n1, n2
+        jac[k, 3], jac[k, 4], jac[k, 5] = c0, c1, c2
+        rd0, rd1, rd2 = _cross(w0, w1, w2, r0, r1, r2)
+        ld0, ld1, ld2 = xi[0] + rd0, xi[1] + rd1, xi[2] + rd2
+        along = n0 * ld0 + n1 * ld1 + n2 * ld2
+        nd0 = (ld0 - n0 * along) / length
+        nd1 = (ld1 - n1 * along) / length
+        nd2 = (ld2 - n2 * along) / length
+        a0, a1, a2 = _cross(rd0, rd1, rd2, n0, n1, n2)
+        b0, b1, b2 = _cross(r0, r1, r2, nd0, nd1, nd2)
+        jac_dot[k, 0], jac_dot[k, 1], jac_dot[k, 2] = nd0, nd1, nd2
+        jac_dot[k, 3], jac_dot[k, 4], jac_dot[k, 5] = a0 + b0, a1 + b1, a2 + b2
+    return vectors, lengths, units, arms, jac, jac_dot
+
+
+@njit(cache=True)
+def _matmul_into(a, b, out):
+    """out = a @ b with explicit loops (BLAS calls cost more than the work on 3x6 blocks)."""
+    n, m = a.shape
+    p = b.shape[1]
+    for i in range(n):
+        for j in range(p):
+            acc = 0.0
+            for k in range(m):
+                acc += a[i, k] * b[k, j]
+            out[i, j] = acc
+
+
+@njit(cache=True)
+def _quaternion_xyzw(r, out, offset):
+    """Unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method), w >= 0."""
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        w, x, y, z = (
+            0.25 * s,
+            (r[2, 1] - r[1, 2]) / s,
+            (r[0, 2] - r[2, 0]) / s,
+            (r[1, 0] - r[0, 1]) / s,
+        )
+    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
+        w, x, y, z = (
+            (r[2, 1] - r[1, 2]) / s,
+            0.25 * s,
+            (r[0, 1] + r[1, 0]) / s,
+            (r[0, 2] + r[2, 0]) / s,
+        )
+    elif r[1, 1] > r[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
+        w, x, y, z = (
+            (r[0, 2] - r[2, 0]) / s,
+            (r[0, 1] + r[1, 0]) / s,
+            0.25 * s,
+            (r[1, 2] + r[2, 1]) / s,
+        )
+    else:
+        s = 2.0 * math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
+        w, x, y, z = (
+            (r[1, 0] - r[0, 1]) / s,
+            (r[0, 2] + r[2, 0]) / s,
+            (r[1, 2] + r[2, 1]) / s,
+            0.25 * s,
+        )
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    out[offset] = x / norm
+    out[offset + 1] = y / norm
+    out[offset + 2] = z / norm
+    out[offset + 3] = w / norm
+
+
+@njit(cache=True)
+def _inv3(m):
+    a, b, c = m[0, 0], m[0, 1], m[0, 2]
+    d, e, f = m[1, 0], m[1, 1], m[1, 2]
+    g, h, i = m[2, 0], m[2, 1], m[2, 2]
+    co00 = e * i - f * h
+    co01 = f * g - d * i
+    co02 = d * h - e * g
+    det = a * co00 + b * co01 + c * co02
+    out = np.empty((3, 3))
+    out[0, 0] = co00 / det
+    out[1, 0] = co01 / det
+    out[2, 0] = co02 / det
+    out[0, 1] = (c * h - b * i) / det
+    out[1, 1] = (a * i - c * g) / det
+    out[2, 1] = (b * g - a * h) / det
+    out[0, 2] = (b * f - c * e) / det
+    out[1, 2] = (c * d - a * f) / det
+    out[2, 2] = (a * e - b * d) / det
+    return out, det
+
+
+@njit(cache=True)
+def tree_map_kernel(
+    base,
+    top,
+    rotations_leg_base_to_ship,
+    neutral_lengths,
+    rotation,
+    translation,
+    xi,
+    q_ship,
+    leg_q,
+    leg_v,
+    pq,
+    pv,
+    nq,
+    nv,
+):
+    """Tree configuration, the map G (nv x 6) from the platform twist to the tree velocity,
+    its rate, and the legs, in one pass.
+
+    Returns (status, q, G, G_dot, lengths, units, vectors, arms, jac, jac_dot) with status 0
+    (fine), 1 (a non-finite input) or 2 (a universal joint out of range or a singular leg).
+    See :meth:`stewart_pin.model.StewartModel.tree_map` for the formulas.
+    """
+    q = np.zeros(nq)
+    g_map = np.zeros((nv, 6))
+    g_dot = np.zeros((nv, 6))
+    finite = True
+    for i in range(3):
+        finite = finite and math.isfinite(translation[i])
+        for j in range(3):
+            finite = finite and math.isfinite(rotation[i, j])
+    for i in range(6):
+        finite = finite and math.isfinite(xi[i])
+    vectors, lengths, units, arms, jac, jac_dot = legs_kernel(base, top, rotation, translation, xi)
+    w0, w1, w2 = xi[3], xi[4], xi[5]
+    status = 0
+    jl = np.empty((3, 3))
+    jl_dot = np.empty((3, 3))
+    h = np.zeros((3, 6))
+    h[0, 0] = 1.0
+    h[1, 1] = 1.0
+    h[2, 2] = 1.0
+    h_dot = np.zeros((3, 6))
+    a_mat = np.empty((3, 3))
+    g_k = np.empty((3, 6))
+    tmp36 = np.empty((3, 6))
+    tmp36b = np.empty((3, 6))
+    g_k_dot = np.empty((3, 6))
+    for k in range(6):
+        rk = rotations_leg_base_to_ship[k]
+        lv = vectors[k]
+        r0, r1, r2 = arms[k, 0], arms[k, 1], arms[k, 2]
+        rd0, rd1, rd2 = _cross(w0, w1, w2, r0, r1, r2)
+        ld0, ld1, ld2 = xi[0] + rd0, xi[1] + rd1, xi[2] + rd2
+        p0 = rk[0, 0] * lv[0] + rk[1, 0] * lv[1] + rk[2, 0] * lv[2]
+        p1 = rk[0, 1] * lv[0] + rk[1, 1] * lv[1] + rk[2, 1] * lv[2]
+        p2 = rk[0, 2] * lv[0] + rk[1, 2] * lv[1] + rk[2, 2] * lv[2]
+        pd0 = rk[0, 0] * ld0 + rk[1, 0] * ld1 + rk[2, 0] * ld2
+        pd1 = rk[0, 1] * ld0 + rk[1, 1] * ld1 + rk[2, 1] * ld2
+        pd2 = rk[0, 2] * ld0 + rk[1, 2] * ld1 + rk[2, 2] * ld2
+        ax = math.atan2(-p1, p2)
+        ay = math.atan2(p0, math.sqrt(p1 * p1 + p2 * p2))
+        if p2 <= 0.0 or abs(ay) > 1.2:
+            status = 2
+        q[leg_q[k, 0]] = ax
+        q[leg_q[k, 1]] = ay
+        q[leg_q[k, 2]] = lengths[k] - neutral_lengths[k]
+        cx, sx = math.cos(ax), math.sin(ax)
+        length = lengths[k]
+        n0, n1, n2 = p0 / length, p1 / length, p2 / length
+        # J_leg columns: e_x x p, u2 x p, n   (u2 = (0, cos ax, sin ax))
+        c = _cross(1.0, 0.0, 0.0, p0, p1, p2)
+        jl[0, 0], jl[1, 0], jl[2, 0] = c[0], c[1], c[2]
+        c = _cross(0.0, cx, sx, p0, p1, p2)
+        jl[0, 1], jl[1, 1], jl[2, 1] = c[0], c[1], c[2]
+        jl[0, 2], jl[1, 2], jl[2, 2] = n0, n1, n2
+        jl_inv, det = _inv3(jl)
+        if abs(det) < 1e-9:
+            status = 2
+        for i in range(3):
+            for j in range(3):
+                a_mat[i, j] = (
+                    jl_inv[i, 0] * rk[j, 0] + jl_inv[i, 1] * rk[j, 1] + jl_inv[i, 2] * rk[j, 2]
+                )
+        # H = [I, -[r]x]
+        h[0, 4], h[0, 5] = r2, -r1
+        h[1, 3], h[1, 5] = -r2, r0
+        h[2, 3], h[2, 4] = r1, -r0
+        _matmul_into(a_mat, h, g_k)
+        qd0 = 0.0
+        for j in range(6):
+            qd0 += g_k[0, j] * xi[j]
+        ud1, ud2 = -sx * qd0, cx * qd0
+        along = n0 * pd0 + n1 * pd1 + n2 * pd2
+        c = _cross(1.0, 0.0, 0.0, pd0, pd1, pd2)
+        jl_dot[0, 0], jl_dot[1, 0], jl_dot[2, 0] = c[0], c[1], c[2]
+        c1 = _cross(0.0, ud1, ud2, p0, p1, p2)
+        c2 = _cross(0.0, cx, sx, pd0, pd1, pd2)
+        jl_dot[0, 1], jl_dot[1, 1], jl_dot[2, 1] = c1[0] + c2[0], c1[1] + c2[1], c1[2] + c2[2]
+        jl_dot[0, 2] = (pd0 - n0 * along) / length
+        jl_dot[1, 2] = (pd1 - n1 * along) / length
+        jl_dot[2, 2] = (pd2 - n2 * along) / length
+        h_dot[0, 4], h_dot[0, 5] = rd2, -rd1
+        h_dot[1, 3], h_dot[1, 5] = -rd2, rd0
+        h_dot[2, 3], h_dot[2, 4] = rd1, -rd0
+        # G_k_dot = A H_dot - J_leg^-1 J_leg_dot G_k
+        _matmul_into(a_mat, h_dot, g_k_dot)
+        _matmul_into(jl_dot, g_k, tmp36)
+        _matmul_into(jl_inv, tmp36, tmp36b)
+        for i in range(3):
+            row = leg_v[k, i]
+            for j in range(6):
+                g_map[row, j] = g_k[i, j]
+                g_dot[row, j] = g_k_dot[i, j] - tmp36b[i, j]
+    # platform free flyer: diag(R^T, R^T), rate -R^T [w]x on both blocks
+    for i in range(3):
+        for j in range(3):
+            g_map[pv + i, j] = rotation[j, i]
+            g_map[pv + 3 + i, 3 + j] = rotation[j, i]
+    for i in range(3):
+        s0 = rotation[1, i] * w2 - rotation[2, i] * w1  # (R^T [w]x)_i0, column (0, w2, -w1)
+        s1 = -rotation[0, i] * w2 + rotation[2, i] * w0  # column (-w2, 0, w0)
+        s2 = rotation[0, i] * w1 - rotation[1, i] * w0  # column (w1, -w0, 0)
+        g_dot[pv + i, 0], g_dot[pv + i, 1], g_dot[pv + i, 2] = -s0, -s1, -s2
+        g_dot[pv + 3 + i, 3], g_dot[pv + 3 + i, 4], g_dot[pv + 3 + i, 5] = -s0, -s1, -s2
+    for i in range(7):
+        q[i] = q_ship[i]
+    for i in range(3):
+        q[pq + i] = translation[i]
+    _quaternion_xyzw(rotation, q, pq + 3)
+    if not finite:
+        status = 1
+    return status, q, g_map, g_dot, lengths, units, vectors, arms, jac, jac_dot
