@@ -77,10 +77,12 @@ def _sources():
 def test_twist_and_acceleration_match_finite_differences(name, t):
     motion = _sources()[name]
     state = motion.state(t)
-    np.testing.assert_allclose(state.twist_ship_in_ship.vector, body_twist_fd(motion, t),
-                               atol=TOL, rtol=0)
-    np.testing.assert_allclose(state.acceleration_ship_in_ship.vector, body_acc_fd(motion, t),
-                               atol=TOL, rtol=0)
+    np.testing.assert_allclose(
+        state.twist_ship_in_ship.vector, body_twist_fd(motion, t), atol=TOL, rtol=0
+    )
+    np.testing.assert_allclose(
+        state.acceleration_ship_in_ship.vector, body_acc_fd(motion, t), atol=TOL, rtol=0
+    )
 
 
 def test_vectorised_sample_matches_state():
@@ -91,12 +93,17 @@ def test_vectorised_sample_matches_state():
         state = motion.state(t)
         ref = samples.state(i)
         assert ref.pose_ship_in_world.isApprox(state.pose_ship_in_world, 1e-12)
-        np.testing.assert_allclose(ref.twist_ship_in_ship.vector,
-                                   state.twist_ship_in_ship.vector, atol=1e-12)
-        np.testing.assert_allclose(ref.acceleration_ship_in_ship.vector,
-                                   state.acceleration_ship_in_ship.vector, atol=1e-12)
-        np.testing.assert_allclose(samples.classical_acceleration_in_world()[i],
-                                   state.classical_acceleration_in_world(), atol=1e-12)
+        np.testing.assert_allclose(
+            ref.twist_ship_in_ship.vector, state.twist_ship_in_ship.vector, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            ref.acceleration_ship_in_ship.vector, state.acceleration_ship_in_ship.vector, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            samples.classical_acceleration_in_world()[i],
+            state.classical_acceleration_in_world(),
+            atol=1e-12,
+        )
 
 
 def test_angular_velocity_is_pinocchio_rpy_jacobian():
@@ -104,8 +111,9 @@ def test_angular_velocity_is_pinocchio_rpy_jacobian():
     for t in (0.5, 4.0, 11.0):
         q, qd, _ = motion.coordinates(t)
         J = pin.rpy.computeRpyJacobian(q[0, 3:], pin.LOCAL)
-        np.testing.assert_allclose(motion.state(t).twist_ship_in_ship.angular, J @ qd[0, 3:],
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            motion.state(t).twist_ship_in_ship.angular, J @ qd[0, 3:], atol=1e-12
+        )
 
 
 def test_rotation_about_centre_keeps_the_centre_fixed():
@@ -142,8 +150,9 @@ def test_heave_sine_scenario():
     assert np.max(np.abs(s.twist[:, 2])) == pytest.approx(0.2 * np.pi, rel=1e-6)
 
 
-@pytest.mark.parametrize(("name", "dof", "peak"), [("heave-spectrum", 2, 0.3),
-                                                   ("roll-spectrum", 3, 8.0 * DEG)])
+@pytest.mark.parametrize(
+    ("name", "dof", "peak"), [("heave-spectrum", 2, 0.3), ("roll-spectrum", 3, 8.0 * DEG)]
+)
 def test_spectrum_scenarios(name, dof, peak):
     m = paper_scenario(name)
     t = np.arange(0.0, 100.0 + 0.005, 0.01)
@@ -173,10 +182,12 @@ def test_smooth_ramp_is_c2_and_starts_at_rest():
     assert np.all(at0.twist_ship_in_ship.vector == 0.0)
     assert np.all(at0.acceleration_ship_in_ship.vector == 0.0)
     for t in (0.7, 2.2, 2.999):
-        np.testing.assert_allclose(m.state(t).twist_ship_in_ship.vector, body_twist_fd(m, t),
-                                   atol=TOL)
-        np.testing.assert_allclose(m.state(t).acceleration_ship_in_ship.vector,
-                                   body_acc_fd(m, t), atol=TOL)
+        np.testing.assert_allclose(
+            m.state(t).twist_ship_in_ship.vector, body_twist_fd(m, t), atol=TOL
+        )
+        np.testing.assert_allclose(
+            m.state(t).acceleration_ship_in_ship.vector, body_acc_fd(m, t), atol=TOL
+        )
     # after the ramp it is the scenario itself
     ref = paper_scenario("heave-sine")
     assert m.state(3.5).pose_ship_in_world.isApprox(ref.state(3.5).pose_ship_in_world, 1e-14)
@@ -192,16 +203,34 @@ SPECS = [
     {"type": "scenario", "name": "roll-sine"},
     {"type": "scenario", "name": "heave-spectrum", "ramp": "2 s", "centre": [0, 0, "2 m"]},
     {"type": "sine", "dof": "roll", "amplitude": "8 deg", "frequency": "0.1 Hz"},
-    {"type": "sine", "components": [
-        {"dof": "heave", "amplitude": "20 cm", "frequency": "0.5 Hz"},
-        {"dof": "pitch", "amplitude": "2 deg", "frequency": "0.2 Hz", "phase": "90 deg"},
-    ]},
-    {"type": "irregular", "spectrum": {"type": "jonswap", "hs": "2 m", "tp": "8 s"},
-     "rao": {"type": "closed-form", "length": "80 m", "beam": "18 m", "draft": "6 m",
-             "block_coefficient": 0.65, "gm": "2 m", "point": [0, 0, -5]},
-     "heading": "150 deg", "seed": 3, "components": 50},
-    {"type": "irregular", "spectrum": {"type": "pierson-moskowitz", "hs": 1.0, "tp": 6.0},
-     "rao": {"type": "elevation"}},
+    {
+        "type": "sine",
+        "components": [
+            {"dof": "heave", "amplitude": "20 cm", "frequency": "0.5 Hz"},
+            {"dof": "pitch", "amplitude": "2 deg", "frequency": "0.2 Hz", "phase": "90 deg"},
+        ],
+    },
+    {
+        "type": "irregular",
+        "spectrum": {"type": "jonswap", "hs": "2 m", "tp": "8 s"},
+        "rao": {
+            "type": "closed-form",
+            "length": "80 m",
+            "beam": "18 m",
+            "draft": "6 m",
+            "block_coefficient": 0.65,
+            "gm": "2 m",
+            "point": [0, 0, -5],
+        },
+        "heading": "150 deg",
+        "seed": 3,
+        "components": 50,
+    },
+    {
+        "type": "irregular",
+        "spectrum": {"type": "pierson-moskowitz", "hs": 1.0, "tp": 6.0},
+        "rao": {"type": "elevation"},
+    },
     {"type": "rest", "ramp": 1.0},
 ]
 
@@ -221,8 +250,9 @@ def test_spec_round_trip(spec, tmp_path):
 
 
 def test_spec_units():
-    m = motion_from_spec({"type": "sine", "dof": "roll", "amplitude": "8 deg",
-                          "frequency": "0.1 Hz"})
+    m = motion_from_spec(
+        {"type": "sine", "dof": "roll", "amplitude": "8 deg", "frequency": "0.1 Hz"}
+    )
     ref = PaperScenario("roll-sine")
     t = np.linspace(0.0, 20.0, 9)
     np.testing.assert_allclose(m.sample(t).rpy, ref.sample(t).rpy, atol=1e-15)
@@ -236,23 +266,53 @@ def test_spec_units():
         ({"type": "scenario", "name": "roll"}, ["name", "roll-sine"]),
         ({"type": "scenario", "name": "roll-sine", "seed": 3}, ["seed"]),
         ({"type": "scenario", "name": "roll-sine", "colour": 1}, ["colour", "allowed"]),
-        ({"type": "sine", "dof": "roll", "amplitude": "8 m", "frequency": 0.1},
-         ["amplitude", "rad"]),
+        (
+            {"type": "sine", "dof": "roll", "amplitude": "8 m", "frequency": 0.1},
+            ["amplitude", "rad"],
+        ),
         ({"type": "sine", "dof": "twist", "amplitude": 1, "frequency": 0.1}, ["dof", "heave"]),
         ({"type": "sine", "dof": "roll", "amplitude": 1}, ["frequency", "missing"]),
-        ({"type": "sine", "dof": "x", "amplitude": 1, "frequency": 1, "ramp": -1},
-         ["ramp", ">= 0"]),
-        ({"type": "sine", "dof": "x", "amplitude": 1, "frequency": 1, "centre": [1, 2]},
-         ["centre"]),
+        (
+            {"type": "sine", "dof": "x", "amplitude": 1, "frequency": 1, "ramp": -1},
+            ["ramp", ">= 0"],
+        ),
+        (
+            {"type": "sine", "dof": "x", "amplitude": 1, "frequency": 1, "centre": [1, 2]},
+            ["centre"],
+        ),
         ({"type": "irregular", "rao": {"type": "elevation"}}, ["spectrum", "missing"]),
-        ({"type": "irregular", "spectrum": {"type": "jonswap", "hs": 1, "tp": 5},
-          "rao": {"type": "strip"}}, ["rao.type", "mss"]),
-        ({"type": "irregular", "spectrum": {"type": "jonswap", "hs": "1 s", "tp": 5},
-          "rao": {"type": "elevation"}}, ["spectrum.hs"]),
-        ({"type": "irregular", "spectrum": {"type": "jonswap", "hs": 1, "tp": 5, "gamma": 0.5},
-          "rao": {"type": "elevation"}}, ["gamma"]),
-        ({"type": "irregular", "spectrum": {"type": "jonswap", "hs": 1, "tp": 5},
-          "rao": {"type": "closed-form", "length": 80}}, ["rao.beam", "missing"]),
+        (
+            {
+                "type": "irregular",
+                "spectrum": {"type": "jonswap", "hs": 1, "tp": 5},
+                "rao": {"type": "strip"},
+            },
+            ["rao.type", "mss"],
+        ),
+        (
+            {
+                "type": "irregular",
+                "spectrum": {"type": "jonswap", "hs": "1 s", "tp": 5},
+                "rao": {"type": "elevation"},
+            },
+            ["spectrum.hs"],
+        ),
+        (
+            {
+                "type": "irregular",
+                "spectrum": {"type": "jonswap", "hs": 1, "tp": 5, "gamma": 0.5},
+                "rao": {"type": "elevation"},
+            },
+            ["gamma"],
+        ),
+        (
+            {
+                "type": "irregular",
+                "spectrum": {"type": "jonswap", "hs": 1, "tp": 5},
+                "rao": {"type": "closed-form", "length": 80},
+            },
+            ["rao.beam", "missing"],
+        ),
         ({"type": "recorded"}, ["path", "missing"]),
         ("roll-sine", ["expected a table"]),
     ],

@@ -99,8 +99,15 @@ def test_same_seed_same_series(sea):
 @pytest.fixture(scope="module")
 def roll_sea():
     rao = ClosedFormRAO(80.0, 18.0, 6.0, 0.65, gm=1.5, roll_damping_ratio=0.08)
-    return IrregularMotion(JonswapSpectrum(2.0, 9.0, 3.3), rao, heading=np.pi / 2, seed=5,
-                           components=300, omega_min=0.25, omega_max=2.0)
+    return IrregularMotion(
+        JonswapSpectrum(2.0, 9.0, 3.3),
+        rao,
+        heading=np.pi / 2,
+        seed=5,
+        components=300,
+        omega_min=0.25,
+        omega_max=2.0,
+    )
 
 
 def test_one_dof_roll_response_is_rao_squared_times_spectrum(roll_sea):
@@ -134,8 +141,15 @@ def test_linear_point_transfer_matches_the_rigid_body_motion(roll_sea):
     motions (they agree to first order)."""
     p = np.array([20.0, -5.0, -12.0])
     rao = roll_sea.rao
-    moved = IrregularMotion(roll_sea.spectrum, rao.at_point(p), heading=np.pi / 2, seed=5,
-                            components=300, omega_min=0.25, omega_max=2.0)
+    moved = IrregularMotion(
+        roll_sea.spectrum,
+        rao.at_point(p),
+        heading=np.pi / 2,
+        seed=5,
+        components=300,
+        omega_min=0.25,
+        omega_max=2.0,
+    )
     t = np.linspace(0.0, 200.0, 401)
     exact = roll_sea.sample(t)
     point_world = exact.position + np.einsum("nij,j->ni", exact.rotation, p) - p
@@ -160,8 +174,10 @@ def test_closed_form_limits():
     assert beam[3, 0] == pytest.approx(1j * k, rel=0.01)  # roll follows the slope
     assert rao.roll_natural_frequency == pytest.approx(np.sqrt(9.81 * 1.8) / 8.0)
     # mirror headings: roll changes sign, heave does not
-    a, b = rao.response(np.array([0.6]), np.deg2rad(60)), rao.response(np.array([0.6]),
-                                                                       np.deg2rad(-60))
+    a, b = (
+        rao.response(np.array([0.6]), np.deg2rad(60)),
+        rao.response(np.array([0.6]), np.deg2rad(-60)),
+    )
     assert a[3, 0] == pytest.approx(-b[3, 0])
     assert a[2, 0] == pytest.approx(b[2, 0])
     with pytest.raises(ShipMotionError, match="block_coefficient"):
@@ -201,8 +217,9 @@ def test_mss_heading_and_phase_conventions(mss):
     v = mss.values
     for j in range(1, 18):
         mirror = 36 - j
-        np.testing.assert_allclose(np.abs(v[:, :, j]), np.abs(v[:, :, mirror]), rtol=1e-6,
-                                   atol=1e-9)
+        np.testing.assert_allclose(
+            np.abs(v[:, :, j]), np.abs(v[:, :, mirror]), rtol=1e-6, atol=1e-9
+        )
         strong = np.abs(v[:, :, j]) > 1e-3
         ratio = v[:, :, j] / np.where(strong, v[:, :, mirror], 1.0)
         for k, sign in zip(range(6), (1, -1, 1, -1, 1, -1), strict=True):
@@ -220,9 +237,15 @@ def test_mss_heading_and_phase_conventions(mss):
 
 @needs_mss
 def test_mss_irregular_motion_from_spec(mss):
-    spec = {"type": "irregular", "spectrum": {"type": "jonswap", "hs": "3 m", "tp": "9 s"},
-            "rao": {"type": "mss", "path": str(MSS_FILE)}, "heading": "90 deg", "seed": 2,
-            "components": 150, "centre": [0, 0, 5]}
+    spec = {
+        "type": "irregular",
+        "spectrum": {"type": "jonswap", "hs": "3 m", "tp": "9 s"},
+        "rao": {"type": "mss", "path": str(MSS_FILE)},
+        "heading": "90 deg",
+        "seed": 2,
+        "components": 150,
+        "centre": [0, 0, 5],
+    }
     m = motion_from_spec(spec)
     assert motion_from_spec(m.to_spec()).to_spec() == m.to_spec()
     w = np.linspace(m.omega_min, m.omega_max, 3001)
@@ -231,8 +254,9 @@ def test_mss_irregular_motion_from_spec(mss):
     roll = m.sample(np.arange(0.0, 3000.0, 0.5)).rpy[:, 0]
     assert np.var(roll) == pytest.approx(m0, rel=0.1)
     # interpolation reproduces the table on its grid
-    np.testing.assert_allclose(mss.response(mss.omegas, mss.headings[7]), mss.values[:, :, 7],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        mss.response(mss.omegas, mss.headings[7]), mss.values[:, :, 7], atol=1e-12
+    )
 
 
 def test_mss_missing_file_is_a_clear_error(tmp_path):
