@@ -4,6 +4,19 @@ motion sensor model, all buildable from small dict / TOML specs.
 Frames as in :mod:`stewart_pin.states`: world and ship z down, ``R = Rz(yaw) Ry(pitch) Rx(roll)``,
 the ship twist a body-frame :class:`pinocchio.Motion`, its acceleration the time derivative of
 that body twist (Pinocchio's free-flyer convention).
+
+Sources: :func:`paper_scenario` (the paper's four inputs), :class:`SineMotion`,
+:class:`IrregularMotion` (wave spectrum x RAOs, seeded random phases), :class:`RecordedMotion`
+(CSV), :class:`RestMotion`; all are :class:`ShipMotion` with ``state(t)``, ``sample(times)``,
+``coordinates(times)`` and ``to_spec()``; :func:`motion_from_spec` builds any of them.
+:class:`MotionSensor` turns a source into measurements.
+
+Why no wave library: mhkit (1.1) pulls xarray, netCDF4, pandas, pyarrow, h5pyd, pecos and
+requests; wavespectra (4.9) pulls xarray and dask; waveresponse (4MS, 1.4) is light but needs
+pandas and pyarrow. All are maintained, but the part this package needs from them is a
+JONSWAP/Pierson-Moskowitz formula (a dozen lines, tested here against its Hs), none reads the
+MSS vessel files, and none synthesises 6-DOF time series with analytic derivatives. They would
+add far more weight than code saved, so the spectra and RAO handling are written here.
 """
 
 from .harmonic import HarmonicMotion, SineComponent, SineMotion

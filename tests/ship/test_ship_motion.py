@@ -6,6 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import tomli_w
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from stewart_pin.errors import ShipMotionError
 from stewart_pin.ship import (
@@ -327,3 +329,29 @@ def test_bad_specs_name_the_key(spec, words):
 def test_bad_times():
     with pytest.raises(ShipMotionError):
         paper_scenario("roll-sine").sample([0.0, np.nan])
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    amplitudes=st.lists(st.floats(-0.6, 0.6), min_size=6, max_size=6),
+    frequencies=st.lists(st.floats(0.02, 0.6), min_size=6, max_size=6),
+    phases=st.lists(st.floats(-3.2, 3.2), min_size=6, max_size=6),
+    centre=st.lists(st.floats(-10.0, 10.0), min_size=3, max_size=3),
+    t=st.floats(0.0, 50.0),
+)
+def test_any_sine_motion_is_consistent(amplitudes, frequencies, phases, centre, t):
+    comps = [
+        SineComponent(d, a, f, p)
+        for d, a, f, p in zip(
+            ("x", "y", "z", "roll", "pitch", "yaw"), amplitudes, frequencies, phases, strict=True
+        )
+    ]
+    motion = SineMotion(comps, centre=centre)
+    state = motion.state(t)
+    scale = 1.0 + np.linalg.norm(centre)
+    np.testing.assert_allclose(
+        state.twist_ship_in_ship.vector, body_twist_fd(motion, t), atol=TOL * scale
+    )
+    np.testing.assert_allclose(
+        state.acceleration_ship_in_ship.vector, body_acc_fd(motion, t), atol=TOL * scale
+    )
