@@ -12,7 +12,7 @@ Sources: :func:`paper_scenario` (the paper's four inputs), :class:`SineMotion`,
 :class:`MotionSensor` turns a source into measurements.
 
 Why no wave library: mhkit (1.1) pulls xarray, netCDF4, pandas, pyarrow, h5pyd, pecos and
-requests; wavespectra (4.9) pulls xarray and dask; waveresponse (4MS, 1.4) is light but needs
+requests; wavespectra (4.9) pulls xarray and dask; waveresponse (4Subsea, 1.4) is light but needs
 pandas and pyarrow. All are maintained, but the part this package needs from them is a
 JONSWAP/Pierson-Moskowitz formula (a dozen lines, tested here against its Hs), none reads the
 MSS vessel files, and none synthesises 6-DOF time series with analytic derivatives. They would
