@@ -1,0 +1,572 @@
+r"""The adaptive robust controller of section 3 (Eq. 15-33), with the signs derived again.
+
+Notation and our sign convention
+--------------------------------
+States per leg (Eq. 9-11): ``x1 = l`` [m], ``x2 = l_dot`` [m/s], ``x3 = P_L = P1 - n P2`` [Pa].
+The mechanical model of :mod:`stewart_pin.dynamics` is written with everything the actuators
+must supply on the left:
+
+    M l_ddot + C l_dot + G + h = A1 x3                                            (8, ours)
+
+where ``G`` is the gravity force the legs carry (the paper's ``-G_l``) and ``h`` is the ship
+coupling (the paper's ``+M_G q_ddot_b + C_G q_dot_b``). ``M_dot - 2 C`` is skew-symmetric.
+
+Step 1: the mechanical subsystem (Eq. 15-24, re-derived)
+--------------------------------------------------------
+With ``e = x1 - l_d`` and ``z = int(e) dt``:
+
+    s   = e_dot + lambda1 e + lambda2 z                                              (15)
+    eta = lambda1 e + lambda2 z - l_dot_d          so   s = x2 + eta                 (16)
+
+Write ``l_r_dot = -eta = l_dot_d - lambda1 e - lambda2 z`` (the "reference velocity") and
+``l_r_ddot = l_ddot_d - lambda1 e_dot - lambda2 e``. Then ``s = x2 - l_r_dot`` and
+
+    M s_dot = A1 x3 - C s - (M l_r_ddot + C l_r_dot + G + h)                        (20, ours)
+
+With ``V_s = s^T M s / 2`` and the skew symmetry,
+``dV_s/dt = s^T (A1 x3 - M l_r_ddot - C l_r_dot - G - h)``. Splitting ``x3 = x3d + x3~``, the
+virtual control
+
+    A1 x3d = M l_r_ddot + C l_r_dot + G + h - k1 s - k2 tanh(s / s_b)               (23, ours)
+
+gives ``dV_s/dt = -s^T k1 s - s^T k2 tanh(s / s_b) + A1 s^T x3~`` (Eq. 24 with both sign
+slips fixed: the printed Eq. 23 adds ``C s`` and flips the model term, Eq. 24 prints
+``+k2 tanh``). In the paper's symbols this is
+``A1 x3d = -(M eta_dot + C eta + G_paper - M_c qdd_b - C_c qd_b) - k1 s - k2 tanh(s)``.
+
+*Adaptive part.* The payload enters linearly: ``model terms = f_rest + Y theta`` with
+``theta`` Pinocchio's 10 dynamic parameters of the payload about the platform origin
+(:func:`~stewart_pin.dynamics.payload_parameters`). The controller's model (a
+:class:`~stewart_pin.dynamics.StewartDynamics` on a model that believes 16 t, parameters
+``theta_0``) gives ``f_nom``; the adapted model is
+
+    f(theta_hat) = f_nom + Y (theta_hat - theta_0)
+
+and with ``V = V_s + theta~^T Gamma^-1 theta~ / 2`` the update that cancels the ``s^T Y theta~``
+cross term is
+
+    theta_hat_dot = Proj( -Gamma Y^T s )
+
+(a heavier payload than believed makes the legs sag: ``s < 0``, ``Y``'s mass column > 0, so the
+mass estimate grows). ``Proj`` keeps ``theta_hat`` physically consistent (below).
+
+*Desired compensation.* All model terms (``M, C, G, h, Y``) are evaluated at the **desired**
+platform state (the reference's pose, twist and the acceleration that gives ``l_r_ddot``), the
+ship state being the motion sensor's; it needs no forward kinematics, one
+``joint_space_terms`` call per step, and the difference with the measured state is a
+Lipschitz term in ``e`` that the feedback dominates (Yao's desired-compensation ARC). The
+regressor ``Y`` is evaluated at the platform acceleration ``xi_r_dot = xi_dot_d +
+J^-1 (l_r_ddot - l_ddot_d)`` so that it includes the payload's share of ``M l_r_ddot``; the
+small ``C (l_r_dot - l_dot_d)`` correction keeps the nominal payload. ``Y`` is computed here from
+Pinocchio's ``bodyRegressor`` of the platform body (twist and acceleration composed from the
+ship's and the relative motion, gravity included), mapped to the legs with ``J^-T``: the same
+as :meth:`StewartDynamics.payload_regressor` without a second tree pass (the tests check it).
+
+Step 2: the hydraulic subsystem (Eq. 25-33, re-derived)
+-------------------------------------------------------
+Eq. (11): ``x3_dot = g (K0 f(x3) u - A1 x2 - C_lc x3) + g A`` with ``g = (1 + n^2) beta_e / V0``
+and ``A`` the lumped disturbance in flow units [m^3/s] (the paper's ``A_u``). Then
+
+    x3~_dot = g (F + A),      F = K0 f u - A1 x2 - C_lc x3 - x3d_dot / g   (known)   (25)
+
+The control law (Eq. 26), a flow demand turned into a current through the valve model:
+
+    q = A1 x2_hat + C_lc x3 + x3d_dot / g - rho1 phi(x3~) - (A_hat + beta(x3~))
+    u = q / (K0 f(x3))            f on the branch of sign(q) (design model)          (26)
+
+with ``phi(x) = gamma x + |x|^0.5 sign(x)``, ``beta = rho2 phi`` (so ``d beta / d x3~ =
+rho2 phi'``, Eq. 33), gives ``x3~_dot = g (-rho1 phi - eps)`` with the I&I estimation error
+``eps = A_hat + beta - A`` (Eq. 27; the printed Eq. 28 has ``+eps``). Immersion and invariance:
+
+    A_hat_dot = -g rho2 phi'(x3~) (F + A_hat + beta)          (computable: F is known)
+    =>  eps_dot = -g rho2 phi'(x3~) eps - A_dot                                       (34)
+
+and while ``u`` is not saturated ``F + A_hat + beta = -rho1 phi``, i.e.
+``A_hat_dot = g rho2 phi' rho1 phi`` (Eq. 31). ``F`` is taken with the *applied* (saturated)
+current, so that saturation does not wind the estimate up. Discretisation: over one sample,
+``phi'`` and ``F + beta`` are held and ``A_hat`` follows the linear ODE exactly,
+``A_hat+ = -c + (A_hat + c) exp(-g rho2 phi' dt)`` with ``c = F + beta`` (stable for any gain);
+``phi'(x) = gamma + 0.5 (|x| + delta)^-0.5`` is regularised by ``delta`` [Pa] at 0.
+``A_hat`` is clamped at ``disturbance_limit``.
+
+``x3d_dot`` comes from the command filter (:mod:`controllers.filters`, a second-order tracking
+differentiator on ``x3d``); ``x2_hat`` from the leg-velocity observer. The term-by-term tests
+in ``tests/controllers`` recompute every line above.
+
+Physically consistent projection
+--------------------------------
+After each update ``theta_hat`` is mapped to ``(m, c, Sigma)``: mass, centre of mass
+``c = h / m``, and the density-weighted second moment about the CoM
+``Sigma = tr(I_c) / 2 * 1 - I_c`` (``I_c`` the inertia about the CoM). The payload is a physical
+body iff ``m > 0`` and ``Sigma`` is positive semi-definite (Wensing et al. 2017; it implies a
+positive inertia satisfying the triangle inequality). The projection clips ``m`` to
+``[mass_min, mass_max]``, ``c`` to the box ``[com_min, com_max]`` and the eigenvalues of
+``Sigma`` to ``[second_moment_min, second_moment_max]``, then maps back. (It is a projection in
+these coordinates, not the Gamma-metric projection of the textbook proof.)
+
+Gains, units and Table 2
+------------------------
+State units are SI (m, m/s, Pa, N, m^3/s), the current in mA.
+
+* ``lambda1 = 20 1/s`` as Table 2.
+* ``lambda2``: Table 2's ``8e-10`` (1/s^2) is homogeneous with ``lambda1`` in any length unit (s
+  is linear in e), so no state scaling can make it matter: it is numerically zero (it looks
+  like ``rho1``'s row copied). :meth:`ArcGains.paper` keeps it; the default ``lambda2 = 100
+  1/s^2`` puts both roots of ``p^2 + lambda1 p + lambda2`` at 10 rad/s (critically damped
+  surface, integral action against constant model errors).
+* ``k1 = 2e5 N s/m`` (force per m/s of s) and ``k2 = 1e5 N`` as Table 2, with ``tanh(s / s_b)``
+  and ``s_b = 1 m/s``, which is the paper's ``tanh(s)`` with s in m/s (so the k2 term is
+  practically linear: ``k2 / s_b`` adds 1e5 N s/m of damping). ``k1 + k2 / s_b`` over a leg's
+  effective mass (~5 t) gives a surface bandwidth near 60 rad/s.
+* ``rho1`` [m^3/(s Pa)]: Eq. (26) is written in flows (``A1 x2``, ``C_lc x3``), so ``rho1 phi``
+  is a flow and, with ``x3~`` in Pa and ``gamma = 1``, ``rho1`` is a pressure-to-flow gain like a
+  leakage coefficient. Table 2's ``8e-10`` then makes the pressure loop ``g rho1 gamma ~ 700
+  rad/s`` (``g = 8.8e11 Pa/m^3``): the scaling in which Table 2's number makes sense. That is
+  above the 80 Hz (500 rad/s) spool and close to the 1 kHz sampling, so the default is
+  ``rho1 = 3e-10`` (~260 rad/s); :meth:`ArcGains.paper` keeps ``8e-10``.
+* ``gamma = 1 Pa^-0.5``: with x3~ in Pa, ``|x3~|^0.5`` dominates ``gamma x3~`` only below 1 Pa, so
+  the finite-time term is a small boost near zero (a smaller gamma makes it matter).
+* ``rho2`` (not in Table 2) [m^3/(s Pa)]: the I&I estimator's rate ``g rho2 gamma``; default
+  ``1.5e-10`` (~130 rad/s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from stewart_pin.dynamics import StewartDynamics, payload_parameters
+from stewart_pin.hydraulics.design_model import DesignModel
+from stewart_pin.model import StewartModel
+from stewart_pin.params import PlatformParams
+from stewart_pin.params.base import Params, array_field, option, quantity
+from stewart_pin.reference import Measurement, Reference
+from stewart_pin.states import ShipState
+
+from .base import DEFAULT_RATE, BaseController, ControllerSpecError
+from .filters import CommandFilterParams, SecondOrderTracker, VelocityObserverParams
+
+__all__ = [
+    "ArcGains",
+    "AdaptationParams",
+    "ArcSpec",
+    "AdaptiveRobustController",
+    "payload_task_regressor",
+    "project_payload_parameters",
+    "phi",
+    "phi_prime",
+]
+
+
+# ---------------------------------------------------------------------- parameters
+@dataclass(frozen=True, eq=False)
+class ArcGains(Params):
+    """Gains of the adaptive robust controller (see the module docstring for units)."""
+
+    lambda1: float = quantity(20.0, unit="1/s", doc="sliding surface, error gain", min=0.0)
+    lambda2: float = quantity(
+        100.0, unit="1/s^2", doc="sliding surface, integral gain (Table 2: 8e-10)", min=0.0
+    )
+    k1: float = quantity(2e5, unit="N s/m", doc="linear sliding gain k1", min=0.0)
+    k2: float = quantity(1e5, unit="N", doc="amplitude of the k2 tanh(s / s_b) term", min=0.0)
+    sliding_boundary: float = quantity(
+        1.0,
+        unit="m/s",
+        doc="s_b in tanh(s / s_b) (1 m/s: the paper's tanh(s))",
+        min=0.0,
+        min_exclusive=True,
+    )
+    rho1: float = quantity(
+        3e-10, unit="m^3/(s Pa)", doc="pressure-error flow gain rho1 (Table 2: 8e-10)", min=0.0
+    )
+    rho2: float = quantity(
+        1.5e-10, unit="m^3/(s Pa)", doc="I&I gain rho2, beta = rho2 phi", min=0.0
+    )
+    gamma: float = quantity(
+        1.0,
+        unit="Pa^-0.5",
+        doc="gamma in phi(x) = gamma x + |x|^0.5 sign(x)",
+        min=0.0,
+        min_exclusive=True,
+    )
+    phi_regularisation: float = quantity(
+        1.0,
+        unit="Pa",
+        doc="delta in phi'(x) = gamma + 0.5 (|x| + delta)^-0.5",
+        min=0.0,
+        min_exclusive=True,
+    )
+    feedback_weighting: str = option(
+        "mass",
+        doc="'mass': feedback -(M / m_bar)(k1 s + k2 tanh(s / s_b)); 'identity': "
+        "-(k1 s + k2 tanh(s / s_b)) as printed",
+        choices=("mass", "identity"),
+    )
+    integral_limit: float = quantity(
+        0.05, unit="m s", doc="clamp of int(e) dt (anti-windup)", min=0.0, min_exclusive=True
+    )
+    disturbance_limit: float = quantity(
+        5e-3, unit="m^3/s", doc="clamp of the I&I estimate A_hat", min=0.0, min_exclusive=True
+    )
+
+    @classmethod
+    def paper(cls) -> ArcGains:
+        """Table 2 read literally in SI state units (lambda2 = 8e-10, rho1 = 8e-10)."""
+        return cls(lambda2=8e-10, rho1=8e-10)
+
+
+_NOMINAL_RATES = (2e4, 2e3, 2e3, 2e3, 2e2, 2e2, 2e2, 2e2, 2e2, 2e2)
+
+
+@dataclass(frozen=True, eq=False)
+class AdaptationParams(Params):
+    """Adaptation of the payload's 10 inertial parameters, and the projection's bounds."""
+
+    enabled: bool = option(True, doc="adapt the payload parameters", choices=(True, False))
+    rates: np.ndarray = array_field(
+        _NOMINAL_RATES,
+        shape=(10,),
+        unit="1",
+        doc="Gamma (diagonal), per parameter (m, mc, I about the origin), SI: "
+        "[theta_i] per (N/[theta_i] m/s) per s",
+    )
+    mass_min: float = quantity(
+        1000.0, unit="kg", doc="lowest payload mass", min=0.0, min_exclusive=True
+    )
+    mass_max: float = quantity(
+        60000.0, unit="kg", doc="highest payload mass", min=0.0, min_exclusive=True
+    )
+    com_min: np.ndarray = array_field(
+        (-0.3, -0.3, -1.0), shape=(3,), unit="m", doc="lower corner of the CoM box (platform)"
+    )
+    com_max: np.ndarray = array_field(
+        (0.3, 0.3, 0.0), shape=(3,), unit="m", doc="upper corner of the CoM box (platform)"
+    )
+    second_moment_min: float = quantity(
+        1.0,
+        unit="kg m^2",
+        doc="lowest eigenvalue of Sigma = tr(I_c)/2 - I_c",
+        min=0.0,
+        min_exclusive=True,
+    )
+    second_moment_max: float = quantity(
+        1e5, unit="kg m^2", doc="highest eigenvalue of Sigma", min=0.0, min_exclusive=True
+    )
+
+    def validate(self) -> None:
+        from stewart_pin.errors import ParameterError
+
+        if self.mass_max <= self.mass_min:
+            raise ParameterError("must exceed mass_min", "mass_max")
+        if np.any(self.com_max < self.com_min):
+            raise ParameterError("must be >= com_min componentwise", "com_max")
+        if self.second_moment_max <= self.second_moment_min:
+            raise ParameterError("must exceed second_moment_min", "second_moment_max")
+        if np.any(self.rates < 0.0):
+            raise ParameterError("adaptation rates must be >= 0", "rates")
+
+
+@dataclass(frozen=True, eq=False)
+class ArcSpec(Params):
+    """Spec of the adaptive robust controller: ``name = "adaptive-robust"``."""
+
+    name: str = option("adaptive-robust", doc="controller name", choices=("adaptive-robust",))
+    rate: float = quantity(DEFAULT_RATE, unit="Hz", doc="sample rate", min=0.0, min_exclusive=True)
+    gains: ArcGains = option(ArcGains(), doc="control gains")
+    adaptation: AdaptationParams = option(AdaptationParams(), doc="payload adaptation")
+    observer: VelocityObserverParams = option(VelocityObserverParams(), doc="leg-velocity observer")
+    command_filter: CommandFilterParams = option(
+        CommandFilterParams(), doc="tracking differentiator giving dx3d/dt"
+    )
+
+
+# ---------------------------------------------------------------------- pieces
+def phi(x: np.ndarray, gamma: float) -> np.ndarray:
+    """phi(x) = gamma x + |x|^0.5 sign(x)."""
+    return gamma * x + np.sign(x) * np.sqrt(np.abs(x))
+
+
+def phi_prime(x: np.ndarray, gamma: float, delta: float) -> np.ndarray:
+    """phi'(x) = gamma + 0.5 (|x| + delta)^-0.5 (regularised at 0 by ``delta``)."""
+    return gamma + 0.5 / np.sqrt(np.abs(x) + delta)
+
+
+def payload_task_regressor(
+    pose_platform_in_ship: pin.SE3,
+    twist: np.ndarray,
+    acceleration: np.ndarray,
+    ship: ShipState,
+    gravity: np.ndarray,
+) -> np.ndarray:
+    """Task-space payload regressor W (6x10): the wrench (ship axes, about the platform origin)
+    the legs must apply to carry a payload of dynamic parameters ``theta`` is ``W theta``.
+
+    The platform's body twist and acceleration in the inertial frame are composed from the
+    ship's body twist/acceleration and the relative motion (Featherstone's recursion for the
+    platform free flyer), gravity entering as the base acceleration ``-g``; then Pinocchio's
+    ``bodyRegressor`` and a rotation to ship axes. Leg space: ``Y = J^-T W``.
+
+    Args:
+        pose_platform_in_ship: X_sp.
+        twist: (t_dot, omega) in ship axes.
+        acceleration: (t_ddot, omega_dot) in ship axes.
+        ship: ship state (body twist and its derivative).
+        gravity: gravity acceleration in world axes (3,) (``model.gravity.linear``).
+    """
+    rot = pose_platform_in_ship.rotation
+    rot_t = rot.T
+    t_dot, omega = twist[:3], twist[3:]
+    t_ddot, omega_dot = acceleration[:3], acceleration[3:]
+    v_rel = pin.Motion(rot_t @ t_dot, rot_t @ omega)
+    a_rel = pin.Motion(rot_t @ (t_ddot - np.cross(omega, t_dot)), rot_t @ omega_dot)
+    v_p = pose_platform_in_ship.actInv(ship.twist_ship_in_ship) + v_rel
+    a_p = pose_platform_in_ship.actInv(ship.acceleration_ship_in_ship) + a_rel + v_p.cross(v_rel)
+    rot_wp = ship.pose_ship_in_world.rotation @ rot
+    a_gf = pin.Motion(a_p.linear - rot_wp.T @ gravity, a_p.angular)
+    body = pin.bodyRegressor(v_p, a_gf)
+    out = np.empty((6, 10))
+    out[:3] = rot @ body[:3]
+    out[3:] = rot @ body[3:]
+    return out
+
+
+def _inertia_from_theta(theta: np.ndarray) -> np.ndarray:
+    ixx, ixy, iyy, ixz, iyz, izz = theta[4:10]
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def _pd_3x3(a: np.ndarray) -> bool:
+    """Sylvester's criterion for a symmetric 3x3 (cheap, pure float arithmetic)."""
+    a00, a01, a02 = a[0, 0], a[0, 1], a[0, 2]
+    a11, a12, a22 = a[1, 1], a[1, 2], a[2, 2]
+    m2 = a00 * a11 - a01 * a01
+    det = (
+        a00 * (a11 * a22 - a12 * a12)
+        - a01 * (a01 * a22 - a12 * a02)
+        + a02 * (a01 * a12 - a11 * a02)
+    )
+    return a00 > 0.0 and m2 > 0.0 and det > 0.0
+
+
+def project_payload_parameters(
+    theta: np.ndarray, bounds: AdaptationParams
+) -> tuple[np.ndarray, bool]:
+    """Project ``theta`` (Pinocchio's 10 parameters about the origin) onto consistent values.
+
+    See "Physically consistent projection" in the module docstring. Returns (theta, active),
+    ``active`` True when anything was clipped.
+    """
+    m_raw = float(theta[0])
+    m = min(max(m_raw, bounds.mass_min), bounds.mass_max)
+    m_conv = m_raw if m_raw > 0.0 else m
+    h = theta[1:4]
+    c_raw = h / m_conv
+    c = np.minimum(np.maximum(c_raw, bounds.com_min), bounds.com_max)
+    inertia_o = _inertia_from_theta(theta)
+    eye = np.eye(3)
+    cc = float(c_raw @ c_raw)
+    inertia_c = inertia_o - m_conv * (cc * eye - np.outer(c_raw, c_raw))
+    sigma = 0.5 * np.trace(inertia_c) * eye - inertia_c
+    lo, hi = bounds.second_moment_min, bounds.second_moment_max
+    active = m != m_raw or bool(np.any(c != c_raw))
+    if not (_pd_3x3(sigma - lo * eye) and _pd_3x3(hi * eye - sigma)):
+        values, vectors = np.linalg.eigh(0.5 * (sigma + sigma.T))
+        sigma = (vectors * np.clip(values, lo, hi)) @ vectors.T
+        active = True
+    if not active:
+        return theta, False
+    inertia_c = np.trace(sigma) * eye - sigma
+    inertia_o = inertia_c + m * (float(c @ c) * eye - np.outer(c, c))
+    out = np.empty(10)
+    out[0] = m
+    out[1:4] = m * c
+    out[4:10] = (
+        inertia_o[0, 0],
+        inertia_o[0, 1],
+        inertia_o[1, 1],
+        inertia_o[0, 2],
+        inertia_o[1, 2],
+        inertia_o[2, 2],
+    )
+    return out, True
+
+
+# ---------------------------------------------------------------------- controller
+class AdaptiveRobustController(BaseController):
+    """The adaptive robust controller (Eq. 15-33) with desired compensation.
+
+    Args:
+        model: the controller's nominal model: a :class:`StewartModel` or
+            :class:`StewartDynamics` (default ``StewartModel(PlatformParams.paper())``, 16 t).
+            Its payload is ``theta_0``, the adaptation's starting point.
+        design: hydraulic design model (Eq. 7): ``K0, C_lc, V0, n, A1``, saturation.
+        gains: :class:`ArcGains`.
+        adaptation: :class:`AdaptationParams`.
+        observer: leg-velocity observer settings.
+        command_filter: settings of the tracking differentiator for dx3d/dt.
+        rate: sample rate [Hz].
+    """
+
+    name = "adaptive-robust"
+
+    def __init__(
+        self,
+        model: StewartModel | StewartDynamics | None = None,
+        design: DesignModel | None = None,
+        gains: ArcGains | None = None,
+        adaptation: AdaptationParams | None = None,
+        observer: VelocityObserverParams | None = None,
+        command_filter: CommandFilterParams | None = None,
+        rate: float = DEFAULT_RATE,
+    ) -> None:
+        super().__init__(design=design, observer=observer, rate=rate)
+        if model is None:
+            model = StewartModel(PlatformParams.paper())
+        if isinstance(model, StewartModel):
+            model = StewartDynamics(model)
+        if not isinstance(model, StewartDynamics):
+            raise ControllerSpecError(
+                f"expected a StewartModel or StewartDynamics, got {type(model).__name__}", "model"
+            )
+        self.dynamics = model
+        self.gains = gains if gains is not None else ArcGains()
+        self.adaptation = adaptation if adaptation is not None else AdaptationParams()
+        self.command_filter_params = (
+            command_filter if command_filter is not None else CommandFilterParams()
+        )
+        self.theta_nominal = payload_parameters(model.stewart.params.payload)
+        self._gravity = np.array(model.model.gravity.linear)
+        d = self.design
+        self._a1 = float(d.piston_area)
+        self._g = float(d.gain)
+        self._k0 = float(d.flow_coefficient)
+        self._clc = float(d.leakage)
+        self._rates = np.array(self.adaptation.rates, dtype=float)
+        neutral = model.joint_space_terms(model.stewart.neutral_pose(), np.zeros(6), ShipState())
+        self.mean_leg_mass = float(np.trace(neutral.mass)) / 6.0
+        self._filter = SecondOrderTracker(
+            self.command_filter_params.bandwidth, self.command_filter_params.damping
+        )
+        self._reset_state()
+
+    # ------------------------------------------------------------------ state
+    def _reset_state(self) -> None:
+        self.integral = np.zeros(6)
+        self.theta_hat = self.theta_nominal.copy()
+        self.disturbance_hat = np.zeros(6)  # A_hat [m^3/s]
+        self._filter = SecondOrderTracker(
+            self.command_filter_params.bandwidth, self.command_filter_params.damping
+        )
+        self._pending: tuple | None = None
+
+    def to_spec(self) -> dict[str, Any]:
+        return ArcSpec(
+            rate=self.rate,
+            gains=self.gains,
+            adaptation=self.adaptation,
+            observer=self.observer_params,
+            command_filter=self.command_filter_params,
+        ).to_dict()
+
+    @property
+    def payload_mass_estimate(self) -> float:
+        """The adapted payload mass [kg]."""
+        return float(self.theta_hat[0])
+
+    # ------------------------------------------------------------------ step
+    def _control(
+        self,
+        measurement: Measurement,
+        reference: Reference,
+        dt: float,
+        lengths: np.ndarray,
+        velocity: np.ndarray,
+        load_pressure: np.ndarray,
+    ) -> np.ndarray:
+        gn = self.gains
+        lam1, lam2 = gn.lambda1, gn.lambda2
+        l_d = reference.leg_lengths
+        ld_dot = reference.leg_rates
+        ld_ddot = reference.leg_accelerations
+        platform = reference.platform
+        ship = measurement.ship
+        # -- step 1: mechanical subsystem, model terms at the desired state (one call)
+        terms = self.dynamics.joint_space_terms(
+            platform.pose_platform_in_ship, platform.twist, ship
+        )
+        mass, coriolis = terms.mass, terms.coriolis
+        jac_inv = np.linalg.inv(terms.jacobian)
+        e = lengths - l_d
+        e_dot = velocity - ld_dot
+        lim = gn.integral_limit
+        self.integral = np.clip(self.integral + dt * e, -lim, lim)
+        z = self.integral
+        s = e_dot + lam1 * e + lam2 * z
+        lr_dot = ld_dot - lam1 * e - lam2 * z
+        lr_ddot = ld_ddot - lam1 * e_dot - lam2 * e
+        xi_r_dot = platform.acceleration.vector + jac_inv @ (lr_ddot - ld_ddot)
+        task_y = payload_task_regressor(
+            platform.pose_platform_in_ship, platform.twist.vector, xi_r_dot, ship, self._gravity
+        )
+        regressor = jac_inv.T @ task_y
+        f_nom = mass @ lr_ddot + coriolis @ lr_dot + terms.gravity + terms.coupling
+        f_model = f_nom + regressor @ (self.theta_hat - self.theta_nominal)
+        f_robust = -gn.k1 * s - gn.k2 * np.tanh(s / gn.sliding_boundary)
+        if gn.feedback_weighting == "mass":
+            f_robust = (mass @ f_robust) / self.mean_leg_mass
+        x3d = (f_model + f_robust) / self._a1
+        # -- dx3d/dt from the command filter
+        filt = self._filter
+        if not filt.initialized:
+            filt.reset(x3d, np.zeros(6))
+            x3d_dot = np.zeros(6)
+        else:
+            x3d_dot = filt.update(x3d, dt)[1].copy()
+        # -- step 2: hydraulic subsystem, Eq. (26)
+        x3t = load_pressure - x3d
+        phi_x = phi(x3t, gn.gamma)
+        beta = gn.rho2 * phi_x
+        known = self._a1 * velocity + self._clc * load_pressure + x3d_dot / self._g
+        q = known - gn.rho1 * phi_x - (self.disturbance_hat + beta)
+        f = self.flow_factor(load_pressure, q)
+        u = q / (self._k0 * f)
+        self._pending = (f, known, beta, x3t, s, regressor, dt)
+        self._signals = {
+            "e": e,
+            "e_dot": e_dot,
+            "integral": z.copy(),
+            "s": s,
+            "V_s": np.array([0.5 * s @ mass @ s]),
+            "x3d": x3d,
+            "x3d_dot": x3d_dot,
+            "x3": load_pressure,
+            "x3_tilde": x3t,
+            "f_model": f_model,
+            "f_robust": f_robust,
+            "A_u_hat": self.disturbance_hat.copy(),
+            "beta": beta,
+            "disturbance_estimate": self.disturbance_hat + beta,
+            "flow_demand": q,
+            "theta_hat": self.theta_hat.copy(),
+            "payload_mass_hat": np.array([self.theta_hat[0]]),
+        }
+        return u
+
+    def _after_saturation(self, u: np.ndarray, dt: float) -> None:
+        f, known, beta, x3t, s, regressor, _ = self._pending
+        gn = self.gains
+        # I&I update with the applied current: F = K0 f u - (A1 x2 + C_lc x3 + x3d_dot / g)
+        flow_known = self._k0 * f * u - known
+        c = flow_known + beta
+        rate = self._g * gn.rho2 * phi_prime(x3t, gn.gamma, gn.phi_regularisation)
+        a_hat = -c + (self.disturbance_hat + c) * np.exp(-rate * dt)
+        lim = gn.disturbance_limit
+        self.disturbance_hat = np.clip(a_hat, -lim, lim)
+        # payload adaptation with projection
+        if self.adaptation.enabled:
+            theta = self.theta_hat - dt * self._rates * (regressor.T @ s)
+            self.theta_hat, active = project_payload_parameters(theta, self.adaptation)
+            self._signals["projection_active"] = np.array([float(active)])

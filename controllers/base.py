@@ -1,0 +1,258 @@
+"""The one controller interface, and the machinery every controller shares.
+
+A controller is sampled by the simulator every ``1 / rate`` seconds; its command is held
+(zero-order hold) until the next sample. At each sample it gets what a real controller measures
+(:class:`~stewart_pin.reference.Measurement`: leg lengths from the displacement sensors, the
+chamber pressures, the motion sensor's ship state) and the reference
+(:class:`~stewart_pin.reference.Reference`: desired leg lengths, rates and accelerations from
+Eq. 14, and the desired platform state they come from), and returns the six valve currents in
+mA, saturated at the rated current. A positive current extends the leg.
+
+Leg velocity is never taken from the simulator: every controller runs the observer of
+:mod:`controllers.filters` on the measured lengths. A measurement holding NaN or infinity raises
+:class:`NonFiniteMeasurementError` (a :class:`~stewart_pin.errors.NonFiniteError` and a
+:class:`~stewart_pin.errors.ControllerError`) and leaves the controller's state untouched.
+
+The load pressure of leg ``i`` is ``x3 = P_L = P1 - n P2`` (Eq. 7) from the measured chamber
+pressures.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from stewart_pin.errors import ControllerError, NonFiniteError, ParameterError
+from stewart_pin.hydraulics.design_model import DesignModel
+from stewart_pin.reference import Measurement, Reference
+
+from .filters import SecondOrderTracker, VelocityObserverParams
+
+__all__ = [
+    "Controller",
+    "BaseController",
+    "NonFiniteMeasurementError",
+    "ControllerSpecError",
+    "DEFAULT_RATE",
+]
+
+DEFAULT_RATE = 1000.0
+"""Default sample rate of a controller [Hz]."""
+
+
+class NonFiniteMeasurementError(NonFiniteError, ControllerError):
+    """A measurement or a reference given to a controller holds NaN or infinity."""
+
+
+class ControllerSpecError(ControllerError, ParameterError):
+    """A controller spec is invalid; ``field`` is the dotted path of the offending key."""
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the simulator needs from a controller.
+
+    Attributes:
+        name: The spec name (``"pid"``, ``"pid-ff"``, ``"adaptive-robust"``).
+        rate: Sample rate [Hz]; the simulator calls :meth:`step` every ``1 / rate`` s.
+    """
+
+    name: str
+    rate: float
+
+    def reset(self, measurement: Measurement | None = None) -> None:
+        """Forget all internal state; with a measurement, initialise the observers from it."""
+
+    def step(self, measurement: Measurement, reference: Reference, dt: float) -> np.ndarray:
+        """The six valve currents [mA], saturated at the rated current, for one sample."""
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """Internal signals of the last step, for plots (new arrays each step)."""
+
+    def to_spec(self) -> dict[str, Any]:
+        """The spec (a TOML-ready dictionary) that rebuilds this controller."""
+
+
+def _finite(name: str, array: np.ndarray) -> None:
+    if not np.isfinite(array).all():
+        raise NonFiniteMeasurementError(
+            f"{name} holds a non-finite value: {np.asarray(array).tolist()}; no command produced"
+        )
+
+
+class BaseController(abc.ABC):
+    """Shared parts: input checks, the velocity observer, load pressure, saturation.
+
+    Args:
+        design: The hydraulic design model (Eq. 7); its ``rated_current`` is the saturation and
+            its area ratio defines the load pressure. Default: :class:`DesignModel` () (Table 1).
+        observer: The leg-velocity observer settings.
+        rate: Sample rate [Hz].
+    """
+
+    name: str = ""
+
+    def __init__(
+        self,
+        *,
+        design: DesignModel | None = None,
+        observer: VelocityObserverParams | None = None,
+        rate: float = DEFAULT_RATE,
+    ) -> None:
+        if (
+            isinstance(rate, bool)
+            or not isinstance(rate, (int, float))
+            or not (math.isfinite(rate) and rate > 0.0)
+        ):
+            raise ControllerSpecError(f"must be a positive number in Hz, got {rate!r}", "rate")
+        self.rate = float(rate)
+        self.design = design if design is not None else DesignModel()
+        self.observer_params = observer if observer is not None else VelocityObserverParams()
+        self.rated_current = float(self.design.rated_current)
+        self._n = float(self.design.area_ratio)
+        self._observer = SecondOrderTracker(
+            self.observer_params.bandwidth, self.observer_params.damping
+        )
+        self._previous_reference_acceleration: np.ndarray | None = None
+        self._start_lengths: np.ndarray | None = None
+        self._signals: dict[str, np.ndarray] = {}
+        self._u = np.zeros(6)
+
+    # ------------------------------------------------------------------ interface
+    @property
+    def sample_period(self) -> float:
+        """1 / rate [s]."""
+        return 1.0 / self.rate
+
+    def reset(self, measurement: Measurement | None = None) -> None:
+        """Forget all internal state (integrators, estimates, observers).
+
+        With a measurement, the velocity observer starts at its leg lengths; its rate starts at
+        the first reference's leg rates (at the first :meth:`step`).
+        """
+        self._observer.reset()
+        self._previous_reference_acceleration = None
+        self._signals = {}
+        self._u = np.zeros(6)
+        self._reset_state()
+        self._start_lengths = None if measurement is None else self._lengths(measurement).copy()
+
+    def step(self, measurement: Measurement, reference: Reference, dt: float) -> np.ndarray:
+        """The six valve currents [mA] (saturated) for this sample; see the module docstring.
+
+        Raises:
+            NonFiniteMeasurementError: NaN or infinity in the measurement or the reference.
+            ControllerError: a bad sample period, bad shapes, or a non-finite command.
+        """
+        if (
+            isinstance(dt, bool)
+            or not isinstance(dt, (int, float))
+            or not (math.isfinite(dt) and dt > 0.0)
+        ):
+            raise ControllerError(f"dt must be a positive finite time in s, got {dt!r}")
+        dt = float(dt)
+        lengths = self._lengths(measurement)
+        pressures = np.asarray(measurement.chamber_pressures, dtype=float)
+        if pressures.shape != (6, 2):
+            raise ControllerError(
+                f"chamber_pressures must have shape (6, 2), got {pressures.shape}"
+            )
+        _finite("measured chamber pressures", pressures)
+        l_d = np.asarray(reference.leg_lengths, dtype=float)
+        ld_dot = np.asarray(reference.leg_rates, dtype=float)
+        ld_ddot = np.asarray(reference.leg_accelerations, dtype=float)
+        for name, array in (
+            ("leg_lengths", l_d),
+            ("leg_rates", ld_dot),
+            ("leg_accelerations", ld_ddot),
+        ):
+            if array.shape != (6,):
+                raise ControllerError(f"reference {name} must have shape (6,), got {array.shape}")
+            _finite(f"reference {name}", array)
+        x3 = pressures[:, 0] - self._n * pressures[:, 1]
+        velocity = self._velocity(lengths, ld_dot, ld_ddot, dt)
+        u = self._control(measurement, reference, dt, lengths, velocity, x3)
+        if not np.isfinite(u).all():
+            raise ControllerError(f"{self.name}: the control law gave a non-finite command {u}")
+        limit = self.rated_current
+        u_sat = np.clip(u, -limit, limit)
+        self._after_saturation(u_sat, dt)
+        self._u = u_sat
+        self._signals["u"] = u_sat
+        self._signals["u_unsaturated"] = u
+        self._signals["velocity_estimate"] = velocity
+        return u_sat.copy()
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """Internal signals of the last step (new arrays each step, safe to keep)."""
+        return dict(self._signals)
+
+    @abc.abstractmethod
+    def to_spec(self) -> dict[str, Any]:
+        """The spec that rebuilds this controller."""
+
+    # ------------------------------------------------------------------ helpers
+    def _lengths(self, measurement: Measurement) -> np.ndarray:
+        lengths = np.asarray(measurement.leg_lengths, dtype=float)
+        if lengths.shape != (6,):
+            raise ControllerError(f"leg_lengths must have shape (6,), got {lengths.shape}")
+        _finite("measured leg lengths", lengths)
+        return lengths
+
+    def _velocity(
+        self, lengths: np.ndarray, ld_dot: np.ndarray, ld_ddot: np.ndarray, dt: float
+    ) -> np.ndarray:
+        """Leg-rate estimate from the observer (the first sample takes the reference rate)."""
+        obs = self._observer
+        feedforward = self.observer_params.reference_feedforward
+        if not obs.initialized:
+            start = self._start_lengths
+            if start is None:
+                obs.reset(lengths, ld_dot)
+                self._previous_reference_acceleration = ld_ddot
+                return obs.rate.copy()
+            obs.reset(start, ld_dot)
+            self._start_lengths = None
+        accel = None
+        if feedforward:
+            previous = self._previous_reference_acceleration
+            accel = ld_ddot if previous is None else 0.5 * (previous + ld_ddot)
+        self._previous_reference_acceleration = ld_ddot
+        obs.update(lengths, dt, accel)
+        return obs.rate.copy()
+
+    def flow_factor(self, load_pressure: np.ndarray, flow: np.ndarray) -> np.ndarray:
+        """f(p_L) of Eq. (7) on the branch of sign(flow), floored at the design model's minimum.
+
+        ``sqrt(1 - p_L - n p_r)`` for flow >= 0, ``sqrt(n + p_L - p_r)`` otherwise (``p = P /
+        p_s``); the same as :meth:`DesignModel.flow_factor` with its ``min_flow_factor`` floor.
+        """
+        d = self.design
+        pl = load_pressure / d.supply_pressure
+        pr = d.return_pressure / d.supply_pressure
+        extend = np.sqrt(np.maximum(1.0 - pl - self._n * pr, 0.0))
+        retract = np.sqrt(np.maximum(self._n + pl - pr, 0.0))
+        return np.maximum(np.where(flow >= 0.0, extend, retract), d.min_flow_factor)
+
+    def _reset_state(self) -> None:
+        """Subclasses: forget integrators and estimates."""
+        return None
+
+    @abc.abstractmethod
+    def _control(
+        self,
+        measurement: Measurement,
+        reference: Reference,
+        dt: float,
+        lengths: np.ndarray,
+        velocity: np.ndarray,
+        load_pressure: np.ndarray,
+    ) -> np.ndarray:
+        """The unsaturated command [mA]."""
+
+    def _after_saturation(self, u: np.ndarray, dt: float) -> None:
+        """Subclasses: updates that need the applied (saturated) command."""
+        return None

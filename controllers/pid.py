@@ -1,0 +1,146 @@
+"""PID (Eq. 49) and PID with velocity feedforward, the paper's baselines.
+
+With the leg tracking error ``e = x1 - x1d = l - l_d`` (a positive error is a leg too long), the
+paper's law is
+
+    u_pid = -K_p e - K_I int(e) dt - K_d de/dt                                      (Eq. 49)
+
+in mA, so a positive current extends the leg. Table 2: ``K_p = 100 mA/m``, ``K_I = 70 mA/(m s)``,
+``K_d = 1e-7 mA s/m`` (state units: lengths in m, time in s, current in mA; ``K_d`` is
+numerically nil). ``de/dt = v_hat - l_dot_d`` with ``v_hat`` the observer's leg rate. The
+integral is the rectangle rule including the current sample, ``z_k = z_(k-1) + dt e_k``,
+clamped so that ``|K_I z| <= anti_windup_current`` (anti-windup; the paper states none).
+
+**Velocity feedforward** (``"pid-ff"``). A leg following the reference at ``l_dot_d`` needs the
+cap-side flow ``Q1 = A1 l_dot_d``; the valve passes ``Q1 = K0 f(p_L) u`` (Eq. 7, the design
+model), so
+
+    u_ff = c_ff A1 l_dot_d / (K0 f(p_L))
+
+with ``f`` on the branch of sign(l_dot_d) at the *measured* load pressure ``p_L = P1 - n P2``
+(the flow gain falls as the load pressure rises: at the 21 t static load ``f ~ 0.68`` extending,
+``~ 1.02`` retracting), floored at ``DesignModel.min_flow_factor``; ``c_ff`` =
+``feedforward_scale`` (default 1). The feedback then only has to correct the error, not
+generate the motion: the PI loop's velocity lag (``e ~ l_dot_d / (K_p K0 f / A1)``, millimetres
+in the roll case) disappears to first order; leakage ``C_lc P_L`` and valve-model errors are
+left to the integral.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from stewart_pin.hydraulics.design_model import DesignModel
+from stewart_pin.params.base import Params, option, quantity
+from stewart_pin.reference import Measurement, Reference
+
+from .base import DEFAULT_RATE, BaseController
+from .filters import VelocityObserverParams
+
+__all__ = ["PIDGains", "PIDSpec", "PIDController"]
+
+
+@dataclass(frozen=True, eq=False)
+class PIDGains(Params):
+    """Gains of Eq. (49) (Table 2 defaults), per leg, in mA and SI state units."""
+
+    kp: float = quantity(100.0, unit="mA/m", doc="proportional gain K_p", min=0.0)
+    ki: float = quantity(70.0, unit="mA/(m s)", doc="integral gain K_I", min=0.0)
+    kd: float = quantity(1e-7, unit="mA s/m", doc="derivative gain K_d", min=0.0)
+    anti_windup_current: float = quantity(
+        10.0,
+        unit="mA",
+        doc="clamp of the integral term |K_I int(e)|",
+        min=0.0,
+        min_exclusive=True,
+    )
+    feedforward_scale: float = quantity(
+        1.0, unit="1", doc="c_ff, scale of the velocity feedforward (pid-ff only)", min=0.0
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class PIDSpec(Params):
+    """Spec of a PID controller: ``name = "pid"`` or ``"pid-ff"``."""
+
+    name: str = option("pid", doc="controller name", choices=("pid", "pid-ff"))
+    rate: float = quantity(DEFAULT_RATE, unit="Hz", doc="sample rate", min=0.0, min_exclusive=True)
+    gains: PIDGains = option(PIDGains(), doc="PID gains")
+    observer: VelocityObserverParams = option(VelocityObserverParams(), doc="leg-velocity observer")
+
+
+class PIDController(BaseController):
+    """PID of Eq. (49), optionally with the valve-model velocity feedforward.
+
+    Args:
+        gains: :class:`PIDGains` (Table 2 by default).
+        feedforward: add ``u_ff`` (the ``"pid-ff"`` controller).
+        design: hydraulic design model (flow gain for the feedforward, saturation).
+        observer: leg-velocity observer settings.
+        rate: sample rate [Hz].
+    """
+
+    def __init__(
+        self,
+        gains: PIDGains | None = None,
+        *,
+        feedforward: bool = False,
+        design: DesignModel | None = None,
+        observer: VelocityObserverParams | None = None,
+        rate: float = DEFAULT_RATE,
+    ) -> None:
+        super().__init__(design=design, observer=observer, rate=rate)
+        self.gains = gains if gains is not None else PIDGains()
+        self.feedforward = bool(feedforward)
+        self.name = "pid-ff" if self.feedforward else "pid"
+        g = self.gains
+        self._integral_limit = g.anti_windup_current / g.ki if g.ki > 0.0 else np.inf
+        self._reset_state()
+
+    def _reset_state(self) -> None:
+        self.integral = np.zeros(6)
+
+    def to_spec(self) -> dict[str, Any]:
+        spec = PIDSpec(
+            name=self.name, rate=self.rate, gains=self.gains, observer=self.observer_params
+        )
+        return spec.to_dict()
+
+    def feedforward_current(self, ld_dot: np.ndarray, load_pressure: np.ndarray) -> np.ndarray:
+        """u_ff = c_ff A1 l_dot_d / (K0 f(p_L)) [mA] (unsaturated)."""
+        d = self.design
+        f = self.flow_factor(load_pressure, ld_dot)
+        return self.gains.feedforward_scale * d.piston_area * ld_dot / (d.flow_coefficient * f)
+
+    def _control(
+        self,
+        measurement: Measurement,
+        reference: Reference,
+        dt: float,
+        lengths: np.ndarray,
+        velocity: np.ndarray,
+        load_pressure: np.ndarray,
+    ) -> np.ndarray:
+        g = self.gains
+        ld_dot = np.asarray(reference.leg_rates, dtype=float)
+        e = lengths - np.asarray(reference.leg_lengths, dtype=float)
+        e_dot = velocity - ld_dot
+        lim = self._integral_limit
+        self.integral = np.clip(self.integral + dt * e, -lim, lim)
+        u_fb = -(g.kp * e + g.ki * self.integral + g.kd * e_dot)
+        if self.feedforward:
+            u_ff = self.feedforward_current(ld_dot, load_pressure)
+        else:
+            u_ff = np.zeros(6)
+        self._signals = {
+            "e": e,
+            "e_dot": e_dot,
+            "integral": self.integral.copy(),
+            "u_feedback": u_fb,
+            "u_feedforward": u_ff,
+            "load_pressure": load_pressure,
+        }
+        return u_fb + u_ff
