@@ -152,6 +152,8 @@ class StewartDynamics:
         self._rel = slice(stewart.ship_v.stop, nv)  # legs and platform: contiguous after the ship
         self._ship = stewart.ship_v
         self._zero_nv = np.zeros(nv)
+        n_rel = nv - stewart.ship_v.stop
+        self._upper_mask = np.triu(np.ones((n_rel, n_rel), dtype=bool))
         self._prismatic = stewart.prismatic_v_indices
         self._platform_joint = stewart.platform_joint_id
         # constrained dynamics: six loop closures + the ship joint held to the prescribed motion
@@ -228,8 +230,8 @@ class StewartDynamics:
         """The relative-joint block of the tree's mass matrix, symmetric (crba fills the upper
         triangle only)."""
         block = pin.crba(self.model, self.data, q)[self._rel, self._rel]
-        upper = np.triu(block)  # the strict lower triangle of data.M holds stale values
-        return upper + np.triu(block, 1).T
+        # the strict lower triangle of data.M holds stale values: mirror the upper one
+        return np.where(self._upper_mask, block, block.T)
 
     # ------------------------------------------------------------------ joint space
     def joint_space_terms(
@@ -314,6 +316,32 @@ class StewartDynamics:
             return np.linalg.solve(mass_p, rhs)
         except np.linalg.LinAlgError as error:
             raise DynamicsError(f"singular task-space mass matrix: {error}") from None
+
+    def mass_and_bias(
+        self,
+        pose_platform_in_ship: pin.SE3,
+        xi: np.ndarray,
+        q_ship: np.ndarray,
+        v_ship: np.ndarray,
+        a_ship: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, TreeMap]:
+        """``(M_p, b_p, tree map)`` with ``M_p xi_dot + b_p = J^T f`` (the simulator's hot path).
+
+        ``b_p = G^T rnea_r(q, v, a_ship + G_dot xi)`` holds Coriolis, gravity and the ship
+        coupling in one RNEA pass. The ship enters as raw free-flyer vectors (``q_ship`` as
+        x, y, z, qx, qy, qz, qw; body twist and its derivative) to skip building a ShipState.
+        """
+        model, data = self.model, self.data
+        tmap = self.stewart.tree_map_raw(pose_platform_in_ship, xi, q_ship)
+        rel = self._rel
+        v = tmap.G @ tmap.xi
+        v[self._ship] = v_ship
+        drift = tmap.G_dot @ tmap.xi
+        drift[self._ship] = a_ship
+        bias = pin.rnea(model, data, tmap.q, v, drift)[rel]
+        g_rel = tmap.G[rel]
+        g_t = g_rel.T
+        return g_t @ (self._mass_rr(tmap.q) @ g_rel), g_t @ bias, tmap
 
     def constrained_forward_dynamics(
         self,

@@ -15,6 +15,7 @@ neutral length), then the platform free flyer relative to the ship (7/6), whose 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -231,12 +232,18 @@ class StewartModel:
             UnreachablePoseError: a universal joint past its range.
         """
         xi = twist.vector if isinstance(twist, pin.Motion) else np.asarray(twist, dtype=float)
-        translation = pose_platform_in_ship.translation
         q_ship = (
             _IDENTITY_XYZQUAT
             if pose_ship_in_world is None
             else pin.SE3ToXYZQUAT(pose_ship_in_world)
         )
+        return self.tree_map_raw(pose_platform_in_ship, xi, q_ship)
+
+    def tree_map_raw(
+        self, pose_platform_in_ship: pin.SE3, xi: np.ndarray, q_ship: np.ndarray
+    ) -> TreeMap:
+        """:meth:`tree_map` with the twist as an array and the ship as its free-flyer q."""
+        translation = pose_platform_in_ship.translation
         geometry = self.params.geometry
         status, q, g_map, g_dot, lengths, units, vectors, arms, jac, jac_dot = tree_map_kernel(
             geometry.base_hinges_in_ship,
@@ -263,8 +270,8 @@ class StewartModel:
             raise UnreachablePoseError(
                 "a leg would turn its universal joint past its range (|angle| <= 1.2 rad)"
             )
-        if pose_ship_in_world is not None and not np.all(np.isfinite(q_ship)):
-            raise NonFiniteError("ship pose holds a non-finite value")
+        if not math.isfinite(q_ship.sum()):
+            raise NonFiniteError(f"ship pose holds a non-finite value: {q_ship.tolist()}")
         legs = LegKinematics(lengths, units, vectors, arms, arms + translation)
         return TreeMap(
             q=q, xi=xi, G=g_map, G_dot=g_dot, legs=legs, jacobian=jac, jacobian_dot=jac_dot

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .kinematics import check_stroke, inverse_kinematics, leg_jacobian_derivative
+from .kinematics import check_stroke, legs_and_jacobians
 from .params import PlatformParams
 from .states import PlatformState, ShipState
 
@@ -63,6 +63,13 @@ class Measurement:
     supply_pressure: float = float("nan")
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~20 us on 3-vectors)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 class ReferenceGenerator:
     """Turns the (measured) ship state into the desired leg motion that holds the platform still.
 
@@ -92,18 +99,19 @@ class ReferenceGenerator:
         v_s, w_s = ship.twist_ship_in_ship.linear, ship.twist_ship_in_ship.angular
         dv_s, dw_s = ship.acceleration_ship_in_ship.linear, ship.acceleration_ship_in_ship.angular
         t = pose.translation
-        t_dot = -v_s - np.cross(w_s, t)
-        t_ddot = -dv_s - np.cross(dw_s, t) - np.cross(w_s, t_dot)
+        t_dot = -v_s - _cross(w_s, t)
+        t_ddot = -dv_s - _cross(dw_s, t) - _cross(w_s, t_dot)
         return PlatformState(pose, pin.Motion(t_dot, -w_s), pin.Motion(t_ddot, -dw_s))
 
     def __call__(self, ship: ShipState) -> Reference:
         """The reference for one ship state."""
         platform = self.platform_state(ship)
-        legs = inverse_kinematics(self.params.geometry, platform.pose_platform_in_ship)
+        xi, xi_dot = platform.twist.vector, platform.acceleration.vector
+        legs, jac, jac_dot = legs_and_jacobians(
+            self.params.geometry, platform.pose_platform_in_ship, xi
+        )
         if self.check_stroke:
             check_stroke(self.params.legs, legs.lengths)
-        jac = legs.jacobian()
-        xi, xi_dot = platform.twist.vector, platform.acceleration.vector
         rates = jac @ xi
-        accelerations = jac @ xi_dot + leg_jacobian_derivative(legs, xi) @ xi
+        accelerations = jac @ xi_dot + jac_dot @ xi
         return Reference(legs.lengths, rates, accelerations, platform)

@@ -1,0 +1,209 @@
+"""Compiled RK4 step of the platform's plant (numba): legs, hydraulics and the task-space ODE.
+
+:func:`hydraulic_derivative` is the equations of :meth:`HydraulicPlant.derivative`, leg by leg,
+compiled; the tests compare it with the plant's own (and vectorised reference) form.
+:func:`rk4_step` integrates one step with the mechanism's mass matrix inverse and bias frozen
+(see :mod:`stewart_pin.simulation.simulator`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .._kernels import legs_kernel
+
+__all__ = ["hydraulic_constants", "hydraulic_derivative", "rk4_step"]
+
+
+def hydraulic_constants(plant) -> np.ndarray:
+    """The plant's constants packed for the compiled kernels (order fixed by the kernels)."""
+    bv1, bv2 = plant._beta_v_fixed
+    return np.array(
+        [
+            plant._lo, plant._hi, plant._ps, plant._pr, plant._t2, plant._k, plant._imax,
+            plant._a1, plant._a2, plant._beta, plant._cid, plant._cec, plant._stroke,
+            plant._v1_0, plant._v2_0, float(plant._fixed_volumes), float(plant._spool_on),
+            plant._w2, plant._2zw, plant._b, plant._fc, plant._inv_vs, plant._lc,
+            plant._hi_end, plant._kc, plant._cc_per_m, bv1, bv2,
+        ]
+    )
+
+
+@njit(cache=True)
+def hydraulic_derivative(c, s, xs, vs, us, res, force):
+    """State derivative (into ``res``) and force (into ``force``) of six legs' hydraulics."""
+    lo, hi, ps, pr, t2, k, imax = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
+    a1, a2, beta, cid, cec, stroke = c[7], c[8], c[9], c[10], c[11], c[12]
+    v1_0, v2_0, fixed, spool_on = c[13], c[14], c[15] > 0.5, c[16] > 0.5
+    w2, zw2, b, fc, inv_vs = c[17], c[18], c[19], c[20], c[21]
+    lc, hi_end, kc, cc, bv1_fixed, bv2_fixed = c[22], c[23], c[24], c[25], c[26], c[27]
+    n = xs.shape[0]
+    for i in range(n):
+        p1 = s[i]
+        p2 = s[n + i]
+        p1c = lo if p1 < lo else (hi if p1 > hi else p1)
+        p2c = lo if p2 < lo else (hi if p2 > hi else p2)
+        ui = us[i]
+        ui = -imax if ui < -imax else (imax if ui > imax else ui)
+        if spool_on:
+            sp = s[2 * n + i]
+            sd = s[3 * n + i]
+            res[2 * n + i] = sd
+            res[3 * n + i] = w2 * (ui - sp) - zw2 * sd
+            a = -imax if sp < -imax else (imax if sp > imax else sp)
+        else:
+            res[2 * n + i] = 0.0
+            res[3 * n + i] = 0.0
+            a = ui
+        d_ret1 = p1c - pr
+        d_ret2 = p2c - pr
+        if a >= 0.0:
+            d = ps - p1c
+            q1 = k * a * d / math.sqrt(math.sqrt(d * d + t2))
+            q2 = -k * a * d_ret2 / math.sqrt(math.sqrt(d_ret2 * d_ret2 + t2))
+        else:
+            d = ps - p2c
+            q1 = k * a * d_ret1 / math.sqrt(math.sqrt(d_ret1 * d_ret1 + t2))
+            q2 = -k * a * d / math.sqrt(math.sqrt(d * d + t2))
+        internal = cid * (p1c - p2c)
+        vi = vs[i]
+        xi = xs[i]
+        if fixed:
+            bv1, bv2 = bv1_fixed, bv2_fixed
+        else:
+            xc = 0.0 if xi < 0.0 else (stroke if xi > stroke else xi)
+            bv1 = beta / (v1_0 + a1 * xc)
+            bv2 = beta / (v2_0 - a2 * xc)
+        dp1 = bv1 * (q1 - internal - cec * d_ret1 - a1 * vi)
+        dp2 = bv2 * (q2 + internal - cec * d_ret2 + a2 * vi)
+        if (p1 >= hi and dp1 > 0.0) or (p1 <= lo and dp1 < 0.0):
+            dp1 = 0.0
+        if (p2 >= hi and dp2 > 0.0) or (p2 <= lo and dp2 < 0.0):
+            dp2 = 0.0
+        res[i] = dp1
+        res[n + i] = dp2
+        f = p1c * a1 - p2c * a2 - b * vi - fc * math.tanh(vi * inv_vs)
+        if xi < lc:
+            pen = lc - xi
+            f += kc * pen + (cc * pen * -vi if vi < 0.0 else 0.0)
+        elif xi > hi_end:
+            pen = xi - hi_end
+            f -= kc * pen + (cc * pen * vi if vi > 0.0 else 0.0)
+        force[i] = f
+
+
+@njit(cache=True)
+def _exp3_left(delta, rotation, out):
+    """out = exp([delta]x) @ rotation (Rodrigues)."""
+    theta2 = delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2]
+    theta = math.sqrt(theta2)
+    if theta < 1e-8:
+        a = 1.0 - theta2 / 6.0
+        b = 0.5 - theta2 / 24.0
+    else:
+        a = math.sin(theta) / theta
+        b = (1.0 - math.cos(theta)) / theta2
+    x, y, z = delta[0], delta[1], delta[2]
+    e = np.empty((3, 3))
+    e[0, 0] = 1.0 - b * (y * y + z * z)
+    e[1, 1] = 1.0 - b * (x * x + z * z)
+    e[2, 2] = 1.0 - b * (x * x + y * y)
+    e[0, 1] = -a * z + b * x * y
+    e[1, 0] = a * z + b * x * y
+    e[0, 2] = a * y + b * x * z
+    e[2, 0] = -a * y + b * x * z
+    e[1, 2] = -a * x + b * y * z
+    e[2, 1] = a * x + b * y * z
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = e[i, 0] * rotation[0, j] + e[i, 1] * rotation[1, j] + e[i, 2] * rotation[2, j]
+
+
+@njit(cache=True)
+def _stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c,
+           xi_dot, dhyd, lengths_out, rates_out, force):
+    _, lengths, _, _, jac, _ = legs_kernel(base, top, rotation, translation, xi)
+    x = np.empty(6)
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += jac[i, j] * xi[j]
+        rates_out[i] = acc
+        lengths_out[i] = lengths[i]
+        x[i] = lengths[i] - lmin
+    hydraulic_derivative(c, hyd, x, rates_out, u, dhyd, force)
+    wrench = np.empty(6)
+    for j in range(6):
+        acc = -bias[j]
+        for i in range(6):
+            acc += jac[i, j] * force[i]
+        wrench[j] = acc
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += mass_inv[i, j] * wrench[j]
+        xi_dot[i] = acc
+
+
+@njit(cache=True)
+def rk4_step(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, h, lmin, c):
+    """One RK4 step; returns (rotation, translation, xi, hyd, lengths, rates, force) at the
+    step's start for lengths, rates and force, and the new state otherwise."""
+    nh = hyd.shape[0]
+    a1 = np.empty(6)
+    a2 = np.empty(6)
+    a3 = np.empty(6)
+    a4 = np.empty(6)
+    h1 = np.empty(nh)
+    h2 = np.empty(nh)
+    h3 = np.empty(nh)
+    h4 = np.empty(nh)
+    lengths = np.empty(6)
+    rates = np.empty(6)
+    force = np.empty(6)
+    scratch_l = np.empty(6)
+    scratch_r = np.empty(6)
+    scratch_f = np.empty(6)
+    rot_s = np.empty((3, 3))
+    delta = np.empty(3)
+    _stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c,
+           a1, h1, lengths, rates, force)
+    xi2 = xi + 0.5 * h * a1
+    for i in range(3):
+        delta[i] = 0.5 * h * xi[3 + i]
+    _exp3_left(delta, rotation, rot_s)
+    t_s = translation + 0.5 * h * xi[:3]
+    _stage(base, top, rot_s, t_s, xi2, hyd + 0.5 * h * h1, u, mass_inv, bias, lmin, c,
+           a2, h2, scratch_l, scratch_r, scratch_f)
+    xi3 = xi + 0.5 * h * a2
+    for i in range(3):
+        delta[i] = 0.5 * h * xi2[3 + i]
+    _exp3_left(delta, rotation, rot_s)
+    t_s = translation + 0.5 * h * xi2[:3]
+    _stage(base, top, rot_s, t_s, xi3, hyd + 0.5 * h * h2, u, mass_inv, bias, lmin, c,
+           a3, h3, scratch_l, scratch_r, scratch_f)
+    xi4 = xi + h * a3
+    for i in range(3):
+        delta[i] = h * xi3[3 + i]
+    _exp3_left(delta, rotation, rot_s)
+    t_s = translation + h * xi3[:3]
+    _stage(base, top, rot_s, t_s, xi4, hyd + h * h3, u, mass_inv, bias, lmin, c,
+           a4, h4, scratch_l, scratch_r, scratch_f)
+    mean_xi = (xi + 2.0 * xi2 + 2.0 * xi3 + xi4) / 6.0
+    for i in range(3):
+        delta[i] = h * mean_xi[3 + i]
+    new_rotation = np.empty((3, 3))
+    _exp3_left(delta, rotation, new_rotation)
+    new_translation = translation + h * mean_xi[:3]
+    new_xi = xi + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    new_hyd = hyd + (h / 6.0) * (h1 + 2.0 * h2 + 2.0 * h3 + h4)
+    lo, hi = c[0], c[1]
+    for i in range(2 * 6):
+        if new_hyd[i] < lo:
+            new_hyd[i] = lo
+        elif new_hyd[i] > hi:
+            new_hyd[i] = hi
+    return new_rotation, new_translation, new_xi, new_hyd, lengths, rates, force

@@ -1,0 +1,198 @@
+"""A run's complete input as one value, read from and written to TOML.
+
+```toml
+name = "roll-sine-arc"
+duration = 30.0          # s
+step = 0.0005            # integration step [s]
+output_rate = 500.0      # samples written per second [Hz]
+transient = 10.0         # metrics ignore t < transient [s]
+
+[ship_motion]            # any spec of stewart_pin.ship.motion_from_spec
+type = "scenario"
+name = "roll-sine"
+
+[sensor]                 # stewart_pin.ship.sensor_from_spec; empty = perfect
+[controller]             # controllers.controller_from_spec
+name = "adaptive-robust"
+
+[platform]               # PlatformParams; omitted = the paper's
+[plant_payload]          # what the platform really carries (default 21 t)
+[model_payload]          # what the controller's model believes (default 16 t)
+[hydraulics]             # HydraulicParams; omitted = Table 1
+```
+
+Quantities may be given with units (``duration = "2 min"`` is not accepted, ``"120 s"`` is).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from ..errors import ParameterError, SimulationError
+from ..hydraulics import HydraulicParams
+from ..params import PayloadParams, PlatformParams, read_toml
+from ..params.units import convert_to_si
+
+__all__ = ["RunSpec", "paper_run_spec", "PAPER_SCENARIOS", "CONTROLLER_NAMES"]
+
+PAPER_SCENARIOS = ("roll-sine", "heave-sine", "heave-spectrum", "roll-spectrum")
+CONTROLLER_NAMES = ("pid", "pid-ff", "adaptive-robust")
+
+_SCALARS = {
+    "duration": ("s", 0.0, True),
+    "step": ("s", 0.0, True),
+    "output_rate": ("Hz", 0.0, True),
+    "transient": ("s", 0.0, False),
+}
+_TABLES = ("ship_motion", "sensor", "controller", "supervisor")
+_PARAMS = {
+    "platform": PlatformParams,
+    "plant_payload": PayloadParams,
+    "model_payload": PayloadParams,
+    "hydraulics": HydraulicParams,
+}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything that defines a run (see the module docstring for the file form).
+
+    Attributes:
+        name: A label for the run.
+        duration: Simulated time [s].
+        step: Integration step [s] (the controller period must be a multiple of it).
+        output_rate: Samples written per simulated second [Hz].
+        transient: Start of the metrics window [s].
+        ship_motion, sensor, controller, supervisor: Specs of those parts (plain dicts).
+        faults: Fault injections (list of dicts, see :mod:`stewart_pin.simulation.faults`).
+        platform: Mechanical parameters.
+        plant_payload: The payload the simulated platform carries.
+        model_payload: The payload the controller's model believes in.
+        hydraulics: One leg's hydraulic parameters.
+    """
+
+    name: str = "run"
+    duration: float = 30.0
+    step: float = 5e-4
+    output_rate: float = 500.0
+    transient: float = 10.0
+    ship_motion: dict[str, Any] = field(
+        default_factory=lambda: {"type": "scenario", "name": "roll-sine"}
+    )
+    sensor: dict[str, Any] = field(default_factory=dict)
+    controller: dict[str, Any] = field(default_factory=lambda: {"name": "adaptive-robust"})
+    supervisor: dict[str, Any] = field(default_factory=dict)
+    faults: tuple[dict[str, Any], ...] = ()
+    platform: PlatformParams = field(default_factory=PlatformParams.paper)
+    plant_payload: PayloadParams = field(default_factory=PayloadParams.paper_plant)
+    model_payload: PayloadParams = field(default_factory=PayloadParams.paper_nominal)
+    hydraulics: HydraulicParams = field(default_factory=HydraulicParams)
+
+    def __post_init__(self) -> None:
+        for key, (unit, low, exclusive) in _SCALARS.items():
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(f"expected a number in {unit}", key)
+            if not math.isfinite(value) or value < low or (exclusive and value == low):
+                raise ParameterError(
+                    f"must be {'>' if exclusive else '>='} {low} {unit}, got {value}", key
+                )
+        if self.step > 0.01:
+            raise ParameterError(f"must be at most 0.01 s for this plant, got {self.step}", "step")
+        if self.output_rate * self.step > 1.0:
+            raise ParameterError(
+                f"output_rate {self.output_rate} Hz exceeds one sample per step", "output_rate"
+            )
+        if not isinstance(self.name, str) or not self.name:
+            raise ParameterError("must be a non-empty string", "name")
+        for key in _TABLES:
+            if not isinstance(getattr(self, key), dict):
+                raise ParameterError("expected a table", key)
+        object.__setattr__(self, "faults", tuple(self.faults))
+        for index, fault in enumerate(self.faults):
+            if not isinstance(fault, dict):
+                raise ParameterError("each fault must be a table", f"faults[{index}]")
+
+    # ------------------------------------------------------------------ I/O
+    @classmethod
+    def from_dict(cls, data: Any) -> RunSpec:
+        """Build from a dict as read from TOML; raises :class:`ParameterError` naming keys."""
+        if not isinstance(data, dict):
+            raise ParameterError(f"a run spec is a table, got {type(data).__name__}")
+        allowed = {"name", "faults", *_SCALARS, *_TABLES, *_PARAMS}
+        unknown = sorted(set(data) - allowed)
+        if unknown:
+            raise ParameterError(f"unknown key(s) {unknown}; allowed: {sorted(allowed)}", unknown[0])
+        kwargs: dict[str, Any] = {}
+        if "name" in data:
+            kwargs["name"] = data["name"]
+        for key, (unit, _, _) in _SCALARS.items():
+            if key in data:
+                kwargs[key] = convert_to_si(data[key], unit, key)
+        for key in _TABLES:
+            if key in data:
+                if not isinstance(data[key], dict):
+                    raise ParameterError("expected a table", key)
+                kwargs[key] = copy.deepcopy(data[key])
+        if "faults" in data:
+            if not isinstance(data["faults"], list):
+                raise ParameterError("expected an array of tables ([[faults]])", "faults")
+            kwargs["faults"] = tuple(copy.deepcopy(data["faults"]))
+        for key, kind in _PARAMS.items():
+            if key in data:
+                kwargs[key] = kind.from_dict(data[key], key)
+        return cls(**kwargs)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> RunSpec:
+        return cls.from_dict(read_toml(path))
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"name": self.name}
+        for key in _SCALARS:
+            out[key] = float(getattr(self, key))
+        for key in _TABLES:
+            out[key] = copy.deepcopy(getattr(self, key))
+        if self.faults:
+            out["faults"] = [copy.deepcopy(f) for f in self.faults]
+        for key in _PARAMS:
+            out[key] = getattr(self, key).to_dict()
+        return out
+
+    def to_toml_string(self) -> str:
+        return tomli_w.dumps(self.to_dict())
+
+    def replace(self, **changes: Any) -> RunSpec:
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+
+def paper_run_spec(
+    scenario: str, controller: str = "adaptive-robust", duration: float | None = None
+) -> RunSpec:
+    """The paper's setting for one scenario and controller (21 t plant, 16 t model).
+
+    Default durations: 40 s for roll-sine (four periods), 20 s for the others; the metrics
+    window starts after one roll period (10 s) or 5 s.
+    """
+    if scenario not in PAPER_SCENARIOS:
+        raise SimulationError(f"unknown paper scenario {scenario!r}; choose from {PAPER_SCENARIOS}")
+    if controller not in CONTROLLER_NAMES:
+        raise SimulationError(f"unknown controller {controller!r}; choose from {CONTROLLER_NAMES}")
+    default_duration = 40.0 if scenario == "roll-sine" else 20.0
+    duration = default_duration if duration is None else float(duration)
+    transient = 10.0 if scenario == "roll-sine" else 5.0
+    return RunSpec(
+        name=f"{scenario}-{controller}",
+        duration=duration,
+        transient=min(transient, 0.5 * duration),
+        ship_motion={"type": "scenario", "name": scenario},
+        controller={"name": controller},
+    )
