@@ -3,6 +3,7 @@
 from .design_model import DesignModel
 from .params import LPM, HydraulicParams
 from .plant import HydraulicPlant, piston_position, regularised_sqrt, static_pressures
+from .report import derived_figures, describe
 
 __all__ = [
     "HydraulicParams",
@@ -12,4 +13,6 @@ __all__ = [
     "piston_position",
     "regularised_sqrt",
     "LPM",
+    "describe",
+    "derived_figures",
 ]

@@ -35,12 +35,16 @@ agree is the effective one::
 ``beta (A1^2/V1 + A2^2/V2)``). With the Table 1 volumes this is 0.99 L, not the 1.13 L of
 chamber 1 alone.
 
-When the reduction is exact. The continuity relation defines a surface
-``P2 + n^2 P1 = const`` in the plant's state space; along the plant's flow its rate is
-``beta (Q1 - A1 v) (n^2 / V1 - n / V2)``, zero when ``V2 = n V1``. So with the extras off, the
-volumes frozen at a reference where ``V2 = n V1``, a plant started on the surface and a command
-that keeps its sign, the plant's ``P_L`` follows this model exactly. Otherwise the plant relaxes
-onto the surface (in a few ms at a few mA) and the models differ by the transient.
+When the reduction is exact. The continuity relation is a surface ``P2 + n^2 P1 = const`` in
+the plant's state space (``n^2 p_s`` extending, ``p_s + n^2 p_r`` retracting); on it, the plant
+moves ``P2 + n^2 P1`` at the rate ``beta (Q1 - A1 v) (n^2 / V1 - n / V2)``, zero when
+``V1 = n V2``. So with the extras off (no spool lag, friction, leakage), the volumes frozen at a
+reference where ``V1 = n V2``, a plant started on the surface and a command that keeps its sign,
+the plant's ``P_L`` follows this model exactly (up to the plant's regularisation of the square
+root near zero drop). Otherwise (the paper's ``V1 = V2 = V0``, or Table 1's volumes) the plant is
+pulled off the surface whenever ``Q1 != A1 v``, the valve pulls it back, and the two models differ
+by that transient: with Table 1's figures the load pressures differ by several percent of their
+swing on a 2 Hz command (the hydraulics tests measure it).
 
 Leakage. The plant's leak flows are not a function of ``P_L`` alone. ``C_lc`` is their slope
 along the continuity surface, weighted as the chambers' volumes weight them::
