@@ -1,0 +1,336 @@
+"""The adaptive robust controller: each law against its equation, and closed-loop behaviour."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import make_measurement
+from controller_harness import LegSpacePlant, roll_ship, simulate
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from controllers import (
+    AdaptationParams,
+    AdaptiveRobustController,
+    ArcGains,
+    Controller,
+    NonFiniteMeasurementError,
+)
+from controllers.adaptive_robust import (
+    payload_task_regressor,
+    project_payload_parameters,
+)
+from controllers.filters import tracker_gains
+from stewart_pin.dynamics import StewartDynamics, payload_parameters
+from stewart_pin.errors import ControllerError, NonFiniteError
+from stewart_pin.params import PayloadParams
+from stewart_pin.states import PlatformState, ShipState
+
+DT = 1e-3
+ERROR = np.array([0.2, -0.1, 0.05, 0.0, 0.15, -0.3]) * 1e-3
+
+
+@pytest.fixture(scope="module")
+def nominal(paper_model):
+    return StewartDynamics(paper_model)
+
+
+@pytest.fixture(scope="module")
+def check_dynamics(paper_model):
+    """A second workspace on the nominal model, for the expected values."""
+    return StewartDynamics(paper_model)
+
+
+@pytest.fixture(scope="module")
+def arc(nominal, design):
+    return AdaptiveRobustController(nominal, design)
+
+
+def _phi(x, gamma):
+    return gamma * x + np.sign(x) * np.abs(x) ** 0.5
+
+
+def _expected_command(
+    dyn, design, gains, ship, ref, lengths, x3, v, z, theta, theta0, a_hat, x3d_dot, mean_mass
+):
+    """Eq. (15)-(26) recomputed from the library's dynamics and design model."""
+    lam1, lam2 = gains.lambda1, gains.lambda2
+    e = lengths - ref.leg_lengths
+    e_dot = v - ref.leg_rates
+    s = e_dot + lam1 * e + lam2 * z
+    lr_dot = ref.leg_rates - lam1 * e - lam2 * z
+    lr_ddot = ref.leg_accelerations - lam1 * e_dot - lam2 * e
+    p = ref.platform
+    terms = dyn.joint_space_terms(p.pose_platform_in_ship, p.twist, ship)
+    xi_r_dot = p.acceleration.vector + np.linalg.solve(
+        terms.jacobian, lr_ddot - ref.leg_accelerations
+    )
+    y, f_rest = dyn.payload_regressor(
+        PlatformState(p.pose_platform_in_ship, p.twist, pin.Motion(xi_r_dot)), ship
+    )
+    m, c = terms.mass, terms.coriolis
+    f_nom = m @ lr_ddot + c @ lr_dot + terms.gravity + terms.coupling
+    # the split of the inverse dynamics: f_rest + Y theta0 = M l_r_ddot + C l_dot_d + G + h
+    np.testing.assert_allclose(
+        f_rest + y @ theta0, f_nom - c @ (lr_dot - ref.leg_rates), rtol=1e-9, atol=1e-6
+    )
+    f_model = f_nom + y @ (theta - theta0)
+    robust = -(m @ (gains.k1 * s + gains.k2 * np.tanh(s / gains.sliding_boundary))) / mean_mass
+    x3d = (f_model + robust) / design.piston_area
+    x3t = x3 - x3d
+    ph = _phi(x3t, gains.gamma)
+    beta = gains.rho2 * ph
+    known = design.piston_area * v + design.leakage * x3 + x3d_dot / design.gain
+    q = known - gains.rho1 * ph - (a_hat + beta)
+    f = np.maximum(design.flow_factor(x3, q), design.min_flow_factor)
+    u = q / (design.flow_coefficient * f)
+    return dict(s=s, x3d=x3d, x3t=x3t, beta=beta, known=known, f=f, u=u, y=y, e=e)
+
+
+def test_is_a_controller(arc):
+    assert isinstance(arc, Controller)
+    assert arc.name == "adaptive-robust" and arc.rate == 1000.0
+    np.testing.assert_allclose(arc.theta_nominal, payload_parameters(PayloadParams.paper_nominal()))
+
+
+def test_regressor_matches_the_library(nominal):
+    rng = np.random.default_rng(7)
+    gravity = np.array(nominal.model.gravity.linear)
+    for _ in range(5):
+        ship = ShipState(
+            pin.SE3(pin.rpy.rpyToMatrix(*rng.uniform(-0.2, 0.2, 3)), rng.uniform(-1, 1, 3)),
+            pin.Motion(rng.uniform(-0.5, 0.5, 6)),
+            pin.Motion(rng.uniform(-1, 1, 6)),
+        )
+        pose = pin.SE3(
+            pin.rpy.rpyToMatrix(*rng.uniform(-0.1, 0.1, 3)),
+            np.array([0.0, 0.0, -1.203]) + rng.uniform(-0.1, 0.1, 3),
+        )
+        platform = PlatformState(
+            pose, pin.Motion(rng.uniform(-0.3, 0.3, 6)), pin.Motion(rng.uniform(-1, 1, 6))
+        )
+        y_lib, _ = nominal.payload_regressor(platform, ship)
+        w = payload_task_regressor(
+            pose, platform.twist.vector, platform.acceleration.vector, ship, gravity
+        )
+        jac = nominal.joint_space_terms(pose, platform.twist, ship).jacobian
+        np.testing.assert_allclose(np.linalg.solve(jac.T, w), y_lib, atol=1e-10)
+
+
+def test_control_law_term_by_term(nominal, check_dynamics, design, rolling_case):
+    """Two steps: every quantity of Eq. (15)-(33) recomputed by the test."""
+    ship, ref = rolling_case
+    gains = ArcGains()
+    ctrl = AdaptiveRobustController(nominal, design, gains)
+    ctrl.reset()
+    theta0 = ctrl.theta_nominal
+    theta = theta0.copy()
+    theta[0] *= 1.1  # a non-nominal estimate, so that the regressor term shows
+    theta[4:] *= 1.1
+    ctrl.theta_hat = theta.copy()
+    neutral = check_dynamics.joint_space_terms(
+        nominal.stewart.neutral_pose(), np.zeros(6), ShipState()
+    )
+    mean_mass = np.trace(neutral.mass) / 6.0
+    lengths = ref.leg_lengths + ERROR
+    x3 = np.linspace(9e6, 13e6, 6)
+    meas = make_measurement(ship, ref, ERROR, x3)
+
+    # -- step 1: velocity = reference rate (observer start), z = dt e, x3d_dot = 0, A_hat = 0
+    u1 = ctrl.step(meas, ref, DT)
+    sig = ctrl.signals()
+    z1 = DT * ERROR
+    exp1 = _expected_command(
+        check_dynamics,
+        design,
+        gains,
+        ship,
+        ref,
+        lengths,
+        x3,
+        ref.leg_rates,
+        z1,
+        theta,
+        theta0,
+        np.zeros(6),
+        np.zeros(6),
+        mean_mass,
+    )
+    np.testing.assert_allclose(sig["s"], exp1["s"], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(sig["x3d"], exp1["x3d"], rtol=1e-9)
+    np.testing.assert_allclose(sig["u_unsaturated"], exp1["u"], rtol=1e-7)
+    np.testing.assert_allclose(u1, np.clip(exp1["u"], -10, 10), rtol=1e-7)
+    assert np.all(np.abs(u1) < 10.0), "choose inputs that do not saturate"
+    # I&I (Eq. 31 / 34, exact over one sample) and the adaptation law
+    c = design.flow_coefficient * exp1["f"] * u1 - exp1["known"] + exp1["beta"]
+    rate = (
+        design.gain
+        * gains.rho2
+        * (gains.gamma + 0.5 / np.sqrt(np.abs(exp1["x3t"]) + gains.phi_regularisation))
+    )
+    a_hat1 = -c + c * np.exp(-rate * DT)
+    # unsaturated: F + A_hat + beta = -rho1 phi, i.e. A_hat_dot = g rho2 phi' rho1 phi
+    np.testing.assert_allclose(c, -gains.rho1 * _phi(exp1["x3t"], gains.gamma), rtol=1e-6)
+    np.testing.assert_allclose(ctrl.disturbance_hat, a_hat1, rtol=1e-7, atol=1e-18)
+    theta1 = theta - DT * np.asarray(ctrl.adaptation.rates) * (exp1["y"].T @ exp1["s"])
+    np.testing.assert_allclose(ctrl.theta_hat, theta1, rtol=1e-10)
+    assert ctrl.signals()["projection_active"][0] == 0.0
+
+    # -- step 2: observer update, command-filter derivative, A_hat and theta_hat in the law
+    u2 = ctrl.step(meas, ref, DT)
+    sig2 = ctrl.signals()
+    alpha_o, beta_o = tracker_gains(50.0, 0.8, DT)
+    predicted = lengths + DT * ref.leg_rates + 0.5 * DT**2 * ref.leg_accelerations
+    v2 = ref.leg_rates + DT * ref.leg_accelerations + beta_o / DT * (lengths - predicted)
+    np.testing.assert_allclose(sig2["velocity_estimate"], v2, rtol=1e-12, atol=1e-15)
+    z2 = 2 * DT * ERROR
+    # x3d at step 2 (its derivative is then the filter's, from the step-1 value)
+    no_ff = _expected_command(
+        check_dynamics,
+        design,
+        gains,
+        ship,
+        ref,
+        lengths,
+        x3,
+        v2,
+        z2,
+        theta1,
+        theta0,
+        a_hat1,
+        np.zeros(6),
+        mean_mass,
+    )
+    _, beta_c = tracker_gains(50.0, 1.0, DT)
+    x3d_dot = beta_c / DT * (no_ff["x3d"] - exp1["x3d"])
+    exp2 = _expected_command(
+        check_dynamics,
+        design,
+        gains,
+        ship,
+        ref,
+        lengths,
+        x3,
+        v2,
+        z2,
+        theta1,
+        theta0,
+        a_hat1,
+        x3d_dot,
+        mean_mass,
+    )
+    np.testing.assert_allclose(sig2["x3d_dot"], x3d_dot, rtol=1e-6)
+    np.testing.assert_allclose(u2, np.clip(exp2["u"], -10, 10), rtol=1e-6)
+
+
+def test_signs_of_the_virtual_control(arc, rolling_case):
+    """A short leg (e < 0) asks for more load pressure than the model's feedforward."""
+    ship, ref = rolling_case
+    arc.reset()
+    arc.step(make_measurement(ship, ref, -np.full(6, 1e-3), np.full(6, 10e6)), ref, DT)
+    sig = arc.signals()
+    assert np.all(sig["s"] < 0.0)
+    assert np.all(sig["x3d"] * 0.0031 > sig["f_model"])
+
+
+def _consistent(theta, bounds):
+    m = theta[0]
+    c = theta[1:4] / m
+    i_o = np.array(
+        [
+            [theta[4], theta[5], theta[7]],
+            [theta[5], theta[6], theta[8]],
+            [theta[7], theta[8], theta[9]],
+        ]
+    )
+    i_c = i_o - m * (c @ c * np.eye(3) - np.outer(c, c))
+    sigma = 0.5 * np.trace(i_c) * np.eye(3) - i_c
+    ev = np.linalg.eigvalsh(sigma)
+    return (
+        bounds.mass_min - 1e-9 <= m <= bounds.mass_max + 1e-9
+        and np.all(c >= bounds.com_min - 1e-12)
+        and np.all(c <= bounds.com_max + 1e-12)
+        and ev.min() >= bounds.second_moment_min * (1 - 1e-9)
+        and ev.max() <= bounds.second_moment_max * (1 + 1e-9)
+        and np.all(np.linalg.eigvalsh(i_c) > 0.0)
+    )
+
+
+def test_projection_keeps_a_physical_payload():
+    bounds = AdaptationParams()
+    nominal = payload_parameters(PayloadParams.paper_nominal())
+    same, active = project_payload_parameters(nominal, bounds)
+    assert not active and np.array_equal(same, nominal)
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        theta = nominal * rng.uniform(-2.0, 3.0, 10) + rng.normal(0, 3000.0, 10)
+        projected, _ = project_payload_parameters(theta, bounds)
+        assert _consistent(projected, bounds)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    error=st.lists(st.floats(-0.05, 0.05), min_size=6, max_size=6),
+    pressure=st.floats(-10e6, 30e6),
+)
+def test_commands_stay_within_saturation(arc, rolling_case, error, pressure):
+    ship, ref = rolling_case
+    arc.reset()
+    for _ in range(3):
+        u = arc.step(make_measurement(ship, ref, error, np.full(6, pressure)), ref, DT)
+        assert np.all(np.abs(u) <= 10.0)
+        assert _consistent(arc.theta_hat, arc.adaptation)
+
+
+@pytest.mark.parametrize("where", ["leg_lengths", "chamber_pressures"])
+def test_non_finite_measurement_raises(arc, rolling_case, where):
+    ship, ref = rolling_case
+    arc.reset()
+    good = make_measurement(ship, ref, ERROR, np.full(6, 10e6))
+    array = np.array(getattr(good, where), dtype=float)
+    array.flat[4] = np.nan
+    with pytest.raises(NonFiniteMeasurementError) as info:
+        arc.step(dataclasses.replace(good, **{where: array}), ref, DT)
+    assert isinstance(info.value, NonFiniteError) and isinstance(info.value, ControllerError)
+    theta_before = arc.theta_hat.copy()
+    arc.step(good, ref, DT)  # still usable
+    assert np.all(np.isfinite(arc.theta_hat)) and not np.array_equal(theta_before, arc.theta_hat)
+
+
+# ---------------------------------------------------------------------- closed loop
+def test_converges_on_the_nominal_design_model(nominal, design):
+    """No disturbance, no model error: s and e converge, V_s decreases."""
+    ctrl = AdaptiveRobustController(nominal, design)
+    plant = LegSpacePlant(nominal, design)
+    offset = np.array([1.0, -1.0, 2.0, 0.5, -0.5, -2.0]) * 1e-3
+    r = simulate(ctrl, plant, 1.0, length_offset=offset)
+    e, s, v_s = r["error"], r["s"], r["V_s"][:, 0]
+    # (after the fast reaching phase, e follows s = 0: a double pole at sqrt(lambda2) = 10/s)
+    assert np.abs(e[-1]).max() < 3e-3 * np.abs(offset).max()  # < 6 um from 2 mm in 1 s
+    assert np.abs(s[-100:]).max() < 5e-3 * np.abs(s[0]).max()
+    assert v_s[-1] < 1e-5 * v_s[0]
+    # V_s decreases: over every 50 ms window after the first one, and overall by decades
+    windows = v_s[50:].reshape(-1, 50).max(axis=1)
+    assert np.all(np.diff(windows) < 0.0)
+    assert np.all(np.abs(r["u"]) <= 10.0)
+    # no model error: the payload estimate stays at the truth
+    assert abs(r["payload_mass_hat"][-1, 0] - 16000.0) < 50.0
+
+
+def test_payload_estimate_moves_to_the_true_21_t(nominal, plant_model, design):
+    """The plant carries 21 t, the model says 16 t, the ship rolls 8 deg at 0.1 Hz."""
+    ctrl = AdaptiveRobustController(nominal, design)
+    plant = LegSpacePlant(StewartDynamics(plant_model), design)
+    r = simulate(ctrl, plant, 2.5, ship_fn=lambda t: roll_ship(t, np.deg2rad(8.0), 0.1))
+    mass = r["payload_mass_hat"][:, 0]
+    assert mass[0] == pytest.approx(16000.0, abs=50.0)
+    assert 20800.0 < mass[-1] < 21200.0
+    assert np.all(np.diff(mass[::100]) > 0.0)  # moves toward the truth
+    for theta in r["theta_hat"][::50]:
+        assert _consistent(theta, ctrl.adaptation)
+    assert np.all(np.abs(r["u"]) <= 10.0)
+    # tracking after the start-up transient, far below the paper's 0.15-0.26 mm
+    assert np.abs(r["error"][-200:]).max() < 0.02e-3
