@@ -23,11 +23,34 @@ def hydraulic_constants(plant) -> np.ndarray:
     bv1, bv2 = plant._beta_v_fixed
     return np.array(
         [
-            plant._lo, plant._hi, plant._ps, plant._pr, plant._t2, plant._k, plant._imax,
-            plant._a1, plant._a2, plant._beta, plant._cid, plant._cec, plant._stroke,
-            plant._v1_0, plant._v2_0, float(plant._fixed_volumes), float(plant._spool_on),
-            plant._w2, plant._2zw, plant._b, plant._fc, plant._inv_vs, plant._lc,
-            plant._hi_end, plant._kc, plant._cc_per_m, bv1, bv2,
+            plant._lo,
+            plant._hi,
+            plant._ps,
+            plant._pr,
+            plant._t2,
+            plant._k,
+            plant._imax,
+            plant._a1,
+            plant._a2,
+            plant._beta,
+            plant._cid,
+            plant._cec,
+            plant._stroke,
+            plant._v1_0,
+            plant._v2_0,
+            float(plant._fixed_volumes),
+            float(plant._spool_on),
+            plant._w2,
+            plant._2zw,
+            plant._b,
+            plant._fc,
+            plant._inv_vs,
+            plant._lc,
+            plant._hi_end,
+            plant._kc,
+            plant._cc_per_m,
+            bv1,
+            bv2,
         ]
     )
 
@@ -119,12 +142,33 @@ def _exp3_left(delta, rotation, out):
     e[2, 1] = a * x + b * y * z
     for i in range(3):
         for j in range(3):
-            out[i, j] = e[i, 0] * rotation[0, j] + e[i, 1] * rotation[1, j] + e[i, 2] * rotation[2, j]
+            out[i, j] = (
+                e[i, 0] * rotation[0, j] + e[i, 1] * rotation[1, j] + e[i, 2] * rotation[2, j]
+            )
 
 
 @njit(cache=True)
-def _stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c,
-           xi_dot, dhyd, lengths_out, rates_out, force):
+def _stage(
+    base,
+    top,
+    rotation,
+    translation,
+    xi,
+    hyd,
+    u,
+    mass_inv,
+    bias,
+    lmin,
+    c,
+    xi_dot,
+    dhyd,
+    lengths_out,
+    rates_out,
+    force,
+    mass_inv_rate,
+    bias_rate,
+    tau,
+):
     _, lengths, _, _, jac, _ = legs_kernel(base, top, rotation, translation, xi)
     x = np.empty(6)
     for i in range(6):
@@ -137,21 +181,41 @@ def _stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c
     hydraulic_derivative(c, hyd, x, rates_out, u, dhyd, force)
     wrench = np.empty(6)
     for j in range(6):
-        acc = -bias[j]
+        acc = -(bias[j] + tau * bias_rate[j])
         for i in range(6):
             acc += jac[i, j] * force[i]
         wrench[j] = acc
     for i in range(6):
         acc = 0.0
         for j in range(6):
-            acc += mass_inv[i, j] * wrench[j]
+            acc += (mass_inv[i, j] + tau * mass_inv_rate[i, j]) * wrench[j]
         xi_dot[i] = acc
 
 
 @njit(cache=True)
-def rk4_step(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, h, lmin, c):
-    """One RK4 step; returns (rotation, translation, xi, hyd, lengths, rates, force) at the
-    step's start for lengths, rates and force, and the new state otherwise."""
+def rk4_step(
+    base,
+    top,
+    rotation,
+    translation,
+    xi,
+    hyd,
+    u,
+    mass_inv,
+    bias,
+    h,
+    lmin,
+    c,
+    mass_inv_rate,
+    bias_rate,
+):
+    """One RK4 step; returns (rotation, translation, xi, hyd, lengths, rates, force): the new
+    state, and the lengths, rates and forces at the step's start.
+
+    The mechanism's ``M_p^-1`` and bias are evaluated at the step's start; at stage time
+    ``t + tau`` they are extrapolated linearly with the rates given (from the previous step),
+    which keeps the scheme second order in those slowly varying terms.
+    """
     nh = hyd.shape[0]
     a1 = np.empty(6)
     a2 = np.empty(6)
@@ -169,29 +233,105 @@ def rk4_step(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, h, lm
     scratch_f = np.empty(6)
     rot_s = np.empty((3, 3))
     delta = np.empty(3)
-    _stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c,
-           a1, h1, lengths, rates, force)
+    _stage(
+        base,
+        top,
+        rotation,
+        translation,
+        xi,
+        hyd,
+        u,
+        mass_inv,
+        bias,
+        lmin,
+        c,
+        a1,
+        h1,
+        lengths,
+        rates,
+        force,
+        mass_inv_rate,
+        bias_rate,
+        0.0,
+    )
     xi2 = xi + 0.5 * h * a1
     for i in range(3):
         delta[i] = 0.5 * h * xi[3 + i]
     _exp3_left(delta, rotation, rot_s)
     t_s = translation + 0.5 * h * xi[:3]
-    _stage(base, top, rot_s, t_s, xi2, hyd + 0.5 * h * h1, u, mass_inv, bias, lmin, c,
-           a2, h2, scratch_l, scratch_r, scratch_f)
+    _stage(
+        base,
+        top,
+        rot_s,
+        t_s,
+        xi2,
+        hyd + 0.5 * h * h1,
+        u,
+        mass_inv,
+        bias,
+        lmin,
+        c,
+        a2,
+        h2,
+        scratch_l,
+        scratch_r,
+        scratch_f,
+        mass_inv_rate,
+        bias_rate,
+        0.5 * h,
+    )
     xi3 = xi + 0.5 * h * a2
     for i in range(3):
         delta[i] = 0.5 * h * xi2[3 + i]
     _exp3_left(delta, rotation, rot_s)
     t_s = translation + 0.5 * h * xi2[:3]
-    _stage(base, top, rot_s, t_s, xi3, hyd + 0.5 * h * h2, u, mass_inv, bias, lmin, c,
-           a3, h3, scratch_l, scratch_r, scratch_f)
+    _stage(
+        base,
+        top,
+        rot_s,
+        t_s,
+        xi3,
+        hyd + 0.5 * h * h2,
+        u,
+        mass_inv,
+        bias,
+        lmin,
+        c,
+        a3,
+        h3,
+        scratch_l,
+        scratch_r,
+        scratch_f,
+        mass_inv_rate,
+        bias_rate,
+        0.5 * h,
+    )
     xi4 = xi + h * a3
     for i in range(3):
         delta[i] = h * xi3[3 + i]
     _exp3_left(delta, rotation, rot_s)
     t_s = translation + h * xi3[:3]
-    _stage(base, top, rot_s, t_s, xi4, hyd + h * h3, u, mass_inv, bias, lmin, c,
-           a4, h4, scratch_l, scratch_r, scratch_f)
+    _stage(
+        base,
+        top,
+        rot_s,
+        t_s,
+        xi4,
+        hyd + h * h3,
+        u,
+        mass_inv,
+        bias,
+        lmin,
+        c,
+        a4,
+        h4,
+        scratch_l,
+        scratch_r,
+        scratch_f,
+        mass_inv_rate,
+        bias_rate,
+        h,
+    )
     mean_xi = (xi + 2.0 * xi2 + 2.0 * xi3 + xi4) / 6.0
     for i in range(3):
         delta[i] = h * mean_xi[3 + i]

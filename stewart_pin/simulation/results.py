@@ -100,7 +100,10 @@ class ResultsWriter:
             shape = (0,) if width == 0 else (0, width)
             maxshape = (None,) if width == 0 else (None, width)
             dataset = self._file.create_dataset(
-                name, shape=shape, maxshape=maxshape, dtype="f8",
+                name,
+                shape=shape,
+                maxshape=maxshape,
+                dtype="f8",
                 chunks=(chunk,) if width == 0 else (chunk, width),
             )
             dataset.attrs["unit"] = unit

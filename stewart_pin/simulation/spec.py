@@ -128,7 +128,9 @@ class RunSpec:
         allowed = {"name", "faults", *_SCALARS, *_TABLES, *_PARAMS}
         unknown = sorted(set(data) - allowed)
         if unknown:
-            raise ParameterError(f"unknown key(s) {unknown}; allowed: {sorted(allowed)}", unknown[0])
+            raise ParameterError(
+                f"unknown key(s) {unknown}; allowed: {sorted(allowed)}", unknown[0]
+            )
         kwargs: dict[str, Any] = {}
         if "name" in data:
             kwargs["name"] = data["name"]

@@ -1,0 +1,291 @@
+"""The ``stewart-pin`` command line (``stewart-pin --help``; ``--help`` on every subcommand).
+
+Every failure the library raises on purpose (:class:`~stewart_pin.errors.StewartPinError`) ends
+the command with a one-line message on stderr and exit code 2, never a traceback; argument
+errors exit with 2 too (argparse's convention).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import StewartPinError
+
+__all__ = ["main", "build_parser"]
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .simulation.spec import CONTROLLER_NAMES, PAPER_SCENARIOS
+
+    parser = argparse.ArgumentParser(
+        prog="stewart-pin",
+        description="Simulate and control a ship-mounted electro-hydraulic Stewart platform.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    simulate = sub.add_parser(
+        "simulate",
+        help="run one simulation and print how still the payload stayed",
+        description="Run one closed-loop simulation (a paper scenario or a run spec file), "
+        "write its results directory and print its result table.",
+    )
+    source = simulate.add_mutually_exclusive_group()
+    source.add_argument(
+        "--scenario", choices=PAPER_SCENARIOS, help="a paper scenario (default roll-sine)"
+    )
+    source.add_argument(
+        "--spec", type=Path, help="a run spec (TOML), e.g. a results dir's run.toml"
+    )
+    simulate.add_argument("--controller", choices=CONTROLLER_NAMES, help="default adaptive-robust")
+    simulate.add_argument("--duration", type=_positive_float, help="simulated time [s]")
+    simulate.add_argument(
+        "--step", type=_positive_float, help="integration step [s] (default 5e-4)"
+    )
+    simulate.add_argument("--out", type=Path, help="results directory (default results/<name>)")
+    simulate.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    simulate.add_argument("--no-progress", action="store_true", help="no progress bar")
+    simulate.add_argument("--json", action="store_true", help="print the metrics as JSON")
+
+    reproduce = sub.add_parser(
+        "reproduce",
+        help="run the paper's four scenarios with each controller; write the comparison table",
+        description="Run the four paper scenarios with PID, PID with velocity feedforward and "
+        "the adaptive robust controller; print the paper's figures beside ours and write "
+        "them to a Markdown file.",
+    )
+    reproduce.add_argument("--out", type=Path, default=Path("benchmarks/paper_results.md"))
+    reproduce.add_argument(
+        "--results",
+        type=Path,
+        default=Path("results/reproduce"),
+        help="where the twelve results directories go",
+    )
+    reproduce.add_argument(
+        "--duration-scale",
+        type=_positive_float,
+        default=1.0,
+        help="scale every scenario's default duration (e.g. 0.25 for a quick look)",
+    )
+    reproduce.add_argument(
+        "--scenarios", nargs="+", choices=PAPER_SCENARIOS, default=list(PAPER_SCENARIOS)
+    )
+    reproduce.add_argument(
+        "--controllers", nargs="+", choices=CONTROLLER_NAMES, default=list(CONTROLLER_NAMES)
+    )
+    reproduce.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+    params = sub.add_parser(
+        "params",
+        help="print the parameters and derived figures",
+        description="Print the platform's and the hydraulics' parameters (TOML) and the "
+        "derived figures (flow gain, natural frequency, maximum speeds, static leg forces).",
+    )
+    params.add_argument("--platform", type=Path, help="platform parameters (TOML); default paper")
+    params.add_argument(
+        "--hydraulics", type=Path, help="hydraulic parameters (TOML); default Table 1"
+    )
+    params.add_argument(
+        "--payload-mass",
+        type=_positive_float,
+        default=21000.0,
+        help="payload mass for the derived figures [kg] (default 21000)",
+    )
+    params.add_argument("--toml", action="store_true", help="print only the TOML of the parameters")
+
+    urdf = sub.add_parser(
+        "urdf",
+        help="regenerate the URDF from the parameters",
+        description="Write the URDF of the platform's tree generated from its parameters "
+        "(default: the paper's, into the package's data folder and urdf/).",
+    )
+    urdf.add_argument(
+        "output", nargs="?", type=Path, help="output file (default: the shipped URDF)"
+    )
+    urdf.add_argument("--params", type=Path, help="platform parameters (TOML); default paper")
+
+    view = sub.add_parser(
+        "view",
+        help="show a results directory (or the neutral pose) in the browser (MeshCat)",
+        description="Open the MeshCat view on a local server and print its URL, or write a "
+        "standalone HTML animation with --html. Needs the 'viz' extra (pip install "
+        "'stewart-pin[viz]').",
+    )
+    view.add_argument("results", nargs="?", type=Path, help="a results directory")
+    view.add_argument("--html", type=Path, help="write a standalone HTML page instead of serving")
+    view.add_argument(
+        "--magnify",
+        type=_positive_float,
+        default=100.0,
+        help="magnification of the residual-motion ghost (default 100)",
+    )
+    view.add_argument("--fps", type=_positive_float, default=25.0, help="animation frame rate")
+    view.add_argument("--no-wait", action="store_true", help="serve, print the URL, and return")
+    return parser
+
+
+def _cmd_simulate(args) -> int:
+    from .paper import comparison_rows, format_table
+    from .runner import run
+    from .simulation import RunSpec, paper_run_spec
+    from .simulation.plots import plot_results
+
+    if args.spec is not None:
+        spec = RunSpec.from_toml(args.spec)
+        if args.controller:
+            spec = spec.replace(controller={"name": args.controller})
+        if args.duration:
+            spec = spec.replace(
+                duration=args.duration, transient=min(spec.transient, 0.5 * args.duration)
+            )
+    else:
+        spec = paper_run_spec(
+            args.scenario or "roll-sine", args.controller or "adaptive-robust", args.duration
+        )
+    if args.step:
+        spec = spec.replace(step=args.step)
+    out = args.out or Path("results") / spec.name
+    result = run(spec, out, progress=not args.no_progress)
+    if not args.no_plots:
+        plot_results(result.series, out / "plots", spec.name)
+    metrics = result.metrics
+    if args.json:
+        print(json.dumps(metrics.to_dict(), indent=2))
+        return 0
+    scenario = (
+        spec.ship_motion.get("name", "") if spec.ship_motion.get("type") == "scenario" else ""
+    )
+    controller = spec.controller.get("name", "")
+    rows = [
+        (scenario or spec.name, controller, *row)
+        for row in comparison_rows(scenario, controller, metrics.residual_amplitude)
+    ]
+    print(
+        f"{spec.name}: {spec.duration:g} s simulated in {result.wall_time:.1f} s "
+        f"({result.real_time_factor:.1f}x real time); metrics after t = {metrics.window_start:g} s"
+    )
+    print(format_table(rows, markdown=False))
+    legs = ", ".join(f"{e:.3g}" for e in metrics.leg_error_amplitude_mm)
+    print(f"leg tracking error amplitude [mm]: {legs}")
+    print(
+        f"peak pressure {metrics.peak_pressure_mpa:.1f} MPa; valve usage up to "
+        f"{100 * max(metrics.valve_usage):.0f} %; stroke usage up to "
+        f"{100 * max(metrics.stroke_usage):.0f} %"
+    )
+    print(f"results: {out}")
+    return 0
+
+
+def _cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    text = reproduce(
+        scenarios=args.scenarios,
+        controllers=args.controllers,
+        out=args.out,
+        results=args.results,
+        duration_scale=args.duration_scale,
+        progress=not args.no_progress,
+    )
+    print(text)
+    print(f"\nwritten: {args.out}")
+    return 0
+
+
+def _cmd_params(args) -> int:
+    from .hydraulics import HydraulicParams, describe
+    from .params import PlatformParams
+
+    platform = PlatformParams.from_toml(args.platform) if args.platform else PlatformParams.paper()
+    hydraulics = (
+        HydraulicParams.from_toml(args.hydraulics) if args.hydraulics else HydraulicParams()
+    )
+    if args.toml:
+        print("[platform]\n" + _indent_tables(platform.to_toml_string(), "platform"))
+        print("[hydraulics]\n" + _indent_tables(hydraulics.to_toml_string(), "hydraulics"))
+        return 0
+    from .dynamics import StewartDynamics
+    from .model import StewartModel
+    from .params import PayloadParams
+    from .states import PlatformState
+
+    print("# platform (TOML)\n" + platform.to_toml_string())
+    print("# hydraulics, one leg (TOML)\n" + hydraulics.to_toml_string())
+    lengths = platform.geometry.neutral_leg_lengths()
+    print("# derived figures")
+    print(
+        f"neutral leg length: {lengths.mean():.4f} m (stroke {platform.legs.length_min}-"
+        f"{platform.legs.length_max} m)"
+    )
+    payload = PayloadParams.paper_plant()
+    payload = payload.replace(mass=args.payload_mass)
+    model = StewartModel(platform.with_payload(payload))
+    forces = StewartDynamics(model).inverse_dynamics(PlatformState(model.neutral_pose()))
+    print(
+        f"static leg force at neutral with {args.payload_mass:g} kg: {forces.mean() / 1e3:.1f} kN "
+        f"({forces.mean() / hydraulics.piston_area / 1e6:.1f} MPa over the piston)"
+    )
+    print(describe(hydraulics, payload_mass=args.payload_mass))
+    return 0
+
+
+def _indent_tables(text: str, prefix: str) -> str:
+    return text.replace("\n[", f"\n[{prefix}.")
+
+
+def _cmd_urdf(args) -> int:
+    from .params import PlatformParams
+    from .urdf import default_urdf_path, write_urdf
+
+    params = PlatformParams.from_toml(args.params) if args.params else PlatformParams.paper()
+    if args.output is not None:
+        print(write_urdf(args.output, params))
+        return 0
+    path = write_urdf(default_urdf_path(), params)
+    print(path)
+    return 0
+
+
+def _cmd_view(args) -> int:
+    from .viz import view_command
+
+    return view_command(args)
+
+
+_COMMANDS = {
+    "simulate": _cmd_simulate,
+    "reproduce": _cmd_reproduce,
+    "params": _cmd_params,
+    "urdf": _cmd_urdf,
+    "view": _cmd_view,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except StewartPinError as error:
+        print(f"stewart-pin {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"stewart-pin {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,38 @@
+"""The composition root: builds every part of a run from its spec and runs it.
+
+This is the only module (with the command line) that knows both the library and the concrete
+controllers of the top-level ``controllers`` package; the simulator itself only knows the
+controller interface.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from .hydraulics import DesignModel
+from .model import StewartModel
+from .simulation import RunSpec, SimulationResult, Simulator
+
+__all__ = ["build_controller", "build_simulator", "run"]
+
+
+def build_controller(spec: RunSpec) -> Any:
+    """The controller of ``spec.controller``, its model carrying ``spec.model_payload``."""
+    from controllers import controller_from_spec
+
+    nominal = StewartModel(spec.platform.with_payload(spec.model_payload))
+    design = DesignModel.from_plant_params(spec.hydraulics)
+    return controller_from_spec(spec.controller, model=nominal, design=design)
+
+
+def build_simulator(spec: RunSpec) -> Simulator:
+    """A simulator with the controller that ``spec`` describes."""
+    return Simulator(spec, build_controller(spec))
+
+
+def run(
+    spec: RunSpec, directory: str | Path | None = None, progress: bool = False
+) -> SimulationResult:
+    """Build and run ``spec``; results go to ``directory`` when given."""
+    return build_simulator(spec).run(directory, progress=progress)

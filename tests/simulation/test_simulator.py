@@ -1,0 +1,167 @@
+"""Closed-loop simulation (issue 7): bounded runs, physical limits, step halving, results I/O."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stewart_pin.errors import ParameterError, ResultsError, SimulationDivergedError
+from stewart_pin.hydraulics import HydraulicParams
+from stewart_pin.runner import build_controller
+from stewart_pin.simulation import (
+    PAPER_SCENARIOS,
+    RunSpec,
+    Simulator,
+    ValvesClosed,
+    load_results,
+    paper_run_spec,
+)
+
+
+def _short(scenario: str, controller: str, duration: float = 3.0, **changes) -> RunSpec:
+    spec = paper_run_spec(scenario, controller, duration)
+    return spec.replace(transient=min(1.5, duration / 2), output_rate=250.0, **changes)
+
+
+@pytest.mark.parametrize("controller", ["pid", "pid-ff", "adaptive-robust"])
+@pytest.mark.parametrize("scenario", PAPER_SCENARIOS)
+def test_short_closed_loop_runs_are_bounded(scenario, controller):
+    spec = _short(scenario, controller)
+    result = Simulator(spec, build_controller(spec)).run()
+    series, metrics = result.series, result.metrics
+    assert result.status == "complete"
+    for name, values in series.items():
+        assert np.all(np.isfinite(values)), name
+    # loop closure: the tree is rebuilt from the pose, Pinocchio's residual stays at rounding
+    assert metrics.max_loop_residual_m < 1e-9
+    # pressures physical, legs inside their stroke
+    pressures = series["pressures"]
+    assert pressures.min() >= 0.0 and pressures.max() <= 28e6
+    assert series["leg_lengths"].min() > 1.35 and series["leg_lengths"].max() < 1.95
+    # the payload moves far less than the ship would move it (what is compensated): the
+    # largest residual translation and rotation against the largest the ship imposes
+    ship = metrics.ship_motion_amplitude
+    residual = metrics.residual_amplitude
+    for group in (("X", "Y", "Z"), ("Rx", "Ry", "Rz")):
+        ship_max = max(ship[d] for d in group)
+        if ship_max > 1e-3:
+            assert max(residual[d] for d in group) < 0.25 * ship_max, (group, residual, ship)
+
+
+def test_locked_legs_follow_the_ship_exactly():
+    """Controller off, legs locked: the residual motion is the ship motion at the platform."""
+    spec = _short("roll-sine", "pid", duration=2.0)
+    result = Simulator(spec, ValvesClosed(), lock_legs=True).run()
+    residual, ship = result.series["residual"], result.series["ship_at_platform"]
+    assert np.abs(ship).max() > 0.1
+    np.testing.assert_allclose(residual, ship, atol=1e-12)
+
+
+def test_valves_closed_without_leakage_follow_the_ship():
+    """Controller off, legs held by trapped oil: the platform moves with the ship.
+
+    The oil columns are springs (8.4e6 N/m per leg along it): at 8 deg of roll gravity pushes
+    the 21 t payload sideways with 29 kN, which the steep legs resist with a lateral stiffness
+    near 1e7 N/m: about 3 mm of sway, plus the 7 Hz ringing the start excites, against a ship
+    motion at the platform of 160 mm in Y. Bound: 5 mm and 0.2 deg.
+    """
+    hydraulics = HydraulicParams().replace(internal_leakage=0.0, external_leakage=0.0)
+    # the ship starts at rest (a 1 s ramp), so the platform starts at rest on it too
+    ship_motion = {"type": "scenario", "name": "roll-sine", "ramp": 1.0}
+    spec = _short("roll-sine", "pid", duration=4.0, hydraulics=hydraulics, ship_motion=ship_motion)
+    result = Simulator(spec, ValvesClosed()).run()
+    residual, ship = result.series["residual"], result.series["ship_at_platform"]
+    assert np.abs(ship[:, 1]).max() > 0.1  # the ship really moves the platform (Y, m)
+    np.testing.assert_allclose(residual[:, :3], ship[:, :3], atol=5e-3)
+    np.testing.assert_allclose(residual[:, 3:], ship[:, 3:], atol=np.radians(0.2))
+    assert np.abs(residual - ship).max() > 1e-5  # the oil really is compliant
+
+
+@pytest.mark.parametrize("controller", ["pid", "adaptive-robust"])
+def test_still_ship_keeps_the_platform_at_rest(controller):
+    # a perfect controller: its model carries the plant's payload (no 16 t / 21 t mismatch)
+    spec = _short("roll-sine", controller, duration=2.0, ship_motion={"type": "rest"})
+    spec = spec.replace(model_payload=spec.plant_payload)
+    result = Simulator(spec, build_controller(spec)).run()
+    # Started in equilibrium, with a perfect reference and nothing moving, it stays put. Bound
+    # 10 um and 1e-5 rad: what is left is the gap between the controller's hydraulic design
+    # model (Eq. 7, one equivalent leakage) and the plant (two leakages, spool lag), which the
+    # controller's integral action / disturbance estimate removes over its first second.
+    assert np.abs(result.series["residual"][:, :3]).max() < 1e-5
+    assert np.abs(result.series["residual"][:, 3:]).max() < 1e-5
+
+
+def test_halving_the_step_changes_the_result_little():
+    """Bound: 1 um on residuals of ~10 mm (measured 0.4 um from 1 ms to 0.5 ms)."""
+    base = _short("roll-sine", "pid", duration=3.0)
+    coarse = Simulator(base.replace(step=1e-3), build_controller(base)).run()
+    fine = Simulator(base.replace(step=5e-4), build_controller(base)).run()
+    difference = np.abs(coarse.series["residual"] - fine.series["residual"]).max(axis=0)
+    assert difference[:3].max() < 1e-6
+    assert difference[3:].max() < 1e-6
+    assert np.abs(fine.series["residual"]).max() > 1e-3  # the residual itself is not tiny
+
+
+def test_results_directory_round_trips(tmp_path):
+    spec = _short("heave-sine", "pid", duration=1.5)
+    result = Simulator(spec, build_controller(spec)).run(tmp_path / "run")
+    loaded = load_results(tmp_path / "run")
+    assert loaded.complete
+    for name, values in result.series.items():
+        np.testing.assert_array_equal(loaded.series[name], values)
+    assert loaded.metrics["residual_amplitude"] == pytest.approx(result.metrics.residual_amplitude)
+    assert RunSpec.from_toml(tmp_path / "run" / "run.toml") == spec
+    assert not list((tmp_path / "run").glob(".*partial"))
+
+
+def test_interrupted_run_leaves_a_marked_partial_directory(tmp_path):
+    spec = _short("roll-sine", "pid", duration=2.0)
+
+    def interrupt(time):
+        if time >= 0.5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        Simulator(spec, build_controller(spec)).run(tmp_path / "run", progress=interrupt)
+    loaded = load_results(tmp_path / "run")
+    assert loaded.status["status"] == "partial"
+    assert "interrupted" in loaded.status["reason"]
+    assert 0.4 < loaded.series["time"][-1] < 0.6
+    with pytest.raises(ResultsError, match="partial"):
+        load_results(tmp_path / "run", allow_partial=False)
+
+
+class _BrokenController(ValvesClosed):
+    def step(self, measurement, reference, dt):
+        return np.full(6, np.nan) if measurement.time > 0.2 else np.zeros(6)
+
+
+def test_divergence_is_reported_with_time_and_kept_on_disk(tmp_path):
+    spec = _short("roll-sine", "pid", duration=1.0)
+    with pytest.raises(SimulationDivergedError) as info:
+        Simulator(spec, _BrokenController()).run(tmp_path / "run")
+    assert 0.2 <= info.value.time <= 0.21
+    loaded = load_results(tmp_path / "run")
+    assert loaded.status["status"] == "partial"
+
+
+def test_a_dead_run_is_refused(tmp_path):
+    from stewart_pin.simulation.results import ResultsWriter
+
+    writer = ResultsWriter(tmp_path / "run", "name = 'x'\n")
+    writer.abandon()  # as if the process had been killed
+    with pytest.raises(ResultsError, match="did not finish"):
+        load_results(tmp_path / "run")
+
+
+def test_run_spec_round_trip_and_errors(tmp_path):
+    spec = paper_run_spec("heave-spectrum", "pid-ff", 12.0)
+    path = tmp_path / "spec.toml"
+    path.write_text(spec.to_toml_string())
+    assert RunSpec.from_toml(path) == spec
+    with pytest.raises(ParameterError, match="unknown key"):
+        RunSpec.from_dict({"durration": 3.0})
+    with pytest.raises(ParameterError, match="duration"):
+        RunSpec.from_dict({"duration": -1.0})
+    with pytest.raises(ParameterError, match="plant_payload.mass"):
+        RunSpec.from_dict({"plant_payload": {"mass": -3.0}})
