@@ -146,6 +146,7 @@ from stewart_pin.params.base import Params, array_field, option, quantity
 from stewart_pin.reference import Measurement, Reference
 from stewart_pin.states import ShipState
 
+from ._kernels import arc_hydraulics, arc_mechanics, arc_update, sigma_in_bounds
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
 from .filters import CommandFilterParams, SecondOrderTracker, VelocityObserverParams
 
@@ -286,7 +287,7 @@ class ArcSpec(Params):
 # ---------------------------------------------------------------------- pieces
 def phi(x: np.ndarray, gamma: float) -> np.ndarray:
     """phi(x) = gamma x + |x|^0.5 sign(x)."""
-    return gamma * x + np.sign(x) * np.sqrt(np.abs(x))
+    return gamma * x + np.copysign(np.sqrt(np.abs(x)), x)
 
 
 def phi_prime(x: np.ndarray, gamma: float, delta: float) -> np.ndarray:
@@ -321,7 +322,10 @@ def payload_task_regressor(
     t_dot, omega = twist[:3], twist[3:]
     t_ddot, omega_dot = acceleration[:3], acceleration[3:]
     v_rel = pin.Motion(rot_t @ t_dot, rot_t @ omega)
-    a_rel = pin.Motion(rot_t @ (t_ddot - np.cross(omega, t_dot)), rot_t @ omega_dot)
+    w0, w1, w2 = omega
+    v0, v1, v2 = t_dot
+    w_cross_v = np.array([w1 * v2 - w2 * v1, w2 * v0 - w0 * v2, w0 * v1 - w1 * v0])
+    a_rel = pin.Motion(rot_t @ (t_ddot - w_cross_v), rot_t @ omega_dot)
     v_p = pose_platform_in_ship.actInv(ship.twist_ship_in_ship) + v_rel
     a_p = pose_platform_in_ship.actInv(ship.acceleration_ship_in_ship) + a_rel + v_p.cross(v_rel)
     rot_wp = ship.pose_ship_in_world.rotation @ rot
@@ -340,8 +344,7 @@ def _inertia_from_theta(theta: np.ndarray) -> np.ndarray:
 
 def _pd_3x3(a: np.ndarray) -> bool:
     """Sylvester's criterion for a symmetric 3x3 (cheap, pure float arithmetic)."""
-    a00, a01, a02 = a[0, 0], a[0, 1], a[0, 2]
-    a11, a12, a22 = a[1, 1], a[1, 2], a[2, 2]
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = a.tolist()
     m2 = a00 * a11 - a01 * a01
     det = (
         a00 * (a11 * a22 - a12 * a12)
@@ -357,23 +360,33 @@ def project_payload_parameters(
     """Project ``theta`` (Pinocchio's 10 parameters about the origin) onto consistent values.
 
     See "Physically consistent projection" in the module docstring. Returns (theta, active),
-    ``active`` True when anything was clipped.
+    ``active`` True when anything was clipped (``theta`` itself is returned when nothing is).
     """
-    m_raw = float(theta[0])
+    m_raw, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = theta.tolist()
     m = min(max(m_raw, bounds.mass_min), bounds.mass_max)
     m_conv = m_raw if m_raw > 0.0 else m
-    h = theta[1:4]
-    c_raw = h / m_conv
-    c = np.minimum(np.maximum(c_raw, bounds.com_min), bounds.com_max)
-    inertia_o = _inertia_from_theta(theta)
-    eye = np.eye(3)
-    cc = float(c_raw @ c_raw)
-    inertia_c = inertia_o - m_conv * (cc * eye - np.outer(c_raw, c_raw))
-    sigma = 0.5 * np.trace(inertia_c) * eye - inertia_c
+    cx, cy, cz = hx / m_conv, hy / m_conv, hz / m_conv
+    # inertia about the CoM: I_c = I_o - (|h|^2 1 - h h^T) / m
+    k = 1.0 / m_conv
+    sxx = ixx - k * (hy * hy + hz * hz)
+    syy = iyy - k * (hx * hx + hz * hz)
+    szz = izz - k * (hx * hx + hy * hy)
+    sxy, sxz, syz = ixy + k * hx * hy, ixz + k * hx * hz, iyz + k * hy * hz
+    half_trace = 0.5 * (sxx + syy + szz)
+    sigma = np.array(
+        [
+            [half_trace - sxx, -sxy, -sxz],
+            [-sxy, half_trace - syy, -syz],
+            [-sxz, -syz, half_trace - szz],
+        ]
+    )
     lo, hi = bounds.second_moment_min, bounds.second_moment_max
-    active = m != m_raw or bool(np.any(c != c_raw))
+    c_raw = np.array([cx, cy, cz])
+    c = np.minimum(np.maximum(c_raw, bounds.com_min), bounds.com_max)
+    active = m != m_raw or bool((c != c_raw).any())
+    eye = np.eye(3)
     if not (_pd_3x3(sigma - lo * eye) and _pd_3x3(hi * eye - sigma)):
-        values, vectors = np.linalg.eigh(0.5 * (sigma + sigma.T))
+        values, vectors = np.linalg.eigh(sigma)
         sigma = (vectors * np.clip(values, lo, hi)) @ vectors.T
         active = True
     if not active:
@@ -445,8 +458,21 @@ class AdaptiveRobustController(BaseController):
         self._k0 = float(d.flow_coefficient)
         self._clc = float(d.leakage)
         self._rates = np.array(self.adaptation.rates, dtype=float)
+        self._com_min = np.array(self.adaptation.com_min)
+        self._com_max = np.array(self.adaptation.com_max)
+        self._zeros = np.zeros(6)
+        gn = self.gains
+        self._mech = np.array([
+            gn.lambda1, gn.lambda2, gn.k1, gn.k2, gn.sliding_boundary,
+            1.0 if gn.feedback_weighting == "mass" else 0.0, 0.0, gn.integral_limit, self._a1,
+        ])  # fmt: skip
+        self._hyd = np.array([
+            gn.rho1, gn.rho2, gn.gamma, self._g, self._k0, self._clc, d.supply_pressure,
+            d.return_pressure, d.area_ratio, d.min_flow_factor, self._a1,
+        ])  # fmt: skip
         neutral = model.joint_space_terms(model.stewart.neutral_pose(), np.zeros(6), ShipState())
         self.mean_leg_mass = float(np.trace(neutral.mass)) / 6.0
+        self._mech[6] = self.mean_leg_mass
         self._filter = SecondOrderTracker(
             self.command_filter_params.bandwidth, self.command_filter_params.damping
         )
@@ -486,87 +512,87 @@ class AdaptiveRobustController(BaseController):
         velocity: np.ndarray,
         load_pressure: np.ndarray,
     ) -> np.ndarray:
-        gn = self.gains
-        lam1, lam2 = gn.lambda1, gn.lambda2
-        l_d = reference.leg_lengths
-        ld_dot = reference.leg_rates
-        ld_ddot = reference.leg_accelerations
         platform = reference.platform
         ship = measurement.ship
-        # -- step 1: mechanical subsystem, model terms at the desired state (one call)
+        # -- model terms at the desired state: one joint_space_terms call per step
         terms = self.dynamics.joint_space_terms(
             platform.pose_platform_in_ship, platform.twist, ship
         )
-        mass, coriolis = terms.mass, terms.coriolis
-        jac_inv = np.linalg.inv(terms.jacobian)
-        e = lengths - l_d
-        e_dot = velocity - ld_dot
-        lim = gn.integral_limit
-        self.integral = np.clip(self.integral + dt * e, -lim, lim)
-        z = self.integral
-        s = e_dot + lam1 * e + lam2 * z
-        lr_dot = ld_dot - lam1 * e - lam2 * z
-        lr_ddot = ld_ddot - lam1 * e_dot - lam2 * e
-        xi_r_dot = platform.acceleration.vector + jac_inv @ (lr_ddot - ld_ddot)
-        task_y = payload_task_regressor(
-            platform.pose_platform_in_ship, platform.twist.vector, xi_r_dot, ship, self._gravity
+        pose = platform.pose_platform_in_ship
+        s, x3d, regressor, f_model, f_robust, z, v_s = arc_mechanics(
+            lengths,
+            velocity,
+            reference.leg_lengths,
+            reference.leg_rates,
+            reference.leg_accelerations,
+            pose.rotation,
+            pose.translation,
+            platform.twist.vector,
+            platform.acceleration.vector,
+            ship.twist_ship_in_ship.vector,
+            ship.acceleration_ship_in_ship.vector,
+            ship.pose_ship_in_world.rotation,
+            self._gravity,
+            terms.mass,
+            terms.coriolis,
+            terms.gravity,
+            terms.coupling,
+            terms.jacobian,
+            self.theta_hat,
+            self.theta_nominal,
+            self.integral,
+            dt,
+            self._mech,
         )
-        regressor = jac_inv.T @ task_y
-        f_nom = mass @ lr_ddot + coriolis @ lr_dot + terms.gravity + terms.coupling
-        f_model = f_nom + regressor @ (self.theta_hat - self.theta_nominal)
-        f_robust = -gn.k1 * s - gn.k2 * np.tanh(s / gn.sliding_boundary)
-        if gn.feedback_weighting == "mass":
-            f_robust = (mass @ f_robust) / self.mean_leg_mass
-        x3d = (f_model + f_robust) / self._a1
-        # -- dx3d/dt from the command filter
+        # -- dx3d/dt from the command filter (a tracking differentiator on x3d)
         filt = self._filter
-        if not filt.initialized:
+        if filt.initialized:
+            x3d_dot = filt.update(x3d, dt)[1].copy()
+        else:
             filt.reset(x3d, np.zeros(6))
             x3d_dot = np.zeros(6)
-        else:
-            x3d_dot = filt.update(x3d, dt)[1].copy()
         # -- step 2: hydraulic subsystem, Eq. (26)
-        x3t = load_pressure - x3d
-        phi_x = phi(x3t, gn.gamma)
-        beta = gn.rho2 * phi_x
-        known = self._a1 * velocity + self._clc * load_pressure + x3d_dot / self._g
-        q = known - gn.rho1 * phi_x - (self.disturbance_hat + beta)
-        f = self.flow_factor(load_pressure, q)
-        u = q / (self._k0 * f)
-        self._pending = (f, known, beta, x3t, s, regressor, dt)
+        u, x3t, beta, known, f = arc_hydraulics(
+            x3d, x3d_dot, velocity, load_pressure, self.disturbance_hat, self._hyd
+        )
+        self.integral = z
+        self._pending = (f, known, beta, x3t, s, regressor)
+        e = lengths - reference.leg_lengths
         self._signals = {
             "e": e,
-            "e_dot": e_dot,
-            "integral": z.copy(),
+            "e_dot": velocity - reference.leg_rates,
+            "integral": z,
             "s": s,
-            "V_s": np.array([0.5 * s @ mass @ s]),
+            "V_s": np.array([v_s]),
             "x3d": x3d,
             "x3d_dot": x3d_dot,
             "x3": load_pressure,
             "x3_tilde": x3t,
             "f_model": f_model,
             "f_robust": f_robust,
-            "A_u_hat": self.disturbance_hat.copy(),
+            "A_u_hat": self.disturbance_hat,
             "beta": beta,
             "disturbance_estimate": self.disturbance_hat + beta,
-            "flow_demand": q,
-            "theta_hat": self.theta_hat.copy(),
+            "theta_hat": self.theta_hat,
             "payload_mass_hat": np.array([self.theta_hat[0]]),
         }
         return u
 
     def _after_saturation(self, u: np.ndarray, dt: float) -> None:
-        f, known, beta, x3t, s, regressor, _ = self._pending
+        f, known, beta, x3t, s, regressor = self._pending
         gn = self.gains
-        # I&I update with the applied current: F = K0 f u - (A1 x2 + C_lc x3 + x3d_dot / g)
-        flow_known = self._k0 * f * u - known
-        c = flow_known + beta
-        rate = self._g * gn.rho2 * phi_prime(x3t, gn.gamma, gn.phi_regularisation)
-        a_hat = -c + (self.disturbance_hat + c) * np.exp(-rate * dt)
-        lim = gn.disturbance_limit
-        self.disturbance_hat = np.clip(a_hat, -lim, lim)
-        # payload adaptation with projection
+        # I&I with the applied current, F = K0 f u - (A1 x2 + C_lc x3 + x3d_dot / g), and the
+        # unprojected adaptation step theta - dt Gamma Y^T s
+        self.disturbance_hat, theta = arc_update(
+            u, f, known, beta, x3t, self.disturbance_hat, s, regressor, self.theta_hat,
+            self._rates, dt, self._k0, self._g, gn.rho2, gn.gamma, gn.phi_regularisation,
+            gn.disturbance_limit,
+        )  # fmt: skip
         if self.adaptation.enabled:
-            theta = self.theta_hat - dt * self._rates * (regressor.T @ s)
-            self.theta_hat, active = project_payload_parameters(theta, self.adaptation)
+            b = self.adaptation
+            if sigma_in_bounds(theta, b.mass_min, b.mass_max, self._com_min, self._com_max,
+                               b.second_moment_min, b.second_moment_max):  # fmt: skip
+                self.theta_hat, active = theta, False
+            else:
+                self.theta_hat, active = project_payload_parameters(theta, b)
             self._signals["projection_active"] = np.array([float(active)])

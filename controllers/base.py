@@ -154,31 +154,39 @@ class BaseController(abc.ABC):
         ):
             raise ControllerError(f"dt must be a positive finite time in s, got {dt!r}")
         dt = float(dt)
-        lengths = self._lengths(measurement)
+        lengths = np.asarray(measurement.leg_lengths, dtype=float)
         pressures = np.asarray(measurement.chamber_pressures, dtype=float)
-        if pressures.shape != (6, 2):
-            raise ControllerError(
-                f"chamber_pressures must have shape (6, 2), got {pressures.shape}"
-            )
-        _finite("measured chamber pressures", pressures)
         l_d = np.asarray(reference.leg_lengths, dtype=float)
         ld_dot = np.asarray(reference.leg_rates, dtype=float)
         ld_ddot = np.asarray(reference.leg_accelerations, dtype=float)
-        for name, array in (
-            ("leg_lengths", l_d),
-            ("leg_rates", ld_dot),
-            ("leg_accelerations", ld_ddot),
+        if (
+            lengths.shape != (6,)
+            or pressures.shape != (6, 2)
+            or l_d.shape != (6,)
+            or ld_dot.shape != (6,)
+            or ld_ddot.shape != (6,)
         ):
-            if array.shape != (6,):
-                raise ControllerError(f"reference {name} must have shape (6,), got {array.shape}")
-            _finite(f"reference {name}", array)
+            raise ControllerError(
+                "expected leg_lengths (6,), chamber_pressures (6, 2) and reference arrays (6,), "
+                f"got {lengths.shape}, {pressures.shape}, {l_d.shape}, {ld_dot.shape}, "
+                f"{ld_ddot.shape}"
+            )
+        # one check on the sum (NaN or inf anywhere makes it non-finite), then the culprit
+        if not math.isfinite(
+            lengths.sum() + pressures.sum() + l_d.sum() + ld_dot.sum() + ld_ddot.sum()
+        ):
+            _finite("measured leg lengths", lengths)
+            _finite("measured chamber pressures", pressures)
+            _finite("reference leg_lengths", l_d)
+            _finite("reference leg_rates", ld_dot)
+            _finite("reference leg_accelerations", ld_ddot)
         x3 = pressures[:, 0] - self._n * pressures[:, 1]
         velocity = self._velocity(lengths, ld_dot, ld_ddot, dt)
         u = self._control(measurement, reference, dt, lengths, velocity, x3)
         if not np.isfinite(u).all():
             raise ControllerError(f"{self.name}: the control law gave a non-finite command {u}")
         limit = self.rated_current
-        u_sat = np.clip(u, -limit, limit)
+        u_sat = np.minimum(np.maximum(u, -limit), limit)
         self._after_saturation(u_sat, dt)
         self._u = u_sat
         self._signals["u"] = u_sat

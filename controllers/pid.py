@@ -129,7 +129,7 @@ class PIDController(BaseController):
         e = lengths - np.asarray(reference.leg_lengths, dtype=float)
         e_dot = velocity - ld_dot
         lim = self._integral_limit
-        self.integral = np.clip(self.integral + dt * e, -lim, lim)
+        self.integral = np.minimum(np.maximum(self.integral + dt * e, -lim), lim)
         u_fb = -(g.kp * e + g.ki * self.integral + g.kd * e_dot)
         if self.feedforward:
             u_ff = self.feedforward_current(ld_dot, load_pressure)
