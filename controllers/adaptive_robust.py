@@ -34,6 +34,17 @@ slips fixed: the printed Eq. 23 adds ``C s`` and flips the model term, Eq. 24 pr
 ``+k2 tanh``). In the paper's symbols this is
 ``A1 x3d = -(M eta_dot + C eta + G_paper - M_c qdd_b - C_c qd_b) - k1 s - k2 tanh(s)``.
 
+*Mass-weighted feedback (default).* The leg-space mass matrix of this platform spans 365 kg
+(the yaw mode) to 13.8 t: Table 2's diagonal ``k1 + k2 / s_b = 3e5 N s/m`` puts the light mode
+at 820 rad/s, above the pressure loop, the spool and the sample rate (it goes unstable at
+1 kHz). The default therefore weights the feedback by the mass matrix,
+``-(M / m_bar)(k1 s + k2 tanh(s / s_b))`` with ``m_bar = tr M_l / 6`` at the neutral pose
+(5.9 t, a constant), so every mode gets the rate ``(k1 + k2 / s_b) / m_bar ~ 51 1/s`` and the
+gains keep Table 2's units and values on an average leg. Then
+``dV_s/dt = -s^T (M / m_bar)(k1 s + k2 tanh(s / s_b)) + A1 s^T x3~``, negative definite in
+``s`` for ``k1 > 0`` (the tanh part is ``>= 0`` in its linear region ``|s| < s_b``, always the
+case with ``s_b = 1 m/s``). ``feedback_weighting = "identity"`` gives the printed law.
+
 *Adaptive part.* The payload enters linearly: ``model terms = f_rest + Y theta`` with
 ``theta`` Pinocchio's 10 dynamic parameters of the payload about the platform origin
 (:func:`~stewart_pin.dynamics.payload_parameters`). The controller's model (a
@@ -215,8 +226,14 @@ class ArcGains(Params):
 
     @classmethod
     def paper(cls) -> ArcGains:
-        """Table 2 read literally in SI state units (lambda2 = 8e-10, rho1 = 8e-10)."""
-        return cls(lambda2=8e-10, rho1=8e-10)
+        """Table 2 read literally in SI state units (lambda2 = 8e-10, rho1 = 8e-10, identity
+        feedback weighting as printed).
+
+        On this platform at 1 kHz this reading is unstable (the 365 kg yaw mode gets 820 rad/s
+        of feedback, see the module docstring); ``ArcGains.paper().replace(feedback_weighting=
+        "mass")`` is the stable reading with Table 2's numbers.
+        """
+        return cls(lambda2=8e-10, rho1=8e-10, feedback_weighting="identity")
 
 
 _NOMINAL_RATES = (2e4, 2e3, 2e3, 2e3, 2e2, 2e2, 2e2, 2e2, 2e2, 2e2)

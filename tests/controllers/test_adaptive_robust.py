@@ -334,3 +334,32 @@ def test_payload_estimate_moves_to_the_true_21_t(nominal, plant_model, design):
     assert np.all(np.abs(r["u"]) <= 10.0)
     # tracking after the start-up transient, far below the paper's 0.15-0.26 mm
     assert np.abs(r["error"][-200:]).max() < 0.02e-3
+
+
+def test_compiled_regressors_match_pinocchio(nominal):
+    from controllers._kernels import body_regressor, task_regressor
+
+    rng = np.random.default_rng(11)
+    gravity = np.array(nominal.model.gravity.linear)
+    for _ in range(10):
+        v, a = pin.Motion(rng.normal(size=6)), pin.Motion(rng.normal(size=6))
+        np.testing.assert_allclose(
+            body_regressor(v.linear, v.angular, a.linear, a.angular),
+            pin.bodyRegressor(v, a),
+            atol=1e-12,
+        )
+        ship = ShipState(
+            pin.SE3(pin.rpy.rpyToMatrix(*rng.uniform(-0.2, 0.2, 3)), rng.uniform(-1, 1, 3)),
+            pin.Motion(rng.normal(size=6)),
+            pin.Motion(rng.normal(size=6)),
+        )
+        pose = pin.SE3(pin.rpy.rpyToMatrix(*rng.uniform(-0.1, 0.1, 3)), rng.uniform(-1, 1, 3))
+        xi, xi_dot = rng.normal(size=6), rng.normal(size=6)
+        np.testing.assert_allclose(
+            task_regressor(
+                pose.rotation, pose.translation, xi, xi_dot, ship.twist_ship_in_ship.vector,
+                ship.acceleration_ship_in_ship.vector, ship.pose_ship_in_world.rotation, gravity,
+            ),
+            payload_task_regressor(pose, xi, xi_dot, ship, gravity),
+            atol=1e-10,
+        )  # fmt: skip
