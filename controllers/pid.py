@@ -103,6 +103,30 @@ class PIDController(BaseController):
     def _reset_state(self) -> None:
         self.integral = np.zeros(6)
 
+    def reset(self, measurement: Measurement | None = None) -> None:
+        """Forget all internal state; with a measurement, start bumpless.
+
+        A loop that has been holding its load has an integral term equal to the current that
+        makes up for the leakage at that load pressure. With a measurement the integral starts
+        there (clamped by the anti-windup limit), so that switching the controller on does not
+        let the load sag: at the valves' measured spool positions when the measurement has
+        them, else at the design model's ``u_hold = C_lc p_L / (K0 f(p_L))``.
+        """
+        super().reset(measurement)
+        if measurement is None or self.gains.ki == 0.0:
+            return
+        spools = measurement.valve_currents
+        if spools is not None and np.shape(spools) == (6,) and np.isfinite(spools).all():
+            hold = np.asarray(spools, dtype=float)
+        else:
+            pressures = np.asarray(measurement.chamber_pressures, dtype=float)
+            if pressures.shape != (6, 2) or not np.isfinite(pressures).all():
+                return  # the first step reports the bad measurement
+            load_pressure = pressures[:, 0] - self._n * pressures[:, 1]
+            hold = self.design.current_for_rate(np.zeros(6), np.zeros(6), load_pressure)
+        lim = self._integral_limit
+        self.integral = np.clip(-hold / self.gains.ki, -lim, lim)
+
     def to_spec(self) -> dict[str, Any]:
         spec = PIDSpec(
             name=self.name, rate=self.rate, gains=self.gains, observer=self.observer_params

@@ -54,6 +54,8 @@ class Measurement:
         chamber_pressures: (6, 2) cap-side P1 and rod-side P2 pressures [Pa].
         ship: The ship's state as the motion sensor reports it.
         supply_pressure: Measured supply pressure [Pa] (nan when not measured).
+        valve_currents: The valves' spool positions as currents (6,) [mA], from the spool
+            position feedback servo valves carry; None when not measured.
     """
 
     time: float
@@ -61,6 +63,7 @@ class Measurement:
     chamber_pressures: np.ndarray
     ship: ShipState
     supply_pressure: float = float("nan")
+    valve_currents: np.ndarray | None = None
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

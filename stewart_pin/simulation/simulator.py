@@ -270,7 +270,15 @@ class Simulator:
         )
         pressures0 = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
         # the controller starts from what it measures (a bumpless start: the loop was holding)
-        self.controller.reset(Measurement(0.0, lengths0, pressures0, ship0))
+        self.controller.reset(
+            Measurement(
+                0.0,
+                lengths0,
+                pressures0,
+                ship0,
+                valve_currents=hyd[self.hydraulics.spool].copy(),
+            )
+        )
         chunk = 2000
         lengths = rates = force = None
         time_now = 0.0
@@ -385,7 +393,13 @@ class Simulator:
             measured_ship = self.sensor.measure(time_now, self.motion)
         _, lengths, *_ = legs_kernel(self._base, self._top, pose.rotation, pose.translation, _ZERO6)
         pressures = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
-        measurement = Measurement(time_now, lengths, pressures, measured_ship)
+        measurement = Measurement(
+            time_now,
+            lengths,
+            pressures,
+            measured_ship,
+            valve_currents=hyd[self.hydraulics.spool].copy(),
+        )
         reference = self.reference(measured_ship)
         u = np.asarray(self.controller.step(measurement, reference, self.controller_period))
         if u.shape != (6,) or not math.isfinite(u.sum()):
