@@ -277,3 +277,88 @@ def tree_map_kernel(
     if not finite:
         status = 1
     return status, q, g_map, g_dot, lengths, units, vectors, arms, jac, jac_dot
+
+
+@njit(cache=True)
+def _inv6(a):
+    """Inverse of a 6x6 matrix by Gauss-Jordan elimination with partial pivoting."""
+    n = 6
+    m = a.copy()
+    inv = np.eye(n)
+    for col in range(n):
+        pivot = col
+        best = abs(m[col, col])
+        for row in range(col + 1, n):
+            if abs(m[row, col]) > best:
+                best = abs(m[row, col])
+                pivot = row
+        if best == 0.0:
+            return inv, False
+        if pivot != col:
+            for j in range(n):
+                m[col, j], m[pivot, j] = m[pivot, j], m[col, j]
+                inv[col, j], inv[pivot, j] = inv[pivot, j], inv[col, j]
+        d = 1.0 / m[col, col]
+        for j in range(n):
+            m[col, j] *= d
+            inv[col, j] *= d
+        for row in range(n):
+            if row != col:
+                f = m[row, col]
+                if f != 0.0:
+                    for j in range(n):
+                        m[row, j] -= f * m[col, j]
+                        inv[row, j] -= f * inv[col, j]
+    return inv, True
+
+
+@njit(cache=True)
+def projection_kernel(g_rel, g_dot_rel, mass_upper, coriolis, gravity, with_ship, without_ship,
+                      jac, jac_dot, joint_space):
+    """Task-space terms (and, if ``joint_space``, leg-space terms) from the tree quantities.
+
+    ``mass_upper`` is the relative block of Pinocchio's CRBA output, of which only the upper
+    triangle is valid. Returns (M_p, C_p, G_p, h_p, M_l, C_l, G_l, h_l, ok); the leg-space
+    entries are zeros when ``joint_space`` is False, ``ok`` is False for a singular J.
+    """
+    n = g_rel.shape[0]
+    mass = np.empty((n, n))
+    for i in range(n):
+        for j in range(i, n):
+            mass[i, j] = mass_upper[i, j]
+            mass[j, i] = mass_upper[i, j]
+    g_t = np.ascontiguousarray(g_rel.T)
+    g_rel = np.ascontiguousarray(g_rel)
+    g_dot_rel = np.ascontiguousarray(g_dot_rel)
+    coriolis = np.ascontiguousarray(coriolis)
+    mg = mass @ g_rel  # (n, 6)
+    mgd = mass @ g_dot_rel
+    cg = coriolis @ g_rel
+    mass_p = g_t @ mg
+    coriolis_p = g_t @ mgd + g_t @ cg
+    gravity_p = g_t @ gravity
+    coupling_p = g_t @ (with_ship - without_ship)
+    for i in range(6):
+        for j in range(i + 1, 6):
+            s = 0.5 * (mass_p[i, j] + mass_p[j, i])
+            mass_p[i, j] = s
+            mass_p[j, i] = s
+    mass_l = np.zeros((6, 6))
+    coriolis_l = np.zeros((6, 6))
+    gravity_l = np.zeros(6)
+    coupling_l = np.zeros(6)
+    ok = True
+    if joint_space:
+        jinv, ok = _inv6(jac)
+        jinv_t = np.ascontiguousarray(jinv.T)
+        m_jinv = mass_p @ jinv
+        mass_l = jinv_t @ m_jinv
+        coriolis_l = jinv_t @ ((coriolis_p - m_jinv @ jac_dot) @ jinv)
+        gravity_l = jinv_t @ gravity_p
+        coupling_l = jinv_t @ coupling_p
+        for i in range(6):
+            for j in range(i + 1, 6):
+                s = 0.5 * (mass_l[i, j] + mass_l[j, i])
+                mass_l[i, j] = s
+                mass_l[j, i] = s
+    return mass_p, coriolis_p, gravity_p, coupling_p, mass_l, coriolis_l, gravity_l, coupling_l, ok

@@ -39,7 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import DynamicsError, NonFiniteError
+from ._kernels import projection_kernel
+from .errors import DynamicsError, NonFiniteError, SingularityError
 from .model import StewartModel, TreeMap
 from .params import PayloadParams
 from .states import PlatformState, ShipState
@@ -190,21 +191,14 @@ class StewartDynamics:
         return v
 
     # ------------------------------------------------------------------ task space
-    def task_space_terms(
-        self,
-        pose_platform_in_ship: pin.SE3,
-        twist: pin.Motion | np.ndarray,
-        ship: ShipState | None = None,
-    ) -> TaskSpaceTerms:
-        """M_p, C_p, G_p and the ship-coupling vector at a state (see the module docstring)."""
+    def _projected(self, pose_platform_in_ship, twist, ship, joint_space: bool):
         ship = ship or _AT_REST
         model, data = self.model, self.data
         tmap = self.stewart.tree_map(pose_platform_in_ship, twist, ship.pose_ship_in_world)
         q, xi = tmap.q, tmap.xi
         rel = self._rel
-        g_rel, g_dot_rel = tmap.G[rel], tmap.G_dot[rel]
         v_rel = tmap.G @ xi
-        mass_rr = self._mass_rr(q)
+        mass_upper = pin.crba(model, data, q)[rel, rel]
         coriolis_rr = pin.computeCoriolisMatrix(model, data, q, v_rel)[rel, rel]
         gravity_rel = pin.computeGeneralizedGravity(model, data, q)[rel]
         v_full = v_rel.copy()
@@ -213,14 +207,33 @@ class StewartDynamics:
         a_ship_only[self._ship] = ship.acceleration_ship_in_ship.vector
         with_ship = pin.rnea(model, data, q, v_full, a_ship_only)[rel]
         without_ship = pin.rnea(model, data, q, v_rel, self._zero_nv)[rel]
-        g_t = g_rel.T
-        g_t_mass = g_t @ mass_rr
-        mass_p = g_t_mass @ g_rel
+        out = projection_kernel(
+            tmap.G[rel], tmap.G_dot[rel], mass_upper, coriolis_rr, gravity_rel, with_ship,
+            without_ship, tmap.jacobian, tmap.jacobian_dot, joint_space,
+        )
+        if not out[8]:
+            raise SingularityError("the leg Jacobian is singular at this pose")
+        return tmap, out
+
+    def task_space_terms(
+        self,
+        pose_platform_in_ship: pin.SE3,
+        twist: pin.Motion | np.ndarray,
+        ship: ShipState | None = None,
+    ) -> TaskSpaceTerms:
+        """M_p, C_p, G_p and the ship-coupling vector at a state (see the module docstring).
+
+        Pinocchio passes: one CRBA, one Coriolis matrix, one generalized gravity, two RNEA;
+        the projections through ``G`` run in one compiled kernel.
+        """
+        tmap, (mass_p, coriolis_p, gravity_p, coupling_p, *_) = self._projected(
+            pose_platform_in_ship, twist, ship, False
+        )
         return TaskSpaceTerms(
-            mass=0.5 * (mass_p + mass_p.T),
-            coriolis=g_t_mass @ g_dot_rel + g_t @ (coriolis_rr @ g_rel),
-            gravity=g_t @ gravity_rel,
-            coupling=g_t @ (with_ship - without_ship),
+            mass=mass_p,
+            coriolis=coriolis_p,
+            gravity=gravity_p,
+            coupling=coupling_p,
             jacobian=tmap.jacobian,
             jacobian_dot=tmap.jacobian_dot,
             tree=tmap,
@@ -241,22 +254,16 @@ class StewartDynamics:
         ship: ShipState | None = None,
     ) -> JointSpaceTerms:
         """M_l, C_l, G_l and the coupling vector in leg space (Eq. 6 / 8)."""
-        task = self.task_space_terms(pose_platform_in_ship, twist, ship)
-        jac, jac_dot = task.jacobian, task.jacobian_dot
-        jac_inv = np.linalg.inv(jac)
-        jac_inv_t = jac_inv.T
-        mass_jinv = task.mass @ jac_inv
-        mass_l = jac_inv_t @ mass_jinv
-        coriolis_l = jac_inv_t @ ((task.coriolis - mass_jinv @ jac_dot) @ jac_inv)
+        tmap, out = self._projected(pose_platform_in_ship, twist, ship, True)
         return JointSpaceTerms(
-            mass=0.5 * (mass_l + mass_l.T),
-            coriolis=coriolis_l,
-            gravity=jac_inv_t @ task.gravity,
-            coupling=jac_inv_t @ task.coupling,
-            leg_lengths=task.tree.legs.lengths.copy(),
-            leg_rates=jac @ task.tree.xi,
-            jacobian=jac,
-            jacobian_dot=jac_dot,
+            mass=out[4],
+            coriolis=out[5],
+            gravity=out[6],
+            coupling=out[7],
+            leg_lengths=tmap.legs.lengths,
+            leg_rates=tmap.jacobian @ tmap.xi,
+            jacobian=tmap.jacobian,
+            jacobian_dot=tmap.jacobian_dot,
         )
 
     # ------------------------------------------------------------------ inverse dynamics
