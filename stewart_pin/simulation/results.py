@@ -11,7 +11,12 @@ Layout of ``RESULTS_DIR``:
 * ``status.json``: ``{"status": "complete" | "partial" | "running", ...}``. A run stopped by an
   interruption or a divergence is ``partial``: its series holds every sample up to the stop,
   its metrics cover that span, and ``reason`` says why. A ``running`` directory belongs to a
-  process that died without closing it: :func:`load_results` refuses it.
+  process that died without closing it: :func:`load_results` refuses it;
+* ``checkpoint.pkl``: the last checkpoint of a run with ``checkpoint_interval > 0``
+  (:mod:`stewart_pin.simulation.checkpoint`), removed when the run completes.
+
+The metrics of a run with a directory are computed from ``series.h5`` read back in blocks
+(:func:`metrics_from_file`), so a long run never holds its series in memory.
 
 Every file is written through a temporary file and renamed, so a reader never sees half a file.
 """
@@ -30,8 +35,17 @@ import numpy as np
 
 from .._atomic import atomic_write_text
 from ..errors import ResultsError
+from .metrics import DOF_NAMES, Metrics
 
-__all__ = ["SERIES", "ResultsWriter", "Results", "load_results"]
+__all__ = [
+    "SERIES",
+    "ResultsWriter",
+    "Results",
+    "load_results",
+    "load_series",
+    "MetricsAccumulator",
+    "metrics_from_file",
+]
 
 SERIES: dict[str, tuple[int, str, str]] = {
     "time": (0, "s", "simulated time"),
@@ -112,6 +126,59 @@ class ResultsWriter:
         self.samples = 0
         self.closed = False
 
+    @classmethod
+    def reopen(cls, directory: str | Path, samples: int, chunk: int = 2048) -> ResultsWriter:
+        """Reopen an unfinished run's series to append to it, cut back to ``samples``."""
+        directory = Path(directory)
+        status = _read_json(directory / _STATUS)
+        state = status.get("status") if isinstance(status, dict) else None
+        if state == "complete":
+            raise ResultsError(f"{directory}: the run is complete; nothing to resume")
+        if state not in ("partial", "running"):
+            raise ResultsError(f"{directory}/{_STATUS}: unknown status {state!r}")
+        partial, final = directory / _PARTIAL, directory / _SERIES
+        if not partial.exists():
+            if not final.exists():
+                raise ResultsError(f"{directory}: no series file to resume")
+            os.replace(final, partial)
+        self = cls.__new__(cls)
+        self.directory = directory
+        self._partial = partial
+        self._chunk = chunk
+        try:
+            self._file = h5py.File(partial, "a")
+        except OSError as error:
+            raise ResultsError(f"{partial} is unreadable or corrupt: {error}") from None
+        self._datasets = {}
+        for name in SERIES:
+            if name not in self._file:
+                self._file.close()
+                raise ResultsError(f"{partial} lacks the series {name!r}")
+            dataset = self._file[name]
+            if dataset.shape[0] < samples:
+                self._file.close()
+                raise ResultsError(
+                    f"{partial}: {name} has {dataset.shape[0]} samples, the checkpoint "
+                    f"{samples}: the file does not belong to this checkpoint"
+                )
+            dataset.resize(samples, axis=0)
+            self._datasets[name] = dataset
+        self._file.flush()
+        for stale in ("metrics.json", "events.json"):
+            path = directory / stale
+            if path.exists():
+                path.unlink()
+        self._write_status({"status": "running"})
+        self._buffer = {name: [] for name in SERIES}
+        self.samples = samples
+        self.closed = False
+        return self
+
+    @property
+    def path(self) -> Path:
+        """The series file being written."""
+        return self._partial
+
     def _write_status(self, status: dict[str, Any]) -> None:
         atomic_write_text(self.directory / _STATUS, _json_dumps(status))
 
@@ -136,6 +203,13 @@ class ResultsWriter:
             self._buffer[name].clear()
         self._file.flush()
 
+    def metrics(
+        self, window_start: float, rated_current: float, stroke, block: int = 100_000
+    ) -> Metrics:
+        """The metrics of everything written so far, read back ``block`` samples at a time."""
+        self.flush()
+        return _metrics_of(self._datasets, window_start, rated_current, stroke, block)
+
     def read_series(self) -> dict[str, np.ndarray]:
         """Everything written so far (flushes first)."""
         self.flush()
@@ -155,6 +229,10 @@ class ResultsWriter:
         self._file.attrs["status"] = status
         self._file.close()
         os.replace(self._partial, self.directory / _SERIES)
+        if status == "complete":
+            checkpoint = self.directory / "checkpoint.pkl"
+            if checkpoint.exists():
+                checkpoint.unlink()
         if metrics is not None:
             atomic_write_text(self.directory / "metrics.json", _json_dumps(metrics))
         atomic_write_text(self.directory / "events.json", _json_dumps(events))
@@ -194,6 +272,60 @@ def _read_json(path: Path) -> Any:
         raise ResultsError(f"{path} is unreadable or corrupt: {error}") from None
 
 
+def _check_status(directory: Path, allow_partial: bool) -> dict[str, Any]:
+    status = _read_json(directory / _STATUS)
+    if not isinstance(status, dict):
+        raise ResultsError(f"{directory}/{_STATUS}: expected a JSON object, got {status!r:.80}")
+    state = status.get("status")
+    if state == "running":
+        raise ResultsError(
+            f"{directory}: the run did not finish (status 'running'); its process was stopped "
+            "before it could close the results (resume it with stewart-pin simulate --resume "
+            "if it wrote a checkpoint)"
+        )
+    if state not in ("complete", "partial"):
+        raise ResultsError(
+            f"{directory}/{_STATUS}: status: {state!r} is not one of ['complete', 'partial']"
+        )
+    if state == "partial" and not allow_partial:
+        raise ResultsError(f"{directory}: partial run ({status.get('reason', 'no reason')})")
+    return status
+
+
+def _open_series(directory: Path):
+    try:
+        return h5py.File(directory / _SERIES, "r")
+    except FileNotFoundError:
+        raise ResultsError(f"{directory}/{_SERIES} is missing") from None
+    except OSError as error:
+        raise ResultsError(f"{directory}/{_SERIES} is unreadable or corrupt: {error}") from None
+
+
+def _check_datasets(directory: Path, handle) -> int:
+    """The common length of the series; ResultsError naming the bad series otherwise."""
+    lengths = {}
+    for name, (width, _, _) in SERIES.items():
+        if name not in handle:
+            missing = [n for n in SERIES if n not in handle]
+            raise ResultsError(f"{directory}/{_SERIES} lacks the series {missing}")
+        dataset = handle[name]
+        if not isinstance(dataset, h5py.Dataset):
+            raise ResultsError(f"{directory}/{_SERIES}: {name} is not a dataset")
+        expected = (width,) if width else ()
+        if dataset.shape[1:] != expected or dataset.dtype.kind not in "fiu":
+            raise ResultsError(
+                f"{directory}/{_SERIES}: {name} has shape {dataset.shape} and type "
+                f"{dataset.dtype}; expected (n, {width}) numbers"
+                if width
+                else f"{directory}/{_SERIES}: {name} has shape {dataset.shape} and type "
+                f"{dataset.dtype}; expected (n,) numbers"
+            )
+        lengths[name] = dataset.shape[0]
+    if len(set(lengths.values())) != 1:
+        raise ResultsError(f"{directory}/{_SERIES}: series of different lengths {lengths}")
+    return next(iter(lengths.values()))
+
+
 def load_results(directory: str | Path, allow_partial: bool = True) -> Results:
     """Read a results directory; raises :class:`ResultsError` when it is not usable.
 
@@ -204,35 +336,158 @@ def load_results(directory: str | Path, allow_partial: bool = True) -> Results:
     directory = Path(directory)
     if not directory.is_dir():
         raise ResultsError(f"{directory} is not a directory")
-    status = _read_json(directory / _STATUS)
-    state = status.get("status") if isinstance(status, dict) else None
-    if state == "running":
-        raise ResultsError(
-            f"{directory}: the run did not finish (status 'running'); its process was stopped "
-            "before it could close the results"
-        )
-    if state not in ("complete", "partial"):
-        raise ResultsError(f"{directory}/{_STATUS}: unknown status {state!r}")
-    if state == "partial" and not allow_partial:
-        raise ResultsError(f"{directory}: partial run ({status.get('reason', 'no reason')})")
+    status = _check_status(directory, allow_partial)
+    state = status["status"]
+    handle = _open_series(directory)
     try:
-        with h5py.File(directory / _SERIES, "r") as handle:
-            missing = [name for name in SERIES if name not in handle]
-            if missing:
-                raise ResultsError(f"{directory}/{_SERIES} lacks the series {missing}")
-            series = {name: handle[name][...] for name in SERIES}
-    except FileNotFoundError:
-        raise ResultsError(f"{directory}/{_SERIES} is missing") from None
-    except OSError as error:
+        with handle:
+            _check_datasets(directory, handle)
+            series = {name: np.asarray(handle[name][...], dtype=float) for name in SERIES}
+    except ResultsError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError) as error:
         raise ResultsError(f"{directory}/{_SERIES} is unreadable or corrupt: {error}") from None
-    lengths = {name: len(values) for name, values in series.items()}
-    if len(set(lengths.values())) != 1:
-        raise ResultsError(f"{directory}/{_SERIES}: series of different lengths {lengths}")
+    if series["time"].size and not np.all(np.isfinite(series["time"])):
+        raise ResultsError(f"{directory}/{_SERIES}: time holds a non-finite value")
+    if series["time"].size > 1 and np.any(np.diff(series["time"]) <= 0.0):
+        raise ResultsError(f"{directory}/{_SERIES}: time is not strictly increasing")
     metrics_path = directory / "metrics.json"
     metrics = _read_json(metrics_path) if metrics_path.exists() or state == "complete" else {}
+    if not isinstance(metrics, dict):
+        raise ResultsError(f"{metrics_path}: expected a JSON object")
     events = _read_json(directory / "events.json")
+    if not isinstance(events, list) or not all(
+        isinstance(e, dict) and "time" in e and "kind" in e for e in events
+    ):
+        raise ResultsError(
+            f"{directory}/events.json: expected a list of objects with 'time' and 'kind'"
+        )
     try:
         spec_toml = (directory / "run.toml").read_text(encoding="utf-8")
-    except OSError:
-        raise ResultsError(f"{directory}/run.toml is missing") from None
+    except (OSError, UnicodeDecodeError):
+        raise ResultsError(f"{directory}/run.toml is missing or unreadable") from None
     return Results(directory, status, series, metrics, events, spec_toml)
+
+
+def load_series(
+    directory: str | Path, max_samples: int | None = None, names=None
+) -> dict[str, np.ndarray]:
+    """The series of a results directory, every ``k``-th sample so that at most
+    ``max_samples`` are read (for plots of long runs)."""
+    directory = Path(directory)
+    _check_status(directory, allow_partial=True)
+    with _open_series(directory) as handle:
+        n = _check_datasets(directory, handle)
+        stride = 1 if not max_samples or n <= max_samples else -(-n // max_samples)
+        return {name: np.asarray(handle[name][::stride], dtype=float) for name in (names or SERIES)}
+
+
+class MetricsAccumulator:
+    """The figures of :func:`~stewart_pin.simulation.metrics.compute_metrics`, accumulated
+    over blocks of samples (so that a long run's series never has to be in memory at once).
+
+    The maxima are exact; the RMS values are sums of squares over the blocks (they agree with
+    ``compute_metrics`` to rounding).
+    """
+
+    def __init__(self, window_start: float, rated_current: float, stroke) -> None:
+        self.window_start = float(window_start)
+        self.rated_current = rated_current
+        lo, hi = stroke
+        self._centre, self._half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        self._parts: dict[str, dict[str, Any]] = {"window": self._empty(), "all": self._empty()}
+        self._valve = np.zeros(6)
+        self._stroke = np.zeros(6)
+        self._pmax, self._pmin = -np.inf, np.inf
+        self._loop = 0.0
+        self._amp_all = np.zeros(6)
+        self._count = 0
+
+    @staticmethod
+    def _empty() -> dict[str, Any]:
+        return {"n": 0, "amp": np.zeros(6), "sq": np.zeros(6), "ship": np.zeros(6),
+                "leg": np.zeros(6), "leg_sq": np.zeros(6)}  # fmt: skip
+
+    def add(self, block: dict[str, np.ndarray]) -> None:
+        time = np.asarray(block["time"], dtype=float)
+        if time.size == 0:
+            return
+        self._count += time.size
+        residual = np.array(block["residual"], dtype=float)
+        residual[:, :3] *= 1e3
+        residual[:, 3:] = np.degrees(residual[:, 3:])
+        ship = np.array(block["ship_at_platform"], dtype=float)
+        ship[:, :3] *= 1e3
+        ship[:, 3:] = np.degrees(ship[:, 3:])
+        leg_error = (block["leg_lengths"] - block["leg_lengths_desired"]) * 1e3
+        window = time >= self.window_start
+        for key, mask in (("window", window), ("all", slice(None))):
+            part = self._parts[key]
+            r, s, e = residual[mask], ship[mask], leg_error[mask]
+            if r.shape[0] == 0:
+                continue
+            part["n"] += r.shape[0]
+            part["amp"] = np.maximum(part["amp"], np.abs(r).max(axis=0))
+            part["sq"] += np.sum(r**2, axis=0)
+            part["ship"] = np.maximum(part["ship"], np.abs(s).max(axis=0))
+            part["leg"] = np.maximum(part["leg"], np.abs(e).max(axis=0))
+            part["leg_sq"] += np.sum(e**2, axis=0)
+        self._amp_all = np.maximum(self._amp_all, np.abs(residual).max(axis=0))
+        self._valve = np.maximum(self._valve, np.abs(block["currents"]).max(axis=0))
+        self._stroke = np.maximum(
+            self._stroke, np.abs(block["leg_lengths"] - self._centre).max(axis=0)
+        )
+        pressures = block["pressures"]
+        self._pmax = max(self._pmax, float(pressures.max()))
+        self._pmin = min(self._pmin, float(pressures.min()))
+        loop = block.get("loop_residual")
+        if loop is not None and len(loop):
+            self._loop = max(self._loop, float(np.max(loop)))
+
+    def result(self) -> Metrics:
+        if self._count == 0:
+            raise ResultsError("no sample to compute metrics from")
+        part = self._parts["window"] if self._parts["window"]["n"] else self._parts["all"]
+        n = part["n"]
+        amp, ship_amp = part["amp"], part["ship"]
+        ratio = np.where(
+            ship_amp > 1e-9, 1.0 - amp / np.where(ship_amp > 1e-9, ship_amp, 1.0), np.nan
+        )
+
+        def named(values):
+            return dict(zip(DOF_NAMES, np.asarray(values).tolist(), strict=True))
+
+        return Metrics(
+            window_start=self.window_start,
+            residual_amplitude=named(amp),
+            residual_rms=named(np.sqrt(part["sq"] / n)),
+            residual_amplitude_with_transient=named(self._amp_all),
+            ship_motion_amplitude=named(ship_amp),
+            compensation_ratio=named(ratio),
+            leg_error_amplitude_mm=part["leg"].tolist(),
+            leg_error_rms_mm=np.sqrt(part["leg_sq"] / n).tolist(),
+            valve_usage=(self._valve / self.rated_current).tolist(),
+            stroke_usage=(self._stroke / self._half).tolist(),
+            peak_pressure_mpa=self._pmax / 1e6,
+            min_pressure_mpa=self._pmin / 1e6,
+            max_loop_residual_m=self._loop,
+        )
+
+
+def metrics_from_file(
+    path: str | Path, window_start: float, rated_current: float, stroke, block: int = 100_000
+) -> Metrics:
+    """The metrics of a series file, read back ``block`` samples at a time."""
+    try:
+        with h5py.File(path, "r") as handle:
+            return _metrics_of(handle, window_start, rated_current, stroke, block)
+    except (OSError, KeyError) as error:
+        raise ResultsError(f"{path} is unreadable or corrupt: {error}") from None
+
+
+def _metrics_of(datasets, window_start, rated_current, stroke, block) -> Metrics:
+    accumulator = MetricsAccumulator(window_start, rated_current, stroke)
+    n = datasets["time"].shape[0]
+    for start in range(0, n, block):
+        accumulator.add({name: datasets[name][start : start + block] for name in SERIES})
+    return accumulator.result()

@@ -19,6 +19,18 @@ from 0.5 ms to 0.25 ms by 0.07 um (``tests/simulation/test_simulator.py`` checks
 
 The controller runs at its own rate with a zero-order hold; it sees only what a real one sees
 (:class:`~stewart_pin.reference.Measurement`).
+
+One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
+sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
+-> supervisor's reference -> controller -> command faults -> supervisor's command guard ->
+valve faults -> plant (with the supply pressure of a pump trip, per step). The supervisor is
+built from ``spec.supervisor`` (enabled by default) and the faults from ``spec.faults``; in
+normal mode the supervisor passes the reference and the command through untouched, so a
+fault-free run is the same with it or without it.
+
+Long runs: with a directory, ``keep_series=False`` keeps no series in memory (the metrics are
+read back from the file in blocks), and ``spec.checkpoint_interval`` sets how often a
+checkpoint is written (:mod:`.checkpoint`); :meth:`Simulator.resume` continues from it.
 """
 
 from __future__ import annotations
@@ -35,21 +47,28 @@ import pinocchio as pin
 
 from .._kernels import legs_kernel
 from ..dynamics import StewartDynamics
-from ..errors import SimulationDivergedError, SimulationError, StewartPinError
+from ..errors import ResultsError, SimulationDivergedError, SimulationError, StewartPinError
 from ..hydraulics import HydraulicPlant
 from ..model import StewartModel
+from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
 from ..states import ShipState
 from ._step import hydraulic_constants, rk4_step
+from .checkpoint import controller_state, read_checkpoint, restore_controller, write_checkpoint
+from .faults import FaultInjector, SensorReading
 from .metrics import Metrics, compute_metrics
 from .results import SERIES, ResultsWriter
 from .spec import RunSpec
+from .supervisor import supervisor_from_spec
 
 _ZERO6 = np.zeros(6)
 _ZERO66 = np.zeros((6, 6))
 
 __all__ = ["Controller", "Simulator", "SimulationResult", "ValvesClosed"]
+
+_BLOCK = 2000
+"""Integration steps per block (ship motion sampled per block; checkpoints at block starts)."""
 
 
 class Controller(Protocol):
@@ -89,8 +108,9 @@ class SimulationResult:
         status: "complete" or "partial".
         reason: Why a partial run stopped ("" when complete).
         events: Supervisor events.
-        wall_time: Wall-clock seconds spent integrating.
+        wall_time: Wall-clock seconds spent integrating (all sessions of a resumed run).
         directory: The results directory, or None.
+        simulated_time: Time of the last sample [s].
     """
 
     spec: RunSpec
@@ -101,11 +121,15 @@ class SimulationResult:
     events: list[dict[str, Any]]
     wall_time: float
     directory: Path | None
+    simulated_time: float = math.nan
 
     @property
     def real_time_factor(self) -> float:
         """Simulated seconds per wall-clock second."""
-        return float(self.series["time"][-1]) / self.wall_time if self.wall_time > 0 else math.inf
+        end = self.simulated_time
+        if not math.isfinite(end):
+            end = float(self.series["time"][-1])
+        return end / self.wall_time if self.wall_time > 0 else math.inf
 
 
 def _pose_error(pose_desired: pin.SE3, pose: pin.SE3) -> np.ndarray:
@@ -130,8 +154,10 @@ class Simulator:
         spec: The run's input.
         controller: The controller (anything with ``rate``, ``reset`` and ``step``); the
             composition root (:mod:`stewart_pin.runner`) builds it from ``spec.controller``.
-        supervisor: Optional supervisor (see :mod:`stewart_pin.simulation.supervisor`).
-        faults: Optional fault injector (see :mod:`stewart_pin.simulation.faults`).
+        supervisor: The supervisor (see :mod:`stewart_pin.simulation.supervisor`); None builds
+            it from ``spec.supervisor`` (enabled unless ``enabled = false``); False: none.
+        faults: A :class:`~stewart_pin.simulation.faults.FaultInjector`; None builds it from
+            ``spec.faults``; False: none.
         lock_legs: Hold every leg at its initial length, rigidly (a kinematic lock: the
             platform then moves exactly with the ship; the hydraulics are not integrated).
     """
@@ -147,14 +173,22 @@ class Simulator:
         self.spec = spec
         self.lock_legs = lock_legs
         self.controller = controller
-        self.supervisor = supervisor
-        self.faults = faults
         params = spec.platform
+        self.payload = spec.plant_payload
         self.plant_model = StewartModel(params.with_payload(spec.plant_payload))
         self.dynamics = StewartDynamics(self.plant_model)
         self.hydraulics = HydraulicPlant(spec.hydraulics)
-        self.motion = motion_from_spec(spec.ship_motion)
         self.sensor = sensor_from_spec(spec.sensor)
+        if faults is None:
+            faults = FaultInjector(spec.faults, spec.hydraulics) if spec.faults else False
+        self.faults = faults or None
+        if supervisor is None:
+            supervisor = supervisor_from_spec(
+                spec.supervisor, params, spec.hydraulics, self.sensor.sample_rate
+            )
+        self.supervisor = supervisor or None
+        motion = motion_from_spec(spec.ship_motion)
+        self.motion = self.faults.wrap_motion(motion) if self.faults else motion
         self.reference = ReferenceGenerator(params, check_stroke=False)
         rate = float(getattr(controller, "rate", 1000.0))
         if not (math.isfinite(rate) and rate > 0):
@@ -179,6 +213,10 @@ class Simulator:
         self._neutral = self.plant_model.neutral_pose()
         self._loop_data = self.plant_model.create_data()
         self._hyd_constants = hydraulic_constants(self.hydraulics)
+        self._hyd_constants_nominal = self._hyd_constants
+        self._supply_changes = bool(self.faults and self.faults.changes_supply)
+        self._next_shift = self._next_shift_time(0.0)
+        self._u_valve = np.zeros(6)
         self._neutral_translation = self._neutral.translation.copy()
         self._last_loop_residual: float | None = None
         self._imax = self.hydraulics.params.rated_current
@@ -231,6 +269,7 @@ class Simulator:
         directory: str | Path | None = None,
         progress: bool | Callable[[float], None] = False,
         keep_series: bool = True,
+        resume: bool = False,
     ) -> SimulationResult:
         """Integrate the closed loop for ``spec.duration``.
 
@@ -239,51 +278,86 @@ class Simulator:
                 :mod:`stewart_pin.simulation.results`); None keeps them in memory only.
             progress: True for a tqdm progress bar, or a callable given the simulated time.
             keep_series: Also return the series in memory (always True without a directory).
+                With a directory and False, no series is held in memory: the result's
+                ``series`` is empty and the metrics are read back from the file in blocks.
+            resume: Continue the unfinished run in ``directory`` from its last checkpoint
+                (see :meth:`resume`).
 
         Raises:
             SimulationDivergedError: the state left its physical bounds; with a directory,
                 the results written so far are kept and marked partial first.
         """
         spec = self.spec
-        writer = ResultsWriter(directory, spec.to_toml_string()) if directory else None
-        memory: dict[str, list] = {name: [] for name in SERIES}
-        events: list[dict[str, Any]] = []
+        if resume and directory is None:
+            raise SimulationError("resume needs the results directory of the run")
+        if directory is None:
+            keep_series = True
         n_steps = int(round(spec.duration / spec.step))
         h = spec.step
+        chunk = _BLOCK
+        events: list[dict[str, Any]] = []
+        wall_before = 0.0
+        # ---- set up everything that can fail before a directory is touched
+        if resume:
+            checkpoint = read_checkpoint(directory)
+            if checkpoint.get("spec") != spec.to_toml_string():
+                raise ResultsError(
+                    f"{directory}: the checkpoint belongs to another run spec than this one "
+                    "(resume with the directory's own run.toml)"
+                )
+            start_step = int(checkpoint["step"])
+            pose, xi, hyd, u = self._restore(checkpoint)
+            events = list(checkpoint["events"])
+            wall_before = float(checkpoint["wall_time"])
+            writer = ResultsWriter.reopen(directory, int(checkpoint["samples"]))
+        else:
+            start_step = 0
+            pose, xi, hyd = self.initial_state()
+            if self.lock_legs:
+                xi = np.zeros(6)
+            self._previous = None
+            u = np.zeros(6)
+            self._u_valve = u
+            ship0 = self.motion.state(0.0)
+            _, lengths0, *_ = legs_kernel(
+                self._base, self._top, pose.rotation, pose.translation, _ZERO6
+            )
+            pressures0 = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
+            # the controller starts from what it measures (a bumpless start: the loop was holding)
+            self.controller.reset(
+                Measurement(
+                    0.0,
+                    lengths0,
+                    pressures0,
+                    ship0,
+                    valve_currents=hyd[self.hydraulics.spool].copy(),
+                )
+            )
+            writer = ResultsWriter(directory, spec.to_toml_string()) if directory else None
+        memory: dict[str, list] = {name: [] for name in SERIES}
         bar = None
         if progress is True:
             from tqdm import tqdm
 
-            bar = tqdm(total=n_steps, unit="step", desc=spec.name, leave=False)
+            bar = tqdm(total=n_steps, initial=start_step, unit="step", desc=spec.name,
+                       leave=False)  # fmt: skip
         callback = progress if callable(progress) else None
+        every = 0
+        if writer is not None and spec.checkpoint_interval > 0.0:
+            every = max(1, int(round(spec.checkpoint_interval / (chunk * h))))
         status, reason = "complete", ""
         error: BaseException | None = None
         start = wallclock.perf_counter()
-        pose, xi, hyd = self.initial_state()
-        if self.lock_legs:
-            xi = np.zeros(6)
-        self._previous = None
-        u = np.zeros(6)
-        ship0 = self.motion.state(0.0)
-        _, lengths0, *_ = legs_kernel(
-            self._base, self._top, pose.rotation, pose.translation, _ZERO6
-        )
-        pressures0 = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
-        # the controller starts from what it measures (a bumpless start: the loop was holding)
-        self.controller.reset(
-            Measurement(
-                0.0,
-                lengths0,
-                pressures0,
-                ship0,
-                valve_currents=hyd[self.hydraulics.spool].copy(),
-            )
-        )
-        chunk = 2000
         lengths = rates = force = None
-        time_now = 0.0
+        time_now = start_step * h
         try:
-            for block in range(0, n_steps, chunk):
+            for block in range(start_step, n_steps, chunk):
+                if every and block > start_step and (block // chunk) % every == 0:
+                    writer.flush()
+                    self._write_checkpoint(
+                        writer, block, pose, xi, hyd, u, events,
+                        wall_before + wallclock.perf_counter() - start,
+                    )  # fmt: skip
                 count = min(chunk, n_steps - block)
                 times = (block + np.arange(count)) * h
                 ship = self.motion.sample(times)
@@ -291,8 +365,12 @@ class Simulator:
                 for j in range(count):
                     step = block + j
                     time_now = times[j]
+                    if time_now >= self._next_shift:
+                        self._apply_payload(time_now, events)
                     if step % self.substeps == 0:
-                        u = self._control(time_now, pose, hyd, ship, j)
+                        u = self._control(time_now, pose, hyd, ship, j, events)
+                    if self._supply_changes:
+                        self._supply_at(time_now)
                     ship_q = np.concatenate([ship.position[j], quats[j]])
                     ship_v, ship_a = ship.twist[j], ship.acceleration[j]
                     if self.lock_legs:
@@ -303,7 +381,7 @@ class Simulator:
                         rates, force = _ZERO6, self.hydraulics.force(hyd, lengths, _ZERO6)
                     else:
                         new_pose, new_xi, new_hyd, lengths, rates, force = self._rk4(
-                            pose, xi, hyd, u, ship_q, ship_v, ship_a, h
+                            pose, xi, hyd, self._u_valve, ship_q, ship_v, ship_a, h
                         )
                     if step % self.output_every == 0:
                         sample = self._sample(
@@ -321,7 +399,7 @@ class Simulator:
                         )
                         if writer is not None:
                             writer.append(sample)
-                        if writer is None or keep_series:
+                        if keep_series:
                             for name, value in sample.items():
                                 memory[name].append(value)
                     pose, xi, hyd = new_pose, new_xi, new_hyd
@@ -337,37 +415,49 @@ class Simulator:
         except StewartPinError as failure:
             status, reason = "partial", f"t = {time_now:.4f} s: {failure}"
             error = SimulationDivergedError(str(failure), time_now, {})
+        except Exception as failure:  # a bug: keep what was written, marked partial, re-raise
+            status, reason = "partial", f"t = {time_now:.4f} s: internal error: {failure!r}"
+            error = failure
         finally:
             if bar is not None:
                 bar.close()
-        wall = wallclock.perf_counter() - start
-        series = (
-            writer.read_series()
-            if writer is not None and not keep_series
-            else {name: np.asarray(values, dtype=float) for name, values in memory.items()}
-        )
-        if series["time"].size == 0:
+        wall = wall_before + wallclock.perf_counter() - start
+        events.sort(key=lambda e: e["time"])
+        stroke = (self._length_min, self._length_max)
+        rated = self.hydraulics.params.rated_current
+        if writer is not None:
+            writer.flush()
+            samples = writer.samples
+            end_time = float(writer._datasets["time"][samples - 1]) if samples else math.nan
+        else:
+            samples = len(memory["time"])
+            end_time = float(memory["time"][-1]) if samples else math.nan
+        if samples == 0:
             if writer is not None:
                 writer.close(None, events, "partial", reason=reason or "no sample written")
             if error is not None:
                 raise error
             raise SimulationError("the run wrote no sample (duration shorter than one step?)")
-        window = min(spec.transient, 0.5 * float(series["time"][-1]))
-        metrics = compute_metrics(
-            series,
-            window,
-            self.hydraulics.params.rated_current,
-            (self._length_min, self._length_max),
-        )
+        window = min(spec.transient, 0.5 * end_time)
         if writer is not None:
+            metrics = writer.metrics(window, rated, stroke)
+            if resume and keep_series:
+                series = writer.read_series()
+            elif keep_series:
+                series = {name: np.asarray(v, dtype=float) for name, v in memory.items()}
+            else:
+                series = {}
             writer.close(
                 metrics.to_dict(),
                 events,
                 status,
                 reason=reason,
-                simulated_time=float(series["time"][-1]),
+                simulated_time=end_time,
                 wall_time=wall,
             )
+        else:
+            series = {name: np.asarray(values, dtype=float) for name, values in memory.items()}
+            metrics = compute_metrics(series, window, rated, stroke)
         if error is not None:
             raise error
         return SimulationResult(
@@ -379,34 +469,187 @@ class Simulator:
             events,
             wall,
             Path(directory) if directory else None,
+            end_time,
         )
 
-    def _control(self, time_now: float, pose: pin.SE3, hyd: np.ndarray, ship, j) -> np.ndarray:
-        """One controller sample: measure, build the reference, step the controller."""
-        if self.sensor.is_perfect:
-            measured_ship = ShipState(
-                pin.SE3(ship.rotation[j], ship.position[j]),
-                pin.Motion(ship.twist[j]),
-                pin.Motion(ship.acceleration[j]),
-            )
+    def resume(
+        self,
+        directory: str | Path,
+        progress: bool | Callable[[float], None] = False,
+        keep_series: bool = False,
+    ) -> SimulationResult:
+        """Continue the unfinished run in ``directory`` from its last checkpoint.
+
+        The simulator must be built from the directory's ``run.toml`` (see
+        :func:`stewart_pin.runner.resume`); the series is then the same, bit for bit, as an
+        uninterrupted run's.
+
+        Raises:
+            ResultsError: no usable checkpoint, a complete run, or another run's spec.
+        """
+        return self.run(directory, progress=progress, keep_series=keep_series, resume=True)
+
+    # ------------------------------------------------------------------ checkpoints
+    def _write_checkpoint(self, writer, step, pose, xi, hyd, u, events, wall) -> None:
+        write_checkpoint(
+            writer.directory,
+            {
+                "spec": self.spec.to_toml_string(),
+                "step": step,
+                "samples": writer.samples,
+                "rotation": pose.rotation.copy(),
+                "translation": pose.translation.copy(),
+                "xi": np.array(xi),
+                "hyd": np.array(hyd),
+                "u": np.array(u),
+                "u_valve": np.array(self._u_valve),
+                "previous": self._previous,
+                "last_loop_residual": self._last_loop_residual,
+                "controller": controller_state(self.controller),
+                "supervisor": self.supervisor.get_state() if self.supervisor else None,
+                "faults": self.faults.get_state() if self.faults else None,
+                "payload": self.payload.to_dict(),
+                "events": list(events),
+                "wall_time": wall,
+            },
+        )
+
+    def _restore(self, checkpoint: dict[str, Any]):
+        try:
+            payload = PayloadParams.from_dict(checkpoint["payload"], "payload")
+            if payload != self.payload:
+                self._set_payload(payload)
+            self._next_shift = self._next_shift_time(checkpoint["step"] * self.spec.step)
+            pose = pin.SE3(checkpoint["rotation"], checkpoint["translation"])
+            xi, hyd, u = checkpoint["xi"], checkpoint["hyd"], checkpoint["u"]
+            self._u_valve = checkpoint["u_valve"]
+            self._previous = checkpoint["previous"]
+            self._last_loop_residual = checkpoint["last_loop_residual"]
+            restore_controller(self.controller, checkpoint["controller"])
+            if (checkpoint["supervisor"] is None) != (self.supervisor is None):
+                raise ResultsError("the checkpoint's supervisor does not match the spec's")
+            if self.supervisor is not None:
+                self.supervisor.set_state(checkpoint["supervisor"])
+            if self.faults is not None and checkpoint["faults"] is not None:
+                self.faults.set_state(checkpoint["faults"])
+        except KeyError as missing:
+            raise ResultsError(f"the checkpoint lacks {missing}: corrupt or foreign") from None
+        return pose, xi, hyd, u
+
+    # ------------------------------------------------------------------ faults
+    def _next_shift_time(self, after: float) -> float:
+        """When the next load shift not yet applied happens (inf: none)."""
+        if not self.faults:
+            return math.inf
+        return self.faults.next_shift_time()
+
+    def _set_payload(self, payload) -> None:
+        self.payload = payload
+        self.plant_model = StewartModel(self.spec.platform.with_payload(payload))
+        self.dynamics = StewartDynamics(self.plant_model)
+        self._loop_data = self.plant_model.create_data()
+        self._previous = None  # the mechanism terms jump: no extrapolation across the shift
+
+    def _apply_payload(self, time_now: float, events: list) -> None:
+        payload = self.faults.payload_changes(time_now, self.payload)
+        if payload is not None:
+            self._set_payload(payload)
+            events.append({
+                "time": float(time_now), "kind": "payload_changed", "source": "faults",
+                "detail": f"payload now {payload.mass:g} kg, centre of mass "
+                          f"{np.asarray(payload.com_in_platform).tolist()} m",
+            })  # fmt: skip
+        self._next_shift = self._next_shift_time(time_now)
+
+    def _supply_at(self, time_now: float) -> None:
+        pressure = self.faults.supply_pressure(time_now)
+        if pressure != self._hyd_constants[2]:
+            constants = self._hyd_constants_nominal.copy()
+            constants[2] = pressure
+            self._hyd_constants = constants
+
+    def _reading(self, time_now: float, ship, j):
+        """The healthy sensor: ``measure(t) -> (ship state, stamp)``."""
+        sensor, motion = self.sensor, self.motion
+
+        def measure(t: float):
+            if sensor.is_perfect:
+                if t == time_now:
+                    state = ShipState(
+                        pin.SE3(ship.rotation[j], ship.position[j]),
+                        pin.Motion(ship.twist[j]),
+                        pin.Motion(ship.acceleration[j]),
+                    )
+                else:
+                    state = motion.state(t)
+                return state, t
+            return sensor.measure(t, motion), sensor.sample_instant(t)[0]
+
+        return measure
+
+    def _control(
+        self, time_now: float, pose: pin.SE3, hyd: np.ndarray, ship, j, events=None
+    ) -> np.ndarray:
+        """One controller sample: measure, build the reference, step the controller; with
+        faults and a supervisor (see the module docstring). Returns the command sent (the
+        valves get ``self._u_valve``)."""
+        faults, supervisor = self.faults, self.supervisor
+        if faults is None and supervisor is None:
+            if self.sensor.is_perfect:
+                measured_ship = ShipState(
+                    pin.SE3(ship.rotation[j], ship.position[j]),
+                    pin.Motion(ship.twist[j]),
+                    pin.Motion(ship.acceleration[j]),
+                )
+            else:
+                measured_ship = self.sensor.measure(time_now, self.motion)
         else:
-            measured_ship = self.sensor.measure(time_now, self.motion)
+            measure = self._reading(time_now, ship, j)
+            if faults is not None:
+                reading = faults.sensor(time_now, measure)
+            else:
+                state, stamp = measure(time_now)
+                reading = SensorReading(state, stamp)
+            if supervisor is not None:
+                measured_ship = supervisor.reading(time_now, reading)
+            else:
+                measured_ship = reading.ship if reading.ship is not None else ShipState()
         _, lengths, *_ = legs_kernel(self._base, self._top, pose.rotation, pose.translation, _ZERO6)
         pressures = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
+        supply = float(self._hyd_constants[2])
         measurement = Measurement(
             time_now,
             lengths,
             pressures,
             measured_ship,
+            supply,
             valve_currents=hyd[self.hydraulics.spool].copy(),
         )
         reference = self.reference(measured_ship)
+        if supervisor is not None:
+            reference = supervisor.reference(
+                time_now, measurement, reference, self.controller_period
+            )
         u = np.asarray(self.controller.step(measurement, reference, self.controller_period))
         if u.shape != (6,) or not math.isfinite(u.sum()):
             raise SimulationDivergedError(
                 f"the controller returned {u.tolist()} (expected six finite currents in mA)",
                 time_now,
             )
+        if faults is not None:
+            u = faults.command(time_now, u)
+        if supervisor is not None:
+            u = supervisor.command(time_now, u, measurement)
+        self._u_valve = (
+            faults.valve(time_now, u, hyd, self.hydraulics.spool, self.hydraulics.spool_rate)
+            if faults is not None
+            else u
+        )
+        if events is not None:
+            if faults is not None:
+                events.extend(faults.events(time_now))
+            if supervisor is not None and supervisor.events:
+                events.extend(supervisor.pop_events())
         return u
 
     def _sample(
@@ -437,7 +680,7 @@ class Simulator:
             "pressures": hyd[self.hydraulics.pressures].copy(),
             "forces": force,
             "loop_residual": self._last_loop_residual,
-            "mode": 0.0,
+            "mode": float(self.supervisor.mode) if self.supervisor is not None else 0.0,
         }
 
     def _check(self, time_now: float, pose: pin.SE3, xi: np.ndarray, hyd: np.ndarray) -> None:

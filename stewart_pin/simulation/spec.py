@@ -6,6 +6,7 @@ duration = 30.0          # s
 step = 0.0005            # integration step [s]
 output_rate = 500.0      # samples written per second [Hz]
 transient = 10.0         # metrics ignore t < transient [s]
+checkpoint_interval = 60.0  # s of simulated time between checkpoints (0: none)
 
 [ship_motion]            # any spec of stewart_pin.ship.motion_from_spec
 type = "scenario"
@@ -19,7 +20,16 @@ name = "adaptive-robust"
 [plant_payload]          # what the platform really carries (default 21 t)
 [model_payload]          # what the controller's model believes (default 16 t)
 [hydraulics]             # HydraulicParams; omitted = Table 1
+[supervisor]             # stewart_pin.simulation.supervisor; empty = enabled, defaults
+enabled = true
+
+[[faults]]               # stewart_pin.simulation.faults; any number
+type = "valve_stuck"
+time = 2.0
+leg = 3
 ```
+
+The ``faults`` and ``supervisor`` tables are validated when the spec is built.
 
 Quantities may be given with units (``duration = "2 min"`` is not accepted, ``"120 s"`` is).
 """
@@ -49,6 +59,7 @@ _SCALARS = {
     "step": ("s", 0.0, True),
     "output_rate": ("Hz", 0.0, True),
     "transient": ("s", 0.0, False),
+    "checkpoint_interval": ("s", 0.0, False),
 }
 _TABLES = ("ship_motion", "sensor", "controller", "supervisor")
 _PARAMS = {
@@ -69,6 +80,8 @@ class RunSpec:
         step: Integration step [s] (the controller period must be a multiple of it).
         output_rate: Samples written per simulated second [Hz].
         transient: Start of the metrics window [s].
+        checkpoint_interval: Simulated time between checkpoints of a run with a results
+            directory [s] (0: none; see :mod:`stewart_pin.simulation.checkpoint`).
         ship_motion, sensor, controller, supervisor: Specs of those parts (plain dicts).
         faults: Fault injections (list of dicts, see :mod:`stewart_pin.simulation.faults`).
         platform: Mechanical parameters.
@@ -82,6 +95,7 @@ class RunSpec:
     step: float = 5e-4
     output_rate: float = 500.0
     transient: float = 10.0
+    checkpoint_interval: float = 60.0
     ship_motion: dict[str, Any] = field(
         default_factory=lambda: {"type": "scenario", "name": "roll-sine"}
     )
@@ -109,15 +123,41 @@ class RunSpec:
             raise ParameterError(
                 f"output_rate {self.output_rate} Hz exceeds one sample per step", "output_rate"
             )
-        if not isinstance(self.name, str) or not self.name:
-            raise ParameterError("must be a non-empty string", "name")
+        if self.duration < self.step:
+            raise ParameterError(
+                f"must be at least one integration step ({self.step} s), got {self.duration}",
+                "duration",
+            )
+        if self.duration / self.step > 1e10:
+            raise ParameterError(
+                f"{self.duration / self.step:.3g} steps is more than this simulator can run",
+                "duration",
+            )
+        if not isinstance(self.name, str) or not self.name or len(self.name) > 200:
+            raise ParameterError("must be a non-empty string (at most 200 characters)", "name")
+        if any(c in self.name for c in "\x00/\\") or self.name in (".", ".."):
+            raise ParameterError(
+                f"{self.name!r}: must not contain '/', '\\' or NUL, nor be '.' or '..' (it names "
+                "the default results directory)",
+                "name",
+            )
         for key in _TABLES:
             if not isinstance(getattr(self, key), dict):
                 raise ParameterError("expected a table", key)
+        if isinstance(self.faults, (dict, str, bytes)):
+            raise ParameterError("expected an array of tables ([[faults]])", "faults")
         object.__setattr__(self, "faults", tuple(self.faults))
         for index, fault in enumerate(self.faults):
             if not isinstance(fault, dict):
                 raise ParameterError("each fault must be a table", f"faults[{index}]")
+        if not isinstance(self.hydraulics, HydraulicParams):
+            raise ParameterError("expected HydraulicParams", "hydraulics")
+        # validated here, so that a bad table fails before any run starts
+        from .faults import parse_faults
+        from .supervisor import SupervisorParams
+
+        parse_faults(self.faults, self.hydraulics.rated_current)
+        SupervisorParams.from_dict(self.supervisor)
 
     # ------------------------------------------------------------------ I/O
     @classmethod
@@ -133,6 +173,10 @@ class RunSpec:
             )
         kwargs: dict[str, Any] = {}
         if "name" in data:
+            if not isinstance(data["name"], str):
+                raise ParameterError(
+                    f"expected a string, got {type(data['name']).__name__}", "name"
+                )
             kwargs["name"] = data["name"]
         for key, (unit, _, _) in _SCALARS.items():
             if key in data:

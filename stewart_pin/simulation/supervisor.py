@@ -1,0 +1,526 @@
+"""The supervisor: watches what a real one can see, and degrades the loop safely.
+
+It sits between the sensor and the reference on one side and the controller on the other, and
+on the command the controller sends. It sees only measurements: the motion sensor's readings
+and their time stamps, the six measured leg lengths, the chamber pressures, the measured supply
+pressure, the reference it passes on and the commands.
+
+Modes (the ``mode`` series holds the code):
+
+===== ========== ===================================================================== ========
+code  mode       reference given to the controller                                     leaves
+===== ========== ===================================================================== ========
+0     normal     the compensating reference (Eq. 14), untouched                        --
+1     reduced    compensation scaled towards the neutral pose by ``alpha`` < 1: the     recovers
+                 largest factor keeping every leg ``stroke_margin`` inside its stroke
+                 (a sea beyond the workspace); ``alpha`` rises back at ``alpha_rate``
+                 and the mode returns to normal after ``recover_time`` at ``alpha = 1``
+2     hold       the platform held where it is relative to the ship (the last good     sensor
+                 pose, or the pose measured by forward kinematics after a tracking     healthy
+                 error or an end-stop guard): stop compensating, report               again
+3     park       to the parked pose (``park_pose``: ``"neutral"``, or ``"low"``: all   latched
+                 legs ``2 stroke_margin`` above their shortest, chosen after a supply
+                 pressure loss) at a leg speed of at most ``park_speed``
+===== ========== ===================================================================== ========
+
+Every change of reference between modes is blended (a C1 smoothstep from the last reference
+pose to the new one, its duration set so that no leg moves faster than ``park_speed``), so the
+supervisor never makes the reference jump. During a blend the reference twist is the blend's
+(translation and rotation interpolated separately, in ship axes) and the acceleration is the
+target's scaled by the blend factor (the blend's own second derivative is neglected).
+
+Detection (defaults in :class:`SupervisorParams`):
+
+* **sensor health**: a reading holding NaN (at once); stale, its stamp older than
+  ``stale_time`` (a dropout or a latency spike); frozen, bit-identical for ``frozen_time`` after
+  having moved (both times at least 2.5 sample periods of the sensor). The last good reading
+  is passed to the controller instead and the loop goes to *hold*; healthy again for
+  ``recover_time``: back to *normal* (blended); unhealthy for ``hold_timeout``: *park*.
+* **stroke margin**: the reference is kept ``stroke_margin`` inside the stroke (*reduced*); a
+  measured leg within ``guard_margin`` of an end whose command drives it further has that
+  command cut to zero (the valve closed), is reported, and the loop goes to *hold*.
+* **pressure health**: the measured supply pressure below ``supply_low`` times nominal:
+  *park* (low pose); a chamber pressure at the relief or the cavitation bound for
+  ``pressure_limit_time``: reported (the paper's PID runs touch both bounds in normal work).
+* **tracking error**: a leg more than ``tracking_limit`` from its reference for
+  ``tracking_time``: *hold* at the measured pose; again in *hold*: *park*.
+
+Each detection and each mode change is an event ``{"time", "kind", "detail", ...}`` (the
+simulator writes them to ``events.json``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ParameterError
+from ..kinematics import forward_kinematics, legs_and_jacobians
+from ..params.units import convert_to_si
+from ..reference import Measurement, Reference
+from ..states import PlatformState, ShipState
+
+__all__ = ["MODES", "Supervisor", "SupervisorParams", "supervisor_from_spec"]
+
+NORMAL, REDUCED, HOLD, PARK = 0, 1, 2, 3
+MODES = {NORMAL: "normal", REDUCED: "reduced", HOLD: "hold", PARK: "park"}
+
+_FIELDS: dict[str, tuple[str, float, float, float]] = {
+    # name: (unit, default, min, max)
+    "stroke_margin": ("m", 0.03, 0.0, 0.2),
+    "guard_margin": ("m", 0.02, 0.0, 0.2),
+    "stale_time": ("s", 0.05, 1e-4, 10.0),
+    "frozen_time": ("s", 0.1, 1e-4, 10.0),
+    "recover_time": ("s", 1.0, 0.0, 60.0),
+    "hold_timeout": ("s", 5.0, 0.0, 3600.0),
+    "supply_low": ("1", 0.8, 0.0, 1.0),
+    "pressure_limit_time": ("s", 0.5, 0.0, 60.0),
+    "tracking_limit": ("m", 0.05, 1e-4, 0.6),
+    "tracking_time": ("s", 0.2, 0.0, 10.0),
+    "alpha_rate": ("1/s", 0.2, 1e-3, 100.0),
+    "park_speed": ("m/s", 0.05, 1e-3, 1.0),
+}
+
+
+@dataclass(frozen=True)
+class SupervisorParams:
+    """Thresholds of the supervisor (see the module docstring); ``enabled = False`` removes
+    it from the loop."""
+
+    enabled: bool = True
+    park_pose: str = "neutral"
+    stroke_margin: float = 0.03
+    guard_margin: float = 0.02
+    stale_time: float = 0.05
+    frozen_time: float = 0.1
+    recover_time: float = 1.0
+    hold_timeout: float = 5.0
+    supply_low: float = 0.8
+    pressure_limit_time: float = 0.5
+    tracking_limit: float = 0.05
+    tracking_time: float = 0.2
+    alpha_rate: float = 0.2
+    park_speed: float = 0.05
+
+    @classmethod
+    def from_dict(cls, data: Any, prefix: str = "supervisor") -> SupervisorParams:
+        if not isinstance(data, dict):
+            raise ParameterError(f"expected a table, got {type(data).__name__}", prefix)
+        allowed = ("enabled", "park_pose", *_FIELDS)
+        unknown = sorted(str(k) for k in set(data) - set(allowed))
+        if unknown:
+            raise ParameterError(f"unknown key; allowed: {list(allowed)}", f"{prefix}.{unknown[0]}")
+        kwargs: dict[str, Any] = {}
+        if "enabled" in data:
+            if not isinstance(data["enabled"], bool):
+                raise ParameterError("expected true or false", f"{prefix}.enabled")
+            kwargs["enabled"] = data["enabled"]
+        if "park_pose" in data:
+            if data["park_pose"] not in ("neutral", "low"):
+                raise ParameterError(
+                    f"{data['park_pose']!r} is not one of ['neutral', 'low']", f"{prefix}.park_pose"
+                )
+            kwargs["park_pose"] = data["park_pose"]
+        for name, (unit, _, lo, hi) in _FIELDS.items():
+            if name in data:
+                path = f"{prefix}.{name}"
+                value = convert_to_si(data[name], unit, path)
+                if not (math.isfinite(value) and lo <= value <= hi):
+                    raise ParameterError(
+                        f"must lie in [{lo}, {hi}] {unit}, got {data[name]!r}", path
+                    )
+                kwargs[name] = value
+        return cls(**kwargs)
+
+
+def supervisor_from_spec(spec: dict[str, Any], platform, hydraulics, sensor_rate: float = 0.0):
+    """The supervisor of a run spec's ``[supervisor]`` table, or None when disabled."""
+    params = SupervisorParams.from_dict(spec)
+    if not params.enabled:
+        return None
+    return Supervisor(params, platform, hydraulics, sensor_rate)
+
+
+def _smoothstep(s: float) -> tuple[float, float]:
+    """C1 cubic 3 s^2 - 2 s^3 and its slope, s clipped to [0, 1]."""
+    if s <= 0.0:
+        return 0.0, 0.0
+    if s >= 1.0:
+        return 1.0, 0.0
+    return s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s)
+
+
+def _interpolate(pose_a: pin.SE3, pose_b: pin.SE3, b: float):
+    """Pose between a and b (translation linear, rotation on the geodesic, ship axes) and the
+    differences (dt, phi) so that d/db of the pose is (dt, phi)."""
+    dt = pose_b.translation - pose_a.translation
+    phi = pin.log3(pose_b.rotation @ pose_a.rotation.T)
+    return pin.SE3(pin.exp3(b * phi) @ pose_a.rotation, pose_a.translation + b * dt), dt, phi
+
+
+class Supervisor:
+    """The supervisor in the loop (see the module docstring).
+
+    Args:
+        params: Thresholds.
+        platform: The platform's parameters (geometry and stroke).
+        hydraulics: The hydraulic parameters (supply, relief and cavitation pressures).
+        sensor_rate: The motion sensor's sample rate [Hz] (0: continuous).
+    """
+
+    def __init__(self, params: SupervisorParams, platform, hydraulics, sensor_rate: float = 0.0):
+        self.params = params
+        self.geometry = platform.geometry
+        self.lmin, self.lmax = platform.legs.length_min, platform.legs.length_max
+        period = 1.0 / sensor_rate if sensor_rate > 0.0 else 0.0
+        self.stale_time = max(params.stale_time, 2.5 * period)
+        self.frozen_time = max(params.frozen_time, 2.5 * period)
+        self.supply_nominal = hydraulics.supply_pressure
+        self.relief = hydraulics.relief_pressure
+        self.cavitation = hydraulics.cavitation_pressure
+        self.neutral = pin.SE3(np.eye(3), np.array([0.0, 0.0, -self.geometry.neutral_height]))
+        self.low = self._low_pose()
+        self._lo_ref = self.lmin + params.stroke_margin
+        self._hi_ref = self.lmax - params.stroke_margin
+        # ---- mutable state (get_state / set_state)
+        self.mode = NORMAL
+        self.events: list[dict[str, Any]] = []
+        self._good: tuple | None = None  # last good reading (ship arrays)
+        self._previous_values: np.ndarray | None = None
+        self._unchanged_since: float | None = None
+        self._moved = False
+        self._sensor_bad_since: float | None = None
+        self._sensor_good_since: float | None = None
+        self._sensor_problem = ""
+        self._alpha = 1.0
+        self._alpha_cap = 1.0
+        self._stroke_ok_since: float | None = None
+        self._hold_pose: pin.SE3 | None = None
+        self._park_target: pin.SE3 | None = None
+        self._blend: tuple | None = None  # (t0, duration, from pose)
+        self._last_pose: pin.SE3 | None = None
+        self._last_time = 0.0
+        self._tracking_since = np.full(6, np.nan)
+        self._pressure_since: float | None = None
+        self._pressure_reported = False
+        self._guarded: set[int] = set()
+        self._hold_reason = ""
+
+    # ------------------------------------------------------------------ helpers
+    def _low_pose(self) -> pin.SE3:
+        """Neutral orientation, lowered until the shortest leg is 2 stroke margins long."""
+        target = self.lmin + 2.0 * self.params.stroke_margin
+        lo, hi = 0.0, self.geometry.neutral_height
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            pose = pin.SE3(np.eye(3), np.array([0.0, 0.0, -(self.geometry.neutral_height - mid)]))
+            legs, _, _ = legs_and_jacobians(self.geometry, pose, np.zeros(6))
+            if legs.lengths.min() > target:
+                lo = mid
+            else:
+                hi = mid
+        return pin.SE3(np.eye(3), np.array([0.0, 0.0, -(self.geometry.neutral_height - lo)]))
+
+    def _event(self, t: float, kind: str, detail: str, **extra: Any) -> None:
+        self.events.append({"time": float(t), "kind": kind, "detail": detail,
+                            "source": "supervisor", **extra})  # fmt: skip
+
+    def pop_events(self) -> list[dict[str, Any]]:
+        out, self.events = self.events, []
+        return out
+
+    def _set_mode(self, t: float, mode: int, reason: str) -> None:
+        if mode == self.mode:
+            return
+        self._event(t, "mode_change", f"{MODES[self.mode]} -> {MODES[mode]}: {reason}",
+                    mode=mode, previous=self.mode)  # fmt: skip
+        self.mode = mode
+        if self._last_pose is not None:
+            self._blend = (t, None, self._last_pose)
+
+    def _legs(self, pose: pin.SE3) -> np.ndarray:
+        legs, _, _ = legs_and_jacobians(self.geometry, pose, np.zeros(6))
+        return legs.lengths
+
+    # ------------------------------------------------------------------ sensor
+    def reading(self, t: float, reading) -> ShipState:
+        """Check one sensor reading; returns the ship state the loop should use."""
+        problem = ""
+        ship = reading.ship
+        if ship is None:
+            problem = "no reading received"
+        else:
+            values = np.concatenate([
+                ship.pose_ship_in_world.translation,
+                ship.pose_ship_in_world.rotation.reshape(-1),
+                ship.twist_ship_in_ship.vector,
+                ship.acceleration_ship_in_ship.vector,
+            ])  # fmt: skip
+            if not np.isfinite(values).all():
+                problem = "reading holds NaN"
+            elif t - reading.stamp > self.stale_time + 1e-12:
+                problem = f"reading stale by {t - reading.stamp:.3f} s"
+            else:
+                previous = self._previous_values
+                if previous is not None and np.array_equal(previous, values):
+                    if self._unchanged_since is None:
+                        self._unchanged_since = self._last_time
+                    if self._moved and t - self._unchanged_since > self.frozen_time:
+                        problem = f"reading frozen for {t - self._unchanged_since:.3f} s"
+                else:
+                    if previous is not None:
+                        self._moved = True
+                    self._unchanged_since = None
+                self._previous_values = values
+        p = self.params
+        if problem:
+            self._sensor_good_since = None
+            if self._sensor_bad_since is None:
+                self._sensor_bad_since = t
+                self._sensor_problem = problem
+                self._event(t, "sensor_fault", problem)
+                if self.mode < HOLD:
+                    self._hold_pose = self._last_pose
+                    self._hold_reason = "sensor"
+                    self._set_mode(t, HOLD, f"motion sensor: {problem}")
+            elif self.mode == HOLD and t - self._sensor_bad_since >= p.hold_timeout:
+                self._park(t, "neutral", f"motion sensor unhealthy for {p.hold_timeout:g} s")
+        else:
+            self._good = (
+                ship.pose_ship_in_world.rotation.copy(),
+                ship.pose_ship_in_world.translation.copy(),
+                ship.twist_ship_in_ship.vector.copy(),
+                ship.acceleration_ship_in_ship.vector.copy(),
+            )
+            if self._sensor_bad_since is not None:
+                if self._sensor_good_since is None:
+                    self._sensor_good_since = t
+                if t - self._sensor_good_since >= p.recover_time:
+                    self._event(t, "sensor_recovered", f"healthy for {p.recover_time:g} s")
+                    self._sensor_bad_since = self._sensor_good_since = None
+                    if self.mode == HOLD and self._hold_reason == "sensor":
+                        self._set_mode(t, NORMAL, "motion sensor healthy again")
+        if problem or self._sensor_bad_since is not None:
+            if self._good is None:
+                return ShipState()
+            rotation, translation, twist, acceleration = self._good
+            return ShipState(pin.SE3(rotation, translation), pin.Motion(twist),
+                             pin.Motion(acceleration))  # fmt: skip
+        return ship
+
+    def _park(self, t: float, which: str, reason: str) -> None:
+        if self.mode == PARK:
+            return
+        if which == "low" or self.params.park_pose == "low":
+            self._park_target = self.low
+        else:
+            self._park_target = self.neutral
+        self._set_mode(t, PARK, reason)
+
+    # ------------------------------------------------------------------ reference
+    def reference(self, t: float, measurement: Measurement, reference: Reference,
+                  dt: float) -> Reference:  # fmt: skip
+        """The reference the controller gets (``reference`` itself in normal mode)."""
+        p = self.params
+        lengths = np.asarray(measurement.leg_lengths, dtype=float)
+        # pressure health
+        supply = measurement.supply_pressure
+        if math.isfinite(supply) and supply < p.supply_low * self.supply_nominal:
+            if self.mode != PARK:
+                detail = f"supply {supply / 1e6:.2f} MPa < {p.supply_low:g} x nominal"
+                self._event(t, "supply_pressure_low", detail)
+            self._park(t, "low", "supply pressure lost")
+        pressures = np.asarray(measurement.chamber_pressures, dtype=float)
+        at_limit = bool(
+            (pressures >= 0.999 * self.relief).any() or (pressures <= self.cavitation + 1e3).any()
+        )
+        if at_limit:
+            if self._pressure_since is None:
+                self._pressure_since = t
+            if not self._pressure_reported and t - self._pressure_since >= p.pressure_limit_time:
+                self._pressure_reported = True
+                self._event(t, "chamber_pressure_limit",
+                            f"a chamber at the relief or cavitation bound for "
+                            f"{p.pressure_limit_time:g} s")  # fmt: skip
+        else:
+            self._pressure_since = None
+            self._pressure_reported = False
+        # tracking error against the reference the controller was given last time
+        if self._last_pose is not None and self._blend is None:
+            error = np.abs(lengths - self._last_legs)
+            over = error > p.tracking_limit
+            self._tracking_since = np.where(
+                over, np.where(np.isnan(self._tracking_since), t, self._tracking_since), np.nan
+            )
+            late = over & (t - np.nan_to_num(self._tracking_since, nan=t) >= p.tracking_time)
+            if late.any():
+                leg = int(np.argmax(np.where(late, error, -1.0)))
+                self._event(t, "tracking_error",
+                            f"leg {leg + 1} {error[leg] * 1e3:.1f} mm from its reference",
+                            leg=leg + 1)  # fmt: skip
+                self._tracking_since[:] = np.nan
+                if self.mode == HOLD:
+                    self._park(t, "neutral", f"tracking error on leg {leg + 1} while holding")
+                elif self.mode != PARK:
+                    self._hold_at_measured(t, lengths, f"tracking error on leg {leg + 1}")
+        out = self._compose(t, reference, dt)
+        self._last_time = t
+        return out
+
+    def _hold_at_measured(self, t: float, lengths: np.ndarray, reason: str) -> None:
+        guess = self._last_pose if self._last_pose is not None else self.neutral
+        try:
+            fk = forward_kinematics(self.geometry, lengths, guess, raise_on_failure=False)
+            pose = fk.pose_platform_in_ship if fk.converged else guess
+        except Exception:  # noqa: BLE001 - a failed FK must not stop the supervisor
+            pose = guess
+        self._hold_pose = pose
+        self._hold_reason = "measured"
+        self._set_mode(t, HOLD, reason)
+        self._blend = None  # hold where the platform is: nothing to blend
+        self._last_pose = pose
+
+    def _alpha_for_stroke(self, pose: pin.SE3) -> float:
+        legs = self._legs(pose)
+        if legs.min() >= self._lo_ref and legs.max() <= self._hi_ref:
+            return 1.0
+        lo, hi = 0.0, 1.0
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            legs = self._legs(_interpolate(self.neutral, pose, mid)[0])
+            if legs.min() >= self._lo_ref and legs.max() <= self._hi_ref:
+                lo = mid
+            else:
+                hi = mid
+        return lo
+
+    def _compose(self, t: float, reference: Reference, dt: float) -> Reference:
+        p = self.params
+        live = reference.platform
+        if self.mode in (NORMAL, REDUCED):
+            alpha_stroke = self._alpha_for_stroke(live.pose_platform_in_ship)
+            if alpha_stroke < 1.0:
+                self._stroke_ok_since = None
+                if self.mode == NORMAL:
+                    self._event(t, "reference_beyond_stroke",
+                                f"the reference leaves the stroke (margin {p.stroke_margin:g} m); "
+                                f"compensation scaled by {alpha_stroke:.3f}")  # fmt: skip
+                    self._set_mode(t, REDUCED, "sea beyond the workspace")
+                    self._blend = None  # alpha is continuous: no blend
+            elif self.mode == REDUCED:
+                if self._stroke_ok_since is None:
+                    self._stroke_ok_since = t
+            previous = self._alpha
+            alpha = min(1.0, previous + p.alpha_rate * dt, alpha_stroke)
+            self._alpha = alpha
+            if self.mode == REDUCED and alpha >= 1.0 and self._stroke_ok_since is not None \
+                    and t - self._stroke_ok_since >= p.recover_time:  # fmt: skip
+                self._set_mode(t, NORMAL, "the reference is back inside the stroke")
+                self._blend = None
+            if self.mode == NORMAL and self._blend is None:
+                self._remember(reference)
+                return reference
+            alpha_rate = (alpha - previous) / dt if dt > 0 else 0.0
+            pose, dtr, phi = _interpolate(self.neutral, live.pose_platform_in_ship, alpha)
+            xi = alpha * live.twist.vector
+            xi[:3] += alpha_rate * dtr
+            xi[3:] += alpha_rate * phi
+            xi_dot = alpha * live.acceleration.vector
+            target = (pose, xi, xi_dot)
+        elif self.mode == HOLD:
+            pose = self._hold_pose if self._hold_pose is not None else live.pose_platform_in_ship
+            target = (pose, np.zeros(6), np.zeros(6))
+        else:
+            target = (self._park_target, np.zeros(6), np.zeros(6))
+        pose, xi, xi_dot = self._blended(t, *target)
+        return self._remember(self._make(pose, xi, xi_dot))
+
+    def _blended(self, t: float, pose: pin.SE3, xi: np.ndarray, xi_dot: np.ndarray):
+        if self._blend is None:
+            return pose, xi, xi_dot
+        t0, duration, start = self._blend
+        if duration is None:
+            distance = np.abs(self._legs(pose) - self._legs(start)).max()
+            duration = max(0.2, 1.5 * distance / self.params.park_speed * 1.2)
+            self._blend = (t0, duration, start)
+        b, slope = _smoothstep((t - t0) / duration)
+        if b >= 1.0:
+            self._blend = None
+            return pose, xi, xi_dot
+        out, dtr, phi = _interpolate(start, pose, b)
+        rate = slope / duration
+        twist = b * xi
+        twist[:3] += rate * dtr
+        twist[3:] += rate * phi
+        return out, twist, b * xi_dot
+
+    def _make(self, pose: pin.SE3, xi: np.ndarray, xi_dot: np.ndarray) -> Reference:
+        legs, jac, jac_dot = legs_and_jacobians(self.geometry, pose, xi)
+        platform = PlatformState(pose, pin.Motion(np.array(xi)), pin.Motion(np.array(xi_dot)))
+        return Reference(legs.lengths, jac @ xi, jac @ xi_dot + jac_dot @ xi, platform)
+
+    def _remember(self, reference: Reference) -> Reference:
+        self._last_pose = reference.platform.pose_platform_in_ship
+        self._last_legs = np.asarray(reference.leg_lengths, dtype=float)
+        return reference
+
+    # ------------------------------------------------------------------ command
+    def command(self, t: float, u: np.ndarray, measurement: Measurement) -> np.ndarray:
+        """The command the valves get: a command driving a leg already within
+        ``guard_margin`` of an end further towards it is cut to zero."""
+        lengths = np.asarray(measurement.leg_lengths, dtype=float)
+        margin = self.params.guard_margin
+        high = (lengths > self.lmax - margin) & (u > 0.0)
+        low = (lengths < self.lmin + margin) & (u < 0.0)
+        cut = high | low
+        if not cut.any():
+            self._guarded.clear()
+            return u
+        u = np.array(u, dtype=float)
+        u[cut] = 0.0
+        for leg in np.flatnonzero(cut):
+            if int(leg) not in self._guarded:
+                self._guarded.add(int(leg))
+                end = "longest" if high[leg] else "shortest"
+                self._event(t, "end_stop_guard",
+                            f"leg {leg + 1} within {margin * 1e3:.0f} mm of its {end} length, "
+                            "commanded further: valve closed", leg=int(leg) + 1)  # fmt: skip
+                if self.mode < HOLD:
+                    self._hold_at_measured(t, lengths, f"end-stop guard on leg {leg + 1}")
+        for leg in list(self._guarded):
+            if not cut[leg]:
+                self._guarded.discard(leg)
+        return u
+
+    # ------------------------------------------------------------------ checkpoint
+    def get_state(self) -> dict[str, Any]:
+        state = {k: v for k, v in vars(self).items() if k.startswith("_") or k in ("mode",
+                 "events")}  # fmt: skip
+        out = {}
+        for key, value in state.items():
+            out[key] = _pose_out(value)
+        return out
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        for key, value in state.items():
+            setattr(self, key, _pose_in(value))
+
+
+def _pose_out(value):
+    if isinstance(value, pin.SE3):
+        return ("__se3__", value.rotation.copy(), value.translation.copy())
+    if isinstance(value, tuple):
+        return tuple(_pose_out(v) for v in value)
+    return value
+
+
+def _pose_in(value):
+    if isinstance(value, tuple):
+        if len(value) == 3 and isinstance(value[0], str) and value[0] == "__se3__":
+            return pin.SE3(value[1], value[2])
+        return tuple(_pose_in(v) for v in value)
+    return value
