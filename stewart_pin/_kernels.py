@@ -313,8 +313,18 @@ def _inv6(a):
 
 
 @njit(cache=True)
-def projection_kernel(g_rel, g_dot_rel, mass_upper, coriolis, gravity, with_ship, without_ship,
-                      jac, jac_dot, joint_space):
+def projection_kernel(
+    g_rel,
+    g_dot_rel,
+    mass_upper,
+    coriolis,
+    gravity,
+    with_ship,
+    without_ship,
+    jac,
+    jac_dot,
+    joint_space,
+):
     """Task-space terms (and, if ``joint_space``, leg-space terms) from the tree quantities.
 
     ``mass_upper`` is the relative block of Pinocchio's CRBA output, of which only the upper
@@ -362,3 +372,25 @@ def projection_kernel(g_rel, g_dot_rel, mass_upper, coriolis, gravity, with_ship
                 mass_l[i, j] = s
                 mass_l[j, i] = s
     return mass_p, coriolis_p, gravity_p, coupling_p, mass_l, coriolis_l, gravity_l, coupling_l, ok
+
+
+@njit(cache=True)
+def mass_bias_kernel(g_rel, mass_upper, bias_rel):
+    """``(M_p^-1, b_p, ok)`` with ``M_p = G^T M G`` (upper triangle of ``mass_upper`` valid)
+    and ``b_p = G^T bias``."""
+    n = g_rel.shape[0]
+    g = np.ascontiguousarray(g_rel)
+    mass = np.empty((n, n))
+    for i in range(n):
+        for j in range(i, n):
+            mass[i, j] = mass_upper[i, j]
+            mass[j, i] = mass_upper[i, j]
+    g_t = np.ascontiguousarray(g.T)
+    mass_p = g_t @ (mass @ g)
+    for i in range(6):
+        for j in range(i + 1, 6):
+            s = 0.5 * (mass_p[i, j] + mass_p[j, i])
+            mass_p[i, j] = s
+            mass_p[j, i] = s
+    inv, ok = _inv6(mass_p)
+    return inv, g_t @ np.ascontiguousarray(bias_rel), ok

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._kernels import projection_kernel
+from ._kernels import mass_bias_kernel, projection_kernel
 from .errors import DynamicsError, NonFiniteError, SingularityError
 from .model import StewartModel, TreeMap
 from .params import PayloadParams
@@ -208,8 +208,16 @@ class StewartDynamics:
         with_ship = pin.rnea(model, data, q, v_full, a_ship_only)[rel]
         without_ship = pin.rnea(model, data, q, v_rel, self._zero_nv)[rel]
         out = projection_kernel(
-            tmap.G[rel], tmap.G_dot[rel], mass_upper, coriolis_rr, gravity_rel, with_ship,
-            without_ship, tmap.jacobian, tmap.jacobian_dot, joint_space,
+            tmap.G[rel],
+            tmap.G_dot[rel],
+            mass_upper,
+            coriolis_rr,
+            gravity_rel,
+            with_ship,
+            without_ship,
+            tmap.jacobian,
+            tmap.jacobian_dot,
+            joint_space,
         )
         if not out[8]:
             raise SingularityError("the leg Jacobian is singular at this pose")
@@ -297,8 +305,8 @@ class StewartDynamics:
     ) -> np.ndarray:
         """Platform acceleration (t_ddot, omega_dot) in ship axes for given actuator forces [N].
 
-        Solves ``M_p xi_dot = J^T f - h`` with ``h = G^T rnea_r(q, v, a_ship + G_dot xi)`` (one
-        RNEA and one CRBA). Use :meth:`StewartModel.tree_state` for every tree joint's
+        Solves ``M_p xi_dot = J^T f - b_p`` with the terms of :meth:`mass_and_bias` (one RNEA
+        and one CRBA). Use :meth:`StewartModel.tree_state` for every tree joint's
         acceleration.
 
         Raises:
@@ -308,21 +316,15 @@ class StewartDynamics:
         ship = ship or _AT_REST
         forces = np.asarray(forces, dtype=float)
         _check("actuator forces", forces)
-        model, data = self.model, self.data
-        tmap = self.stewart.tree_map(pose_platform_in_ship, twist, ship.pose_ship_in_world)
-        rel = self._rel
-        v = self._full_velocity(tmap, ship)
-        drift = tmap.G_dot @ tmap.xi
-        drift[self._ship] = ship.acceleration_ship_in_ship.vector
-        bias = pin.rnea(model, data, tmap.q, v, drift)[rel]
-        g_rel = tmap.G[rel]
-        g_t = g_rel.T
-        mass_p = g_t @ (self._mass_rr(tmap.q) @ g_rel)
-        rhs = tmap.jacobian.T @ forces - g_t @ bias
-        try:
-            return np.linalg.solve(mass_p, rhs)
-        except np.linalg.LinAlgError as error:
-            raise DynamicsError(f"singular task-space mass matrix: {error}") from None
+        xi = twist.vector if isinstance(twist, pin.Motion) else np.asarray(twist, dtype=float)
+        mass_inv, bias, tmap = self.mass_and_bias(
+            pose_platform_in_ship,
+            xi,
+            pin.SE3ToXYZQUAT(ship.pose_ship_in_world),
+            ship.twist_ship_in_ship.vector,
+            ship.acceleration_ship_in_ship.vector,
+        )
+        return mass_inv @ (tmap.jacobian.T @ forces - bias)
 
     def mass_and_bias(
         self,
@@ -332,11 +334,15 @@ class StewartDynamics:
         v_ship: np.ndarray,
         a_ship: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, TreeMap]:
-        """``(M_p, b_p, tree map)`` with ``M_p xi_dot + b_p = J^T f`` (the simulator's hot path).
+        """``(M_p^-1, b_p, tree map)`` with ``M_p xi_dot + b_p = J^T f`` (the simulator's path).
 
         ``b_p = G^T rnea_r(q, v, a_ship + G_dot xi)`` holds Coriolis, gravity and the ship
-        coupling in one RNEA pass. The ship enters as raw free-flyer vectors (``q_ship`` as
-        x, y, z, qx, qy, qz, qw; body twist and its derivative) to skip building a ShipState.
+        coupling in one RNEA pass; one CRBA gives ``M_p``, inverted in a compiled kernel. The
+        ship enters as raw free-flyer vectors (``q_ship`` as x, y, z, qx, qy, qz, qw; body twist
+        and its derivative) to skip building a ShipState.
+
+        Raises:
+            DynamicsError: a singular task-space mass matrix.
         """
         model, data = self.model, self.data
         tmap = self.stewart.tree_map_raw(pose_platform_in_ship, xi, q_ship)
@@ -346,9 +352,11 @@ class StewartDynamics:
         drift = tmap.G_dot @ tmap.xi
         drift[self._ship] = a_ship
         bias = pin.rnea(model, data, tmap.q, v, drift)[rel]
-        g_rel = tmap.G[rel]
-        g_t = g_rel.T
-        return g_t @ (self._mass_rr(tmap.q) @ g_rel), g_t @ bias, tmap
+        mass_upper = pin.crba(model, data, tmap.q)[rel, rel]
+        mass_inv, bias_p, ok = mass_bias_kernel(tmap.G[rel], mass_upper, bias)
+        if not ok:
+            raise DynamicsError("singular task-space mass matrix")
+        return mass_inv, bias_p, tmap
 
     def constrained_forward_dynamics(
         self,

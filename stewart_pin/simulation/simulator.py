@@ -224,8 +224,7 @@ class Simulator:
     # ------------------------------------------------------------------ one step
     def _rk4(self, pose, xi, hyd, u, ship_q, ship_v, ship_a, h):
         """One RK4 step (compiled, :func:`~stewart_pin.simulation._step.rk4_step`)."""
-        mass, bias, _ = self.dynamics.mass_and_bias(pose, xi, ship_q, ship_v, ship_a)
-        mass_inv = np.linalg.inv(mass)
+        mass_inv, bias, _ = self.dynamics.mass_and_bias(pose, xi, ship_q, ship_v, ship_a)
         if self._previous is None:
             mass_inv_rate, bias_rate = _ZERO66, _ZERO6
         else:
