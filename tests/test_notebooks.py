@@ -65,6 +65,11 @@ def test_notebook_is_committed_stripped(path):
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_executes_in_the_fast_setting(path, monkeypatch, tmp_path):
+    if path.stem == "03_browser_view":
+        from stewart_pin.viz import meshcat_available
+
+        if not meshcat_available():
+            pytest.skip("the browser-view tour needs the viz extra (meshcat)")
     monkeypatch.setenv("STEWART_PIN_FAST", "1")
     monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
     nb = nbformat.read(path, as_version=4)

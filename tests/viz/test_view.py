@@ -232,6 +232,30 @@ def test_live_server_on_a_free_port_answers_and_stops_by_pid(run_dir):
     assert _wait_gone(pid), f"meshcat server {pid} still running"
 
 
+@requires_meshcat
+def test_server_exits_when_its_parent_is_killed():
+    """meshcat's own server outlives a killed parent; ours watches its parent's pid."""
+    code = (
+        "import time; from stewart_pin.viz.server import MeshcatServer;"
+        "s = MeshcatServer().start(); print(s.pid, flush=True); time.sleep(120)"
+    )
+    parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    server_pid = None
+    try:
+        assert parent.stdout is not None
+        server_pid = int(parent.stdout.readline())
+        assert process_alive(server_pid)
+        parent.kill()
+        parent.wait(10)
+        assert _wait_gone(server_pid, timeout=10), "the orphaned server kept running"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait()
+        if server_pid and process_alive(server_pid):
+            os.kill(server_pid, signal.SIGKILL)
+
+
 def _cli(*args: str, **kwargs) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "stewart_pin.cli", *args],
