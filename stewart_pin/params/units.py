@@ -66,6 +66,9 @@ UNITS: dict[str, tuple[float, str]] = {
     "N": (1.0, "N"),
     "kN": (1e3, "N"),
     "N s/m": (1.0, "N s/m"),
+    "N/m": (1.0, "N/m"),
+    "kN/m": (1e3, "N/m"),
+    "rad/s^2": (1.0, "rad/s^2"),
     "kg/m^3": (1.0, "kg/m^3"),
 }
 
