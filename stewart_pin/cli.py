@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from .errors import StewartPinError
+from .errors import ParameterError, ResultsError, StewartPinError
 
 __all__ = ["main", "build_parser"]
 
@@ -48,6 +48,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     source.add_argument(
         "--spec", type=Path, help="a run spec (TOML), e.g. a results dir's run.toml"
+    )
+    source.add_argument(
+        "--resume",
+        type=Path,
+        metavar="DIR",
+        help="continue the interrupted run in DIR from its last checkpoint",
     )
     simulate.add_argument("--controller", choices=CONTROLLER_NAMES, help="default adaptive-robust")
     simulate.add_argument("--duration", type=_positive_float, help="simulated time [s]")
@@ -136,12 +142,44 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_LONG_RUN = 600.0
+"""Runs longer than this [s] keep no series in memory; their plots read one sample in k."""
+
+
+def _check_out(path: Path) -> None:
+    if path.exists() and not path.is_dir():
+        raise ResultsError(f"--out: {path} exists and is not a directory")
+
+
 def _cmd_simulate(args) -> int:
+    from . import runner
     from .paper import comparison_rows, format_table
-    from .runner import run
     from .simulation import RunSpec, paper_run_spec
     from .simulation.plots import plot_results
+    from .simulation.results import load_series
 
+    if args.resume is not None:
+        given = [
+            flag
+            for flag, value in (
+                ("--controller", args.controller),
+                ("--duration", args.duration),
+                ("--step", args.step),
+                ("--out", args.out),
+            )
+            if value
+        ]
+        if given:
+            raise ParameterError(
+                f"{given[0]} cannot be combined with --resume (the run continues with its own "
+                "run.toml, in its own directory)",
+                "--resume",
+            )
+        out = args.resume
+        result = runner.resume(out, progress=not args.no_progress, keep_series=False)
+        spec = result.spec
+        return _report(args, spec, result, out, load_series, plot_results,
+                       comparison_rows, format_table)  # fmt: skip
     if args.spec is not None:
         spec = RunSpec.from_toml(args.spec)
         if args.controller:
@@ -157,9 +195,18 @@ def _cmd_simulate(args) -> int:
     if args.step:
         spec = spec.replace(step=args.step)
     out = args.out or Path("results") / spec.name
-    result = run(spec, out, progress=not args.no_progress)
+    _check_out(out)
+    simulator = runner.build_simulator(spec)  # every part validated before DIR is touched
+    long_run = spec.duration > _LONG_RUN
+    result = simulator.run(out, progress=not args.no_progress, keep_series=not long_run)
+    return _report(args, spec, result, out, load_series, plot_results,
+                   comparison_rows, format_table)  # fmt: skip
+
+
+def _report(args, spec, result, out, load_series, plot_results, comparison_rows, format_table):
     if not args.no_plots:
-        plot_results(result.series, out / "plots", spec.name)
+        series = result.series or load_series(out, max_samples=200_000)
+        plot_results(series, out / "plots", spec.name)
     metrics = result.metrics
     if args.json:
         print(json.dumps(metrics.to_dict(), indent=2))
@@ -184,6 +231,9 @@ def _cmd_simulate(args) -> int:
         f"{100 * max(metrics.valve_usage):.0f} %; stroke usage up to "
         f"{100 * max(metrics.stroke_usage):.0f} %"
     )
+    if result.events:
+        kinds = sorted({e["kind"] for e in result.events})
+        print(f"{len(result.events)} events ({', '.join(kinds)}): {out / 'events.json'}")
     print(f"results: {out}")
     return 0
 
@@ -283,8 +333,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"stewart-pin {args.command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"stewart-pin {args.command}: interrupted", file=sys.stderr)
+        print(
+            f"stewart-pin {args.command}: interrupted (a run with checkpoints continues with "
+            "stewart-pin simulate --resume DIR)",
+            file=sys.stderr,
+        )
         return 130
+    except OSError as error:  # a file the command could not read or write
+        where = f" {error.filename}" if getattr(error, "filename", None) else ""
+        print(
+            f"stewart-pin {args.command}: error:{where}: {error.strerror or error}",
+            file=sys.stderr,
+        )
+        return 2
 
 
 if __name__ == "__main__":

@@ -10,11 +10,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from .errors import ResultsError
 from .hydraulics import DesignModel
 from .model import StewartModel
 from .simulation import RunSpec, SimulationResult, Simulator
 
-__all__ = ["build_controller", "build_simulator", "run"]
+__all__ = ["build_controller", "build_simulator", "run", "resume"]
 
 
 def build_controller(spec: RunSpec) -> Any:
@@ -32,7 +33,26 @@ def build_simulator(spec: RunSpec) -> Simulator:
 
 
 def run(
-    spec: RunSpec, directory: str | Path | None = None, progress: bool = False
+    spec: RunSpec,
+    directory: str | Path | None = None,
+    progress: bool = False,
+    keep_series: bool = True,
 ) -> SimulationResult:
-    """Build and run ``spec``; results go to ``directory`` when given."""
-    return build_simulator(spec).run(directory, progress=progress)
+    """Build and run ``spec``; results go to ``directory`` when given (with
+    ``keep_series=False`` the series stay on disk only)."""
+    return build_simulator(spec).run(directory, progress=progress, keep_series=keep_series)
+
+
+def resume(
+    directory: str | Path, progress: bool = False, keep_series: bool = False
+) -> SimulationResult:
+    """Continue the unfinished run in ``directory`` from its last checkpoint (its own
+    ``run.toml`` rebuilds the simulator; see :mod:`stewart_pin.simulation.checkpoint`)."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise ResultsError(f"{directory} is not a results directory")
+    spec_path = directory / "run.toml"
+    if not spec_path.is_file():
+        raise ResultsError(f"{spec_path} is missing: not a results directory")
+    spec = RunSpec.from_toml(spec_path)
+    return build_simulator(spec).resume(directory, progress=progress, keep_series=keep_series)

@@ -14,7 +14,8 @@ code  mode       reference given to the controller                              
 1     reduced    compensation scaled towards the neutral pose by ``alpha`` < 1: the     recovers
                  largest factor keeping every leg ``stroke_margin`` inside its stroke
                  (a sea beyond the workspace); ``alpha`` rises back at ``alpha_rate``
-                 and the mode returns to normal after ``recover_time`` at ``alpha = 1``
+                 and the mode returns to normal after ``reduced_time`` (longer than a
+                 wave period) with the reference inside the margin
 2     hold       the platform held where it is relative to the ship (the last good     sensor
                  pose, or the pose measured by forward kinematics after a tracking     healthy
                  error or an end-stop guard): stop compensating, report               again
@@ -37,13 +38,18 @@ Detection (defaults in :class:`SupervisorParams`):
   is passed to the controller instead and the loop goes to *hold*; healthy again for
   ``recover_time``: back to *normal* (blended); unhealthy for ``hold_timeout``: *park*.
 * **stroke margin**: the reference is kept ``stroke_margin`` inside the stroke (*reduced*); a
-  measured leg within ``guard_margin`` of an end whose command drives it further has that
-  command cut to zero (the valve closed), is reported, and the loop goes to *hold*.
+  measured leg closer to an end than ``guard_margin + v guard_time`` (``v`` its measured speed
+  towards that end, from successive leg lengths) whose command drives it further has that
+  command cut to zero (the valve closed), is reported, and the loop goes to *hold*, at the
+  measured pose (forward kinematics) pulled back inside the stroke margin.
 * **pressure health**: the measured supply pressure below ``supply_low`` times nominal:
   *park* (low pose); a chamber pressure at the relief or the cavitation bound for
   ``pressure_limit_time``: reported (the paper's PID runs touch both bounds in normal work).
 * **tracking error**: a leg more than ``tracking_limit`` from its reference for
   ``tracking_time``: *hold* at the measured pose; again in *hold*: *park*.
+* **load change**: the sum of the leg forces from the measured pressures (``P1 A1 - P2 A2``),
+  low-passed over 2 s, moving by more than ``load_change`` (relative) from its value after the
+  first two seconds: reported (the controllers adapt; no mode change).
 
 Each detection and each mode change is an event ``{"time", "kind", "detail", ...}`` (the
 simulator writes them to ``events.json``).
@@ -71,11 +77,14 @@ MODES = {NORMAL: "normal", REDUCED: "reduced", HOLD: "hold", PARK: "park"}
 
 _FIELDS: dict[str, tuple[str, float, float, float]] = {
     # name: (unit, default, min, max)
-    "stroke_margin": ("m", 0.03, 0.0, 0.2),
-    "guard_margin": ("m", 0.02, 0.0, 0.2),
+    "stroke_margin": ("m", 0.04, 0.0, 0.2),
+    "guard_margin": ("m", 0.015, 0.0, 0.2),
+    "guard_time": ("s", 0.03, 0.0, 1.0),
+    "load_change": ("1", 0.15, 0.01, 10.0),
     "stale_time": ("s", 0.05, 1e-4, 10.0),
     "frozen_time": ("s", 0.1, 1e-4, 10.0),
     "recover_time": ("s", 1.0, 0.0, 60.0),
+    "reduced_time": ("s", 20.0, 0.0, 3600.0),
     "hold_timeout": ("s", 5.0, 0.0, 3600.0),
     "supply_low": ("1", 0.8, 0.0, 1.0),
     "pressure_limit_time": ("s", 0.5, 0.0, 60.0),
@@ -93,11 +102,14 @@ class SupervisorParams:
 
     enabled: bool = True
     park_pose: str = "neutral"
-    stroke_margin: float = 0.03
-    guard_margin: float = 0.02
+    stroke_margin: float = 0.04
+    guard_margin: float = 0.015
+    guard_time: float = 0.03
+    load_change: float = 0.15
     stale_time: float = 0.05
     frozen_time: float = 0.1
     recover_time: float = 1.0
+    reduced_time: float = 20.0
     hold_timeout: float = 5.0
     supply_low: float = 0.8
     pressure_limit_time: float = 0.5
@@ -182,6 +194,7 @@ class Supervisor:
         self.supply_nominal = hydraulics.supply_pressure
         self.relief = hydraulics.relief_pressure
         self.cavitation = hydraulics.cavitation_pressure
+        self._a1, self._a2 = hydraulics.piston_area, hydraulics.annulus_area
         self.neutral = pin.SE3(np.eye(3), np.array([0.0, 0.0, -self.geometry.neutral_height]))
         self.low = self._low_pose()
         self._lo_ref = self.lmin + params.stroke_margin
@@ -209,6 +222,10 @@ class Supervisor:
         self._pressure_reported = False
         self._guarded: set[int] = set()
         self._hold_reason = ""
+        self._lengths_before: np.ndarray | None = None
+        self._time_before = 0.0
+        self._load_filtered: float | None = None
+        self._load_baseline: float | None = None
 
     # ------------------------------------------------------------------ helpers
     def _low_pose(self) -> pin.SE3:
@@ -349,6 +366,21 @@ class Supervisor:
         else:
             self._pressure_since = None
             self._pressure_reported = False
+        # load change, from the measured pressures
+        load = float(np.sum(pressures[:, 0] * self._a1 - pressures[:, 1] * self._a2))
+        if self._load_filtered is None:
+            self._load_filtered = load
+        else:
+            self._load_filtered += min(1.0, dt / 2.0) * (load - self._load_filtered)
+        if t >= 2.0:
+            if self._load_baseline is None:
+                self._load_baseline = self._load_filtered
+            base = self._load_baseline
+            if abs(base) > 0 and abs(self._load_filtered - base) > p.load_change * abs(base):
+                self._event(t, "load_change",
+                            f"leg force sum {base / 1e3:.0f} kN -> "
+                            f"{self._load_filtered / 1e3:.0f} kN (measured pressures)")  # fmt: skip
+                self._load_baseline = self._load_filtered
         # tracking error against the reference the controller was given last time
         if self._last_pose is not None and self._blend is None:
             error = np.abs(lengths - self._last_legs)
@@ -378,11 +410,14 @@ class Supervisor:
             pose = fk.pose_platform_in_ship if fk.converged else guess
         except Exception:  # noqa: BLE001 - a failed FK must not stop the supervisor
             pose = guess
-        self._hold_pose = pose
+        alpha = self._alpha_for_stroke(pose)
+        inside = _interpolate(self.neutral, pose, alpha)[0] if alpha < 1.0 else pose
+        self._hold_pose = inside
         self._hold_reason = "measured"
-        self._set_mode(t, HOLD, reason)
-        self._blend = None  # hold where the platform is: nothing to blend
         self._last_pose = pose
+        self._set_mode(t, HOLD, reason)
+        # from where the platform is, blended (at park_speed) to inside the stroke margin
+        self._blend = (t, None, pose) if alpha < 1.0 else None
 
     def _alpha_for_stroke(self, pose: pin.SE3) -> float:
         legs = self._legs(pose)
@@ -418,7 +453,7 @@ class Supervisor:
             alpha = min(1.0, previous + p.alpha_rate * dt, alpha_stroke)
             self._alpha = alpha
             if self.mode == REDUCED and alpha >= 1.0 and self._stroke_ok_since is not None \
-                    and t - self._stroke_ok_since >= p.recover_time:  # fmt: skip
+                    and t - self._stroke_ok_since >= p.reduced_time:  # fmt: skip
                 self._set_mode(t, NORMAL, "the reference is back inside the stroke")
                 self._blend = None
             if self.mode == NORMAL and self._blend is None:
@@ -473,12 +508,28 @@ class Supervisor:
         """The command the valves get: a command driving a leg already within
         ``guard_margin`` of an end further towards it is cut to zero."""
         lengths = np.asarray(measurement.leg_lengths, dtype=float)
-        margin = self.params.guard_margin
-        high = (lengths > self.lmax - margin) & (u > 0.0)
-        low = (lengths < self.lmin + margin) & (u < 0.0)
+        p = self.params
+        if self._lengths_before is not None and t > self._time_before:
+            speed = (lengths - self._lengths_before) / (t - self._time_before)
+        else:
+            speed = np.zeros(6)
+        self._lengths_before, self._time_before = lengths.copy(), t
+        margin_high = p.guard_margin + np.maximum(speed, 0.0) * p.guard_time
+        margin_low = p.guard_margin + np.maximum(-speed, 0.0) * p.guard_time
+        near_high = lengths > self.lmax - margin_high
+        near_low = lengths < self.lmin + margin_low
+        high = near_high & (u > 0.0)
+        low = near_low & (u < 0.0)
         cut = high | low
+        # a guarded leg is released once it is 5 mm out of the guard zone
+        for leg in list(self._guarded):
+            if (
+                self.lmin + margin_low[leg] + 0.005
+                < lengths[leg]
+                < self.lmax - margin_high[leg] - 0.005
+            ):
+                self._guarded.discard(leg)
         if not cut.any():
-            self._guarded.clear()
             return u
         u = np.array(u, dtype=float)
         u[cut] = 0.0
@@ -486,14 +537,13 @@ class Supervisor:
             if int(leg) not in self._guarded:
                 self._guarded.add(int(leg))
                 end = "longest" if high[leg] else "shortest"
+                gap = (self.lmax - lengths[leg]) if high[leg] else (lengths[leg] - self.lmin)
                 self._event(t, "end_stop_guard",
-                            f"leg {leg + 1} within {margin * 1e3:.0f} mm of its {end} length, "
-                            "commanded further: valve closed", leg=int(leg) + 1)  # fmt: skip
+                            f"leg {leg + 1} {gap * 1e3:.1f} mm from its {end} length at "
+                            f"{speed[leg]:.3f} m/s, commanded further: valve closed",
+                            leg=int(leg) + 1)  # fmt: skip
                 if self.mode < HOLD:
                     self._hold_at_measured(t, lengths, f"end-stop guard on leg {leg + 1}")
-        for leg in list(self._guarded):
-            if not cut[leg]:
-                self._guarded.discard(leg)
         return u
 
     # ------------------------------------------------------------------ checkpoint
