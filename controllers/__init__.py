@@ -4,7 +4,13 @@ Every controller follows :class:`controllers.base.Controller`; build one from a 
 :func:`controllers.spec.controller_from_spec`.
 """
 
-from .adaptive_robust import AdaptationParams, AdaptiveRobustController, ArcGains, ArcSpec
+from .adaptive_robust import (
+    AdaptationParams,
+    AdaptiveRobustController,
+    ArcGains,
+    ArcSpec,
+    FrictionParams,
+)
 from .base import (
     DEFAULT_RATE,
     BaseController,
@@ -30,6 +36,7 @@ __all__ = [
     "PIDController",
     "ArcGains",
     "AdaptationParams",
+    "FrictionParams",
     "ArcSpec",
     "AdaptiveRobustController",
     "CONTROLLER_NAMES",

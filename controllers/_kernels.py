@@ -18,6 +18,7 @@ __all__ = [
     "arc_mechanics",
     "arc_hydraulics",
     "arc_update",
+    "friction_update",
     "body_regressor",
     "task_regressor",
     "sigma_in_bounds",
@@ -113,11 +114,14 @@ def arc_mechanics(
     lengths, velocity, l_d, ld_dot, ld_ddot,
     rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity,
     mass, coriolis, grav_l, coupling, jac,
-    theta, theta0, integral, dt, gains,
+    theta, theta0, integral, dt, gains, friction, inv_vs, viscous_reference,
 ):  # fmt: skip
-    """Eq. (15)-(24), ours: returns (s, x3d, Y, f_model, f_robust, integral, V_s).
+    """Eq. (15)-(24), ours: returns (s, x3d, Y, f_model, f_robust, integral, V_s, Y_f, F_f).
 
-    ``gains = (lambda1, lambda2, k1, k2, s_b, mass_weighting, mean_mass, integral_limit, A1)``.
+    ``gains = (lambda1, lambda2, k1, k2, s_b, mass_weighting, mean_mass, integral_limit, A1)``;
+    ``friction`` (6, 2): per leg the estimates (b_i, F_ci) (zeros: no compensation);
+    ``inv_vs = 1 / v_s``. Friction regressor per leg ``Y_f = (l_r_dot, tanh(l_dot_d / v_s))``,
+    compensation ``F_f = b l_r_dot + F_c tanh(l_dot_d / v_s)``, included in ``f_model``.
     """
     lam1, lam2, k1, k2, sb = gains[0], gains[1], gains[2], gains[3], gains[4]
     weighting, mean_mass, lim, a1 = gains[5], gains[6], gains[7], gains[8]
@@ -132,6 +136,13 @@ def arc_mechanics(
     w = task_regressor(rot, trans, xi, xi_r_dot, ship_twist, ship_acc, rot_ws, gravity)
     y = jac_inv.T @ w
     f_model = mass @ lr_ddot + coriolis @ lr_dot + grav_l + coupling + y @ (theta - theta0)
+    y_f = np.empty((6, 2))
+    f_fric = np.empty(6)
+    for i in range(6):
+        y_f[i, 0] = lr_dot[i] if viscous_reference else ld_dot[i]
+        y_f[i, 1] = math.tanh(ld_dot[i] * inv_vs)
+        f_fric[i] = friction[i, 0] * y_f[i, 0] + friction[i, 1] * y_f[i, 1]
+        f_model[i] += f_fric[i]
     f_robust = np.empty(6)
     for i in range(6):
         f_robust[i] = -k1 * s[i] - k2 * math.tanh(s[i] / sb)
@@ -139,7 +150,7 @@ def arc_mechanics(
         f_robust = (mass @ f_robust) / mean_mass
     x3d = (f_model + f_robust) / a1
     v_s = 0.5 * (s @ (mass @ s))
-    return s, x3d, y, f_model, f_robust, z, v_s
+    return s, x3d, y, f_model, f_robust, z, v_s, y_f, f_fric
 
 
 @njit(cache=True)
@@ -185,6 +196,26 @@ def arc_update(u, f, known, beta, x3t, a_hat, s, y, theta, rates, dt, k0, g, rho
         value = -c + (a_hat[i] + c) * math.exp(-rate * dt)
         out[i] = min(max(value, -a_lim), a_lim)
     return out, theta - dt * rates * (y.T @ s)
+
+
+@njit(cache=True)
+def friction_update(friction, y_f, s, rates, upper, dt, individual):
+    """theta_f - dt Gamma_f Y_f^T s, projected onto [0, upper] (new (6, 2) array).
+
+    Per coefficient j (0: viscous, 1: Coulomb) the gain couples the legs,
+    ``Gamma_f = rates[j] (1 1^T + individual I)``, so the step of leg i is
+    ``rates[j] (sum_k Y_f[k, j] s_k + individual Y_f[i, j] s_i)``;
+    ``upper = (b_max, F_c_max)``.
+    """
+    out = np.empty((6, 2))
+    for j in range(2):
+        common = 0.0
+        for i in range(6):
+            common += y_f[i, j] * s[i]
+        for i in range(6):
+            step = dt * rates[j] * (common + individual * y_f[i, j] * s[i])
+            out[i, j] = min(max(friction[i, j] - step, 0.0), upper[j])
+    return out
 
 
 @njit(cache=True)

@@ -73,6 +73,59 @@ Pinocchio's ``bodyRegressor`` of the platform body (twist and acceleration compo
 ship's and the relative motion, gravity included), mapped to the legs with ``J^-T``: the same
 as :meth:`StewartDynamics.payload_regressor` without a second tree pass (the tests check it).
 
+Friction (not in the paper)
+---------------------------
+The cylinders' seals and guides (the plant's :class:`~stewart_pin.hydraulics.HydraulicParams`:
+viscous ``b`` and Coulomb ``F_c tanh(v / v_s)``) take part of the actuator force. With the
+friction force ``F_f`` opposing the leg velocity (``F_f,i > 0`` for ``l_dot_i > 0``), the
+force balance ``A1 x3 = P1 A1 - P2 A2 = (force on the leg) + F_f`` gives
+
+    M l_ddot + C l_dot + G + h + F_f(l_dot) = A1 x3,
+    F_f,i = b_i l_dot_i + F_ci tanh(l_dot_i / v_s)                               (8f, ours)
+
+so friction sits on the *left*, with the model terms, and is compensated with the same sign:
+``A1 x3d = M l_r_ddot + C l_r_dot + G + h + F_f_hat - k1 s - k2 tanh(s / s_b)``. It enters
+linearly in ``theta_f,i = (b_i, F_ci)`` through the per-leg regressor
+
+    Y_f,i = (l_dot_d,i, tanh(l_dot_d,i / v_s)),     F_f_hat,i = Y_f,i theta_f_hat,i
+
+With ``theta_f~ = theta_f_hat - theta_f`` and the true ``F_f = Y_f theta_f + d_f``,
+``dV_s/dt`` gains ``s^T (F_f_hat - F_f) = s^T Y_f theta_f~ - s^T d_f``; adding
+``theta_f~^T Gamma_f^-1 theta_f~ / 2`` to ``V``, the update that cancels the cross term is
+
+    theta_f_hat_dot = Proj_[0, max]( -Gamma_f Y_f^T s )
+
+(a leg extending, ``l_dot_d > 0``, lags when friction is under-estimated: ``s < 0``, so ``b``
+and ``F_c`` grow.) ``Proj`` clips each coefficient to ``[0, viscous_max]``, ``[0, coulomb_max]``
+(a box, so the clipped step keeps ``dV/dt <= 0``).
+
+*Which velocity.* The regressor uses the **desired** rate ``l_dot_d`` for both columns (desired
+compensation, as the model terms): it is noise-free and known ahead of the error, and the
+mismatch ``d_f = F_f(l_dot) - F_f(l_dot_d)`` is Lipschitz in ``e_dot`` (slope ``b + F_c / v_s``,
+at most ``2 F_c`` in size), left to the feedback like the other desired-compensation terms.
+The reference velocity ``l_r_dot = l_dot_d - lambda1 e - lambda2 z`` (Slotine-Li) would turn
+part of the viscous term into damping (``b l_dot = b l_r_dot + b s``), but it carries the
+tracking error: during the start-up transient (the model believes 16 t, the legs sag by
+tenths of a millimetre) ``-lambda1 e`` and ``s`` have a fixed sign and the viscous estimate
+winds up. Measured on the full simulator (roll-sine 12 s): leg errors 0.013-0.035 mm with
+``l_r_dot``, 0.0002-0.0006 mm with ``l_dot_d``. ``v_s`` is the controller's own (spec) value.
+
+*Gain over the legs.* ``Gamma_f = Gamma (1 1^T + f I)`` per coefficient (``f =
+individual_rate``), a positive semi-definite gain, so the Lyapunov argument above holds. The
+six cylinders are alike, and the default ``f = 0`` adapts their common ``(b, F_c)`` (the
+gradient ``sum_i Y_f,i s_i``). Per-leg freedom (``f > 0``) absorbs the payload's start-up
+transient: while the payload estimate climbs from 16 t the sag pattern ``s`` is correlated
+with some legs' ``l_dot_d`` for a fraction of a roll period, and those legs' coefficients run to
+their bounds and come back over many periods (roll-sine 12 s: ``f = 0.1`` gives 0.01-0.08
+mm, ``f = 1`` 0.05-0.07 mm, ``f = 0`` 0.0002-0.0006 mm). The common-mode sum cancels the
+heave-like sag (opposite legs move opposite ways in roll) and converges in a few seconds.
+
+*Defaults.* The nominal ``(b, F_c) = (1000 N s/m, 250 N)``, half of the plant's, are the
+starting point; ``Gamma_b = 6e6 N s^2/m^3``, ``Gamma_c = 6e4 N/m`` (a few seconds to converge on
+the roll, slower than the payload estimate so that the 5 t payload transient does not wind them
+up; 3x faster makes the estimates oscillate in the heave case). ``compensation = false`` is the
+paper's law.
+
 Step 2: the hydraulic subsystem (Eq. 25-33, re-derived)
 -------------------------------------------------------
 Eq. (11): ``x3_dot = g (K0 f(x3) u - A1 x2 - C_lc x3) + g A`` with ``g = (1 + n^2) beta_e / V0``
@@ -157,13 +210,20 @@ from stewart_pin.params.base import Params, array_field, option, quantity
 from stewart_pin.reference import Measurement, Reference
 from stewart_pin.states import ShipState
 
-from ._kernels import arc_hydraulics, arc_mechanics, arc_update, sigma_in_bounds
+from ._kernels import (
+    arc_hydraulics,
+    arc_mechanics,
+    arc_update,
+    friction_update,
+    sigma_in_bounds,
+)
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
 from .filters import CommandFilterParams, SecondOrderTracker, VelocityObserverParams
 
 __all__ = [
     "ArcGains",
     "AdaptationParams",
+    "FrictionParams",
     "ArcSpec",
     "AdaptiveRobustController",
     "payload_task_regressor",
@@ -288,6 +348,71 @@ class AdaptationParams(Params):
 
 
 @dataclass(frozen=True, eq=False)
+class FrictionParams(Params):
+    """Adaptive compensation of the cylinders' friction (see "Friction" in the module docstring).
+
+    The nominal coefficients are the adaptation's starting point, a designer's guess: by default
+    half of :class:`~stewart_pin.hydraulics.params.HydraulicParams`' 2000 N s/m and 500 N, so
+    that the estimate has to move.
+    """
+
+    compensation: bool = option(
+        True,
+        doc="compensate the friction in x3d (False: the paper's law, no friction term)",
+        choices=(True, False),
+    )
+    adapt: bool = option(True, doc="adapt the coefficients (False: fixed at nominal)",
+                         choices=(True, False))  # fmt: skip
+    individual_rate: float = quantity(
+        0.0,
+        unit="1",
+        doc="f in Gamma_f = Gamma (1 1^T + f I) over the legs: 0 adapts one common (b, F_c) "
+        "offset, large f adapts each leg on its own",
+        min=0.0,
+    )
+    viscous_regressor: str = option(
+        "desired",
+        doc="velocity of the viscous regressor: 'desired' l_dot_d or 'reference' l_r_dot",
+        choices=("desired", "reference"),
+    )
+    viscous: float = quantity(
+        1000.0, unit="N s/m", doc="nominal viscous coefficient b_i (every leg)", min=0.0
+    )
+    coulomb: float = quantity(
+        250.0, unit="N", doc="nominal Coulomb force F_ci (every leg)", min=0.0
+    )
+    smoothing_velocity: float = quantity(
+        0.005,
+        unit="m/s",
+        doc="v_s of the Coulomb regressor tanh(l_dot_d / v_s)",
+        min=0.0,
+        min_exclusive=True,
+    )
+    viscous_rate: float = quantity(
+        6e6, unit="N s^2/m^3", doc="Gamma_b (common-mode gain on the viscous coefficients)", min=0.0
+    )
+    coulomb_rate: float = quantity(
+        6e4, unit="N/m", doc="Gamma_c (common-mode gain on the Coulomb forces)", min=0.0
+    )
+    viscous_max: float = quantity(
+        2e4, unit="N s/m", doc="upper bound of the b_i projection (lower: 0)", min=0.0,
+        min_exclusive=True,
+    )  # fmt: skip
+    coulomb_max: float = quantity(
+        5e3, unit="N", doc="upper bound of the F_ci projection (lower: 0)", min=0.0,
+        min_exclusive=True,
+    )  # fmt: skip
+
+    def validate(self) -> None:
+        from stewart_pin.errors import ParameterError
+
+        if self.viscous > self.viscous_max:
+            raise ParameterError("must be <= viscous_max", "viscous")
+        if self.coulomb > self.coulomb_max:
+            raise ParameterError("must be <= coulomb_max", "coulomb")
+
+
+@dataclass(frozen=True, eq=False)
 class ArcSpec(Params):
     """Spec of the adaptive robust controller: ``name = "adaptive-robust"``."""
 
@@ -295,6 +420,7 @@ class ArcSpec(Params):
     rate: float = quantity(DEFAULT_RATE, unit="Hz", doc="sample rate", min=0.0, min_exclusive=True)
     gains: ArcGains = option(ArcGains(), doc="control gains")
     adaptation: AdaptationParams = option(AdaptationParams(), doc="payload adaptation")
+    friction: FrictionParams = option(FrictionParams(), doc="friction compensation")
     observer: VelocityObserverParams = option(VelocityObserverParams(), doc="leg-velocity observer")
     command_filter: CommandFilterParams = option(
         CommandFilterParams(), doc="tracking differentiator giving dx3d/dt"
@@ -435,6 +561,7 @@ class AdaptiveRobustController(BaseController):
         design: hydraulic design model (Eq. 7): ``K0, C_lc, V0, n, A1``, saturation.
         gains: :class:`ArcGains`.
         adaptation: :class:`AdaptationParams`.
+        friction: :class:`FrictionParams` (adaptive friction compensation).
         observer: leg-velocity observer settings.
         command_filter: settings of the tracking differentiator for dx3d/dt.
         rate: sample rate [Hz].
@@ -451,6 +578,7 @@ class AdaptiveRobustController(BaseController):
         observer: VelocityObserverParams | None = None,
         command_filter: CommandFilterParams | None = None,
         rate: float = DEFAULT_RATE,
+        friction: FrictionParams | None = None,
     ) -> None:
         super().__init__(design=design, observer=observer, rate=rate)
         if model is None:
@@ -464,6 +592,16 @@ class AdaptiveRobustController(BaseController):
         self.dynamics = model
         self.gains = gains if gains is not None else ArcGains()
         self.adaptation = adaptation if adaptation is not None else AdaptationParams()
+        self.friction = friction if friction is not None else FrictionParams()
+        fr = self.friction
+        self.friction_nominal = np.zeros((6, 2))
+        if fr.compensation:
+            self.friction_nominal[:, 0] = fr.viscous
+            self.friction_nominal[:, 1] = fr.coulomb
+        self._friction_rates = np.array([fr.viscous_rate, fr.coulomb_rate])
+        self._friction_upper = np.array([fr.viscous_max, fr.coulomb_max])
+        self._inv_vs = 1.0 / fr.smoothing_velocity
+        self._adapt_friction = fr.compensation and fr.adapt
         self.command_filter_params = (
             command_filter if command_filter is not None else CommandFilterParams()
         )
@@ -499,6 +637,7 @@ class AdaptiveRobustController(BaseController):
     def _reset_state(self) -> None:
         self.integral = np.zeros(6)
         self.theta_hat = self.theta_nominal.copy()
+        self.friction_hat = self.friction_nominal.copy()  # (6, 2): b_i, F_ci
         self.disturbance_hat = np.zeros(6)  # A_hat [m^3/s]
         self._filter = SecondOrderTracker(
             self.command_filter_params.bandwidth, self.command_filter_params.damping
@@ -510,6 +649,7 @@ class AdaptiveRobustController(BaseController):
             rate=self.rate,
             gains=self.gains,
             adaptation=self.adaptation,
+            friction=self.friction,
             observer=self.observer_params,
             command_filter=self.command_filter_params,
         ).to_dict()
@@ -536,7 +676,7 @@ class AdaptiveRobustController(BaseController):
             platform.pose_platform_in_ship, platform.twist, ship
         )
         pose = platform.pose_platform_in_ship
-        s, x3d, regressor, f_model, f_robust, z, v_s = arc_mechanics(
+        s, x3d, regressor, f_model, f_robust, z, v_s, y_f, f_fric = arc_mechanics(
             lengths,
             velocity,
             reference.leg_lengths,
@@ -560,6 +700,9 @@ class AdaptiveRobustController(BaseController):
             self.integral,
             dt,
             self._mech,
+            self.friction_hat,
+            self._inv_vs,
+            self.friction.viscous_regressor == "reference",
         )
         # -- dx3d/dt from the command filter (a tracking differentiator on x3d)
         filt = self._filter
@@ -573,7 +716,7 @@ class AdaptiveRobustController(BaseController):
             x3d, x3d_dot, velocity, load_pressure, self.disturbance_hat, self._hyd
         )
         self.integral = z
-        self._pending = (f, known, beta, x3t, s, regressor)
+        self._pending = (f, known, beta, x3t, s, regressor, y_f)
         e = lengths - reference.leg_lengths
         self._signals = {
             "e": e,
@@ -587,6 +730,8 @@ class AdaptiveRobustController(BaseController):
             "x3_tilde": x3t,
             "f_model": f_model,
             "f_robust": f_robust,
+            "f_friction": f_fric,
+            "friction_hat": self.friction_hat,
             "A_u_hat": self.disturbance_hat,
             "beta": beta,
             "disturbance_estimate": self.disturbance_hat + beta,
@@ -596,7 +741,7 @@ class AdaptiveRobustController(BaseController):
         return u
 
     def _after_saturation(self, u: np.ndarray, dt: float) -> None:
-        f, known, beta, x3t, s, regressor = self._pending
+        f, known, beta, x3t, s, regressor, y_f = self._pending
         gn = self.gains
         # I&I with the applied current, F = K0 f u - (A1 x2 + C_lc x3 + x3d_dot / g), and the
         # unprojected adaptation step theta - dt Gamma Y^T s
@@ -613,3 +758,8 @@ class AdaptiveRobustController(BaseController):
             else:
                 self.theta_hat, active = project_payload_parameters(theta, b)
             self._signals["projection_active"] = np.array([float(active)])
+        if self._adapt_friction:
+            self.friction_hat = friction_update(
+                self.friction_hat, y_f, s, self._friction_rates, self._friction_upper, dt,
+                self.friction.individual_rate,
+            )  # fmt: skip

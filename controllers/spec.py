@@ -104,6 +104,7 @@ def controller_from_spec(
         design,
         gains=parsed.gains,
         adaptation=parsed.adaptation,
+        friction=parsed.friction,
         observer=parsed.observer,
         command_filter=parsed.command_filter,
         rate=parsed.rate,

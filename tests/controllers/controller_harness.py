@@ -4,7 +4,9 @@ Plant: the joint-space mechanical model ``M l_ddot + C l_dot + G + h = A1 x3`` w
 taken from a :class:`StewartDynamics` at the *reference* state of each controller sample (so the
 plant equals the controller's nominal model when both carry the same payload), and the design
 model's hydraulics ``x3_dot = g (K0 f u - A1 l_dot - C_lc x3)`` (+ an optional flow
-disturbance). Fixed-step RK4 at ``dt / substeps``; zero-order hold on the command; ideal sensors.
+disturbance), optionally with the cylinders' friction ``F_f = b l_dot + F_c tanh(l_dot / v_s)``
+on the left of the mechanical equation (as in the full plant). Fixed-step RK4 at
+``dt / substeps``; zero-order hold on the command; ideal sensors.
 """
 
 from __future__ import annotations
@@ -32,8 +34,15 @@ def roll_ship(t: float, amplitude: float, frequency: float) -> ShipState:
 
 
 class LegSpacePlant:
-    def __init__(self, dynamics: StewartDynamics, design: DesignModel, disturbance=None):
+    def __init__(
+        self,
+        dynamics: StewartDynamics,
+        design: DesignModel,
+        disturbance=None,
+        friction=(0.0, 0.0, 0.005),
+    ):
         self.dynamics = dynamics
+        self.friction = friction  # (b [N s/m], F_c [N], v_s [m/s]), per leg
         self.design = design
         self.disturbance = disturbance  # flow [m^3/s] added to Q1, a function of t
         self.a1 = design.piston_area
@@ -49,7 +58,11 @@ class LegSpacePlant:
 
     def derivative(self, t, x, u):
         l_dot, x3 = x[6:12], x[12:18]
-        l_ddot = self.mass_inv @ (self.a1 * x3 - self.coriolis @ l_dot - self.bias)
+        b, fc, vs = self.friction
+        force = self.a1 * x3 - self.coriolis @ l_dot - self.bias
+        if b or fc:
+            force = force - (b * l_dot + fc * np.tanh(l_dot / vs))
+        l_ddot = self.mass_inv @ force
         x3_dot = self.design.pressure_rate(u, l_dot, x3)
         if self.disturbance is not None:
             x3_dot = x3_dot + self.design.gain * self.disturbance(t)

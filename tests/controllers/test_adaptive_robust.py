@@ -17,6 +17,7 @@ from controllers import (
     AdaptiveRobustController,
     ArcGains,
     Controller,
+    FrictionParams,
     NonFiniteMeasurementError,
 )
 from controllers.adaptive_robust import (
@@ -54,9 +55,14 @@ def _phi(x, gamma):
 
 
 def _expected_command(
-    dyn, design, gains, ship, ref, lengths, x3, v, z, theta, theta0, a_hat, x3d_dot, mean_mass
-):
-    """Eq. (15)-(26) recomputed from the library's dynamics and design model."""
+    dyn, design, gains, ship, ref, lengths, x3, v, z, theta, theta0, a_hat, x3d_dot, mean_mass,
+    friction=None, v_s=0.005,
+):  # fmt: skip
+    """Eq. (15)-(26) recomputed from the library's dynamics and design model.
+
+    ``friction`` (6, 2): the estimates (b_i, F_ci); the compensation is
+    ``b_i l_dot_d,i + F_ci tanh(l_dot_d,i / v_s)`` (Eq. 8f, ours), added to the model terms.
+    """
     lam1, lam2 = gains.lambda1, gains.lambda2
     e = lengths - ref.leg_lengths
     e_dot = v - ref.leg_rates
@@ -77,7 +83,9 @@ def _expected_command(
     np.testing.assert_allclose(
         f_rest + y @ theta0, f_nom - c @ (lr_dot - ref.leg_rates), rtol=1e-9, atol=1e-6
     )
-    f_model = f_nom + y @ (theta - theta0)
+    y_f = np.column_stack([ref.leg_rates, np.tanh(ref.leg_rates / v_s)])
+    f_fric = np.zeros(6) if friction is None else (y_f * friction).sum(axis=1)
+    f_model = f_nom + y @ (theta - theta0) + f_fric
     robust = -(m @ (gains.k1 * s + gains.k2 * np.tanh(s / gains.sliding_boundary))) / mean_mass
     x3d = (f_model + robust) / design.piston_area
     x3t = x3 - x3d
@@ -87,7 +95,8 @@ def _expected_command(
     q = known - gains.rho1 * ph - (a_hat + beta)
     f = np.maximum(design.flow_factor(x3, q), design.min_flow_factor)
     u = q / (design.flow_coefficient * f)
-    return dict(s=s, x3d=x3d, x3t=x3t, beta=beta, known=known, f=f, u=u, y=y, e=e)
+    return dict(s=s, x3d=x3d, x3t=x3t, beta=beta, known=known, f=f, u=u, y=y, e=e, y_f=y_f,
+                f_fric=f_fric)  # fmt: skip
 
 
 def test_is_a_controller(arc):
@@ -124,13 +133,20 @@ def test_control_law_term_by_term(nominal, check_dynamics, design, rolling_case)
     """Two steps: every quantity of Eq. (15)-(33) recomputed by the test."""
     ship, ref = rolling_case
     gains = ArcGains()
-    ctrl = AdaptiveRobustController(nominal, design, gains)
+    # a per-leg share in the friction gain, so that both parts of Gamma_f show
+    ctrl = AdaptiveRobustController(
+        nominal, design, gains, friction=FrictionParams(individual_rate=0.5)
+    )
     ctrl.reset()
     theta0 = ctrl.theta_nominal
     theta = theta0.copy()
     theta[0] *= 1.1  # a non-nominal estimate, so that the regressor term shows
     theta[4:] *= 1.1
     ctrl.theta_hat = theta.copy()
+    # non-uniform friction estimates, so that every leg's term shows
+    fric = np.column_stack([np.linspace(800.0, 1300.0, 6), np.linspace(200.0, 350.0, 6)])
+    ctrl.friction_hat = fric.copy()
+    fp = ctrl.friction
     neutral = check_dynamics.joint_space_terms(
         nominal.stewart.neutral_pose(), np.zeros(6), ShipState()
     )
@@ -158,7 +174,10 @@ def test_control_law_term_by_term(nominal, check_dynamics, design, rolling_case)
         np.zeros(6),
         np.zeros(6),
         mean_mass,
+        fric,
+        fp.smoothing_velocity,
     )
+    np.testing.assert_allclose(sig["f_friction"], exp1["f_fric"], rtol=1e-12)
     np.testing.assert_allclose(sig["s"], exp1["s"], rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(sig["x3d"], exp1["x3d"], rtol=1e-9)
     np.testing.assert_allclose(sig["u_unsaturated"], exp1["u"], rtol=1e-7)
@@ -178,6 +197,12 @@ def test_control_law_term_by_term(nominal, check_dynamics, design, rolling_case)
     theta1 = theta - DT * np.asarray(ctrl.adaptation.rates) * (exp1["y"].T @ exp1["s"])
     np.testing.assert_allclose(ctrl.theta_hat, theta1, rtol=1e-10)
     assert ctrl.signals()["projection_active"][0] == 0.0
+    # friction law: Gamma_f = Gamma (1 1^T + f I) per coefficient, then the box [0, max]
+    grad = exp1["y_f"] * exp1["s"][:, None]
+    rates = np.array([fp.viscous_rate, fp.coulomb_rate])
+    fric1 = fric - DT * rates * (grad.sum(axis=0) + fp.individual_rate * grad)
+    fric1 = np.clip(fric1, 0.0, [fp.viscous_max, fp.coulomb_max])
+    np.testing.assert_allclose(ctrl.friction_hat, fric1, rtol=1e-12)
 
     # -- step 2: observer update, command-filter derivative, A_hat and theta_hat in the law
     u2 = ctrl.step(meas, ref, DT)
@@ -203,6 +228,8 @@ def test_control_law_term_by_term(nominal, check_dynamics, design, rolling_case)
         a_hat1,
         np.zeros(6),
         mean_mass,
+        fric1,
+        fp.smoothing_velocity,
     )
     _, beta_c = tracker_gains(50.0, 1.0, DT)
     x3d_dot = beta_c / DT * (no_ff["x3d"] - exp1["x3d"])
@@ -221,6 +248,8 @@ def test_control_law_term_by_term(nominal, check_dynamics, design, rolling_case)
         a_hat1,
         x3d_dot,
         mean_mass,
+        fric1,
+        fp.smoothing_velocity,
     )
     np.testing.assert_allclose(sig2["x3d_dot"], x3d_dot, rtol=1e-6)
     np.testing.assert_allclose(u2, np.clip(exp2["u"], -10, 10), rtol=1e-6)
@@ -363,3 +392,32 @@ def test_compiled_regressors_match_pinocchio(nominal):
             payload_task_regressor(pose, xi, xi_dot, ship, gravity),
             atol=1e-10,
         )  # fmt: skip
+
+
+def test_friction_estimate_moves_to_the_truth_and_the_error_drops(nominal, plant_model, design):
+    """Plant: 21 t and the cylinders' friction (2000 N s/m, 500 N); the controller starts from
+    half of it (the default nominal). The common (b, F_c) estimate moves toward the truth and
+    the tracking error falls well below the uncompensated controller's."""
+    truth = (2000.0, 500.0, 0.005)
+    plant = LegSpacePlant(StewartDynamics(plant_model), design, friction=truth)
+
+    def roll(t):
+        return roll_ship(t, np.deg2rad(8.0), 0.1)
+
+    ctrl = AdaptiveRobustController(nominal, design)
+    assert np.all(ctrl.friction_hat == [1000.0, 250.0])
+    record = ("s", "friction_hat", "f_friction")
+    r = simulate(ctrl, plant, 6.0, ship_fn=roll, dt=DT, substeps=2, record=record)
+    fric = r["friction_hat"]
+    assert np.all(fric >= 0.0) and np.all(fric[:, :, 0] <= ctrl.friction.viscous_max)
+    b0, c0 = 1000.0, 250.0
+    b_end, c_end = fric[-1, 0]
+    assert abs(c_end - truth[1]) < 0.25 * abs(c0 - truth[1])  # Coulomb: most of the way
+    assert abs(b_end - truth[0]) < abs(b0 - truth[0])  # viscous: closer (weaker excitation)
+    off = AdaptiveRobustController(nominal, design, friction=FrictionParams(compensation=False))
+    assert np.all(off.friction_hat == 0.0)
+    r_off = simulate(off, plant, 6.0, ship_fn=roll, dt=DT, substeps=2, record=("f_friction",))
+    assert np.all(r_off["f_friction"] == 0.0)
+    err = np.abs(r["error"][-1500:]).max()
+    err_off = np.abs(r_off["error"][-1500:]).max()
+    assert err < 0.05 * err_off, (err, err_off)
