@@ -17,17 +17,42 @@ model), so
 
     u_ff = c_ff A1 l_dot_d / (K0 f(p_L))
 
-with ``f`` on the branch of sign(l_dot_d) at the *measured* load pressure ``p_L = P1 - n P2``
-(the flow gain falls as the load pressure rises: at the 21 t static load ``f ~ 0.68`` extending,
-``~ 1.02`` retracting), floored at ``DesignModel.min_flow_factor``; ``c_ff`` =
-``feedforward_scale`` (default 1). The feedback then only has to correct the error, not
-generate the motion: the PI loop's velocity lag (``e ~ l_dot_d / (K_p K0 f / A1)``, millimetres
-in the roll case) disappears to first order; leakage ``C_lc P_L`` and valve-model errors are
-left to the integral.
+with ``f`` on the branch of sign(l_dot_d) at the load pressure ``p_L = P1 - n P2`` (the flow
+gain falls as the load pressure rises: at the 21 t static load ``f ~ 0.68`` extending, ``~ 1.02``
+retracting), floored at ``DesignModel.min_flow_factor``; ``c_ff`` = ``feedforward_scale``
+(default 1). The feedback then only has to correct the error, not generate the motion: the PI
+loop's velocity lag (``e ~ l_dot_d / (K_p K0 f / A1)``, millimetres in the roll case) disappears
+to first order; leakage ``C_lc P_L`` and valve-model errors are left to the integral.
+
+*Which p_L.* By default (``feedforward_pressure = "filtered"``) ``p_L`` is the measured load
+pressure through a first-order low-pass of time constant 2 s, not the measured value itself.
+With the raw measurement the feedforward closes a loop from pressure to flow: the valve's flow
+at a fixed current falls as ``p_L`` rises (its flow-pressure coefficient, the main damping of
+the hydraulic-mechanical modes), and ``u_ff ~ 1 / f(p_L)`` cancels exactly that for the
+feedforward flow, so the 3 Hz surge-pitch mode that the PI loop already holds near its stability
+limit gets less damping and a larger limit cycle. Full simulator, metrics after half the run
+(roll-sine 12 s; heave-sine 8 s), residual amplitude [mm]:
+
+========================  ===========  ============
+controller                roll-sine Y  heave-sine Z
+========================  ===========  ============
+pid                       7.5          26.1
+pid-ff, measured p_L      12.3         25.6
+pid-ff, p_L at the start  4.1          not run
+pid-ff, filtered 0.5 s    6.0          not run
+pid-ff, filtered 2 s      4.5          6.0
+pid-ff, f = 0.8 fixed     5.0          not run
+========================  ===========  ============
+
+and the 3 Hz band of the leg error (roll-sine) is 1.5-2.1 mm rms with PID, 2.6-4.0 mm with the
+measured ``p_L``, 1.1-1.4 mm at the start's ``p_L``. The flow-gain correction only needs the
+slow part of ``p_L`` (the load the pose and payload set), which the low-pass keeps.
+``feedforward_pressure = "measured"`` is the raw form.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -59,6 +84,19 @@ class PIDGains(Params):
     )
     feedforward_scale: float = quantity(
         1.0, unit="1", doc="c_ff, scale of the velocity feedforward (pid-ff only)", min=0.0
+    )
+    feedforward_pressure: str = option(
+        "filtered",
+        doc="load pressure in the feedforward's f(p_L): 'filtered' (first-order low-pass of "
+        "the measured p_L) or 'measured' (as measured; excites the hydraulic mode)",
+        choices=("filtered", "measured"),
+    )
+    feedforward_pressure_time_constant: float = quantity(
+        2.0,
+        unit="s",
+        doc="time constant of the low-pass on p_L for the feedforward's f(p_L)",
+        min=0.0,
+        min_exclusive=True,
     )
 
 
@@ -102,6 +140,7 @@ class PIDController(BaseController):
 
     def _reset_state(self) -> None:
         self.integral = np.zeros(6)
+        self.feedforward_pressure: np.ndarray | None = None  # low-passed p_L [Pa]
 
     def reset(self, measurement: Measurement | None = None) -> None:
         """Forget all internal state; with a measurement, start bumpless.
@@ -139,6 +178,16 @@ class PIDController(BaseController):
         f = self.flow_factor(load_pressure, ld_dot)
         return self.gains.feedforward_scale * d.piston_area * ld_dot / (d.flow_coefficient * f)
 
+    def _filtered_pressure(self, load_pressure: np.ndarray, dt: float) -> np.ndarray:
+        """First-order low-pass of p_L (exact for a held input), starting at the first sample."""
+        previous = self.feedforward_pressure
+        if previous is None:
+            self.feedforward_pressure = load_pressure.copy()
+        else:
+            k = -math.expm1(-dt / self.gains.feedforward_pressure_time_constant)
+            self.feedforward_pressure = previous + k * (load_pressure - previous)
+        return self.feedforward_pressure
+
     def _control(
         self,
         measurement: Measurement,
@@ -156,7 +205,10 @@ class PIDController(BaseController):
         self.integral = np.minimum(np.maximum(self.integral + dt * e, -lim), lim)
         u_fb = -(g.kp * e + g.ki * self.integral + g.kd * e_dot)
         if self.feedforward:
-            u_ff = self.feedforward_current(ld_dot, load_pressure)
+            p_ff = load_pressure
+            if g.feedforward_pressure == "filtered":
+                p_ff = self._filtered_pressure(load_pressure, dt)
+            u_ff = self.feedforward_current(ld_dot, p_ff)
         else:
             u_ff = np.zeros(6)
         self._signals = {
@@ -167,4 +219,6 @@ class PIDController(BaseController):
             "u_feedforward": u_ff,
             "load_pressure": load_pressure,
         }
+        if self.feedforward:
+            self._signals["feedforward_pressure"] = p_ff.copy()
         return u_fb + u_ff

@@ -65,6 +65,38 @@ def test_feedforward_is_the_valve_model_inverse(rolling_case, design):
     np.testing.assert_allclose(rate, -design.leakage * pressures, rtol=1e-9, atol=1e-15)
 
 
+def _u_ff(design, ref, pressures):
+    f = np.maximum(design.flow_factor(pressures, ref.leg_rates), design.min_flow_factor)
+    return design.piston_area * ref.leg_rates / (design.flow_coefficient * f)
+
+
+def test_feedforward_pressure_is_low_passed(rolling_case, design):
+    """f(p_L) takes the measured p_L through a first-order low-pass (default, 2 s) that starts
+    at the first sample; 'measured' takes it raw."""
+    ship, ref = rolling_case
+    dt = 1e-3
+    p0, p1 = np.linspace(5e6, 20e6, 6), np.linspace(15e6, 8e6, 6)
+    gains = PIDGains(kp=0.0, ki=0.0, kd=0.0)
+    ctrl = PIDController(gains, feedforward=True, design=design)
+    assert gains.feedforward_pressure == "filtered"
+    ctrl.step(make_measurement(ship, ref, np.zeros(6), p0), ref, dt)
+    u = ctrl.step(make_measurement(ship, ref, np.zeros(6), p1), ref, dt)
+    p_ff = p0 + (1.0 - np.exp(-dt / gains.feedforward_pressure_time_constant)) * (p1 - p0)
+    np.testing.assert_allclose(ctrl.signals()["feedforward_pressure"], p_ff, rtol=1e-12)
+    np.testing.assert_allclose(u, _u_ff(design, ref, p_ff), rtol=1e-12)
+    raw = PIDController(
+        PIDGains(kp=0.0, ki=0.0, kd=0.0, feedforward_pressure="measured"),
+        feedforward=True,
+        design=design,
+    )
+    raw.step(make_measurement(ship, ref, np.zeros(6), p0), ref, dt)
+    u_raw = raw.step(make_measurement(ship, ref, np.zeros(6), p1), ref, dt)
+    np.testing.assert_allclose(u_raw, _u_ff(design, ref, p1), rtol=1e-12)
+    ctrl.reset()  # the filter starts again at the next sample
+    u = ctrl.step(make_measurement(ship, ref, np.zeros(6), p1), ref, dt)
+    np.testing.assert_allclose(u, _u_ff(design, ref, p1), rtol=1e-12)
+
+
 def test_integral_is_clamped(rolling_case):
     ship, ref = rolling_case
     ctrl = PIDController(PIDGains(kp=0.0, ki=70.0, kd=0.0, anti_windup_current=2.0))
