@@ -272,6 +272,15 @@ def _read_json(path: Path) -> Any:
         raise ResultsError(f"{path} is unreadable or corrupt: {error}") from None
 
 
+def read_status(directory: str | Path) -> dict[str, Any]:
+    """The ``status.json`` of a results directory (ResultsError when missing or corrupt)."""
+    directory = Path(directory)
+    status = _read_json(directory / _STATUS)
+    if not isinstance(status, dict):
+        raise ResultsError(f"{directory}/{_STATUS}: expected a JSON object, got {status!r:.80}")
+    return status
+
+
 def _check_status(directory: Path, allow_partial: bool) -> dict[str, Any]:
     status = _read_json(directory / _STATUS)
     if not isinstance(status, dict):

@@ -58,7 +58,7 @@ from ._step import hydraulic_constants, rk4_step
 from .checkpoint import controller_state, read_checkpoint, restore_controller, write_checkpoint
 from .faults import FaultInjector, SensorReading
 from .metrics import Metrics, compute_metrics
-from .results import SERIES, ResultsWriter
+from .results import SERIES, ResultsWriter, read_status
 from .spec import RunSpec
 from .supervisor import supervisor_from_spec
 
@@ -298,6 +298,8 @@ class Simulator:
         wall_before = 0.0
         # ---- set up everything that can fail before a directory is touched
         if resume:
+            if read_status(directory).get("status") == "complete":
+                raise ResultsError(f"{directory}: the run is complete; nothing to resume")
             checkpoint = read_checkpoint(directory)
             if checkpoint.get("spec") != spec.to_toml_string():
                 raise ResultsError(

@@ -7,17 +7,21 @@ output. Detection bounds (from the fault's start; measured values in brackets):
 ==================  ==================================  ==========================
 fault               supervisor event                    bound [measured]
 ==================  ==================================  ==========================
-sensor_dropout      sensor_fault (stale), then hold     0.06 s [0.051 s]
-sensor_freeze       sensor_fault (frozen), then hold    0.12 s [0.101 s]
+sensor_dropout      sensor_fault (stale), then hold     0.06 s [0.050 s]
+sensor_freeze       sensor_fault (frozen), then hold    0.12 s [0.100 s]
 sensor_nan          sensor_fault (NaN), then hold       0.002 s [0 s]
 latency_spike       sensor_fault (stale), then hold     0.002 s [0 s]
 valve_stuck         tracking_error, then hold           1.0 s [0.59 s]
-valve_drift         tracking_error, then hold           4.0 s [3.0 s]
-pump_trip           supply_pressure_low, then park      0.5 s [0.447 s, tau 2 s]
-end_stop            end_stop_guard, then hold           0.3 s [0.17 s]
+valve_drift         tracking_error, then hold           4.0 s [2.23 s, 5 mA/s]
+pump_trip           supply_pressure_low, then park      0.5 s [0.448 s, tau 2 s]
+end_stop            end_stop_guard, then hold           0.3 s [0.176 s]
 load_shift          load_change (report)                2.5 s [1.9 s, 21 -> 26 t]
 sea_state           reference_beyond_stroke, reduced    (when the reference leaves)
 ==================  ==================================  ==========================
+
+A stuck-open valve (``valve_stuck`` holds the spool where it was, moving) keeps driving its
+leg after the supervisor has stopped the reference: nothing in the loop can close that valve,
+and the leg ends on its cushion (7.9 mm from the end here), inside the stroke.
 """
 
 from __future__ import annotations

@@ -72,3 +72,17 @@ def test_a_corrupt_checkpoint_is_refused(tmp_path):
     (tmp_path / "run" / CHECKPOINT).write_bytes(b"not a pickle")
     with pytest.raises(ResultsError, match="corrupt"):
         resume(tmp_path / "run")
+
+
+def test_cli_resume(tmp_path, capsys):
+    from stewart_pin.cli import main
+
+    spec = _spec("pid").replace(duration=3.0)  # checkpoints every 2000 steps: at 2 s
+    with pytest.raises(KeyboardInterrupt):
+        build_simulator(spec).run(tmp_path / "run", progress=_interrupt_at(2.2))
+    code = main(["simulate", "--resume", str(tmp_path / "run"), "--no-plots", "--no-progress"])
+    assert code == 0, capsys.readouterr().err
+    loaded = load_results(tmp_path / "run")
+    assert loaded.complete and loaded.series["time"][-1] == pytest.approx(2.996)
+    assert main(["simulate", "--resume", str(tmp_path / "run"), "--no-progress"]) == 2
+    assert "complete" in capsys.readouterr().err
