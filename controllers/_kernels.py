@@ -15,10 +15,9 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "arc_mechanics",
-    "arc_hydraulics",
+    "arc_law",
     "arc_update",
-    "friction_update",
+    "project_payload",
     "body_regressor",
     "task_regressor",
     "sigma_in_bounds",
@@ -109,113 +108,158 @@ def task_regressor(rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity
     return out
 
 
+# rows of the work buffer of :func:`arc_law` (6 legs each)
+ROW_S, ROW_X3D, ROW_F_MODEL, ROW_F_ROBUST, ROW_F_FRICTION = 0, 1, 2, 3, 4
+ROW_YF_VISCOUS, ROW_YF_COULOMB, ROW_X3D_DOT, ROW_U, ROW_X3T = 5, 6, 7, 8, 9
+ROW_BETA, ROW_KNOWN, ROW_FLOW_FACTOR, ROW_E, ROW_E_DOT = 10, 11, 12, 13, 14
+WORK_ROWS = 15
+
+# entries of the gains vector of :func:`arc_law`
+(G_LAMBDA1, G_LAMBDA2, G_K1, G_K2, G_SB, G_WEIGHTING, G_MEAN_MASS, G_INTEGRAL_LIMIT, G_A1,
+ G_INV_VS, G_VISCOUS_REFERENCE, G_RHO1, G_RHO2, G_GAMMA, G_G, G_K0, G_CLC, G_PS, G_PR, G_N,
+ G_FMIN) = range(21)  # fmt: skip
+LAW_GAINS = 21
+
+# entries of the settings vector of :func:`arc_update`
+(U_K0, U_G, U_RHO2, U_GAMMA, U_DELTA, U_A_LIM, U_ADAPT_PAYLOAD, U_MASS_MIN, U_MASS_MAX, U_LO,
+ U_HI, U_ADAPT_FRICTION, U_INDIVIDUAL, U_B_MAX, U_C_MAX) = range(15)  # fmt: skip
+UPDATE_SETTINGS = 15
+
+
 @njit(cache=True)
-def arc_mechanics(
-    lengths, velocity, l_d, ld_dot, ld_ddot,
+def arc_law(
+    lengths, velocity, x3, l_d, ld_dot, ld_ddot,
     rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity,
     mass, coriolis, grav_l, coupling, jac,
-    theta, theta0, integral, dt, gains, friction, inv_vs, viscous_reference,
+    theta, theta0, friction, integral, a_hat, filt, filt_gains, dt, gains, work, y,
 ):  # fmt: skip
-    """Eq. (15)-(24), ours: returns (s, x3d, Y, f_model, f_robust, integral, V_s, Y_f, F_f).
+    """One sample of the control law, Eq. (15)-(26) (ours), friction (8f) and the command
+    filter; returns V_s.
 
-    ``gains = (lambda1, lambda2, k1, k2, s_b, mass_weighting, mean_mass, integral_limit, A1)``;
-    ``friction`` (6, 2): per leg the estimates (b_i, F_ci) (zeros: no compensation);
-    ``inv_vs = 1 / v_s``. Friction regressor per leg ``Y_f = (l_r_dot, tanh(l_dot_d / v_s))``,
-    compensation ``F_f = b l_r_dot + F_c tanh(l_dot_d / v_s)``, included in ``f_model``.
+    Writes the rows ``ROW_*`` of ``work`` (15, 6) and the leg-space payload regressor ``y``
+    (6, 10); updates ``integral`` (the clamped ``int(e) dt``), the command filter's state
+    ``filt`` (2, 6: x3d estimate, dx3d/dt) and ``filt_gains = (alpha, beta / dt, started)`` in
+    place. ``gains``: the ``G_*`` entries. ``friction`` (6, 2): estimates (b_i, F_ci).
     """
-    lam1, lam2, k1, k2, sb = gains[0], gains[1], gains[2], gains[3], gains[4]
-    weighting, mean_mass, lim, a1 = gains[5], gains[6], gains[7], gains[8]
+    lam1, lam2, k1, k2, sb = (
+        gains[G_LAMBDA1], gains[G_LAMBDA2], gains[G_K1], gains[G_K2], gains[G_SB]
+    )  # fmt: skip
+    lim, a1, inv_vs = gains[G_INTEGRAL_LIMIT], gains[G_A1], gains[G_INV_VS]
+    viscous_reference = gains[G_VISCOUS_REFERENCE] > 0.5
     jac_inv = np.linalg.inv(jac)
     e = lengths - l_d
     e_dot = velocity - ld_dot
-    z = np.minimum(np.maximum(integral + dt * e, -lim), lim)
-    s = e_dot + lam1 * e + lam2 * z
-    lr_dot = ld_dot - lam1 * e - lam2 * z
+    for i in range(6):
+        integral[i] = min(max(integral[i] + dt * e[i], -lim), lim)
+    s = e_dot + lam1 * e + lam2 * integral
+    lr_dot = ld_dot - lam1 * e - lam2 * integral
     lr_ddot = ld_ddot - lam1 * e_dot - lam2 * e
+    # -- step 1: model terms (desired compensation), payload regressor, friction, feedback
     xi_r_dot = xi_dot + jac_inv @ (lr_ddot - ld_ddot)
     w = task_regressor(rot, trans, xi, xi_r_dot, ship_twist, ship_acc, rot_ws, gravity)
-    y = jac_inv.T @ w
+    y[:, :] = jac_inv.T @ w
     f_model = mass @ lr_ddot + coriolis @ lr_dot + grav_l + coupling + y @ (theta - theta0)
-    y_f = np.empty((6, 2))
-    f_fric = np.empty(6)
-    for i in range(6):
-        y_f[i, 0] = lr_dot[i] if viscous_reference else ld_dot[i]
-        y_f[i, 1] = math.tanh(ld_dot[i] * inv_vs)
-        f_fric[i] = friction[i, 0] * y_f[i, 0] + friction[i, 1] * y_f[i, 1]
-        f_model[i] += f_fric[i]
     f_robust = np.empty(6)
     for i in range(6):
+        yv = lr_dot[i] if viscous_reference else ld_dot[i]
+        yc = math.tanh(ld_dot[i] * inv_vs)
+        ff = friction[i, 0] * yv + friction[i, 1] * yc
+        f_model[i] += ff
+        work[ROW_YF_VISCOUS, i] = yv
+        work[ROW_YF_COULOMB, i] = yc
+        work[ROW_F_FRICTION, i] = ff
         f_robust[i] = -k1 * s[i] - k2 * math.tanh(s[i] / sb)
-    if weighting > 0.5:
-        f_robust = (mass @ f_robust) / mean_mass
-    x3d = (f_model + f_robust) / a1
-    v_s = 0.5 * (s @ (mass @ s))
-    return s, x3d, y, f_model, f_robust, z, v_s, y_f, f_fric
-
-
-@njit(cache=True)
-def arc_hydraulics(x3d, x3d_dot, velocity, x3, a_hat, params):
-    """Eq. (26): returns (u, x3t, beta, known, f) (u unsaturated).
-
-    ``params = (rho1, rho2, gamma, g, K0, C_lc, p_s, p_r, n, f_min, A1)``.
-    """
-    rho1, rho2, gamma, g, k0 = params[0], params[1], params[2], params[3], params[4]
-    clc, ps, pr, n, fmin, a1 = params[5], params[6], params[7], params[8], params[9], params[10]
-    x3t = x3 - x3d
-    beta = np.empty(6)
-    known = np.empty(6)
-    f = np.empty(6)
-    u = np.empty(6)
+    if gains[G_WEIGHTING] > 0.5:
+        f_robust = (mass @ f_robust) / gains[G_MEAN_MASS]
+    # -- the command filter on x3d (its rate is dx3d/dt)
+    started = filt_gains[2] > 0.5
+    alpha, beta_over_dt = filt_gains[0], filt_gains[1]
+    # -- step 2: hydraulic subsystem, Eq. (26)
+    rho1, rho2, gamma, g, k0 = (
+        gains[G_RHO1], gains[G_RHO2], gains[G_GAMMA], gains[G_G], gains[G_K0]
+    )  # fmt: skip
+    clc, ps, pr, n, fmin = gains[G_CLC], gains[G_PS], gains[G_PR], gains[G_N], gains[G_FMIN]
     for i in range(6):
-        xt = x3t[i]
+        x3d = (f_model[i] + f_robust[i]) / a1
+        if started:
+            pred = filt[0, i] + dt * filt[1, i]
+            r = x3d - pred
+            filt[0, i] = pred + alpha * r
+            filt[1, i] = filt[1, i] + beta_over_dt * r
+        else:
+            filt[0, i] = x3d
+            filt[1, i] = 0.0
+        x3d_dot = filt[1, i]
+        xt = x3[i] - x3d
         ph = gamma * xt + math.copysign(math.sqrt(abs(xt)), xt)
-        beta[i] = rho2 * ph
-        known[i] = a1 * velocity[i] + clc * x3[i] + x3d_dot[i] / g
-        q = known[i] - rho1 * ph - (a_hat[i] + beta[i])
+        beta = rho2 * ph
+        known = a1 * velocity[i] + clc * x3[i] + x3d_dot / g
+        q = known - rho1 * ph - (a_hat[i] + beta)
         pl = x3[i] / ps
         if q >= 0.0:
             fi = math.sqrt(max(1.0 - pl - n * pr / ps, 0.0))
         else:
             fi = math.sqrt(max(n + pl - pr / ps, 0.0))
-        f[i] = max(fi, fmin)
-        u[i] = q / (k0 * f[i])
-    return u, x3t, beta, known, f
+        fi = max(fi, fmin)
+        work[ROW_S, i] = s[i]
+        work[ROW_X3D, i] = x3d
+        work[ROW_F_MODEL, i] = f_model[i]
+        work[ROW_F_ROBUST, i] = f_robust[i]
+        work[ROW_X3D_DOT, i] = x3d_dot
+        work[ROW_U, i] = q / (k0 * fi)
+        work[ROW_X3T, i] = xt
+        work[ROW_BETA, i] = beta
+        work[ROW_KNOWN, i] = known
+        work[ROW_FLOW_FACTOR, i] = fi
+        work[ROW_E, i] = e[i]
+        work[ROW_E_DOT, i] = e_dot[i]
+    filt_gains[2] = 1.0
+    return 0.5 * (s @ (mass @ s))
 
 
 @njit(cache=True)
-def arc_update(u, f, known, beta, x3t, a_hat, s, y, theta, rates, dt, k0, g, rho2, gamma,
-               delta, a_lim):  # fmt: skip
-    """I&I update (exact over the sample) and the unprojected adaptation step.
+def arc_update(u, work, y, a_hat, theta, friction, rates, friction_rates, com_min, com_max,
+               dt, settings):  # fmt: skip
+    """The estimators after saturation, in place; returns True when the payload projection
+    clipped.
 
-    Returns (A_hat, theta - dt Gamma Y^T s).
+    * I&I (exact over the sample) with the applied current ``u``,
+      ``F = K0 f u - (A1 x2 + C_lc x3 + x3d_dot / g)``, clamped at ``a_lim``;
+    * payload: ``theta - dt Gamma Y^T s``, projected (:func:`project_payload`) when outside;
+    * friction: ``theta_f - dt Gamma_f Y_f^T s`` with ``Gamma_f = Gamma (1 1^T + f I)`` per
+      coefficient (the step of leg i: ``rates[j] (sum_k Y_f[k, j] s_k + f Y_f[i, j] s_i)``),
+      clipped to ``[0, (b_max, F_c_max)]``.
+
+    ``settings``: the ``U_*`` entries.
     """
-    out = np.empty(6)
+    k0, g, rho2, gamma = settings[U_K0], settings[U_G], settings[U_RHO2], settings[U_GAMMA]
+    delta, a_lim = settings[U_DELTA], settings[U_A_LIM]
+    s = work[ROW_S]
     for i in range(6):
-        c = k0 * f[i] * u[i] - known[i] + beta[i]
-        rate = g * rho2 * (gamma + 0.5 / math.sqrt(abs(x3t[i]) + delta))
+        c = k0 * work[ROW_FLOW_FACTOR, i] * u[i] - work[ROW_KNOWN, i] + work[ROW_BETA, i]
+        rate = g * rho2 * (gamma + 0.5 / math.sqrt(abs(work[ROW_X3T, i]) + delta))
         value = -c + (a_hat[i] + c) * math.exp(-rate * dt)
-        out[i] = min(max(value, -a_lim), a_lim)
-    return out, theta - dt * rates * (y.T @ s)
-
-
-@njit(cache=True)
-def friction_update(friction, y_f, s, rates, upper, dt, individual):
-    """theta_f - dt Gamma_f Y_f^T s, projected onto [0, upper] (new (6, 2) array).
-
-    Per coefficient j (0: viscous, 1: Coulomb) the gain couples the legs,
-    ``Gamma_f = rates[j] (1 1^T + individual I)``, so the step of leg i is
-    ``rates[j] (sum_k Y_f[k, j] s_k + individual Y_f[i, j] s_i)``;
-    ``upper = (b_max, F_c_max)``.
-    """
-    out = np.empty((6, 2))
-    for j in range(2):
-        common = 0.0
-        for i in range(6):
-            common += y_f[i, j] * s[i]
-        for i in range(6):
-            step = dt * rates[j] * (common + individual * y_f[i, j] * s[i])
-            out[i, j] = min(max(friction[i, j] - step, 0.0), upper[j])
-    return out
+        a_hat[i] = min(max(value, -a_lim), a_lim)
+    active = False
+    if settings[U_ADAPT_PAYLOAD] > 0.5:
+        step = theta - dt * rates * (y.T @ s)
+        mmin, mmax = settings[U_MASS_MIN], settings[U_MASS_MAX]
+        lo, hi = settings[U_LO], settings[U_HI]
+        if not sigma_in_bounds(step, mmin, mmax, com_min, com_max, lo, hi):
+            step, active = project_payload(step, mmin, mmax, com_min, com_max, lo, hi)
+        theta[:] = step
+    if settings[U_ADAPT_FRICTION] > 0.5:
+        individual = settings[U_INDIVIDUAL]
+        for j in range(2):
+            row = ROW_YF_VISCOUS + j
+            upper = settings[U_B_MAX + j]
+            common = 0.0
+            for i in range(6):
+                common += work[row, i] * s[i]
+            for i in range(6):
+                d = dt * friction_rates[j] * (common + individual * work[row, i] * s[i])
+                friction[i, j] = min(max(friction[i, j] - d, 0.0), upper)
+    return active
 
 
 @njit(cache=True)
@@ -256,3 +300,90 @@ def _pd(b00, b11, b22, b01, b02, b12):
         + b02 * (b01 * b12 - b11 * b02)
     )
     return b00 > 0.0 and m2 > 0.0 and det > 0.0
+
+
+@njit(cache=True)
+def project_payload(theta, mass_min, mass_max, com_min, com_max, lo, hi):
+    """Compiled :func:`controllers.adaptive_robust.project_payload_parameters` (same steps).
+
+    Returns (theta, active); ``theta`` itself when nothing is clipped.
+    """
+    m_raw = theta[0]
+    hx, hy, hz = theta[1], theta[2], theta[3]
+    m = min(max(m_raw, mass_min), mass_max)
+    m_conv = m_raw if m_raw > 0.0 else m
+    k = 1.0 / m_conv
+    c_raw = np.array([hx * k, hy * k, hz * k])
+    sxx = theta[4] - k * (hy * hy + hz * hz)
+    syy = theta[6] - k * (hx * hx + hz * hz)
+    szz = theta[9] - k * (hx * hx + hy * hy)
+    sxy, sxz, syz = theta[5] + k * hx * hy, theta[7] + k * hx * hz, theta[8] + k * hy * hz
+    ht = 0.5 * (sxx + syy + szz)
+    sigma = np.empty((3, 3))
+    sigma[0, 0], sigma[1, 1], sigma[2, 2] = ht - sxx, ht - syy, ht - szz
+    sigma[0, 1] = sigma[1, 0] = -sxy
+    sigma[0, 2] = sigma[2, 0] = -sxz
+    sigma[1, 2] = sigma[2, 1] = -syz
+    c = np.empty(3)
+    active = m != m_raw
+    for i in range(3):
+        c[i] = min(max(c_raw[i], com_min[i]), com_max[i])
+        if c[i] != c_raw[i]:
+            active = True
+    a00, a11, a22 = sigma[0, 0], sigma[1, 1], sigma[2, 2]
+    a01, a02, a12 = sigma[0, 1], sigma[0, 2], sigma[1, 2]
+    inside = _pd(a00 - lo, a11 - lo, a22 - lo, a01, a02, a12) and _pd(
+        hi - a00, hi - a11, hi - a22, -a01, -a02, -a12
+    )
+    if not inside:
+        values, vectors = np.linalg.eigh(sigma)
+        for i in range(3):
+            values[i] = min(max(values[i], lo), hi)
+        sigma = (vectors * values) @ vectors.T
+        active = True
+    if not active:
+        return theta, False
+    tr = sigma[0, 0] + sigma[1, 1] + sigma[2, 2]
+    cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+    io = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            ic = (tr if i == j else 0.0) - sigma[i, j]
+            io[i, j] = ic + m * ((cc if i == j else 0.0) - c[i] * c[j])
+    out = np.empty(10)
+    out[0] = m
+    out[1], out[2], out[3] = m * c[0], m * c[1], m * c[2]
+    out[4], out[5], out[6] = io[0, 0], io[0, 1], io[1, 1]
+    out[7], out[8], out[9] = io[0, 2], io[1, 2], io[2, 2]
+    return out, True
+
+
+@njit(cache=True)
+def all_finite(lengths, pressures, l_d, ld_dot, ld_ddot):
+    """True when no entry of the step's inputs is NaN or infinite (one pass, no temporaries)."""
+    total = 0.0
+    for i in range(lengths.shape[0]):
+        total += lengths[i] + l_d[i] + ld_dot[i] + ld_ddot[i]
+    for i in range(pressures.shape[0]):
+        for j in range(pressures.shape[1]):
+            total += pressures[i, j]
+    return math.isfinite(total)
+
+
+@njit(cache=True)
+def tracker_update(position, rate, measurement, dt, acceleration, alpha, beta_over_dt):
+    """One sample of :class:`controllers.filters.SecondOrderTracker` (new arrays).
+
+    ``acceleration`` is the known input (zeros when there is none).
+    """
+    n = position.shape[0]
+    x = np.empty(n)
+    v = np.empty(n)
+    half = 0.5 * dt * dt
+    for i in range(n):
+        a = acceleration[i]
+        xp = position[i] + dt * rate[i] + half * a
+        r = measurement[i] - xp
+        x[i] = xp + alpha * r
+        v[i] = rate[i] + dt * a + beta_over_dt * r
+    return x, v

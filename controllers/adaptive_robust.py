@@ -210,15 +210,10 @@ from stewart_pin.params.base import Params, array_field, option, quantity
 from stewart_pin.reference import Measurement, Reference
 from stewart_pin.states import ShipState
 
-from ._kernels import (
-    arc_hydraulics,
-    arc_mechanics,
-    arc_update,
-    friction_update,
-    sigma_in_bounds,
-)
+from . import _kernels as K
+from ._kernels import arc_law, arc_update
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
-from .filters import CommandFilterParams, SecondOrderTracker, VelocityObserverParams
+from .filters import CommandFilterParams, VelocityObserverParams, tracker_gains
 
 __all__ = [
     "ArcGains",
@@ -598,39 +593,53 @@ class AdaptiveRobustController(BaseController):
         if fr.compensation:
             self.friction_nominal[:, 0] = fr.viscous
             self.friction_nominal[:, 1] = fr.coulomb
-        self._friction_rates = np.array([fr.viscous_rate, fr.coulomb_rate])
-        self._friction_upper = np.array([fr.viscous_max, fr.coulomb_max])
-        self._inv_vs = 1.0 / fr.smoothing_velocity
-        self._adapt_friction = fr.compensation and fr.adapt
         self.command_filter_params = (
             command_filter if command_filter is not None else CommandFilterParams()
         )
         self.theta_nominal = payload_parameters(model.stewart.params.payload)
         self._gravity = np.array(model.model.gravity.linear)
         d = self.design
-        self._a1 = float(d.piston_area)
-        self._g = float(d.gain)
-        self._k0 = float(d.flow_coefficient)
-        self._clc = float(d.leakage)
-        self._rates = np.array(self.adaptation.rates, dtype=float)
-        self._com_min = np.array(self.adaptation.com_min)
-        self._com_max = np.array(self.adaptation.com_max)
-        self._zeros = np.zeros(6)
         gn = self.gains
-        self._mech = np.array([
-            gn.lambda1, gn.lambda2, gn.k1, gn.k2, gn.sliding_boundary,
-            1.0 if gn.feedback_weighting == "mass" else 0.0, 0.0, gn.integral_limit, self._a1,
-        ])  # fmt: skip
-        self._hyd = np.array([
-            gn.rho1, gn.rho2, gn.gamma, self._g, self._k0, self._clc, d.supply_pressure,
-            d.return_pressure, d.area_ratio, d.min_flow_factor, self._a1,
-        ])  # fmt: skip
+        b = self.adaptation
         neutral = model.joint_space_terms(model.stewart.neutral_pose(), np.zeros(6), ShipState())
         self.mean_leg_mass = float(np.trace(neutral.mass)) / 6.0
-        self._mech[6] = self.mean_leg_mass
-        self._filter = SecondOrderTracker(
-            self.command_filter_params.bandwidth, self.command_filter_params.damping
-        )
+        # the constants of the compiled law (the K.G_* / K.U_* entries)
+        law = np.zeros(K.LAW_GAINS)
+        law[K.G_LAMBDA1], law[K.G_LAMBDA2], law[K.G_K1], law[K.G_K2] = (
+            gn.lambda1, gn.lambda2, gn.k1, gn.k2
+        )  # fmt: skip
+        law[K.G_SB] = gn.sliding_boundary
+        law[K.G_WEIGHTING] = 1.0 if gn.feedback_weighting == "mass" else 0.0
+        law[K.G_MEAN_MASS] = self.mean_leg_mass
+        law[K.G_INTEGRAL_LIMIT] = gn.integral_limit
+        law[K.G_A1] = d.piston_area
+        law[K.G_INV_VS] = 1.0 / fr.smoothing_velocity
+        law[K.G_VISCOUS_REFERENCE] = 1.0 if fr.viscous_regressor == "reference" else 0.0
+        law[K.G_RHO1], law[K.G_RHO2], law[K.G_GAMMA] = gn.rho1, gn.rho2, gn.gamma
+        law[K.G_G], law[K.G_K0], law[K.G_CLC] = d.gain, d.flow_coefficient, d.leakage
+        law[K.G_PS], law[K.G_PR] = d.supply_pressure, d.return_pressure
+        law[K.G_N], law[K.G_FMIN] = d.area_ratio, d.min_flow_factor
+        self._law = law
+        upd = np.zeros(K.UPDATE_SETTINGS)
+        upd[K.U_K0], upd[K.U_G], upd[K.U_RHO2] = d.flow_coefficient, d.gain, gn.rho2
+        upd[K.U_GAMMA], upd[K.U_DELTA] = gn.gamma, gn.phi_regularisation
+        upd[K.U_A_LIM] = gn.disturbance_limit
+        upd[K.U_ADAPT_PAYLOAD] = 1.0 if b.enabled else 0.0
+        upd[K.U_MASS_MIN], upd[K.U_MASS_MAX] = b.mass_min, b.mass_max
+        upd[K.U_LO], upd[K.U_HI] = b.second_moment_min, b.second_moment_max
+        upd[K.U_ADAPT_FRICTION] = 1.0 if (fr.compensation and fr.adapt) else 0.0
+        upd[K.U_INDIVIDUAL] = fr.individual_rate
+        upd[K.U_B_MAX], upd[K.U_C_MAX] = fr.viscous_max, fr.coulomb_max
+        self._update_settings = upd
+        self._rates = np.array(b.rates, dtype=float)
+        self._friction_rates = np.array([fr.viscous_rate, fr.coulomb_rate])
+        self._com_min = np.array(b.com_min, dtype=float)
+        self._com_max = np.array(b.com_max, dtype=float)
+        # work buffers of the compiled law (rows K.ROW_*), reused every step
+        self._work = np.zeros((K.WORK_ROWS, 6))
+        self._regressor = np.zeros((6, 10))
+        self._filter_gains = np.zeros(3)  # alpha, beta / dt, started
+        self._filter_dt = float("nan")
         self._reset_state()
 
     # ------------------------------------------------------------------ state
@@ -639,10 +648,11 @@ class AdaptiveRobustController(BaseController):
         self.theta_hat = self.theta_nominal.copy()
         self.friction_hat = self.friction_nominal.copy()  # (6, 2): b_i, F_ci
         self.disturbance_hat = np.zeros(6)  # A_hat [m^3/s]
-        self._filter = SecondOrderTracker(
-            self.command_filter_params.bandwidth, self.command_filter_params.damping
-        )
-        self._pending: tuple | None = None
+        self._filter_state = np.zeros((2, 6))  # command filter: x3d estimate, dx3d/dt
+        self._filter_gains[2] = 0.0
+        self._v_s = 0.0
+        self._projection_active = False
+        self._stepped = False
 
     def to_spec(self) -> dict[str, Any]:
         return ArcSpec(
@@ -671,95 +681,71 @@ class AdaptiveRobustController(BaseController):
     ) -> np.ndarray:
         platform = reference.platform
         ship = measurement.ship
-        # -- model terms at the desired state: one joint_space_terms call per step
-        terms = self.dynamics.joint_space_terms(
-            platform.pose_platform_in_ship, platform.twist, ship
-        )
         pose = platform.pose_platform_in_ship
-        s, x3d, regressor, f_model, f_robust, z, v_s, y_f, f_fric = arc_mechanics(
-            lengths,
-            velocity,
-            reference.leg_lengths,
-            reference.leg_rates,
-            reference.leg_accelerations,
-            pose.rotation,
-            pose.translation,
-            platform.twist.vector,
-            platform.acceleration.vector,
-            ship.twist_ship_in_ship.vector,
-            ship.acceleration_ship_in_ship.vector,
-            ship.pose_ship_in_world.rotation,
-            self._gravity,
-            terms.mass,
-            terms.coriolis,
-            terms.gravity,
-            terms.coupling,
-            terms.jacobian,
-            self.theta_hat,
-            self.theta_nominal,
-            self.integral,
-            dt,
-            self._mech,
-            self.friction_hat,
-            self._inv_vs,
-            self.friction.viscous_regressor == "reference",
-        )
-        # -- dx3d/dt from the command filter (a tracking differentiator on x3d)
-        filt = self._filter
-        if filt.initialized:
-            x3d_dot = filt.update(x3d, dt)[1].copy()
-        else:
-            filt.reset(x3d, np.zeros(6))
-            x3d_dot = np.zeros(6)
-        # -- step 2: hydraulic subsystem, Eq. (26)
-        u, x3t, beta, known, f = arc_hydraulics(
-            x3d, x3d_dot, velocity, load_pressure, self.disturbance_hat, self._hyd
-        )
-        self.integral = z
-        self._pending = (f, known, beta, x3t, s, regressor, y_f)
-        e = lengths - reference.leg_lengths
-        self._signals = {
-            "e": e,
-            "e_dot": velocity - reference.leg_rates,
-            "integral": z,
-            "s": s,
-            "V_s": np.array([v_s]),
-            "x3d": x3d,
-            "x3d_dot": x3d_dot,
-            "x3": load_pressure,
-            "x3_tilde": x3t,
-            "f_model": f_model,
-            "f_robust": f_robust,
-            "f_friction": f_fric,
-            "friction_hat": self.friction_hat,
-            "A_u_hat": self.disturbance_hat,
-            "beta": beta,
-            "disturbance_estimate": self.disturbance_hat + beta,
-            "theta_hat": self.theta_hat,
-            "payload_mass_hat": np.array([self.theta_hat[0]]),
-        }
-        return u
+        twist = platform.twist
+        # -- model terms at the desired state: one joint_space_terms call per step
+        terms = self.dynamics.joint_space_terms(pose, twist, ship)
+        if dt != self._filter_dt:
+            alpha, beta = tracker_gains(
+                self.command_filter_params.bandwidth, self.command_filter_params.damping, dt
+            )
+            self._filter_gains[0], self._filter_gains[1] = alpha, beta / dt
+            self._filter_dt = dt
+        # -- Eq. (15)-(26), friction and the command filter, compiled (rows K.ROW_* of work)
+        self._v_s = arc_law(
+            lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
+            reference.leg_accelerations, pose.rotation, pose.translation, twist.vector,
+            platform.acceleration.vector, ship.twist_ship_in_ship.vector,
+            ship.acceleration_ship_in_ship.vector, ship.pose_ship_in_world.rotation,
+            self._gravity, terms.mass, terms.coriolis, terms.gravity, terms.coupling,
+            terms.jacobian, self.theta_hat, self.theta_nominal, self.friction_hat,
+            self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
+            self._law, self._work, self._regressor,
+        )  # fmt: skip
+        self._x3 = load_pressure
+        return self._work[K.ROW_U].copy()
 
     def _after_saturation(self, u: np.ndarray, dt: float) -> None:
-        f, known, beta, x3t, s, regressor, y_f = self._pending
-        gn = self.gains
-        # I&I with the applied current, F = K0 f u - (A1 x2 + C_lc x3 + x3d_dot / g), and the
-        # unprojected adaptation step theta - dt Gamma Y^T s
-        self.disturbance_hat, theta = arc_update(
-            u, f, known, beta, x3t, self.disturbance_hat, s, regressor, self.theta_hat,
-            self._rates, dt, self._k0, self._g, gn.rho2, gn.gamma, gn.phi_regularisation,
-            gn.disturbance_limit,
+        # the signals show the estimates used by this step's law
+        self._shown = (
+            self.disturbance_hat.copy(), self.theta_hat.copy(), self.friction_hat.copy()
         )  # fmt: skip
-        if self.adaptation.enabled:
-            b = self.adaptation
-            if sigma_in_bounds(theta, b.mass_min, b.mass_max, self._com_min, self._com_max,
-                               b.second_moment_min, b.second_moment_max):  # fmt: skip
-                self.theta_hat, active = theta, False
-            else:
-                self.theta_hat, active = project_payload_parameters(theta, b)
-            self._signals["projection_active"] = np.array([float(active)])
-        if self._adapt_friction:
-            self.friction_hat = friction_update(
-                self.friction_hat, y_f, s, self._friction_rates, self._friction_upper, dt,
-                self.friction.individual_rate,
-            )  # fmt: skip
+        self._projection_active = arc_update(
+            u, self._work, self._regressor, self.disturbance_hat, self.theta_hat,
+            self.friction_hat, self._rates, self._friction_rates, self._com_min,
+            self._com_max, dt, self._update_settings,
+        )  # fmt: skip
+        self._stepped = True
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """Internal signals of the last step (new arrays, built on demand)."""
+        out = dict(self._signals)
+        if not self._stepped:
+            return out
+        w = self._work
+        a_hat, theta, friction = self._shown
+        beta = w[K.ROW_BETA].copy()
+        out.update(
+            {
+                "e": w[K.ROW_E].copy(),
+                "e_dot": w[K.ROW_E_DOT].copy(),
+                "integral": self.integral.copy(),
+                "s": w[K.ROW_S].copy(),
+                "V_s": np.array([self._v_s]),
+                "x3d": w[K.ROW_X3D].copy(),
+                "x3d_dot": w[K.ROW_X3D_DOT].copy(),
+                "x3": np.array(self._x3, dtype=float),
+                "x3_tilde": w[K.ROW_X3T].copy(),
+                "f_model": w[K.ROW_F_MODEL].copy(),
+                "f_robust": w[K.ROW_F_ROBUST].copy(),
+                "f_friction": w[K.ROW_F_FRICTION].copy(),
+                "friction_hat": friction,
+                "A_u_hat": a_hat,
+                "beta": beta,
+                "disturbance_estimate": a_hat + beta,
+                "theta_hat": theta,
+                "payload_mass_hat": np.array([theta[0]]),
+                "projection_active": np.array([float(self._projection_active)]),
+            }
+        )
+        return out

@@ -29,6 +29,7 @@ from stewart_pin.errors import ControllerError, NonFiniteError, ParameterError
 from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.reference import Measurement, Reference
 
+from ._kernels import all_finite
 from .filters import SecondOrderTracker, VelocityObserverParams
 
 __all__ = [
@@ -172,9 +173,7 @@ class BaseController(abc.ABC):
                 f"{ld_ddot.shape}"
             )
         # one check on the sum (NaN or inf anywhere makes it non-finite), then the culprit
-        if not math.isfinite(
-            lengths.sum() + pressures.sum() + l_d.sum() + ld_dot.sum() + ld_ddot.sum()
-        ):
+        if not all_finite(lengths, pressures, l_d, ld_dot, ld_ddot):
             _finite("measured leg lengths", lengths)
             _finite("measured chamber pressures", pressures)
             _finite("reference leg_lengths", l_d)

@@ -43,6 +43,8 @@ import numpy as np
 
 from stewart_pin.params.base import Params, option, quantity
 
+from ._kernels import tracker_update
+
 __all__ = ["SecondOrderTracker", "VelocityObserverParams", "CommandFilterParams", "tracker_gains"]
 
 
@@ -85,6 +87,7 @@ class SecondOrderTracker:
         self.position = np.zeros(self.size)
         self.rate = np.zeros(self.size)
         self.initialized = False
+        self._no_input = np.zeros(self.size)
 
     def reset(self, position: np.ndarray | None = None, rate: np.ndarray | None = None) -> None:
         """Start over; with ``position`` the tracker starts there (rate default zero)."""
@@ -109,14 +112,16 @@ class SecondOrderTracker:
         """One sample; returns (position estimate, rate estimate) (new arrays)."""
         alpha, beta_over_dt = self._gains(dt)
         if acceleration is None:
-            x = self.position + dt * self.rate
-            v = self.rate
-        else:
-            x = self.position + dt * self.rate + (0.5 * dt * dt) * acceleration
-            v = self.rate + dt * acceleration
-        r = measurement - x
-        self.position = x + alpha * r
-        self.rate = v + beta_over_dt * r
+            acceleration = self._no_input
+        self.position, self.rate = tracker_update(
+            self.position,
+            self.rate,
+            np.asarray(measurement, dtype=float),
+            dt,
+            np.asarray(acceleration, dtype=float),
+            alpha,
+            beta_over_dt,
+        )
         return self.position, self.rate
 
 

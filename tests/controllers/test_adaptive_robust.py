@@ -421,3 +421,20 @@ def test_friction_estimate_moves_to_the_truth_and_the_error_drops(nominal, plant
     err = np.abs(r["error"][-1500:]).max()
     err_off = np.abs(r_off["error"][-1500:]).max()
     assert err < 0.05 * err_off, (err, err_off)
+
+
+def test_compiled_projection_matches_the_reference():
+    from controllers._kernels import project_payload
+
+    bounds = AdaptationParams()
+    nominal = payload_parameters(PayloadParams.paper_nominal())
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        theta = nominal * rng.uniform(-2.0, 3.0, 10) + rng.normal(0, 3000.0, 10)
+        expected, active = project_payload_parameters(theta, bounds)
+        got, got_active = project_payload(
+            theta, bounds.mass_min, bounds.mass_max, np.array(bounds.com_min),
+            np.array(bounds.com_max), bounds.second_moment_min, bounds.second_moment_max,
+        )  # fmt: skip
+        assert got_active == active
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-9)
