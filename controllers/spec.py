@@ -25,6 +25,16 @@ strings for the fields whose unit the library knows, such as ``rate = "1 kHz"``)
     mass_min = 1000.0
     mass_max = 60000.0
 
+    [friction]                      # adaptive-robust only: cylinder friction compensation
+    compensation = true             # false: the paper's law
+    viscous = 1000.0                # nominal b [N s/m] (the adaptation's start)
+    coulomb = 250.0                 # nominal F_c [N]
+    viscous_rate = 6e6              # Gamma_b; coulomb_rate = 6e4 (Gamma_c)
+    individual_rate = 0.0           # 0: common (b, F_c) of the six legs; > 0: per-leg share
+
+PID gains also hold the feedforward's ``feedforward_scale``, ``feedforward_pressure``
+(``"filtered"`` or ``"measured"``) and ``feedforward_pressure_time_constant`` (2 s).
+
 Unknown keys, missing names, wrong types and out-of-range values raise
 :class:`~controllers.base.ControllerSpecError` (a ControllerError) naming the dotted field.
 ``controller.to_spec()`` returns the complete spec; ``controller_from_spec(c.to_spec())``
