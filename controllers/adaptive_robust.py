@@ -124,7 +124,10 @@ heave-like sag (opposite legs move opposite ways in roll) and converges in a few
 starting point; ``Gamma_b = 6e6 N s^2/m^3``, ``Gamma_c = 6e4 N/m`` (a few seconds to converge on
 the roll, slower than the payload estimate so that the 5 t payload transient does not wind them
 up; 3x faster makes the estimates oscillate in the heave case). ``compensation = false`` is the
-paper's law.
+paper's law. ``v_s`` defaults to the plant's 5 mm/s; the shape is not adapted, and a wrong
+``v_s`` leaves a residual at every velocity reversal (roll-sine 12 s: leg errors 0.03-0.04 mm
+at 10 mm/s, 0.04-0.07 mm at 2 mm/s, against 0.0002-0.0006 mm matched and 0.10-0.18 mm without
+compensation).
 
 Step 2: the hydraulic subsystem (Eq. 25-33, re-derived)
 -------------------------------------------------------
