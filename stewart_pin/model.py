@@ -340,7 +340,9 @@ class StewartModel:
         pin.forwardKinematics(model, data, q, v_, a_)
         pin.updateFramePlacements(model, data)
         position = np.empty((6, 3))
-        for k, (cmodel, cdata) in enumerate(zip(self.loop_constraints, stewart_data.loop_datas)):
+        for k, (cmodel, cdata) in enumerate(
+            zip(self.loop_constraints, stewart_data.loop_datas, strict=True)
+        ):
             cmodel.calc(model, data, cdata)
             position[k] = cdata.oMc1.rotation @ cdata.c1Mc2.translation
         velocity = acceleration = None
@@ -356,7 +358,9 @@ class StewartModel:
                 [
                     pin.getFrameClassicalAcceleration(model, data, tip, frame).linear
                     - pin.getFrameClassicalAcceleration(model, data, hinge, frame).linear
-                    for tip, hinge in zip(self.rod_tip_frame_ids, self.platform_hinge_frame_ids)
+                    for tip, hinge in zip(
+                        self.rod_tip_frame_ids, self.platform_hinge_frame_ids, strict=True
+                    )
                 ]
             )
         return position, velocity, acceleration

@@ -13,8 +13,8 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_platform_state, random_pose, random_ship_state
 from numpy_reference import tree_map_numpy
+from stewart_helpers import random_platform_state, random_pose, random_ship_state
 
 from stewart_pin.dynamics import StewartDynamics, payload_parameters
 from stewart_pin.errors import NonFiniteError

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_platform_state, random_pose, random_ship_state
+from stewart_helpers import random_platform_state, random_pose, random_ship_state
 
 from stewart_pin.errors import (
     ForwardKinematicsError,

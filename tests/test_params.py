@@ -37,7 +37,8 @@ def test_toml_accepts_units_and_circular_layout(tmp_path):
         """
 [geometry]
 neutral_height = "1203 mm"
-circular = { radius_platform = 1.01, chord_platform = "15 cm", radius_base = 1.43, chord_base = 0.2 }
+circular = { radius_platform = 1.01, chord_platform = "15 cm", radius_base = 1.43, \
+chord_base = 0.2 }
 [payload]
 mass = "21 t"
 """

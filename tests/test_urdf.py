@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import REPO_ROOT
+from stewart_helpers import REPO_ROOT
 
 from stewart_pin.params import PayloadParams, PlatformParams
 from stewart_pin.urdf import default_urdf_path, generate_urdf

@@ -7,7 +7,7 @@ import pytest
 from controller_harness import roll_ship
 
 from stewart_pin.hydraulics.design_model import DesignModel
-from stewart_pin.reference import Measurement, ReferenceGenerator
+from stewart_pin.reference import ReferenceGenerator
 
 
 @pytest.fixture(scope="session")
@@ -20,9 +20,3 @@ def rolling_case(paper_params):
     """(ship, reference) on a ship rolling 8 deg at 0.1 Hz, at t = 1.3 s (moving, accelerating)."""
     ship = roll_ship(1.3, np.deg2rad(8.0), 0.1)
     return ship, ReferenceGenerator(paper_params)(ship)
-
-
-def make_measurement(ship, reference, length_error, load_pressure, t=0.0):
-    lengths = reference.leg_lengths + np.asarray(length_error, dtype=float)
-    pressures = np.column_stack([np.asarray(load_pressure, dtype=float), np.zeros(6)])
-    return Measurement(t, lengths, pressures, ship)

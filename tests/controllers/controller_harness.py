@@ -126,3 +126,9 @@ def simulate(
             k4 = plant.derivative(tj + h, x + h * k3, u)
             x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return {key: np.array(value) for key, value in out.items() if len(value)}
+
+
+def make_measurement(ship, reference, length_error, load_pressure, t=0.0):
+    lengths = reference.leg_lengths + np.asarray(length_error, dtype=float)
+    pressures = np.column_stack([np.asarray(load_pressure, dtype=float), np.zeros(6)])
+    return Measurement(t, lengths, pressures, ship)

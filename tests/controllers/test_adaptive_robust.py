@@ -7,8 +7,7 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import make_measurement
-from controller_harness import LegSpacePlant, roll_ship, simulate
+from controller_harness import LegSpacePlant, make_measurement, roll_ship, simulate
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import make_measurement
+from controller_harness import make_measurement
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from conftest import random_pose
 from numpy_reference import legs_numpy
+from stewart_helpers import random_pose
 
 from stewart_pin._kernels import legs_kernel
 from stewart_pin.hydraulics import HydraulicParams, HydraulicPlant
