@@ -106,7 +106,9 @@ class ResultsWriter:
         self._write_status({"status": "running"})
         atomic_write_text(self.directory / "run.toml", spec_toml)
         self._partial = self.directory / _PARTIAL
-        self._file = h5py.File(self._partial, "w")
+        # no chunk cache: every flush writes whole chunks straight to the file (with HDF5's
+        # default 1 MB cache per dataset the resident memory grew with the file on long runs)
+        self._file = h5py.File(self._partial, "w", rdcc_nbytes=0)
         self._chunk = chunk
         self._buffer: dict[str, list] = {name: [] for name in SERIES}
         self._datasets = {}
@@ -146,7 +148,7 @@ class ResultsWriter:
         self._partial = partial
         self._chunk = chunk
         try:
-            self._file = h5py.File(partial, "a")
+            self._file = h5py.File(partial, "a", rdcc_nbytes=0)
         except OSError as error:
             raise ResultsError(f"{partial} is unreadable or corrupt: {error}") from None
         self._datasets = {}
