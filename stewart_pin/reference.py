@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .kinematics import check_stroke, legs_and_jacobians
+from ._kernels import reference_kernel
+from .kinematics import check_stroke
 from .params import PlatformParams
 from .states import PlatformState, ShipState
 
@@ -91,10 +92,19 @@ class ReferenceGenerator:
         check_stroke: bool = True,
     ) -> None:
         self.params = params
-        self.pose_platform_in_world = pose_platform_in_world or pin.SE3(
+        self._pose_platform_in_world = pose_platform_in_world or pin.SE3(
             np.eye(3), np.array([0.0, 0.0, -params.geometry.neutral_height])
         )
         self.check_stroke = check_stroke
+        self._base = params.geometry.base_hinges_in_ship
+        self._top = params.geometry.platform_hinges_in_platform
+        self._rotation_wp = self._pose_platform_in_world.rotation.copy()
+        self._position_wp = self._pose_platform_in_world.translation.copy()
+
+    @property
+    def pose_platform_in_world(self) -> pin.SE3:
+        """Where the platform is to stay (fixed at construction)."""
+        return pin.SE3(self._pose_platform_in_world)
 
     def platform_state(self, ship: ShipState) -> PlatformState:
         """Desired platform state relative to the ship for a world-fixed platform."""
@@ -107,14 +117,20 @@ class ReferenceGenerator:
         return PlatformState(pose, pin.Motion(t_dot, -w_s), pin.Motion(t_ddot, -dw_s))
 
     def __call__(self, ship: ShipState) -> Reference:
-        """The reference for one ship state."""
-        platform = self.platform_state(ship)
-        xi, xi_dot = platform.twist.vector, platform.acceleration.vector
-        legs, jac, jac_dot = legs_and_jacobians(
-            self.params.geometry, platform.pose_platform_in_ship, xi
+        """The reference for one ship state (one compiled pass; the same formulas as
+        :meth:`platform_state` followed by the leg kinematics)."""
+        pose_ship = ship.pose_ship_in_world
+        rotation, t, xi, xi_dot, lengths, rates, accelerations = reference_kernel(
+            self._base,
+            self._top,
+            self._rotation_wp,
+            self._position_wp,
+            pose_ship.rotation,
+            pose_ship.translation,
+            ship.twist_ship_in_ship.vector,
+            ship.acceleration_ship_in_ship.vector,
         )
         if self.check_stroke:
-            check_stroke(self.params.legs, legs.lengths)
-        rates = jac @ xi
-        accelerations = jac @ xi_dot + jac_dot @ xi
-        return Reference(legs.lengths, rates, accelerations, platform)
+            check_stroke(self.params.legs, lengths)
+        platform = PlatformState(pin.SE3(rotation, t), pin.Motion(xi), pin.Motion(xi_dot))
+        return Reference(lengths, rates, accelerations, platform)

@@ -20,6 +20,7 @@ Conventions (also in the README):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,6 +42,10 @@ def rpy_from_rotation(rotation: np.ndarray) -> np.ndarray:
 
 
 def _check_finite(name: str, *arrays: np.ndarray) -> None:
+    # one sum per array is the fast test (NaN and inf propagate); only when it fails is each
+    # entry looked at, so that huge but finite values are not mistaken for infinities
+    if all(math.isfinite(array.sum()) for array in arrays):
+        return
     for array in arrays:
         if not np.all(np.isfinite(array)):
             raise NonFiniteError(f"{name} holds a non-finite value: {np.asarray(array).tolist()}")
