@@ -4,16 +4,17 @@ Run it with::
 
     python -m pytest -m slow tests/faults/test_soak.py -s
 
-(about 27 minutes of wall time at a 1 ms step: 2.25x real time; it prints the wall time, the
+(about 22 minutes of wall time at a 1 ms step: 2.7x real time; it prints the wall time, the
 memory and the figures). It checks that the run completes with the series streamed to disk
-(``keep_series=False``, the series file holds 900 000 samples x 83 values, 500 MB), with the
+(``keep_series=False``; the series file holds 900 000 samples x 83 values, 500 MB), with the
 resident memory growing by less than 0.1 MB per simulated second (measured: 0.10 MB/s with
-HDF5's default chunk cache, 374 MB over the hour; about 0.07 MB/s without it, which the writer
-now uses; the rest grows outside the Python heap even with the valves closed and nothing
-written, and is not located yet: see the issue), that the loop closure does not drift (Pinocchio's
-loop residual stays below 1e-9 m after an hour: the tree is rebuilt from the integrated pose at
-every evaluation), that the payload stays compensated, and that checkpoints were written along
-the way (removed at completion; ``checkpoint_interval`` 300 s).
+HDF5's default chunk cache, 374 MB over the hour; 0.078 MB/s without it, 276 -> 578 MB, which
+is what the writer now uses; the rest grows outside the Python heap even with the valves
+closed and nothing written, and is not located yet), that the loop closure does not drift
+(Pinocchio's loop residual stays below 1e-9 m after an hour, measured 1.8e-11 m: the tree is
+rebuilt from the integrated pose at every evaluation), and that the payload stays compensated
+(residual amplitude after the first minute: 0.07 mm heave, 0.02 mm sway, 0.02 deg yaw).
+Checkpoints are written every 300 s (and removed at completion).
 """
 
 from __future__ import annotations
