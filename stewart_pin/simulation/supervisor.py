@@ -385,6 +385,12 @@ class Supervisor:
         if self._last_pose is not None and self._blend is None:
             error = np.abs(lengths - self._last_legs)
             over = error > p.tracking_limit
+        if (
+            self._last_pose is not None
+            and self._blend is None
+            and (over.any() or not np.isnan(self._tracking_since).all())
+        ):
+            # (the common case, every leg within its limit and none timing, skips this block)
             self._tracking_since = np.where(
                 over, np.where(np.isnan(self._tracking_since), t, self._tracking_since), np.nan
             )
@@ -419,8 +425,10 @@ class Supervisor:
         # from where the platform is, blended (at park_speed) to inside the stroke margin
         self._blend = (t, None, pose) if alpha < 1.0 else None
 
-    def _alpha_for_stroke(self, pose: pin.SE3) -> float:
-        legs = self._legs(pose)
+    def _alpha_for_stroke(self, pose: pin.SE3, lengths: np.ndarray | None = None) -> float:
+        """The largest fraction of ``pose`` (from neutral) inside the stroke margin; ``lengths``
+        are the pose's leg lengths when the caller has them."""
+        legs = self._legs(pose) if lengths is None else np.asarray(lengths, dtype=float)
         if legs.min() >= self._lo_ref and legs.max() <= self._hi_ref:
             return 1.0
         lo, hi = 0.0, 1.0
@@ -437,7 +445,7 @@ class Supervisor:
         p = self.params
         live = reference.platform
         if self.mode in (NORMAL, REDUCED):
-            alpha_stroke = self._alpha_for_stroke(live.pose_platform_in_ship)
+            alpha_stroke = self._alpha_for_stroke(live.pose_platform_in_ship, reference.leg_lengths)
             if alpha_stroke < 1.0:
                 self._stroke_ok_since = None
                 if self.mode == NORMAL:
