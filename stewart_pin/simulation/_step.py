@@ -347,3 +347,26 @@ def rk4_step(
         elif new_hyd[i] > hi:
             new_hyd[i] = hi
     return new_rotation, new_translation, new_xi, new_hyd, lengths, rates, force
+
+
+@njit(cache=True)
+def state_check(xi, hyd, translation, neutral_translation, twist_bound, offset_bound):
+    """0 if the state is sound; 1 non-finite, 2 twist above its bound, 3 too far from neutral."""
+    total = 0.0
+    twist = 0.0
+    for i in range(6):
+        total += xi[i]
+        twist = max(twist, abs(xi[i]))
+    for i in range(hyd.shape[0]):
+        total += hyd[i]
+    offset = 0.0
+    for i in range(3):
+        total += translation[i]
+        offset = max(offset, abs(translation[i] - neutral_translation[i]))
+    if not math.isfinite(total):
+        return 1
+    if twist > twist_bound:
+        return 2
+    if offset > offset_bound:
+        return 3
+    return 0

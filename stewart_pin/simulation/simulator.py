@@ -54,7 +54,7 @@ from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
 from ..states import ShipState
-from ._step import hydraulic_constants, rk4_step
+from ._step import hydraulic_constants, rk4_step, state_check
 from .checkpoint import controller_state, read_checkpoint, restore_controller, write_checkpoint
 from .faults import FaultInjector, SensorReading
 from .metrics import Metrics, compute_metrics
@@ -231,7 +231,8 @@ class Simulator:
             mass_inv_rate = (mass_inv - self._previous[0]) / h
             bias_rate = (bias - self._previous[1]) / h
         self._previous = (mass_inv, bias)
-        u_sat = np.clip(np.asarray(u, dtype=float), -self._imax, self._imax)
+        # (the compiled plant saturates the command at the rated current itself)
+        u_sat = u if u.dtype == np.float64 else np.asarray(u, dtype=float)
         rotation, translation, new_xi, new_hyd, lengths, rates, force = rk4_step(
             self._base,
             self._top,
@@ -687,25 +688,27 @@ class Simulator:
     def _check(self, time_now: float, pose: pin.SE3, xi: np.ndarray, hyd: np.ndarray) -> None:
         """Divergence: non-finite state, a runaway twist, or the platform far from neutral."""
         translation = pose.translation
-        if not math.isfinite(xi.sum() + hyd.sum() + translation.sum()):
+        code = state_check(xi, hyd, translation, self._neutral_translation, 20.0, 1.0)
+        if code == 0:
+            return
+        if code == 1:
             raise SimulationDivergedError(
                 "the state became non-finite (step too large for the plant, or a bad command)",
                 time_now,
                 {"xi": xi.tolist()},
             )
-        if np.abs(xi).max() > 20.0:
+        if code == 2:
             raise SimulationDivergedError(
                 f"the platform's twist reached {np.abs(xi).max():.3g} (bound 20 m/s, rad/s)",
                 time_now,
                 {"xi": xi.tolist()},
             )
         offset = np.abs(translation - self._neutral_translation).max()
-        if offset > 1.0:
-            raise SimulationDivergedError(
-                f"the platform moved {offset:.3g} m from neutral (bound 1 m)",
-                time_now,
-                {"translation": translation.tolist()},
-            )
+        raise SimulationDivergedError(
+            f"the platform moved {offset:.3g} m from neutral (bound 1 m)",
+            time_now,
+            {"translation": translation.tolist()},
+        )
 
 
 def _quaternions(rotations: np.ndarray) -> np.ndarray:
