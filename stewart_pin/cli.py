@@ -27,6 +27,16 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value >= 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .simulation.spec import CONTROLLER_NAMES, PAPER_SCENARIOS
 
@@ -138,7 +148,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="magnification of the residual-motion ghost (default 100)",
     )
     view.add_argument("--fps", type=_positive_float, default=25.0, help="animation frame rate")
-    view.add_argument("--no-wait", action="store_true", help="serve, print the URL, and return")
+    view.add_argument(
+        "--time",
+        type=_nonnegative_float,
+        default=None,
+        help="with --html: the simulated time [s] the page opens at (paused there)",
+    )
+    view.add_argument(
+        "--no-wait",
+        action="store_true",
+        help="start a detached server, print its URL and process id, and return",
+    )
     return parser
 
 
