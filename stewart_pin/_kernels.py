@@ -440,3 +440,17 @@ def reference_kernel(base, top, rotation_wp, position_wp, rotation_ws, position_
             rates[i] += jac[i, j] * xi[j]
             accelerations[i] += jac[i, j] * xi_dot[j] + jac_dot[i, j] * xi[j]
     return rotation, t, xi, xi_dot, lengths, rates, accelerations
+
+
+@njit(cache=True)
+def quaternions_xyzw(rotations):
+    """(n, 4) unit quaternions (x, y, z, w), w >= 0, of (n, 3, 3) rotation matrices.
+
+    (``pin.Quaternion(matrix)`` leaks about 75 bytes a call through its Python binding in
+    pin 4.1.0, which a long run notices.)
+    """
+    n = rotations.shape[0]
+    out = np.empty(n * 4)
+    for i in range(n):
+        _quaternion_xyzw(rotations[i], out, 4 * i)
+    return out.reshape(n, 4)

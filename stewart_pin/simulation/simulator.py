@@ -45,7 +45,7 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 
-from .._kernels import legs_kernel
+from .._kernels import legs_kernel, quaternions_xyzw
 from ..dynamics import StewartDynamics
 from ..errors import ResultsError, SimulationDivergedError, SimulationError, StewartPinError
 from ..hydraulics import HydraulicPlant
@@ -713,7 +713,4 @@ class Simulator:
 
 def _quaternions(rotations: np.ndarray) -> np.ndarray:
     """(n, 4) quaternions (x, y, z, w) of (n, 3, 3) rotation matrices."""
-    out = np.empty((rotations.shape[0], 4))
-    for i, rotation in enumerate(rotations):
-        out[i] = pin.Quaternion(rotation).coeffs()
-    return out
+    return quaternions_xyzw(np.ascontiguousarray(rotations, dtype=float))

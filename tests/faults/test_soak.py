@@ -7,10 +7,11 @@ Run it with::
 (about 22 minutes of wall time at a 1 ms step: 2.7x real time; it prints the wall time, the
 memory and the figures). It checks that the run completes with the series streamed to disk
 (``keep_series=False``; the series file holds 900 000 samples x 83 values, 500 MB), with the
-resident memory growing by less than 0.1 MB per simulated second (measured: 0.10 MB/s with
-HDF5's default chunk cache, 374 MB over the hour; 0.078 MB/s without it, 276 -> 578 MB, which
-is what the writer now uses; the rest grows outside the Python heap even with the valves
-closed and nothing written, and is not located yet), that the loop closure does not drift
+resident memory growing by less than 0.01 MB per simulated second (measured before the fixes:
+0.10 MB/s with HDF5's default chunk cache, 374 MB over the hour; 0.078 MB/s without it, which
+is what the writer now uses; the rest was ``pin.Quaternion(matrix)``, which leaks about 75 bytes
+a call in pin 4.1.0 and ran 2000 times per 2000 steps: now a compiled conversion, and the RSS
+of repeated 40 s runs stays flat to 0.1 MB), that the loop closure does not drift
 (Pinocchio's loop residual stays below 1e-9 m after an hour, measured 1.8e-11 m: the tree is
 rebuilt from the integrated pose at every evaluation), and that the payload stays compensated
 (residual amplitude after the first minute: 0.07 mm heave, 0.02 mm sway, 0.02 deg yaw).
@@ -83,7 +84,7 @@ def test_one_hour_of_irregular_sea(tmp_path):
     # samples_rss: one per simulated minute; the slope after the first ten minutes
     slope = (samples_rss[-1] - samples_rss[10]) / (60.0 * (len(samples_rss) - 11))
     print(f"RSS slope {slope:.3f} MB per simulated second")
-    assert slope < 0.1
+    assert slope < 0.01
     loaded = load_results(SOAK_DIR or tmp_path / "soak")
     assert loaded.complete and loaded.series["time"].size == 900_000
     assert result.metrics.max_loop_residual_m < 1e-9
