@@ -46,6 +46,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import HydraulicsError, NonFiniteError, ParameterError
+from ._kernel import hydraulic_derivative
 from .params import HydraulicParams
 
 __all__ = ["HydraulicPlant", "static_pressures", "piston_position", "regularised_sqrt"]
@@ -128,6 +129,16 @@ class HydraulicPlant:
         self._hi_end = p.stroke - p.cushion_length
         v1, v2 = p.chamber_volumes_at(p.reference_position)
         self._beta_v_fixed = (p.bulk_modulus / v1, p.bulk_modulus / v2)
+        self._constants = np.array(
+            [
+                self._lo, self._hi, self._ps, self._pr, self._t2, self._k, self._imax,
+                self._a1, self._a2, self._beta, self._cid, self._cec, self._stroke,
+                self._v1_0, self._v2_0, float(self._fixed_volumes), float(self._spool_on),
+                self._w2, self._2zw, self._b, self._fc, self._inv_vs, self._lc,
+                self._hi_end, self._kc, self._cc_per_m, self._beta_v_fixed[0],
+                self._beta_v_fixed[1],
+            ]
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ state helpers
     def initial_state(self, P1, P2, spool=0.0, spool_rate=0.0) -> np.ndarray:
@@ -249,84 +260,27 @@ class HydraulicPlant:
                 f"expected a ({self.n_state},) state and ({n},) x, v, u; got "
                 f"{state.shape}, {x.shape}, {v.shape}, {u.shape}"
             )
-        # Plain floats, leg by leg: for six legs this is about four times faster than the same
-        # equations as numpy calls on (6,) arrays (each ufunc call costs ~0.5 us whatever the
-        # size). :meth:`derivative_reference` is the vectorised form; the tests compare them.
-        s = state.tolist()
-        xs = x.tolist()
-        vs = v.tolist()
-        us = u.tolist()
-        if not math.isfinite(sum(s) + sum(xs) + sum(vs) + sum(us)):
+        if not math.isfinite(state.sum() + x.sum() + v.sum() + u.sum()):
             _check_finite(state=state, x=x, v=v, u=u)
             raise NonFiniteError("hydraulic plant: the inputs overflow")
-        lo, hi, ps, pr = self._lo, self._hi, self._ps, self._pr
-        t2, k, imax = self._t2, self._k, self._imax
-        a1, a2, beta, cid, cec = self._a1, self._a2, self._beta, self._cid, self._cec
-        stroke, v1_0, v2_0 = self._stroke, self._v1_0, self._v2_0
-        spool_on, fixed = self._spool_on, self._fixed_volumes
-        w2, zw2 = self._w2, self._2zw
-        b, fc, inv_vs = self._b, self._fc, self._inv_vs
-        lc, hi_end, kc, cc = self._lc, self._hi_end, self._kc, self._cc_per_m
-        bv1_fixed, bv2_fixed = self._beta_v_fixed
-        sqrt, tanh = math.sqrt, math.tanh
-        res = [0.0] * (4 * n)
-        force = [0.0] * n
-        for i in range(n):
-            p1 = s[i]
-            p2 = s[n + i]
-            p1c = lo if p1 < lo else (hi if p1 > hi else p1)
-            p2c = lo if p2 < lo else (hi if p2 > hi else p2)
-            ui = us[i]
-            ui = -imax if ui < -imax else (imax if ui > imax else ui)
-            if spool_on:
-                sp = s[2 * n + i]
-                sd = s[3 * n + i]
-                res[2 * n + i] = sd
-                res[3 * n + i] = w2 * (ui - sp) - zw2 * sd
-                a = -imax if sp < -imax else (imax if sp > imax else sp)
-            else:
-                a = ui
-            d_ret1 = p1c - pr
-            d_ret2 = p2c - pr
-            if a >= 0.0:  # supply -> 1, 2 -> return
-                d = ps - p1c
-                q1 = k * a * d / sqrt(sqrt(d * d + t2))
-                q2 = -k * a * d_ret2 / sqrt(sqrt(d_ret2 * d_ret2 + t2))
-            else:  # 1 -> return, supply -> 2 (a < 0)
-                d = ps - p2c
-                q1 = k * a * d_ret1 / sqrt(sqrt(d_ret1 * d_ret1 + t2))
-                q2 = -k * a * d / sqrt(sqrt(d * d + t2))
-            internal = cid * (p1c - p2c)
-            vi = vs[i]
-            xi = xs[i]
-            if fixed:
-                bv1, bv2 = bv1_fixed, bv2_fixed
-            else:
-                xc = 0.0 if xi < 0.0 else (stroke if xi > stroke else xi)
-                bv1 = beta / (v1_0 + a1 * xc)
-                bv2 = beta / (v2_0 - a2 * xc)
-            dp1 = bv1 * (q1 - internal - cec * d_ret1 - a1 * vi)
-            dp2 = bv2 * (q2 + internal - cec * d_ret2 + a2 * vi)
-            # bounds: no derivative pushing a pressure out of [lo, hi]
-            if (p1 >= hi and dp1 > 0.0) or (p1 <= lo and dp1 < 0.0):
-                dp1 = 0.0
-            if (p2 >= hi and dp2 > 0.0) or (p2 <= lo and dp2 < 0.0):
-                dp2 = 0.0
-            res[i] = dp1
-            res[n + i] = dp2
-            f = p1c * a1 - p2c * a2 - b * vi - fc * tanh(vi * inv_vs)
-            if xi < lc:
-                pen = lc - xi
-                f += kc * pen + (cc * pen * -vi if vi < 0.0 else 0.0)
-            elif xi > hi_end:
-                pen = xi - hi_end
-                f -= kc * pen + (cc * pen * vi if vi > 0.0 else 0.0)
-            force[i] = f
         if out is None:
-            out = np.array(res)
-        else:
-            out[:] = res
-        return out, np.array(force)
+            out = np.empty(self.n_state)
+        force = np.empty(n)
+        hydraulic_derivative(
+            self._constants,
+            np.ascontiguousarray(state, dtype=float),
+            np.ascontiguousarray(x, dtype=float),
+            np.ascontiguousarray(v, dtype=float),
+            np.ascontiguousarray(u, dtype=float),
+            out,
+            force,
+        )
+        return out, force
+
+    def compiled_constants(self) -> np.ndarray:
+        """The plant's constants packed for the compiled kernels (order fixed by
+        :func:`~stewart_pin.hydraulics._kernel.hydraulic_derivative`); a copy."""
+        return self._constants.copy()
 
     def derivative_reference(self, state, x, v, u) -> tuple[np.ndarray, np.ndarray]:
         """The same as :meth:`derivative`, written with the vectorised pieces (slow, readable)."""

@@ -54,7 +54,7 @@ from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
 from ..states import ShipState
-from ._step import hydraulic_constants, rk4_step, state_check
+from ._step import rk4_step, state_check
 from .checkpoint import controller_state, read_checkpoint, restore_controller, write_checkpoint
 from .faults import FaultInjector, SensorReading
 from .metrics import Metrics, compute_metrics
@@ -212,7 +212,7 @@ class Simulator:
         self.pose_platform_in_world = self.reference.pose_platform_in_world
         self._neutral = self.plant_model.neutral_pose()
         self._loop_data = self.plant_model.create_data()
-        self._hyd_constants = hydraulic_constants(self.hydraulics)
+        self._hyd_constants = self.hydraulics.compiled_constants()
         self._hyd_constants_nominal = self._hyd_constants
         self._supply_changes = bool(self.faults and self.faults.changes_supply)
         self._next_shift = self._next_shift_time(0.0)

@@ -9,7 +9,6 @@ from stewart_helpers import random_pose
 from stewart_pin._kernels import legs_kernel
 from stewart_pin.hydraulics import HydraulicParams, HydraulicPlant
 from stewart_pin.kinematics import inverse_kinematics, leg_jacobian_derivative
-from stewart_pin.simulation._step import hydraulic_constants, hydraulic_derivative
 
 
 def test_legs_kernel_matches_numpy(paper_params):
@@ -19,8 +18,11 @@ def test_legs_kernel_matches_numpy(paper_params):
         pose = random_pose(rng)
         xi = rng.uniform(-0.5, 0.5, 6)
         vectors, lengths, units, arms, jac, jac_dot = legs_kernel(
-            geometry.base_hinges_in_ship, geometry.platform_hinges_in_platform,
-            pose.rotation, pose.translation, xi,
+            geometry.base_hinges_in_ship,
+            geometry.platform_hinges_in_platform,
+            pose.rotation,
+            pose.translation,
+            xi,
         )
         ref_vectors, ref_lengths, ref_units, ref_arms = legs_numpy(
             geometry, pose.rotation, pose.translation
@@ -35,11 +37,12 @@ def test_legs_kernel_matches_numpy(paper_params):
         np.testing.assert_allclose(jac_dot, leg_jacobian_derivative(legs, xi), atol=1e-14)
 
 
-def test_compiled_hydraulics_match_the_plant():
+def test_compiled_hydraulics_match_the_vectorised_reference():
+    """The compiled equations (what the plant and the simulator run) against the plant's
+    vectorised NumPy form of the same model."""
     rng = np.random.default_rng(31)
     for params in (HydraulicParams(), HydraulicParams().replace(spool_dynamics=False)):
         plant = HydraulicPlant(params)
-        constants = hydraulic_constants(plant)
         for _ in range(50):
             state = np.concatenate(
                 [rng.uniform(-1e6, 30e6, 12), rng.uniform(-12, 12, 6), rng.uniform(-500, 500, 6)]
@@ -47,8 +50,7 @@ def test_compiled_hydraulics_match_the_plant():
             x = rng.uniform(-0.02, 0.62, 6)
             v = rng.uniform(-1.0, 1.0, 6)
             u = rng.uniform(-15.0, 15.0, 6)
-            expected, expected_force = plant.derivative(state, x, v, u)
-            got, force = np.empty(24), np.empty(6)
-            hydraulic_derivative(constants, state, x, v, u, got, force)
+            expected, expected_force = plant.derivative_reference(state, x, v, u)
+            got, force = plant.derivative(state, x, v, u)
             np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-9)
             np.testing.assert_allclose(force, expected_force, rtol=1e-13, atol=1e-9)
