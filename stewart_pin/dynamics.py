@@ -153,8 +153,6 @@ class StewartDynamics:
         self._rel = slice(stewart.ship_v.stop, nv)  # legs and platform: contiguous after the ship
         self._ship = stewart.ship_v
         self._zero_nv = np.zeros(nv)
-        n_rel = nv - stewart.ship_v.stop
-        self._upper_mask = np.triu(np.ones((n_rel, n_rel), dtype=bool))
         self._prismatic = stewart.prismatic_v_indices
         self._platform_joint = stewart.platform_joint_id
         # constrained dynamics: six loop closures + the ship joint held to the prescribed motion
@@ -182,9 +180,6 @@ class StewartDynamics:
         self.proximal_settings = pin.ProximalSettings(1e-14, 1e-12, 3)
 
     # ------------------------------------------------------------------ helpers
-    def _ship_rows(self, ship: ShipState) -> tuple[np.ndarray, np.ndarray]:
-        return ship.twist_ship_in_ship.vector, ship.acceleration_ship_in_ship.vector
-
     def _full_velocity(self, tmap: TreeMap, ship: ShipState) -> np.ndarray:
         v = tmap.G @ tmap.xi
         v[self._ship] = ship.twist_ship_in_ship.vector
@@ -246,13 +241,6 @@ class StewartDynamics:
             jacobian_dot=tmap.jacobian_dot,
             tree=tmap,
         )
-
-    def _mass_rr(self, q: np.ndarray) -> np.ndarray:
-        """The relative-joint block of the tree's mass matrix, symmetric (crba fills the upper
-        triangle only)."""
-        block = pin.crba(self.model, self.data, q)[self._rel, self._rel]
-        # the strict lower triangle of data.M holds stale values: mirror the upper one
-        return np.where(self._upper_mask, block, block.T)
 
     # ------------------------------------------------------------------ joint space
     def joint_space_terms(

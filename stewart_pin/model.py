@@ -23,12 +23,13 @@ import pinocchio as pin
 
 from ._kernels import tree_map_kernel
 from .errors import NonFiniteError, UnreachablePoseError
-from .kinematics import LegKinematics, inverse_kinematics
+from .kinematics import LegKinematics
 from .params import PayloadParams, PlatformParams
 from .states import PlatformState, ShipState
 from .urdf import generate_urdf, leg_base_rotations
 
 _IDENTITY_XYZQUAT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+_ZERO_TWIST = np.zeros(6)
 
 __all__ = ["StewartModel", "StewartData", "TreeMap", "TreeState", "payload_inertia"]
 
@@ -177,14 +178,6 @@ class StewartModel:
         return pin.SE3(np.eye(3), np.array([0.0, 0.0, -self.params.geometry.neutral_height]))
 
     # ------------------------------------------------------------------ platform -> tree
-    def _leg_angles(self, legs: LegKinematics):
-        """Universal-joint angles and the leg vectors in each leg's base frame."""
-        # d_k = R_k^T l_vec_k, batched
-        d = np.einsum("kji,kj->ki", self.rotations_leg_base_to_ship, legs.vectors)
-        angle_x = np.arctan2(-d[:, 1], d[:, 2])
-        angle_y = np.arctan2(d[:, 0], np.hypot(d[:, 1], d[:, 2]))
-        return d, angle_x, angle_y
-
     def configuration(
         self, pose_platform_in_ship: pin.SE3, pose_ship_in_world: pin.SE3 | None = None
     ) -> np.ndarray:
@@ -192,24 +185,9 @@ class StewartModel:
 
         Raises:
             NonFiniteError: the pose holds NaN or infinity.
-            UnreachablePoseError: a universal joint would have to pass 90 deg.
+            UnreachablePoseError: a universal joint would have to pass its range.
         """
-        legs = inverse_kinematics(self.params.geometry, pose_platform_in_ship)
-        return self._configuration(legs, pose_platform_in_ship, pose_ship_in_world)
-
-    def _configuration(self, legs, pose_platform_in_ship, pose_ship_in_world) -> np.ndarray:
-        d, angle_x, angle_y = self._leg_angles(legs)
-        if np.any(d[:, 2] <= 0.0) or np.any(np.abs(angle_y) > 1.2):
-            raise UnreachablePoseError(
-                "a leg would turn its universal joint past its range (|angle| <= 1.2 rad)"
-            )
-        q = np.empty(self.model.nq)
-        q[self.ship_q] = pin.SE3ToXYZQUAT(pose_ship_in_world or pin.SE3.Identity())
-        q[self.leg_q_indices[:, 0]] = angle_x
-        q[self.leg_q_indices[:, 1]] = angle_y
-        q[self.leg_q_indices[:, 2]] = legs.lengths - self.neutral_leg_lengths
-        q[self.platform_q] = pin.SE3ToXYZQUAT(pose_platform_in_ship)
-        return q
+        return self.tree_map(pose_platform_in_ship, _ZERO_TWIST, pose_ship_in_world).q
 
     def tree_map(
         self,

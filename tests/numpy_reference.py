@@ -15,7 +15,7 @@ def tree_map_numpy(stewart, pose_platform_in_ship, twist, pose_ship_in_world=Non
     if not np.all(np.isfinite(xi)):
         raise NonFiniteError(f"platform twist holds a non-finite value: {xi.tolist()}")
     legs = inverse_kinematics(stewart.params.geometry, pose_platform_in_ship)
-    q = stewart._configuration(legs, pose_platform_in_ship, pose_ship_in_world)
+    q = _configuration(stewart, legs, pose_platform_in_ship, pose_ship_in_world)
     t_dot, omega = xi[:3], xi[3:]
     arms = legs.arms
     rot = stewart.rotations_leg_base_to_ship
@@ -94,3 +94,17 @@ def legs_numpy(geometry, rotation_platform_to_ship, translation):
     vectors = arms + translation - base
     lengths = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
     return vectors, lengths, vectors / lengths[:, None], arms
+
+
+def _configuration(stewart, legs, pose_platform_in_ship, pose_ship_in_world):
+    """Tree q from the leg vectors, with NumPy (the formulas of the compiled kernel)."""
+    d = np.einsum("kji,kj->ki", stewart.rotations_leg_base_to_ship, legs.vectors)
+    angle_x = np.arctan2(-d[:, 1], d[:, 2])
+    angle_y = np.arctan2(d[:, 0], np.hypot(d[:, 1], d[:, 2]))
+    q = np.empty(stewart.model.nq)
+    q[stewart.ship_q] = pin.SE3ToXYZQUAT(pose_ship_in_world or pin.SE3.Identity())
+    q[stewart.leg_q_indices[:, 0]] = angle_x
+    q[stewart.leg_q_indices[:, 1]] = angle_y
+    q[stewart.leg_q_indices[:, 2]] = legs.lengths - stewart.neutral_leg_lengths
+    q[stewart.platform_q] = pin.SE3ToXYZQUAT(pose_platform_in_ship)
+    return q
