@@ -370,6 +370,11 @@ def static_pressures(
     return out[0], out[1], out[2]
 
 
+def _ratio(numerator: float, denominator: float) -> float:
+    """numerator / denominator, 0 when the denominator underflows to zero (a vanishing drop)."""
+    return numerator / denominator if denominator > 0.0 else 0.0
+
+
 def _static_one(params: HydraulicParams, hyd_force: float, cid: float, cec: float):
     n, a1 = params.area_ratio, params.piston_area
     ps, pr = params.supply_pressure, params.return_pressure
@@ -422,12 +427,12 @@ def _static_one(params: HydraulicParams, hyd_force: float, cid: float, cec: floa
                     denom = s(ps - p1)
                     u = l1 / (k * denom) if denom > 0 else 0.0
                     if abs(l1) < 1e-300:
-                        u = -l2 / (k * s(p2 - pr)) if s(p2 - pr) > 0 else 0.0
+                        u = _ratio(-l2, k * s(p2 - pr))
                 else:
                     denom = s(p1 - pr)
                     u = l1 / (k * denom) if denom > 0 else 0.0
                     if abs(l1) < 1e-300:
-                        u = -l2 / (k * s(ps - p2)) if s(ps - p2) > 0 else 0.0
+                        u = _ratio(-l2, k * s(ps - p2))
                 return p1, p2, u
     raise HydraulicsError(
         f"no rest equilibrium found for a force of {hyd_force:.6g} N between the pressure bounds"
