@@ -23,7 +23,10 @@ from typing import Any, TypeVar
 
 import numpy as np
 import tomli_w
-import tomllib
+try:  # Python 3.11+
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI
+    import tomli as tomllib  # type: ignore[no-redef]
 
 from .._atomic import atomic_write_text
 from ..errors import ConfigFileError, ParameterError

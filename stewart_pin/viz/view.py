@@ -9,7 +9,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import tomllib
+try:  # Python 3.11+
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI
+    import tomli as tomllib  # type: ignore[no-redef]
 
 from ..errors import ParameterError, ResultsError, StewartPinError
 from ..model import StewartModel
