@@ -23,6 +23,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 import tomli_w
+
 try:  # Python 3.11+
     import tomllib
 except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI
