@@ -94,6 +94,28 @@ def _stage(
 
 
 @njit(cache=True)
+def _next_stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c,
+                mass_inv_rate, bias_rate, h, scale, xi_prev, a_prev, h_prev, out_a, out_h,
+                scratch_l, scratch_r, scratch_f):  # fmt: skip
+    """RK4 stage at ``t + scale h``: the state moved along the previous stage's rates.
+
+    Returns the stage's twist (its pose rate); its acceleration and hydraulic rate go into
+    ``out_a`` and ``out_h``.
+    """
+    xi_s = xi + scale * h * a_prev
+    delta = np.empty(3)
+    for i in range(3):
+        delta[i] = scale * h * xi_prev[3 + i]
+    rot_s = np.empty((3, 3))
+    _exp3_left(delta, rotation, rot_s)
+    t_s = translation + scale * h * xi_prev[:3]
+    _stage(base, top, rot_s, t_s, xi_s, hyd + scale * h * h_prev, u, mass_inv, bias, lmin, c,
+           out_a, out_h, scratch_l, scratch_r, scratch_f, mass_inv_rate, bias_rate,
+           scale * h)  # fmt: skip
+    return xi_s
+
+
+@njit(cache=True)
 def rk4_step(
     base,
     top,
@@ -132,108 +154,15 @@ def rk4_step(
     scratch_l = np.empty(6)
     scratch_r = np.empty(6)
     scratch_f = np.empty(6)
-    rot_s = np.empty((3, 3))
-    delta = np.empty(3)
-    _stage(
-        base,
-        top,
-        rotation,
-        translation,
-        xi,
-        hyd,
-        u,
-        mass_inv,
-        bias,
-        lmin,
-        c,
-        a1,
-        h1,
-        lengths,
-        rates,
-        force,
-        mass_inv_rate,
-        bias_rate,
-        0.0,
-    )
-    xi2 = xi + 0.5 * h * a1
-    for i in range(3):
-        delta[i] = 0.5 * h * xi[3 + i]
-    _exp3_left(delta, rotation, rot_s)
-    t_s = translation + 0.5 * h * xi[:3]
-    _stage(
-        base,
-        top,
-        rot_s,
-        t_s,
-        xi2,
-        hyd + 0.5 * h * h1,
-        u,
-        mass_inv,
-        bias,
-        lmin,
-        c,
-        a2,
-        h2,
-        scratch_l,
-        scratch_r,
-        scratch_f,
-        mass_inv_rate,
-        bias_rate,
-        0.5 * h,
-    )
-    xi3 = xi + 0.5 * h * a2
-    for i in range(3):
-        delta[i] = 0.5 * h * xi2[3 + i]
-    _exp3_left(delta, rotation, rot_s)
-    t_s = translation + 0.5 * h * xi2[:3]
-    _stage(
-        base,
-        top,
-        rot_s,
-        t_s,
-        xi3,
-        hyd + 0.5 * h * h2,
-        u,
-        mass_inv,
-        bias,
-        lmin,
-        c,
-        a3,
-        h3,
-        scratch_l,
-        scratch_r,
-        scratch_f,
-        mass_inv_rate,
-        bias_rate,
-        0.5 * h,
-    )
-    xi4 = xi + h * a3
-    for i in range(3):
-        delta[i] = h * xi3[3 + i]
-    _exp3_left(delta, rotation, rot_s)
-    t_s = translation + h * xi3[:3]
-    _stage(
-        base,
-        top,
-        rot_s,
-        t_s,
-        xi4,
-        hyd + h * h3,
-        u,
-        mass_inv,
-        bias,
-        lmin,
-        c,
-        a4,
-        h4,
-        scratch_l,
-        scratch_r,
-        scratch_f,
-        mass_inv_rate,
-        bias_rate,
-        h,
-    )
+    _stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c, a1, h1,
+           lengths, rates, force, mass_inv_rate, bias_rate, 0.0)  # fmt: skip
+    args = (base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c,
+            mass_inv_rate, bias_rate, h)  # fmt: skip
+    xi2 = _next_stage(*args, 0.5, xi, a1, h1, a2, h2, scratch_l, scratch_r, scratch_f)
+    xi3 = _next_stage(*args, 0.5, xi2, a2, h2, a3, h3, scratch_l, scratch_r, scratch_f)
+    xi4 = _next_stage(*args, 1.0, xi3, a3, h3, a4, h4, scratch_l, scratch_r, scratch_f)
     mean_xi = (xi + 2.0 * xi2 + 2.0 * xi3 + xi4) / 6.0
+    delta = np.empty(3)
     for i in range(3):
         delta[i] = h * mean_xi[3 + i]
     new_rotation = np.empty((3, 3))
