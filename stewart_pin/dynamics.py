@@ -180,6 +180,22 @@ class StewartDynamics:
         self.proximal_settings = pin.ProximalSettings(1e-14, 1e-12, 3)
 
     # ------------------------------------------------------------------ helpers
+    def _rnea_along(
+        self, platform: PlatformState, ship: ShipState | None
+    ) -> tuple[TreeMap, np.ndarray]:
+        """The tree map and ``rnea(q, v, a)`` of the tree moving with ``platform`` on ``ship``
+        (``self.data`` then holds that pass, e.g. for the body regressors)."""
+        ship = ship or _AT_REST
+        tmap = self.stewart.tree_map(
+            platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world
+        )
+        xi_dot = platform.acceleration.vector
+        _check("platform acceleration", xi_dot)
+        v = self._full_velocity(tmap, ship)
+        a = tmap.G @ xi_dot + tmap.G_dot @ tmap.xi
+        a[self._ship] = ship.acceleration_ship_in_ship.vector
+        return tmap, pin.rnea(self.model, self.data, tmap.q, v, a)
+
     def _full_velocity(self, tmap: TreeMap, ship: ShipState) -> np.ndarray:
         v = tmap.G @ tmap.xi
         v[self._ship] = ship.twist_ship_in_ship.vector
@@ -270,16 +286,7 @@ class StewartDynamics:
 
         ``f = J^-T G^T rnea_r(q, v, a)`` with the tree state of :meth:`StewartModel.tree_state`.
         """
-        ship = ship or _AT_REST
-        tmap = self.stewart.tree_map(
-            platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world
-        )
-        xi_dot = platform.acceleration.vector
-        _check("platform acceleration", xi_dot)
-        v = self._full_velocity(tmap, ship)
-        a = tmap.G @ xi_dot + tmap.G_dot @ tmap.xi
-        a[self._ship] = ship.acceleration_ship_in_ship.vector
-        tau = pin.rnea(self.model, self.data, tmap.q, v, a)
+        tmap, tau = self._rnea_along(platform, ship)
         wrench = tmap.G[self._rel].T @ tau[self._rel]
         return np.linalg.solve(tmap.jacobian.T, wrench)
 
@@ -407,16 +414,7 @@ class StewartDynamics:
         forces that carry it; ``f_rest`` (6,) is what the legs' own bodies need. The model's
         own payload is removed from ``f_rest``, so the split is exact for any payload.
         """
-        ship = ship or _AT_REST
-        tmap = self.stewart.tree_map(
-            platform.pose_platform_in_ship, platform.twist, ship.pose_ship_in_world
-        )
-        xi_dot = platform.acceleration.vector
-        _check("platform acceleration", xi_dot)
-        v = self._full_velocity(tmap, ship)
-        a = tmap.G @ xi_dot + tmap.G_dot @ tmap.xi
-        a[self._ship] = ship.acceleration_ship_in_ship.vector
-        tau = pin.rnea(self.model, self.data, tmap.q, v, a)
+        tmap, tau = self._rnea_along(platform, ship)
         body = pin.jointBodyRegressor(self.model, self.data, self._platform_joint)  # (6, 10)
         rotation = platform.pose_platform_in_ship.rotation
         wrench_body_to_ship = np.zeros((6, 6))
