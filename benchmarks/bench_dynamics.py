@@ -7,28 +7,14 @@ forward dynamics within 3x of one ``pin.constraintDynamics`` call on the same mo
 
 from __future__ import annotations
 
-import statistics
-import time
-
 import numpy as np
 import pinocchio as pin
+from _timing import median_us
 
 from stewart_pin.dynamics import StewartDynamics
 from stewart_pin.model import StewartModel
 from stewart_pin.params import PayloadParams, PlatformParams
 from stewart_pin.states import PlatformState, ShipState, rotation_from_rpy
-
-
-def median_us(function, repeat: int = 7, number: int = 500) -> float:
-    """Median over ``repeat`` runs of the mean time of ``number`` calls [us]."""
-    function()
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(number):
-            function()
-        samples.append((time.perf_counter() - start) / number * 1e6)
-    return statistics.median(samples)
 
 
 def main() -> None:

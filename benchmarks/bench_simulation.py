@@ -10,25 +10,13 @@ adaptive robust controller; the step within 5x of that Pinocchio call.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import numpy as np
 import pinocchio as pin
+from _timing import median_us
 
 from stewart_pin.runner import build_controller
 from stewart_pin.simulation import Simulator, paper_run_spec
-
-
-def _median_us(function, repeat=7, number=300) -> float:
-    function()
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(number):
-            function()
-        samples.append((time.perf_counter() - start) / number * 1e6)
-    return statistics.median(samples)
 
 
 def main() -> None:
@@ -42,28 +30,38 @@ def main() -> None:
     ship = sim.motion.sample(np.array([0.0]))
     ship_q = np.concatenate([ship.position[0], pin.Quaternion(ship.rotation[0]).coeffs()])
     u = np.zeros(6)
-    step_us = _median_us(
+    step_us = median_us(
         lambda: sim._rk4(pose, xi, hyd, u, ship_q, ship.twist[0], ship.acceleration[0], spec.step)
     )
     dyn = sim.dynamics
     tree = sim.plant_model.tree_map(pose, xi)
     tau = np.zeros(sim.plant_model.nv)
     v = tree.G @ xi
-    cd_us = _median_us(
+    cd_us = median_us(
         lambda: pin.constraintDynamics(
-            dyn.model, dyn._constraint_data, tree.q, v, tau, dyn._cmodels, dyn._cdatas,
+            dyn.model,
+            dyn._constraint_data,
+            tree.q,
+            v,
+            tau,
+            dyn._cmodels,
+            dyn._cdatas,
             dyn.proximal_settings,
         )
     )
-    print(f"integration step (RK4, plant only): {step_us:.1f} us = {step_us / cd_us:.1f}x one "
-          f"pin.constraintDynamics ({cd_us:.1f} us); step {spec.step * 1e3:g} ms")
+    print(
+        f"integration step (RK4, plant only): {step_us:.1f} us = {step_us / cd_us:.1f}x one "
+        f"pin.constraintDynamics ({cd_us:.1f} us); step {spec.step * 1e3:g} ms"
+    )
     for controller in ("pid", "pid-ff", "adaptive-robust"):
         spec = paper_run_spec("roll-sine", controller, args.duration)
         sim = Simulator(spec, build_controller(spec))
         sim.run()  # warm-up (numba caches, allocations)
         result = sim.run()
-        print(f"roll-sine, {controller:<16} {args.duration:g} s simulated in "
-              f"{result.wall_time:.2f} s: {result.real_time_factor:.1f}x real time")
+        print(
+            f"roll-sine, {controller:<16} {args.duration:g} s simulated in "
+            f"{result.wall_time:.2f} s: {result.real_time_factor:.1f}x real time"
+        )
 
 
 if __name__ == "__main__":

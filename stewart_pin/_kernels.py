@@ -313,6 +313,29 @@ def _inv6(a):
 
 
 @njit(cache=True)
+def _mirror_upper(upper):
+    """The symmetric matrix whose upper triangle (diagonal included) is ``upper``'s."""
+    n = upper.shape[0]
+    out = np.empty((n, n))
+    for i in range(n):
+        for j in range(i, n):
+            out[i, j] = upper[i, j]
+            out[j, i] = upper[i, j]
+    return out
+
+
+@njit(cache=True)
+def _symmetrise(matrix):
+    """In place: ``(A + A^T) / 2`` (removes the rounding asymmetry of ``G^T M G``)."""
+    n = matrix.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            value = 0.5 * (matrix[i, j] + matrix[j, i])
+            matrix[i, j] = value
+            matrix[j, i] = value
+
+
+@njit(cache=True)
 def projection_kernel(
     g_rel,
     g_dot_rel,
@@ -331,12 +354,7 @@ def projection_kernel(
     triangle is valid. Returns (M_p, C_p, G_p, h_p, M_l, C_l, G_l, h_l, ok); the leg-space
     entries are zeros when ``joint_space`` is False, ``ok`` is False for a singular J.
     """
-    n = g_rel.shape[0]
-    mass = np.empty((n, n))
-    for i in range(n):
-        for j in range(i, n):
-            mass[i, j] = mass_upper[i, j]
-            mass[j, i] = mass_upper[i, j]
+    mass = _mirror_upper(mass_upper)
     g_t = np.ascontiguousarray(g_rel.T)
     g_rel = np.ascontiguousarray(g_rel)
     g_dot_rel = np.ascontiguousarray(g_dot_rel)
@@ -348,11 +366,7 @@ def projection_kernel(
     coriolis_p = g_t @ mgd + g_t @ cg
     gravity_p = g_t @ gravity
     coupling_p = g_t @ (with_ship - without_ship)
-    for i in range(6):
-        for j in range(i + 1, 6):
-            s = 0.5 * (mass_p[i, j] + mass_p[j, i])
-            mass_p[i, j] = s
-            mass_p[j, i] = s
+    _symmetrise(mass_p)
     mass_l = np.zeros((6, 6))
     coriolis_l = np.zeros((6, 6))
     gravity_l = np.zeros(6)
@@ -366,11 +380,7 @@ def projection_kernel(
         coriolis_l = jinv_t @ ((coriolis_p - m_jinv @ jac_dot) @ jinv)
         gravity_l = jinv_t @ gravity_p
         coupling_l = jinv_t @ coupling_p
-        for i in range(6):
-            for j in range(i + 1, 6):
-                s = 0.5 * (mass_l[i, j] + mass_l[j, i])
-                mass_l[i, j] = s
-                mass_l[j, i] = s
+        _symmetrise(mass_l)
     return mass_p, coriolis_p, gravity_p, coupling_p, mass_l, coriolis_l, gravity_l, coupling_l, ok
 
 
@@ -378,20 +388,11 @@ def projection_kernel(
 def mass_bias_kernel(g_rel, mass_upper, bias_rel):
     """``(M_p^-1, b_p, ok)`` with ``M_p = G^T M G`` (upper triangle of ``mass_upper`` valid)
     and ``b_p = G^T bias``."""
-    n = g_rel.shape[0]
     g = np.ascontiguousarray(g_rel)
-    mass = np.empty((n, n))
-    for i in range(n):
-        for j in range(i, n):
-            mass[i, j] = mass_upper[i, j]
-            mass[j, i] = mass_upper[i, j]
+    mass = _mirror_upper(mass_upper)
     g_t = np.ascontiguousarray(g.T)
     mass_p = g_t @ (mass @ g)
-    for i in range(6):
-        for j in range(i + 1, 6):
-            s = 0.5 * (mass_p[i, j] + mass_p[j, i])
-            mass_p[i, j] = s
-            mass_p[j, i] = s
+    _symmetrise(mass_p)
     inv, ok = _inv6(mass_p)
     return inv, g_t @ np.ascontiguousarray(bias_rel), ok
 
