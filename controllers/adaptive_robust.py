@@ -685,9 +685,17 @@ class AdaptiveRobustController(BaseController):
         platform = reference.platform
         ship = measurement.ship
         pose = platform.pose_platform_in_ship
-        twist = platform.twist
-        # -- model terms at the desired state: one joint_space_terms call per step
-        terms = self.dynamics.joint_space_terms(pose, twist, ship)
+        rotation, translation = pose.rotation, pose.translation
+        xi = platform.twist.vector
+        pose_ship = ship.pose_ship_in_world
+        twist_ship = ship.twist_ship_in_ship.vector
+        acceleration_ship = ship.acceleration_ship_in_ship.vector
+        # -- model terms at the desired state: one joint-space evaluation per step
+        dynamics = self.dynamics
+        _, _, _, _, mass, coriolis, gravity, coupling = dynamics.terms_raw(
+            rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship,
+            acceleration_ship, True,
+        )  # fmt: skip
         if dt != self._filter_dt:
             alpha, beta = tracker_gains(
                 self.command_filter_params.bandwidth, self.command_filter_params.damping, dt
@@ -697,11 +705,10 @@ class AdaptiveRobustController(BaseController):
         # -- Eq. (15)-(26), friction and the command filter, compiled (rows K.ROW_* of work)
         self._v_s = arc_law(
             lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
-            reference.leg_accelerations, pose.rotation, pose.translation, twist.vector,
-            platform.acceleration.vector, ship.twist_ship_in_ship.vector,
-            ship.acceleration_ship_in_ship.vector, ship.pose_ship_in_world.rotation,
-            self._gravity, terms.mass, terms.coriolis, terms.gravity, terms.coupling,
-            terms.jacobian, self.theta_hat, self.theta_nominal, self.friction_hat,
+            reference.leg_accelerations, rotation, translation, xi,
+            platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
+            self._gravity, mass, coriolis, gravity, coupling, dynamics.tree.jacobian,
+            self.theta_hat, self.theta_nominal, self.friction_hat,
             self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
             self._law, self._work, self._regressor,
         )  # fmt: skip

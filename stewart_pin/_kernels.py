@@ -33,6 +33,13 @@ def legs_kernel(base, top, rotation, translation, xi):
     arms = np.empty((6, 3))
     jac = np.empty((6, 6))
     jac_dot = np.empty((6, 6))
+    legs_into(base, top, rotation, translation, xi, vectors, lengths, units, arms, jac, jac_dot)
+    return vectors, lengths, units, arms, jac, jac_dot
+
+
+@njit(cache=True)
+def legs_into(base, top, rotation, translation, xi, vectors, lengths, units, arms, jac, jac_dot):
+    """:func:`legs_kernel` writing into preallocated arrays."""
     w0, w1, w2 = xi[3], xi[4], xi[5]
     for k in range(6):
         r0 = rotation[0, 0] * top[k, 0] + rotation[0, 1] * top[k, 1] + rotation[0, 2] * top[k, 2]
@@ -60,7 +67,6 @@ def legs_kernel(base, top, rotation, translation, xi):
         b0, b1, b2 = _cross(r0, r1, r2, nd0, nd1, nd2)
         jac_dot[k, 0], jac_dot[k, 1], jac_dot[k, 2] = nd0, nd1, nd2
         jac_dot[k, 3], jac_dot[k, 4], jac_dot[k, 5] = a0 + b0, a1 + b1, a2 + b2
-    return vectors, lengths, units, arms, jac, jac_dot
 
 
 @njit(cache=True)
@@ -170,6 +176,55 @@ def tree_map_kernel(
     q = np.zeros(nq)
     g_map = np.zeros((nv, 6))
     g_dot = np.zeros((nv, 6))
+    vectors = np.empty((6, 3))
+    lengths = np.empty(6)
+    units = np.empty((6, 3))
+    arms = np.empty((6, 3))
+    jac = np.empty((6, 6))
+    jac_dot = np.empty((6, 6))
+    status = tree_map_into(
+        base, top, rotations_leg_base_to_ship, neutral_lengths, rotation, translation, xi,
+        q_ship, leg_q, leg_v, pq, pv, q, g_map, g_dot, vectors, lengths, units, arms, jac,
+        jac_dot, np.empty(nv), np.empty(nv),
+    )  # fmt: skip
+    if status == 3:
+        status = 0  # (the caller checks the ship configuration itself)
+    return status, q, g_map, g_dot, lengths, units, vectors, arms, jac, jac_dot
+
+
+@njit(cache=True)
+def tree_map_into(
+    base,
+    top,
+    rotations_leg_base_to_ship,
+    neutral_lengths,
+    rotation,
+    translation,
+    xi,
+    q_ship,
+    leg_q,
+    leg_v,
+    pq,
+    pv,
+    q,
+    g_map,
+    g_dot,
+    vectors,
+    lengths,
+    units,
+    arms,
+    jac,
+    jac_dot,
+    v_rel,
+    drift,
+):
+    """:func:`tree_map_kernel` writing into preallocated arrays (the hot paths' version), and
+    ``v_rel = G xi``, ``drift = G_dot xi`` (ship rows zero).
+
+    Rows of ``g_map`` and ``g_dot`` that neither a leg nor the platform owns (the ship's) are
+    left as they are: zero them once. Returns the status of :func:`tree_map_kernel` (3: a
+    non-finite ship configuration).
+    """
     finite = True
     for i in range(3):
         finite = finite and math.isfinite(translation[i])
@@ -177,7 +232,7 @@ def tree_map_kernel(
             finite = finite and math.isfinite(rotation[i, j])
     for i in range(6):
         finite = finite and math.isfinite(xi[i])
-    vectors, lengths, units, arms, jac, jac_dot = legs_kernel(base, top, rotation, translation, xi)
+    legs_into(base, top, rotation, translation, xi, vectors, lengths, units, arms, jac, jac_dot)
     w0, w1, w2 = xi[3], xi[4], xi[5]
     status = 0
     jl = np.empty((3, 3))
@@ -274,9 +329,21 @@ def tree_map_kernel(
     for i in range(3):
         q[pq + i] = translation[i]
     _quaternion_xyzw(rotation, q, pq + 3)
+    for i in range(g_map.shape[0]):
+        vi = 0.0
+        di = 0.0
+        for j in range(6):
+            vi += g_map[i, j] * xi[j]
+            di += g_dot[i, j] * xi[j]
+        v_rel[i] = vi
+        drift[i] = di
     if not finite:
         status = 1
-    return status, q, g_map, g_dot, lengths, units, vectors, arms, jac, jac_dot
+    elif status == 0:
+        for i in range(7):
+            if not math.isfinite(q_ship[i]):
+                status = 3
+    return status
 
 
 @njit(cache=True)
@@ -337,64 +404,150 @@ def _symmetrise(matrix):
 
 @njit(cache=True)
 def projection_kernel(
-    g_rel,
-    g_dot_rel,
-    mass_upper,
-    coriolis,
-    gravity,
+    g_map,
+    g_dot,
+    mass_full,
+    coriolis_full,
+    gravity_full,
     with_ship,
-    without_ship,
+    v_rel,
     jac,
     jac_dot,
     joint_space,
+    blocks,
+    matrices,
+    vectors,
 ):
     """Task-space terms (and, if ``joint_space``, leg-space terms) from the tree quantities.
 
-    ``mass_upper`` is the relative block of Pinocchio's CRBA output, of which only the upper
-    triangle is valid. Returns (M_p, C_p, G_p, h_p, M_l, C_l, G_l, h_l, ok); the leg-space
-    entries are zeros when ``joint_space`` is False, ``ok`` is False for a singular J.
+    The tree arrays are whole (nv rows). ``blocks`` (n, 2) lists the diagonal blocks
+    ``(start, size)`` of the relative joints (each leg's three joints, the platform's six):
+    the legs and the platform are separate branches from the ship, so the relative block of
+    the mass and Coriolis matrices is block diagonal (Pinocchio leaves the other entries exactly
+    zero; :class:`~stewart_pin.dynamics.StewartDynamics` checks it once). ``mass_full`` is
+    Pinocchio's CRBA output, of which only the upper triangle is valid; ``coriolis_full`` the
+    Coriolis matrix of ``v_rel`` (ship rows of ``v_rel`` zero) and ``with_ship``
+    ``rnea(q, v, (a_ship, 0))``. The motion without the ship is ``rnea_r(q, v_rel, 0) =
+    C_rr v_rel + g_r``.
+
+    Writes ``matrices`` (4, 6, 6) = (M_p, C_p, M_l, C_l) and ``vectors`` (4, 6) = (G_p, h_p,
+    G_l, h_l); the leg-space entries are zeros when ``joint_space`` is False. Returns False for
+    a singular J.
     """
-    mass = _mirror_upper(mass_upper)
-    g_t = np.ascontiguousarray(g_rel.T)
-    g_rel = np.ascontiguousarray(g_rel)
-    g_dot_rel = np.ascontiguousarray(g_dot_rel)
-    coriolis = np.ascontiguousarray(coriolis)
-    mg = mass @ g_rel  # (n, 6)
-    mgd = mass @ g_dot_rel
-    cg = coriolis @ g_rel
-    mass_p = g_t @ mg
-    coriolis_p = g_t @ mgd + g_t @ cg
-    gravity_p = g_t @ gravity
-    coupling_p = g_t @ (with_ship - without_ship)
+    mass_p = matrices[0]
+    coriolis_p = matrices[1]
+    gravity_p = vectors[0]
+    coupling_p = vectors[1]
+    mass_p[:, :] = 0.0
+    coriolis_p[:, :] = 0.0
+    gravity_p[:] = 0.0
+    coupling_p[:] = 0.0
+    mg = np.empty((6, 6))
+    rate = np.empty((6, 6))
+    for b in range(blocks.shape[0]):
+        start, size = blocks[b, 0], blocks[b, 1]
+        for i in range(size):
+            r = start + i
+            # M G and M G_dot + C G on the block's rows (upper triangle of M mirrored)
+            for c in range(6):
+                acc_m = 0.0
+                acc_r = 0.0
+                for k in range(size):
+                    rk = start + k
+                    m_ik = mass_full[r, rk] if k >= i else mass_full[rk, r]
+                    acc_m += m_ik * g_map[rk, c]
+                    acc_r += m_ik * g_dot[rk, c] + coriolis_full[r, rk] * g_map[rk, c]
+                mg[i, c] = acc_m
+                rate[i, c] = acc_r
+            shipward = with_ship[r] - gravity_full[r]
+            for k in range(size):
+                shipward -= coriolis_full[r, start + k] * v_rel[start + k]
+            for a in range(6):
+                gravity_p[a] += g_map[r, a] * gravity_full[r]
+                coupling_p[a] += g_map[r, a] * shipward
+        for a in range(6):
+            for c in range(6):
+                acc_m = 0.0
+                acc_r = 0.0
+                for i in range(size):
+                    g_ia = g_map[start + i, a]
+                    acc_m += g_ia * mg[i, c]
+                    acc_r += g_ia * rate[i, c]
+                mass_p[a, c] += acc_m
+                coriolis_p[a, c] += acc_r
     _symmetrise(mass_p)
-    mass_l = np.zeros((6, 6))
-    coriolis_l = np.zeros((6, 6))
-    gravity_l = np.zeros(6)
-    coupling_l = np.zeros(6)
-    ok = True
-    if joint_space:
-        jinv, ok = _inv6(jac)
-        jinv_t = np.ascontiguousarray(jinv.T)
-        m_jinv = mass_p @ jinv
-        mass_l = jinv_t @ m_jinv
-        coriolis_l = jinv_t @ ((coriolis_p - m_jinv @ jac_dot) @ jinv)
-        gravity_l = jinv_t @ gravity_p
-        coupling_l = jinv_t @ coupling_p
-        _symmetrise(mass_l)
-    return mass_p, coriolis_p, gravity_p, coupling_p, mass_l, coriolis_l, gravity_l, coupling_l, ok
+    mass_l = matrices[2]
+    coriolis_l = matrices[3]
+    gravity_l = vectors[2]
+    coupling_l = vectors[3]
+    mass_l[:, :] = 0.0
+    coriolis_l[:, :] = 0.0
+    gravity_l[:] = 0.0
+    coupling_l[:] = 0.0
+    if not joint_space:
+        return True
+    jinv, ok = _inv6(jac)
+    if not ok:
+        return False
+    # M_l = J^-T M_p J^-1, C_l = J^-T (C_p - M_p J^-1 J_dot) J^-1
+    m_jinv = np.empty((6, 6))
+    _matmul_into(mass_p, jinv, m_jinv)
+    inner = np.empty((6, 6))
+    _matmul_into(m_jinv, jac_dot, inner)
+    for a in range(6):
+        for c in range(6):
+            inner[a, c] = coriolis_p[a, c] - inner[a, c]
+    inner_jinv = np.empty((6, 6))
+    _matmul_into(inner, jinv, inner_jinv)
+    for a in range(6):
+        for c in range(6):
+            acc_m = 0.0
+            acc_c = 0.0
+            for k in range(6):
+                acc_m += jinv[k, a] * m_jinv[k, c]
+                acc_c += jinv[k, a] * inner_jinv[k, c]
+            mass_l[a, c] = acc_m
+            coriolis_l[a, c] = acc_c
+        acc_g = 0.0
+        acc_h = 0.0
+        for k in range(6):
+            acc_g += jinv[k, a] * gravity_p[k]
+            acc_h += jinv[k, a] * coupling_p[k]
+        gravity_l[a] = acc_g
+        coupling_l[a] = acc_h
+    _symmetrise(mass_l)
+    return True
 
 
 @njit(cache=True)
-def mass_bias_kernel(g_rel, mass_upper, bias_rel):
-    """``(M_p^-1, b_p, ok)`` with ``M_p = G^T M G`` (upper triangle of ``mass_upper`` valid)
-    and ``b_p = G^T bias``."""
-    g = np.ascontiguousarray(g_rel)
-    mass = _mirror_upper(mass_upper)
-    g_t = np.ascontiguousarray(g.T)
-    mass_p = g_t @ (mass @ g)
+def mass_bias_kernel(g_map, mass_full, bias_full, blocks):
+    """``(M_p^-1, b_p, ok)`` with ``M_p = G_r^T M_rr G_r`` (upper triangle of ``mass_full``
+    valid, block diagonal as in :func:`projection_kernel`) and ``b_p = G_r^T bias_r``."""
+    mass_p = np.zeros((6, 6))
+    bias_p = np.zeros(6)
+    mg = np.empty((6, 6))
+    for b in range(blocks.shape[0]):
+        start, size = blocks[b, 0], blocks[b, 1]
+        for i in range(size):
+            r = start + i
+            for c in range(6):
+                acc = 0.0
+                for k in range(size):
+                    rk = start + k
+                    m_ik = mass_full[r, rk] if k >= i else mass_full[rk, r]
+                    acc += m_ik * g_map[rk, c]
+                mg[i, c] = acc
+            for a in range(6):
+                bias_p[a] += g_map[r, a] * bias_full[r]
+        for a in range(6):
+            for c in range(6):
+                acc = 0.0
+                for i in range(size):
+                    acc += g_map[start + i, a] * mg[i, c]
+                mass_p[a, c] += acc
     _symmetrise(mass_p)
     inv, ok = _inv6(mass_p)
-    return inv, g_t @ np.ascontiguousarray(bias_rel), ok
+    return inv, bias_p, ok
 
 
 @njit(cache=True)

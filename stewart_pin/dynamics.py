@@ -41,6 +41,7 @@ import pinocchio as pin
 
 from ._kernels import mass_bias_kernel, projection_kernel
 from .errors import DynamicsError, NonFiniteError, SingularityError
+from .kinematics import LegKinematics
 from .model import StewartModel, TreeMap
 from .params import PayloadParams
 from .states import PlatformState, ShipState
@@ -142,6 +143,37 @@ def _check(name: str, array: np.ndarray) -> None:
         raise NonFiniteError(f"{name} holds a non-finite value: {np.asarray(array).tolist()}")
 
 
+def _relative_blocks(stewart: StewartModel) -> np.ndarray:
+    """The diagonal blocks ``(start, size)`` of the relative joints (each leg, the platform),
+    checked against Pinocchio's mass matrix: the projections skip the entries between blocks,
+    which must be exactly zero (the legs and the platform hang from the ship separately)."""
+    blocks = [(int(rows[0]), 3) for rows in stewart.leg_v_indices]
+    blocks.append((stewart.platform_v.start, 6))
+    model = stewart.model
+    data = model.createData()
+    q = stewart.configuration(stewart.neutral_pose())
+    mass = pin.crba(model, data, q)
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=model.nv)
+    v[stewart.ship_v] = 0.0
+    coriolis = pin.computeCoriolisMatrix(model, data, q, v)
+    for rows in stewart.leg_v_indices:
+        if rows.tolist() != list(range(int(rows[0]), int(rows[0]) + 3)):
+            raise DynamicsError("a leg's joints do not have contiguous velocity indices")
+    inside = np.zeros((model.nv, model.nv), dtype=bool)
+    for start, size in blocks:
+        inside[start : start + size, start : start + size] = True
+    relative = np.zeros_like(inside)
+    relative[stewart.ship_v.stop :, stewart.ship_v.stop :] = True
+    outside = relative & ~inside
+    if np.any(mass[outside] != 0.0) or np.any(coriolis[outside] != 0.0):
+        raise DynamicsError("the relative mass matrix is not block diagonal per leg and platform")
+    if inside.sum() != sum(size * size for _, size in blocks):
+        raise DynamicsError("the leg and platform blocks overlap")
+    return np.array(blocks, dtype=np.int64)
+
+
 class StewartDynamics:
     """Dynamics of one :class:`StewartModel` (owns its Pinocchio workspace; not thread-safe)."""
 
@@ -154,6 +186,13 @@ class StewartDynamics:
         self._ship = stewart.ship_v
         self._zero_nv = np.zeros(nv)
         self._prismatic = stewart.prismatic_v_indices
+        self.tree = stewart.create_tree_buffers()
+        """The tree map of the last hot-path evaluation (overwritten by the next)."""
+        self._v_full = np.zeros(nv)
+        self._a_ship_only = np.zeros(nv)
+        self._terms_matrices = np.zeros((4, 6, 6))
+        self._terms_vectors = np.zeros((4, 6))
+        self._blocks = _relative_blocks(stewart)
         self._platform_joint = stewart.platform_joint_id
         # constrained dynamics: six loop closures + the ship joint held to the prescribed motion
         self._cmodels = pin.StdVec_RigidConstraintModel()
@@ -203,36 +242,95 @@ class StewartDynamics:
 
     # ------------------------------------------------------------------ task space
     def _projected(self, pose_platform_in_ship, twist, ship, joint_space: bool):
+        """The public path of :meth:`terms_raw`: a fresh :class:`TreeMap` with the terms."""
         ship = ship or _AT_REST
-        model, data = self.model, self.data
-        tmap = self.stewart.tree_map(pose_platform_in_ship, twist, ship.pose_ship_in_world)
-        q, xi = tmap.q, tmap.xi
-        rel = self._rel
-        v_rel = tmap.G @ xi
-        mass_upper = pin.crba(model, data, q)[rel, rel]
-        coriolis_rr = pin.computeCoriolisMatrix(model, data, q, v_rel)[rel, rel]
-        gravity_rel = pin.computeGeneralizedGravity(model, data, q)[rel]
-        v_full = v_rel.copy()
-        v_full[self._ship] = ship.twist_ship_in_ship.vector
-        a_ship_only = self._zero_nv.copy()
-        a_ship_only[self._ship] = ship.acceleration_ship_in_ship.vector
-        with_ship = pin.rnea(model, data, q, v_full, a_ship_only)[rel]
-        without_ship = pin.rnea(model, data, q, v_rel, self._zero_nv)[rel]
-        out = projection_kernel(
-            tmap.G[rel],
-            tmap.G_dot[rel],
-            mass_upper,
-            coriolis_rr,
-            gravity_rel,
-            with_ship,
-            without_ship,
-            tmap.jacobian,
-            tmap.jacobian_dot,
+        xi = twist.vector if isinstance(twist, pin.Motion) else np.asarray(twist, dtype=float)
+        out = self.terms_raw(
+            pose_platform_in_ship.rotation,
+            pose_platform_in_ship.translation,
+            xi,
+            pin.SE3ToXYZQUAT(ship.pose_ship_in_world),
+            ship.twist_ship_in_ship.vector,
+            ship.acceleration_ship_in_ship.vector,
             joint_space,
         )
-        if not out[8]:
+        b = self.tree
+        legs = LegKinematics(
+            b.lengths.copy(),
+            b.units.copy(),
+            b.vectors.copy(),
+            b.arms.copy(),
+            b.arms + pose_platform_in_ship.translation,
+        )
+        tmap = TreeMap(
+            q=b.q.copy(),
+            xi=xi,
+            G=b.G.copy(),
+            G_dot=b.G_dot.copy(),
+            legs=legs,
+            jacobian=b.jacobian.copy(),
+            jacobian_dot=b.jacobian_dot.copy(),
+        )
+        return tmap, tuple(array.copy() for array in out)
+
+    def terms_raw(
+        self,
+        rotation_platform_to_ship: np.ndarray,
+        translation_platform_in_ship: np.ndarray,
+        xi: np.ndarray,
+        q_ship: np.ndarray,
+        v_ship: np.ndarray,
+        a_ship: np.ndarray,
+        joint_space: bool = True,
+    ) -> tuple:
+        """Task- and leg-space terms from raw arrays (the controllers' hot path).
+
+        ``q_ship`` is the ship's free-flyer configuration (x, y, z, qx, qy, qz, qw), ``v_ship``
+        and ``a_ship`` its body twist and acceleration. Returns ``(M_p, C_p, G_p, h_p, M_l, C_l,
+        G_l, h_l)``, the leg-space ones zero unless ``joint_space``: views of buffers that the
+        next call overwrites (copy what must outlive it), as is the tree map in :attr:`tree`.
+
+        Pinocchio passes: one CRBA, one Coriolis matrix, one generalized gravity, one RNEA (the
+        motion without the ship, ``rnea_r(q, v_rel, 0) = C_rr v_rel + g_r``, is formed from the
+        first two); the projections run in one compiled kernel.
+
+        Raises:
+            NonFiniteError, UnreachablePoseError: a bad state.
+            SingularityError: a singular leg Jacobian.
+        """
+        model, data = self.model, self.data
+        b = self.stewart.fill_tree(
+            self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship
+        )
+        q, v_rel = b.q, b.v_rel
+        mass = pin.crba(model, data, q)
+        coriolis = pin.computeCoriolisMatrix(model, data, q, v_rel)
+        gravity = pin.computeGeneralizedGravity(model, data, q)
+        v_full, a_ship_only = self._v_full, self._a_ship_only
+        v_full[:] = v_rel
+        v_full[self._ship] = v_ship
+        a_ship_only[self._ship] = a_ship
+        with_ship = pin.rnea(model, data, q, v_full, a_ship_only)
+        matrices, vectors = self._terms_matrices, self._terms_vectors
+        ok = projection_kernel(
+            b.G,
+            b.G_dot,
+            mass,
+            coriolis,
+            gravity,
+            with_ship,
+            v_rel,
+            b.jacobian,
+            b.jacobian_dot,
+            joint_space,
+            self._blocks,
+            matrices,
+            vectors,
+        )
+        if not ok:
             raise SingularityError("the leg Jacobian is singular at this pose")
-        return tmap, out
+        return (matrices[0], matrices[1], vectors[0], vectors[1], matrices[2], matrices[3],
+                vectors[2], vectors[3])  # fmt: skip
 
     def task_space_terms(
         self,
@@ -339,19 +437,42 @@ class StewartDynamics:
         Raises:
             DynamicsError: a singular task-space mass matrix.
         """
+        mass_inv, bias_p = self.mass_and_bias_raw(
+            pose_platform_in_ship.rotation, pose_platform_in_ship.translation, xi, q_ship, v_ship,
+            a_ship,
+        )  # fmt: skip
+        b = self.tree
+        legs = LegKinematics(b.lengths.copy(), b.units.copy(), b.vectors.copy(), b.arms.copy(),
+                             b.arms + pose_platform_in_ship.translation)  # fmt: skip
+        tmap = TreeMap(b.q.copy(), np.asarray(xi, dtype=float), b.G.copy(), b.G_dot.copy(), legs,
+                       b.jacobian.copy(), b.jacobian_dot.copy())  # fmt: skip
+        return mass_inv, bias_p, tmap
+
+    def mass_and_bias_raw(
+        self,
+        rotation_platform_to_ship: np.ndarray,
+        translation_platform_in_ship: np.ndarray,
+        xi: np.ndarray,
+        q_ship: np.ndarray,
+        v_ship: np.ndarray,
+        a_ship: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`mass_and_bias` from raw arrays, without the tree map (the simulator's hot
+        path: one compiled tree map into :attr:`tree`, one RNEA, one CRBA, one compiled
+        projection)."""
         model, data = self.model, self.data
-        tmap = self.stewart.tree_map_raw(pose_platform_in_ship, xi, q_ship)
-        rel = self._rel
-        v = tmap.G @ tmap.xi
+        b = self.stewart.fill_tree(
+            self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship
+        )
+        v, drift = b.v_rel, b.drift
         v[self._ship] = v_ship
-        drift = tmap.G_dot @ tmap.xi
         drift[self._ship] = a_ship
-        bias = pin.rnea(model, data, tmap.q, v, drift)[rel]
-        mass_upper = pin.crba(model, data, tmap.q)[rel, rel]
-        mass_inv, bias_p, ok = mass_bias_kernel(tmap.G[rel], mass_upper, bias)
+        bias = pin.rnea(model, data, b.q, v, drift)
+        mass = pin.crba(model, data, b.q)
+        mass_inv, bias_p, ok = mass_bias_kernel(b.G, mass, bias, self._blocks)
         if not ok:
             raise DynamicsError("singular task-space mass matrix")
-        return mass_inv, bias_p, tmap
+        return mass_inv, bias_p
 
     def constrained_forward_dynamics(
         self,

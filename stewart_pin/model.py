@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._kernels import tree_map_kernel
+from ._kernels import tree_map_into, tree_map_kernel
 from .errors import NonFiniteError, UnreachablePoseError
 from .kinematics import LegKinematics
 from .params import PayloadParams, PlatformParams
@@ -31,7 +31,14 @@ from .urdf import generate_urdf, leg_base_rotations
 _IDENTITY_XYZQUAT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
 _ZERO_TWIST = np.zeros(6)
 
-__all__ = ["StewartModel", "StewartData", "TreeMap", "TreeState", "payload_inertia"]
+__all__ = [
+    "StewartModel",
+    "StewartData",
+    "TreeBuffers",
+    "TreeMap",
+    "TreeState",
+    "payload_inertia",
+]
 
 
 def payload_inertia(payload: PayloadParams) -> pin.Inertia:
@@ -63,6 +70,33 @@ class TreeMap:
     legs: LegKinematics
     jacobian: np.ndarray
     jacobian_dot: np.ndarray
+
+
+class TreeBuffers:
+    """Preallocated outputs of :meth:`StewartModel.fill_tree` (the hot paths' tree map).
+
+    Every array is overwritten by the next fill: copy what must outlive it. ``v_rel = G xi``
+    and ``drift = G_dot xi`` (ship rows zero) come with the map, so that callers can set the
+    ship rows in place before a Pinocchio pass.
+
+    Attributes:
+        q: (nq,) tree configuration. G, G_dot: (nv, 6). v_rel, drift: (nv,).
+        vectors, units, arms: (6, 3) leg vectors, unit vectors, platform hinge arms (ship axes).
+        lengths: (6,) leg lengths [m]. jacobian, jacobian_dot: (6, 6).
+    """
+
+    def __init__(self, nq: int, nv: int) -> None:
+        self.q = np.zeros(nq)
+        self.G = np.zeros((nv, 6))  # noqa: N815
+        self.G_dot = np.zeros((nv, 6))  # noqa: N815
+        self.v_rel = np.zeros(nv)
+        self.drift = np.zeros(nv)
+        self.vectors = np.zeros((6, 3))
+        self.lengths = np.zeros(6)
+        self.units = np.zeros((6, 3))
+        self.arms = np.zeros((6, 3))
+        self.jacobian = np.zeros((6, 6))
+        self.jacobian_dot = np.zeros((6, 6))
 
 
 @dataclass(frozen=True)
@@ -239,21 +273,64 @@ class StewartModel:
             self.model.nq,
             self.model.nv,
         )
-        if status == 1:
-            raise NonFiniteError(
-                f"platform pose or twist holds a non-finite value:\n"
-                f"{pose_platform_in_ship.homogeneous}\n{np.asarray(xi).tolist()}"
-            )
-        if status == 2:
-            raise UnreachablePoseError(
-                "a leg would turn its universal joint past its range (|angle| <= 1.2 rad)"
-            )
-        if not math.isfinite(q_ship.sum()):
-            raise NonFiniteError(f"ship pose holds a non-finite value: {q_ship.tolist()}")
+        if status or not math.isfinite(q_ship.sum()):
+            _raise_for_status(status, pose_platform_in_ship.homogeneous, xi, q_ship)
         legs = LegKinematics(lengths, units, vectors, arms, arms + translation)
         return TreeMap(
             q=q, xi=xi, G=g_map, G_dot=g_dot, legs=legs, jacobian=jac, jacobian_dot=jac_dot
         )
+
+    def create_tree_buffers(self) -> TreeBuffers:
+        """Buffers for :meth:`fill_tree`."""
+        return TreeBuffers(self.model.nq, self.model.nv)
+
+    def fill_tree(
+        self,
+        buffers: TreeBuffers,
+        rotation_platform_to_ship: np.ndarray,
+        translation_platform_in_ship: np.ndarray,
+        xi: np.ndarray,
+        q_ship: np.ndarray,
+    ) -> TreeBuffers:
+        """:meth:`tree_map_raw` into preallocated buffers (no allocation; one compiled call).
+
+        Also fills ``buffers.v_rel = G xi`` and ``buffers.drift = G_dot xi``.
+
+        Raises:
+            NonFiniteError, UnreachablePoseError: as :meth:`tree_map`.
+        """
+        geometry = self.params.geometry
+        status = tree_map_into(
+            geometry.base_hinges_in_ship,
+            geometry.platform_hinges_in_platform,
+            self.rotations_leg_base_to_ship,
+            self.neutral_leg_lengths,
+            rotation_platform_to_ship,
+            translation_platform_in_ship,
+            xi,
+            q_ship,
+            self.leg_q_indices,
+            self.leg_v_indices,
+            self.platform_q.start,
+            self.platform_v.start,
+            buffers.q,
+            buffers.G,
+            buffers.G_dot,
+            buffers.vectors,
+            buffers.lengths,
+            buffers.units,
+            buffers.arms,
+            buffers.jacobian,
+            buffers.jacobian_dot,
+            buffers.v_rel,
+            buffers.drift,
+        )
+        if status:
+            homogeneous = np.eye(4)
+            homogeneous[:3, :3] = rotation_platform_to_ship
+            homogeneous[:3, 3] = translation_platform_in_ship
+            _raise_for_status(status, homogeneous, xi, q_ship)
+        return buffers
 
     def tree_state(self, platform: PlatformState, ship: ShipState | None = None) -> TreeState:
         """Every tree joint's q, v, a for a platform state relative to the ship and a ship state.
@@ -342,3 +419,17 @@ class StewartModel:
                 ]
             )
         return position, velocity, acceleration
+
+
+def _raise_for_status(status: int, homogeneous: np.ndarray, xi, q_ship: np.ndarray) -> None:
+    """The error for a tree-map kernel's status (1: non-finite, 2: unreachable)."""
+    if status == 1:
+        raise NonFiniteError(
+            f"platform pose or twist holds a non-finite value:\n{homogeneous}\n"
+            f"{np.asarray(xi).tolist()}"
+        )
+    if status == 2:
+        raise UnreachablePoseError(
+            "a leg would turn its universal joint past its range (|angle| <= 1.2 rad)"
+        )
+    raise NonFiniteError(f"ship pose holds a non-finite value: {np.asarray(q_ship).tolist()}")

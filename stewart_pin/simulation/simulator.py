@@ -224,7 +224,9 @@ class Simulator:
     # ------------------------------------------------------------------ one step
     def _rk4(self, pose, xi, hyd, u, ship_q, ship_v, ship_a, h):
         """One RK4 step (compiled, :func:`~stewart_pin.simulation._step.rk4_step`)."""
-        mass_inv, bias, _ = self.dynamics.mass_and_bias(pose, xi, ship_q, ship_v, ship_a)
+        mass_inv, bias = self.dynamics.mass_and_bias_raw(
+            pose.rotation, pose.translation, xi, ship_q, ship_v, ship_a
+        )
         if self._previous is None:
             mass_inv_rate, bias_rate = _ZERO66, _ZERO6
         else:

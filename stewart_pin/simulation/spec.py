@@ -92,7 +92,7 @@ class RunSpec:
 
     name: str = "run"
     duration: float = 30.0
-    step: float = 5e-4
+    step: float = 1e-3
     output_rate: float = 500.0
     transient: float = 10.0
     checkpoint_interval: float = 60.0

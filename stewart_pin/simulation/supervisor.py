@@ -69,6 +69,7 @@ from ..kinematics import forward_kinematics, legs_and_jacobians
 from ..params.units import convert_to_si
 from ..reference import Measurement, Reference
 from ..states import PlatformState, ShipState
+from ._supervisor_kernels import guard_check, pressure_check, reading_values, tracking_check, within
 
 __all__ = ["MODES", "Supervisor", "SupervisorParams", "supervisor_from_spec"]
 
@@ -202,8 +203,9 @@ class Supervisor:
         # ---- mutable state (get_state / set_state)
         self.mode = NORMAL
         self.events: list[dict[str, Any]] = []
-        self._good: tuple | None = None  # last good reading (ship arrays)
-        self._previous_values: np.ndarray | None = None
+        self._good: ShipState | None = None  # last good reading
+        self._previous_values: np.ndarray | None = None  # the last reading, packed
+        self._spare_values = np.empty(24)
         self._unchanged_since: float | None = None
         self._moved = False
         self._sensor_bad_since: float | None = None
@@ -224,6 +226,8 @@ class Supervisor:
         self._hold_reason = ""
         self._lengths_before: np.ndarray | None = None
         self._time_before = 0.0
+        # work arrays of the guard (speed, low and high margins, cut), rewritten every sample
+        self._guard_buffers = (np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6, dtype=bool))
         self._load_filtered: float | None = None
         self._load_baseline: float | None = None
 
@@ -271,19 +275,24 @@ class Supervisor:
         if ship is None:
             problem = "no reading received"
         else:
-            values = np.concatenate([
-                ship.pose_ship_in_world.translation,
-                ship.pose_ship_in_world.rotation.reshape(-1),
+            pose = ship.pose_ship_in_world
+            previous = self._previous_values
+            values = self._spare_values
+            code = reading_values(
+                values,
+                values if previous is None else previous,
+                previous is not None,
+                pose.rotation,
+                pose.translation,
                 ship.twist_ship_in_ship.vector,
                 ship.acceleration_ship_in_ship.vector,
-            ])  # fmt: skip
-            if not np.isfinite(values).all():
+            )
+            if code == 1:
                 problem = "reading holds NaN"
             elif t - reading.stamp > self.stale_time + 1e-12:
                 problem = f"reading stale by {t - reading.stamp:.3f} s"
             else:
-                previous = self._previous_values
-                if previous is not None and np.array_equal(previous, values):
+                if code == 2:
                     if self._unchanged_since is None:
                         self._unchanged_since = self._last_time
                     if self._moved and t - self._unchanged_since > self.frozen_time:
@@ -292,6 +301,8 @@ class Supervisor:
                     if previous is not None:
                         self._moved = True
                     self._unchanged_since = None
+                # (the two buffers alternate: no allocation per reading)
+                self._spare_values = previous if previous is not None else np.empty(24)
                 self._previous_values = values
         p = self.params
         if problem:
@@ -307,12 +318,7 @@ class Supervisor:
             elif self.mode == HOLD and t - self._sensor_bad_since >= p.hold_timeout:
                 self._park(t, "neutral", f"motion sensor unhealthy for {p.hold_timeout:g} s")
         else:
-            self._good = (
-                ship.pose_ship_in_world.rotation.copy(),
-                ship.pose_ship_in_world.translation.copy(),
-                ship.twist_ship_in_ship.vector.copy(),
-                ship.acceleration_ship_in_ship.vector.copy(),
-            )
+            self._good = ship  # (a ShipState is an immutable value)
             if self._sensor_bad_since is not None:
                 if self._sensor_good_since is None:
                     self._sensor_good_since = t
@@ -322,11 +328,7 @@ class Supervisor:
                     if self.mode == HOLD and self._hold_reason == "sensor":
                         self._set_mode(t, NORMAL, "motion sensor healthy again")
         if problem or self._sensor_bad_since is not None:
-            if self._good is None:
-                return ShipState()
-            rotation, translation, twist, acceleration = self._good
-            return ShipState(pin.SE3(rotation, translation), pin.Motion(twist),
-                             pin.Motion(acceleration))  # fmt: skip
+            return ShipState() if self._good is None else self._good
         return ship
 
     def _park(self, t: float, which: str, reason: str) -> None:
@@ -352,8 +354,8 @@ class Supervisor:
                 self._event(t, "supply_pressure_low", detail)
             self._park(t, "low", "supply pressure lost")
         pressures = np.asarray(measurement.chamber_pressures, dtype=float)
-        at_limit = bool(
-            (pressures >= 0.999 * self.relief).any() or (pressures <= self.cavitation + 1e3).any()
+        at_limit, load = pressure_check(
+            pressures, self.relief, self.cavitation, self._a1, self._a2
         )
         if at_limit:
             if self._pressure_since is None:
@@ -366,8 +368,7 @@ class Supervisor:
         else:
             self._pressure_since = None
             self._pressure_reported = False
-        # load change, from the measured pressures
-        load = float(np.sum(pressures[:, 0] * self._a1 - pressures[:, 1] * self._a2))
+        # load change, from the measured pressures (the sum of P1 A1 - P2 A2)
         if self._load_filtered is None:
             self._load_filtered = load
         else:
@@ -382,15 +383,14 @@ class Supervisor:
                             f"{self._load_filtered / 1e3:.0f} kN (measured pressures)")  # fmt: skip
                 self._load_baseline = self._load_filtered
         # tracking error against the reference the controller was given last time
-        if self._last_pose is not None and self._blend is None:
-            error = np.abs(lengths - self._last_legs)
-            over = error > p.tracking_limit
         if (
             self._last_pose is not None
             and self._blend is None
-            and (over.any() or not np.isnan(self._tracking_since).all())
+            and tracking_check(lengths, self._last_legs, p.tracking_limit, self._tracking_since)
         ):
             # (the common case, every leg within its limit and none timing, skips this block)
+            error = np.abs(lengths - self._last_legs)
+            over = error > p.tracking_limit
             self._tracking_since = np.where(
                 over, np.where(np.isnan(self._tracking_since), t, self._tracking_since), np.nan
             )
@@ -429,13 +429,13 @@ class Supervisor:
         """The largest fraction of ``pose`` (from neutral) inside the stroke margin; ``lengths``
         are the pose's leg lengths when the caller has them."""
         legs = self._legs(pose) if lengths is None else np.asarray(lengths, dtype=float)
-        if legs.min() >= self._lo_ref and legs.max() <= self._hi_ref:
+        if within(legs, self._lo_ref, self._hi_ref):
             return 1.0
         lo, hi = 0.0, 1.0
         for _ in range(30):
             mid = 0.5 * (lo + hi)
             legs = self._legs(_interpolate(self.neutral, pose, mid)[0])
-            if legs.min() >= self._lo_ref and legs.max() <= self._hi_ref:
+            if within(legs, self._lo_ref, self._hi_ref):
                 lo = mid
             else:
                 hi = mid
@@ -517,18 +517,19 @@ class Supervisor:
         ``guard_margin`` of an end further towards it is cut to zero."""
         lengths = np.asarray(measurement.leg_lengths, dtype=float)
         p = self.params
-        if self._lengths_before is not None and t > self._time_before:
-            speed = (lengths - self._lengths_before) / (t - self._time_before)
+        before = self._lengths_before
+        elapsed = t - self._time_before if before is not None else 0.0
+        speed, margin_low, margin_high, cut = self._guard_buffers
+        count = guard_check(
+            lengths, lengths if before is None else before, elapsed, np.asarray(u, dtype=float),
+            self.lmin, self.lmax, p.guard_margin, p.guard_time, speed, margin_low, margin_high,
+            cut,
+        )  # fmt: skip
+        if before is None:
+            self._lengths_before = lengths.copy()
         else:
-            speed = np.zeros(6)
-        self._lengths_before, self._time_before = lengths.copy(), t
-        margin_high = p.guard_margin + np.maximum(speed, 0.0) * p.guard_time
-        margin_low = p.guard_margin + np.maximum(-speed, 0.0) * p.guard_time
-        near_high = lengths > self.lmax - margin_high
-        near_low = lengths < self.lmin + margin_low
-        high = near_high & (u > 0.0)
-        low = near_low & (u < 0.0)
-        cut = high | low
+            before[:] = lengths
+        self._time_before = t
         # a guarded leg is released once it is 5 mm out of the guard zone
         for leg in list(self._guarded):
             if (
@@ -537,8 +538,9 @@ class Supervisor:
                 < self.lmax - margin_high[leg] - 0.005
             ):
                 self._guarded.discard(leg)
-        if not cut.any():
+        if count == 0:
             return u
+        high = (lengths > self.lmax - margin_high) & (np.asarray(u) > 0.0)
         u = np.array(u, dtype=float)
         u[cut] = 0.0
         for leg in np.flatnonzero(cut):
