@@ -354,9 +354,7 @@ class Supervisor:
                 self._event(t, "supply_pressure_low", detail)
             self._park(t, "low", "supply pressure lost")
         pressures = np.asarray(measurement.chamber_pressures, dtype=float)
-        at_limit, load = pressure_check(
-            pressures, self.relief, self.cavitation, self._a1, self._a2
-        )
+        at_limit, load = pressure_check(pressures, self.relief, self.cavitation, self._a1, self._a2)
         if at_limit:
             if self._pressure_since is None:
                 self._pressure_since = t
