@@ -13,12 +13,27 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["legs_kernel", "tree_map_kernel"]
+__all__ = ["finite_state", "legs_kernel", "tree_map_kernel"]
 
 
 @njit(cache=True, fastmath=False)
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True)
+def finite_state(rotation, translation, twist, acceleration):
+    """True when every entry of a rigid-body state (3x3, 3, 6, 6) is finite (one pass)."""
+    for i in range(3):
+        if not math.isfinite(translation[i]):
+            return False
+        for j in range(3):
+            if not math.isfinite(rotation[i, j]):
+                return False
+    for i in range(6):
+        if not (math.isfinite(twist[i]) and math.isfinite(acceleration[i])):
+            return False
+    return True
 
 
 @njit(cache=True)

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from ._kernels import finite_state
 from .errors import NonFiniteError
 
 __all__ = ["ShipState", "PlatformState", "rotation_from_rpy", "rpy_from_rotation"]
@@ -66,12 +67,11 @@ class ShipState:
     acceleration_ship_in_ship: pin.Motion = field(default_factory=pin.Motion.Zero)
 
     def __post_init__(self) -> None:
-        _check_finite(
-            "ship state",
-            self.pose_ship_in_world.homogeneous,
-            self.twist_ship_in_ship.vector,
-            self.acceleration_ship_in_ship.vector,
-        )
+        pose = self.pose_ship_in_world
+        twist = self.twist_ship_in_ship.vector
+        acceleration = self.acceleration_ship_in_ship.vector
+        if not finite_state(pose.rotation, pose.translation, twist, acceleration):
+            _check_finite("ship state", pose.homogeneous, twist, acceleration)
 
     @classmethod
     def at_rest(cls) -> ShipState:

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .._kernels import legs_kernel
+from .._kernels import legs_into, legs_kernel
 from ..hydraulics._kernel import hydraulic_derivative
 
 __all__ = ["rk4_step", "state_check"]
@@ -200,3 +200,24 @@ def state_check(xi, hyd, translation, neutral_translation, twist_bound, offset_b
     if offset > offset_bound:
         return 3
     return 0
+
+
+@njit(cache=True)
+def measurement_arrays(base, top, rotation, translation, hyd):
+    """What the leg sensors report at a state: ``(lengths (6,), chamber pressures (6, 2),
+    spool currents (6,))``, the hydraulic state laid out as ``P1, P2, spool, spool_rate``."""
+    vectors = np.empty((6, 3))
+    lengths = np.empty(6)
+    units = np.empty((6, 3))
+    arms = np.empty((6, 3))
+    jac = np.empty((6, 6))
+    jac_dot = np.empty((6, 6))
+    legs_into(base, top, rotation, translation, np.zeros(6), vectors, lengths, units, arms, jac,
+              jac_dot)  # fmt: skip
+    pressures = np.empty((6, 2))
+    currents = np.empty(6)
+    for k in range(6):
+        pressures[k, 0] = hyd[k]
+        pressures[k, 1] = hyd[6 + k]
+        currents[k] = hyd[12 + k]
+    return lengths, pressures, currents

@@ -54,7 +54,7 @@ from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
 from ..states import ShipState
-from ._step import rk4_step, state_check
+from ._step import measurement_arrays, rk4_step, state_check
 from .checkpoint import controller_state, read_checkpoint, restore_controller, write_checkpoint
 from .faults import FaultInjector, SensorReading
 from .metrics import Metrics, compute_metrics
@@ -214,6 +214,10 @@ class Simulator:
         self._loop_data = self.plant_model.create_data()
         self._hyd_constants = self.hydraulics.compiled_constants()
         self._hyd_constants_nominal = self._hyd_constants
+        self._supply = float(self._hyd_constants[2])
+        h = self.hydraulics
+        if (h.P1, h.P2, h.spool) != (slice(0, 6), slice(6, 12), slice(12, 18)):
+            raise SimulationError("the compiled loop expects the state layout P1, P2, spool")
         self._supply_changes = bool(self.faults and self.faults.changes_supply)
         self._next_shift = self._next_shift_time(0.0)
         self._u_valve = np.zeros(6)
@@ -571,6 +575,15 @@ class Simulator:
             constants = self._hyd_constants_nominal.copy()
             constants[2] = pressure
             self._hyd_constants = constants
+            self._supply = float(pressure)
+
+    def _ship_at(self, ship, j) -> ShipState:
+        """The true ship state of sample ``j`` of the block."""
+        return ShipState(
+            pin.SE3(ship.rotation[j], ship.position[j]),
+            pin.Motion(ship.twist[j]),
+            pin.Motion(ship.acceleration[j]),
+        )
 
     def _reading(self, time_now: float, ship, j):
         """The healthy sensor: ``measure(t) -> (ship state, stamp)``."""
@@ -578,14 +591,7 @@ class Simulator:
 
         def measure(t: float):
             if sensor.is_perfect:
-                if t == time_now:
-                    state = ShipState(
-                        pin.SE3(ship.rotation[j], ship.position[j]),
-                        pin.Motion(ship.twist[j]),
-                        pin.Motion(ship.acceleration[j]),
-                    )
-                else:
-                    state = motion.state(t)
+                state = self._ship_at(ship, j) if t == time_now else motion.state(t)
                 return state, t
             return sensor.measure(t, motion), sensor.sample_instant(t)[0]
 
@@ -598,43 +604,33 @@ class Simulator:
         faults and a supervisor (see the module docstring). Returns the command sent (the
         valves get ``self._u_valve``)."""
         faults, supervisor = self.faults, self.supervisor
-        if faults is None and supervisor is None:
-            if self.sensor.is_perfect:
-                measured_ship = ShipState(
-                    pin.SE3(ship.rotation[j], ship.position[j]),
-                    pin.Motion(ship.twist[j]),
-                    pin.Motion(ship.acceleration[j]),
-                )
-            else:
-                measured_ship = self.sensor.measure(time_now, self.motion)
+        if faults is not None:
+            reading = faults.sensor(time_now, self._reading(time_now, ship, j))
+        elif self.sensor.is_perfect:
+            reading = SensorReading(self._ship_at(ship, j), time_now)
         else:
-            measure = self._reading(time_now, ship, j)
-            if faults is not None:
-                reading = faults.sensor(time_now, measure)
-            else:
-                state, stamp = measure(time_now)
-                reading = SensorReading(state, stamp)
-            if supervisor is not None:
-                measured_ship = supervisor.reading(time_now, reading)
-            else:
-                measured_ship = reading.ship if reading.ship is not None else ShipState()
-        _, lengths, *_ = legs_kernel(self._base, self._top, pose.rotation, pose.translation, _ZERO6)
-        pressures = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
-        supply = float(self._hyd_constants[2])
+            reading = SensorReading(
+                self.sensor.measure(time_now, self.motion),
+                self.sensor.sample_instant(time_now)[0],
+            )
+        if supervisor is not None:
+            measured_ship = supervisor.reading(time_now, reading)
+        else:
+            measured_ship = reading.ship if reading.ship is not None else ShipState()
+        lengths, pressures, currents = measurement_arrays(
+            self._base, self._top, pose.rotation, pose.translation, hyd
+        )
         measurement = Measurement(
-            time_now,
-            lengths,
-            pressures,
-            measured_ship,
-            supply,
-            valve_currents=hyd[self.hydraulics.spool].copy(),
+            time_now, lengths, pressures, measured_ship, self._supply, valve_currents=currents
         )
         reference = self.reference(measured_ship)
         if supervisor is not None:
             reference = supervisor.reference(
                 time_now, measurement, reference, self.controller_period
             )
-        u = np.asarray(self.controller.step(measurement, reference, self.controller_period))
+        u = self.controller.step(measurement, reference, self.controller_period)
+        if type(u) is not np.ndarray:
+            u = np.asarray(u, dtype=float)
         if u.shape != (6,) or not math.isfinite(u.sum()):
             raise SimulationDivergedError(
                 f"the controller returned {u.tolist()} (expected six finite currents in mA)",
