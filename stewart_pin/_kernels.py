@@ -37,6 +37,15 @@ def finite_state(rotation, translation, twist, acceleration):
 
 
 @njit(cache=True)
+def rpy_into(r, out, offset):
+    """``out[offset:offset + 3] = (roll, pitch, yaw)`` of ``r = Rz(yaw) Ry(pitch) Rx(roll)``,
+    pitch in [-pi/2, pi/2] (what ``pin.rpy.matrixToRpy`` returns away from pitch = +-pi/2)."""
+    out[offset] = math.atan2(r[2, 1], r[2, 2])
+    out[offset + 1] = math.atan2(-r[2, 0], math.sqrt(r[0, 0] * r[0, 0] + r[1, 0] * r[1, 0]))
+    out[offset + 2] = math.atan2(r[1, 0], r[0, 0])
+
+
+@njit(cache=True)
 def legs_kernel(base, top, rotation, translation, xi):
     """IK (Eq. 2), J (Eq. 4) and dJ/dt for a pose and a twist, all in ship axes.
 

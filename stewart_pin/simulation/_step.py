@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .._kernels import legs_into, legs_kernel
+from .._kernels import legs_into, legs_kernel, rpy_into
 from ..hydraulics._kernel import hydraulic_derivative
 
 __all__ = ["rk4_step", "state_check"]
@@ -221,3 +221,84 @@ def measurement_arrays(base, top, rotation, translation, hyd):
         pressures[k, 1] = hyd[6 + k]
         currents[k] = hyd[12 + k]
     return lengths, pressures, currents
+
+
+@njit(cache=True)
+def _compose(rot_a, pos_a, rot_b, pos_b, rot_out, pos_out):
+    """``X_out = X_a X_b``."""
+    for i in range(3):
+        pos_out[i] = pos_a[i]
+        for j in range(3):
+            pos_out[i] += rot_a[i, j] * pos_b[j]
+            acc = 0.0
+            for k in range(3):
+                acc += rot_a[i, k] * rot_b[k, j]
+            rot_out[i, j] = acc
+
+
+@njit(cache=True)
+def _pose_error_into(rot_d, pos_d, rot, pos, out, offset):
+    """``out[offset:offset + 6]``: ``pos - pos_d`` (world axes) and the roll, pitch, yaw of
+    ``R_d^T R``."""
+    rel = np.empty((3, 3))
+    for i in range(3):
+        out[offset + i] = pos[i] - pos_d[i]
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc += rot_d[k, i] * rot[k, j]
+            rel[i, j] = acc
+    rpy_into(rel, out, offset + 3)
+
+
+# entries of the row :func:`sample_row` fills
+SAMPLE_RESIDUAL, SAMPLE_SHIP_AT_PLATFORM, SAMPLE_POSE_IN_SHIP, SAMPLE_LEGS_DESIRED = 0, 6, 12, 18
+SAMPLE_PRESSURES, SAMPLE_CURRENTS, SAMPLE_SIZE = 24, 36, 42
+
+
+@njit(cache=True)
+def sample_row(base, top, rot_ship, pos_ship, rot_p, pos_p, rot_wp, pos_wp, rot_n, pos_n, hyd,
+               u, rated):  # fmt: skip
+    """One output sample's pose figures in one pass (see ``SAMPLE_*`` for the layout).
+
+    With ``X_ws`` the ship, ``X_sp`` the platform in the ship, ``X_wp`` where the platform is to
+    stay and ``X_n`` the neutral pose: the residual ``X_ws X_sp`` against ``X_wp``, the ship's
+    motion at the platform ``X_ws X_n`` against ``X_wp`` (both as position differences and
+    roll, pitch, yaw of ``R_wp^T R``), ``X_sp`` itself (position, roll, pitch, yaw), the desired
+    leg lengths ``IK(X_ws^-1 X_wp)``, the chamber pressures and the currents clipped at
+    ``rated``.
+    """
+    out = np.empty(SAMPLE_SIZE)
+    rot = np.empty((3, 3))
+    pos = np.empty(3)
+    _compose(rot_ship, pos_ship, rot_p, pos_p, rot, pos)
+    _pose_error_into(rot_wp, pos_wp, rot, pos, out, SAMPLE_RESIDUAL)
+    _compose(rot_ship, pos_ship, rot_n, pos_n, rot, pos)
+    _pose_error_into(rot_wp, pos_wp, rot, pos, out, SAMPLE_SHIP_AT_PLATFORM)
+    for i in range(3):
+        out[SAMPLE_POSE_IN_SHIP + i] = pos_p[i]
+    rpy_into(rot_p, out, SAMPLE_POSE_IN_SHIP + 3)
+    # the desired pose X_ws^-1 X_wp and its legs
+    for i in range(3):
+        acc = 0.0
+        for k in range(3):
+            acc += rot_ship[k, i] * (pos_wp[k] - pos_ship[k])
+        pos[i] = acc
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc += rot_ship[k, i] * rot_wp[k, j]
+            rot[i, j] = acc
+    vectors = np.empty((6, 3))
+    lengths = np.empty(6)
+    units = np.empty((6, 3))
+    arms = np.empty((6, 3))
+    jac = np.empty((6, 6))
+    jac_dot = np.empty((6, 6))
+    legs_into(base, top, rot, pos, np.zeros(6), vectors, lengths, units, arms, jac, jac_dot)
+    for k in range(6):
+        out[SAMPLE_LEGS_DESIRED + k] = lengths[k]
+        out[SAMPLE_CURRENTS + k] = min(max(u[k], -rated), rated)
+    for i in range(12):
+        out[SAMPLE_PRESSURES + i] = hyd[i]
+    return out

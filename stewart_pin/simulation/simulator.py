@@ -54,7 +54,18 @@ from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
 from ..states import ShipState
-from ._step import measurement_arrays, rk4_step, state_check
+from ._step import (
+    SAMPLE_CURRENTS,
+    SAMPLE_LEGS_DESIRED,
+    SAMPLE_POSE_IN_SHIP,
+    SAMPLE_PRESSURES,
+    SAMPLE_RESIDUAL,
+    SAMPLE_SHIP_AT_PLATFORM,
+    measurement_arrays,
+    rk4_step,
+    sample_row,
+    state_check,
+)
 from .checkpoint import controller_state, read_checkpoint, restore_controller, write_checkpoint
 from .faults import FaultInjector, SensorReading
 from .metrics import Metrics, compute_metrics
@@ -132,21 +143,6 @@ class SimulationResult:
         return end / self.wall_time if self.wall_time > 0 else math.inf
 
 
-def _pose_error(pose_desired: pin.SE3, pose: pin.SE3) -> np.ndarray:
-    """(dx, dy, dz) in world axes [m] and roll, pitch, yaw of R_d^T R [rad]."""
-    out = np.empty(6)
-    out[:3] = pose.translation - pose_desired.translation
-    out[3:] = pin.rpy.matrixToRpy(pose_desired.rotation.T @ pose.rotation)
-    return out
-
-
-def _pose_vector(pose: pin.SE3) -> np.ndarray:
-    out = np.empty(6)
-    out[:3] = pose.translation
-    out[3:] = pin.rpy.matrixToRpy(pose.rotation)
-    return out
-
-
 class Simulator:
     """One closed-loop run of the platform on a moving ship.
 
@@ -222,6 +218,10 @@ class Simulator:
         self._next_shift = self._next_shift_time(0.0)
         self._u_valve = np.zeros(6)
         self._neutral_translation = self._neutral.translation.copy()
+        self._rotation_neutral = self._neutral.rotation.copy()
+        pose_wp = self.pose_platform_in_world
+        self._rotation_wp = pose_wp.rotation.copy()
+        self._position_wp = pose_wp.translation.copy()
         self._last_loop_residual: float | None = None
         self._imax = self.hydraulics.params.rated_current
 
@@ -655,29 +655,31 @@ class Simulator:
     def _sample(
         self, time_now, pose, hyd, u, ship, j, ship_q, lengths, rates, force, loop: bool
     ) -> dict[str, Any]:
-        """One output sample of the state at the start of the step just taken."""
-        pose_ship = pin.SE3(ship.rotation[j], ship.position[j])
-        pose_world = pose_ship * pose
-        locked = pose_ship * self._neutral
-        desired_pose = pose_ship.actInv(self.pose_platform_in_world)
-        _, desired_lengths, *_ = legs_kernel(
-            self._base, self._top, desired_pose.rotation, desired_pose.translation, _ZERO6
-        )
+        """One output sample of the state at the start of the step just taken (the pose
+        figures in one compiled pass, :func:`~stewart_pin.simulation._step.sample_row`)."""
+        row = sample_row(
+            self._base, self._top, ship.rotation[j], ship.position[j], pose.rotation,
+            pose.translation, self._rotation_wp, self._position_wp, self._rotation_neutral,
+            self._neutral_translation, hyd, u, self._imax,
+        )  # fmt: skip
         if loop or self._last_loop_residual is None:
             q = self.plant_model.tree_map_raw(pose, _ZERO6, ship_q).q
             position_residual, _, _ = self.plant_model.loop_residuals(self._loop_data, q)
             self._last_loop_residual = float(np.abs(position_residual).max())
+        ship_pose = np.empty(6)
+        ship_pose[:3] = ship.position[j]
+        ship_pose[3:] = ship.rpy[j]
         return {
             "time": time_now,
-            "ship_pose": np.concatenate([ship.position[j], ship.rpy[j]]),
-            "residual": _pose_error(self.pose_platform_in_world, pose_world),
-            "ship_at_platform": _pose_error(self.pose_platform_in_world, locked),
-            "platform_pose_in_ship": _pose_vector(pose),
+            "ship_pose": ship_pose,
+            "residual": row[SAMPLE_RESIDUAL : SAMPLE_RESIDUAL + 6],
+            "ship_at_platform": row[SAMPLE_SHIP_AT_PLATFORM : SAMPLE_SHIP_AT_PLATFORM + 6],
+            "platform_pose_in_ship": row[SAMPLE_POSE_IN_SHIP : SAMPLE_POSE_IN_SHIP + 6],
             "leg_lengths": lengths,
-            "leg_lengths_desired": desired_lengths,
+            "leg_lengths_desired": row[SAMPLE_LEGS_DESIRED : SAMPLE_LEGS_DESIRED + 6],
             "leg_rates": rates,
-            "currents": np.clip(u, -self._imax, self._imax),
-            "pressures": hyd[self.hydraulics.pressures].copy(),
+            "currents": row[SAMPLE_CURRENTS : SAMPLE_CURRENTS + 6],
+            "pressures": row[SAMPLE_PRESSURES : SAMPLE_PRESSURES + 12],
             "forces": force,
             "loop_residual": self._last_loop_residual,
             "mode": float(self.supervisor.mode) if self.supervisor is not None else 0.0,
