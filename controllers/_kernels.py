@@ -130,7 +130,7 @@ UPDATE_SETTINGS = 15
 def arc_law(
     lengths, velocity, x3, l_d, ld_dot, ld_ddot,
     rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity,
-    mass, coriolis, grav_l, coupling, jac,
+    mass, coriolis, grav_l, coupling, jac_inv,
     theta, theta0, friction, integral, a_hat, filt, filt_gains, dt, gains, work, y,
 ):  # fmt: skip
     """One sample of the control law, Eq. (15)-(26) (ours), friction (8f) and the command
@@ -146,7 +146,6 @@ def arc_law(
     )  # fmt: skip
     lim, a1, inv_vs = gains[G_INTEGRAL_LIMIT], gains[G_A1], gains[G_INV_VS]
     viscous_reference = gains[G_VISCOUS_REFERENCE] > 0.5
-    jac_inv = np.linalg.inv(jac)
     e = lengths - l_d
     e_dot = velocity - ld_dot
     for i in range(6):
@@ -361,13 +360,41 @@ def project_payload(theta, mass_min, mass_max, com_min, com_max, lo, hi):
 @njit(cache=True)
 def all_finite(lengths, pressures, l_d, ld_dot, ld_ddot):
     """True when no entry of the step's inputs is NaN or infinite (one pass, no temporaries)."""
-    total = 0.0
     for i in range(lengths.shape[0]):
-        total += lengths[i] + l_d[i] + ld_dot[i] + ld_ddot[i]
+        if not (
+            math.isfinite(lengths[i])
+            and math.isfinite(l_d[i])
+            and math.isfinite(ld_dot[i])
+            and math.isfinite(ld_ddot[i])
+        ):
+            return False
     for i in range(pressures.shape[0]):
         for j in range(pressures.shape[1]):
-            total += pressures[i, j]
-    return math.isfinite(total)
+            if not math.isfinite(pressures[i, j]):
+                return False
+    return True
+
+
+@njit(cache=True)
+def load_pressures(pressures, area_ratio):
+    """``x3 = P1 - n P2`` per leg [Pa] from the (6, 2) chamber pressures."""
+    out = np.empty(pressures.shape[0])
+    for i in range(pressures.shape[0]):
+        out[i] = pressures[i, 0] - area_ratio * pressures[i, 1]
+    return out
+
+
+@njit(cache=True)
+def saturate(u, limit):
+    """``(clip(u, -limit, limit), finite)``: the saturated command (a new array) and whether
+    every entry of ``u`` is finite."""
+    out = np.empty(u.shape[0])
+    finite = True
+    for i in range(u.shape[0]):
+        if not math.isfinite(u[i]):
+            finite = False
+        out[i] = min(max(u[i], -limit), limit)
+    return out, finite
 
 
 @njit(cache=True)

@@ -707,7 +707,7 @@ class AdaptiveRobustController(BaseController):
             lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
             reference.leg_accelerations, rotation, translation, xi,
             platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
-            self._gravity, mass, coriolis, gravity, coupling, dynamics.tree.jacobian,
+            self._gravity, mass, coriolis, gravity, coupling, dynamics.jacobian_inverse,
             self.theta_hat, self.theta_nominal, self.friction_hat,
             self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
             self._law, self._work, self._regressor,

@@ -29,7 +29,7 @@ from stewart_pin.errors import ControllerError, NonFiniteError, ParameterError
 from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.reference import Measurement, Reference
 
-from ._kernels import all_finite
+from ._kernels import all_finite, load_pressures, saturate
 from .filters import SecondOrderTracker, VelocityObserverParams
 
 __all__ = [
@@ -179,13 +179,12 @@ class BaseController(abc.ABC):
             _finite("reference leg_lengths", l_d)
             _finite("reference leg_rates", ld_dot)
             _finite("reference leg_accelerations", ld_ddot)
-        x3 = pressures[:, 0] - self._n * pressures[:, 1]
+        x3 = load_pressures(pressures, self._n)
         velocity = self._velocity(lengths, ld_dot, ld_ddot, dt)
         u = self._control(measurement, reference, dt, lengths, velocity, x3)
-        if not np.isfinite(u).all():
+        u_sat, finite = saturate(u, self.rated_current)
+        if not finite:
             raise ControllerError(f"{self.name}: the control law gave a non-finite command {u}")
-        limit = self.rated_current
-        u_sat = np.minimum(np.maximum(u, -limit), limit)
         self._after_saturation(u_sat, dt)
         self._u = u_sat
         self._signals["u"] = u_sat

@@ -454,9 +454,9 @@ def projection_kernel(
     ``rnea(q, v, (a_ship, 0))``. The motion without the ship is ``rnea_r(q, v_rel, 0) =
     C_rr v_rel + g_r``.
 
-    Writes ``matrices`` (4, 6, 6) = (M_p, C_p, M_l, C_l) and ``vectors`` (4, 6) = (G_p, h_p,
-    G_l, h_l); the leg-space entries are zeros when ``joint_space`` is False. Returns False for
-    a singular J.
+    Writes ``matrices`` (5, 6, 6) = (M_p, C_p, M_l, C_l, J^-1) and ``vectors`` (4, 6) = (G_p,
+    h_p, G_l, h_l); the leg-space entries are zeros when ``joint_space`` is False. Returns False
+    for a singular J.
     """
     mass_p = matrices[0]
     coriolis_p = matrices[1]
@@ -513,6 +513,7 @@ def projection_kernel(
     jinv, ok = _inv6(jac)
     if not ok:
         return False
+    matrices[4, :, :] = jinv
     # M_l = J^-T M_p J^-1, C_l = J^-T (C_p - M_p J^-1 J_dot) J^-1
     m_jinv = np.empty((6, 6))
     _matmul_into(mass_p, jinv, m_jinv)

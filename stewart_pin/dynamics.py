@@ -190,7 +190,7 @@ class StewartDynamics:
         """The tree map of the last hot-path evaluation (overwritten by the next)."""
         self._v_full = np.zeros(nv)
         self._a_ship_only = np.zeros(nv)
-        self._terms_matrices = np.zeros((4, 6, 6))
+        self._terms_matrices = np.zeros((5, 6, 6))  # M_p, C_p, M_l, C_l, J^-1
         self._terms_vectors = np.zeros((4, 6))
         self._blocks = _relative_blocks(stewart)
         self._platform_joint = stewart.platform_joint_id
@@ -273,6 +273,11 @@ class StewartDynamics:
         )
         return tmap, tuple(array.copy() for array in out)
 
+    @property
+    def jacobian_inverse(self) -> np.ndarray:
+        """``J^-1`` of the last :meth:`terms_raw` call in leg space (a buffer, overwritten)."""
+        return self._terms_matrices[4]
+
     def terms_raw(
         self,
         rotation_platform_to_ship: np.ndarray,
@@ -288,7 +293,8 @@ class StewartDynamics:
         ``q_ship`` is the ship's free-flyer configuration (x, y, z, qx, qy, qz, qw), ``v_ship``
         and ``a_ship`` its body twist and acceleration. Returns ``(M_p, C_p, G_p, h_p, M_l, C_l,
         G_l, h_l)``, the leg-space ones zero unless ``joint_space``: views of buffers that the
-        next call overwrites (copy what must outlive it), as is the tree map in :attr:`tree`.
+        next call overwrites (copy what must outlive it), as are the tree map in :attr:`tree`
+        and ``J^-1`` in :attr:`jacobian_inverse` (when ``joint_space``).
 
         Pinocchio passes: one CRBA, one Coriolis matrix, one generalized gravity, one RNEA (the
         motion without the ship, ``rnea_r(q, v_rel, 0) = C_rr v_rel + g_r``, is formed from the

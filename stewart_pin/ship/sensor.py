@@ -23,6 +23,7 @@ import math
 import struct
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -101,9 +102,10 @@ class MotionSensor:
             raise ShipMotionError(f"sensor.seed: expected an integer, got {self.seed!r}")
         object.__setattr__(self, "seed", int(self.seed))
 
-    @property
+    @cached_property
     def is_perfect(self) -> bool:
-        """True when the sensor returns the true state unchanged."""
+        """True when the sensor returns the true state unchanged (the sensor is immutable: computed
+        once)."""
         return (
             all(getattr(self, n) == 0.0 for n in _NOISES)
             and all(getattr(self, n) == (0.0, 0.0, 0.0) for n in _BIASES)
