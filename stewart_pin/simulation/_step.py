@@ -129,16 +129,26 @@ def rk4_step(
     h,
     lmin,
     c,
-    mass_inv_rate,
-    bias_rate,
+    mass_inv_previous,
+    bias_previous,
+    extrapolate,
 ):
     """One RK4 step; returns (rotation, translation, xi, hyd, lengths, rates, force): the new
     state, and the lengths, rates and forces at the step's start.
 
     The mechanism's ``M_p^-1`` and bias are evaluated at the step's start; at stage time
-    ``t + tau`` they are extrapolated linearly with the rates given (from the previous step),
-    which keeps the scheme second order in those slowly varying terms.
+    ``t + tau`` they are extrapolated linearly with their rates over the previous step (from
+    ``mass_inv_previous`` and ``bias_previous``, one step ago; held constant when
+    ``extrapolate`` is False), which keeps the scheme second order in those slowly varying
+    terms.
     """
+    mass_inv_rate = np.zeros((6, 6))
+    bias_rate = np.zeros(6)
+    if extrapolate:
+        for i in range(6):
+            bias_rate[i] = (bias[i] - bias_previous[i]) / h
+            for j in range(6):
+                mass_inv_rate[i, j] = (mass_inv[i, j] - mass_inv_previous[i, j]) / h
     nh = hyd.shape[0]
     a1 = np.empty(6)
     a2 = np.empty(6)

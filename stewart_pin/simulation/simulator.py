@@ -74,7 +74,6 @@ from .spec import RunSpec
 from .supervisor import supervisor_from_spec
 
 _ZERO6 = np.zeros(6)
-_ZERO66 = np.zeros((6, 6))
 
 __all__ = ["Controller", "Simulator", "SimulationResult", "ValvesClosed"]
 
@@ -231,14 +230,12 @@ class Simulator:
         mass_inv, bias = self.dynamics.mass_and_bias_raw(
             pose.rotation, pose.translation, xi, ship_q, ship_v, ship_a
         )
-        if self._previous is None:
-            mass_inv_rate, bias_rate = _ZERO66, _ZERO6
-        else:
-            mass_inv_rate = (mass_inv - self._previous[0]) / h
-            bias_rate = (bias - self._previous[1]) / h
+        previous = self._previous
+        extrapolate = previous is not None
+        if not extrapolate:
+            previous = (mass_inv, bias)
         self._previous = (mass_inv, bias)
         # (the compiled plant saturates the command at the rated current itself)
-        u_sat = u if u.dtype == np.float64 else np.asarray(u, dtype=float)
         rotation, translation, new_xi, new_hyd, lengths, rates, force = rk4_step(
             self._base,
             self._top,
@@ -246,14 +243,15 @@ class Simulator:
             pose.translation,
             xi,
             hyd,
-            u_sat,
+            u,
             mass_inv,
             bias,
             h,
             self._length_min,
             self._hyd_constants,
-            mass_inv_rate,
-            bias_rate,
+            previous[0],
+            previous[1],
+            extrapolate,
         )
         return pin.SE3(rotation, translation), new_xi, new_hyd, lengths, rates, force
 
@@ -369,7 +367,7 @@ class Simulator:
                 count = min(chunk, n_steps - block)
                 times = (block + np.arange(count)) * h
                 ship = self.motion.sample(times)
-                quats = _quaternions(ship.rotation)
+                ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
                 for j in range(count):
                     step = block + j
                     time_now = times[j]
@@ -379,7 +377,7 @@ class Simulator:
                         u = self._control(time_now, pose, hyd, ship, j, events)
                     if self._supply_changes:
                         self._supply_at(time_now)
-                    ship_q = np.concatenate([ship.position[j], quats[j]])
+                    ship_q = ship_qs[j]
                     ship_v, ship_a = ship.twist[j], ship.acceleration[j]
                     if self.lock_legs:
                         new_pose, new_xi, new_hyd = pose, xi, hyd
@@ -629,7 +627,7 @@ class Simulator:
                 time_now, measurement, reference, self.controller_period
             )
         u = self.controller.step(measurement, reference, self.controller_period)
-        if type(u) is not np.ndarray:
+        if type(u) is not np.ndarray or u.dtype != np.float64:
             u = np.asarray(u, dtype=float)
         if u.shape != (6,) or not math.isfinite(u.sum()):
             raise SimulationDivergedError(
