@@ -25,6 +25,32 @@ __all__ = [
 
 
 @njit(cache=True)
+def _mm(a, b):
+    """``a @ b`` with plain loops (BLAS calls cost more than the work at these sizes)."""
+    if b.ndim == 1:
+        out = np.zeros(a.shape[0])
+        for i in range(a.shape[0]):
+            acc = 0.0
+            for k in range(a.shape[1]):
+                acc += a[i, k] * b[k]
+            out[i] = acc
+        return out
+    return _mm2(a, b)
+
+
+@njit(cache=True)
+def _mm2(a, b):
+    out = np.zeros((a.shape[0], b.shape[1]))
+    for i in range(a.shape[0]):
+        for j in range(b.shape[1]):
+            acc = 0.0
+            for k in range(a.shape[1]):
+                acc += a[i, k] * b[k, j]
+            out[i, j] = acc
+    return out
+
+
+@njit(cache=True)
 def _cross(a, b):
     return np.array(
         [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
@@ -64,9 +90,9 @@ def body_regressor(v, w, a, alpha):
     out = np.zeros((6, 10))
     acc = a + _cross(w, v)
     sw = _skew(w)
-    lin_h = _skew(alpha) + sw @ sw
+    lin_h = _skew(alpha) + _mm2(sw, sw)
     ang_h = -_skew(acc)
-    ang_i = _inertia_columns(alpha) + sw @ _inertia_columns(w)
+    ang_i = _inertia_columns(alpha) + _mm2(sw, _inertia_columns(w))
     for i in range(3):
         out[i, 0] = acc[i]
         for j in range(3):
@@ -85,26 +111,26 @@ def task_regressor(rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity
     """
     rt = rot.T
     t_dot, omega = xi[:3].copy(), xi[3:].copy()
-    v_rel = rt @ t_dot
-    w_rel = rt @ omega
-    a_rel = rt @ (xi_dot[:3] - _cross(omega, t_dot))
-    al_rel = rt @ xi_dot[3:]
+    v_rel = _mm(rt, t_dot)
+    w_rel = _mm(rt, omega)
+    a_rel = _mm(rt, xi_dot[:3] - _cross(omega, t_dot))
+    al_rel = _mm(rt, xi_dot[3:])
     vs, ws = ship_twist[:3].copy(), ship_twist[3:].copy()
     as_, als = ship_acc[:3].copy(), ship_acc[3:].copy()
     # X_sp^-1 acting on a motion (v, w): (R^T (v - p x w), R^T w)
-    v_p = rt @ (vs - _cross(trans, ws)) + v_rel
-    w_p = rt @ ws + w_rel
-    a_p = rt @ (as_ - _cross(trans, als)) + a_rel
-    al_p = rt @ als + al_rel
+    v_p = _mm(rt, vs - _cross(trans, ws)) + v_rel
+    w_p = _mm(rt, ws) + w_rel
+    a_p = _mm(rt, as_ - _cross(trans, als)) + a_rel
+    al_p = _mm(rt, als) + al_rel
     # + v_p x v_rel (spatial cross product of motions)
     a_p = a_p + _cross(w_p, v_rel) + _cross(v_p, w_rel)
     al_p = al_p + _cross(w_p, w_rel)
-    rot_wp = rot_ws @ rot
-    a_gf = a_p - rot_wp.T @ gravity
+    rot_wp = _mm2(rot_ws, rot)
+    a_gf = a_p - _mm(rot_wp.T, gravity)
     body = body_regressor(v_p, w_p, a_gf, al_p)
     out = np.empty((6, 10))
-    out[:3] = rot @ body[:3]
-    out[3:] = rot @ body[3:]
+    out[:3] = _mm2(rot, body[:3])
+    out[3:] = _mm2(rot, body[3:])
     return out
 
 
@@ -154,10 +180,11 @@ def arc_law(
     lr_dot = ld_dot - lam1 * e - lam2 * integral
     lr_ddot = ld_ddot - lam1 * e_dot - lam2 * e
     # -- step 1: model terms (desired compensation), payload regressor, friction, feedback
-    xi_r_dot = xi_dot + jac_inv @ (lr_ddot - ld_ddot)
+    xi_r_dot = xi_dot + _mm(jac_inv, lr_ddot - ld_ddot)
     w = task_regressor(rot, trans, xi, xi_r_dot, ship_twist, ship_acc, rot_ws, gravity)
-    y[:, :] = jac_inv.T @ w
-    f_model = mass @ lr_ddot + coriolis @ lr_dot + grav_l + coupling + y @ (theta - theta0)
+    y[:, :] = _mm2(jac_inv.T, w)
+    f_model = _mm(mass, lr_ddot) + _mm(coriolis, lr_dot) + grav_l + coupling
+    f_model += _mm(y, theta - theta0)
     f_robust = np.empty(6)
     for i in range(6):
         yv = lr_dot[i] if viscous_reference else ld_dot[i]
@@ -169,7 +196,7 @@ def arc_law(
         work[ROW_F_FRICTION, i] = ff
         f_robust[i] = -k1 * s[i] - k2 * math.tanh(s[i] / sb)
     if gains[G_WEIGHTING] > 0.5:
-        f_robust = (mass @ f_robust) / gains[G_MEAN_MASS]
+        f_robust = _mm(mass, f_robust) / gains[G_MEAN_MASS]
     # -- the command filter on x3d (its rate is dx3d/dt)
     started = filt_gains[2] > 0.5
     alpha, beta_over_dt = filt_gains[0], filt_gains[1]
@@ -213,7 +240,7 @@ def arc_law(
         work[ROW_E, i] = e[i]
         work[ROW_E_DOT, i] = e_dot[i]
     filt_gains[2] = 1.0
-    return 0.5 * (s @ (mass @ s))
+    return 0.5 * np.dot(s, _mm(mass, s))
 
 
 @njit(cache=True)
@@ -241,7 +268,7 @@ def arc_update(u, work, y, a_hat, theta, friction, rates, friction_rates, com_mi
         a_hat[i] = min(max(value, -a_lim), a_lim)
     active = False
     if settings[U_ADAPT_PAYLOAD] > 0.5:
-        step = theta - dt * rates * (y.T @ s)
+        step = theta - dt * rates * _mm(y.T, s)
         mmin, mmax = settings[U_MASS_MIN], settings[U_MASS_MAX]
         lo, hi = settings[U_LO], settings[U_HI]
         if not sigma_in_bounds(step, mmin, mmax, com_min, com_max, lo, hi):
