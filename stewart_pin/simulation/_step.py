@@ -132,9 +132,13 @@ def rk4_step(
     mass_inv_previous,
     bias_previous,
     extrapolate,
+    neutral_translation,
+    twist_bound,
+    offset_bound,
 ):
-    """One RK4 step; returns (rotation, translation, xi, hyd, lengths, rates, force): the new
-    state, and the lengths, rates and forces at the step's start.
+    """One RK4 step; returns (rotation, translation, xi, hyd, lengths, rates, force, code): the
+    new state, the lengths, rates and forces at the step's start, and the :func:`state_check`
+    code of the new state (0: sound).
 
     The mechanism's ``M_p^-1`` and bias are evaluated at the step's start; at stage time
     ``t + tau`` they are extrapolated linearly with their rates over the previous step (from
@@ -186,7 +190,10 @@ def rk4_step(
             new_hyd[i] = lo
         elif new_hyd[i] > hi:
             new_hyd[i] = hi
-    return new_rotation, new_translation, new_xi, new_hyd, lengths, rates, force
+    code = state_check(
+        new_xi, new_hyd, new_translation, neutral_translation, twist_bound, offset_bound
+    )
+    return new_rotation, new_translation, new_xi, new_hyd, lengths, rates, force, code
 
 
 @njit(cache=True)

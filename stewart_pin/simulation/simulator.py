@@ -77,6 +77,11 @@ _ZERO6 = np.zeros(6)
 
 __all__ = ["Controller", "Simulator", "SimulationResult", "ValvesClosed"]
 
+_TWIST_BOUND = 20.0
+"""Divergence bound on every entry of the platform twist [m/s, rad/s]."""
+_OFFSET_BOUND = 1.0
+"""Divergence bound on the platform's distance from neutral, per axis [m]."""
+
 _BLOCK = 2000
 """Integration steps per block (ship motion sampled per block; checkpoints at block starts)."""
 
@@ -236,7 +241,7 @@ class Simulator:
             previous = (mass_inv, bias)
         self._previous = (mass_inv, bias)
         # (the compiled plant saturates the command at the rated current itself)
-        rotation, translation, new_xi, new_hyd, lengths, rates, force = rk4_step(
+        rotation, translation, new_xi, new_hyd, lengths, rates, force, code = rk4_step(
             self._base,
             self._top,
             pose.rotation,
@@ -252,8 +257,11 @@ class Simulator:
             previous[0],
             previous[1],
             extrapolate,
+            self._neutral_translation,
+            _TWIST_BOUND,
+            _OFFSET_BOUND,
         )
-        return pin.SE3(rotation, translation), new_xi, new_hyd, lengths, rates, force
+        return pin.SE3(rotation, translation), new_xi, new_hyd, lengths, rates, force, code
 
     # ------------------------------------------------------------------ initial state
     def initial_state(self) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
@@ -365,8 +373,9 @@ class Simulator:
                         wall_before + wallclock.perf_counter() - start,
                     )  # fmt: skip
                 count = min(chunk, n_steps - block)
-                times = (block + np.arange(count)) * h
-                ship = self.motion.sample(times)
+                times_array = (block + np.arange(count)) * h
+                ship = self.motion.sample(times_array)
+                times = times_array.tolist()  # (Python floats: cheaper scalar arithmetic)
                 ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
                 for j in range(count):
                     step = block + j
@@ -385,8 +394,9 @@ class Simulator:
                             self._base, self._top, pose.rotation, pose.translation, xi
                         )
                         rates, force = _ZERO6, self.hydraulics.force(hyd, lengths, _ZERO6)
+                        code = 1
                     else:
-                        new_pose, new_xi, new_hyd, lengths, rates, force = self._rk4(
+                        new_pose, new_xi, new_hyd, lengths, rates, force, code = self._rk4(
                             pose, xi, hyd, self._u_valve, ship_q, ship_v, ship_a, h
                         )
                     if step % self.output_every == 0:
@@ -409,7 +419,8 @@ class Simulator:
                             for name, value in sample.items():
                                 memory[name].append(value)
                     pose, xi, hyd = new_pose, new_xi, new_hyd
-                    self._check(time_now + h, pose, xi, hyd)
+                    if code:  # (the compiled step checked the new state: 0 is sound)
+                        self._check(time_now + h, pose, xi, hyd)
                     if callback is not None:
                         callback(time_now + h)
                 if bar is not None:
@@ -686,7 +697,9 @@ class Simulator:
     def _check(self, time_now: float, pose: pin.SE3, xi: np.ndarray, hyd: np.ndarray) -> None:
         """Divergence: non-finite state, a runaway twist, or the platform far from neutral."""
         translation = pose.translation
-        code = state_check(xi, hyd, translation, self._neutral_translation, 20.0, 1.0)
+        code = state_check(
+            xi, hyd, translation, self._neutral_translation, _TWIST_BOUND, _OFFSET_BOUND
+        )
         if code == 0:
             return
         if code == 1:
