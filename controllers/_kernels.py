@@ -14,8 +14,11 @@ import math
 import numpy as np
 from numba import njit
 
+from stewart_pin._kernels import projection_kernel
+
 __all__ = [
     "arc_law",
+    "arc_step",
     "arc_update",
     "project_payload",
     "body_regressor",
@@ -286,6 +289,56 @@ def arc_update(u, work, y, a_hat, theta, friction, rates, friction_rates, com_mi
                 d = dt * friction_rates[j] * (common + individual * work[row, i] * s[i])
                 friction[i, j] = min(max(friction[i, j] - d, 0.0), upper)
     return active
+
+
+# entries of the buffer of the estimates a step's law used (the signals show them)
+SHOWN_A_HAT, SHOWN_THETA, SHOWN_FRICTION, SHOWN_SIZE = 0, 6, 16, 28
+
+
+@njit(cache=True)
+def arc_step(
+    g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship, v_rel, jac, jac_dot,
+    blocks, matrices, vectors,
+    lengths, velocity, x3, l_d, ld_dot, ld_ddot,
+    rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity,
+    theta, theta0, friction, integral, a_hat, filt, filt_gains, dt, gains, work, y,
+    limit, u_sat, shown, rates, friction_rates, com_min, com_max, settings,
+):  # fmt: skip
+    """One whole sample of the adaptive robust controller in one compiled call: the leg-space
+    model terms from the tree quantities (:func:`stewart_pin._kernels.projection_kernel`), the
+    law (:func:`arc_law`), the saturation at ``limit`` into ``u_sat``, and, for a finite
+    command, the estimators (:func:`arc_update`) after ``shown`` has kept the estimates the
+    law used (``SHOWN_*``).
+
+    Returns ``(status, V_s, projection_active)``: status 0 (fine), 1 (a singular leg
+    Jacobian: nothing updated), 2 (a non-finite command: the estimators not updated).
+    """
+    if not projection_kernel(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship,
+                             v_rel, jac, jac_dot, True, blocks, matrices, vectors):  # fmt: skip
+        return 1, 0.0, False
+    v_s = arc_law(
+        lengths, velocity, x3, l_d, ld_dot, ld_ddot, rot, trans, xi, xi_dot, ship_twist,
+        ship_acc, rot_ws, gravity, matrices[2], matrices[3], vectors[2], vectors[3],
+        matrices[4], theta, theta0, friction, integral, a_hat, filt, filt_gains, dt, gains,
+        work, y,
+    )  # fmt: skip
+    finite = True
+    for i in range(6):
+        value = work[ROW_U, i]
+        if not math.isfinite(value):
+            finite = False
+        u_sat[i] = min(max(value, -limit), limit)
+    if not finite:
+        return 2, v_s, False
+    for i in range(6):
+        shown[SHOWN_A_HAT + i] = a_hat[i]
+        shown[SHOWN_FRICTION + 2 * i] = friction[i, 0]
+        shown[SHOWN_FRICTION + 2 * i + 1] = friction[i, 1]
+    for i in range(10):
+        shown[SHOWN_THETA + i] = theta[i]
+    active = arc_update(u_sat, work, y, a_hat, theta, friction, rates, friction_rates, com_min,
+                        com_max, dt, settings)  # fmt: skip
+    return 0, v_s, active
 
 
 @njit(cache=True)

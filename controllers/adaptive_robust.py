@@ -206,6 +206,7 @@ import numpy as np
 import pinocchio as pin
 
 from stewart_pin.dynamics import StewartDynamics, payload_parameters
+from stewart_pin.errors import ControllerError, SingularityError
 from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.model import StewartModel
 from stewart_pin.params import PlatformParams
@@ -214,7 +215,7 @@ from stewart_pin.reference import Measurement, Reference
 from stewart_pin.states import ShipState
 
 from . import _kernels as K
-from ._kernels import arc_law, arc_update
+from ._kernels import arc_step
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
 from .filters import CommandFilterParams, VelocityObserverParams, tracker_gains
 
@@ -640,6 +641,7 @@ class AdaptiveRobustController(BaseController):
         self._com_max = np.array(b.com_max, dtype=float)
         # work buffers of the compiled law (rows K.ROW_*), reused every step
         self._work = np.zeros((K.WORK_ROWS, 6))
+        self._shown = np.zeros(K.SHOWN_SIZE)  # the estimates the last step's law used
         self._regressor = np.zeros((6, 10))
         self._filter_gains = np.zeros(3)  # alpha, beta / dt, started
         self._filter_dt = float("nan")
@@ -673,7 +675,7 @@ class AdaptiveRobustController(BaseController):
         return float(self.theta_hat[0])
 
     # ------------------------------------------------------------------ step
-    def _control(
+    def _command(
         self,
         measurement: Measurement,
         reference: Reference,
@@ -681,7 +683,7 @@ class AdaptiveRobustController(BaseController):
         lengths: np.ndarray,
         velocity: np.ndarray,
         load_pressure: np.ndarray,
-    ) -> np.ndarray:
+    ) -> tuple[np.ndarray, np.ndarray]:
         platform = reference.platform
         ship = measurement.ship
         pose = platform.pose_platform_in_ship
@@ -690,42 +692,43 @@ class AdaptiveRobustController(BaseController):
         pose_ship = ship.pose_ship_in_world
         twist_ship = ship.twist_ship_in_ship.vector
         acceleration_ship = ship.acceleration_ship_in_ship.vector
-        # -- model terms at the desired state: one joint-space evaluation per step
-        dynamics = self.dynamics
-        _, _, _, _, mass, coriolis, gravity, coupling = dynamics.terms_raw(
-            rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship,
-            acceleration_ship, True,
-        )  # fmt: skip
         if dt != self._filter_dt:
             alpha, beta = tracker_gains(
                 self.command_filter_params.bandwidth, self.command_filter_params.damping, dt
             )
             self._filter_gains[0], self._filter_gains[1] = alpha, beta / dt
             self._filter_dt = dt
-        # -- Eq. (15)-(26), friction and the command filter, compiled (rows K.ROW_* of work)
-        self._v_s = arc_law(
+        # -- the tree at the desired state (Pinocchio), then everything else in one compiled
+        # call: the leg-space model terms, Eq. (15)-(26), friction, the command filter, the
+        # saturation and the estimators (rows K.ROW_* of work)
+        dynamics = self.dynamics
+        mass, coriolis, gravity, with_ship = dynamics.tree_terms(
+            rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship, acceleration_ship
+        )
+        tree = dynamics.tree
+        u_sat = np.empty(6)
+        status, self._v_s, active = arc_step(
+            tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel, tree.jacobian,
+            tree.jacobian_dot, dynamics._blocks, dynamics._terms_matrices,
+            dynamics._terms_vectors,
             lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
             reference.leg_accelerations, rotation, translation, xi,
             platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
-            self._gravity, mass, coriolis, gravity, coupling, dynamics.jacobian_inverse,
-            self.theta_hat, self.theta_nominal, self.friction_hat,
+            self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
             self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
             self._law, self._work, self._regressor,
+            self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
+            self._com_min, self._com_max, self._update_settings,
         )  # fmt: skip
         self._x3 = load_pressure
-        return self._work[K.ROW_U].copy()
-
-    def _after_saturation(self, u: np.ndarray, dt: float) -> None:
-        # the signals show the estimates used by this step's law
-        self._shown = (
-            self.disturbance_hat.copy(), self.theta_hat.copy(), self.friction_hat.copy()
-        )  # fmt: skip
-        self._projection_active = arc_update(
-            u, self._work, self._regressor, self.disturbance_hat, self.theta_hat,
-            self.friction_hat, self._rates, self._friction_rates, self._com_min,
-            self._com_max, dt, self._update_settings,
-        )  # fmt: skip
+        u = self._work[K.ROW_U].copy()
+        if status == 1:
+            raise SingularityError("the leg Jacobian is singular at the desired pose")
+        if status == 2:
+            raise ControllerError(f"{self.name}: the control law gave a non-finite command {u}")
+        self._projection_active = active
         self._stepped = True
+        return u, u_sat
 
     def signals(self) -> dict[str, np.ndarray]:
         """Internal signals of the last step (new arrays, built on demand)."""
@@ -733,7 +736,10 @@ class AdaptiveRobustController(BaseController):
         if not self._stepped:
             return out
         w = self._work
-        a_hat, theta, friction = self._shown
+        shown = self._shown
+        a_hat = shown[K.SHOWN_A_HAT : K.SHOWN_A_HAT + 6].copy()
+        theta = shown[K.SHOWN_THETA : K.SHOWN_THETA + 10].copy()
+        friction = shown[K.SHOWN_FRICTION : K.SHOWN_FRICTION + 12].reshape(6, 2).copy()
         beta = w[K.ROW_BETA].copy()
         out.update(
             {

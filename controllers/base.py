@@ -181,11 +181,7 @@ class BaseController(abc.ABC):
             _finite("reference leg_accelerations", ld_ddot)
         x3 = load_pressures(pressures, self._n)
         velocity = self._velocity(lengths, ld_dot, ld_ddot, dt)
-        u = self._control(measurement, reference, dt, lengths, velocity, x3)
-        u_sat, finite = saturate(u, self.rated_current)
-        if not finite:
-            raise ControllerError(f"{self.name}: the control law gave a non-finite command {u}")
-        self._after_saturation(u_sat, dt)
+        u, u_sat = self._command(measurement, reference, dt, lengths, velocity, x3)
         self._u = u_sat
         self._signals["u"] = u_sat
         self._signals["u_unsaturated"] = u
@@ -247,7 +243,28 @@ class BaseController(abc.ABC):
         """Subclasses: forget integrators and estimates."""
         return None
 
-    @abc.abstractmethod
+    def _command(
+        self,
+        measurement: Measurement,
+        reference: Reference,
+        dt: float,
+        lengths: np.ndarray,
+        velocity: np.ndarray,
+        load_pressure: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(u, u_sat)``: the unsaturated command [mA] of :meth:`_control` and the saturated
+        one, after which :meth:`_after_saturation` runs (a subclass may do all three at once).
+
+        Raises:
+            ControllerError: a non-finite command (nothing updated after the law).
+        """
+        u = self._control(measurement, reference, dt, lengths, velocity, load_pressure)
+        u_sat, finite = saturate(u, self.rated_current)
+        if not finite:
+            raise ControllerError(f"{self.name}: the control law gave a non-finite command {u}")
+        self._after_saturation(u_sat, dt)
+        return u, u_sat
+
     def _control(
         self,
         measurement: Measurement,
@@ -257,7 +274,8 @@ class BaseController(abc.ABC):
         velocity: np.ndarray,
         load_pressure: np.ndarray,
     ) -> np.ndarray:
-        """The unsaturated command [mA]."""
+        """The unsaturated command [mA] (subclasses: this, or the whole :meth:`_command`)."""
+        raise NotImplementedError(f"{type(self).__name__} implements neither _control nor _command")
 
     def _after_saturation(self, u: np.ndarray, dt: float) -> None:
         """Subclasses: updates that need the applied (saturated) command."""

@@ -273,6 +273,33 @@ class StewartDynamics:
         )
         return tmap, tuple(array.copy() for array in out)
 
+    def tree_terms(
+        self,
+        rotation_platform_to_ship: np.ndarray,
+        translation_platform_in_ship: np.ndarray,
+        xi: np.ndarray,
+        q_ship: np.ndarray,
+        v_ship: np.ndarray,
+        a_ship: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The Pinocchio passes of :meth:`terms_raw`: the tree map into :attr:`tree`, then
+        ``(crba(q), C(q, v_rel), g(q), rnea(q, v, (a_ship, 0)))`` on the whole tree (what
+        :func:`~stewart_pin._kernels.projection_kernel` projects)."""
+        model, data = self.model, self.data
+        b = self.stewart.fill_tree(
+            self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship
+        )
+        q, v_rel = b.q, b.v_rel
+        mass = pin.crba(model, data, q)
+        coriolis = pin.computeCoriolisMatrix(model, data, q, v_rel)
+        gravity = pin.computeGeneralizedGravity(model, data, q)
+        v_full, a_ship_only = self._v_full, self._a_ship_only
+        v_full[:] = v_rel
+        v_full[self._ship] = v_ship
+        a_ship_only[self._ship] = a_ship
+        with_ship = pin.rnea(model, data, q, v_full, a_ship_only)
+        return mass, coriolis, gravity, with_ship
+
     @property
     def jacobian_inverse(self) -> np.ndarray:
         """``J^-1`` of the last :meth:`terms_raw` call in leg space (a buffer, overwritten)."""
@@ -304,19 +331,10 @@ class StewartDynamics:
             NonFiniteError, UnreachablePoseError: a bad state.
             SingularityError: a singular leg Jacobian.
         """
-        model, data = self.model, self.data
-        b = self.stewart.fill_tree(
-            self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship
+        mass, coriolis, gravity, with_ship = self.tree_terms(
+            rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship, v_ship, a_ship
         )
-        q, v_rel = b.q, b.v_rel
-        mass = pin.crba(model, data, q)
-        coriolis = pin.computeCoriolisMatrix(model, data, q, v_rel)
-        gravity = pin.computeGeneralizedGravity(model, data, q)
-        v_full, a_ship_only = self._v_full, self._a_ship_only
-        v_full[:] = v_rel
-        v_full[self._ship] = v_ship
-        a_ship_only[self._ship] = a_ship
-        with_ship = pin.rnea(model, data, q, v_full, a_ship_only)
+        b = self.tree
         matrices, vectors = self._terms_matrices, self._terms_vectors
         ok = projection_kernel(
             b.G,
@@ -325,7 +343,7 @@ class StewartDynamics:
             coriolis,
             gravity,
             with_ship,
-            v_rel,
+            b.v_rel,
             b.jacobian,
             b.jacobian_dot,
             joint_space,
