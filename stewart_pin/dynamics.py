@@ -301,6 +301,12 @@ class StewartDynamics:
         return mass, coriolis, gravity, with_ship
 
     @property
+    def blocks(self) -> np.ndarray:
+        """(n, 2) diagonal blocks ``(start, size)`` of the relative joints (see
+        :func:`~stewart_pin._kernels.projection_kernel`)."""
+        return self._blocks
+
+    @property
     def jacobian_inverse(self) -> np.ndarray:
         """``J^-1`` of the last :meth:`terms_raw` call in leg space (a buffer, overwritten)."""
         return self._terms_matrices[4]
@@ -484,6 +490,26 @@ class StewartDynamics:
         """:meth:`mass_and_bias` from raw arrays, without the tree map (the simulator's hot
         path: one compiled tree map into :attr:`tree`, one RNEA, one CRBA, one compiled
         projection)."""
+        mass, bias = self.tree_mass_and_bias(
+            rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship, v_ship, a_ship
+        )
+        mass_inv, bias_p, ok = mass_bias_kernel(self.tree.G, mass, bias, self._blocks)
+        if not ok:
+            raise DynamicsError("singular task-space mass matrix")
+        return mass_inv, bias_p
+
+    def tree_mass_and_bias(
+        self,
+        rotation_platform_to_ship: np.ndarray,
+        translation_platform_in_ship: np.ndarray,
+        xi: np.ndarray,
+        q_ship: np.ndarray,
+        v_ship: np.ndarray,
+        a_ship: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The Pinocchio passes of :meth:`mass_and_bias_raw`: the tree map into :attr:`tree`,
+        then ``(crba(q), rnea(q, v, a_ship + G_dot xi))`` on the whole tree (what
+        :func:`~stewart_pin._kernels.mass_bias_kernel` projects)."""
         model, data = self.model, self.data
         b = self.stewart.fill_tree(
             self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship
@@ -493,10 +519,7 @@ class StewartDynamics:
         drift[self._ship] = a_ship
         bias = pin.rnea(model, data, b.q, v, drift)
         mass = pin.crba(model, data, b.q)
-        mass_inv, bias_p, ok = mass_bias_kernel(b.G, mass, bias, self._blocks)
-        if not ok:
-            raise DynamicsError("singular task-space mass matrix")
-        return mass_inv, bias_p
+        return mass, bias
 
     def constrained_forward_dynamics(
         self,

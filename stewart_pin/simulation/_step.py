@@ -13,10 +13,10 @@ import math
 import numpy as np
 from numba import njit
 
-from .._kernels import legs_into, legs_kernel, rpy_into
+from .._kernels import legs_into, legs_kernel, mass_bias_kernel, rpy_into
 from ..hydraulics._kernel import hydraulic_derivative
 
-__all__ = ["rk4_step", "state_check"]
+__all__ = ["measurement_arrays", "plant_step", "rk4_step", "sample_row", "state_check"]
 
 
 @njit(cache=True)
@@ -194,6 +194,30 @@ def rk4_step(
         new_xi, new_hyd, new_translation, neutral_translation, twist_bound, offset_bound
     )
     return new_rotation, new_translation, new_xi, new_hyd, lengths, rates, force, code
+
+
+@njit(cache=True)
+def plant_step(
+    base, top, rotation, translation, xi, hyd, u, g_map, mass_full, bias_full, blocks, h, lmin,
+    c, mass_inv_previous, bias_previous, extrapolate, neutral_translation, twist_bound,
+    offset_bound, mass_inv_out, bias_out,
+):  # fmt: skip
+    """One step of the plant from the tree's Pinocchio terms: ``M_p^-1`` and ``b_p``
+    (:func:`stewart_pin._kernels.mass_bias_kernel`, written to ``mass_inv_out`` and
+    ``bias_out`` for the next step's extrapolation), then :func:`rk4_step`.
+
+    Returns :func:`rk4_step`'s tuple; its code is 4 for a singular task-space mass matrix (the
+    state then unchanged).
+    """
+    mass_inv, bias, ok = mass_bias_kernel(g_map, mass_full, bias_full, blocks)
+    if not ok:
+        return (rotation.copy(), translation.copy(), xi.copy(), hyd.copy(), np.zeros(6),
+                np.zeros(6), np.zeros(6), 4)  # fmt: skip
+    mass_inv_out[:, :] = mass_inv
+    bias_out[:] = bias
+    return rk4_step(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, h, lmin, c,
+                    mass_inv_previous, bias_previous, extrapolate, neutral_translation,
+                    twist_bound, offset_bound)  # fmt: skip
 
 
 @njit(cache=True)

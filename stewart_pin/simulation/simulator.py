@@ -47,7 +47,13 @@ import pinocchio as pin
 
 from .._kernels import legs_kernel, quaternions_xyzw
 from ..dynamics import StewartDynamics
-from ..errors import ResultsError, SimulationDivergedError, SimulationError, StewartPinError
+from ..errors import (
+    DynamicsError,
+    ResultsError,
+    SimulationDivergedError,
+    SimulationError,
+    StewartPinError,
+)
 from ..hydraulics import HydraulicPlant
 from ..model import StewartModel
 from ..params import PayloadParams
@@ -62,7 +68,7 @@ from ._step import (
     SAMPLE_RESIDUAL,
     SAMPLE_SHIP_AT_PLATFORM,
     measurement_arrays,
-    rk4_step,
+    plant_step,
     sample_row,
     state_check,
 )
@@ -215,6 +221,8 @@ class Simulator:
         self._hyd_constants = self.hydraulics.compiled_constants()
         self._hyd_constants_nominal = self._hyd_constants
         self._supply = float(self._hyd_constants[2])
+        self._previous: tuple[np.ndarray, np.ndarray] | None = None
+        self._terms_spare = (np.zeros((6, 6)), np.zeros(6))
         h = self.hydraulics
         if (h.P1, h.P2, h.spool) != (slice(0, 6), slice(6, 12), slice(12, 18)):
             raise SimulationError("the compiled loop expects the state layout P1, P2, spool")
@@ -231,26 +239,30 @@ class Simulator:
 
     # ------------------------------------------------------------------ one step
     def _rk4(self, pose, xi, hyd, u, ship_q, ship_v, ship_a, h):
-        """One RK4 step (compiled, :func:`~stewart_pin.simulation._step.rk4_step`)."""
-        mass_inv, bias = self.dynamics.mass_and_bias_raw(
-            pose.rotation, pose.translation, xi, ship_q, ship_v, ship_a
-        )
+        """One RK4 step: the tree's Pinocchio passes, then the compiled
+        :func:`~stewart_pin.simulation._step.plant_step`."""
+        dynamics = self.dynamics
+        rotation, translation = pose.rotation, pose.translation
+        mass, bias = dynamics.tree_mass_and_bias(rotation, translation, xi, ship_q, ship_v, ship_a)
         previous = self._previous
         extrapolate = previous is not None
+        # (two pairs of buffers alternate: this step's terms, and the previous step's)
+        out = self._terms_spare
         if not extrapolate:
-            previous = (mass_inv, bias)
-        self._previous = (mass_inv, bias)
+            previous = out
         # (the compiled plant saturates the command at the rated current itself)
-        rotation, translation, new_xi, new_hyd, lengths, rates, force, code = rk4_step(
+        rotation, translation, new_xi, new_hyd, lengths, rates, force, code = plant_step(
             self._base,
             self._top,
-            pose.rotation,
-            pose.translation,
+            rotation,
+            translation,
             xi,
             hyd,
             u,
-            mass_inv,
+            dynamics.tree.G,
+            mass,
             bias,
+            dynamics.blocks,
             h,
             self._length_min,
             self._hyd_constants,
@@ -260,7 +272,13 @@ class Simulator:
             self._neutral_translation,
             _TWIST_BOUND,
             _OFFSET_BOUND,
+            out[0],
+            out[1],
         )
+        if code == 4:
+            raise DynamicsError("singular task-space mass matrix")
+        self._terms_spare = self._previous if extrapolate else (np.zeros((6, 6)), np.zeros(6))
+        self._previous = out
         return pin.SE3(rotation, translation), new_xi, new_hyd, lengths, rates, force, code
 
     # ------------------------------------------------------------------ initial state
