@@ -702,9 +702,11 @@ class AdaptiveRobustController(BaseController):
         # call: the leg-space model terms, Eq. (15)-(26), friction, the command filter, the
         # saturation and the estimators (rows K.ROW_* of work)
         dynamics = self.dynamics
+        # (the law needs G + h only: the coupling carries both, one Pinocchio pass fewer)
         mass, coriolis, gravity, with_ship = dynamics.tree_terms(
-            rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship, acceleration_ship
-        )
+            rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship,
+            acceleration_ship, False,
+        )  # fmt: skip
         tree = dynamics.tree
         u_sat = np.empty(6)
         status, self._v_s, active = arc_step(

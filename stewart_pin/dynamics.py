@@ -281,10 +281,16 @@ class StewartDynamics:
         q_ship: np.ndarray,
         v_ship: np.ndarray,
         a_ship: np.ndarray,
+        separate_gravity: bool = True,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The Pinocchio passes of :meth:`terms_raw`: the tree map into :attr:`tree`, then
         ``(crba(q), C(q, v_rel), g(q), rnea(q, v, (a_ship, 0)))`` on the whole tree (what
-        :func:`~stewart_pin._kernels.projection_kernel` projects)."""
+        :func:`~stewart_pin._kernels.projection_kernel` projects).
+
+        With ``separate_gravity=False`` the third entry is zeros (one Pinocchio pass fewer):
+        the projected coupling ``h`` then holds ``G + h``, for a caller that only needs the
+        sum (the adaptive robust controller).
+        """
         model, data = self.model, self.data
         b = self.stewart.fill_tree(
             self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship
@@ -292,7 +298,10 @@ class StewartDynamics:
         q, v_rel = b.q, b.v_rel
         mass = pin.crba(model, data, q)
         coriolis = pin.computeCoriolisMatrix(model, data, q, v_rel)
-        gravity = pin.computeGeneralizedGravity(model, data, q)
+        if separate_gravity:
+            gravity = pin.computeGeneralizedGravity(model, data, q)
+        else:
+            gravity = self._zero_nv
         v_full, a_ship_only = self._v_full, self._a_ship_only
         v_full[:] = v_rel
         v_full[self._ship] = v_ship

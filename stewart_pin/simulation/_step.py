@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .._kernels import legs_into, legs_kernel, mass_bias_kernel, rpy_into
+from .._kernels import legs_into, mass_bias_kernel, rpy_into
 from ..hydraulics._kernel import hydraulic_derivative
 
 __all__ = ["measurement_arrays", "plant_step", "rk4_step", "sample_row", "state_check"]
@@ -49,38 +49,19 @@ def _exp3_left(delta, rotation, out):
 
 
 @njit(cache=True)
-def _stage(
-    base,
-    top,
-    rotation,
-    translation,
-    xi,
-    hyd,
-    u,
-    mass_inv,
-    bias,
-    lmin,
-    c,
-    xi_dot,
-    dhyd,
-    lengths_out,
-    rates_out,
-    force,
-    mass_inv_rate,
-    bias_rate,
-    tau,
-):
-    _, lengths, _, _, jac, _ = legs_kernel(base, top, rotation, translation, xi)
-    x = np.empty(6)
+def _stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c, xi_dot, dhyd,
+           lengths, rates, force, mass_inv_rate, bias_rate, tau, legs, x, wrench):  # fmt: skip
+    """The rates at one RK4 stage: ``xi_dot`` and ``dhyd``, with the stage's leg lengths,
+    rates and forces (``legs``: the scratch arrays of :func:`legs_into`)."""
+    vectors, units, arms, jac, jac_dot = legs
+    legs_into(base, top, rotation, translation, xi, vectors, lengths, units, arms, jac, jac_dot)
     for i in range(6):
         acc = 0.0
         for j in range(6):
             acc += jac[i, j] * xi[j]
-        rates_out[i] = acc
-        lengths_out[i] = lengths[i]
+        rates[i] = acc
         x[i] = lengths[i] - lmin
-    hydraulic_derivative(c, hyd, x, rates_out, u, dhyd, force)
-    wrench = np.empty(6)
+    hydraulic_derivative(c, hyd, x, rates, u, dhyd, force)
     for j in range(6):
         acc = -(bias[j] + tau * bias_rate[j])
         for i in range(6):
@@ -96,23 +77,24 @@ def _stage(
 @njit(cache=True)
 def _next_stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c,
                 mass_inv_rate, bias_rate, h, scale, xi_prev, a_prev, h_prev, out_a, out_h,
-                scratch_l, scratch_r, scratch_f):  # fmt: skip
+                xi_s, scratch):  # fmt: skip
     """RK4 stage at ``t + scale h``: the state moved along the previous stage's rates.
 
-    Returns the stage's twist (its pose rate); its acceleration and hydraulic rate go into
-    ``out_a`` and ``out_h``.
+    Writes the stage's twist (its pose rate) into ``xi_s``, its acceleration and hydraulic
+    rate into ``out_a`` and ``out_h``; ``scratch`` holds the work arrays.
     """
-    xi_s = xi + scale * h * a_prev
-    delta = np.empty(3)
+    delta, rot_s, t_s, hyd_s, lengths, rates, force, legs, x, wrench = scratch
+    step = scale * h
+    for i in range(6):
+        xi_s[i] = xi[i] + step * a_prev[i]
     for i in range(3):
-        delta[i] = scale * h * xi_prev[3 + i]
-    rot_s = np.empty((3, 3))
+        delta[i] = step * xi_prev[3 + i]
+        t_s[i] = translation[i] + step * xi_prev[i]
     _exp3_left(delta, rotation, rot_s)
-    t_s = translation + scale * h * xi_prev[:3]
-    _stage(base, top, rot_s, t_s, xi_s, hyd + scale * h * h_prev, u, mass_inv, bias, lmin, c,
-           out_a, out_h, scratch_l, scratch_r, scratch_f, mass_inv_rate, bias_rate,
-           scale * h)  # fmt: skip
-    return xi_s
+    for i in range(hyd.shape[0]):
+        hyd_s[i] = hyd[i] + step * h_prev[i]
+    _stage(base, top, rot_s, t_s, xi_s, hyd_s, u, mass_inv, bias, lmin, c, out_a, out_h,
+           lengths, rates, force, mass_inv_rate, bias_rate, step, legs, x, wrench)  # fmt: skip
 
 
 @njit(cache=True)
@@ -144,7 +126,7 @@ def rk4_step(
     ``t + tau`` they are extrapolated linearly with their rates over the previous step (from
     ``mass_inv_previous`` and ``bias_previous``, one step ago; held constant when
     ``extrapolate`` is False), which keeps the scheme second order in those slowly varying
-    terms.
+    terms. (The work arrays are allocated once per call.)
     """
     mass_inv_rate = np.zeros((6, 6))
     bias_rate = np.zeros(6)
@@ -162,28 +144,41 @@ def rk4_step(
     h2 = np.empty(nh)
     h3 = np.empty(nh)
     h4 = np.empty(nh)
+    xi2 = np.empty(6)
+    xi3 = np.empty(6)
+    xi4 = np.empty(6)
     lengths = np.empty(6)
     rates = np.empty(6)
     force = np.empty(6)
-    scratch_l = np.empty(6)
-    scratch_r = np.empty(6)
-    scratch_f = np.empty(6)
+    legs = (np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 6)),
+            np.empty((6, 6)))  # fmt: skip
+    x = np.empty(6)
+    wrench = np.empty(6)
+    scratch = (np.empty(3), np.empty((3, 3)), np.empty(3), np.empty(nh), np.empty(6),
+               np.empty(6), np.empty(6), legs, x, wrench)  # fmt: skip
     _stage(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c, a1, h1,
-           lengths, rates, force, mass_inv_rate, bias_rate, 0.0)  # fmt: skip
+           lengths, rates, force, mass_inv_rate, bias_rate, 0.0, legs, x, wrench)  # fmt: skip
     args = (base, top, rotation, translation, xi, hyd, u, mass_inv, bias, lmin, c,
             mass_inv_rate, bias_rate, h)  # fmt: skip
-    xi2 = _next_stage(*args, 0.5, xi, a1, h1, a2, h2, scratch_l, scratch_r, scratch_f)
-    xi3 = _next_stage(*args, 0.5, xi2, a2, h2, a3, h3, scratch_l, scratch_r, scratch_f)
-    xi4 = _next_stage(*args, 1.0, xi3, a3, h3, a4, h4, scratch_l, scratch_r, scratch_f)
-    mean_xi = (xi + 2.0 * xi2 + 2.0 * xi3 + xi4) / 6.0
-    delta = np.empty(3)
+    _next_stage(*args, 0.5, xi, a1, h1, a2, h2, xi2, scratch)
+    _next_stage(*args, 0.5, xi2, a2, h2, a3, h3, xi3, scratch)
+    _next_stage(*args, 1.0, xi3, a3, h3, a4, h4, xi4, scratch)
+    delta = scratch[0]
+    new_translation = np.empty(3)
     for i in range(3):
-        delta[i] = h * mean_xi[3 + i]
+        delta[i] = h * ((xi[3 + i] + 2.0 * xi2[3 + i] + 2.0 * xi3[3 + i] + xi4[3 + i]) / 6.0)
+        new_translation[i] = translation[i] + h * (
+            (xi[i] + 2.0 * xi2[i] + 2.0 * xi3[i] + xi4[i]) / 6.0
+        )
     new_rotation = np.empty((3, 3))
     _exp3_left(delta, rotation, new_rotation)
-    new_translation = translation + h * mean_xi[:3]
-    new_xi = xi + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    new_hyd = hyd + (h / 6.0) * (h1 + 2.0 * h2 + 2.0 * h3 + h4)
+    sixth = h / 6.0
+    new_xi = np.empty(6)
+    for i in range(6):
+        new_xi[i] = xi[i] + sixth * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
+    new_hyd = np.empty(nh)
+    for i in range(nh):
+        new_hyd[i] = hyd[i] + sixth * (h1[i] + 2.0 * h2[i] + 2.0 * h3[i] + h4[i])
     lo, hi = c[0], c[1]
     for i in range(2 * 6):
         if new_hyd[i] < lo:
