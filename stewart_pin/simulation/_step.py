@@ -195,24 +195,35 @@ def rk4_step(
 def plant_step(
     base, top, rotation, translation, xi, hyd, u, g_map, mass_full, bias_full, blocks, h, lmin,
     c, mass_inv_previous, bias_previous, extrapolate, neutral_translation, twist_bound,
-    offset_bound, mass_inv_out, bias_out,
+    offset_bound, mass_inv_out, bias_out, out_rotation, out_translation, out_xi, out_hyd,
+    out_lengths, out_rates, out_force,
 ):  # fmt: skip
     """One step of the plant from the tree's Pinocchio terms: ``M_p^-1`` and ``b_p``
     (:func:`stewart_pin._kernels.mass_bias_kernel`, written to ``mass_inv_out`` and
-    ``bias_out`` for the next step's extrapolation), then :func:`rk4_step`.
+    ``bias_out`` for the next step's extrapolation), then :func:`rk4_step`, whose results go
+    into the ``out_*`` arrays (preallocated by the caller: no array crosses back to Python).
 
-    Returns :func:`rk4_step`'s tuple; its code is 4 for a singular task-space mass matrix (the
-    state then unchanged).
+    Returns :func:`rk4_step`'s code; 4 for a singular task-space mass matrix (the outputs then
+    not written).
     """
     mass_inv, bias, ok = mass_bias_kernel(g_map, mass_full, bias_full, blocks)
     if not ok:
-        return (rotation.copy(), translation.copy(), xi.copy(), hyd.copy(), np.zeros(6),
-                np.zeros(6), np.zeros(6), 4)  # fmt: skip
+        return 4
     mass_inv_out[:, :] = mass_inv
     bias_out[:] = bias
-    return rk4_step(base, top, rotation, translation, xi, hyd, u, mass_inv, bias, h, lmin, c,
-                    mass_inv_previous, bias_previous, extrapolate, neutral_translation,
-                    twist_bound, offset_bound)  # fmt: skip
+    rot, trans, new_xi, new_hyd, lengths, rates, force, code = rk4_step(
+        base, top, rotation, translation, xi, hyd, u, mass_inv, bias, h, lmin, c,
+        mass_inv_previous, bias_previous, extrapolate, neutral_translation, twist_bound,
+        offset_bound,
+    )  # fmt: skip
+    out_rotation[:, :] = rot
+    out_translation[:] = trans
+    out_xi[:] = new_xi
+    out_hyd[:] = new_hyd
+    out_lengths[:] = lengths
+    out_rates[:] = rates
+    out_force[:] = force
+    return code
 
 
 @njit(cache=True)

@@ -251,7 +251,10 @@ class Simulator:
         if not extrapolate:
             previous = out
         # (the compiled plant saturates the command at the rated current itself)
-        rotation, translation, new_xi, new_hyd, lengths, rates, force, code = plant_step(
+        rotation_out, translation_out = np.empty((3, 3)), np.empty(3)
+        new_xi, new_hyd = np.empty(6), np.empty(hyd.shape[0])
+        lengths, rates, force = np.empty(6), np.empty(6), np.empty(6)
+        code = plant_step(
             self._base,
             self._top,
             rotation,
@@ -274,12 +277,19 @@ class Simulator:
             _OFFSET_BOUND,
             out[0],
             out[1],
+            rotation_out,
+            translation_out,
+            new_xi,
+            new_hyd,
+            lengths,
+            rates,
+            force,
         )
         if code == 4:
             raise DynamicsError("singular task-space mass matrix")
         self._terms_spare = self._previous if extrapolate else (np.zeros((6, 6)), np.zeros(6))
         self._previous = out
-        return pin.SE3(rotation, translation), new_xi, new_hyd, lengths, rates, force, code
+        return pin.SE3(rotation_out, translation_out), new_xi, new_hyd, lengths, rates, force, code
 
     # ------------------------------------------------------------------ initial state
     def initial_state(self) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
