@@ -622,6 +622,34 @@ def reference_kernel(base, top, rotation_wp, position_wp, rotation_ws, position_
 
 
 @njit(cache=True)
+def reference_block_kernel(base, top, rotation_wp, position_wp, rotations_ws, positions_ws,
+                           twists_s, accelerations_s):  # fmt: skip
+    """:func:`reference_kernel` over n ship states at once: returns (rotations_sp (n, 3, 3),
+    t (n, 3), xi (n, 6), xi_dot (n, 6), lengths (n, 6), rates (n, 6), accelerations (n, 6))."""
+    n = rotations_ws.shape[0]
+    rotations = np.empty((n, 3, 3))
+    ts = np.empty((n, 3))
+    xis = np.empty((n, 6))
+    xi_dots = np.empty((n, 6))
+    lengths = np.empty((n, 6))
+    rates = np.empty((n, 6))
+    accelerations = np.empty((n, 6))
+    for k in range(n):
+        r, t, xi, xi_dot, ln, rt, ac = reference_kernel(
+            base, top, rotation_wp, position_wp, rotations_ws[k], positions_ws[k], twists_s[k],
+            accelerations_s[k],
+        )  # fmt: skip
+        rotations[k] = r
+        ts[k] = t
+        xis[k] = xi
+        xi_dots[k] = xi_dot
+        lengths[k] = ln
+        rates[k] = rt
+        accelerations[k] = ac
+    return rotations, ts, xis, xi_dots, lengths, rates, accelerations
+
+
+@njit(cache=True)
 def quaternions_xyzw(rotations):
     """(n, 4) unit quaternions (x, y, z, w), w >= 0, of (n, 3, 3) rotation matrices.
 

@@ -20,12 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._kernels import reference_kernel
+from ._kernels import reference_block_kernel, reference_kernel
 from .kinematics import check_stroke
 from .params import PlatformParams
 from .states import PlatformState, ShipState
 
-__all__ = ["Reference", "Measurement", "ReferenceGenerator"]
+__all__ = ["Reference", "ReferenceBlock", "Measurement", "ReferenceGenerator"]
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,29 @@ class Measurement:
     ship: ShipState
     supply_pressure: float = float("nan")
     valve_currents: np.ndarray | None = None
+
+
+class ReferenceBlock:
+    """The references of a run of ship states, computed at once
+    (:meth:`ReferenceGenerator.block`); :meth:`at` builds one :class:`Reference`."""
+
+    def __init__(self, arrays: tuple[np.ndarray, ...]) -> None:
+        (self.rotations, self.translations, self.twists, self.accelerations, self.leg_lengths,
+         self.leg_rates, self.leg_accelerations) = arrays  # fmt: skip
+
+    def __len__(self) -> int:
+        return self.leg_lengths.shape[0]
+
+    def at(self, k: int) -> Reference:
+        """The reference of the ``k``-th ship state (the same as the generator's call)."""
+        platform = PlatformState(
+            pin.SE3(self.rotations[k], self.translations[k]),
+            pin.Motion(self.twists[k]),
+            pin.Motion(self.accelerations[k]),
+        )
+        return Reference(
+            self.leg_lengths[k], self.leg_rates[k], self.leg_accelerations[k], platform
+        )
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -134,3 +157,32 @@ class ReferenceGenerator:
             check_stroke(self.params.legs, lengths)
         platform = PlatformState(pin.SE3(rotation, t), pin.Motion(xi), pin.Motion(xi_dot))
         return Reference(lengths, rates, accelerations, platform)
+
+    def block(
+        self,
+        rotations_ship_to_world: np.ndarray,
+        positions_ship_in_world: np.ndarray,
+        twists_ship_in_ship: np.ndarray,
+        accelerations_ship_in_ship: np.ndarray,
+    ) -> ReferenceBlock:
+        """The references of n ship states at once (one compiled pass; a simulator computes a
+        block of samples ahead): arrays (n, 3, 3), (n, 3), (n, 6), (n, 6) of the ship's pose,
+        body twist and acceleration.
+
+        Raises:
+            StrokeLimitError: with ``check_stroke``, a reference leaves the stroke.
+        """
+        arrays = reference_block_kernel(
+            self._base,
+            self._top,
+            self._rotation_wp,
+            self._position_wp,
+            np.ascontiguousarray(rotations_ship_to_world, dtype=float),
+            np.ascontiguousarray(positions_ship_in_world, dtype=float),
+            np.ascontiguousarray(twists_ship_in_ship, dtype=float),
+            np.ascontiguousarray(accelerations_ship_in_ship, dtype=float),
+        )
+        if self.check_stroke:
+            for lengths in arrays[4]:
+                check_stroke(self.params.legs, lengths)
+        return ReferenceBlock(arrays)

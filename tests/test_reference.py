@@ -77,3 +77,32 @@ def test_reference_out_of_stroke_raises(paper_params):
     generator = ReferenceGenerator(paper_params)
     with pytest.raises(StrokeLimitError):
         generator(motion.state(2.5))  # z = 0.5 m: legs beyond 1.95 m or below 1.35 m
+
+
+def test_reference_block_equals_one_call_per_state(paper_params):
+    motion = motion_from_spec(MOTIONS[2])
+    generator = ReferenceGenerator(paper_params)
+    times = np.linspace(0.0, 3.0, 17)
+    ship = motion.sample(times)
+    block = generator.block(ship.rotation, ship.position, ship.twist, ship.acceleration)
+    assert len(block) == times.size
+    for k, t in enumerate(times):
+        one, ahead = generator(motion.state(t)), block.at(k)
+        # the same compiled formulas on the same inputs: equal to rounding of the sampling
+        np.testing.assert_allclose(ahead.leg_lengths, one.leg_lengths, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(ahead.leg_rates, one.leg_rates, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(
+            ahead.leg_accelerations, one.leg_accelerations, rtol=0, atol=1e-12
+        )
+        assert ahead.platform.pose_platform_in_ship.isApprox(
+            one.platform.pose_platform_in_ship, 1e-14
+        )
+
+
+def test_reference_block_checks_the_stroke(paper_params):
+    motion = motion_from_spec({"type": "sine", "dof": "z", "amplitude": 0.5, "frequency": 0.1})
+    ship = motion.sample(np.array([0.0, 2.5]))
+    with pytest.raises(StrokeLimitError):
+        ReferenceGenerator(paper_params).block(
+            ship.rotation, ship.position, ship.twist, ship.acceleration
+        )

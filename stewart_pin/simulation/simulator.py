@@ -221,6 +221,8 @@ class Simulator:
         self._hyd_constants = self.hydraulics.compiled_constants()
         self._hyd_constants_nominal = self._hyd_constants
         self._supply = float(self._hyd_constants[2])
+        self._perfect = self.sensor.is_perfect
+        self._references = None
         self._previous: tuple[np.ndarray, np.ndarray] | None = None
         self._terms_spare = (np.zeros((6, 6)), np.zeros(6))
         h = self.hydraulics
@@ -405,6 +407,14 @@ class Simulator:
                 ship = self.motion.sample(times_array)
                 times = times_array.tolist()  # (Python floats: cheaper scalar arithmetic)
                 ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
+                # the references of the true ship states, ahead (a perfect sensor reads them)
+                self._references = (
+                    self.reference.block(
+                        ship.rotation, ship.position, ship.twist, ship.acceleration
+                    )
+                    if self._perfect and self.faults is None
+                    else None
+                )
                 for j in range(count):
                     step = block + j
                     time_now = times[j]
@@ -627,7 +637,7 @@ class Simulator:
         sensor, motion = self.sensor, self.motion
 
         def measure(t: float):
-            if sensor.is_perfect:
+            if self._perfect:
                 state = self._ship_at(ship, j) if t == time_now else motion.state(t)
                 return state, t
             return sensor.measure(t, motion), sensor.sample_instant(t)[0]
@@ -643,7 +653,7 @@ class Simulator:
         faults, supervisor = self.faults, self.supervisor
         if faults is not None:
             reading = faults.sensor(time_now, self._reading(time_now, ship, j))
-        elif self.sensor.is_perfect:
+        elif self._perfect:
             reading = SensorReading(self._ship_at(ship, j), time_now)
         else:
             reading = SensorReading(
@@ -660,7 +670,11 @@ class Simulator:
         measurement = Measurement(
             time_now, lengths, pressures, measured_ship, self._supply, valve_currents=currents
         )
-        reference = self.reference(measured_ship)
+        references = self._references
+        if references is not None and measured_ship is reading.ship:
+            reference = references.at(j)  # (the true state's reference, computed ahead)
+        else:
+            reference = self.reference(measured_ship)
         if supervisor is not None:
             reference = supervisor.reference(
                 time_now, measurement, reference, self.controller_period
