@@ -478,6 +478,24 @@ def saturate(u, limit):
 
 
 @njit(cache=True)
+def tracker_update_mean_input(position, rate, measurement, dt, input_a, input_b, alpha,
+                              beta_over_dt):  # fmt: skip
+    """:func:`tracker_update` with the known input ``(input_a + input_b) / 2`` (the mean of
+    the input at the sample's two ends), without forming it."""
+    n = position.shape[0]
+    x = np.empty(n)
+    v = np.empty(n)
+    half = 0.5 * dt * dt
+    for i in range(n):
+        a = 0.5 * (input_a[i] + input_b[i])
+        xp = position[i] + dt * rate[i] + half * a
+        r = measurement[i] - xp
+        x[i] = xp + alpha * r
+        v[i] = rate[i] + dt * a + beta_over_dt * r
+    return x, v
+
+
+@njit(cache=True)
 def tracker_update(position, rate, measurement, dt, acceleration, alpha, beta_over_dt):
     """One sample of :class:`controllers.filters.SecondOrderTracker` (new arrays).
 

@@ -148,13 +148,14 @@ class BaseController(abc.ABC):
             NonFiniteMeasurementError: NaN or infinity in the measurement or the reference.
             ControllerError: a bad sample period, bad shapes, or a non-finite command.
         """
-        if (
-            isinstance(dt, bool)
-            or not isinstance(dt, (int, float))
-            or not (math.isfinite(dt) and dt > 0.0)
-        ):
-            raise ControllerError(f"dt must be a positive finite time in s, got {dt!r}")
-        dt = float(dt)
+        if type(dt) is not float or not 0.0 < dt < math.inf:
+            if (
+                isinstance(dt, bool)
+                or not isinstance(dt, (int, float))
+                or not (math.isfinite(dt) and dt > 0.0)
+            ):
+                raise ControllerError(f"dt must be a positive finite time in s, got {dt!r}")
+            dt = float(dt)
         lengths = np.asarray(measurement.leg_lengths, dtype=float)
         pressures = np.asarray(measurement.chamber_pressures, dtype=float)
         l_d = np.asarray(reference.leg_lengths, dtype=float)
@@ -218,12 +219,14 @@ class BaseController(abc.ABC):
                 return obs.rate.copy()
             obs.reset(start, ld_dot)
             self._start_lengths = None
-        accel = None
-        if feedforward:
-            previous = self._previous_reference_acceleration
-            accel = ld_ddot if previous is None else 0.5 * (previous + ld_ddot)
+        previous = self._previous_reference_acceleration
         self._previous_reference_acceleration = ld_ddot
-        obs.update(lengths, dt, accel)
+        if not feedforward:
+            obs.update(lengths, dt)
+        elif previous is None:
+            obs.update(lengths, dt, ld_ddot)
+        else:  # the mean of the reference acceleration over the sample
+            obs.update_mean_input(lengths, dt, previous, ld_ddot)
         return obs.rate.copy()
 
     def flow_factor(self, load_pressure: np.ndarray, flow: np.ndarray) -> np.ndarray:

@@ -43,7 +43,7 @@ import numpy as np
 
 from stewart_pin.params.base import Params, option, quantity
 
-from ._kernels import tracker_update
+from ._kernels import tracker_update, tracker_update_mean_input
 
 __all__ = ["SecondOrderTracker", "VelocityObserverParams", "CommandFilterParams", "tracker_gains"]
 
@@ -105,6 +105,16 @@ class SecondOrderTracker:
             alpha, beta = tracker_gains(self.bandwidth, self.damping, dt)
             self._dt, self._alpha, self._beta_over_dt = dt, alpha, beta / dt
         return self._alpha, self._beta_over_dt
+
+    def update_mean_input(
+        self, measurement: np.ndarray, dt: float, input_a: np.ndarray, input_b: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`update` with the known input ``(input_a + input_b) / 2`` (float arrays)."""
+        alpha, beta_over_dt = self._gains(dt)
+        self.position, self.rate = tracker_update_mean_input(
+            self.position, self.rate, measurement, dt, input_a, input_b, alpha, beta_over_dt
+        )
+        return self.position, self.rate
 
     def update(
         self, measurement: np.ndarray, dt: float, acceleration: np.ndarray | None = None

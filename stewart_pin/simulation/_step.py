@@ -349,3 +349,12 @@ def sample_row(base, top, rot_ship, pos_ship, rot_p, pos_p, rot_wp, pos_wp, rot_
     for i in range(12):
         out[SAMPLE_PRESSURES + i] = hyd[i]
     return out
+
+
+@njit(cache=True)
+def finite_vector(values):
+    """True when every entry of a 1-D array is finite."""
+    for i in range(values.shape[0]):
+        if not math.isfinite(values[i]):
+            return False
+    return True

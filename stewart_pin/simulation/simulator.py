@@ -67,6 +67,7 @@ from ._step import (
     SAMPLE_PRESSURES,
     SAMPLE_RESIDUAL,
     SAMPLE_SHIP_AT_PLATFORM,
+    finite_vector,
     measurement_arrays,
     plant_step,
     sample_row,
@@ -82,6 +83,8 @@ from .supervisor import supervisor_from_spec
 _ZERO6 = np.zeros(6)
 
 __all__ = ["Controller", "Simulator", "SimulationResult", "ValvesClosed"]
+
+_FLOAT = np.dtype(float)
 
 _TWIST_BOUND = 20.0
 """Divergence bound on every entry of the platform twist [m/s, rad/s]."""
@@ -680,9 +683,9 @@ class Simulator:
                 time_now, measurement, reference, self.controller_period
             )
         u = self.controller.step(measurement, reference, self.controller_period)
-        if type(u) is not np.ndarray or u.dtype != np.float64:
+        if type(u) is not np.ndarray or u.dtype is not _FLOAT and u.dtype != _FLOAT:
             u = np.asarray(u, dtype=float)
-        if u.shape != (6,) or not math.isfinite(u.sum()):
+        if u.shape != (6,) or not finite_vector(u):
             raise SimulationDivergedError(
                 f"the controller returned {u.tolist()} (expected six finite currents in mA)",
                 time_now,
