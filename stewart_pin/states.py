@@ -74,6 +74,18 @@ class ShipState:
             _check_finite("ship state", pose.homogeneous, twist, acceleration)
 
     @classmethod
+    def from_checked(
+        cls, pose_ship_in_world: pin.SE3, twist: pin.Motion, acceleration: pin.Motion
+    ) -> ShipState:
+        """A ship state from values the caller has already checked to be finite (skips the
+        check; a simulator checks a whole block of samples at once)."""
+        state = object.__new__(cls)
+        object.__setattr__(state, "pose_ship_in_world", pose_ship_in_world)
+        object.__setattr__(state, "twist_ship_in_ship", twist)
+        object.__setattr__(state, "acceleration_ship_in_ship", acceleration)
+        return state
+
+    @classmethod
     def at_rest(cls) -> ShipState:
         """The ship still, its frame on the world frame."""
         return cls()

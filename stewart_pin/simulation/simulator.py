@@ -49,6 +49,7 @@ from .._kernels import legs_kernel, quaternions_xyzw
 from ..dynamics import StewartDynamics
 from ..errors import (
     DynamicsError,
+    NonFiniteError,
     ResultsError,
     SimulationDivergedError,
     SimulationError,
@@ -408,6 +409,7 @@ class Simulator:
                 count = min(chunk, n_steps - block)
                 times_array = (block + np.arange(count)) * h
                 ship = self.motion.sample(times_array)
+                bad_sample = _first_non_finite(ship)  # (the states are then built unchecked)
                 times = times_array.tolist()  # (Python floats: cheaper scalar arithmetic)
                 ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
                 # the references of the true ship states, ahead (a perfect sensor reads them)
@@ -421,6 +423,8 @@ class Simulator:
                 for j in range(count):
                     step = block + j
                     time_now = times[j]
+                    if j == bad_sample:
+                        _raise_non_finite(ship, j, time_now)
                     if time_now >= self._next_shift:
                         self._apply_payload(time_now, events)
                     if step % self.substeps == 0:
@@ -628,8 +632,8 @@ class Simulator:
             self._supply = float(pressure)
 
     def _ship_at(self, ship, j) -> ShipState:
-        """The true ship state of sample ``j`` of the block."""
-        return ShipState(
+        """The true ship state of sample ``j`` of the block (checked finite with the block)."""
+        return ShipState.from_checked(
             pin.SE3(ship.rotation[j], ship.position[j]),
             pin.Motion(ship.twist[j]),
             pin.Motion(ship.acceleration[j]),
@@ -765,6 +769,26 @@ class Simulator:
             time_now,
             {"translation": translation.tolist()},
         )
+
+
+def _first_non_finite(ship) -> int:
+    """The index of the first sample of a ship-motion block holding NaN or infinity (-1:
+    none)."""
+    bad = ~(
+        np.isfinite(ship.rotation).all(axis=(1, 2))
+        & np.isfinite(ship.position).all(axis=1)
+        & np.isfinite(ship.twist).all(axis=1)
+        & np.isfinite(ship.acceleration).all(axis=1)
+    )
+    return int(np.argmax(bad)) if bad.any() else -1
+
+
+def _raise_non_finite(ship, k: int, time_now: float) -> None:
+    raise NonFiniteError(
+        f"the ship motion holds a non-finite value at t = {time_now:.6g} s: position "
+        f"{ship.position[k].tolist()}, rotation {ship.rotation[k].tolist()}, twist "
+        f"{ship.twist[k].tolist()}, acceleration {ship.acceleration[k].tolist()}"
+    )
 
 
 def _quaternions(rotations: np.ndarray) -> np.ndarray:

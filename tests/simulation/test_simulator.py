@@ -165,3 +165,33 @@ def test_run_spec_round_trip_and_errors(tmp_path):
         RunSpec.from_dict({"duration": -1.0})
     with pytest.raises(ParameterError, match="plant_payload.mass"):
         RunSpec.from_dict({"plant_payload": {"mass": -3.0}})
+
+
+class _MotionTurningNaN:
+    """A ship motion that holds NaN from ``t_bad`` on (a broken source)."""
+
+    def __init__(self, motion, t_bad: float) -> None:
+        self.motion, self.t_bad = motion, t_bad
+
+    def state(self, t):
+        return self.motion.state(t)
+
+    def sample(self, times):
+        block = self.motion.sample(times)
+        block.twist[np.asarray(times) >= self.t_bad] = np.nan
+        return block
+
+
+def test_a_non_finite_ship_motion_stops_the_run_at_that_sample(tmp_path):
+    from stewart_pin.simulation import load_results
+
+    spec = _short("roll-sine", "pid", duration=1.0)
+    sim = Simulator(spec, build_controller(spec))
+    sim.motion = _MotionTurningNaN(sim.motion, 0.5)
+    with pytest.raises(SimulationDivergedError, match="non-finite value at t = 0.5"):
+        sim.run(tmp_path / "run")
+    loaded = load_results(tmp_path / "run")
+    assert loaded.status["status"] == "partial"
+    # every sample before the bad one was kept (250 Hz output: t = 0, 4 ms, ..., 496 ms)
+    assert loaded.series["time"][-1] == pytest.approx(0.496)
+    assert np.isfinite(loaded.series["residual"]).all()
