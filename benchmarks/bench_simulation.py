@@ -26,7 +26,6 @@ def main() -> None:
     spec = paper_run_spec("roll-sine", "adaptive-robust", args.duration)
     sim = Simulator(spec, build_controller(spec))
     pose, xi, hyd = sim.initial_state()
-    sim._previous = None
     ship = sim.motion.sample(np.array([0.0]))
     ship_q = np.concatenate([ship.position[0], pin.Quaternion(ship.rotation[0]).coeffs()])
     u = np.zeros(6)

@@ -111,9 +111,8 @@ def rk4_step(
     h,
     lmin,
     c,
-    mass_inv_previous,
-    bias_previous,
-    extrapolate,
+    mass_inv_rate,
+    bias_rate,
     neutral_translation,
     twist_bound,
     offset_bound,
@@ -122,19 +121,10 @@ def rk4_step(
     new state, the lengths, rates and forces at the step's start, and the :func:`state_check`
     code of the new state (0: sound).
 
-    The mechanism's ``M_p^-1`` and bias are evaluated at the step's start; at stage time
-    ``t + tau`` they are extrapolated linearly with their rates over the previous step (from
-    ``mass_inv_previous`` and ``bias_previous``, one step ago; held constant when
-    ``extrapolate`` is False), which keeps the scheme second order in those slowly varying
-    terms. (The work arrays are allocated once per call.)
+    ``mass_inv`` and ``bias`` are the mechanism's ``M_p^-1`` and ``b_p`` at the step's start;
+    at stage time ``t + tau`` they are extrapolated linearly with the rates given (see
+    :func:`plant_step`). (The work arrays are allocated once per call.)
     """
-    mass_inv_rate = np.zeros((6, 6))
-    bias_rate = np.zeros(6)
-    if extrapolate:
-        for i in range(6):
-            bias_rate[i] = (bias[i] - bias_previous[i]) / h
-            for j in range(6):
-                mass_inv_rate[i, j] = (mass_inv[i, j] - mass_inv_previous[i, j]) / h
     nh = hyd.shape[0]
     a1 = np.empty(6)
     a2 = np.empty(6)
@@ -191,30 +181,60 @@ def rk4_step(
     return new_rotation, new_translation, new_xi, new_hyd, lengths, rates, force, code
 
 
+# layout of the mechanism-terms buffer of :func:`plant_step`
+MECH_MASS_INV, MECH_BIAS, MECH_MASS_INV_RATE, MECH_BIAS_RATE, MECH_VALID = 0, 36, 42, 78, 84
+MECH_SIZE = 85
+
+
 @njit(cache=True)
 def plant_step(
     base, top, rotation, translation, xi, hyd, u, g_map, mass_full, bias_full, blocks, h, lmin,
-    c, mass_inv_previous, bias_previous, extrapolate, neutral_translation, twist_bound,
-    offset_bound, mass_inv_out, bias_out, out_rotation, out_translation, out_xi, out_hyd,
-    out_lengths, out_rates, out_force,
+    c, evaluate, elapsed, interval, mechanism, neutral_translation, twist_bound, offset_bound,
+    out_rotation, out_translation, out_xi, out_hyd, out_lengths, out_rates, out_force,
 ):  # fmt: skip
-    """One step of the plant from the tree's Pinocchio terms: ``M_p^-1`` and ``b_p``
-    (:func:`stewart_pin._kernels.mass_bias_kernel`, written to ``mass_inv_out`` and
-    ``bias_out`` for the next step's extrapolation), then :func:`rk4_step`, whose results go
-    into the ``out_*`` arrays (preallocated by the caller: no array crosses back to Python).
+    """One step of the plant, its results into the ``out_*`` arrays (preallocated by the
+    caller: no array crosses back to Python).
+
+    The mechanism terms ``M_p^-1`` and ``b_p`` are evaluated every ``interval`` seconds (a
+    whole number of steps): with ``evaluate``, from the tree's Pinocchio terms
+    (:func:`stewart_pin._kernels.mass_bias_kernel`), their rates taken from the previous
+    evaluation ``interval`` earlier (zero without one); in between they are extrapolated
+    linearly from the last evaluation, ``elapsed`` seconds before the step's start, and within
+    the step at the RK4 stages (:func:`rk4_step`). ``mechanism`` (``MECH_*`` layout) holds the
+    last evaluation, the rates and whether they are valid.
 
     Returns :func:`rk4_step`'s code; 4 for a singular task-space mass matrix (the outputs then
     not written).
     """
-    mass_inv, bias, ok = mass_bias_kernel(g_map, mass_full, bias_full, blocks)
-    if not ok:
-        return 4
-    mass_inv_out[:, :] = mass_inv
-    bias_out[:] = bias
+    mass_inv_last = mechanism[MECH_MASS_INV:MECH_BIAS].reshape(6, 6)
+    bias_last = mechanism[MECH_BIAS:MECH_MASS_INV_RATE]
+    mass_inv_rate = mechanism[MECH_MASS_INV_RATE:MECH_BIAS_RATE].reshape(6, 6)
+    bias_rate = mechanism[MECH_BIAS_RATE:MECH_VALID]
+    if evaluate:
+        mass_inv, bias, ok = mass_bias_kernel(g_map, mass_full, bias_full, blocks)
+        if not ok:
+            return 4
+        if mechanism[MECH_VALID] > 0.5:
+            for i in range(6):
+                bias_rate[i] = (bias[i] - bias_last[i]) / interval
+                for j in range(6):
+                    mass_inv_rate[i, j] = (mass_inv[i, j] - mass_inv_last[i, j]) / interval
+        else:
+            bias_rate[:] = 0.0
+            mass_inv_rate[:, :] = 0.0
+        mass_inv_last[:, :] = mass_inv
+        bias_last[:] = bias
+        mechanism[MECH_VALID] = 1.0
+    else:
+        mass_inv = np.empty((6, 6))
+        bias = np.empty(6)
+        for i in range(6):
+            bias[i] = bias_last[i] + elapsed * bias_rate[i]
+            for j in range(6):
+                mass_inv[i, j] = mass_inv_last[i, j] + elapsed * mass_inv_rate[i, j]
     rot, trans, new_xi, new_hyd, lengths, rates, force, code = rk4_step(
         base, top, rotation, translation, xi, hyd, u, mass_inv, bias, h, lmin, c,
-        mass_inv_previous, bias_previous, extrapolate, neutral_translation, twist_bound,
-        offset_bound,
+        mass_inv_rate, bias_rate, neutral_translation, twist_bound, offset_bound,
     )  # fmt: skip
     out_rotation[:, :] = rot
     out_translation[:] = trans

@@ -62,6 +62,8 @@ from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
 from ..states import ShipState
 from ._step import (
+    MECH_SIZE,
+    MECH_VALID,
     SAMPLE_CURRENTS,
     SAMPLE_LEGS_DESIRED,
     SAMPLE_POSE_IN_SHIP,
@@ -227,8 +229,13 @@ class Simulator:
         self._supply = float(self._hyd_constants[2])
         self._perfect = self.sensor.is_perfect
         self._references = None
-        self._previous: tuple[np.ndarray, np.ndarray] | None = None
-        self._terms_spare = (np.zeros((6, 6)), np.zeros(6))
+        # the mechanism terms: evaluated every _mechanism_steps steps (see plant_step)
+        self._mechanism_steps = int(round(spec.mechanism_interval / spec.step))
+        self._mechanism_interval = self._mechanism_steps * spec.step
+        self._mechanism = np.zeros(MECH_SIZE)
+        self._since_evaluation = 0
+        nv = self.plant_model.nv
+        self._no_mass, self._no_bias = np.zeros((nv, nv)), np.zeros(nv)  # (not read)
         h = self.hydraulics
         if (h.P1, h.P2, h.spool) != (slice(0, 6), slice(6, 12), slice(12, 18)):
             raise SimulationError("the compiled loop expects the state layout P1, P2, spool")
@@ -245,21 +252,22 @@ class Simulator:
 
     # ------------------------------------------------------------------ one step
     def _rk4(self, pose, xi, hyd, u, ship_q, ship_v, ship_a, h):
-        """One RK4 step: the tree's Pinocchio passes, then the compiled
-        :func:`~stewart_pin.simulation._step.plant_step`."""
-        dynamics = self.dynamics
+        """One RK4 step: the tree's Pinocchio passes when the mechanism terms are due, then
+        the compiled :func:`~stewart_pin.simulation._step.plant_step`."""
         rotation, translation = pose.rotation, pose.translation
-        mass, bias = dynamics.tree_mass_and_bias(rotation, translation, xi, ship_q, ship_v, ship_a)
-        previous = self._previous
-        extrapolate = previous is not None
-        # (two pairs of buffers alternate: this step's terms, and the previous step's)
-        out = self._terms_spare
-        if not extrapolate:
-            previous = out
-        # (the compiled plant saturates the command at the rated current itself)
+        mechanism = self._mechanism
+        evaluate = self._since_evaluation >= self._mechanism_steps or mechanism[MECH_VALID] < 0.5
+        if evaluate:
+            mass, bias = self.dynamics.tree_mass_and_bias(
+                rotation, translation, xi, ship_q, ship_v, ship_a
+            )
+            self._since_evaluation = 0
+        else:
+            mass, bias = self._no_mass, self._no_bias
         rotation_out, translation_out = np.empty((3, 3)), np.empty(3)
         new_xi, new_hyd = np.empty(6), np.empty(hyd.shape[0])
         lengths, rates, force = np.empty(6), np.empty(6), np.empty(6)
+        # (the compiled plant saturates the command at the rated current itself)
         code = plant_step(
             self._base,
             self._top,
@@ -268,21 +276,20 @@ class Simulator:
             xi,
             hyd,
             u,
-            dynamics.tree.G,
+            self.dynamics.tree.G,
             mass,
             bias,
-            dynamics.blocks,
+            self.dynamics.blocks,
             h,
             self._length_min,
             self._hyd_constants,
-            previous[0],
-            previous[1],
-            extrapolate,
+            evaluate,
+            self._since_evaluation * h,
+            self._mechanism_interval,
+            mechanism,
             self._neutral_translation,
             _TWIST_BOUND,
             _OFFSET_BOUND,
-            out[0],
-            out[1],
             rotation_out,
             translation_out,
             new_xi,
@@ -293,8 +300,7 @@ class Simulator:
         )
         if code == 4:
             raise DynamicsError("singular task-space mass matrix")
-        self._terms_spare = self._previous if extrapolate else (np.zeros((6, 6)), np.zeros(6))
-        self._previous = out
+        self._since_evaluation += 1
         return pin.SE3(rotation_out, translation_out), new_xi, new_hyd, lengths, rates, force, code
 
     # ------------------------------------------------------------------ initial state
@@ -363,7 +369,8 @@ class Simulator:
             pose, xi, hyd = self.initial_state()
             if self.lock_legs:
                 xi = np.zeros(6)
-            self._previous = None
+            self._mechanism[:] = 0.0
+            self._since_evaluation = 0
             u = np.zeros(6)
             self._u_valve = u
             ship0 = self.motion.state(0.0)
@@ -565,7 +572,8 @@ class Simulator:
                 "hyd": np.array(hyd),
                 "u": np.array(u),
                 "u_valve": np.array(self._u_valve),
-                "previous": self._previous,
+                "mechanism": self._mechanism.copy(),
+                "since_evaluation": self._since_evaluation,
                 "last_loop_residual": self._last_loop_residual,
                 "controller": controller_state(self.controller),
                 "supervisor": self.supervisor.get_state() if self.supervisor else None,
@@ -585,7 +593,8 @@ class Simulator:
             pose = pin.SE3(checkpoint["rotation"], checkpoint["translation"])
             xi, hyd, u = checkpoint["xi"], checkpoint["hyd"], checkpoint["u"]
             self._u_valve = checkpoint["u_valve"]
-            self._previous = checkpoint["previous"]
+            self._mechanism = np.array(checkpoint["mechanism"], dtype=float)
+            self._since_evaluation = int(checkpoint["since_evaluation"])
             self._last_loop_residual = checkpoint["last_loop_residual"]
             restore_controller(self.controller, checkpoint["controller"])
             if (checkpoint["supervisor"] is None) != (self.supervisor is None):
@@ -610,7 +619,8 @@ class Simulator:
         self.plant_model = StewartModel(self.spec.platform.with_payload(payload))
         self.dynamics = StewartDynamics(self.plant_model)
         self._loop_data = self.plant_model.create_data()
-        self._previous = None  # the mechanism terms jump: no extrapolation across the shift
+        # the mechanism terms jump: evaluated at the next step, no extrapolation across it
+        self._mechanism[MECH_VALID] = 0.0
 
     def _apply_payload(self, time_now: float, events: list) -> None:
         payload = self.faults.payload_changes(time_now, self.payload)

@@ -3,7 +3,8 @@
 ```toml
 name = "roll-sine-arc"
 duration = 30.0          # s
-step = 0.0005            # integration step [s]
+step = 0.001             # integration step [s]
+mechanism_interval = 0.002  # s between evaluations of the mechanism terms (a multiple of step)
 output_rate = 500.0      # samples written per second [Hz]
 transient = 10.0         # metrics ignore t < transient [s]
 checkpoint_interval = 60.0  # s of simulated time between checkpoints (0: none)
@@ -57,6 +58,7 @@ CONTROLLER_NAMES = ("pid", "pid-ff", "adaptive-robust")
 _SCALARS = {
     "duration": ("s", 0.0, True),
     "step": ("s", 0.0, True),
+    "mechanism_interval": ("s", 0.0, True),
     "output_rate": ("Hz", 0.0, True),
     "transient": ("s", 0.0, False),
     "checkpoint_interval": ("s", 0.0, False),
@@ -78,6 +80,9 @@ class RunSpec:
         name: A label for the run.
         duration: Simulated time [s].
         step: Integration step [s] (the controller period must be a multiple of it).
+        mechanism_interval: Time between evaluations of the mechanism terms ``M_p^-1`` and
+            ``b_p`` (Pinocchio's CRBA and RNEA) [s], a whole number of steps; in between they
+            are extrapolated linearly (see :mod:`stewart_pin.simulation.simulator`).
         output_rate: Samples written per simulated second [Hz].
         transient: Start of the metrics window [s].
         checkpoint_interval: Simulated time between checkpoints of a run with a results
@@ -93,6 +98,7 @@ class RunSpec:
     name: str = "run"
     duration: float = 30.0
     step: float = 1e-3
+    mechanism_interval: float = 2e-3
     output_rate: float = 500.0
     transient: float = 10.0
     checkpoint_interval: float = 60.0
@@ -119,6 +125,13 @@ class RunSpec:
                 )
         if self.step > 0.01:
             raise ParameterError(f"must be at most 0.01 s for this plant, got {self.step}", "step")
+        ratio = self.mechanism_interval / self.step
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1 or ratio > 1000:
+            raise ParameterError(
+                f"must be a whole number (1 to 1000) of integration steps ({self.step} s), got "
+                f"{self.mechanism_interval}",
+                "mechanism_interval",
+            )
         if self.output_rate * self.step > 1.0:
             raise ParameterError(
                 f"output_rate {self.output_rate} Hz exceeds one sample per step", "output_rate"
