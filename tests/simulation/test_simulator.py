@@ -92,14 +92,32 @@ def test_still_ship_keeps_the_platform_at_rest(controller):
 
 
 def test_halving_the_step_changes_the_result_little():
-    """Bound: 1 um on residuals of ~10 mm (measured 0.4 um from 1 ms to 0.5 ms)."""
+    """Bound: 1 um on residuals of ~10 mm (measured 0.2-0.3 um from the default 1 ms to
+    0.5 ms; the mechanism terms every 2 ms in both)."""
     base = _short("roll-sine", "pid", duration=3.0)
-    coarse = Simulator(base.replace(step=1e-3), build_controller(base)).run()
+    assert base.step == 1e-3 and base.mechanism_interval == 2e-3  # the defaults
+    coarse = Simulator(base, build_controller(base)).run()
     fine = Simulator(base.replace(step=5e-4), build_controller(base)).run()
     difference = np.abs(coarse.series["residual"] - fine.series["residual"]).max(axis=0)
     assert difference[:3].max() < 1e-6
     assert difference[3:].max() < 1e-6
     assert np.abs(fine.series["residual"]).max() > 1e-3  # the residual itself is not tiny
+
+
+def test_the_mechanism_interval_converges_at_second_order():
+    """The default 2 ms interval against the terms at every 1 ms step: below 1 um (measured
+    0.2-0.4 um over 3-12 s, the size of the step-halving change); 4 ms is about 4x further
+    off (linear extrapolation: second order)."""
+    base = _short("roll-sine", "pid", duration=3.0)
+    runs = {
+        interval: Simulator(spec, build_controller(spec)).run().series["residual"]
+        for interval in (1e-3, 2e-3, 4e-3)
+        for spec in [base.replace(mechanism_interval=interval)]
+    }
+    near = np.abs(runs[2e-3] - runs[1e-3]).max()
+    far = np.abs(runs[4e-3] - runs[1e-3]).max()
+    assert 1e-9 < near < 1e-6
+    assert far > 2.5 * near
 
 
 def test_results_directory_round_trips(tmp_path):
@@ -165,6 +183,9 @@ def test_run_spec_round_trip_and_errors(tmp_path):
         RunSpec.from_dict({"duration": -1.0})
     with pytest.raises(ParameterError, match="plant_payload.mass"):
         RunSpec.from_dict({"plant_payload": {"mass": -3.0}})
+    with pytest.raises(ParameterError, match="mechanism_interval"):
+        RunSpec.from_dict({"step": 1e-3, "mechanism_interval": 1.5e-3})
+    assert RunSpec.from_dict({"mechanism_interval": "3 ms"}).mechanism_interval == 3e-3
 
 
 class _MotionTurningNaN:
