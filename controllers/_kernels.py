@@ -54,32 +54,19 @@ def _mm2(a, b):
 
 
 @njit(cache=True)
-def _cross(a, b):
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+def _rt(r, x0, x1, x2):
+    """``R^T x`` of a 3-vector given as scalars."""
+    return (
+        r[0, 0] * x0 + r[1, 0] * x1 + r[2, 0] * x2,
+        r[0, 1] * x0 + r[1, 1] * x1 + r[2, 1] * x2,
+        r[0, 2] * x0 + r[1, 2] * x1 + r[2, 2] * x2,
     )
 
 
 @njit(cache=True)
-def _skew(a):
-    out = np.zeros((3, 3))
-    out[0, 1], out[0, 2] = -a[2], a[1]
-    out[1, 0], out[1, 2] = a[2], -a[0]
-    out[2, 0], out[2, 1] = -a[1], a[0]
-    return out
-
-
-@njit(cache=True)
-def _inertia_columns(x):
-    """3x6 L(x) with I x = L(x) (Ixx, Ixy, Iyy, Ixz, Iyz, Izz)."""
-    out = np.zeros((3, 6))
-    out[0, 0] = x[0]
-    out[0, 1], out[1, 1] = x[1], x[0]
-    out[1, 2] = x[1]
-    out[0, 3], out[2, 3] = x[2], x[0]
-    out[1, 4], out[2, 4] = x[2], x[1]
-    out[2, 5] = x[2]
-    return out
+def _cx(a0, a1, a2, b0, b1, b2):
+    """``a x b`` of 3-vectors given as scalars."""
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
 @njit(cache=True)
@@ -91,49 +78,91 @@ def body_regressor(v, w, a, alpha):
     ``h x (a + w x v) + L(alpha) I + [w]x L(w) I``.
     """
     out = np.zeros((6, 10))
-    acc = a + _cross(w, v)
-    sw = _skew(w)
-    lin_h = _skew(alpha) + _mm2(sw, sw)
-    ang_h = -_skew(acc)
-    ang_i = _inertia_columns(alpha) + _mm2(sw, _inertia_columns(w))
-    for i in range(3):
-        out[i, 0] = acc[i]
-        for j in range(3):
-            out[i, 1 + j] = lin_h[i, j]
-            out[3 + i, 1 + j] = ang_h[i, j]
-        for j in range(6):
-            out[3 + i, 4 + j] = ang_i[i, j]
+    _body_regressor_into(v[0], v[1], v[2], w[0], w[1], w[2], a[0], a[1], a[2], alpha[0],
+                         alpha[1], alpha[2], out)  # fmt: skip
     return out
+
+
+@njit(cache=True)
+def _body_regressor_into(v0, v1, v2, w0, w1, w2, a0, a1, a2, b0, b1, b2, out):
+    """:func:`body_regressor` from scalars into ``out`` (6x10, zeros where it is zero)."""
+    c0, c1, c2 = _cx(w0, w1, w2, v0, v1, v2)
+    acc0, acc1, acc2 = a0 + c0, a1 + c1, a2 + c2
+    out[0, 0], out[1, 0], out[2, 0] = acc0, acc1, acc2
+    # [alpha]x + [w]x^2 = [alpha]x + w w^T - |w|^2 1 (rows: force, columns: h)
+    ww = w0 * w0 + w1 * w1 + w2 * w2
+    out[0, 1], out[0, 2], out[0, 3] = w0 * w0 - ww, -b2 + w0 * w1, b1 + w0 * w2
+    out[1, 1], out[1, 2], out[1, 3] = b2 + w1 * w0, w1 * w1 - ww, -b0 + w1 * w2
+    out[2, 1], out[2, 2], out[2, 3] = -b1 + w2 * w0, b0 + w2 * w1, w2 * w2 - ww
+    # h x acc = -[acc]x h
+    out[3, 2], out[3, 3] = acc2, -acc1
+    out[4, 1], out[4, 3] = -acc2, acc0
+    out[5, 1], out[5, 2] = acc1, -acc0
+    # L(alpha) + [w]x L(w), columns (Ixx, Ixy, Iyy, Ixz, Iyz, Izz); L(x) I = I x
+    for k in range(6):
+        # column k of L(x): the derivative of I x with respect to the k-th inertia entry
+        if k == 0:
+            l0, l1, l2, m0, m1, m2 = b0, 0.0, 0.0, w0, 0.0, 0.0
+        elif k == 1:
+            l0, l1, l2, m0, m1, m2 = b1, b0, 0.0, w1, w0, 0.0
+        elif k == 2:
+            l0, l1, l2, m0, m1, m2 = 0.0, b1, 0.0, 0.0, w1, 0.0
+        elif k == 3:
+            l0, l1, l2, m0, m1, m2 = b2, 0.0, b0, w2, 0.0, w0
+        elif k == 4:
+            l0, l1, l2, m0, m1, m2 = 0.0, b2, b1, 0.0, w2, w1
+        else:
+            l0, l1, l2, m0, m1, m2 = 0.0, 0.0, b2, 0.0, 0.0, w2
+        d0, d1, d2 = _cx(w0, w1, w2, m0, m1, m2)
+        out[3, 4 + k] = l0 + d0
+        out[4, 4 + k] = l1 + d1
+        out[5, 4 + k] = l2 + d2
 
 
 @njit(cache=True)
 def task_regressor(rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity):
     """Task-space payload regressor W (6x10), ship axes, about the platform origin.
 
-    Same as :func:`controllers.adaptive_robust.payload_task_regressor` (see there).
+    Same as :func:`controllers.adaptive_robust.payload_task_regressor` (see there), on scalars.
     """
-    rt = rot.T
-    t_dot, omega = xi[:3].copy(), xi[3:].copy()
-    v_rel = _mm(rt, t_dot)
-    w_rel = _mm(rt, omega)
-    a_rel = _mm(rt, xi_dot[:3] - _cross(omega, t_dot))
-    al_rel = _mm(rt, xi_dot[3:])
-    vs, ws = ship_twist[:3].copy(), ship_twist[3:].copy()
-    as_, als = ship_acc[:3].copy(), ship_acc[3:].copy()
+    td0, td1, td2, om0, om1, om2 = xi[0], xi[1], xi[2], xi[3], xi[4], xi[5]
+    v_rel = _rt(rot, td0, td1, td2)
+    w_rel = _rt(rot, om0, om1, om2)
+    c = _cx(om0, om1, om2, td0, td1, td2)
+    a_rel = _rt(rot, xi_dot[0] - c[0], xi_dot[1] - c[1], xi_dot[2] - c[2])
+    al_rel = _rt(rot, xi_dot[3], xi_dot[4], xi_dot[5])
     # X_sp^-1 acting on a motion (v, w): (R^T (v - p x w), R^T w)
-    v_p = _mm(rt, vs - _cross(trans, ws)) + v_rel
-    w_p = _mm(rt, ws) + w_rel
-    a_p = _mm(rt, as_ - _cross(trans, als)) + a_rel
-    al_p = _mm(rt, als) + al_rel
+    p0, p1, p2 = trans[0], trans[1], trans[2]
+    ws0, ws1, ws2 = ship_twist[3], ship_twist[4], ship_twist[5]
+    c = _cx(p0, p1, p2, ws0, ws1, ws2)
+    v_s = _rt(rot, ship_twist[0] - c[0], ship_twist[1] - c[1], ship_twist[2] - c[2])
+    w_s = _rt(rot, ws0, ws1, ws2)
+    als0, als1, als2 = ship_acc[3], ship_acc[4], ship_acc[5]
+    c = _cx(p0, p1, p2, als0, als1, als2)
+    a_s = _rt(rot, ship_acc[0] - c[0], ship_acc[1] - c[1], ship_acc[2] - c[2])
+    al_s = _rt(rot, als0, als1, als2)
+    vp0, vp1, vp2 = v_s[0] + v_rel[0], v_s[1] + v_rel[1], v_s[2] + v_rel[2]
+    wp0, wp1, wp2 = w_s[0] + w_rel[0], w_s[1] + w_rel[1], w_s[2] + w_rel[2]
     # + v_p x v_rel (spatial cross product of motions)
-    a_p = a_p + _cross(w_p, v_rel) + _cross(v_p, w_rel)
-    al_p = al_p + _cross(w_p, w_rel)
-    rot_wp = _mm2(rot_ws, rot)
-    a_gf = a_p - _mm(rot_wp.T, gravity)
-    body = body_regressor(v_p, w_p, a_gf, al_p)
+    c1 = _cx(wp0, wp1, wp2, v_rel[0], v_rel[1], v_rel[2])
+    c2 = _cx(vp0, vp1, vp2, w_rel[0], w_rel[1], w_rel[2])
+    c3 = _cx(wp0, wp1, wp2, w_rel[0], w_rel[1], w_rel[2])
+    # gravity in platform axes: (R_ws R)^T g = R^T (R_ws^T g)
+    gs = _rt(rot_ws, gravity[0], gravity[1], gravity[2])
+    gp = _rt(rot, gs[0], gs[1], gs[2])
+    ap0 = a_s[0] + a_rel[0] + c1[0] + c2[0] - gp[0]
+    ap1 = a_s[1] + a_rel[1] + c1[1] + c2[1] - gp[1]
+    ap2 = a_s[2] + a_rel[2] + c1[2] + c2[2] - gp[2]
+    alp0 = al_s[0] + al_rel[0] + c3[0]
+    alp1 = al_s[1] + al_rel[1] + c3[1]
+    alp2 = al_s[2] + al_rel[2] + c3[2]
+    body = np.zeros((6, 10))
+    _body_regressor_into(vp0, vp1, vp2, wp0, wp1, wp2, ap0, ap1, ap2, alp0, alp1, alp2, body)
     out = np.empty((6, 10))
-    out[:3] = _mm2(rot, body[:3])
-    out[3:] = _mm2(rot, body[3:])
+    for i in range(3):
+        for j in range(10):
+            out[i, j] = rot[i, 0] * body[0, j] + rot[i, 1] * body[1, j] + rot[i, 2] * body[2, j]
+            out[3 + i, j] = rot[i, 0] * body[3, j] + rot[i, 1] * body[4, j] + rot[i, 2] * body[5, j]
     return out
 
 
