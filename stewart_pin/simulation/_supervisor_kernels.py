@@ -12,7 +12,14 @@ import math
 
 from numba import njit
 
-__all__ = ["guard_check", "pressure_check", "reading_values", "tracking_check", "within"]
+__all__ = [
+    "guard_check",
+    "pressure_check",
+    "quiet_checks",
+    "reading_values",
+    "tracking_check",
+    "within",
+]
 
 
 @njit(cache=True)
@@ -98,3 +105,22 @@ def guard_check(
         if c:
             count += 1
     return count
+
+
+@njit(cache=True)
+def quiet_checks(
+    values, previous, rotation, translation, twist, acceleration, pressures, relief, cavitation,
+    area_1, area_2, lengths, last_legs, tracking_limit, tracking_since, reference_legs, low,
+    high,
+):  # fmt: skip
+    """Whether one sample is quiet for the supervisor, and the measured leg-force sum: the
+    reading finite and moving (:func:`reading_values` code 0 against ``previous``), no chamber
+    at a pressure bound (:func:`pressure_check`), no tracking error nor timer
+    (:func:`tracking_check`), the reference inside the stroke margin (:func:`within`).
+    ``values`` receives the packed reading. Returns ``(quiet, load)``."""
+    if reading_values(values, previous, True, rotation, translation, twist, acceleration) != 0:
+        return False, 0.0
+    at_limit, load = pressure_check(pressures, relief, cavitation, area_1, area_2)
+    if at_limit or tracking_check(lengths, last_legs, tracking_limit, tracking_since):
+        return False, load
+    return within(reference_legs, low, high), load

@@ -229,6 +229,7 @@ class Simulator:
         self._supply = float(self._hyd_constants[2])
         self._perfect = self.sensor.is_perfect
         self._references = None
+        self._quiet = True  # the supervisor's one-check path (False: always the full path)
         # the mechanism terms: evaluated every _mechanism_steps steps (see plant_step)
         self._mechanism_steps = int(round(spec.mechanism_interval / spec.step))
         self._mechanism_interval = self._mechanism_steps * spec.step
@@ -668,6 +669,22 @@ class Simulator:
         faults and a supervisor (see the module docstring). Returns the command sent (the
         valves get ``self._u_valve``)."""
         faults, supervisor = self.faults, self.supervisor
+        references = self._references
+        if references is not None and supervisor is not None and self._quiet:
+            # the common sample: the true state read on time, the reference computed ahead,
+            # and nothing for the supervisor to do (else: the full path below)
+            measured_ship = self._ship_at(ship, j)
+            lengths, pressures, currents = measurement_arrays(
+                self._base, self._top, pose.rotation, pose.translation, hyd
+            )
+            reference = references.at(j)
+            if supervisor.quiet_sample(
+                time_now, measured_ship, lengths, pressures, self._supply, reference,
+                self.controller_period,
+            ):  # fmt: skip
+                measurement = Measurement(time_now, lengths, pressures, measured_ship,
+                                          self._supply, valve_currents=currents)  # fmt: skip
+                return self._command(time_now, measurement, reference, hyd, events)
         if faults is not None:
             reading = faults.sensor(time_now, self._reading(time_now, ship, j))
         elif self._perfect:
@@ -687,7 +704,6 @@ class Simulator:
         measurement = Measurement(
             time_now, lengths, pressures, measured_ship, self._supply, valve_currents=currents
         )
-        references = self._references
         if references is not None and measured_ship is reading.ship:
             reference = references.at(j)  # (the true state's reference, computed ahead)
         else:
@@ -696,6 +712,12 @@ class Simulator:
             reference = supervisor.reference(
                 time_now, measurement, reference, self.controller_period
             )
+        return self._command(time_now, measurement, reference, hyd, events)
+
+    def _command(self, time_now, measurement, reference, hyd, events) -> np.ndarray:
+        """The controller's step on a sample, then the command faults and guard; returns the
+        command sent (the valves get ``self._u_valve``)."""
+        faults, supervisor = self.faults, self.supervisor
         u = self.controller.step(measurement, reference, self.controller_period)
         if type(u) is not np.ndarray or u.dtype is not _FLOAT and u.dtype != _FLOAT:
             u = np.asarray(u, dtype=float)

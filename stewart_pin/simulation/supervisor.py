@@ -69,7 +69,14 @@ from ..kinematics import forward_kinematics, legs_and_jacobians
 from ..params.units import convert_to_si
 from ..reference import Measurement, Reference
 from ..states import PlatformState, ShipState
-from ._supervisor_kernels import guard_check, pressure_check, reading_values, tracking_check, within
+from ._supervisor_kernels import (
+    guard_check,
+    pressure_check,
+    quiet_checks,
+    reading_values,
+    tracking_check,
+    within,
+)
 
 __all__ = ["MODES", "Supervisor", "SupervisorParams", "supervisor_from_spec"]
 
@@ -330,6 +337,67 @@ class Supervisor:
         if problem or self._sensor_bad_since is not None:
             return ShipState() if self._good is None else self._good
         return ship
+
+    def quiet_sample(
+        self,
+        t: float,
+        ship: ShipState,
+        lengths: np.ndarray,
+        pressures: np.ndarray,
+        supply: float,
+        reference: Reference,
+        dt: float,
+    ) -> bool:
+        """The common sample in one check: :meth:`reading` of a fresh, on-time ``ship``
+        (stamped ``t``) followed by :meth:`reference` of ``reference``, when neither would
+        report, change mode or change the reference. Then their state updates are made and
+        True returned: the loop uses ``ship`` and ``reference`` as they are. Otherwise nothing
+        changes and False is returned: call :meth:`reading` and :meth:`reference`.
+
+        The simulator's tests check that a run is the same, bit for bit, with and without it.
+        """
+        if (
+            self.mode != NORMAL
+            or self._blend is not None
+            or self._sensor_bad_since is not None
+            or self._alpha != 1.0
+            or self._previous_values is None
+            or self._last_pose is None
+            or self._load_filtered is None
+            or self._pressure_since is not None
+        ):
+            return False
+        p = self.params
+        if math.isfinite(supply) and supply < p.supply_low * self.supply_nominal:
+            return False
+        pose = ship.pose_ship_in_world
+        quiet, load = quiet_checks(
+            self._spare_values, self._previous_values, pose.rotation, pose.translation,
+            ship.twist_ship_in_ship.vector, ship.acceleration_ship_in_ship.vector, pressures,
+            self.relief, self.cavitation, self._a1, self._a2, lengths, self._last_legs,
+            p.tracking_limit, self._tracking_since, reference.leg_lengths, self._lo_ref,
+            self._hi_ref,
+        )  # fmt: skip
+        if not quiet:
+            return False
+        filtered = self._load_filtered + min(1.0, dt / 2.0) * (load - self._load_filtered)
+        baseline = self._load_baseline
+        if t >= 2.0:
+            if baseline is None:
+                baseline = filtered
+            if abs(baseline) > 0 and abs(filtered - baseline) > p.load_change * abs(baseline):
+                return False
+        # what reading() and reference() do with such a sample
+        self._moved = True
+        self._unchanged_since = None
+        self._spare_values, self._previous_values = self._previous_values, self._spare_values
+        self._good = ship
+        self._pressure_reported = False
+        self._load_filtered = filtered
+        self._load_baseline = baseline
+        self._remember(reference)
+        self._last_time = t
+        return True
 
     def _park(self, t: float, which: str, reason: str) -> None:
         if self.mode == PARK:

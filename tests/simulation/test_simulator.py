@@ -216,3 +216,36 @@ def test_a_non_finite_ship_motion_stops_the_run_at_that_sample(tmp_path):
     # every sample before the bad one was kept (250 Hz output: t = 0, 4 ms, ..., 496 ms)
     assert loaded.series["time"][-1] == pytest.approx(0.496)
     assert np.isfinite(loaded.series["residual"]).all()
+
+
+@pytest.mark.parametrize(
+    "controller, motion, expected",
+    [
+        ("adaptive-robust", None, None),  # quiet all along
+        ("weak-pid", None, "tracking_error"),  # 50 mm behind: hold, then park
+        (
+            "adaptive-robust",
+            {"type": "sine", "dof": "roll", "amplitude": 0.3, "frequency": 0.25},
+            "reference_beyond_stroke",
+        ),
+    ],
+)
+def test_the_supervisors_one_check_path_changes_nothing(controller, motion, expected):
+    """The supervisor's quiet-sample shortcut against its full path, bit for bit, on runs
+    where it stays quiet and where it reports and changes mode."""
+    spec = _short("roll-sine", controller.removeprefix("weak-"), duration=4.0)
+    if controller == "weak-pid":
+        spec = spec.replace(controller={"name": "pid", "gains": {"kp": 2.0, "ki": 0.0}})
+    if motion is not None:
+        spec = spec.replace(ship_motion=motion)
+    runs = []
+    for quiet in (True, False):
+        simulator = Simulator(spec, build_controller(spec))
+        simulator._quiet = quiet
+        runs.append(simulator.run())
+    fast, full = runs
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    kinds = {event["kind"] for event in full.events}
+    assert (expected in kinds) if expected else not kinds
