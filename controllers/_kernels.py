@@ -485,6 +485,15 @@ def all_finite(lengths, pressures, l_d, ld_dot, ld_ddot):
 
 
 @njit(cache=True)
+def checked_load_pressures(lengths, pressures, l_d, ld_dot, ld_ddot, area_ratio):
+    """``(finite, x3)``: :func:`all_finite` of a step's inputs and :func:`load_pressures`, in
+    one call."""
+    return all_finite(lengths, pressures, l_d, ld_dot, ld_ddot), load_pressures(
+        pressures, area_ratio
+    )
+
+
+@njit(cache=True)
 def load_pressures(pressures, area_ratio):
     """``x3 = P1 - n P2`` per leg [Pa] from the (6, 2) chamber pressures."""
     out = np.empty(pressures.shape[0])

@@ -29,7 +29,7 @@ from stewart_pin.errors import ControllerError, NonFiniteError, ParameterError
 from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.reference import Measurement, Reference
 
-from ._kernels import all_finite, load_pressures, saturate
+from ._kernels import checked_load_pressures, saturate
 from .filters import SecondOrderTracker, VelocityObserverParams
 
 __all__ = [
@@ -173,14 +173,14 @@ class BaseController(abc.ABC):
                 f"got {lengths.shape}, {pressures.shape}, {l_d.shape}, {ld_dot.shape}, "
                 f"{ld_ddot.shape}"
             )
-        # one check on the sum (NaN or inf anywhere makes it non-finite), then the culprit
-        if not all_finite(lengths, pressures, l_d, ld_dot, ld_ddot):
+        # one compiled check of every entry, then the culprit; and x3 = P1 - n P2
+        finite, x3 = checked_load_pressures(lengths, pressures, l_d, ld_dot, ld_ddot, self._n)
+        if not finite:
             _finite("measured leg lengths", lengths)
             _finite("measured chamber pressures", pressures)
             _finite("reference leg_lengths", l_d)
             _finite("reference leg_rates", ld_dot)
             _finite("reference leg_accelerations", ld_ddot)
-        x3 = load_pressures(pressures, self._n)
         velocity = self._velocity(lengths, ld_dot, ld_ddot, dt)
         u, u_sat = self._command(measurement, reference, dt, lengths, velocity, x3)
         self._u = u_sat

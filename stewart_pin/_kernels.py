@@ -209,7 +209,8 @@ def tree_map_kernel(
     status = tree_map_into(
         base, top, rotations_leg_base_to_ship, neutral_lengths, rotation, translation, xi,
         q_ship, leg_q, leg_v, pq, pv, q, g_map, g_dot, vectors, lengths, units, arms, jac,
-        jac_dot, np.empty(nv), np.empty(nv),
+        jac_dot, np.empty(nv), np.empty(nv), np.zeros(6), np.zeros(6), 0, np.empty(nv),
+        np.empty(nv), np.empty(nv),
     )  # fmt: skip
     if status == 3:
         status = 0  # (the caller checks the ship configuration itself)
@@ -241,9 +242,17 @@ def tree_map_into(
     jac_dot,
     v_rel,
     drift,
+    v_ship,
+    a_ship,
+    ship_v0,
+    v_full,
+    a_full,
+    a_ship_only,
 ):
     """:func:`tree_map_kernel` writing into preallocated arrays (the hot paths' version), and
-    ``v_rel = G xi``, ``drift = G_dot xi`` (ship rows zero).
+    ``v_rel = G xi``, ``drift = G_dot xi`` (ship rows zero); ``v_full``, ``a_full`` and
+    ``a_ship_only`` are ``v_rel``, ``drift`` and zeros with the ship's rows (from ``ship_v0``,
+    six of them) set to the ship's body twist ``v_ship`` and acceleration ``a_ship``.
 
     Rows of ``g_map`` and ``g_dot`` that neither a leg nor the platform owns (the ship's) are
     left as they are: zero them once. Returns the status of :func:`tree_map_kernel` (3: a
@@ -361,6 +370,13 @@ def tree_map_into(
             di += g_dot[i, j] * xi[j]
         v_rel[i] = vi
         drift[i] = di
+        v_full[i] = vi
+        a_full[i] = di
+        a_ship_only[i] = 0.0
+    for i in range(6):
+        v_full[ship_v0 + i] = v_ship[i]
+        a_full[ship_v0 + i] = a_ship[i]
+        a_ship_only[ship_v0 + i] = a_ship[i]
     if not finite:
         status = 1
     elif status == 0:

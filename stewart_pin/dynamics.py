@@ -188,8 +188,6 @@ class StewartDynamics:
         self._prismatic = stewart.prismatic_v_indices
         self.tree = stewart.create_tree_buffers()
         """The tree map of the last hot-path evaluation (overwritten by the next)."""
-        self._v_full = np.zeros(nv)
-        self._a_ship_only = np.zeros(nv)
         self._terms_matrices = np.zeros((5, 6, 6))  # M_p, C_p, M_l, C_l, J^-1
         self._terms_vectors = np.zeros((4, 6))
         self._blocks = _relative_blocks(stewart)
@@ -293,20 +291,17 @@ class StewartDynamics:
         """
         model, data = self.model, self.data
         b = self.stewart.fill_tree(
-            self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship
-        )
-        q, v_rel = b.q, b.v_rel
+            self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship,
+            v_ship, a_ship,
+        )  # fmt: skip
+        q = b.q
         mass = pin.crba(model, data, q)
-        coriolis = pin.computeCoriolisMatrix(model, data, q, v_rel)
+        coriolis = pin.computeCoriolisMatrix(model, data, q, b.v_rel)
         if separate_gravity:
             gravity = pin.computeGeneralizedGravity(model, data, q)
         else:
             gravity = self._zero_nv
-        v_full, a_ship_only = self._v_full, self._a_ship_only
-        v_full[:] = v_rel
-        v_full[self._ship] = v_ship
-        a_ship_only[self._ship] = a_ship
-        with_ship = pin.rnea(model, data, q, v_full, a_ship_only)
+        with_ship = pin.rnea(model, data, q, b.v_full, b.a_ship_only)
         return mass, coriolis, gravity, with_ship
 
     @property
@@ -521,12 +516,10 @@ class StewartDynamics:
         :func:`~stewart_pin._kernels.mass_bias_kernel` projects)."""
         model, data = self.model, self.data
         b = self.stewart.fill_tree(
-            self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship
-        )
-        v, drift = b.v_rel, b.drift
-        v[self._ship] = v_ship
-        drift[self._ship] = a_ship
-        bias = pin.rnea(model, data, b.q, v, drift)
+            self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship,
+            v_ship, a_ship,
+        )  # fmt: skip
+        bias = pin.rnea(model, data, b.q, b.v_full, b.a_full)
         mass = pin.crba(model, data, b.q)
         return mass, bias
 

@@ -76,11 +76,14 @@ class TreeBuffers:
     """Preallocated outputs of :meth:`StewartModel.fill_tree` (the hot paths' tree map).
 
     Every array is overwritten by the next fill: copy what must outlive it. ``v_rel = G xi``
-    and ``drift = G_dot xi`` (ship rows zero) come with the map, so that callers can set the
-    ship rows in place before a Pinocchio pass.
+    and ``drift = G_dot xi`` (ship rows zero) come with the map, and, for the Pinocchio passes
+    on the moving ship, ``v_full`` (``v_rel`` with the ship's body twist in its rows),
+    ``a_full`` (``drift`` with the ship's acceleration) and ``a_ship_only`` (the ship's
+    acceleration alone).
 
     Attributes:
-        q: (nq,) tree configuration. G, G_dot: (nv, 6). v_rel, drift: (nv,).
+        q: (nq,) tree configuration. G, G_dot: (nv, 6).
+        v_rel, drift, v_full, a_full, a_ship_only: (nv,).
         vectors, units, arms: (6, 3) leg vectors, unit vectors, platform hinge arms (ship axes).
         lengths: (6,) leg lengths [m]. jacobian, jacobian_dot: (6, 6).
     """
@@ -91,6 +94,9 @@ class TreeBuffers:
         self.G_dot = np.zeros((nv, 6))  # noqa: N815
         self.v_rel = np.zeros(nv)
         self.drift = np.zeros(nv)
+        self.v_full = np.zeros(nv)
+        self.a_full = np.zeros(nv)
+        self.a_ship_only = np.zeros(nv)
         self.vectors = np.zeros((6, 3))
         self.lengths = np.zeros(6)
         self.units = np.zeros((6, 3))
@@ -291,10 +297,14 @@ class StewartModel:
         translation_platform_in_ship: np.ndarray,
         xi: np.ndarray,
         q_ship: np.ndarray,
+        v_ship: np.ndarray = _ZERO_TWIST,
+        a_ship: np.ndarray = _ZERO_TWIST,
     ) -> TreeBuffers:
         """:meth:`tree_map_raw` into preallocated buffers (no allocation; one compiled call).
 
-        Also fills ``buffers.v_rel = G xi`` and ``buffers.drift = G_dot xi``.
+        Also fills ``v_rel = G xi``, ``drift = G_dot xi`` and the velocities and accelerations
+        with the ship's body twist ``v_ship`` and acceleration ``a_ship`` (see
+        :class:`TreeBuffers`).
 
         Raises:
             NonFiniteError, UnreachablePoseError: as :meth:`tree_map`.
@@ -324,6 +334,12 @@ class StewartModel:
             buffers.jacobian_dot,
             buffers.v_rel,
             buffers.drift,
+            v_ship,
+            a_ship,
+            self.ship_v.start,
+            buffers.v_full,
+            buffers.a_full,
+            buffers.a_ship_only,
         )
         if status:
             homogeneous = np.eye(4)
