@@ -116,10 +116,17 @@ def rk4_step(
     neutral_translation,
     twist_bound,
     offset_bound,
+    new_rotation,
+    new_translation,
+    new_xi,
+    new_hyd,
+    lengths,
+    rates,
+    force,
 ):
-    """One RK4 step; returns (rotation, translation, xi, hyd, lengths, rates, force, code): the
-    new state, the lengths, rates and forces at the step's start, and the :func:`state_check`
-    code of the new state (0: sound).
+    """One RK4 step into the ``new_*`` arrays (the new state) and ``lengths``, ``rates``,
+    ``force`` (at the step's start); returns the :func:`state_check` code of the new state
+    (0: sound).
 
     ``mass_inv`` and ``bias`` are the mechanism's ``M_p^-1`` and ``b_p`` at the step's start;
     at stage time ``t + tau`` they are extrapolated linearly with the rates given (see
@@ -137,9 +144,6 @@ def rk4_step(
     xi2 = np.empty(6)
     xi3 = np.empty(6)
     xi4 = np.empty(6)
-    lengths = np.empty(6)
-    rates = np.empty(6)
-    force = np.empty(6)
     legs = (np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 6)),
             np.empty((6, 6)))  # fmt: skip
     x = np.empty(6)
@@ -154,19 +158,15 @@ def rk4_step(
     _next_stage(*args, 0.5, xi2, a2, h2, a3, h3, xi3, scratch)
     _next_stage(*args, 1.0, xi3, a3, h3, a4, h4, xi4, scratch)
     delta = scratch[0]
-    new_translation = np.empty(3)
     for i in range(3):
         delta[i] = h * ((xi[3 + i] + 2.0 * xi2[3 + i] + 2.0 * xi3[3 + i] + xi4[3 + i]) / 6.0)
         new_translation[i] = translation[i] + h * (
             (xi[i] + 2.0 * xi2[i] + 2.0 * xi3[i] + xi4[i]) / 6.0
         )
-    new_rotation = np.empty((3, 3))
     _exp3_left(delta, rotation, new_rotation)
     sixth = h / 6.0
-    new_xi = np.empty(6)
     for i in range(6):
         new_xi[i] = xi[i] + sixth * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
-    new_hyd = np.empty(nh)
     for i in range(nh):
         new_hyd[i] = hyd[i] + sixth * (h1[i] + 2.0 * h2[i] + 2.0 * h3[i] + h4[i])
     lo, hi = c[0], c[1]
@@ -175,10 +175,9 @@ def rk4_step(
             new_hyd[i] = lo
         elif new_hyd[i] > hi:
             new_hyd[i] = hi
-    code = state_check(
+    return state_check(
         new_xi, new_hyd, new_translation, neutral_translation, twist_bound, offset_bound
     )
-    return new_rotation, new_translation, new_xi, new_hyd, lengths, rates, force, code
 
 
 # layout of the mechanism-terms buffer of :func:`plant_step`
@@ -232,18 +231,11 @@ def plant_step(
             bias[i] = bias_last[i] + elapsed * bias_rate[i]
             for j in range(6):
                 mass_inv[i, j] = mass_inv_last[i, j] + elapsed * mass_inv_rate[i, j]
-    rot, trans, new_xi, new_hyd, lengths, rates, force, code = rk4_step(
+    return rk4_step(
         base, top, rotation, translation, xi, hyd, u, mass_inv, bias, h, lmin, c,
-        mass_inv_rate, bias_rate, neutral_translation, twist_bound, offset_bound,
+        mass_inv_rate, bias_rate, neutral_translation, twist_bound, offset_bound, out_rotation,
+        out_translation, out_xi, out_hyd, out_lengths, out_rates, out_force,
     )  # fmt: skip
-    out_rotation[:, :] = rot
-    out_translation[:] = trans
-    out_xi[:] = new_xi
-    out_hyd[:] = new_hyd
-    out_lengths[:] = lengths
-    out_rates[:] = rates
-    out_force[:] = force
-    return code
 
 
 @njit(cache=True)
