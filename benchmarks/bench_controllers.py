@@ -9,8 +9,9 @@ Each controller runs ``--steps`` samples at 1 kHz in closed loop on a ship rolli
 controller model 16 t), so that its estimates and projections behave as in a simulation; the
 timed call is ``controller.step`` alone, everything it does included. The ratio is against
 ``pin.rnea`` on the same Pinocchio model (the 30-DoF tree of the closed chain). For the
-adaptive robust controller the time of its one ``StewartDynamics.joint_space_terms`` call is
-also shown, and the controller's own share.
+adaptive robust controller the time of its Pinocchio passes (``StewartDynamics.tree_terms``:
+the compiled tree map, CRBA, Coriolis matrix, RNEA) is also shown, and the controller's own
+share (its compiled law, estimators and checks).
 """
 
 from __future__ import annotations
@@ -95,14 +96,18 @@ def main() -> None:
     q = stewart.configuration(stewart.neutral_pose())
     v, a = rng.normal(size=model.nv), rng.normal(size=model.nv)
     rnea = median_us(lambda: pin.rnea(model, data, q, v, a), [()] * max(n, 5000))
-    jst = median_us(
-        lambda r, s: dynamics.joint_space_terms(
-            r.platform.pose_platform_in_ship, r.platform.twist, s
-        ),
-        list(zip(refs, ships, strict=True)),
-    )
+
+    def tree_terms(r, s):
+        pose = r.platform.pose_platform_in_ship
+        dynamics.tree_terms(
+            pose.rotation, pose.translation, r.platform.twist.vector,
+            pin.SE3ToXYZQUAT(s.pose_ship_in_world), s.twist_ship_in_ship.vector,
+            s.acceleration_ship_in_ship.vector, False,
+        )  # fmt: skip
+
+    jst = median_us(tree_terms, list(zip(refs, ships, strict=True)))
     print(f"pin.rnea (nq={model.nq}, nv={model.nv}): {rnea:8.2f} us")
-    print(f"StewartDynamics.joint_space_terms:  {jst:8.2f} us  ({jst / rnea:6.1f} x rnea)")
+    print(f"StewartDynamics.tree_terms:  {jst:8.2f} us  ({jst / rnea:6.1f} x rnea)")
     controllers = {
         "pid": PIDController(),
         "pid-ff": PIDController(feedforward=True),
@@ -118,7 +123,7 @@ def main() -> None:
         if name == "adaptive-robust":
             print(
                 f"{'  (own share)':<18}{t - jst:18.2f}{(t - jst) / rnea:10.1f}"
-                "   = step - joint_space_terms"
+                "   = step - tree_terms"
             )
     print("target: adaptive-robust < 100 us median")
 

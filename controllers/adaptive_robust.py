@@ -63,8 +63,9 @@ mass estimate grows). ``Proj`` keeps ``theta_hat`` physically consistent (below)
 
 *Desired compensation.* All model terms (``M, C, G, h, Y``) are evaluated at the **desired**
 platform state (the reference's pose, twist and the acceleration that gives ``l_r_ddot``), the
-ship state being the motion sensor's; it needs no forward kinematics, one
-``joint_space_terms`` call per step, and the difference with the measured state is a
+ship state being the motion sensor's; it needs no forward kinematics, one set of Pinocchio
+passes per step (:meth:`StewartDynamics.tree_terms`: CRBA, Coriolis matrix, RNEA; the law uses
+``G + h`` only, which the coupling then carries), and the difference with the measured state is a
 Lipschitz term in ``e`` that the feedback dominates (Yao's desired-compensation ARC). The
 regressor ``Y`` is evaluated at the platform acceleration ``xi_r_dot = xi_dot_d +
 J^-1 (l_r_ddot - l_ddot_d)`` so that it includes the payload's share of ``M l_r_ddot``; the

@@ -68,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--controller", choices=CONTROLLER_NAMES, help="default adaptive-robust")
     simulate.add_argument("--duration", type=_positive_float, help="simulated time [s]")
     simulate.add_argument(
-        "--step", type=_positive_float, help="integration step [s] (default 5e-4)"
+        "--step", type=_positive_float, help="integration step [s] (default 1e-3)"
     )
     simulate.add_argument("--out", type=Path, help="results directory (default results/<name>)")
     simulate.add_argument("--no-plots", action="store_true", help="skip the PNG plots")

@@ -16,7 +16,8 @@ Task space (Eq. 5, our signs): with ``xi = (t_dot, omega)`` in ship axes,
 * ``G_p = G^T g_r(q)`` the gravity force the actuators must supply (it depends on the ship's
   orientation). The paper writes ``-G_p``: its G is minus ours;
 * ``h_b = G^T [rnea_r(q, v, (a_ship, 0)) - rnea_r(q, v_rel, 0)]``: everything the ship's motion
-  adds (the paper's ``M_b qdd_b + C_b qd_b``), one vector, from two RNEA passes;
+  adds (the paper's ``M_b qdd_b + C_b qd_b``), one vector, from one RNEA pass: the motion
+  without the ship is ``rnea_r(q, v_rel, 0) = C_rr v_rel + g_r`` from the other two passes;
 * ``f`` the six actuator forces along the legs (positive pushes the platform away from the
   base), and ``J`` the leg Jacobian.
 
@@ -374,8 +375,8 @@ class StewartDynamics:
     ) -> TaskSpaceTerms:
         """M_p, C_p, G_p and the ship-coupling vector at a state (see the module docstring).
 
-        Pinocchio passes: one CRBA, one Coriolis matrix, one generalized gravity, two RNEA;
-        the projections through ``G`` run in one compiled kernel.
+        Pinocchio passes: one CRBA, one Coriolis matrix, one generalized gravity, one RNEA
+        (:meth:`tree_terms`); the projections through ``G`` run in one compiled kernel.
         """
         tmap, (mass_p, coriolis_p, gravity_p, coupling_p, *_) = self._projected(
             pose_platform_in_ship, twist, ship, False

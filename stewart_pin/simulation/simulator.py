@@ -6,19 +6,36 @@ State integrated: the platform's pose relative to the ship (``pin.SE3``), its tw
 configuration is rebuilt from the pose at every evaluation, so the six loops stay closed to
 rounding (the loop residual Pinocchio computes is recorded; it stays near 1e-15 m).
 
-Integrator: classical RK4 with a fixed step (default 0.5 ms). The pose moves with the stage
-twists through the exponential map in ship axes; the rotations per step are about 1e-4 rad, so
-the Lie-group commutator corrections are far below what is measured. The configuration-
-dependent mechanism terms (``M_p^-1`` and the bias ``b_p`` of
-:meth:`StewartDynamics.mass_and_bias`: Coriolis, gravity, ship coupling) are evaluated once per
-step, at its start, and extrapolated linearly to the RK4 stages from the previous step's values
-(second order in these slowly varying terms); the actuator forces, the leg lengths and rates and
-the hydraulics are evaluated at every stage. Measured on the roll case with PID (residuals of
-10 mm): halving the step from 1 ms to 0.5 ms changes the residual series by 0.4 um at most, and
-from 0.5 ms to 0.25 ms by 0.07 um (``tests/simulation/test_simulator.py`` checks the bound).
+Integrator: classical RK4 with a fixed step (default 1 ms, the controller's period). The pose
+moves with the stage twists through the exponential map in ship axes; the rotations per step are
+about 1e-4 rad, so the Lie-group commutator corrections are far below what is measured. The
+actuator forces, the leg lengths and rates and the hydraulics are evaluated at every stage.
+
+The configuration-dependent mechanism terms (``M_p^-1`` and the bias ``b_p`` of
+:meth:`StewartDynamics.mass_and_bias`: Coriolis, gravity, ship coupling; one CRBA and one RNEA)
+vary with the ship's motion and the platform's pose, slowly against the hydraulics: they are
+evaluated every ``spec.mechanism_interval`` (default 2 ms, two steps) and extrapolated linearly
+in between and to the RK4 stages, with their rates from the previous evaluation (second order
+in these terms; :func:`~stewart_pin.simulation._step.plant_step`).
+
+Measured (``tests/simulation/test_simulator.py`` checks both, with a 1 um bound), on 12 s of
+roll and heave with PID and the adaptive robust controller (residuals of 0.1 um to 50 mm):
+
+* halving the step from 1 ms to 0.5 ms changes the residual series by at most 0.2 um in roll
+  and 1.4 um in heave (0.2 um with the adaptive controller);
+* the mechanism terms every 2 ms instead of every 1 ms step change them by at most 0.4 um in
+  roll and 1.4 um in heave (0.13 um): as much as halving the step; every 4 ms by about 4x that
+  (second order).
+
+So the adaptive robust controller's sub-micron residuals (ideal sensors) sit at the level of
+the integration error, and their digits below 0.1 um are not meaningful.
 
 The controller runs at its own rate with a zero-order hold; it sees only what a real one sees
-(:class:`~stewart_pin.reference.Measurement`).
+(:class:`~stewart_pin.reference.Measurement`). With a perfect sensor and no faults, the
+references of each block of true ship states are computed ahead
+(:meth:`~stewart_pin.reference.ReferenceGenerator.block`), and a sample on which the supervisor
+has nothing to do goes through its one-check path (:meth:`.Supervisor.quiet_sample`); both are
+the same, bit for bit, as the full path (tested).
 
 One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
 sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
