@@ -245,6 +245,8 @@ class Simulator:
         self._hyd_constants_nominal = self._hyd_constants
         self._supply = float(self._hyd_constants[2])
         self._perfect = self.sensor.is_perfect
+        self._sensor_key: int | None = None  # the sample last measured (see _sensor_output)
+        self._sensor_state: ShipState | None = None
         self._references = None
         self._quiet = True  # the supervisor's one-check path (False: always the full path)
         # the mechanism terms: evaluated every _mechanism_steps steps (see plant_step)
@@ -669,15 +671,25 @@ class Simulator:
 
     def _reading(self, time_now: float, ship, j):
         """The healthy sensor: ``measure(t) -> (ship state, stamp)``."""
-        sensor, motion = self.sensor, self.motion
+        motion = self.motion
 
         def measure(t: float):
             if self._perfect:
                 state = self._ship_at(ship, j) if t == time_now else motion.state(t)
                 return state, t
-            return sensor.measure(t, motion), sensor.sample_instant(t)[0]
+            return self._sensor_output(t)
 
         return measure
+
+    def _sensor_output(self, t: float) -> tuple[ShipState, float]:
+        """The (imperfect) sensor's output at ``t`` and its stamp. The output depends on
+        ``t`` only through the sample it shows (instant and noise key): it is measured once
+        per sample, and held between (a 200 Hz sensor is read five times per sample at 1 kHz)."""
+        stamp, key = self.sensor.sample_instant(t)
+        if key != self._sensor_key:
+            self._sensor_state = self.sensor.measure(t, self.motion)
+            self._sensor_key = key
+        return self._sensor_state, stamp
 
     def _control(
         self, time_now: float, pose: pin.SE3, hyd: np.ndarray, ship, j, events=None
@@ -707,10 +719,7 @@ class Simulator:
         elif self._perfect:
             reading = SensorReading(self._ship_at(ship, j), time_now)
         else:
-            reading = SensorReading(
-                self.sensor.measure(time_now, self.motion),
-                self.sensor.sample_instant(time_now)[0],
-            )
+            reading = SensorReading(*self._sensor_output(time_now))
         if supervisor is not None:
             measured_ship = supervisor.reading(time_now, reading)
         else:

@@ -4,8 +4,9 @@ Run it with::
 
     python -m pytest -m slow tests/faults/test_soak.py -s
 
-(about 22 minutes of wall time at a 1 ms step: 2.7x real time; it prints the wall time, the
-memory and the figures). It checks that the run completes with the series streamed to disk
+(about 6 minutes of wall time: 10x real time, measured 360 s with the series streamed; it
+prints the wall time, the memory and the figures; RSS slope measured 0.001 MB/s). It checks
+that the run completes with the series streamed to disk
 (``keep_series=False``; the series file holds 900 000 samples x 83 values, 500 MB), with the
 resident memory growing by less than 0.01 MB per simulated second (measured before the fixes:
 0.10 MB/s with HDF5's default chunk cache, 374 MB over the hour; 0.078 MB/s without it, which
