@@ -125,21 +125,46 @@ class MotionSensor:
         """The sensor's output at time ``t`` [s] for the true motion ``source``."""
         if self.is_perfect:
             return source.state(t)
-        t_k, key = self.sample_instant(t)
-        true = source.sample(np.array([t_k - self.latency]))
+        states, _ = self.measure_block(np.array([float(t)]), source)
+        return states[0]
+
+    def measure_block(
+        self, times: np.ndarray, source: ShipMotion
+    ) -> tuple[list[ShipState], np.ndarray]:
+        """:meth:`measure` at each of ``times`` [s], and the stamps (the sample instants shown,
+        :meth:`sample_instant`): the true motion is sampled once for all the distinct samples
+        shown, and instants showing the same sample share its state."""
+        times = np.asarray(times, dtype=float)
+        if self.is_perfect:
+            return [source.state(float(t)) for t in times], times.copy()
+        shown = [self.sample_instant(t) for t in times.tolist()]
+        index_of: dict[int, int] = {}
+        instants: list[float] = []
+        for t_k, key in shown:
+            if key not in index_of:
+                index_of[key] = len(instants)
+                instants.append(t_k)
+        true = source.sample(np.array(instants) - self.latency)
+        keys = list(index_of)
+        distinct = [self._noisy(true, i, keys[i]) for i in range(len(keys))]
+        states = [distinct[index_of[key]] for _, key in shown]
+        return states, np.array([t_k for t_k, _ in shown])
+
+    def _noisy(self, true, i: int, key: int) -> ShipState:
+        """Sample ``i`` of the true motion ``true`` with the biases and the noise of ``key``."""
         noise = np.random.default_rng([self.seed, key]).standard_normal(18)
 
         def noisy(value, bias_name, noise_name, block):
             sigma = getattr(self, noise_name)
             return value + np.asarray(getattr(self, bias_name)) + sigma * noise[block : block + 3]
 
-        position = noisy(true.position[0], "position_bias", "position_noise", 0)
-        rpy = noisy(true.rpy[0], "angle_bias", "angle_noise", 3)
-        v = noisy(true.twist[0, :3], "velocity_bias", "velocity_noise", 6)
-        w = noisy(true.twist[0, 3:], "angular_rate_bias", "angular_rate_noise", 9)
-        a = noisy(true.acceleration[0, :3], "acceleration_bias", "acceleration_noise", 12)
+        position = noisy(true.position[i], "position_bias", "position_noise", 0)
+        rpy = noisy(true.rpy[i], "angle_bias", "angle_noise", 3)
+        v = noisy(true.twist[i, :3], "velocity_bias", "velocity_noise", 6)
+        w = noisy(true.twist[i, 3:], "angular_rate_bias", "angular_rate_noise", 9)
+        a = noisy(true.acceleration[i, :3], "acceleration_bias", "acceleration_noise", 12)
         wd = noisy(
-            true.acceleration[0, 3:], "angular_acceleration_bias", "angular_acceleration_noise", 15
+            true.acceleration[i, 3:], "angular_acceleration_bias", "angular_acceleration_noise", 15
         )
         return ShipState(
             pose_ship_in_world=pin.SE3(rotation_from_rpy(*rpy), position),

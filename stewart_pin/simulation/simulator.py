@@ -246,6 +246,7 @@ class Simulator:
         self._supply = float(self._hyd_constants[2])
         self._perfect = self.sensor.is_perfect
         self._sensor_key: int | None = None  # the sample last measured (see _sensor_output)
+        self._sensor_block = None  # (states, stamps) of the block, without faults
         self._sensor_state: ShipState | None = None
         self._references = None
         self._quiet = True  # the supervisor's one-check path (False: always the full path)
@@ -445,6 +446,12 @@ class Simulator:
                         ship.rotation, ship.position, ship.twist, ship.acceleration
                     )
                     if self._perfect and self.faults is None
+                    else None
+                )
+                # an imperfect sensor's readings of the block, measured at once
+                self._sensor_block = (
+                    self.sensor.measure_block(times_array, self.motion)
+                    if not self._perfect and self.faults is None
                     else None
                 )
                 for j in range(count):
@@ -718,6 +725,9 @@ class Simulator:
             reading = faults.sensor(time_now, self._reading(time_now, ship, j))
         elif self._perfect:
             reading = SensorReading(self._ship_at(ship, j), time_now)
+        elif self._sensor_block is not None:
+            states, stamps = self._sensor_block
+            reading = SensorReading(states[j], float(stamps[j]))
         else:
             reading = SensorReading(*self._sensor_output(time_now))
         if supervisor is not None:

@@ -182,6 +182,34 @@ def test_noisy_sensor_is_deterministic_for_a_seed():
     )
 
 
+@pytest.mark.parametrize("rate", [0.0, 200.0])
+def test_a_block_of_readings_equals_one_reading_at_a_time(rate):
+    m = _truth()
+    sensor = MotionSensor(
+        position_noise=0.01, angle_noise=0.001, velocity_noise=0.003, latency=0.002,
+        sample_rate=rate, seed=3,
+    )  # fmt: skip
+    times = np.arange(400) * 1e-3 + 0.5
+    states, stamps = sensor.measure_block(times, m)
+    for t, state, stamp in zip(times, states, stamps, strict=True):
+        one = sensor.measure(t, m)
+        assert stamp == sensor.sample_instant(t)[0]
+        # 1e-12: the true motion sampled in one call or many (rounding of the sums)
+        np.testing.assert_allclose(
+            state.pose_ship_in_world.homogeneous, one.pose_ship_in_world.homogeneous, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            state.twist_ship_in_ship.vector, one.twist_ship_in_ship.vector, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            state.acceleration_ship_in_ship.vector,
+            one.acceleration_ship_in_ship.vector,
+            atol=1e-12,
+        )
+    if rate:  # a sample is shown for 5 ms: its readings are one state
+        assert len({id(state) for state in states}) == 80
+
+
 def test_noise_and_bias_statistics():
     m = paper_scenario("heave-sine")
     bias = (0.001, -0.002, 0.003)
