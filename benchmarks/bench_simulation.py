@@ -3,7 +3,7 @@
 Run: ``python benchmarks/bench_simulation.py [--duration 10] [--repeat 3]``. Prints the plant's
 cost per integration step as a ratio to one ``pin.constraintDynamics`` call on the same model
 (a step that evaluates the mechanism terms with Pinocchio, one that extrapolates them, and
-their mean at the default ``mechanism_interval``), then the real-time factor (simulated seconds
+their mean at the default ``mechanism_steps``), then the real-time factor (simulated seconds
 per wall-clock second, one core, the best of ``--repeat`` runs and their median) of the
 roll-sine scenario with each controller. Targets (issue 7): 10x real time with the adaptive
 robust controller; the step within 5x of that Pinocchio call.
@@ -70,7 +70,7 @@ def main() -> None:
         f"integration step (RK4, plant, {spec.step * 1e3:g} ms): {evaluate_us:.1f} us with the "
         f"mechanism terms = {evaluate_us / cd_us:.2f}x, {extrapolate_us:.1f} us extrapolating "
         f"them = {extrapolate_us / cd_us:.2f}x; mean at one evaluation per "
-        f"{spec.mechanism_interval * 1e3:g} ms: {mean_us:.1f} us = {mean_us / cd_us:.2f}x"
+        f"{steps} steps: {mean_us:.1f} us = {mean_us / cd_us:.2f}x"
     )
     for controller in ("pid", "pid-ff", "adaptive-robust"):
         spec = paper_run_spec("roll-sine", controller, args.duration)

@@ -710,7 +710,7 @@ class AdaptiveRobustController(BaseController):
         )  # fmt: skip
         tree = dynamics.tree
         u_sat = np.empty(6)
-        status, self._v_s, active = arc_step(
+        status, v_s, active = arc_step(
             tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel, tree.jacobian,
             tree.jacobian_dot, dynamics._blocks, dynamics._terms_matrices,
             dynamics._terms_vectors,
@@ -723,12 +723,12 @@ class AdaptiveRobustController(BaseController):
             self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
             self._com_min, self._com_max, self._update_settings,
         )  # fmt: skip
-        self._x3 = load_pressure
         u = self._work[K.ROW_U].copy()
         if status == 1:
             raise SingularityError("the leg Jacobian is singular at the desired pose")
         if status == 2:
             raise ControllerError(f"{self.name}: the control law gave a non-finite command {u}")
+        self._v_s, self._x3 = v_s, load_pressure
         self._projection_active = active
         self._stepped = True
         return u, u_sat

@@ -96,6 +96,15 @@ class BaseController(abc.ABC):
 
     name: str = ""
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if (
+            not getattr(cls, "__abstractmethods__", None)
+            and cls._control is BaseController._control
+            and cls._command is BaseController._command
+        ):
+            raise TypeError(f"{cls.__name__} must implement _control or _command")
+
     def __init__(
         self,
         *,

@@ -189,6 +189,7 @@ class StewartDynamics:
         self._prismatic = stewart.prismatic_v_indices
         self.tree = stewart.create_tree_buffers()
         """The tree map of the last hot-path evaluation (overwritten by the next)."""
+        self._no_gravity = np.zeros(nv)  # (tree_terms without gravity returns it: not written)
         self._terms_matrices = np.zeros((5, 6, 6))  # M_p, C_p, M_l, C_l, J^-1
         self._terms_vectors = np.zeros((4, 6))
         self._blocks = _relative_blocks(stewart)
@@ -301,7 +302,7 @@ class StewartDynamics:
         if separate_gravity:
             gravity = pin.computeGeneralizedGravity(model, data, q)
         else:
-            gravity = self._zero_nv
+            gravity = self._no_gravity
         with_ship = pin.rnea(model, data, q, b.v_full, b.a_ship_only)
         return mass, coriolis, gravity, with_ship
 

@@ -2,8 +2,9 @@
 
 The hydraulics come from :func:`stewart_pin.hydraulics._kernel.hydraulic_derivative`, the
 same compiled equations :meth:`HydraulicPlant.derivative` runs.
-:func:`rk4_step` integrates one step with the mechanism's mass matrix inverse and bias frozen
-(see :mod:`stewart_pin.simulation.simulator`).
+:func:`plant_step` evaluates or extrapolates the mechanism's ``M_p^-1`` and bias and integrates
+one step with :func:`rk4_step`, which extrapolates them linearly to its stages (see
+:mod:`stewart_pin.simulation.simulator`).
 """
 
 from __future__ import annotations

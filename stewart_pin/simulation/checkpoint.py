@@ -36,7 +36,7 @@ __all__ = ["CHECKPOINT", "controller_state", "restore_controller", "write_checkp
            "read_checkpoint", "FORMAT"]  # fmt: skip
 
 CHECKPOINT = "checkpoint.pkl"
-FORMAT = 1
+FORMAT = 2
 
 
 def _is_configuration(value: Any) -> bool:

@@ -14,12 +14,16 @@ actuator forces, the leg lengths and rates and the hydraulics are evaluated at e
 The configuration-dependent mechanism terms (``M_p^-1`` and the bias ``b_p`` of
 :meth:`StewartDynamics.mass_and_bias`: Coriolis, gravity, ship coupling; one CRBA and one RNEA)
 vary with the ship's motion and the platform's pose, slowly against the hydraulics: they are
-evaluated every ``spec.mechanism_interval`` (default 2 ms, two steps) and extrapolated linearly
+evaluated every ``spec.mechanism_steps`` steps (default 2: every 2 ms) and extrapolated linearly
 in between and to the RK4 stages, with their rates from the previous evaluation (second order
-in these terms; :func:`~stewart_pin.simulation._step.plant_step`).
+in these terms; :func:`~stewart_pin.simulation._step.plant_step`). The tree map that checks the
+universal joints' range and the legs' conditioning runs with them, so an unreachable pose is
+reported at most ``mechanism_steps - 1`` steps late; the state check (non-finite values, a
+runaway twist, the platform far from neutral) runs at every step.
 
-Measured (``tests/simulation/test_simulator.py`` checks both, with a 1 um bound), on 12 s of
-roll and heave with PID and the adaptive robust controller (residuals of 0.1 um to 50 mm):
+Measured with ``python benchmarks/bench_accuracy.py`` on 12 s of roll and heave with PID and the
+adaptive robust controller (residuals of 0.1 um to 50 mm); ``tests/simulation/test_simulator.py``
+bounds both at 1 um on 3 s of roll with PID, and checks the second order:
 
 * halving the step from 1 ms to 0.5 ms changes the residual series by at most 0.2 um in roll
   and 1.4 um in heave (0.2 um with the adaptive controller);
@@ -34,8 +38,8 @@ The controller runs at its own rate with a zero-order hold; it sees only what a 
 (:class:`~stewart_pin.reference.Measurement`). With a perfect sensor and no faults, the
 references of each block of true ship states are computed ahead
 (:meth:`~stewart_pin.reference.ReferenceGenerator.block`), and a sample on which the supervisor
-has nothing to do goes through its one-check path (:meth:`.Supervisor.quiet_sample`); both are
-the same, bit for bit, as the full path (tested).
+has nothing to do goes through its one-check path (:meth:`.Supervisor.quiet_sample`); a test runs
+each case with and without both and finds the series and events equal, bit for bit.
 
 One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
 sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
@@ -250,8 +254,9 @@ class Simulator:
         self._sensor_state: ShipState | None = None
         self._references = None
         self._quiet = True  # the supervisor's one-check path (False: always the full path)
+        self._ahead = True  # the block's references computed ahead (False: one per sample)
         # the mechanism terms: evaluated every _mechanism_steps steps (see plant_step)
-        self._mechanism_steps = int(round(spec.mechanism_interval / spec.step))
+        self._mechanism_steps = int(spec.mechanism_steps)
         self._mechanism_interval = self._mechanism_steps * spec.step
         self._mechanism = np.zeros(MECH_SIZE)
         self._since_evaluation = 0
@@ -445,15 +450,18 @@ class Simulator:
                     self.reference.block(
                         ship.rotation, ship.position, ship.twist, ship.acceleration
                     )
-                    if self._perfect and self.faults is None
+                    if self._ahead and self._perfect and self.faults is None
                     else None
                 )
-                # an imperfect sensor's readings of the block, measured at once
-                self._sensor_block = (
-                    self.sensor.measure_block(times_array, self.motion)
-                    if not self._perfect and self.faults is None
-                    else None
-                )
+                # an imperfect sensor's readings of the block, measured at once (up to a bad
+                # sample; a reading that cannot be built leaves it to the sample's own call)
+                self._sensor_block = None
+                if not self._perfect and self.faults is None:
+                    ahead = times_array if bad_sample < 0 else times_array[:bad_sample]
+                    try:
+                        self._sensor_block = self.sensor.measure_block(ahead, self.motion)
+                    except NonFiniteError:
+                        self._sensor_block = None
                 for j in range(count):
                     step = block + j
                     time_now = times[j]
@@ -617,6 +625,9 @@ class Simulator:
             if payload != self.payload:
                 self._set_payload(payload)
             self._next_shift = self._next_shift_time(checkpoint["step"] * self.spec.step)
+            if self._supply_changes and checkpoint["step"] > 0:
+                # the first sample after the checkpoint sees the supply of the step before it
+                self._supply_at((checkpoint["step"] - 1) * self.spec.step)
             pose = pin.SE3(checkpoint["rotation"], checkpoint["translation"])
             xi, hyd, u = checkpoint["xi"], checkpoint["hyd"], checkpoint["u"]
             self._u_valve = checkpoint["u_valve"]

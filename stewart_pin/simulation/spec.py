@@ -4,7 +4,7 @@
 name = "roll-sine-arc"
 duration = 30.0          # s
 step = 0.001             # integration step [s]
-mechanism_interval = 0.002  # s between evaluations of the mechanism terms (a multiple of step)
+mechanism_steps = 2      # integration steps between evaluations of the mechanism terms
 output_rate = 500.0      # samples written per second [Hz]
 transient = 10.0         # metrics ignore t < transient [s]
 checkpoint_interval = 60.0  # s of simulated time between checkpoints (0: none)
@@ -58,7 +58,6 @@ CONTROLLER_NAMES = ("pid", "pid-ff", "adaptive-robust")
 _SCALARS = {
     "duration": ("s", 0.0, True),
     "step": ("s", 0.0, True),
-    "mechanism_interval": ("s", 0.0, True),
     "output_rate": ("Hz", 0.0, True),
     "transient": ("s", 0.0, False),
     "checkpoint_interval": ("s", 0.0, False),
@@ -80,9 +79,9 @@ class RunSpec:
         name: A label for the run.
         duration: Simulated time [s].
         step: Integration step [s] (the controller period must be a multiple of it).
-        mechanism_interval: Time between evaluations of the mechanism terms ``M_p^-1`` and
-            ``b_p`` (Pinocchio's CRBA and RNEA) [s], a whole number of steps; in between they
-            are extrapolated linearly (see :mod:`stewart_pin.simulation.simulator`).
+        mechanism_steps: Integration steps between evaluations of the mechanism terms
+            ``M_p^-1`` and ``b_p`` (Pinocchio's CRBA and RNEA), 1 to 1000 (1: every step); in
+            between they are extrapolated linearly (see :mod:`stewart_pin.simulation.simulator`).
         output_rate: Samples written per simulated second [Hz].
         transient: Start of the metrics window [s].
         checkpoint_interval: Simulated time between checkpoints of a run with a results
@@ -98,7 +97,7 @@ class RunSpec:
     name: str = "run"
     duration: float = 30.0
     step: float = 1e-3
-    mechanism_interval: float = 2e-3
+    mechanism_steps: int = 2
     output_rate: float = 500.0
     transient: float = 10.0
     checkpoint_interval: float = 60.0
@@ -125,12 +124,11 @@ class RunSpec:
                 )
         if self.step > 0.01:
             raise ParameterError(f"must be at most 0.01 s for this plant, got {self.step}", "step")
-        ratio = self.mechanism_interval / self.step
-        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1 or ratio > 1000:
+        steps = self.mechanism_steps
+        if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= 1000:
             raise ParameterError(
-                f"must be a whole number (1 to 1000) of integration steps ({self.step} s), got "
-                f"{self.mechanism_interval}",
-                "mechanism_interval",
+                f"must be a whole number of integration steps from 1 to 1000, got {steps!r}",
+                "mechanism_steps",
             )
         if self.output_rate * self.step > 1.0:
             raise ParameterError(
@@ -178,7 +176,7 @@ class RunSpec:
         """Build from a dict as read from TOML; raises :class:`ParameterError` naming keys."""
         if not isinstance(data, dict):
             raise ParameterError(f"a run spec is a table, got {type(data).__name__}")
-        allowed = {"name", "faults", *_SCALARS, *_TABLES, *_PARAMS}
+        allowed = {"name", "faults", "mechanism_steps", *_SCALARS, *_TABLES, *_PARAMS}
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise ParameterError(
@@ -191,6 +189,8 @@ class RunSpec:
                     f"expected a string, got {type(data['name']).__name__}", "name"
                 )
             kwargs["name"] = data["name"]
+        if "mechanism_steps" in data:
+            kwargs["mechanism_steps"] = data["mechanism_steps"]
         for key, (unit, _, _) in _SCALARS.items():
             if key in data:
                 kwargs[key] = convert_to_si(data[key], unit, key)
@@ -216,6 +216,7 @@ class RunSpec:
         out: dict[str, Any] = {"name": self.name}
         for key in _SCALARS:
             out[key] = float(getattr(self, key))
+        out["mechanism_steps"] = int(self.mechanism_steps)
         for key in _TABLES:
             out[key] = copy.deepcopy(getattr(self, key))
         if self.faults:

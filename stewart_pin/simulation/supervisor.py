@@ -637,6 +637,8 @@ class Supervisor:
 
 
 def _pose_out(value):
+    if isinstance(value, np.ndarray):
+        return value.copy()  # (a snapshot: the supervisor rewrites its buffers in place)
     if isinstance(value, pin.SE3):
         return ("__se3__", value.rotation.copy(), value.translation.copy())
     if isinstance(value, tuple):

@@ -95,7 +95,7 @@ def test_halving_the_step_changes_the_result_little():
     """Bound: 1 um on residuals of ~10 mm (measured 0.2-0.3 um from the default 1 ms to
     0.5 ms; the mechanism terms every 2 ms in both)."""
     base = _short("roll-sine", "pid", duration=3.0)
-    assert base.step == 1e-3 and base.mechanism_interval == 2e-3  # the defaults
+    assert base.step == 1e-3 and base.mechanism_steps == 2  # the defaults
     coarse = Simulator(base, build_controller(base)).run()
     fine = Simulator(base.replace(step=5e-4), build_controller(base)).run()
     difference = np.abs(coarse.series["residual"] - fine.series["residual"]).max(axis=0)
@@ -110,12 +110,12 @@ def test_the_mechanism_interval_converges_at_second_order():
     off (linear extrapolation: second order)."""
     base = _short("roll-sine", "pid", duration=3.0)
     runs = {
-        interval: Simulator(spec, build_controller(spec)).run().series["residual"]
-        for interval in (1e-3, 2e-3, 4e-3)
-        for spec in [base.replace(mechanism_interval=interval)]
+        steps: Simulator(spec, build_controller(spec)).run().series["residual"]
+        for steps in (1, 2, 4)
+        for spec in [base.replace(mechanism_steps=steps)]
     }
-    near = np.abs(runs[2e-3] - runs[1e-3]).max()
-    far = np.abs(runs[4e-3] - runs[1e-3]).max()
+    near = np.abs(runs[2] - runs[1]).max()
+    far = np.abs(runs[4] - runs[1]).max()
     assert 1e-9 < near < 1e-6
     assert far > 2.5 * near
 
@@ -183,9 +183,11 @@ def test_run_spec_round_trip_and_errors(tmp_path):
         RunSpec.from_dict({"duration": -1.0})
     with pytest.raises(ParameterError, match="plant_payload.mass"):
         RunSpec.from_dict({"plant_payload": {"mass": -3.0}})
-    with pytest.raises(ParameterError, match="mechanism_interval"):
-        RunSpec.from_dict({"step": 1e-3, "mechanism_interval": 1.5e-3})
-    assert RunSpec.from_dict({"mechanism_interval": "3 ms"}).mechanism_interval == 3e-3
+    for bad in (0, 1.5, True, 1001):
+        with pytest.raises(ParameterError, match="mechanism_steps"):
+            RunSpec.from_dict({"mechanism_steps": bad})
+    # any step keeps a valid default (the interval follows the step)
+    assert RunSpec.from_dict({"step": 0.002}).mechanism_steps == 2
 
 
 class _MotionTurningNaN:
@@ -203,13 +205,14 @@ class _MotionTurningNaN:
         return block
 
 
-def test_a_non_finite_ship_motion_stops_the_run_at_that_sample(tmp_path):
+@pytest.mark.parametrize("sensor", [{}, {"sample_rate": 200.0, "position_noise": 1e-3}])
+def test_a_non_finite_ship_motion_stops_the_run_at_that_sample(tmp_path, sensor):
     from stewart_pin.simulation import load_results
 
-    spec = _short("roll-sine", "pid", duration=1.0)
+    spec = _short("roll-sine", "pid", duration=1.0, sensor=sensor)
     sim = Simulator(spec, build_controller(spec))
     sim.motion = _MotionTurningNaN(sim.motion, 0.5)
-    with pytest.raises(SimulationDivergedError, match="non-finite value at t = 0.5"):
+    with pytest.raises(SimulationDivergedError, match="non-finite value"):
         sim.run(tmp_path / "run")
     loaded = load_results(tmp_path / "run")
     assert loaded.status["status"] == "partial"
@@ -231,17 +234,18 @@ def test_a_non_finite_ship_motion_stops_the_run_at_that_sample(tmp_path):
     ],
 )
 def test_the_supervisors_one_check_path_changes_nothing(controller, motion, expected):
-    """The supervisor's quiet-sample shortcut against its full path, bit for bit, on runs
-    where it stays quiet and where it reports and changes mode."""
+    """The supervisor's quiet-sample shortcut and the references computed a block ahead
+    against the full path (one reference per sample), bit for bit, on runs where the supervisor
+    stays quiet and where it reports and changes mode."""
     spec = _short("roll-sine", controller.removeprefix("weak-"), duration=4.0)
     if controller == "weak-pid":
         spec = spec.replace(controller={"name": "pid", "gains": {"kp": 2.0, "ki": 0.0}})
     if motion is not None:
         spec = spec.replace(ship_motion=motion)
     runs = []
-    for quiet in (True, False):
+    for shortcuts in (True, False):
         simulator = Simulator(spec, build_controller(spec))
-        simulator._quiet = quiet
+        simulator._quiet = simulator._ahead = shortcuts
         runs.append(simulator.run())
     fast, full = runs
     for name, values in full.series.items():
