@@ -25,10 +25,10 @@ Measured with ``python benchmarks/bench_accuracy.py`` on 12 s of roll and heave 
 adaptive robust controller (residuals of 0.1 um to 50 mm); ``tests/simulation/test_simulator.py``
 bounds both at 1 um on 3 s of roll with PID, and checks the second order:
 
-* halving the step from 1 ms to 0.5 ms changes the residual series by at most 0.2 um in roll
+* halving the step from 1 ms to 0.5 ms changes the residual series by at most 0.3 um in roll
   and 1.4 um in heave (0.2 um with the adaptive controller);
 * the mechanism terms every 2 ms instead of every 1 ms step change them by at most 0.4 um in
-  roll and 1.4 um in heave (0.13 um): as much as halving the step; every 4 ms by about 4x that
+  roll and 1.4 um in heave (0.13 um): as much as halving the step; every 4 ms by 2.5-5x that
   (second order).
 
 So the adaptive robust controller's sub-micron residuals (ideal sensors) sit at the level of
