@@ -17,7 +17,15 @@ from stewart_pin.hydraulics import HydraulicParams, HydraulicPlant
 from stewart_pin.kinematics import legs_and_jacobians
 from stewart_pin.model import StewartModel
 from stewart_pin.params import PlatformParams
-from stewart_pin.simulation._step import MECH_SIZE, plant_step
+from stewart_pin.simulation._step import (
+    MECH_BIAS,
+    MECH_BIAS_RATE,
+    MECH_MASS_INV,
+    MECH_MASS_INV_RATE,
+    MECH_SIZE,
+    MECH_VALID,
+    plant_step,
+)
 
 
 def test_one_short_step_follows_forward_dynamics_and_the_hydraulics():
@@ -70,3 +78,49 @@ def test_one_short_step_follows_forward_dynamics_and_the_hydraulics():
         np.testing.assert_allclose((translation - pose.translation) / h, xi[:3], atol=1e-6)
         omega = pin.log3(rotation @ pose.rotation.T) / h
         np.testing.assert_allclose(omega, xi[3:], atol=1e-6)
+
+
+def test_between_evaluations_the_terms_are_extrapolated_from_the_last_one():
+    """With ``evaluate`` False the step uses ``M_p^-1 + elapsed R_M`` and ``b_p + elapsed r_b``
+    from the buffer: the acceleration over a very short step says so."""
+    params = PlatformParams.paper()
+    geometry = params.geometry
+    dynamics = StewartDynamics(StewartModel(params))
+    plant = HydraulicPlant(HydraulicParams())
+    rng = np.random.default_rng(5)
+    pose, ship = random_pose(rng), random_ship_state(rng)
+    xi = rng.uniform(-0.05, 0.05, 6)
+    hyd = plant.initial_state(np.full(6, 12e6), np.full(6, 2e6))
+    u = np.zeros(6)
+    q_ship = pin.SE3ToXYZQUAT(ship.pose_ship_in_world)
+    mass_inv, bias = dynamics.mass_and_bias_raw(
+        pose.rotation, pose.translation, xi, q_ship, ship.twist_ship_in_ship.vector,
+        ship.acceleration_ship_in_ship.vector,
+    )  # fmt: skip
+    rate_mass = 0.3 * mass_inv  # [1/s]: arbitrary, large enough to see
+    rate_bias = rng.uniform(-5e4, 5e4, 6)  # [N/s]
+    mechanism = np.zeros(MECH_SIZE)
+    mechanism[MECH_MASS_INV:MECH_BIAS] = mass_inv.ravel()
+    mechanism[MECH_BIAS:MECH_MASS_INV_RATE] = bias
+    mechanism[MECH_MASS_INV_RATE:MECH_BIAS_RATE] = rate_mass.ravel()
+    mechanism[MECH_BIAS_RATE:MECH_VALID] = rate_bias
+    mechanism[MECH_VALID] = 1.0
+    elapsed, h = 1.5e-3, 1e-9
+    nv = dynamics.model.nv
+    outs = (np.empty((3, 3)), np.empty(3), np.empty(6), np.empty(24), np.empty(6), np.empty(6),
+            np.empty(6))  # fmt: skip
+    code = plant_step(
+        geometry.base_hinges_in_ship, geometry.platform_hinges_in_platform, pose.rotation,
+        pose.translation, xi, hyd, u, dynamics.tree.G, np.zeros((nv, nv)), np.zeros(nv),
+        dynamics.blocks, h, params.legs.length_min, plant.compiled_constants(), False, elapsed,
+        2e-3, mechanism, pose.translation.copy(), 20.0, 1.0, *outs,
+    )  # fmt: skip
+    assert code == 0
+    new_xi, force = outs[2], outs[6]
+    _, jac, _ = legs_and_jacobians(geometry, pose, xi)
+    expected = (mass_inv + elapsed * rate_mass) @ (jac.T @ force - (bias + elapsed * rate_bias))
+    # rtol 1e-5 as in the test above (the step's O(h) term and rounding)
+    np.testing.assert_allclose((new_xi - xi) / h, expected, rtol=1e-5, atol=1e-6)
+    # ... and not the last evaluation held (the check can fail)
+    held = mass_inv @ (jac.T @ force - bias)
+    assert np.abs(expected - held).max() > 1e-3 * np.abs(held).max()  # (100x the tolerance)
