@@ -32,9 +32,9 @@ def main() -> None:
     sim = Simulator(spec, build_controller(spec))
     pose, xi, hyd = sim.initial_state()
     ship = sim.motion.sample(np.array([0.0]))
-    ship_q = pin.SE3ToXYZQUAT(pin.SE3(ship.rotation[0], ship.position[0]))
+    ship_qs = pin.SE3ToXYZQUAT(pin.SE3(ship.rotation[0], ship.position[0]))[None, :]
     u = np.zeros(6)
-    args_step = (pose, xi, hyd, u, ship_q, ship.twist[0], ship.acceleration[0], spec.step)
+    args_step = (pose, xi, hyd, u, ship, ship_qs, 0, spec.step)
     sim._rk4(*args_step)  # the mechanism terms once, so that they can be extrapolated
 
     def evaluating():

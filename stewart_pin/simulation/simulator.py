@@ -277,15 +277,16 @@ class Simulator:
         self._imax = self.hydraulics.params.rated_current
 
     # ------------------------------------------------------------------ one step
-    def _rk4(self, pose, xi, hyd, u, ship_q, ship_v, ship_a, h):
-        """One RK4 step: the tree's Pinocchio passes when the mechanism terms are due, then
-        the compiled :func:`~stewart_pin.simulation._step.plant_step`."""
+    def _rk4(self, pose, xi, hyd, u, ship, ship_qs, j, h):
+        """One RK4 step from sample ``j`` of the ship-motion block (``ship_qs``: its free-flyer
+        configurations): the tree's Pinocchio passes when the mechanism terms are due, then the
+        compiled :func:`~stewart_pin.simulation._step.plant_step`."""
         rotation, translation = pose.rotation, pose.translation
         mechanism = self._mechanism
         evaluate = self._since_evaluation >= self._mechanism_steps or mechanism[MECH_VALID] < 0.5
         if evaluate:
             mass, bias = self.dynamics.tree_mass_and_bias(
-                rotation, translation, xi, ship_q, ship_v, ship_a
+                rotation, translation, xi, ship_qs[j], ship.twist[j], ship.acceleration[j]
             )
             self._since_evaluation = 0
         else:
@@ -431,6 +432,10 @@ class Simulator:
         start = wallclock.perf_counter()
         lengths = rates = force = None
         time_now = start_step * h
+        # (the loop's constants and methods as locals: one lookup per run, not per step)
+        substeps, output_every, lock_legs = self.substeps, self.output_every, self.lock_legs
+        supply_changes = self._supply_changes
+        control, rk4 = self._control, self._rk4
         try:
             for block in range(start_step, n_steps, chunk):
                 if every and block > start_step and (block // chunk) % every == 0:
@@ -469,13 +474,11 @@ class Simulator:
                         _raise_non_finite(ship, j, time_now)
                     if time_now >= self._next_shift:
                         self._apply_payload(time_now, events)
-                    if step % self.substeps == 0:
-                        u = self._control(time_now, pose, hyd, ship, j, events)
-                    if self._supply_changes:
+                    if step % substeps == 0:
+                        u = control(time_now, pose, hyd, ship, j, events)
+                    if supply_changes:
                         self._supply_at(time_now)
-                    ship_q = ship_qs[j]
-                    ship_v, ship_a = ship.twist[j], ship.acceleration[j]
-                    if self.lock_legs:
+                    if lock_legs:
                         new_pose, new_xi, new_hyd = pose, xi, hyd
                         _, lengths, *_ = legs_kernel(
                             self._base, self._top, pose.rotation, pose.translation, xi
@@ -483,10 +486,10 @@ class Simulator:
                         rates, force = _ZERO6, self.hydraulics.force(hyd, lengths, _ZERO6)
                         code = 1
                     else:
-                        new_pose, new_xi, new_hyd, lengths, rates, force, code = self._rk4(
-                            pose, xi, hyd, self._u_valve, ship_q, ship_v, ship_a, h
+                        new_pose, new_xi, new_hyd, lengths, rates, force, code = rk4(
+                            pose, xi, hyd, self._u_valve, ship, ship_qs, j, h
                         )
-                    if step % self.output_every == 0:
+                    if step % output_every == 0:
                         sample = self._sample(
                             time_now,
                             pose,
@@ -494,11 +497,11 @@ class Simulator:
                             u,
                             ship,
                             j,
-                            ship_q,
+                            ship_qs[j],
                             lengths,
                             rates,
                             force,
-                            loop=(step % (50 * self.output_every) == 0),
+                            loop=(step % (50 * output_every) == 0),
                         )
                         if writer is not None:
                             writer.append(sample)
