@@ -5,8 +5,10 @@ cost per integration step as a ratio to one ``pin.constraintDynamics`` call on t
 (a step that evaluates the mechanism terms with Pinocchio, one that extrapolates them, and
 their mean at the default ``mechanism_steps``), then the real-time factor (simulated seconds
 per wall-clock second, one core, the best of ``--repeat`` runs and their median) of the
-roll-sine scenario with each controller. Targets (issue 7): 10x real time with the adaptive
-robust controller; the step within 5x of that Pinocchio call.
+roll-sine scenario with each controller, and the cost of a simulated second in calls of
+``pin.constraintDynamics`` (a figure that does not depend on how fast the machine runs today).
+Targets (issue 7): 10x real time with the adaptive robust controller; the step within 5x of
+that Pinocchio call.
 """
 
 from __future__ import annotations
@@ -79,10 +81,12 @@ def main() -> None:
             Simulator(spec, build_controller(spec)).run().real_time_factor
             for _ in range(max(1, args.repeat))
         ]
+        per_second_us = 1e6 / max(factors)
         print(
             f"roll-sine, {controller:<16} {args.duration:g} s simulated: "
             f"{max(factors):.1f}x real time (best of {len(factors)}; median "
-            f"{statistics.median(factors):.1f}x)"
+            f"{statistics.median(factors):.1f}x); a simulated second costs "
+            f"{per_second_us / 1e3:.0f} ms = {per_second_us / cd_us:.0f} pin.constraintDynamics"
         )
 
 
