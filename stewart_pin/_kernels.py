@@ -62,6 +62,15 @@ def legs_kernel(base, top, rotation, translation, xi):
 
 
 @njit(cache=True)
+def leg_lengths_into(base, top, rotation, translation, lengths):
+    """Only the leg lengths of :func:`legs_into` at a pose [m], into ``lengths``."""
+    scratch = np.empty((6, 3))
+    jac = np.empty((6, 6))
+    legs_into(base, top, rotation, translation, np.zeros(6), scratch, lengths, np.empty((6, 3)),
+              np.empty((6, 3)), jac, np.empty((6, 6)))  # fmt: skip
+
+
+@njit(cache=True)
 def legs_into(base, top, rotation, translation, xi, vectors, lengths, units, arms, jac, jac_dot):
     """:func:`legs_kernel` writing into preallocated arrays."""
     w0, w1, w2 = xi[3], xi[4], xi[5]

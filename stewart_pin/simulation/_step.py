@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .._kernels import legs_into, mass_bias_kernel, rpy_into
+from .._kernels import leg_lengths_into, legs_into, mass_bias_kernel, rpy_into
 from ..hydraulics._kernel import hydraulic_derivative
 
 __all__ = ["measurement_arrays", "plant_step", "rk4_step", "sample_row", "state_check"]
@@ -266,14 +266,8 @@ def state_check(xi, hyd, translation, neutral_translation, twist_bound, offset_b
 def measurement_arrays(base, top, rotation, translation, hyd):
     """What the leg sensors report at a state: ``(lengths (6,), chamber pressures (6, 2),
     spool currents (6,))``, the hydraulic state laid out as ``P1, P2, spool, spool_rate``."""
-    vectors = np.empty((6, 3))
     lengths = np.empty(6)
-    units = np.empty((6, 3))
-    arms = np.empty((6, 3))
-    jac = np.empty((6, 6))
-    jac_dot = np.empty((6, 6))
-    legs_into(base, top, rotation, translation, np.zeros(6), vectors, lengths, units, arms, jac,
-              jac_dot)  # fmt: skip
+    leg_lengths_into(base, top, rotation, translation, lengths)
     pressures = np.empty((6, 2))
     currents = np.empty(6)
     for k in range(6):
@@ -349,13 +343,8 @@ def sample_row(base, top, rot_ship, pos_ship, rot_p, pos_p, rot_wp, pos_wp, rot_
             for k in range(3):
                 acc += rot_ship[k, i] * rot_wp[k, j]
             rot[i, j] = acc
-    vectors = np.empty((6, 3))
     lengths = np.empty(6)
-    units = np.empty((6, 3))
-    arms = np.empty((6, 3))
-    jac = np.empty((6, 6))
-    jac_dot = np.empty((6, 6))
-    legs_into(base, top, rot, pos, np.zeros(6), vectors, lengths, units, arms, jac, jac_dot)
+    leg_lengths_into(base, top, rot, pos, lengths)
     for k in range(6):
         out[SAMPLE_LEGS_DESIRED + k] = lengths[k]
         out[SAMPLE_CURRENTS + k] = min(max(u[k], -rated), rated)
