@@ -709,11 +709,11 @@ class AdaptiveRobustController(BaseController):
             acceleration_ship, False,
         )  # fmt: skip
         tree = dynamics.tree
+        matrices, vectors = dynamics.projection_buffers
         u_sat = np.empty(6)
         status, v_s, active = arc_step(
             tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel, tree.jacobian,
-            tree.jacobian_dot, dynamics._blocks, dynamics._terms_matrices,
-            dynamics._terms_vectors,
+            tree.jacobian_dot, dynamics.blocks, matrices, vectors,
             lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
             reference.leg_accelerations, rotation, translation, xi,
             platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,

@@ -313,9 +313,11 @@ class StewartDynamics:
         return self._blocks
 
     @property
-    def jacobian_inverse(self) -> np.ndarray:
-        """``J^-1`` of the last :meth:`terms_raw` call in leg space (a buffer, overwritten)."""
-        return self._terms_matrices[4]
+    def projection_buffers(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(matrices (5, 6, 6), vectors (4, 6))`` that :meth:`terms_raw` fills (see
+        :func:`~stewart_pin._kernels.projection_kernel`: M_p, C_p, M_l, C_l, J^-1 and G_p, h_p,
+        G_l, h_l), for a compiled caller that runs the projection itself."""
+        return self._terms_matrices, self._terms_vectors
 
     def terms_raw(
         self,
@@ -333,7 +335,7 @@ class StewartDynamics:
         and ``a_ship`` its body twist and acceleration. Returns ``(M_p, C_p, G_p, h_p, M_l, C_l,
         G_l, h_l)``, the leg-space ones zero unless ``joint_space``: views of buffers that the
         next call overwrites (copy what must outlive it), as are the tree map in :attr:`tree`
-        and ``J^-1`` in :attr:`jacobian_inverse` (when ``joint_space``).
+        and ``J^-1`` (in :attr:`projection_buffers`, when ``joint_space``).
 
         Pinocchio passes: one CRBA, one Coriolis matrix, one generalized gravity, one RNEA (the
         motion without the ship, ``rnea_r(q, v_rel, 0) = C_rr v_rel + g_r``, is formed from the
