@@ -270,7 +270,12 @@ class BaseController(abc.ABC):
         Raises:
             ControllerError: a non-finite command (nothing updated after the law).
         """
-        u = self._control(measurement, reference, dt, lengths, velocity, load_pressure)
+        u = np.asarray(
+            self._control(measurement, reference, dt, lengths, velocity, load_pressure),
+            dtype=float,
+        )
+        if u.shape != (6,):
+            raise ControllerError(f"{self.name}: the control law gave {u.shape} currents, not 6")
         u_sat, finite = saturate(u, self.rated_current)
         if not finite:
             raise ControllerError(f"{self.name}: the control law gave a non-finite command {u}")
