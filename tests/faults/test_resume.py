@@ -52,6 +52,32 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path, controller):
     assert not (tmp_path / "cut" / CHECKPOINT).exists()  # removed once complete
 
 
+@pytest.mark.parametrize(
+    "changes",
+    [
+        # no fault, a perfect sensor: the references ahead and the supervisor's shortcut; the
+        # mechanism terms every 3 steps, so that a checkpoint falls inside an interval
+        {"faults": (), "mechanism_steps": 3},
+        # an imperfect sensor read a block ahead
+        {"faults": (), "sensor": {"sample_rate": 200.0, "latency": 0.002, "angle_noise": 1e-4}},
+        # the supply decaying across the checkpoint
+        {"faults": ({"type": "pump_trip", "time": 1.5, "time_constant": 20.0},)},
+    ],
+    ids=["quiet", "sensor", "pump-trip"],
+)
+def test_resumed_run_equals_the_uninterrupted_one_on_the_fast_paths(tmp_path, changes):
+    spec = _spec().replace(**changes)
+    build_simulator(spec).run(tmp_path / "whole", keep_series=False)
+    with pytest.raises(KeyboardInterrupt):
+        build_simulator(spec).run(tmp_path / "cut", progress=_interrupt_at(2.3))
+    resume(tmp_path / "cut")
+    a, b = load_results(tmp_path / "whole"), load_results(tmp_path / "cut")
+    assert b.complete
+    for name in a.series:
+        np.testing.assert_array_equal(a.series[name], b.series[name], err_msg=name)
+    assert a.events == b.events
+
+
 def test_resume_refuses_what_it_cannot_continue(tmp_path):
     spec = _spec().replace(duration=1.5, checkpoint_interval=0.0)
     build_simulator(spec).run(tmp_path / "done")
