@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["finite_state", "legs_kernel", "tree_map_kernel"]
+__all__ = ["finite_state", "legs_kernel", "tree_map_into"]
 
 
 @njit(cache=True, fastmath=False)
@@ -183,50 +183,6 @@ def _inv3(m):
 
 
 @njit(cache=True)
-def tree_map_kernel(
-    base,
-    top,
-    rotations_leg_base_to_ship,
-    neutral_lengths,
-    rotation,
-    translation,
-    xi,
-    q_ship,
-    leg_q,
-    leg_v,
-    pq,
-    pv,
-    nq,
-    nv,
-):
-    """Tree configuration, the map G (nv x 6) from the platform twist to the tree velocity,
-    its rate, and the legs, in one pass.
-
-    Returns (status, q, G, G_dot, lengths, units, vectors, arms, jac, jac_dot) with status 0
-    (fine), 1 (a non-finite input) or 2 (a universal joint out of range or a singular leg).
-    See :meth:`stewart_pin.model.StewartModel.tree_map` for the formulas.
-    """
-    q = np.zeros(nq)
-    g_map = np.zeros((nv, 6))
-    g_dot = np.zeros((nv, 6))
-    vectors = np.empty((6, 3))
-    lengths = np.empty(6)
-    units = np.empty((6, 3))
-    arms = np.empty((6, 3))
-    jac = np.empty((6, 6))
-    jac_dot = np.empty((6, 6))
-    status = tree_map_into(
-        base, top, rotations_leg_base_to_ship, neutral_lengths, rotation, translation, xi,
-        q_ship, leg_q, leg_v, pq, pv, q, g_map, g_dot, vectors, lengths, units, arms, jac,
-        jac_dot, np.empty(nv), np.empty(nv), np.zeros(6), np.zeros(6), 0, np.empty(nv),
-        np.empty(nv), np.empty(nv),
-    )  # fmt: skip
-    if status == 3:
-        status = 0  # (the caller checks the ship configuration itself)
-    return status, q, g_map, g_dot, lengths, units, vectors, arms, jac, jac_dot
-
-
-@njit(cache=True)
 def tree_map_into(
     base,
     top,
@@ -258,14 +214,17 @@ def tree_map_into(
     a_full,
     a_ship_only,
 ):
-    """:func:`tree_map_kernel` writing into preallocated arrays (the hot paths' version), and
-    ``v_rel = G xi``, ``drift = G_dot xi`` (ship rows zero); ``v_full``, ``a_full`` and
-    ``a_ship_only`` are ``v_rel``, ``drift`` and zeros with the ship's rows (from ``ship_v0``,
-    six of them) set to the ship's body twist ``v_ship`` and acceleration ``a_ship``.
+    """Tree configuration ``q``, the map ``G`` (nv x 6) from the platform twist to the tree
+    velocity, its rate ``G_dot`` and the legs (lengths, unit vectors, J, dJ/dt), in one pass
+    into preallocated arrays (see :meth:`stewart_pin.model.StewartModel.tree_map` for the
+    formulas); also ``v_rel = G xi``, ``drift = G_dot xi`` (ship rows zero); ``v_full``,
+    ``a_full`` and ``a_ship_only`` are ``v_rel``, ``drift`` and zeros with the ship's rows
+    (from ``ship_v0``, six of them) set to the ship's body twist ``v_ship`` and acceleration
+    ``a_ship``.
 
     Rows of ``g_map`` and ``g_dot`` that neither a leg nor the platform owns (the ship's) are
-    left as they are: zero them once. Returns the status of :func:`tree_map_kernel` (3: a
-    non-finite ship configuration).
+    left as they are: zero them once. Returns a status: 0 fine, 1 a non-finite pose or twist,
+    2 a universal joint out of range or a singular leg, 3 a non-finite ship configuration.
     """
     finite = True
     for i in range(3):

@@ -42,7 +42,6 @@ import pinocchio as pin
 
 from ._kernels import mass_bias_kernel, projection_kernel
 from .errors import DynamicsError, NonFiniteError, SingularityError
-from .kinematics import LegKinematics
 from .model import StewartModel, TreeMap
 from .params import PayloadParams
 from .states import PlatformState, ShipState
@@ -254,23 +253,7 @@ class StewartDynamics:
             ship.acceleration_ship_in_ship.vector,
             joint_space,
         )
-        b = self.tree
-        legs = LegKinematics(
-            b.lengths.copy(),
-            b.units.copy(),
-            b.vectors.copy(),
-            b.arms.copy(),
-            b.arms + pose_platform_in_ship.translation,
-        )
-        tmap = TreeMap(
-            q=b.q.copy(),
-            xi=xi,
-            G=b.G.copy(),
-            G_dot=b.G_dot.copy(),
-            legs=legs,
-            jacobian=b.jacobian.copy(),
-            jacobian_dot=b.jacobian_dot.copy(),
-        )
+        tmap = self.tree.tree_map(xi, pose_platform_in_ship.translation)
         return tmap, tuple(array.copy() for array in out)
 
     def tree_terms(
@@ -479,11 +462,7 @@ class StewartDynamics:
             pose_platform_in_ship.rotation, pose_platform_in_ship.translation, xi, q_ship, v_ship,
             a_ship,
         )  # fmt: skip
-        b = self.tree
-        legs = LegKinematics(b.lengths.copy(), b.units.copy(), b.vectors.copy(), b.arms.copy(),
-                             b.arms + pose_platform_in_ship.translation)  # fmt: skip
-        tmap = TreeMap(b.q.copy(), np.asarray(xi, dtype=float), b.G.copy(), b.G_dot.copy(), legs,
-                       b.jacobian.copy(), b.jacobian_dot.copy())  # fmt: skip
+        tmap = self.tree.tree_map(np.asarray(xi, dtype=float), pose_platform_in_ship.translation)
         return mass_inv, bias_p, tmap
 
     def mass_and_bias_raw(

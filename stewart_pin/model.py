@@ -15,13 +15,12 @@ neutral length), then the platform free flyer relative to the ship (7/6), whose 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from ._kernels import tree_map_into, tree_map_kernel
+from ._kernels import tree_map_into
 from .errors import NonFiniteError, UnreachablePoseError
 from .kinematics import LegKinematics
 from .params import PayloadParams, PlatformParams
@@ -103,6 +102,19 @@ class TreeBuffers:
         self.arms = np.zeros((6, 3))
         self.jacobian = np.zeros((6, 6))
         self.jacobian_dot = np.zeros((6, 6))
+
+    def tree_map(self, xi: np.ndarray, translation: np.ndarray, copy: bool = True) -> TreeMap:
+        """The filled buffers as a :class:`TreeMap` of the twist ``xi`` at a pose of
+        ``translation`` (copies, unless ``copy`` is False: the map then shares the buffers)."""
+        take = np.copy if copy else np.asarray
+        legs = LegKinematics(
+            take(self.lengths), take(self.units), take(self.vectors), take(self.arms),
+            self.arms + translation,
+        )  # fmt: skip
+        return TreeMap(
+            q=take(self.q), xi=xi, G=take(self.G), G_dot=take(self.G_dot), legs=legs,
+            jacobian=take(self.jacobian), jacobian_dot=take(self.jacobian_dot),
+        )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -261,30 +273,15 @@ class StewartModel:
         self, pose_platform_in_ship: pin.SE3, xi: np.ndarray, q_ship: np.ndarray
     ) -> TreeMap:
         """:meth:`tree_map` with the twist as an array and the ship as its free-flyer q."""
-        translation = pose_platform_in_ship.translation
-        geometry = self.params.geometry
-        status, q, g_map, g_dot, lengths, units, vectors, arms, jac, jac_dot = tree_map_kernel(
-            geometry.base_hinges_in_ship,
-            geometry.platform_hinges_in_platform,
-            self.rotations_leg_base_to_ship,
-            self.neutral_leg_lengths,
+        xi = np.asarray(xi, dtype=float)
+        b = self.fill_tree(
+            self.create_tree_buffers(),
             pose_platform_in_ship.rotation,
-            translation,
+            pose_platform_in_ship.translation,
             xi,
-            q_ship,
-            self.leg_q_indices,
-            self.leg_v_indices,
-            self.platform_q.start,
-            self.platform_v.start,
-            self.model.nq,
-            self.model.nv,
+            np.asarray(q_ship, dtype=float),
         )
-        if status or not math.isfinite(q_ship.sum()):
-            _raise_for_status(status, pose_platform_in_ship.homogeneous, xi, q_ship)
-        legs = LegKinematics(lengths, units, vectors, arms, arms + translation)
-        return TreeMap(
-            q=q, xi=xi, G=g_map, G_dot=g_dot, legs=legs, jacobian=jac, jacobian_dot=jac_dot
-        )
+        return b.tree_map(xi, pose_platform_in_ship.translation, copy=False)  # (fresh buffers)
 
     def create_tree_buffers(self) -> TreeBuffers:
         """Buffers for :meth:`fill_tree`."""

@@ -719,26 +719,26 @@ class Simulator:
         faults and a supervisor (see the module docstring). Returns the command sent (the
         valves get ``self._u_valve``)."""
         faults, supervisor = self.faults, self.supervisor
+        lengths, pressures, currents = measurement_arrays(
+            self._base, self._top, pose.rotation, pose.translation, hyd
+        )
         references = self._references
-        if references is not None and supervisor is not None and self._quiet:
-            # the common sample: the true state read on time, the reference computed ahead,
-            # and nothing for the supervisor to do (else: the full path below)
-            measured_ship = self._ship_at(ship, j)
-            lengths, pressures, currents = measurement_arrays(
-                self._base, self._top, pose.rotation, pose.translation, hyd
-            )
-            reference = references.at(j)
-            if supervisor.quiet_sample(
-                time_now, measured_ship, lengths, pressures, self._supply, reference,
-                self.controller_period,
-            ):  # fmt: skip
-                measurement = Measurement(time_now, lengths, pressures, measured_ship,
-                                          self._supply, valve_currents=currents)  # fmt: skip
-                return self._command(time_now, measurement, reference, hyd, events)
+        ahead = references.at(j) if references is not None else None  # (true state's, ahead)
         if faults is not None:
             reading = faults.sensor(time_now, self._reading(time_now, ship, j))
         elif self._perfect:
-            reading = SensorReading(self._ship_at(ship, j), time_now)
+            true_ship = self._ship_at(ship, j)
+            if ahead is not None and supervisor is not None and self._quiet:
+                # the common sample: the true state read on time, its reference computed
+                # ahead, and nothing for the supervisor to do (else: the full path below)
+                if supervisor.quiet_sample(
+                    time_now, true_ship, lengths, pressures, self._supply, ahead,
+                    self.controller_period,
+                ):  # fmt: skip
+                    measurement = Measurement(time_now, lengths, pressures, true_ship,
+                                              self._supply, valve_currents=currents)  # fmt: skip
+                    return self._command(time_now, measurement, ahead, hyd, events)
+            reading = SensorReading(true_ship, time_now)
         elif self._sensor_block is not None:
             states, stamps = self._sensor_block
             reading = SensorReading(states[j], float(stamps[j]))
@@ -748,14 +748,11 @@ class Simulator:
             measured_ship = supervisor.reading(time_now, reading)
         else:
             measured_ship = reading.ship if reading.ship is not None else ShipState()
-        lengths, pressures, currents = measurement_arrays(
-            self._base, self._top, pose.rotation, pose.translation, hyd
-        )
         measurement = Measurement(
             time_now, lengths, pressures, measured_ship, self._supply, valve_currents=currents
         )
-        if references is not None and measured_ship is reading.ship:
-            reference = references.at(j)  # (the true state's reference, computed ahead)
+        if ahead is not None and measured_ship is reading.ship:
+            reference = ahead
         else:
             reference = self.reference(measured_ship)
         if supervisor is not None:
