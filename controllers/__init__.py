@@ -1,7 +1,8 @@
 """Controllers of the platform: PID, PID with velocity feedforward, adaptive robust control.
 
-Every controller follows :class:`controllers.base.Controller`; build one from a spec with
-:func:`controllers.spec.controller_from_spec`.
+Every controller follows :class:`controllers.base.Controller` and is registered by name in
+:data:`controllers.registry.CONTROLLERS` (the lines below, and plugins); build one from a spec
+with :func:`controllers.spec.controller_from_spec`.
 """
 
 from .adaptive_robust import (
@@ -10,6 +11,7 @@ from .adaptive_robust import (
     ArcGains,
     ArcSpec,
     FrictionParams,
+    build_adaptive_robust,
 )
 from .base import (
     DEFAULT_RATE,
@@ -19,8 +21,17 @@ from .base import (
     NonFiniteMeasurementError,
 )
 from .filters import CommandFilterParams, SecondOrderTracker, VelocityObserverParams
-from .pid import PIDController, PIDGains, PIDSpec
-from .spec import CONTROLLER_NAMES, controller_from_spec, load_controller
+from .pid import PIDController, PIDGains, PIDSpec, build_pid
+from .registry import CONTROLLERS, ControllerContext, ControllerEntry, register_controller
+from .spec import controller_from_spec, load_controller, parse_spec
+
+# the library's controllers: one line each
+register_controller("pid", PIDSpec, build_pid, "PID of Eq. 49 with Table 2's gains (the paper's "
+                    "baseline, a PI loop)")  # fmt: skip
+register_controller("pid-ff", PIDSpec, build_pid, "the PID with the valve-model velocity "
+                    "feedforward")  # fmt: skip
+register_controller("adaptive-robust", ArcSpec, build_adaptive_robust, "the paper's backstepping "
+                    "+ sliding-mode + I&I adaptive robust controller")  # fmt: skip
 
 __all__ = [
     "Controller",
@@ -39,7 +50,11 @@ __all__ = [
     "FrictionParams",
     "ArcSpec",
     "AdaptiveRobustController",
-    "CONTROLLER_NAMES",
+    "CONTROLLERS",
+    "ControllerContext",
+    "ControllerEntry",
+    "register_controller",
     "controller_from_spec",
     "load_controller",
+    "parse_spec",
 ]

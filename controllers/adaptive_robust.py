@@ -201,7 +201,7 @@ State units are SI (m, m/s, Pa, N, m^3/s), the current in mA.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -220,6 +220,9 @@ from ._kernels import arc_step
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
 from .filters import CommandFilterParams, VelocityObserverParams, tracker_gains
 
+if TYPE_CHECKING:
+    from .registry import ControllerContext
+
 __all__ = [
     "ArcGains",
     "AdaptationParams",
@@ -228,8 +231,7 @@ __all__ = [
     "AdaptiveRobustController",
     "payload_task_regressor",
     "project_payload_parameters",
-    "phi",
-    "phi_prime",
+    "build_adaptive_robust",
 ]
 
 
@@ -428,16 +430,6 @@ class ArcSpec(Params):
 
 
 # ---------------------------------------------------------------------- pieces
-def phi(x: np.ndarray, gamma: float) -> np.ndarray:
-    """phi(x) = gamma x + |x|^0.5 sign(x)."""
-    return gamma * x + np.copysign(np.sqrt(np.abs(x)), x)
-
-
-def phi_prime(x: np.ndarray, gamma: float, delta: float) -> np.ndarray:
-    """phi'(x) = gamma + 0.5 (|x| + delta)^-0.5 (regularised at 0 by ``delta``)."""
-    return gamma + 0.5 / np.sqrt(np.abs(x) + delta)
-
-
 def payload_task_regressor(
     pose_platform_in_ship: pin.SE3,
     twist: np.ndarray,
@@ -768,3 +760,17 @@ class AdaptiveRobustController(BaseController):
             }
         )
         return out
+
+
+def build_adaptive_robust(spec: ArcSpec, context: ControllerContext) -> AdaptiveRobustController:
+    """The registered factory of ``"adaptive-robust"``."""
+    return AdaptiveRobustController(
+        context.model,
+        context.design,
+        gains=spec.gains,
+        adaptation=spec.adaptation,
+        friction=spec.friction,
+        observer=spec.observer,
+        command_filter=spec.command_filter,
+        rate=spec.rate,
+    )

@@ -54,7 +54,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -65,7 +65,10 @@ from stewart_pin.reference import Measurement, Reference
 from .base import DEFAULT_RATE, BaseController
 from .filters import VelocityObserverParams
 
-__all__ = ["PIDGains", "PIDSpec", "PIDController"]
+if TYPE_CHECKING:
+    from .registry import ControllerContext
+
+__all__ = ["PIDGains", "PIDSpec", "PIDController", "build_pid"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,3 +225,14 @@ class PIDController(BaseController):
         if self.feedforward:
             self._signals["feedforward_pressure"] = p_ff.copy()
         return u_fb + u_ff
+
+
+def build_pid(spec: PIDSpec, context: ControllerContext) -> PIDController:
+    """The registered factory of ``"pid"`` and ``"pid-ff"`` (the spec's name chooses)."""
+    return PIDController(
+        spec.gains,
+        feedforward=spec.name == "pid-ff",
+        design=context.design,
+        observer=spec.observer,
+        rate=spec.rate,
+    )

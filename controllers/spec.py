@@ -1,6 +1,9 @@
 """Controllers from a small dict / TOML spec, so that a simulation's controller is a file.
 
-Format (every key but ``name`` optional; numbers in the units shown, or ``"<number> <unit>"``
+The ``name`` selects the controller in :data:`controllers.registry.CONTROLLERS` (the library's
+``pid``, ``pid-ff`` and ``adaptive-robust``, and any registered or installed plugin); the rest
+of the table is read by that controller's spec class. The library's controllers read this
+format (every key but ``name`` optional; numbers in the units shown, or ``"<number> <unit>"``
 strings for the fields whose unit the library knows, such as ``rate = "1 kHz"``)::
 
     name = "adaptive-robust"        # or "pid", "pid-ff"
@@ -51,34 +54,44 @@ from stewart_pin.dynamics import StewartDynamics
 from stewart_pin.errors import ConfigFileError, ParameterError
 from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.model import StewartModel
-from stewart_pin.params.base import read_toml
+from stewart_pin.params.base import Params, read_toml
 
-from .adaptive_robust import AdaptiveRobustController, ArcSpec
-from .base import BaseController, ControllerSpecError
-from .pid import PIDController, PIDSpec
+from .base import Controller, ControllerSpecError
+from .registry import CONTROLLERS, ControllerContext
 
-__all__ = ["CONTROLLER_NAMES", "controller_from_spec", "load_controller", "parse_spec"]
-
-CONTROLLER_NAMES = ("pid", "pid-ff", "adaptive-robust")
-_SPECS = {"pid": PIDSpec, "pid-ff": PIDSpec, "adaptive-robust": ArcSpec}
+__all__ = ["controller_from_spec", "load_controller", "parse_spec"]
 
 
-def parse_spec(spec: Mapping[str, Any]) -> PIDSpec | ArcSpec:
-    """Validate a spec dictionary into its :class:`PIDSpec` or :class:`ArcSpec`."""
+def parse_spec(spec: Mapping[str, Any]) -> Params:
+    """Validate a spec dictionary into the spec class its ``name`` registers.
+
+    Raises:
+        ControllerSpecError: not a table, no or an unknown ``name``, or a field the spec class
+            rejects (named by its dotted path).
+        PluginError: ``name`` is an installed plugin that failed to load.
+    """
     if not isinstance(spec, Mapping):
         raise ControllerSpecError(f"a controller spec is a table, got {type(spec).__name__}")
     if "name" not in spec:
-        raise ControllerSpecError(f"missing; one of {list(CONTROLLER_NAMES)}", "name")
+        raise ControllerSpecError(f"missing; one of {list(CONTROLLERS.names())}", "name")
     name = spec["name"]
-    if name not in _SPECS:
-        raise ControllerSpecError(f"{name!r} is not one of {list(CONTROLLER_NAMES)}", "name")
     try:
-        return _SPECS[name].from_dict(dict(spec))
+        entry = CONTROLLERS.get(name)
+    except (KeyError, TypeError):
+        raise ControllerSpecError(CONTROLLERS.unknown(name), "name") from None
+    try:
+        parsed = entry.spec_class.from_dict(dict(spec))
     except ParameterError as error:
         message = str(error)
         if error.field and message.startswith(f"{error.field}: "):
             message = message[len(error.field) + 2 :]
         raise ControllerSpecError(message, error.field) from None
+    if getattr(parsed, "name", name) != name:
+        raise ControllerSpecError(
+            f"the spec class {type(parsed).__name__} of {name!r} read its name as "
+            f"{parsed.name!r}", "name"
+        )  # fmt: skip
+    return parsed
 
 
 def controller_from_spec(
@@ -86,42 +99,27 @@ def controller_from_spec(
     *,
     model: StewartModel | StewartDynamics | None = None,
     design: DesignModel | None = None,
-) -> BaseController:
-    """Build a controller from a spec dictionary or a TOML file.
+) -> Controller:
+    """Build a controller from a spec dictionary or a TOML file, by its registered factory.
 
     Args:
         spec: the spec (see the module docstring) or the path of a TOML file holding it.
-        model: the adaptive robust controller's nominal model (default: the paper's 16 t).
+        model: the controller's nominal model (default: the paper's 16 t).
         design: the hydraulic design model (default: :class:`DesignModel` ()).
 
     Raises:
         ControllerSpecError: an invalid spec (names the field).
         ConfigFileError: an unreadable or invalid TOML file.
+        PluginError: the controller is an installed plugin that failed to load.
     """
     if isinstance(spec, (str, Path)):
         spec = read_toml(spec)
     parsed = parse_spec(spec)
-    if isinstance(parsed, PIDSpec):
-        return PIDController(
-            parsed.gains,
-            feedforward=parsed.name == "pid-ff",
-            design=design,
-            observer=parsed.observer,
-            rate=parsed.rate,
-        )
-    return AdaptiveRobustController(
-        model,
-        design,
-        gains=parsed.gains,
-        adaptation=parsed.adaptation,
-        friction=parsed.friction,
-        observer=parsed.observer,
-        command_filter=parsed.command_filter,
-        rate=parsed.rate,
-    )
+    entry = CONTROLLERS.get(parsed.name)
+    return entry.factory(parsed, ControllerContext(model=model, design=design))
 
 
-def load_controller(path: str | Path, table: str | None = None, **kwargs: Any) -> BaseController:
+def load_controller(path: str | Path, table: str | None = None, **kwargs: Any) -> Controller:
     """:func:`controller_from_spec` on a TOML file, optionally one of its tables."""
     data = read_toml(path)
     if table is not None:

@@ -38,7 +38,15 @@ def _nonnegative_float(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .simulation.spec import CONTROLLER_NAMES, PAPER_SCENARIOS
+    from controllers import CONTROLLERS
+
+    from .simulation.spec import PAPER_CONTROLLERS, PAPER_SCENARIOS
+
+    controller_names = CONTROLLERS.names()
+    controller_help = "; ".join(
+        f"{name}: {CONTROLLERS.get(name).summary}" if CONTROLLERS.get(name).summary else name
+        for name in controller_names
+    )
 
     parser = argparse.ArgumentParser(
         prog="stewart-pin",
@@ -65,7 +73,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="continue the interrupted run in DIR from its last checkpoint",
     )
-    simulate.add_argument("--controller", choices=CONTROLLER_NAMES, help="default adaptive-robust")
+    simulate.add_argument(
+        "--controller",
+        choices=controller_names,
+        metavar="NAME",
+        help=f"default adaptive-robust. The registered controllers: {controller_help}",
+    )
     simulate.add_argument("--duration", type=_positive_float, help="simulated time [s]")
     simulate.add_argument(
         "--step", type=_positive_float, help="integration step [s] (default 1e-3)"
@@ -99,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--scenarios", nargs="+", choices=PAPER_SCENARIOS, default=list(PAPER_SCENARIOS)
     )
     reproduce.add_argument(
-        "--controllers", nargs="+", choices=CONTROLLER_NAMES, default=list(CONTROLLER_NAMES)
+        "--controllers", nargs="+", choices=controller_names, default=list(PAPER_CONTROLLERS)
     )
     reproduce.add_argument("--no-progress", action="store_true", help="no progress bars")
 

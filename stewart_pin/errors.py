@@ -27,6 +27,7 @@ __all__ = [
     "SimulationDivergedError",
     "ResultsError",
     "OptionalDependencyError",
+    "PluginError",
 ]
 
 
@@ -132,3 +133,8 @@ class ResultsError(StewartPinError):
 
 class OptionalDependencyError(StewartPinError, ImportError):
     """An optional extra (meshcat for the browser view) is not installed."""
+
+
+class PluginError(StewartPinError):
+    """An installed plugin (a ``stewart_pin.*`` entry point) could not be loaded or is not what
+    its group takes, or two parts were registered under one name."""

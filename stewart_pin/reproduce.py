@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ._atomic import atomic_write_text
 from .paper import PAPER_LEG_ERRORS, comparison_rows, format_table
-from .simulation.spec import CONTROLLER_NAMES, PAPER_SCENARIOS, paper_run_spec
+from .simulation.spec import PAPER_CONTROLLERS, PAPER_SCENARIOS, paper_run_spec
 
 __all__ = ["reproduce"]
 
@@ -24,7 +24,7 @@ feedforward (no paper figures).
 
 def reproduce(
     scenarios=PAPER_SCENARIOS,
-    controllers=CONTROLLER_NAMES,
+    controllers=PAPER_CONTROLLERS,
     out: str | Path | None = None,
     results: str | Path | None = None,
     duration_scale: float = 1.0,

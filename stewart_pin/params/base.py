@@ -33,9 +33,10 @@ from .._atomic import atomic_write_text
 from ..errors import ConfigFileError, ParameterError
 from .units import convert_to_si
 
-__all__ = ["Params", "quantity", "array_field", "option", "MISSING"]
+__all__ = ["Params", "quantity", "array_field", "option", "integer", "MISSING"]
 
 MISSING = dataclasses.MISSING
+_TYPE_WORDS = {bool: "true or false", str: "a string"}
 P = TypeVar("P", bound="Params")
 
 
@@ -48,8 +49,13 @@ def quantity(
     max: float | None = None,  # noqa: A002
     min_exclusive: bool = False,
     max_exclusive: bool = False,
+    allow_inf: bool = False,
 ) -> Any:
-    """A scalar physical quantity in ``unit`` (SI, or mA for valve currents)."""
+    """A scalar physical quantity in ``unit`` (SI, or mA for valve currents).
+
+    A default of None makes the field optional (None: not given; the owner says what that
+    means); ``allow_inf`` admits +-infinity (``inf`` in TOML) within the bounds.
+    """
     meta = {
         "kind": "quantity",
         "unit": unit,
@@ -58,6 +64,7 @@ def quantity(
         "max": max,
         "min_exclusive": min_exclusive,
         "max_exclusive": max_exclusive,
+        "allow_inf": allow_inf,
     }
     return dataclasses.field(default=default, metadata=meta)
 
@@ -65,18 +72,36 @@ def quantity(
 def array_field(default: Any = MISSING, *, shape: tuple[int, ...], unit: str, doc: str) -> Any:
     """A fixed-shape float array (stored as a read-only ``numpy.ndarray``) in ``unit``."""
     meta = {"kind": "array", "unit": unit, "doc": doc, "shape": shape}
-    if default is MISSING:
-        return dataclasses.field(metadata=meta)
+    if default is MISSING or default is None:  # None: an optional array, not given
+        return dataclasses.field(default=default, metadata=meta)
     default_array = np.asarray(default, dtype=float)
     return dataclasses.field(default_factory=lambda: default_array.copy(), metadata=meta)
 
 
-def option(default: Any = MISSING, *, doc: str, choices: tuple | None = None) -> Any:
-    """A non-numeric field (string, boolean, integer) or a nested :class:`Params` group."""
-    meta = {"kind": "option", "doc": doc, "choices": choices}
+def option(
+    default: Any = MISSING, *, doc: str, choices: tuple | None = None, type: type | None = None  # noqa: A002
+) -> Any:
+    """A non-numeric field (string, boolean) or a nested :class:`Params` group.
+
+    ``choices`` lists the values allowed; ``type`` (``bool``, ``str``) the one type allowed
+    (a bool is not taken for an int, nor an int for a bool).
+    """
+    meta = {"kind": "option", "doc": doc, "choices": choices, "type": type}
     if isinstance(default, Params):
         value = default
         return dataclasses.field(default_factory=lambda: value, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def integer(
+    default: int | Any = MISSING,
+    *,
+    doc: str,
+    min: int | None = None,  # noqa: A002
+    max: int | None = None,  # noqa: A002
+) -> Any:
+    """A whole number (a count, an index) within ``[min, max]``; None as default: optional."""
+    meta = {"kind": "integer", "doc": doc, "min": min, "max": max, "unit": "1"}
     return dataclasses.field(default=default, metadata=meta)
 
 
@@ -91,8 +116,12 @@ class Params:
         for f in dataclasses.fields(self):
             kind = f.metadata.get("kind")
             value = getattr(self, f.name)
+            if value is None and f.default is None and kind in ("quantity", "integer", "array"):
+                continue  # an optional field not given
             if kind == "quantity":
                 self._check_quantity(f, value)
+            elif kind == "integer":
+                self._check_integer(f, value)
             elif kind == "array":
                 array = np.array(value, dtype=float)
                 if array.shape != f.metadata["shape"]:
@@ -105,7 +134,15 @@ class Params:
                 object.__setattr__(self, f.name, array)
             elif kind == "option":
                 choices = f.metadata.get("choices")
-                if choices is not None and value not in choices:
+                expected = f.metadata.get("type")
+                if expected is not None and type(value) is not expected:
+                    raise ParameterError(
+                        f"expected {_TYPE_WORDS.get(expected, expected.__name__)}, got "
+                        f"{value!r}", f.name
+                    )  # fmt: skip
+                if choices is not None and (
+                    value not in choices or isinstance(value, bool) != isinstance(choices[0], bool)
+                ):
                     raise ParameterError(f"{value!r} is not one of {list(choices)}", f.name)
         self.validate()
 
@@ -115,7 +152,7 @@ class Params:
             raise ParameterError(
                 f"expected a number in {f.metadata['unit']}, got {type(value).__name__}", f.name
             )
-        if not math.isfinite(value):
+        if math.isnan(value) or (math.isinf(value) and not f.metadata.get("allow_inf")):
             raise ParameterError(f"must be finite, got {value}", f.name)
         lo, hi = f.metadata["min"], f.metadata["max"]
         unit = f.metadata["unit"]
@@ -129,6 +166,15 @@ class Params:
             if bad:
                 op = "<" if f.metadata["max_exclusive"] else "<="
                 raise ParameterError(f"must be {op} {hi} {unit}, got {value}", f.name)
+
+    @staticmethod
+    def _check_integer(f: dataclasses.Field, value: Any) -> None:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise ParameterError(f"expected a whole number, got {value!r}", f.name)
+        lo, hi = f.metadata["min"], f.metadata["max"]
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            span = f"[{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
+            raise ParameterError(f"must be a whole number in {span}, got {value}", f.name)
 
     def validate(self) -> None:
         """Cross-field checks; subclasses raise :class:`ParameterError` naming the field."""

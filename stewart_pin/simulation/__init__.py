@@ -2,8 +2,8 @@
 
 from .metrics import DOF_NAMES, Metrics, compute_metrics
 from .results import SERIES, Results, ResultsWriter, load_results
-from .simulator import Controller, SimulationResult, Simulator, ValvesClosed
-from .spec import CONTROLLER_NAMES, PAPER_SCENARIOS, RunSpec, paper_run_spec
+from .simulator import SimulationResult, Simulator, ValvesClosed
+from .spec import PAPER_CONTROLLERS, PAPER_SCENARIOS, RunSpec, paper_run_spec
 
 __all__ = [
     "DOF_NAMES",
@@ -13,11 +13,10 @@ __all__ = [
     "Results",
     "ResultsWriter",
     "load_results",
-    "Controller",
     "SimulationResult",
     "Simulator",
     "ValvesClosed",
-    "CONTROLLER_NAMES",
+    "PAPER_CONTROLLERS",
     "PAPER_SCENARIOS",
     "RunSpec",
     "paper_run_spec",

@@ -61,7 +61,7 @@ import time as wallclock
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -104,9 +104,12 @@ from .results import SERIES, ResultsWriter, read_status
 from .spec import RunSpec
 from .supervisor import supervisor_from_spec
 
+if TYPE_CHECKING:  # the one controller interface; the loop needs nothing else of controllers
+    from controllers.base import Controller
+
 _ZERO6 = np.zeros(6)
 
-__all__ = ["Controller", "Simulator", "SimulationResult", "ValvesClosed"]
+__all__ = ["Simulator", "SimulationResult", "ValvesClosed"]
 
 _FLOAT = np.dtype(float)
 
@@ -117,16 +120,6 @@ _OFFSET_BOUND = 1.0
 
 _BLOCK = 2000
 """Integration steps per block (ship motion sampled per block; checkpoints at block starts)."""
-
-
-class Controller(Protocol):
-    """What the simulator needs of a controller (see ``controllers.base``)."""
-
-    rate: float
-
-    def reset(self, measurement: Measurement | None = None) -> None: ...
-
-    def step(self, measurement: Measurement, reference: Reference, dt: float) -> np.ndarray: ...
 
 
 class ValvesClosed:
@@ -185,8 +178,8 @@ class Simulator:
 
     Args:
         spec: The run's input.
-        controller: The controller (anything with ``rate``, ``reset`` and ``step``); the
-            composition root (:mod:`stewart_pin.runner`) builds it from ``spec.controller``.
+        controller: The controller (a :class:`controllers.base.Controller`); the composition
+            root (:mod:`stewart_pin.runner`) builds it from ``spec.controller``.
         supervisor: The supervisor (see :mod:`stewart_pin.simulation.supervisor`); None builds
             it from ``spec.supervisor`` (enabled unless ``enabled = false``); False: none.
         faults: A :class:`~stewart_pin.simulation.faults.FaultInjector`; None builds it from

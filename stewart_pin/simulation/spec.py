@@ -14,7 +14,7 @@ type = "scenario"
 name = "roll-sine"
 
 [sensor]                 # stewart_pin.ship.sensor_from_spec; empty = perfect
-[controller]             # controllers.controller_from_spec
+[controller]             # controllers.controller_from_spec: any registered name
 name = "adaptive-robust"
 
 [platform]               # PlatformParams; omitted = the paper's
@@ -30,7 +30,8 @@ time = 2.0
 leg = 3
 ```
 
-The ``faults`` and ``supervisor`` tables are validated when the spec is built.
+The ``controller``, ``faults`` and ``supervisor`` tables are validated when the spec is built
+(the controller by the spec class its name registers in ``controllers.registry.CONTROLLERS``).
 
 Quantities may be given with units (``duration = "2 min"`` is not accepted, ``"120 s"`` is).
 """
@@ -50,10 +51,12 @@ from ..hydraulics import HydraulicParams
 from ..params import PayloadParams, PlatformParams, read_toml
 from ..params.units import convert_to_si
 
-__all__ = ["RunSpec", "paper_run_spec", "PAPER_SCENARIOS", "CONTROLLER_NAMES"]
+__all__ = ["RunSpec", "paper_run_spec", "PAPER_SCENARIOS", "PAPER_CONTROLLERS"]
 
 PAPER_SCENARIOS = ("roll-sine", "heave-sine", "heave-spectrum", "roll-spectrum")
-CONTROLLER_NAMES = ("pid", "pid-ff", "adaptive-robust")
+PAPER_CONTROLLERS = ("pid", "pid-ff", "adaptive-robust")
+"""The controllers of the paper's comparison (``stewart-pin reproduce``); a run may use any
+registered controller."""
 
 _SCALARS = {
     "duration": ("s", 0.0, True),
@@ -169,6 +172,7 @@ class RunSpec:
 
         parse_faults(self.faults, self.hydraulics.rated_current)
         SupervisorParams.from_dict(self.supervisor)
+        _check_controller(self.controller)
 
     # ------------------------------------------------------------------ I/O
     @classmethod
@@ -234,6 +238,21 @@ class RunSpec:
         return replace(self, **changes)
 
 
+def _check_controller(table: dict[str, Any]) -> None:
+    """The ``[controller]`` table read by its registered spec class (errors name
+    ``controller.<field>``)."""
+    from controllers.spec import parse_spec
+
+    try:
+        parse_spec(table)
+    except ParameterError as error:
+        message = str(error)
+        if error.field and message.startswith(f"{error.field}: "):
+            message = message[len(error.field) + 2 :]
+        field_path = f"controller.{error.field}" if error.field else "controller"
+        raise ParameterError(message, field_path) from None
+
+
 def paper_run_spec(
     scenario: str, controller: str = "adaptive-robust", duration: float | None = None
 ) -> RunSpec:
@@ -244,8 +263,10 @@ def paper_run_spec(
     """
     if scenario not in PAPER_SCENARIOS:
         raise SimulationError(f"unknown paper scenario {scenario!r}; choose from {PAPER_SCENARIOS}")
-    if controller not in CONTROLLER_NAMES:
-        raise SimulationError(f"unknown controller {controller!r}; choose from {CONTROLLER_NAMES}")
+    from controllers import CONTROLLERS
+
+    if controller not in CONTROLLERS:
+        raise SimulationError(f"unknown controller: {CONTROLLERS.unknown(controller)}")
     default_duration = 40.0 if scenario == "roll-sine" else 20.0
     duration = default_duration if duration is None else float(duration)
     transient = 10.0 if scenario == "roll-sine" else 5.0

@@ -64,9 +64,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ParameterError
 from ..kinematics import forward_kinematics, legs_and_jacobians
-from ..params.units import convert_to_si
+from ..params.base import Params, option, quantity
 from ..reference import Measurement, Reference
 from ..states import PlatformState, ShipState
 from ._supervisor_kernels import (
@@ -83,78 +82,56 @@ __all__ = ["MODES", "Supervisor", "SupervisorParams", "supervisor_from_spec"]
 NORMAL, REDUCED, HOLD, PARK = 0, 1, 2, 3
 MODES = {NORMAL: "normal", REDUCED: "reduced", HOLD: "hold", PARK: "park"}
 
-_FIELDS: dict[str, tuple[str, float, float, float]] = {
-    # name: (unit, default, min, max)
-    "stroke_margin": ("m", 0.04, 0.0, 0.2),
-    "guard_margin": ("m", 0.015, 0.0, 0.2),
-    "guard_time": ("s", 0.03, 0.0, 1.0),
-    "load_change": ("1", 0.15, 0.01, 10.0),
-    "stale_time": ("s", 0.05, 1e-4, 10.0),
-    "frozen_time": ("s", 0.1, 1e-4, 10.0),
-    "recover_time": ("s", 1.0, 0.0, 60.0),
-    "reduced_time": ("s", 20.0, 0.0, 3600.0),
-    "hold_timeout": ("s", 5.0, 0.0, 3600.0),
-    "supply_low": ("1", 0.8, 0.0, 1.0),
-    "pressure_limit_time": ("s", 0.5, 0.0, 60.0),
-    "tracking_limit": ("m", 0.05, 1e-4, 0.6),
-    "tracking_time": ("s", 0.2, 0.0, 10.0),
-    "alpha_rate": ("1/s", 0.2, 1e-3, 100.0),
-    "park_speed": ("m/s", 0.05, 1e-3, 1.0),
-}
+def _threshold(default: float, unit: str, low: float, high: float, doc: str) -> Any:
+    return quantity(default, unit=unit, doc=doc, min=low, max=high)
 
 
-@dataclass(frozen=True)
-class SupervisorParams:
+@dataclass(frozen=True, eq=False)
+class SupervisorParams(Params):
     """Thresholds of the supervisor (see the module docstring); ``enabled = False`` removes
-    it from the loop."""
+    it from the loop. Read from the run spec's ``[supervisor]`` table (errors name
+    ``supervisor.<field>``)."""
 
-    enabled: bool = True
-    park_pose: str = "neutral"
-    stroke_margin: float = 0.04
-    guard_margin: float = 0.015
-    guard_time: float = 0.03
-    load_change: float = 0.15
-    stale_time: float = 0.05
-    frozen_time: float = 0.1
-    recover_time: float = 1.0
-    reduced_time: float = 20.0
-    hold_timeout: float = 5.0
-    supply_low: float = 0.8
-    pressure_limit_time: float = 0.5
-    tracking_limit: float = 0.05
-    tracking_time: float = 0.2
-    alpha_rate: float = 0.2
-    park_speed: float = 0.05
+    enabled: bool = option(True, doc="the supervisor is in the loop", type=bool)
+    park_pose: str = option(
+        "neutral", doc="where park goes: 'neutral', or 'low' (legs 2 stroke_margin above their "
+        "shortest)", choices=("neutral", "low"),
+    )  # fmt: skip
+    stroke_margin: float = _threshold(0.04, "m", 0.0, 0.2, "the reference is kept this far "
+                                      "inside the stroke (reduced mode)")  # fmt: skip
+    guard_margin: float = _threshold(0.015, "m", 0.0, 0.2, "end-stop guard: distance to an end "
+                                     "below which a command driving further is cut")  # fmt: skip
+    guard_time: float = _threshold(0.03, "s", 0.0, 1.0, "end-stop guard: the margin grows by "
+                                   "the leg's speed times this")  # fmt: skip
+    load_change: float = _threshold(0.15, "1", 0.01, 10.0, "relative change of the low-passed "
+                                    "leg-force sum reported as a load change")  # fmt: skip
+    stale_time: float = _threshold(0.05, "s", 1e-4, 10.0, "a sensor reading older than this is "
+                                   "stale")  # fmt: skip
+    frozen_time: float = _threshold(0.1, "s", 1e-4, 10.0, "a reading bit-identical this long "
+                                    "after moving is frozen")  # fmt: skip
+    recover_time: float = _threshold(1.0, "s", 0.0, 60.0, "healthy this long: hold returns to "
+                                     "normal")  # fmt: skip
+    reduced_time: float = _threshold(20.0, "s", 0.0, 3600.0, "reduced returns to normal after "
+                                     "this long inside the margin")  # fmt: skip
+    hold_timeout: float = _threshold(5.0, "s", 0.0, 3600.0, "unhealthy this long in hold: "
+                                     "park")  # fmt: skip
+    supply_low: float = _threshold(0.8, "1", 0.0, 1.0, "measured supply below this share of "
+                                   "nominal: park (low pose)")  # fmt: skip
+    pressure_limit_time: float = _threshold(0.5, "s", 0.0, 60.0, "a chamber at the relief or "
+                                            "cavitation bound this long is reported")  # fmt: skip
+    tracking_limit: float = _threshold(0.05, "m", 1e-4, 0.6, "a leg this far from its reference "
+                                       "for tracking_time: hold")  # fmt: skip
+    tracking_time: float = _threshold(0.2, "s", 0.0, 10.0, "duration of a tracking error before "
+                                      "hold")  # fmt: skip
+    alpha_rate: float = _threshold(0.2, "1/s", 1e-3, 100.0, "rate at which the reduced mode's "
+                                   "compensation factor rises back")  # fmt: skip
+    park_speed: float = _threshold(0.05, "m/s", 1e-3, 1.0, "largest leg speed of a park or a "
+                                   "blend between modes")  # fmt: skip
 
     @classmethod
     def from_dict(cls, data: Any, prefix: str = "supervisor") -> SupervisorParams:
-        if not isinstance(data, dict):
-            raise ParameterError(f"expected a table, got {type(data).__name__}", prefix)
-        allowed = ("enabled", "park_pose", *_FIELDS)
-        unknown = sorted(str(k) for k in set(data) - set(allowed))
-        if unknown:
-            raise ParameterError(f"unknown key; allowed: {list(allowed)}", f"{prefix}.{unknown[0]}")
-        kwargs: dict[str, Any] = {}
-        if "enabled" in data:
-            if not isinstance(data["enabled"], bool):
-                raise ParameterError("expected true or false", f"{prefix}.enabled")
-            kwargs["enabled"] = data["enabled"]
-        if "park_pose" in data:
-            if data["park_pose"] not in ("neutral", "low"):
-                raise ParameterError(
-                    f"{data['park_pose']!r} is not one of ['neutral', 'low']", f"{prefix}.park_pose"
-                )
-            kwargs["park_pose"] = data["park_pose"]
-        for name, (unit, _, lo, hi) in _FIELDS.items():
-            if name in data:
-                path = f"{prefix}.{name}"
-                value = convert_to_si(data[name], unit, path)
-                if not (math.isfinite(value) and lo <= value <= hi):
-                    raise ParameterError(
-                        f"must lie in [{lo}, {hi}] {unit}, got {data[name]!r}", path
-                    )
-                kwargs[name] = value
-        return cls(**kwargs)
+        """Read the ``[supervisor]`` table; errors name ``supervisor.<field>``."""
+        return super().from_dict(data, prefix)
 
 
 def supervisor_from_spec(spec: dict[str, Any], platform, hydraulics, sensor_rate: float = 0.0):
