@@ -4,6 +4,7 @@ that looks complete."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -18,7 +19,7 @@ from stewart_pin.errors import ParameterError, ResultsError, StewartPinError
 from stewart_pin.hydraulics import HydraulicParams
 from stewart_pin.params import PlatformParams
 from stewart_pin.simulation import RunSpec, load_results, paper_run_spec
-from stewart_pin.simulation.faults import FAULT_TYPES, parse_faults
+from stewart_pin.simulation.faults import FAULTS, parse_faults
 from stewart_pin.simulation.supervisor import SupervisorParams
 
 # ---------------------------------------------------------------------- strategies
@@ -77,13 +78,14 @@ def test_hydraulic_reader_with_plausible_numbers(data):
     _call(HydraulicParams.from_dict, data)
 
 
-_FAULT_KEYS = sorted({k for keys in FAULT_TYPES.values() for k in keys} | {"type", "time",
-                      "duration"})  # fmt: skip
+_FAULT_KEYS = sorted(
+    {f.name for name in FAULTS.names() for f in dataclasses.fields(FAULTS.get(name).Params)}
+)
 faults = st.lists(
     st.one_of(
         _tables(_FAULT_KEYS),
         st.fixed_dictionaries(
-            {"type": st.sampled_from(sorted(FAULT_TYPES)), "time": st.floats(-1, 10)},
+            {"type": st.sampled_from(sorted(FAULTS.names())), "time": st.floats(-1, 10)},
             optional={
                 "leg": st.one_of(st.integers(-2, 8), st.floats()),
                 "duration": st.floats(allow_nan=True),
