@@ -103,7 +103,7 @@ def required(params: Params, *names: str) -> None:
             raise ParameterError(f"missing; {f.metadata['doc']} [{f.metadata['unit']}]", name)
 
 
-class Fault(abc.ABC):
+class Fault:
     """One validated fault of a run.
 
     Subclasses set ``type_name`` and ``Params`` and derive from exactly one hook base; their
@@ -131,7 +131,8 @@ class Fault(abc.ABC):
             message = str(error)
             if error.field and message.startswith(f"{error.field}: "):
                 message = message[len(error.field) + 2 :]
-            raise ParameterError(message, f"{path}.{error.field}" if error.field else path) from None
+            where = f"{path}.{error.field}" if error.field else path
+            raise ParameterError(message, where) from None
 
     # ------------------------------------------------------------------ the time window
     @property
