@@ -187,7 +187,7 @@ def _show(key: str, value: Any) -> str:
 
 
 # ---------------------------------------------------------------------- the hooks
-class SensorFault(Fault):
+class SensorFault(Fault, abc.ABC):
     """Changes what the motion sensor delivers (before the supervisor)."""
 
     hook = "sensor"
@@ -202,7 +202,7 @@ class SensorFault(Fault):
         returns ``(ship_state, stamp)``), ``memory`` the last and the held readings."""
 
 
-class CommandFault(Fault):
+class CommandFault(Fault, abc.ABC):
     """Overrides the command the control computer sends (the supervisor sees it)."""
 
     hook = "command"
@@ -212,7 +212,7 @@ class CommandFault(Fault):
         """Change the six currents ``u`` [mA] in place (a copy of the controller's)."""
 
 
-class ValveFault(Fault):
+class ValveFault(Fault, abc.ABC):
     """Acts at the valve, after the supervisor."""
 
     hook = "valve"
@@ -227,7 +227,7 @@ class ValveFault(Fault):
         is this fault's memory while it is active (removed when it is not)."""
 
 
-class SupplyFault(Fault):
+class SupplyFault(Fault, abc.ABC):
     """Changes the supply pressure the valves see."""
 
     hook = "supply"
@@ -239,7 +239,7 @@ class SupplyFault(Fault):
         and the return (tank) pressure ``tank`` [Pa]."""
 
 
-class PayloadFault(Fault):
+class PayloadFault(Fault, abc.ABC):
     """Changes the payload the platform carries at the fault's time (once)."""
 
     hook = "payload"
@@ -249,7 +249,7 @@ class PayloadFault(Fault):
         """The payload after the change (a :class:`~stewart_pin.params.PayloadParams`)."""
 
 
-class MotionFault(Fault):
+class MotionFault(Fault, abc.ABC):
     """Changes the true ship motion."""
 
     hook = "motion"
