@@ -17,13 +17,14 @@ from numba import njit
 from stewart_pin._kernels import projection_kernel
 
 __all__ = [
-    "arc_law",
     "arc_step",
-    "arc_update",
     "project_payload",
     "body_regressor",
     "task_regressor",
-    "sigma_in_bounds",
+    "checked_load_pressures",
+    "saturate",
+    "tracker_update",
+    "tracker_update_mean_input",
 ]
 
 

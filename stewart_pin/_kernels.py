@@ -13,7 +13,19 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["finite_state", "legs_kernel", "tree_map_into"]
+__all__ = [
+    "finite_state",
+    "leg_lengths_into",
+    "legs_into",
+    "legs_kernel",
+    "mass_bias_kernel",
+    "projection_kernel",
+    "quaternions_xyzw",
+    "reference_block_kernel",
+    "reference_kernel",
+    "rpy_into",
+    "tree_map_into",
+]
 
 
 @njit(cache=True, fastmath=False)

@@ -36,7 +36,6 @@ __all__ = [
     "TreeBuffers",
     "TreeMap",
     "TreeState",
-    "payload_inertia",
 ]
 
 

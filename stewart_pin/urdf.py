@@ -38,7 +38,6 @@ __all__ = [
     "generate_urdf",
     "write_urdf",
     "leg_base_rotations",
-    "DEFAULT_URDF_NAME",
     "default_urdf_path",
     "main",
 ]

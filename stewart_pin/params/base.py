@@ -33,7 +33,7 @@ from .._atomic import atomic_write_text
 from ..errors import ConfigFileError, ParameterError
 from .units import convert_to_si
 
-__all__ = ["Params", "quantity", "array_field", "option", "integer", "MISSING"]
+__all__ = ["Params", "quantity", "array_field", "option", "integer", "MISSING", "read_toml"]
 
 MISSING = dataclasses.MISSING
 _TYPE_WORDS = {bool: "true or false", str: "a string"}

@@ -13,7 +13,7 @@ import re
 
 from ..errors import UnitError
 
-__all__ = ["UNITS", "convert_to_si", "accepted_units"]
+__all__ = ["UNITS", "convert_to_si"]
 
 # unit spelling -> (factor to SI, SI unit it converts to)
 UNITS: dict[str, tuple[float, str]] = {

@@ -50,7 +50,9 @@ __all__ = [
     "RestMotion",
     "smooth_ramp",
     "coordinates_to_samples",
-    "state_from_coordinates",
+    "DOF_UNITS",
+    "common_options",
+    "dof_index",
 ]
 
 DOFS: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")

@@ -17,7 +17,25 @@ from numba import njit
 from .._kernels import leg_lengths_into, legs_into, mass_bias_kernel, rpy_into
 from ..hydraulics._kernel import hydraulic_derivative
 
-__all__ = ["measurement_arrays", "plant_step", "rk4_step", "sample_row", "state_check"]
+__all__ = [
+    "measurement_arrays",
+    "plant_step",
+    "sample_row",
+    "state_check",
+    "MECH_BIAS",
+    "MECH_BIAS_RATE",
+    "MECH_MASS_INV",
+    "MECH_MASS_INV_RATE",
+    "MECH_SIZE",
+    "MECH_VALID",
+    "SAMPLE_CURRENTS",
+    "SAMPLE_LEGS_DESIRED",
+    "SAMPLE_POSE_IN_SHIP",
+    "SAMPLE_PRESSURES",
+    "SAMPLE_RESIDUAL",
+    "SAMPLE_SHIP_AT_PLATFORM",
+    "finite_vector",
+]
 
 
 @njit(cache=True)

@@ -33,7 +33,7 @@ from .._atomic import atomic_write_bytes
 from ..errors import ResultsError, SimulationError
 
 __all__ = ["CHECKPOINT", "controller_state", "restore_controller", "write_checkpoint",
-           "read_checkpoint", "FORMAT"]  # fmt: skip
+           "read_checkpoint"]  # fmt: skip
 
 CHECKPOINT = "checkpoint.pkl"
 FORMAT = 2

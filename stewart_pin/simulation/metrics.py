@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DOF_NAMES", "Metrics", "compute_metrics"]
+__all__ = ["DOF_NAMES", "Metrics", "compute_metrics", "DOF_UNITS"]
 
 DOF_NAMES = ("X", "Y", "Z", "Rx", "Ry", "Rz")
 DOF_UNITS = ("mm", "mm", "mm", "deg", "deg", "deg")

@@ -43,8 +43,7 @@ __all__ = [
     "Results",
     "load_results",
     "load_series",
-    "MetricsAccumulator",
-    "metrics_from_file",
+    "read_status",
 ]
 
 SERIES: dict[str, tuple[int, str, str]] = {

@@ -254,12 +254,13 @@ class Simulator:
         self._mechanism = np.zeros(MECH_SIZE)
         self._since_evaluation = 0
         nv = self.plant_model.nv
-        self._no_mass, self._no_bias = np.zeros((nv, nv)), np.zeros(nv)  # (not read)
+        # placeholders of the kernel's types: plant_step reads mass and bias only when told to
+        self._no_mass, self._no_bias = np.zeros((nv, nv)), np.zeros(nv)
         h = self.hydraulics
         if (h.P1, h.P2, h.spool) != (slice(0, 6), slice(6, 12), slice(12, 18)):
             raise SimulationError("the compiled loop expects the state layout P1, P2, spool")
         self._supply_changes = bool(self.faults and self.faults.changes_supply)
-        self._next_shift = self._next_shift_time(0.0)
+        self._next_shift = self._next_shift_time()
         self._u_valve = np.zeros(6)
         self._neutral_translation = self._neutral.translation.copy()
         self._rotation_neutral = self._neutral.rotation.copy()
@@ -620,7 +621,7 @@ class Simulator:
             payload = PayloadParams.from_dict(checkpoint["payload"], "payload")
             if payload != self.payload:
                 self._set_payload(payload)
-            self._next_shift = self._next_shift_time(checkpoint["step"] * self.spec.step)
+            self._next_shift = self._next_shift_time()
             if self._supply_changes and checkpoint["step"] > 0:
                 # the first sample after the checkpoint sees the supply of the step before it
                 self._supply_at((checkpoint["step"] - 1) * self.spec.step)
@@ -642,7 +643,7 @@ class Simulator:
         return pose, xi, hyd, u
 
     # ------------------------------------------------------------------ faults
-    def _next_shift_time(self, after: float) -> float:
+    def _next_shift_time(self) -> float:
         """When the next load shift not yet applied happens (inf: none)."""
         if not self.faults:
             return math.inf
@@ -665,7 +666,7 @@ class Simulator:
                 "detail": f"payload now {payload.mass:g} kg, centre of mass "
                           f"{np.asarray(payload.com_in_platform).tolist()} m",
             })  # fmt: skip
-        self._next_shift = self._next_shift_time(time_now)
+        self._next_shift = self._next_shift_time()
 
     def _supply_at(self, time_now: float) -> None:
         pressure = self.faults.supply_pressure(time_now)

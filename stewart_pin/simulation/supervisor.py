@@ -77,10 +77,18 @@ from ._supervisor_kernels import (
     within,
 )
 
-__all__ = ["MODES", "Supervisor", "SupervisorParams", "supervisor_from_spec"]
+__all__ = [
+    "Supervisor",
+    "SupervisorParams",
+    "supervisor_from_spec",
+    "REDUCED",
+    "HOLD",
+    "PARK",
+]
 
 NORMAL, REDUCED, HOLD, PARK = 0, 1, 2, 3
 MODES = {NORMAL: "normal", REDUCED: "reduced", HOLD: "hold", PARK: "park"}
+
 
 def _threshold(default: float, unit: str, low: float, high: float, doc: str) -> Any:
     return quantity(default, unit=unit, doc=doc, min=low, max=high)
@@ -134,7 +142,9 @@ class SupervisorParams(Params):
         return super().from_dict(data, prefix)
 
 
-def supervisor_from_spec(spec: dict[str, Any], platform, hydraulics, sensor_rate: float = 0.0):
+def supervisor_from_spec(
+    spec: dict[str, Any], platform, hydraulics, sensor_rate: float = 0.0
+) -> Supervisor | None:
     """The supervisor of a run spec's ``[supervisor]`` table, or None when disabled."""
     params = SupervisorParams.from_dict(spec)
     if not params.enabled:

@@ -14,7 +14,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-__all__ = ["CHROMIUM_NAMES", "CHROMIUM_FLAGS", "find_chromium", "screenshot"]
+__all__ = ["find_chromium", "screenshot"]
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 
@@ -57,8 +57,12 @@ def screenshot(
 
     Args:
         target: ``http(s)://`` / ``file://`` URL, or a path to an HTML file.
+        out: The PNG file to write.
+        size: Window width and height [px].
+        budget_ms: Chromium's ``--virtual-time-budget`` [ms].
+        timeout: Wall-clock limit on Chromium [s].
         fragment: Appended to a file's URL after ``#`` (e.g. ``t=2.5`` for the view's time).
-        budget_ms: Chromium's ``--virtual-time-budget``.
+        chromium: The Chromium executable (default: the first found on the PATH).
 
     Raises:
         FileNotFoundError: no Chromium found.

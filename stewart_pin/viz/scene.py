@@ -41,15 +41,13 @@ from ..states import rotation_from_rpy
 from ._deps import require_meshcat
 
 __all__ = [
-    "UPRIGHT",
-    "ROOT_NODE",
-    "GHOST_NODE",
     "StewartScene",
     "OfflineWindow",
     "frame_indices",
     "world_poses",
     "desired_poses",
     "ghost_pose",
+    "AnimationInfo",
 ]
 
 ROOT_NODE = "stewart"

@@ -23,7 +23,7 @@ from pathlib import Path
 from ..errors import StewartPinError
 from ._deps import require_meshcat
 
-__all__ = ["MeshcatServer", "free_port", "process_alive", "main"]
+__all__ = ["MeshcatServer", "process_alive", "main"]
 
 
 def free_port(host: str = "127.0.0.1") -> int:

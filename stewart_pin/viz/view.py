@@ -20,7 +20,7 @@ from ._deps import require_meshcat
 from .scene import AnimationInfo, StewartScene
 from .server import MeshcatServer
 
-__all__ = ["model_for_results", "build_scene", "write_view_html", "serve_view", "view_command"]
+__all__ = ["build_scene", "write_view_html", "serve_view", "view_command"]
 
 
 def model_for_results(results) -> StewartModel:

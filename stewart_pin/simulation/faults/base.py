@@ -57,6 +57,7 @@ __all__ = [
     "ValveFault",
     "parse_faults",
     "register_fault",
+    "required",
 ]
 
 

@@ -16,9 +16,7 @@ __all__ = ["EndStop"]
 
 @dataclass(frozen=True, eq=False)
 class EndStopParams(LegFaultParams):
-    direction: str = option(
-        "extend", doc="towards which end", choices=("extend", "retract")
-    )
+    direction: str = option("extend", doc="towards which end", choices=("extend", "retract"))
     current: float = quantity(
         None, unit="mA", doc="the overriding current's magnitude (default: the rated current)",
         min=0.0, min_exclusive=True,
