@@ -21,6 +21,7 @@ __all__ = [
     "DynamicsError",
     "HydraulicsError",
     "ShipMotionError",
+    "ShipSpecError",
     "RecordedMotionError",
     "ControllerError",
     "SimulationError",
@@ -99,6 +100,10 @@ class HydraulicsError(StewartPinError):
 
 class ShipMotionError(StewartPinError):
     """A ship-motion source or spec is invalid."""
+
+
+class ShipSpecError(ShipMotionError, ParameterError):
+    """A ship-motion or sensor spec table is invalid; ``field`` is the dotted path of the key."""
 
 
 class RecordedMotionError(ShipMotionError, ConfigFileError):

@@ -155,17 +155,17 @@ class Params:
         if math.isnan(value) or (math.isinf(value) and not f.metadata.get("allow_inf")):
             raise ParameterError(f"must be finite, got {value}", f.name)
         lo, hi = f.metadata["min"], f.metadata["max"]
-        unit = f.metadata["unit"]
+        unit = "" if f.metadata["unit"] == "1" else f.metadata["unit"]  # "1": dimensionless
         if lo is not None:
             bad = value <= lo if f.metadata["min_exclusive"] else value < lo
             if bad:
                 op = ">" if f.metadata["min_exclusive"] else ">="
-                raise ParameterError(f"must be {op} {lo} {unit}, got {value}", f.name)
+                raise ParameterError(f"must be {op} {lo} {unit}".rstrip() + f", got {value}", f.name)
         if hi is not None:
             bad = value >= hi if f.metadata["max_exclusive"] else value > hi
             if bad:
                 op = "<" if f.metadata["max_exclusive"] else "<="
-                raise ParameterError(f"must be {op} {hi} {unit}, got {value}", f.name)
+                raise ParameterError(f"must be {op} {hi} {unit}".rstrip() + f", got {value}", f.name)
 
     @staticmethod
     def _check_integer(f: dataclasses.Field, value: Any) -> None:

@@ -17,12 +17,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.integrate import quad
 
-from ..errors import ShipMotionError
+from ..errors import ParameterError, ShipSpecError
+from ..params.base import Params, quantity
 from . import _spec
 
 __all__ = [
@@ -55,20 +56,23 @@ def jonswap(omega, hs: float, tp: float, gamma: float = 3.3) -> np.ndarray:
     return (1.0 - 0.287 * math.log(gamma)) * pierson_moskowitz(w, hs, tp) * peak
 
 
-@dataclass(frozen=True)
-class WaveSpectrum:
-    """Base of the spectra: ``density(omega)``, moments, spec round trip."""
+@dataclass(frozen=True, eq=False)
+class WaveSpectrum(Params):
+    """Base of the spectra: ``density(omega)``, moments, spec round trip. A spectrum is its
+    own parameters (a :class:`~stewart_pin.params.base.Params` dataclass: units and bounds
+    declared once, read from a ``[spectrum]`` table by :func:`spectrum_from_spec`)."""
 
-    hs: float
-    tp: float
+    hs: float = quantity(unit="m", doc="significant wave height H_s", min=0.0, min_exclusive=True)
+    tp: float = quantity(unit="s", doc="peak period T_p", min=0.0, min_exclusive=True)
 
-    type_name = ""
+    type_name: ClassVar[str] = ""
 
     def __post_init__(self) -> None:
-        for name in ("hs", "tp"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-                raise ShipMotionError(f"spectrum.{name}: must be a finite number > 0, got {value}")
+        try:
+            super().__post_init__()
+        except ParameterError as error:  # a ship-motion error, named as in a spec
+            message = str(error).split(": ", 1)[-1]
+            raise ShipSpecError(message, f"spectrum.{error.field}") from None
 
     @property
     def peak_frequency(self) -> float:
@@ -105,27 +109,22 @@ class WaveSpectrum:
         return {"type": self.type_name, "hs": self.hs, "tp": self.tp}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PiersonMoskowitzSpectrum(WaveSpectrum):
     """Pierson-Moskowitz (fully developed sea) in significant height and peak period."""
 
-    type_name = "pierson-moskowitz"
+    type_name: ClassVar[str] = "pierson-moskowitz"
 
     def density(self, omega) -> np.ndarray:
         return pierson_moskowitz(omega, self.hs, self.tp)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class JonswapSpectrum(WaveSpectrum):
     """JONSWAP (fetch-limited sea) in significant height, peak period and peakedness."""
 
-    gamma: float = 3.3
-    type_name = "jonswap"
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if not (math.isfinite(self.gamma) and 1.0 <= self.gamma <= 20.0):
-            raise ShipMotionError(f"spectrum.gamma: must lie in [1, 20], got {self.gamma}")
+    gamma: float = quantity(3.3, unit="1", doc="peak enhancement factor", min=1.0, max=20.0)
+    type_name: ClassVar[str] = "jonswap"
 
     def density(self, omega) -> np.ndarray:
         return jonswap(omega, self.hs, self.tp, self.gamma)
@@ -139,14 +138,12 @@ _SPECTRA = {"jonswap": JonswapSpectrum, "pierson-moskowitz": PiersonMoskowitzSpe
 
 def spectrum_from_spec(spec: Mapping[str, Any], path: str = "spectrum") -> WaveSpectrum:
     """``{"type": "jonswap", "hs": "2 m", "tp": "8 s", "gamma": 3.3}`` or
-    ``{"type": "pierson-moskowitz", "hs": ..., "tp": ...}``."""
+    ``{"type": "pierson-moskowitz", "hs": ..., "tp": ...}``; read by the spectrum's own
+    parameters (errors name ``spectrum.<field>``)."""
     spec = _spec.as_mapping(spec, path, "a wave spectrum")
     kind = _spec.choice(spec, "type", tuple(_SPECTRA), path)
-    keys = ("type", "hs", "tp", "gamma") if kind == "jonswap" else ("type", "hs", "tp")
-    _spec.check_keys(spec, keys, path)
-    hs = _spec.quantity(spec, "hs", "m", path, positive=True)
-    tp = _spec.quantity(spec, "tp", "s", path, positive=True)
-    if kind == "jonswap":
-        gamma = _spec.quantity(spec, "gamma", "", path, 3.3)
-        return JonswapSpectrum(hs, tp, gamma)
-    return PiersonMoskowitzSpectrum(hs, tp)
+    table = {k: v for k, v in spec.items() if k != "type"}
+    try:
+        return _SPECTRA[kind].from_dict(table, path)
+    except ParameterError as error:
+        raise ShipSpecError(str(error).split(": ", 1)[-1], error.field) from None
