@@ -160,12 +160,14 @@ class Params:
             bad = value <= lo if f.metadata["min_exclusive"] else value < lo
             if bad:
                 op = ">" if f.metadata["min_exclusive"] else ">="
-                raise ParameterError(f"must be {op} {lo} {unit}".rstrip() + f", got {value}", f.name)
+                bound = f"{op} {lo} {unit}".rstrip()
+                raise ParameterError(f"must be {bound}, got {value}", f.name)
         if hi is not None:
             bad = value >= hi if f.metadata["max_exclusive"] else value > hi
             if bad:
                 op = "<" if f.metadata["max_exclusive"] else "<="
-                raise ParameterError(f"must be {op} {hi} {unit}".rstrip() + f", got {value}", f.name)
+                bound = f"{op} {hi} {unit}".rstrip()
+                raise ParameterError(f"must be {bound}, got {value}", f.name)
 
     @staticmethod
     def _check_integer(f: dataclasses.Field, value: Any) -> None:
