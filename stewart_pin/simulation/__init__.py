@@ -1,6 +1,6 @@
 """Closed-loop simulation, metrics and results on disk."""
 
-from .metrics import DOF_NAMES, Metrics, compute_metrics
+from .metrics import DOF_NAMES, Metrics, MetricsAccumulator, compute_metrics
 from .results import SERIES, Results, ResultsWriter, load_results
 from .simulator import Controller, SimulationResult, Simulator, ValvesClosed
 from .spec import CONTROLLER_NAMES, PAPER_SCENARIOS, RunSpec, paper_run_spec
@@ -8,6 +8,7 @@ from .spec import CONTROLLER_NAMES, PAPER_SCENARIOS, RunSpec, paper_run_spec
 __all__ = [
     "DOF_NAMES",
     "Metrics",
+    "MetricsAccumulator",
     "compute_metrics",
     "SERIES",
     "Results",

@@ -14,10 +14,13 @@ taken over the same window. Figures over the whole run (transient included) are 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-__all__ = ["DOF_NAMES", "Metrics", "compute_metrics"]
+from ..errors import ResultsError
+
+__all__ = ["DOF_NAMES", "Metrics", "MetricsAccumulator", "compute_metrics"]
 
 DOF_NAMES = ("X", "Y", "Z", "Rx", "Ry", "Rz")
 DOF_UNITS = ("mm", "mm", "mm", "deg", "deg", "deg")
@@ -86,43 +89,116 @@ def _to_display(residual: np.ndarray) -> np.ndarray:
     return out
 
 
+def _peak(values: np.ndarray) -> np.ndarray:
+    """Per column, the largest absolute value of an (n, k) block (n >= 1)."""
+    return np.abs(values).max(axis=0)
+
+
+class MetricsAccumulator:
+    """The one implementation of the metrics, fed blocks of samples in time order.
+
+    A long run's series never has to be in memory at once: the results directory's metrics are
+    read back from ``series.h5`` in blocks (:func:`~stewart_pin.simulation.results.
+    metrics_from_file`), and :func:`compute_metrics` feeds the whole in-memory series as one
+    block. The maxima are exact; the RMS values are sums of squares over the blocks divided by
+    the sample count (block boundaries change them at rounding level only).
+
+    ``window_start`` [s] begins the window after the start-up transient (all samples when no
+    sample reaches it), ``rated_current`` [mA] scales the valve usage and ``stroke`` (lmin,
+    lmax) [m] the stroke usage (0 at mid-stroke, 1 at either end).
+    """
+
+    def __init__(
+        self, window_start: float, rated_current: float, stroke: tuple[float, float]
+    ) -> None:
+        self.window_start = float(window_start)
+        self.rated_current = rated_current
+        lo, hi = stroke
+        self._centre, self._half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        self._parts: dict[str, dict[str, Any]] = {"window": self._empty(), "all": self._empty()}
+        self._valve = np.zeros(6)
+        self._stroke = np.zeros(6)
+        self._pmax, self._pmin = -np.inf, np.inf
+        self._loop = 0.0
+        self._count = 0
+
+    @staticmethod
+    def _empty() -> dict[str, Any]:
+        return {"n": 0, "amp": np.zeros(6), "sq": np.zeros(6), "ship": np.zeros(6),
+                "leg": np.zeros(6), "leg_sq": np.zeros(6)}  # fmt: skip
+
+    def add(self, block: dict[str, np.ndarray]) -> None:
+        """Take in one block of samples (the series of :data:`~stewart_pin.simulation.results.
+        SERIES`, SI units, the same number of rows each)."""
+        time = np.asarray(block["time"], dtype=float)
+        if time.size == 0:
+            return
+        self._count += time.size
+        residual = _to_display(block["residual"])
+        ship = _to_display(block["ship_at_platform"])
+        leg_error = (np.asarray(block["leg_lengths"]) - block["leg_lengths_desired"]) * 1e3
+        window = time >= self.window_start
+        for key, mask in (("window", window), ("all", slice(None))):
+            part = self._parts[key]
+            r, s, e = residual[mask], ship[mask], leg_error[mask]
+            if r.shape[0] == 0:
+                continue
+            part["n"] += r.shape[0]
+            part["amp"] = np.maximum(part["amp"], _peak(r))
+            part["sq"] += np.sum(r**2, axis=0)
+            part["ship"] = np.maximum(part["ship"], _peak(s))
+            part["leg"] = np.maximum(part["leg"], _peak(e))
+            part["leg_sq"] += np.sum(e**2, axis=0)
+        self._valve = np.maximum(self._valve, _peak(np.asarray(block["currents"])))
+        self._stroke = np.maximum(
+            self._stroke, _peak(np.asarray(block["leg_lengths"]) - self._centre)
+        )
+        pressures = np.asarray(block["pressures"])
+        self._pmax = max(self._pmax, float(pressures.max()))
+        self._pmin = min(self._pmin, float(pressures.min()))
+        loop = block.get("loop_residual")
+        if loop is not None and len(loop):
+            self._loop = max(self._loop, float(np.max(loop)))
+
+    def result(self) -> Metrics:
+        """The figures of every sample added so far."""
+        if self._count == 0:
+            raise ResultsError("no sample to compute metrics from")
+        part = self._parts["window"] if self._parts["window"]["n"] else self._parts["all"]
+        n = part["n"]
+        amp, ship_amp = part["amp"], part["ship"]
+        ratio = np.where(
+            ship_amp > 1e-9, 1.0 - amp / np.where(ship_amp > 1e-9, ship_amp, 1.0), np.nan
+        )
+
+        def named(values):
+            return dict(zip(DOF_NAMES, np.asarray(values).tolist(), strict=True))
+
+        return Metrics(
+            window_start=self.window_start,
+            residual_amplitude=named(amp),
+            residual_rms=named(np.sqrt(part["sq"] / n)),
+            residual_amplitude_with_transient=named(self._parts["all"]["amp"]),
+            ship_motion_amplitude=named(ship_amp),
+            compensation_ratio=named(ratio),
+            leg_error_amplitude_mm=part["leg"].tolist(),
+            leg_error_rms_mm=np.sqrt(part["leg_sq"] / n).tolist(),
+            valve_usage=(self._valve / self.rated_current).tolist(),
+            stroke_usage=(self._stroke / self._half).tolist(),
+            peak_pressure_mpa=self._pmax / 1e6,
+            min_pressure_mpa=self._pmin / 1e6,
+            max_loop_residual_m=self._loop,
+        )
+
+
 def compute_metrics(
     series: dict[str, np.ndarray],
     window_start: float,
     rated_current: float,
     stroke: tuple[float, float],
 ) -> Metrics:
-    """Metrics from the recorded series (see :mod:`stewart_pin.simulation.results` for names)."""
-    time = series["time"]
-    window = time >= window_start
-    if not window.any():
-        window = np.ones_like(time, dtype=bool)
-    residual = _to_display(series["residual"])
-    ship = _to_display(series["ship_at_platform"])
-    leg_error = (series["leg_lengths"] - series["leg_lengths_desired"]) * 1e3
-    amp = np.abs(residual[window]).max(axis=0)
-    rms = np.sqrt(np.mean(residual[window] ** 2, axis=0))
-    amp_all = np.abs(residual).max(axis=0)
-    ship_amp = np.abs(ship[window]).max(axis=0)
-    ratio = np.where(ship_amp > 1e-9, 1.0 - amp / np.where(ship_amp > 1e-9, ship_amp, 1.0), np.nan)
-    currents = series["currents"]
-    lengths = series["leg_lengths"]
-    lo, hi = stroke
-    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    pressures = series["pressures"]
-    loop = series.get("loop_residual")
-    return Metrics(
-        window_start=float(window_start),
-        residual_amplitude=dict(zip(DOF_NAMES, amp.tolist(), strict=True)),
-        residual_rms=dict(zip(DOF_NAMES, rms.tolist(), strict=True)),
-        residual_amplitude_with_transient=dict(zip(DOF_NAMES, amp_all.tolist(), strict=True)),
-        ship_motion_amplitude=dict(zip(DOF_NAMES, ship_amp.tolist(), strict=True)),
-        compensation_ratio=dict(zip(DOF_NAMES, ratio.tolist(), strict=True)),
-        leg_error_amplitude_mm=np.abs(leg_error[window]).max(axis=0).tolist(),
-        leg_error_rms_mm=np.sqrt(np.mean(leg_error[window] ** 2, axis=0)).tolist(),
-        valve_usage=(np.abs(currents).max(axis=0) / rated_current).tolist(),
-        stroke_usage=(np.abs(lengths - centre).max(axis=0) / half).tolist(),
-        peak_pressure_mpa=float(pressures.max() / 1e6),
-        min_pressure_mpa=float(pressures.min() / 1e6),
-        max_loop_residual_m=float(np.max(loop)) if loop is not None and loop.size else 0.0,
-    )
+    """Metrics of an in-memory series (see :mod:`stewart_pin.simulation.results` for the
+    names): the whole series fed to one :class:`MetricsAccumulator` as a single block."""
+    accumulator = MetricsAccumulator(window_start, rated_current, stroke)
+    accumulator.add(series)
+    return accumulator.result()

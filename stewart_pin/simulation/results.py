@@ -35,7 +35,7 @@ import numpy as np
 
 from .._atomic import atomic_write_text
 from ..errors import ResultsError
-from .metrics import DOF_NAMES, Metrics
+from .metrics import Metrics, MetricsAccumulator
 
 __all__ = [
     "SERIES",
@@ -391,98 +391,6 @@ def load_series(
         n = _check_datasets(directory, handle)
         stride = 1 if not max_samples or n <= max_samples else -(-n // max_samples)
         return {name: np.asarray(handle[name][::stride], dtype=float) for name in (names or SERIES)}
-
-
-class MetricsAccumulator:
-    """The figures of :func:`~stewart_pin.simulation.metrics.compute_metrics`, accumulated
-    over blocks of samples (so that a long run's series never has to be in memory at once).
-
-    The maxima are exact; the RMS values are sums of squares over the blocks (they agree with
-    ``compute_metrics`` to rounding).
-    """
-
-    def __init__(self, window_start: float, rated_current: float, stroke) -> None:
-        self.window_start = float(window_start)
-        self.rated_current = rated_current
-        lo, hi = stroke
-        self._centre, self._half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        self._parts: dict[str, dict[str, Any]] = {"window": self._empty(), "all": self._empty()}
-        self._valve = np.zeros(6)
-        self._stroke = np.zeros(6)
-        self._pmax, self._pmin = -np.inf, np.inf
-        self._loop = 0.0
-        self._amp_all = np.zeros(6)
-        self._count = 0
-
-    @staticmethod
-    def _empty() -> dict[str, Any]:
-        return {"n": 0, "amp": np.zeros(6), "sq": np.zeros(6), "ship": np.zeros(6),
-                "leg": np.zeros(6), "leg_sq": np.zeros(6)}  # fmt: skip
-
-    def add(self, block: dict[str, np.ndarray]) -> None:
-        time = np.asarray(block["time"], dtype=float)
-        if time.size == 0:
-            return
-        self._count += time.size
-        residual = np.array(block["residual"], dtype=float)
-        residual[:, :3] *= 1e3
-        residual[:, 3:] = np.degrees(residual[:, 3:])
-        ship = np.array(block["ship_at_platform"], dtype=float)
-        ship[:, :3] *= 1e3
-        ship[:, 3:] = np.degrees(ship[:, 3:])
-        leg_error = (block["leg_lengths"] - block["leg_lengths_desired"]) * 1e3
-        window = time >= self.window_start
-        for key, mask in (("window", window), ("all", slice(None))):
-            part = self._parts[key]
-            r, s, e = residual[mask], ship[mask], leg_error[mask]
-            if r.shape[0] == 0:
-                continue
-            part["n"] += r.shape[0]
-            part["amp"] = np.maximum(part["amp"], np.abs(r).max(axis=0))
-            part["sq"] += np.sum(r**2, axis=0)
-            part["ship"] = np.maximum(part["ship"], np.abs(s).max(axis=0))
-            part["leg"] = np.maximum(part["leg"], np.abs(e).max(axis=0))
-            part["leg_sq"] += np.sum(e**2, axis=0)
-        self._amp_all = np.maximum(self._amp_all, np.abs(residual).max(axis=0))
-        self._valve = np.maximum(self._valve, np.abs(block["currents"]).max(axis=0))
-        self._stroke = np.maximum(
-            self._stroke, np.abs(block["leg_lengths"] - self._centre).max(axis=0)
-        )
-        pressures = block["pressures"]
-        self._pmax = max(self._pmax, float(pressures.max()))
-        self._pmin = min(self._pmin, float(pressures.min()))
-        loop = block.get("loop_residual")
-        if loop is not None and len(loop):
-            self._loop = max(self._loop, float(np.max(loop)))
-
-    def result(self) -> Metrics:
-        if self._count == 0:
-            raise ResultsError("no sample to compute metrics from")
-        part = self._parts["window"] if self._parts["window"]["n"] else self._parts["all"]
-        n = part["n"]
-        amp, ship_amp = part["amp"], part["ship"]
-        ratio = np.where(
-            ship_amp > 1e-9, 1.0 - amp / np.where(ship_amp > 1e-9, ship_amp, 1.0), np.nan
-        )
-
-        def named(values):
-            return dict(zip(DOF_NAMES, np.asarray(values).tolist(), strict=True))
-
-        return Metrics(
-            window_start=self.window_start,
-            residual_amplitude=named(amp),
-            residual_rms=named(np.sqrt(part["sq"] / n)),
-            residual_amplitude_with_transient=named(self._amp_all),
-            ship_motion_amplitude=named(ship_amp),
-            compensation_ratio=named(ratio),
-            leg_error_amplitude_mm=part["leg"].tolist(),
-            leg_error_rms_mm=np.sqrt(part["leg_sq"] / n).tolist(),
-            valve_usage=(self._valve / self.rated_current).tolist(),
-            stroke_usage=(self._stroke / self._half).tolist(),
-            peak_pressure_mpa=self._pmax / 1e6,
-            min_pressure_mpa=self._pmin / 1e6,
-            max_loop_residual_m=self._loop,
-        )
 
 
 def metrics_from_file(
