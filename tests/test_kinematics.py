@@ -240,3 +240,183 @@ def test_circular_layout_rejects_bad_chords():
         circular_hinges(1.0, 2.5, 1.4, 0.2)
     with pytest.raises(ParameterError, match="radius_base"):
         circular_hinges(1.0, 0.1, -1.4, 0.2)
+
+
+# ---------------------------------------------------------------- the compiled leg kernels
+# The simulator and the controllers call the compiled kernels of stewart_pin._kernels directly
+# (legs_into and leg_lengths_into in the step, legs_kernel through legs_and_jacobians, the
+# reference kernels in the reference generator). Each is checked here against an independent
+# twin: Pinocchio's SE3 action on the hinge points, the NumPy dJ/dt of this module, and finite
+# differences. Same formulas in another order: rounding is a few ulp of lengths ~1.7 m and of
+# Jacobian entries ~1 (1e-14); finite differences as argued at each one.
+
+
+def _pinocchio_legs(geometry, pose: pin.SE3):
+    """Leg vectors, lengths, units, arms and J from Pinocchio's SE3 action and pin.skew."""
+    base, top = geometry.base_hinges_in_ship, geometry.platform_hinges_in_platform
+    upper = np.array([pose.act(point) for point in top])  # t + R A_i
+    vectors = upper - base
+    lengths = np.linalg.norm(vectors, axis=1)
+    units = vectors / lengths[:, None]
+    arms = upper - pose.translation
+    jac = np.array([np.concatenate([n, pin.skew(r) @ n]) for r, n in zip(arms, units, strict=True)])
+    return vectors, lengths, units, arms, jac
+
+
+def _kernel_args(geometry, pose):
+    base, top = geometry.base_hinges_in_ship, geometry.platform_hinges_in_platform
+    return base, top, np.ascontiguousarray(pose.rotation), np.ascontiguousarray(pose.translation)
+
+
+def test_compiled_leg_kernels_match_pinocchio_and_numpy(paper_params):
+    from stewart_pin._kernels import leg_lengths_into, legs_into, legs_kernel
+    from stewart_pin.kinematics import LegKinematics
+
+    geometry = paper_params.geometry
+    rng = np.random.default_rng(40)
+    for _ in range(20):
+        pose = random_pose(rng, scale=2.0)
+        xi = rng.uniform(-0.5, 0.5, 6)
+        vectors, lengths, units, arms, jac, jac_dot = legs_kernel(*_kernel_args(geometry, pose), xi)
+        ref_vectors, ref_lengths, ref_units, ref_arms, ref_jac = _pinocchio_legs(geometry, pose)
+        np.testing.assert_allclose(vectors, ref_vectors, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(lengths, ref_lengths, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(units, ref_units, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(arms, ref_arms, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(jac, ref_jac, rtol=0, atol=1e-14)
+        # dJ/dt against the NumPy form (itself checked by finite differences above), built from
+        # the Pinocchio legs so that nothing of the kernel enters the twin
+        upper = ref_arms + pose.translation
+        twin = LegKinematics(ref_lengths, ref_units, ref_vectors, ref_arms, upper)
+        np.testing.assert_allclose(jac_dot, leg_jacobian_derivative(twin, xi), rtol=0, atol=1e-14)
+        # legs_into fills caller-owned arrays with exactly legs_kernel's numbers
+        shapes = ((6, 3), (6,), (6, 3), (6, 3), (6, 6), (6, 6))
+        out = [np.full(shape, np.nan) for shape in shapes]
+        legs_into(*_kernel_args(geometry, pose), xi, *out)
+        for got, want in zip(out, (vectors, lengths, units, arms, jac, jac_dot), strict=True):
+            np.testing.assert_array_equal(got, want)
+        only = np.full(6, np.nan)
+        leg_lengths_into(*_kernel_args(geometry, pose), only)
+        np.testing.assert_array_equal(only, lengths)
+
+
+def test_compiled_leg_jacobian_and_its_rate_against_finite_differences(paper_params):
+    from stewart_pin._kernels import leg_lengths_into, legs_kernel
+
+    geometry = paper_params.geometry
+
+    def lengths_at(pose):
+        out = np.empty(6)
+        leg_lengths_into(*_kernel_args(geometry, pose), out)
+        return out
+
+    rng = np.random.default_rng(41)
+    step = 1e-6
+    for _ in range(10):
+        pose = random_pose(rng, scale=2.0)
+        _, _, _, _, jac, _ = legs_kernel(*_kernel_args(geometry, pose), np.zeros(6))
+        fd = np.empty((6, 6))
+        for j in range(6):
+            delta = np.zeros(6)
+            delta[j] = step
+            fd[:, j] = (lengths_at(integrate_pose(pose, delta))
+                        - lengths_at(integrate_pose(pose, -delta))) / (2 * step)  # fmt: skip
+        # central differences: truncation step^2 |l'''| / 6 ~ 1e-12 (|l'''| ~ 1 /m^2 on legs of
+        # 1.7 m with arms of 0.5 m), rounding 1e-16 * 1.7 m / 1e-6 m ~ 2e-10
+        np.testing.assert_allclose(jac, fd, rtol=0, atol=2e-9)
+    h = 1e-6
+    for t in (0.3, 1.1, 2.5):
+        pose, _ = _pose_along(t)
+        before, _ = _pose_along(t - h)
+        after, _ = _pose_along(t + h)
+        twist = difference_pose(before, after) / (2 * h)  # the trajectory's twist, O(h^2)
+        _, _, _, _, jac, jac_dot = legs_kernel(*_kernel_args(geometry, pose), twist)
+        jac_before = legs_kernel(*_kernel_args(geometry, before), np.zeros(6))[4]
+        jac_after = legs_kernel(*_kernel_args(geometry, after), np.zeros(6))[4]
+        # dJ/dt ~ |xi| / l ~ 0.1 /s; central difference: rounding 1e-16 / 1e-6 ~ 1e-10
+        np.testing.assert_allclose(jac_dot, (jac_after - jac_before) / (2 * h), atol=1e-8)
+        rates = (lengths_at(after) - lengths_at(before)) / (2 * h)
+        np.testing.assert_allclose(jac @ twist, rates, rtol=0, atol=1e-8)
+
+
+def test_compiled_reference_kernels_match_the_generators_numpy_form(paper_params):
+    """reference_kernel (what ReferenceGenerator calls) against platform_state (Pinocchio's
+    actInv and NumPy) followed by the Pinocchio legs; the block kernel row by row; the leg
+    rates and accelerations against finite differences along a ship trajectory."""
+    from stewart_pin._kernels import reference_block_kernel, reference_kernel
+    from stewart_pin.reference import ReferenceGenerator
+    from stewart_pin.states import ShipState
+
+    geometry = paper_params.geometry
+    generator = ReferenceGenerator(paper_params, check_stroke=False)
+    wp = generator.pose_platform_in_world
+    base, top = geometry.base_hinges_in_ship, geometry.platform_hinges_in_platform
+
+    def ship_at(t):
+        rpy = np.array([0.08 * math.sin(0.7 * t), 0.04 * math.sin(1.3 * t), 0.02 * math.cos(t)])
+        position = np.array([0.3 * math.sin(0.5 * t), 0.2 * math.cos(0.8 * t), 0.4 * math.sin(t)])
+        return pin.SE3(rotation_from_rpy(*rpy), position)
+
+    h = 1e-4
+    rotations, positions, twists, accelerations = [], [], [], []
+    for t in (0.2, 1.4, 3.1):
+        pose = ship_at(t)
+        twist = pin.log6(ship_at(t - h).actInv(ship_at(t + h))).vector / (2 * h)  # body twist
+        twist_minus = pin.log6(ship_at(t - 2 * h).actInv(ship_at(t))).vector / (2 * h)
+        twist_plus = pin.log6(ship_at(t).actInv(ship_at(t + 2 * h))).vector / (2 * h)
+        acceleration = (twist_plus - twist_minus) / (2 * h)
+        ship = ShipState(pose, pin.Motion(twist), pin.Motion(acceleration))
+        rotation, t_sp, xi, xi_dot, lengths, rates, leg_acc = reference_kernel(
+            base, top, wp.rotation, wp.translation, pose.rotation, pose.translation, twist,
+            acceleration,
+        )  # fmt: skip
+        state = generator.platform_state(ship)
+        np.testing.assert_allclose(rotation, state.pose_platform_in_ship.rotation, atol=1e-15)
+        np.testing.assert_allclose(t_sp, state.pose_platform_in_ship.translation, atol=1e-14)
+        np.testing.assert_allclose(xi, state.twist.vector, atol=1e-14)
+        np.testing.assert_allclose(xi_dot, state.acceleration.vector, atol=1e-13)
+        _, ref_lengths, _, _, ref_jac = _pinocchio_legs(geometry, state.pose_platform_in_ship)
+        np.testing.assert_allclose(lengths, ref_lengths, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(rates, ref_jac @ xi, rtol=0, atol=1e-14)
+
+        # along the trajectory: l(t) = IK(X_ws(t)^-1 X_wp); second-order central differences
+        # with h = 1e-4 s: truncation h^2 |l''''| / 12 ~ 1e-9, rounding 1e-16 * 1.7 / h^2 ~ 2e-8
+        def legs_of(s):
+            _, out, _, _, _ = _pinocchio_legs(geometry, ship_at(s).actInv(wp))
+            return out
+
+        np.testing.assert_allclose(rates, (legs_of(t + h) - legs_of(t - h)) / (2 * h), atol=1e-7)
+        second = (legs_of(t + h) - 2 * legs_of(t) + legs_of(t - h)) / h**2
+        np.testing.assert_allclose(leg_acc, second, atol=1e-5)
+        rotations.append(pose.rotation)
+        positions.append(pose.translation)
+        twists.append(twist)
+        accelerations.append(acceleration)
+    block = reference_block_kernel(base, top, wp.rotation, wp.translation, np.array(rotations),
+                                   np.array(positions), np.array(twists),
+                                   np.array(accelerations))  # fmt: skip
+    for k in range(3):
+        row = reference_kernel(base, top, wp.rotation, wp.translation, rotations[k],
+                               positions[k], twists[k], accelerations[k])  # fmt: skip
+        for got, want in zip(block, row, strict=True):
+            np.testing.assert_array_equal(got[k], want)
+
+
+def test_compiled_quaternions_and_finite_check_match_pinocchio(paper_params):
+    from stewart_pin._kernels import finite_state, quaternions_xyzw
+
+    rng = np.random.default_rng(42)
+    rotations = np.array([pin.exp3(rng.normal(size=3) * s) for s in (0.1, 1.0, 3.0, 3.14)])
+    got = quaternions_xyzw(rotations)
+    for k, rotation in enumerate(rotations):
+        want = pin.Quaternion(rotation).coeffs()  # (x, y, z, w)
+        want = want if want[3] >= 0.0 else -want
+        np.testing.assert_allclose(got[k], want, atol=1e-15)
+        np.testing.assert_allclose(pin.Quaternion(got[k]).toRotationMatrix(), rotation, atol=1e-15)
+    values = (np.eye(3), np.zeros(3), np.zeros(6), np.zeros(6))
+    assert finite_state(*values)
+    for which in range(4):
+        for index in range(values[which].size):
+            bad = [v.copy() for v in values]
+            bad[which].flat[index] = np.nan
+            assert not finite_state(*bad), (which, index)
