@@ -60,8 +60,8 @@ def test_hinge_points_given_directly():
     [
         ("[payload]\nmass = -5.0\n", "payload.mass", "must be >"),
         ("[payload]\nmasss = 5.0\n", "payload.masss", "unknown key"),
-        ('[payload]\nmass = "16 m"\n', "payload.mass", "m unit"),
-        ('[payload]\nmass = "16 furlong"\n', "payload.mass", "unknown unit"),
+        ('[payload]\nmass = "16 m"\n', "payload.mass", "'m' is a unit of length"),
+        ('[payload]\nmass = "16 blargs"\n', "payload.mass", "unknown unit 'blargs'"),
         (
             "[payload]\ninertia_about_com = [[1,0,0],[0,-1,0],[0,0,1]]\n",
             "inertia_about_com",

@@ -2,7 +2,7 @@
 
 from .base import Params, array_field, option, quantity, read_toml
 from .platform import GeometryParams, LegParams, PayloadParams, PlatformParams, circular_hinges
-from .units import UNITS, convert_to_si
+from .units import accepted_units, convert_to_si
 
 __all__ = [
     "Params",
@@ -15,6 +15,6 @@ __all__ = [
     "LegParams",
     "PlatformParams",
     "circular_hinges",
-    "UNITS",
+    "accepted_units",
     "convert_to_si",
 ]

@@ -23,9 +23,7 @@ def hand_made_series(n_window: int = 400) -> dict[str, np.ndarray]:
     """A transient (t < 1 s) of 10 samples, then ``n_window`` samples alternating between two
     values per channel whose negative peak is larger in magnitude than the positive one."""
     n_transient = 10
-    time = np.concatenate(
-        [np.linspace(0.0, 0.9, n_transient), WINDOW + 1e-3 * np.arange(n_window)]
-    )
+    time = np.concatenate([np.linspace(0.0, 0.9, n_transient), WINDOW + 1e-3 * np.arange(n_window)])
     n = time.size
     sign = np.where(np.arange(n_window) % 2 == 0, 1.0, -1.0)
     # residual in the window: +1 mm / -3 mm on X, etc.; angles +0.5 deg / -2 deg on Ry
