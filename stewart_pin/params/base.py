@@ -30,6 +30,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI
     import tomli as tomllib  # type: ignore[no-redef]
 
 from .._atomic import atomic_write_text
+from .._text import read_user_text
 from ..errors import ConfigFileError, ParameterError
 from .units import convert_to_si
 
@@ -261,12 +262,10 @@ class Params:
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file; raises :class:`ConfigFileError` with the file and the parser's reason."""
+    """Read a TOML file (UTF-8); raises :class:`ConfigFileError` with the file and the reason:
+    unreadable, binary, not UTF-8, or the parser's message."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ConfigFileError(f"cannot read {path}: {error.strerror or error}") from None
+    text = read_user_text(path, ConfigFileError, "TOML file")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:

@@ -187,10 +187,18 @@ def load_mss_rao(path: str | Path, speed_index: int = 0) -> MotionRAO:
     from scipy.io import loadmat
 
     path = Path(path)
+    if not path.is_file():
+        raise ShipMotionError(f"rao.path: {path} is not a file")
     try:
         data = loadmat(str(path), squeeze_me=True, struct_as_record=False)
-    except (OSError, ValueError) as error:
+    except OSError as error:
         raise ShipMotionError(f"rao.path: cannot read MSS file {path}: {error}") from None
+    except Exception as error:  # noqa: BLE001 - scipy raises IndexError, MatReadError, ...
+        reason = str(error).strip().splitlines()[0] if str(error).strip() else ""
+        raise ShipMotionError(
+            f"rao.path: {path} is not a readable MATLAB (v4-v7) file: "
+            f"{type(error).__name__}{': ' + reason if reason else ''}"
+        ) from None
     if "vessel" not in data:
         raise ShipMotionError(f"rao.path: {path} has no 'vessel' struct (not an MSS vessel file)")
     vessel = data["vessel"]
@@ -200,7 +208,7 @@ def load_mss_rao(path: str | Path, speed_index: int = 0) -> MotionRAO:
         headings = np.asarray(vessel.headings, dtype=float).reshape(-1)
         amp = [np.asarray(rao.amp[k], dtype=float) for k in range(6)]
         phase = [np.asarray(rao.phase[k], dtype=float) for k in range(6)]
-    except (AttributeError, IndexError, TypeError) as error:
+    except (AttributeError, IndexError, KeyError, TypeError, ValueError) as error:
         raise ShipMotionError(f"rao.path: {path} lacks vessel.motionRAO data: {error}") from None
     values = np.empty((6, len(omegas), len(headings)), dtype=complex)
     for k in range(6):
@@ -208,7 +216,13 @@ def load_mss_rao(path: str | Path, speed_index: int = 0) -> MotionRAO:
         if a.ndim == 3:
             if not 0 <= speed_index < a.shape[2]:
                 raise ShipMotionError(f"rao.speed_index: {speed_index} outside 0..{a.shape[2] - 1}")
-            a, p = a[:, :, speed_index], p[:, :, speed_index]
+            a, p = a[:, :, speed_index], p[:, :, speed_index] if p.ndim == 3 else p
+        expected = (len(omegas), len(headings))
+        if a.shape != expected or p.shape != expected:
+            raise ShipMotionError(
+                f"rao.path: {path}: vessel.motionRAO amp{{{k + 1}}} and phase{{{k + 1}}} have "
+                f"shapes {a.shape} and {p.shape}, expected (frequencies, headings) = {expected}"
+            )
         values[k] = a * np.exp(1j * p)
     info: dict[str, Any] = {"spec": {"type": "mss", "path": str(path), "speed_index": speed_index}}
     main = getattr(vessel, "main", None)
@@ -218,7 +232,10 @@ def load_mss_rao(path: str | Path, speed_index: int = 0) -> MotionRAO:
             if isinstance(value, str):
                 info[name] = value
             else:
-                arr = np.asarray(value, dtype=float)
+                try:
+                    arr = np.asarray(value, dtype=float)
+                except (TypeError, ValueError):  # a nested struct or text: not a dimension
+                    continue
                 info[name] = float(arr) if arr.ndim == 0 else arr.tolist()
     return MotionRAO(omegas, headings, values, source=str(path), info=info)
 

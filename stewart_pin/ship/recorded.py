@@ -45,6 +45,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .._atomic import atomic_write_text
+from .._text import read_user_text
 from ..errors import RecordedMotionError, ShipMotionError
 from . import _spec
 from .motion import DOFS, ShipMotion, common_options
@@ -58,10 +59,7 @@ _ANGULAR = ("roll", "pitch", "yaw")
 def read_motion_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Times (n,) [s] and coordinates (n, 6) [m, rad] of a motion CSV (layout above)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise RecordedMotionError(f"cannot read {path}: {error}") from None
+    text = read_user_text(path, RecordedMotionError, "motion CSV")
     rows = [
         (number, line)
         for number, line in enumerate(text.splitlines(), start=1)
@@ -70,7 +68,7 @@ def read_motion_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     if not rows:
         raise RecordedMotionError(f"{path}: no header line (expected columns time_s, x_m, ...)")
     header_line, header_text = rows[0]
-    header = [h.strip() for h in next(csv.reader([header_text]))]
+    header = [h.strip() for h in _cells(path, header_line, header_text)]
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         raise RecordedMotionError(f"{path}:{header_line}: column {dup!r} appears twice")
@@ -96,7 +94,7 @@ def read_motion_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         columns.append((have[0], header.index(have[0]), factor))
     data = np.empty((len(rows) - 1, 7))
     for r, (number, line) in enumerate(rows[1:]):
-        cells = next(csv.reader([line]))
+        cells = _cells(path, number, line)
         if len(cells) != len(header):
             raise RecordedMotionError(
                 f"{path}:{number}: {len(cells)} fields, the header has {len(header)}"
@@ -125,6 +123,14 @@ def read_motion_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
             "increasing"
         )
     return data[:, 0].copy(), data[:, 1:].copy()
+
+
+def _cells(path: Path, number: int, line: str) -> list[str]:
+    """The comma-separated cells of one line (strict quoting: an unclosed quote is an error)."""
+    try:
+        return next(csv.reader([line], strict=True))
+    except csv.Error as error:
+        raise RecordedMotionError(f"{path}:{number}: {error}") from None
 
 
 def _column(path: Path, line: int, header: list[str], name: str) -> int:
