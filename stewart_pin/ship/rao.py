@@ -188,7 +188,8 @@ def load_mss_rao(path: str | Path, speed_index: int = 0) -> MotionRAO:
 
     path = Path(path)
     if not path.is_file():
-        raise ShipMotionError(f"rao.path: {path} is not a file")
+        why = "no such file" if not path.exists() else "not a regular file"
+        raise ShipMotionError(f"rao.path: cannot read MSS file {path}: {why}")
     try:
         data = loadmat(str(path), squeeze_me=True, struct_as_record=False)
     except OSError as error:
