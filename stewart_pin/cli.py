@@ -74,6 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     simulate.add_argument("--no-progress", action="store_true", help="no progress bar")
     simulate.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    simulate.add_argument(
+        "--force",
+        action="store_true",
+        help="run past the plausibility limits (a step below 1e-5 s, more than a day simulated, "
+        "a sea 10x beyond the stroke); the run spec records force = true",
+    )
 
     reproduce = sub.add_parser(
         "reproduce",
@@ -174,6 +180,7 @@ def _check_out(path: Path) -> None:
 def _cmd_simulate(args) -> int:
     from . import runner
     from .paper import comparison_rows, format_table
+    from .params import read_toml
     from .simulation import RunSpec, paper_run_spec
     from .simulation.plots import plot_results
     from .simulation.results import load_series
@@ -186,6 +193,7 @@ def _cmd_simulate(args) -> int:
                 ("--duration", args.duration),
                 ("--step", args.step),
                 ("--out", args.out),
+                ("--force", args.force),
             )
             if value
         ]
@@ -201,7 +209,10 @@ def _cmd_simulate(args) -> int:
         return _report(args, spec, result, out, load_series, plot_results,
                        comparison_rows, format_table)  # fmt: skip
     if args.spec is not None:
-        spec = RunSpec.from_toml(args.spec)
+        data = read_toml(args.spec)
+        if args.force:
+            data["force"] = True
+        spec = RunSpec.from_dict(data)
         if args.controller:
             spec = spec.replace(controller={"name": args.controller})
         if args.duration:
@@ -210,7 +221,10 @@ def _cmd_simulate(args) -> int:
             )
     else:
         spec = paper_run_spec(
-            args.scenario or "roll-sine", args.controller or "adaptive-robust", args.duration
+            args.scenario or "roll-sine",
+            args.controller or "adaptive-robust",
+            args.duration,
+            force=args.force,
         )
     if args.step:
         spec = spec.replace(step=args.step)

@@ -11,6 +11,7 @@ __all__ = [
     "StewartPinError",
     "ParameterError",
     "UnitError",
+    "ImplausibleInputError",
     "ConfigFileError",
     "KinematicsError",
     "UnreachablePoseError",
@@ -48,6 +49,12 @@ class ParameterError(StewartPinError, ValueError):
 
 class UnitError(ParameterError):
     """A quantity was given in a unit of the wrong dimension or an unknown unit."""
+
+
+class ImplausibleInputError(ParameterError):
+    """A value inside the hard limits but far outside any plausible use (a step below 10 us,
+    a run longer than a day, a sea ten times beyond the stroke): refused unless the run spec
+    says ``force = true`` (``--force`` on the command line)."""
 
 
 class ConfigFileError(StewartPinError):

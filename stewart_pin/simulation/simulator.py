@@ -100,6 +100,7 @@ from ._step import (
 from .checkpoint import controller_state, read_checkpoint, restore_controller, write_checkpoint
 from .faults import FaultInjector, SensorReading
 from .metrics import Metrics, compute_metrics
+from .plausibility import check_sea
 from .results import SERIES, ResultsWriter, read_status
 from .spec import RunSpec
 from .supervisor import supervisor_from_spec
@@ -223,6 +224,7 @@ class Simulator:
         motion = motion_from_spec(spec.ship_motion)
         self.motion = self.faults.wrap_motion(motion) if self.faults else motion
         self.reference = ReferenceGenerator(params, check_stroke=False)
+        check_sea(spec, self.motion, self.reference)  # a sea 10x beyond the stroke: refused
         rate = float(getattr(controller, "rate", 1000.0))
         if not (math.isfinite(rate) and rate > 0):
             raise SimulationError(f"controller rate must be a positive number of Hz, got {rate}")

@@ -8,6 +8,7 @@ mechanism_steps = 2      # integration steps between evaluations of the mechanis
 output_rate = 500.0      # samples written per second [Hz]
 transient = 10.0         # metrics ignore t < transient [s]
 checkpoint_interval = 60.0  # s of simulated time between checkpoints (0: none)
+force = false            # true: run past the plausibility limits (see below)
 
 [ship_motion]            # any spec of stewart_pin.ship.motion_from_spec
 type = "scenario"
@@ -32,6 +33,11 @@ leg = 3
 
 The ``faults`` and ``supervisor`` tables are validated when the spec is built.
 
+Plausibility limits (:mod:`stewart_pin.simulation.plausibility`): a step below 1e-5 s or a run
+longer than a day is refused when the spec is built, a sea asking more than ten times the legs'
+stroke when the simulator is built, each with an
+:class:`~stewart_pin.errors.ImplausibleInputError` that says how to insist: ``force = true``.
+
 Quantities may be given with units (``duration = "2 min"`` is not accepted, ``"120 s"`` is).
 """
 
@@ -49,6 +55,7 @@ from ..errors import ParameterError, SimulationError
 from ..hydraulics import HydraulicParams
 from ..params import PayloadParams, PlatformParams, read_toml
 from ..params.units import convert_to_si
+from .plausibility import check_step_and_duration
 
 __all__ = ["RunSpec", "paper_run_spec", "PAPER_SCENARIOS", "CONTROLLER_NAMES"]
 
@@ -92,6 +99,8 @@ class RunSpec:
         plant_payload: The payload the simulated platform carries.
         model_payload: The payload the controller's model believes in.
         hydraulics: One leg's hydraulic parameters.
+        force: Run past the plausibility limits (:mod:`~stewart_pin.simulation.plausibility`);
+            the hard limits hold regardless.
     """
 
     name: str = "run"
@@ -112,6 +121,7 @@ class RunSpec:
     plant_payload: PayloadParams = field(default_factory=PayloadParams.paper_plant)
     model_payload: PayloadParams = field(default_factory=PayloadParams.paper_nominal)
     hydraulics: HydraulicParams = field(default_factory=HydraulicParams)
+    force: bool = False
 
     def __post_init__(self) -> None:
         for key, (unit, low, exclusive) in _SCALARS.items():
@@ -144,6 +154,9 @@ class RunSpec:
                 f"{self.duration / self.step:.3g} steps is more than this simulator can run",
                 "duration",
             )
+        if not isinstance(self.force, bool):
+            raise ParameterError(f"expected true or false, got {self.force!r}", "force")
+        check_step_and_duration(self.step, self.duration, self.force)
         if not isinstance(self.name, str) or not self.name or len(self.name) > 200:
             raise ParameterError("must be a non-empty string (at most 200 characters)", "name")
         if any(c in self.name for c in "\x00/\\") or self.name in (".", ".."):
@@ -176,7 +189,7 @@ class RunSpec:
         """Build from a dict as read from TOML; raises :class:`ParameterError` naming keys."""
         if not isinstance(data, dict):
             raise ParameterError(f"a run spec is a table, got {type(data).__name__}")
-        allowed = {"name", "faults", "mechanism_steps", *_SCALARS, *_TABLES, *_PARAMS}
+        allowed = {"name", "faults", "mechanism_steps", "force", *_SCALARS, *_TABLES, *_PARAMS}
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise ParameterError(
@@ -191,6 +204,8 @@ class RunSpec:
             kwargs["name"] = data["name"]
         if "mechanism_steps" in data:
             kwargs["mechanism_steps"] = data["mechanism_steps"]
+        if "force" in data:
+            kwargs["force"] = data["force"]
         for key, (unit, _, _) in _SCALARS.items():
             if key in data:
                 kwargs[key] = convert_to_si(data[key], unit, key)
@@ -217,6 +232,8 @@ class RunSpec:
         for key in _SCALARS:
             out[key] = float(getattr(self, key))
         out["mechanism_steps"] = int(self.mechanism_steps)
+        if self.force:
+            out["force"] = True
         for key in _TABLES:
             out[key] = copy.deepcopy(getattr(self, key))
         if self.faults:
@@ -235,7 +252,10 @@ class RunSpec:
 
 
 def paper_run_spec(
-    scenario: str, controller: str = "adaptive-robust", duration: float | None = None
+    scenario: str,
+    controller: str = "adaptive-robust",
+    duration: float | None = None,
+    force: bool = False,
 ) -> RunSpec:
     """The paper's setting for one scenario and controller (21 t plant, 16 t model).
 
@@ -255,4 +275,5 @@ def paper_run_spec(
         transient=min(transient, 0.5 * duration),
         ship_motion={"type": "scenario", "name": scenario},
         controller={"name": controller},
+        force=force,
     )
