@@ -38,6 +38,7 @@ __all__ = [
     "legs_and_jacobians",
     "ForwardKinematicsResult",
     "forward_kinematics",
+    "ASSEMBLIES",
     "check_stroke",
     "check_conditioning",
     "integrate_pose",
@@ -230,12 +231,42 @@ class ForwardKinematicsResult:
         converged: Whether the residual met the tolerance.
         iterations: Newton iterations used.
         residual: Largest leg-length error at the pose returned [m].
+        rejected: Why a pose that meets the tolerance was not accepted (the rule it broke:
+            the base-plane side or the conditioning), ``""`` otherwise.
     """
 
     pose_platform_in_ship: pin.SE3
     converged: bool
     iterations: int
     residual: float
+    rejected: str = ""
+
+
+ASSEMBLIES = ("above", "any")
+"""Assembly rules of :func:`forward_kinematics`: ``"above"``, every upper hinge above the base
+plane (z < 0 in the z-down ship frame), as the ship platform is built; ``"any"``, either side
+(a general 6-6 platform's assembly modes come in mirror pairs through the base plane when both
+hinge sets are planar, and some have legs crossing it)."""
+
+
+def _assembly_rule(legs: LegKinematics, jac: np.ndarray, assembly: str, max_condition: float):
+    """``""`` if the pose is an acceptable assembly, else the rule it breaks."""
+    cond = float(np.linalg.cond(jac))
+    if not cond < max_condition:
+        return (
+            f"the leg Jacobian is ill-conditioned there: cond(J) = {cond:.3g} >= "
+            f"max_condition {max_condition:.3g} (a singular assembly)"
+        )
+    if assembly == "above":
+        heights = legs.upper_hinges_in_ship[:, 2]
+        if heights.max() >= 0.0:
+            leg = int(np.argmax(heights))
+            return (
+                f"upper hinge {leg + 1} is at z = {heights[leg]:.4g} m, not above the base "
+                "plane (z < 0, ship frame z down); pass assembly='any' to accept assemblies "
+                "on either side"
+            )
+    return ""
 
 
 def forward_kinematics(
@@ -247,19 +278,27 @@ def forward_kinematics(
     max_iterations: int = 50,
     max_condition: float = DEFAULT_MAX_CONDITION,
     raise_on_failure: bool = True,
+    assembly: str = "above",
 ) -> ForwardKinematicsResult:
     """Platform pose from six leg lengths by Newton's method on SE3, from a guess.
 
     Each step solves ``J delta = l - IK(pose)`` and moves the pose by :func:`integrate_pose`;
     steps are limited to 0.2 m and 0.3 rad so that a far guess does not jump to a mirror
     assembly through a singularity. Converged means every leg's length error is at most
-    ``tolerance`` [m] at a pose whose Jacobian's condition number is below ``max_condition``.
+    ``tolerance`` [m] at a pose whose Jacobian's condition number is below ``max_condition``
+    and that obeys the ``assembly`` rule (:data:`ASSEMBLIES`): ``"above"`` (the default, as the
+    ship platform requires) accepts only poses with every upper hinge above the base plane,
+    ``"any"`` either side. A pose that meets the tolerance but breaks a rule is not an answer;
+    the error (or the result's ``rejected``) says which rule.
 
     Raises:
         NonFiniteError: the leg lengths hold NaN or infinity.
-        ForwardKinematicsError: no convergence (unless ``raise_on_failure`` is False), or the
-            iteration met a singular Jacobian. The message gives the residual and iterations.
+        ForwardKinematicsError: no convergence (unless ``raise_on_failure`` is False), a
+            converged pose rejected by a rule (named), or the iteration met a singular
+            Jacobian. The message gives the residual and iterations.
     """
+    if assembly not in ASSEMBLIES:
+        raise ForwardKinematicsError(f"assembly {assembly!r} is not one of {list(ASSEMBLIES)}")
     target = np.asarray(leg_lengths, dtype=float)
     if target.shape != (6,):
         raise ForwardKinematicsError(f"expected six leg lengths, got shape {target.shape}")
@@ -271,17 +310,15 @@ def forward_kinematics(
     pose = guess
     residual = np.inf
     iterations = 0
+    rejected = ""
     for iterations in range(max_iterations + 1):
         legs = inverse_kinematics(geometry, pose)
         error = target - legs.lengths
         residual = float(np.abs(error).max())
         jac = legs.jacobian()
         if residual <= tolerance:
-            cond = float(np.linalg.cond(jac))
-            converged = cond < max_condition and legs.upper_hinges_in_ship[:, 2].max() < 0.0
-            if converged or not raise_on_failure:
-                if not converged:
-                    break
+            rejected = _assembly_rule(legs, jac, assembly, max_condition)
+            if not rejected:
                 return ForwardKinematicsResult(pose, True, iterations, residual)
             break
         if iterations == max_iterations:
@@ -298,7 +335,12 @@ def forward_kinematics(
             0.3 / max(np.linalg.norm(delta[3:]), 1e-300),
         )
         pose = integrate_pose(pose, scale * delta)
-    result = ForwardKinematicsResult(pose, False, iterations, residual)
+    result = ForwardKinematicsResult(pose, False, iterations, residual, rejected)
+    if raise_on_failure and rejected:
+        raise ForwardKinematicsError(
+            f"forward kinematics converged (residual {residual:.3g} m after {iterations} "
+            f"iterations) to a pose it rejects: {rejected}"
+        )
     if raise_on_failure:
         raise ForwardKinematicsError(
             f"forward kinematics did not converge to a valid assembly: residual {residual:.3g} m "

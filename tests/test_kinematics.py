@@ -420,3 +420,138 @@ def test_compiled_quaternions_and_finite_check_match_pinocchio(paper_params):
             bad = [v.copy() for v in values]
             bad[which].flat[index] = np.nan
             assert not finite_state(*bad), (which, index)
+
+
+# ---------------------------------------------------------------- FK of a general 6-6 platform
+# Both hinge sets planar but irregular (no symmetry): a general 6-6 platform. Its assembly modes
+# for the leg lengths of REFERENCE_POSE were found by a dense multi-start Newton (1500 random
+# poses, any orientation, |x|, |y| <= 1.5 m, |z| <= 2.5 m; the slow test below repeats it) and
+# polished: four with the platform's origin above the base plane, listed here, and their mirror
+# images through the base plane (for planar hinge sets, (t, R) -> (S t, S R S) with
+# S = diag(1, 1, -1) keeps every leg length), eight in all. Only the first has every upper
+# hinge above the base plane (the default assembly rule); three more have legs crossing it.
+_ANGLES_BASE = np.radians([-7.0, 11.0, 105.0, 131.0, 229.0, 256.0])
+_RADII_BASE = np.array([1.40, 1.55, 1.32, 1.47, 1.60, 1.38])
+_ANGLES_TOP = np.radians([-38.0, 47.0, 70.0, 172.0, 197.0, 293.0])
+_RADII_TOP = np.array([0.95, 1.10, 0.88, 1.02, 0.97, 1.12])
+GENERAL_66 = GeometryParams(
+    base_hinges_in_ship=np.column_stack(
+        [_RADII_BASE * np.cos(_ANGLES_BASE), _RADII_BASE * np.sin(_ANGLES_BASE), np.zeros(6)]
+    ),
+    platform_hinges_in_platform=np.column_stack(
+        [_RADII_TOP * np.cos(_ANGLES_TOP), _RADII_TOP * np.sin(_ANGLES_TOP), np.zeros(6)]
+    ),
+)
+REFERENCE_POSE = pin.SE3(rotation_from_rpy(0.1, -0.05, 0.2), np.array([0.05, -0.03, -1.1]))
+ABOVE_MODES = [  # (translation [m], roll-pitch-yaw [rad]) in the ship frame, z down
+    ((0.05, -0.03, -1.1), (0.1, -0.05, 0.2)),
+    ((-0.3394720043719095, -0.30923023103526415, -0.6173072847211201),
+     (1.0862801319608313, -0.35682285645148953, 0.01661268131302347)),
+    ((0.10839430626093323, 0.47980589994149203, -0.44629852477288706),
+     (-1.2395858573083958, -0.6411998600266006, 0.7155597954677982)),
+    ((0.5165000142557113, -0.16125545105429495, -0.4628616492762288),
+     (0.02629449060300579, 1.045951454774917, 0.2982151621183674)),
+]  # fmt: skip
+_MIRROR = np.diag([1.0, 1.0, -1.0])
+
+
+def _general_lengths() -> np.ndarray:
+    return inverse_kinematics(GENERAL_66, REFERENCE_POSE).lengths
+
+
+def _general_modes() -> list[pin.SE3]:
+    """The eight modes, each polished by Newton from its listed (or mirrored) pose."""
+    poses = [pin.SE3(rotation_from_rpy(*rpy), np.array(t)) for t, rpy in ABOVE_MODES]
+    poses += [pin.SE3(_MIRROR @ p.rotation @ _MIRROR, _MIRROR @ p.translation) for p in poses]
+    target = _general_lengths()
+    out = []
+    for pose in poses:
+        result = forward_kinematics(GENERAL_66, target, pose, assembly="any")
+        assert np.linalg.norm(difference_pose(pose, result.pose_platform_in_ship)) < 1e-9
+        out.append(result.pose_platform_in_ship)
+    return out
+
+
+def test_a_general_6_6_platform_has_eight_distinct_assembly_modes_closing_to_1e_12_m():
+    target = _general_lengths()
+    modes = _general_modes()
+    for pose in modes:
+        # IK of each mode gives the six leg lengths to 1e-12 m (Newton stops at that tolerance)
+        assert np.abs(inverse_kinematics(GENERAL_66, pose).lengths - target).max() <= 1e-12
+    for i, a in enumerate(modes):
+        for b in modes[i + 1 :]:
+            assert np.linalg.norm(difference_pose(a, b)) > 0.1  # far apart: distinct modes
+    heights = [inverse_kinematics(GENERAL_66, p).upper_hinges_in_ship[:, 2] for p in modes]
+    for h, mirrored in zip(heights[:4], heights[4:], strict=True):
+        np.testing.assert_allclose(mirrored, -h, atol=1e-12)  # the mirror pairs
+    assert heights[0].max() < 0.0 and heights[4].min() > 0.0
+    assert all(h.min() < 0.0 < h.max() for h in heights[1:4])  # legs crossing the plane
+
+
+def _all_above(pose: pin.SE3) -> bool:
+    return inverse_kinematics(GENERAL_66, pose).upper_hinges_in_ship[:, 2].max() < 0.0
+
+
+def test_fk_finds_each_assembly_mode_from_a_guess_3_mm_and_0_3_deg_away():
+    target = _general_lengths()
+    rng = np.random.default_rng(43)
+    for index, mode in enumerate(_general_modes()):
+        for _ in range(4):
+            direction = rng.normal(size=(2, 3))
+            direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+            delta = np.concatenate([3e-3 * direction[0], math.radians(0.3) * direction[1]])
+            guess = integrate_pose(mode, delta)
+            rules = ("any", "above") if _all_above(mode) else ("any",)
+            for assembly in rules:
+                found = forward_kinematics(GENERAL_66, target, guess, assembly=assembly)
+                assert found.converged and found.residual <= 1e-12
+                # the same mode: Newton converges quadratically, the pose to rounding
+                error = np.linalg.norm(difference_pose(mode, found.pose_platform_in_ship))
+                assert error < 1e-9, (index, assembly, error)
+
+
+def test_fk_names_the_base_plane_rule_when_it_rejects_a_converged_mode():
+    # the issue's probe: converged to 2e-16 m, then reported "did not converge"
+    target = _general_lengths()
+    rejected = [mode for mode in _general_modes() if not _all_above(mode)]
+    assert len(rejected) == 7
+    for mode in rejected:
+        guess = integrate_pose(mode, np.array([3e-3, 0.0, 0.0, 0.0, math.radians(0.3), 0.0]))
+        with pytest.raises(ForwardKinematicsError, match="converged") as info:
+            forward_kinematics(GENERAL_66, target, guess)
+        message = str(info.value)
+        assert "not above the base plane" in message and "assembly='any'" in message
+        assert "closer guess" not in message
+        result = forward_kinematics(GENERAL_66, target, guess, raise_on_failure=False)
+        assert not result.converged and result.residual <= 1e-12
+        assert "not above the base plane" in result.rejected
+
+
+def test_fk_refuses_an_unknown_assembly_rule(paper_params):
+    with pytest.raises(ForwardKinematicsError, match="assembly 'below'"):
+        forward_kinematics(paper_params.geometry, np.full(6, 1.65), assembly="below")
+
+
+@pytest.mark.slow
+def test_a_dense_multi_start_finds_exactly_the_listed_modes():
+    """1500 random starts (about 12 s): every converged start lands on one of the eight."""
+    target = _general_lengths()
+    modes = _general_modes()
+    rng = np.random.default_rng(0)
+    seen = set()
+    for _ in range(1500):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        rotation = pin.Quaternion(q[3], q[0], q[1], q[2]).toRotationMatrix()
+        guess = pin.SE3(rotation, rng.uniform([-1.5, -1.5, -2.5], [1.5, 1.5, 2.5]))
+        result = forward_kinematics(
+            GENERAL_66, target, guess, raise_on_failure=False, assembly="any", max_iterations=200
+        )
+        if not result.converged:
+            continue
+        distances = [
+            np.linalg.norm(difference_pose(m, result.pose_platform_in_ship)) for m in modes
+        ]
+        assert min(distances) < 1e-6, "a mode not in the list"
+        seen.add(int(np.argmin(distances)))
+    assert seen == set(range(8))
