@@ -38,7 +38,8 @@ longer than a day is refused when the spec is built, a sea asking more than ten 
 stroke when the simulator is built, each with an
 :class:`~stewart_pin.errors.ImplausibleInputError` that says how to insist: ``force = true``.
 
-Quantities may be given with units (``duration = "2 min"`` is not accepted, ``"120 s"`` is).
+Quantities may be given with units (``duration = "2 min"``, ``step = "0.5 ms"``; see
+:mod:`stewart_pin.params.units`).
 """
 
 from __future__ import annotations
