@@ -81,6 +81,7 @@ __all__ = [
     "Supervisor",
     "SupervisorParams",
     "supervisor_from_spec",
+    "NORMAL",
     "REDUCED",
     "HOLD",
     "PARK",
