@@ -27,6 +27,8 @@ __all__ = [
     "SimulationDivergedError",
     "ResultsError",
     "OptionalDependencyError",
+    "LinearisationError",
+    "OperatingPointError",
 ]
 
 
@@ -132,3 +134,13 @@ class ResultsError(StewartPinError):
 
 class OptionalDependencyError(StewartPinError, ImportError):
     """An optional extra (meshcat for the browser view) is not installed."""
+
+
+class LinearisationError(StewartPinError):
+    """The closed loop cannot be linearised as asked (a controller without readable internal
+    states, an operating point that is not an equilibrium, a bad analysis option)."""
+
+
+class OperatingPointError(LinearisationError, UnreachablePoseError):
+    """The operating point of a linearisation lies outside the workspace (a leg out of its
+    stroke, a singular pose) or cannot be held at rest by the valves."""
