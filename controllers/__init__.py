@@ -21,6 +21,7 @@ from .base import (
 from .filters import CommandFilterParams, SecondOrderTracker, VelocityObserverParams
 from .pid import PIDController, PIDGains, PIDSpec
 from .spec import CONTROLLER_NAMES, controller_from_spec, load_controller
+from .state import ControllerStateError
 
 __all__ = [
     "Controller",
@@ -28,6 +29,7 @@ __all__ = [
     "DEFAULT_RATE",
     "NonFiniteMeasurementError",
     "ControllerSpecError",
+    "ControllerStateError",
     "VelocityObserverParams",
     "CommandFilterParams",
     "SecondOrderTracker",

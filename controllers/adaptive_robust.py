@@ -219,6 +219,7 @@ from . import _kernels as K
 from ._kernels import arc_step
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
 from .filters import CommandFilterParams, VelocityObserverParams, tracker_gains
+from .state import StateField
 
 __all__ = [
     "ArcGains",
@@ -656,6 +657,38 @@ class AdaptiveRobustController(BaseController):
         self.disturbance_hat = np.zeros(6)  # A_hat [m^3/s]
         self._filter_state = np.zeros((2, 6))  # command filter: x3d estimate, dx3d/dt
         self._filter_gains[2] = 0.0
+        self._v_s = 0.0
+        self._projection_active = False
+        self._stepped = False
+
+    def _own_state_schema(self) -> dict[str, StateField]:
+        six = StateField((6,))
+        return {
+            "integral": six,
+            "theta_hat": StateField((10,)),
+            "friction_hat": StateField((6, 2)),
+            "disturbance_hat": six,
+            "command_filter": StateField((2, 6)),
+            "command_filter_started": StateField((), "bool"),
+        }
+
+    def _get_own_state(self) -> dict[str, Any]:
+        return {
+            "integral": self.integral,
+            "theta_hat": self.theta_hat,
+            "friction_hat": self.friction_hat,
+            "disturbance_hat": self.disturbance_hat,
+            "command_filter": self._filter_state,
+            "command_filter_started": self._filter_gains[2] > 0.5,
+        }
+
+    def _set_own_state(self, state: dict[str, np.ndarray]) -> None:
+        self.integral = state["integral"]
+        self.theta_hat = state["theta_hat"]
+        self.friction_hat = state["friction_hat"]
+        self.disturbance_hat = state["disturbance_hat"]
+        self._filter_state = state["command_filter"]
+        self._filter_gains[2] = 1.0 if bool(state["command_filter_started"]) else 0.0
         self._v_s = 0.0
         self._projection_active = False
         self._stepped = False

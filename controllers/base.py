@@ -31,6 +31,7 @@ from stewart_pin.reference import Measurement, Reference
 
 from ._kernels import checked_load_pressures, saturate
 from .filters import SecondOrderTracker, VelocityObserverParams
+from .state import StateField, checked_state, copy_state, optional_field
 
 __all__ = [
     "Controller",
@@ -75,6 +76,14 @@ class Controller(Protocol):
 
     def to_spec(self) -> dict[str, Any]:
         """The spec (a TOML-ready dictionary) that rebuilds this controller."""
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """Everything carried from one sample to the next, as named float64/bool/int64 arrays
+        (copies); see :mod:`controllers.state`."""
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Restore a :meth:`get_state` result; checks every field first and raises a
+        :class:`~controllers.state.ControllerStateError` naming the bad one."""
 
 
 def _finite(name: str, array: np.ndarray) -> None:
@@ -202,6 +211,62 @@ class BaseController(abc.ABC):
         """Internal signals of the last step (new arrays each step, safe to keep)."""
         return dict(self._signals)
 
+    def state_schema(self) -> dict[str, StateField]:
+        """The fields of :meth:`get_state`: the observer's, the held output, the subclass's."""
+        six, flag = StateField((6,)), StateField((), "bool")
+        return {
+            "observer_position": six,
+            "observer_rate": six,
+            "observer_initialized": flag,
+            "previous_reference_acceleration": six,
+            "previous_reference_acceleration_set": flag,
+            "start_lengths": six,
+            "start_lengths_set": flag,
+            "output": six,
+            **self._own_state_schema(),
+        }
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """The state carried between samples, as named arrays (copies; see the protocol)."""
+        obs = self._observer
+        previous, previous_set = optional_field(self._previous_reference_acceleration)
+        start, start_set = optional_field(self._start_lengths)
+        values = {
+            "observer_position": obs.position,
+            "observer_rate": obs.rate,
+            "observer_initialized": obs.initialized,
+            "previous_reference_acceleration": previous,
+            "previous_reference_acceleration_set": previous_set,
+            "start_lengths": start,
+            "start_lengths_set": start_set,
+            "output": self._u,
+            **self._get_own_state(),
+        }
+        return copy_state(values, self.state_schema())
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Restore :meth:`get_state`'s arrays; nothing changes unless every field is valid.
+
+        Raises:
+            ControllerStateError: a missing or unknown field, a wrong shape or dtype, a NaN.
+        """
+        s = checked_state(state, self.state_schema(), type(self).__name__)
+        obs = self._observer
+        if bool(s["observer_initialized"]):
+            obs.reset(s["observer_position"], s["observer_rate"])
+        else:
+            obs.reset()
+            obs.position, obs.rate = s["observer_position"], s["observer_rate"]
+        self._previous_reference_acceleration = (
+            s["previous_reference_acceleration"]
+            if bool(s["previous_reference_acceleration_set"])
+            else None
+        )
+        self._start_lengths = s["start_lengths"] if bool(s["start_lengths_set"]) else None
+        self._u = s["output"]
+        self._signals = {}
+        self._set_own_state(s)
+
     @abc.abstractmethod
     def to_spec(self) -> dict[str, Any]:
         """The spec that rebuilds this controller."""
@@ -253,6 +318,18 @@ class BaseController(abc.ABC):
 
     def _reset_state(self) -> None:
         """Subclasses: forget integrators and estimates."""
+        return None
+
+    def _own_state_schema(self) -> dict[str, StateField]:
+        """Subclasses: the fields of their own state (integrators, estimates, flags)."""
+        return {}
+
+    def _get_own_state(self) -> dict[str, Any]:
+        """Subclasses: the values of :meth:`_own_state_schema`'s fields."""
+        return {}
+
+    def _set_own_state(self, state: dict[str, np.ndarray]) -> None:
+        """Subclasses: take their fields from a checked state (arrays already copied)."""
         return None
 
     def _command(

@@ -64,6 +64,7 @@ from stewart_pin.reference import Measurement, Reference
 
 from .base import DEFAULT_RATE, BaseController
 from .filters import VelocityObserverParams
+from .state import StateField, optional_field
 
 __all__ = ["PIDGains", "PIDSpec", "PIDController"]
 
@@ -141,6 +142,28 @@ class PIDController(BaseController):
     def _reset_state(self) -> None:
         self.integral = np.zeros(6)
         self.feedforward_pressure: np.ndarray | None = None  # low-passed p_L [Pa]
+
+    def _own_state_schema(self) -> dict[str, StateField]:
+        six = StateField((6,))
+        return {
+            "integral": six,
+            "feedforward_pressure": six,
+            "feedforward_pressure_set": StateField((), "bool"),
+        }
+
+    def _get_own_state(self) -> dict[str, Any]:
+        pressure, pressure_set = optional_field(self.feedforward_pressure)
+        return {
+            "integral": self.integral,
+            "feedforward_pressure": pressure,
+            "feedforward_pressure_set": pressure_set,
+        }
+
+    def _set_own_state(self, state: dict[str, np.ndarray]) -> None:
+        self.integral = state["integral"]
+        self.feedforward_pressure = (
+            state["feedforward_pressure"] if bool(state["feedforward_pressure_set"]) else None
+        )
 
     def reset(self, measurement: Measurement | None = None) -> None:
         """Forget all internal state; with a measurement, start bumpless.
