@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import control
 import numpy as np
@@ -93,14 +94,15 @@ class ClosedLoopModel:
         period: T [s].
         plant: The continuous plant's linearisation. controller: the controller's.
         system: ``control.ss`` (dt = T): inputs ``w_t`` (18) then ``w_m`` (18); outputs the
-            residual (6: m, rad), the leg errors ``l - l_d`` (6, m) and the command deviation
-            (6, mA).
+            residual (6: m, rad), the leg errors ``l - l_d`` (6, m), the command deviation
+            (6, mA) and the leg lengths' deviation (6, m).
         loop: ``control.ss`` (dt = T), the loop broken at the valve commands: ``L = -G`` with
             ``G`` from the valves' commands in to the controller's commands out (negative
             feedback convention: the loop closes as ``1 + L``).
         state_names: The names of the closed loop's states.
         latency, sensor_rate: The motion sensor's latency [s] and sample rate [Hz] (0:
             continuous), applied to ``w_m`` in :meth:`ship_response`.
+        settled: The controller at its equilibrium (reusable: ``linearise(controller=...)``).
     """
 
     spec: RunSpec
@@ -114,7 +116,7 @@ class ClosedLoopModel:
     state_names: tuple[str, ...]
     latency: float = 0.0
     sensor_rate: float = 0.0
-    _cache: dict = field(default_factory=dict, repr=False)
+    settled: Any = field(default=None, repr=False)
 
     # ------------------------------------------------------------------ poles
     def poles_z(self) -> np.ndarray:
@@ -143,8 +145,8 @@ class ClosedLoopModel:
         return factor
 
     def ship_response(self, omega) -> np.ndarray:
-        """(n, 18, 6) complex: the outputs (residual, leg errors, command) per unit ship
-        coordinate (x, y, z, roll, pitch, yaw) at ``omega`` [rad/s]."""
+        """(n, 24, 6) complex: the outputs (residual, leg errors, command, leg lengths) per
+        unit ship coordinate (x, y, z, roll, pitch, yaw) at ``omega`` [rad/s]."""
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         A, B, C, D = (np.asarray(m) for m in (self.system.A, self.system.B, self.system.C,
                                                self.system.D))  # fmt: skip
@@ -213,14 +215,16 @@ def linearise(
     B[N_PLANT:, 18:] = Bzw
     # outputs: residual, leg errors (l - l_d of the true ship), command deviation
     jac = _leg_error_rows(plant_model)
-    C = np.zeros((18, n))
-    D = np.zeros((18, 36))
+    C = np.zeros((24, n))
+    D = np.zeros((24, 36))
     C[:6, :N_PLANT] = plant.C_residual
     D[:6, :18] = plant.C_residual @ lam + plant.D_residual
     C[6:12, :N_PLANT] = jac["x"]
     D[6:12, :18] = jac["x"] @ lam + jac["w"]
-    C[12:, :N_PLANT], C[12:, N_PLANT:] = Dx, Cz
-    D[12:, :18], D[12:, 18:] = Dx @ lam, Dzw
+    C[12:18, :N_PLANT], C[12:18, N_PLANT:] = Dx, Cz
+    D[12:18, :18], D[12:18, 18:] = Dx @ lam, Dzw
+    C[18:, :N_PLANT] = jac["x"]
+    D[18:, :18] = jac["x"] @ lam
     system = control.ss(A, B, C, D, dt=T)
     G_A = np.zeros((n, n))
     G_A[:N_PLANT, :N_PLANT] = phi
@@ -243,6 +247,7 @@ def linearise(
         state_names=(*STATE_NAMES, *(f"controller.{s}" for s in ctrl.names)),
         latency=float(sensor.get("latency", 0.0)),
         sensor_rate=float(sensor.get("sample_rate", 0.0)),
+        settled=controller,
     )
 
 

@@ -108,7 +108,8 @@ def friction_params(hydraulics: HydraulicParams, friction: str | float) -> Hydra
     """
     if friction == "rest":
         return hydraulics
-    b, fc, vs = hydraulics.viscous_friction, hydraulics.coulomb_friction, hydraulics.friction_velocity
+    b, fc = hydraulics.viscous_friction, hydraulics.coulomb_friction
+    vs = hydraulics.friction_velocity
     extra = 0.0 if friction == "sliding" else fc / vs * _sech2_mean(float(friction), vs)
     return hydraulics.replace(viscous_friction=b + extra, coulomb_friction=0.0)
 
