@@ -124,9 +124,12 @@ class ClosedLoopModel:
         return np.linalg.eigvals(self.system.A)
 
     def poles(self) -> np.ndarray:
-        """The poles ``s = ln(z) / T`` [1/s] (the principal branch)."""
+        """The poles ``s = ln(z) / T`` [1/s] (the principal branch; a pole at z = 0, a state
+        the next sample overwrites, maps to -inf)."""
         z = self.poles_z().astype(complex)
-        return np.log(z) / self.period
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.log(z) / self.period
+        return np.where(z == 0, -np.inf, s)
 
     def is_stable(self) -> bool:
         """All discrete poles inside the unit circle."""
