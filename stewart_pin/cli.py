@@ -159,7 +159,84 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="start a detached server, print its URL and process id, and return",
     )
+    _add_analyse(sub)
     return parser
+
+
+# ---------------------------------------------------------------- analyse (linear analysis)
+def _friction(text: str):
+    if text in ("rest", "sliding"):
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected rest, sliding or a piston-speed standard deviation in m/s"
+        ) from None
+    if not (value > 0.0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: a speed must be a positive number of m/s")
+    return value
+
+
+def _add_analyse(sub) -> None:
+    analyse = sub.add_parser(
+        "analyse",
+        help="linear analysis of the closed loop: poles, modes, margins, Bode plots",
+        description="Linearise the closed loop at rest (the ship still at --ship, the platform "
+        "on its reference) and print the least-damped modes named in platform DOF, the "
+        "uniform gain range and the disk margin of the loop broken at the valves; write "
+        "analysis.json and Bode plots of ship motion -> residual per DOF into --out. Without "
+        "--spec: the paper's plant with PID, PID-FF and the adaptive robust controller.",
+    )
+    analyse.add_argument("--spec", type=Path, help="a run spec (TOML); its controller is analysed")
+    analyse.add_argument(
+        "--controller", action="append", choices=("pid", "pid-ff", "adaptive-robust"),
+        help="without --spec: a controller of the paper's setting (repeatable; default all)",
+    )  # fmt: skip
+    analyse.add_argument(
+        "--friction", type=_friction, action="append",
+        help="cylinder friction's slope: rest, sliding, or a piston-speed standard deviation "
+        "in m/s (repeatable; default rest and sliding)",
+    )  # fmt: skip
+    analyse.add_argument(
+        "--ship", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        help="the ship's coordinates at rest [m, m, m, deg, deg, deg] (default level)",
+    )  # fmt: skip
+    analyse.add_argument("--out", type=Path, default=Path("results/analysis"),
+                         help="output directory (default results/analysis)")  # fmt: skip
+
+
+def _cmd_analyse(args) -> int:
+    import math
+
+    from .analysis import OperatingPoint, linearise
+    from .analysis.report import write_report
+    from .simulation import RunSpec, paper_run_spec
+
+    _check_out(args.out)
+    if args.spec is not None:
+        if args.controller:
+            raise ParameterError("--controller cannot be combined with --spec", "--controller")
+        specs = [RunSpec.from_toml(args.spec)]
+    else:
+        names = args.controller or ["pid", "pid-ff", "adaptive-robust"]
+        specs = [paper_run_spec("roll-sine", name) for name in names]
+    ship = [0.0] * 6 if args.ship is None else list(args.ship)
+    ship[3:] = [math.radians(v) for v in ship[3:]]
+    models = []
+    for spec in specs:
+        settled = None
+        for friction in args.friction or ["rest", "sliding"]:
+            point = OperatingPoint(ship_coordinates=tuple(ship), friction=friction)
+            model = linearise(spec, point, controller=settled)
+            settled = model.settled
+            models.append(model)
+    print(write_report(models, args.out))
+    print(f"wrote {args.out}/analysis.json and the Bode plots")
+    return 0
+
+
+# ---------------------------------------------------------------- (end of analyse)
 
 
 _LONG_RUN = 600.0
@@ -340,6 +417,7 @@ _COMMANDS = {
     "params": _cmd_params,
     "urdf": _cmd_urdf,
     "view": _cmd_view,
+    "analyse": _cmd_analyse,
 }
 
 
