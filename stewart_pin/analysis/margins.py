@@ -1,11 +1,18 @@
 """Stability margins of the loop broken at the valve commands.
 
 * Per leg: the loop of leg ``i`` broken at its valve command, the five other legs closed;
-  classical gain and phase margins of that SISO loop (``control.stability_margins``).
-* The multivariable loop: the balanced disk margin of ``L = -G`` (``control.disk_margins``,
-  skew 0), and the *uniform gain margin*: the range of one factor ``k`` multiplying all six
-  commands' deviations (the feedback gains of a PID) over which the loop stays stable, with
-  the mode that goes unstable at each end.
+  classical gain and phase margins of that SISO loop (``control.stability_margins`` on its
+  frequency response).
+* The multivariable loop: the balanced disk margin of ``L = -G`` (skew 0: ``alpha = 1 / max_w
+  mu(S - I/2)`` with ``S = (I + L)^-1`` and mu's upper bound for six independent complex
+  disks, slycot's ``ab13md``, as ``control.disk_margins`` computes it), and the *uniform gain
+  margin*: the range of one factor ``k`` multiplying all six commands' deviations (the feedback
+  gains of a PID) over which the loop stays stable, from the closed loop's eigenvalues.
+
+The frequency responses are evaluated here, ``C (zI - A)^-1 B`` by a linear solve per
+frequency: python-control's own evaluation of these 66-84-state discrete loops (which have
+poles at ``z ~ 1``: the legs drift under a held current) was off by up to 12 at 3 Hz, and its
+disk margins with it (0.019 and 0.215 for two identical loops).
 """
 
 from __future__ import annotations
@@ -15,7 +22,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-__all__ = ["LegMargin", "Margins", "margins", "gain_scaled_poles"]
+__all__ = ["LegMargin", "Margins", "margins", "gain_scaled_poles", "loop_response"]
 
 
 @dataclass(frozen=True)
@@ -92,21 +99,55 @@ def _uniform_range(model) -> tuple[float, float, float]:
     return k_low, float(k_high), freq
 
 
+def loop_response(model, omega: np.ndarray) -> np.ndarray:
+    """(n, 6, 6) complex ``L(e^{j omega T})`` of the loop broken at the valves."""
+    A, B, C = _loop_parts(model)
+    eye = np.eye(A.shape[0])
+    out = np.empty((len(omega), 6, 6), dtype=complex)
+    for i, w in enumerate(omega):
+        out[i] = -C @ np.linalg.solve(np.exp(1j * w * model.period) * eye - A, B)
+    return out
+
+
+def _disk(response: np.ndarray) -> tuple[float, float, float]:
+    from slycot import ab13md
+
+    alphas = []
+    for L in response:
+        M = np.linalg.inv(np.eye(6) + L) - 0.5 * np.eye(6)
+        mu = ab13md(M, np.ones(6, dtype=int), 2 * np.ones(6, dtype=int))[0]
+        alphas.append(1.0 / mu)
+    alpha = float(min(alphas))
+    if alpha >= 2.0:
+        return alpha, float("inf"), 90.0
+    gamma_max = (1 + alpha / 2) / (1 - alpha / 2)
+    gamma_min = 1.0 / gamma_max
+    cos_phase = (1 + gamma_min * gamma_max) / (gamma_min + gamma_max)
+    return alpha, gamma_max, float(np.degrees(np.arccos(min(cos_phase, 1.0))))
+
+
 def margins(model, omega: np.ndarray | None = None) -> Margins:
     """The margins of a :class:`~.closed_loop.ClosedLoopModel` (``omega`` [rad/s]: the grid of
-    the disk margin, default 0.1 rad/s to the Nyquist frequency)."""
+    the frequency responses, default 0.01 Hz to the Nyquist frequency)."""
     A, B, C = _loop_parts(model)
     T = model.period
     if omega is None:
-        omega = np.logspace(-1, np.log10(0.999 * np.pi / T), 600)
+        omega = 2 * np.pi * np.logspace(-2, np.log10(0.499 / T), 500)
+    response = loop_response(model, omega)
     legs = []
+    eye = np.eye(A.shape[0])
     for i in range(6):
         others = [j for j in range(6) if j != i]
         A_i = A + B[:, others] @ C[others, :]
-        L_i = control.ss(A_i, B[:, [i]], -C[[i], :], np.zeros((1, 1)), dt=T)
-        gm, pm, _, w_phase, w_gain, _ = control.stability_margins(L_i)
+        L_i = np.array([
+            -(C[[i], :] @ np.linalg.solve(np.exp(1j * w * T) * eye - A_i, B[:, [i]]))[0, 0]
+            for w in omega
+        ])  # fmt: skip
+        gm, pm, _, w_phase, w_gain, _ = control.stability_margins(
+            (np.abs(L_i), np.degrees(np.unwrap(np.angle(L_i))), omega)
+        )
         legs.append(LegMargin(float(gm), float(pm), float(w_phase) / (2 * np.pi),
                               float(w_gain) / (2 * np.pi)))  # fmt: skip
-    dm, dgm, dpm = control.disk_margins(model.loop, omega, skew=0.0)
+    dm, dgm, dpm = _disk(response)
     k_low, k_high, freq = _uniform_range(model)
-    return Margins(tuple(legs), float(dm), float(dgm), float(dpm), (k_low, k_high), freq)
+    return Margins(tuple(legs), dm, dgm, dpm, (k_low, k_high), freq)

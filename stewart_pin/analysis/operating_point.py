@@ -94,9 +94,15 @@ class OperatingPoint:
 
 
 def _sech2_mean(sigma: float, v_s: float) -> float:
-    """E[sech^2(v / v_s)] for v ~ N(0, sigma^2) (Gauss-Hermite, 80 nodes)."""
-    nodes, weights = np.polynomial.hermite_e.hermegauss(80)
-    return float(weights @ (1.0 / np.cosh(sigma * nodes / v_s) ** 2) / math.sqrt(2.0 * math.pi))
+    """E[sech^2(v / v_s)] for v ~ N(0, sigma^2): the trapezoid rule over +-8 sigma with a
+    spacing of a fortieth of the narrower of the two widths (both integrands resolved; a
+    Gauss-Hermite rule misses the sech^2 spike once sigma >> v_s)."""
+    width = min(sigma, v_s) / 40.0
+    v = np.linspace(-8.0 * sigma, 8.0 * sigma, int(16.0 * sigma / width) + 1)
+    u = np.minimum(np.abs(v) / v_s, 350.0)  # (cosh overflows past ~710)
+    density = np.exp(-0.5 * (v / sigma) ** 2) / (sigma * math.sqrt(2.0 * math.pi))
+    f = density / np.cosh(u) ** 2
+    return float((v[1] - v[0]) * (f.sum() - 0.5 * (f[0] + f[-1])))
 
 
 def friction_params(hydraulics: HydraulicParams, friction: str | float) -> HydraulicParams:

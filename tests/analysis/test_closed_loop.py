@@ -146,3 +146,12 @@ def test_the_residual_of_a_level_ship_is_zero_at_the_equilibrium(pid_model):
     target = pin.SE3(np.eye(3), np.array([0.0, 0.0, -BASE.platform.geometry.neutral_height]))
     pose = eq.ship.pose_ship_in_world * eq.pose_platform_in_ship
     assert np.allclose(pose.translation, target.translation, atol=1e-12)
+
+
+def test_the_disk_margin_is_no_larger_than_the_uniform_gain_margin(pid_model):
+    # a uniform real gain k on all six commands is one of the disk's perturbations, so the
+    # disk's gain factor cannot exceed k_high (measured: 1.29 against 1.50)
+    found = margins(pid_model)
+    assert 1.0 < found.disk_gain_margin <= found.gain_range[1]
+    leg = found.legs[0]
+    assert leg.gain_margin > 1.0 and leg.phase_margin > 0.0
