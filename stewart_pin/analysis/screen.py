@@ -14,7 +14,9 @@ for a narrow-banded Gaussian response (offshore practice):
 * expected maximum over a duration ``D``: ``sqrt(m0) (sqrt(2 ln N) + 0.5772 / sqrt(2 ln N))``
   with ``N = D / T_z`` cycles.
 
-:func:`screen` is what a campaign calls to decide which sea states need a time-domain run.
+:func:`screen` is what a campaign calls to decide which sea states need a time-domain run:
+``screen(run_spec).residual_significant()`` is ``{"X": mm, ..., "Rz": deg}`` like the residual
+amplitudes of ``metrics.json``.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import numpy as np
 from ..errors import LinearisationError
 from ..ship import motion_from_spec
 from ..ship.harmonic import HarmonicMotion
+from ..simulation.metrics import DOF_NAMES
 from ..simulation.spec import RunSpec
 from .closed_loop import ClosedLoopModel, linearise
 from .operating_point import OperatingPoint
@@ -73,6 +76,20 @@ class ScreenResult:
     def as_dict(self) -> dict[str, float]:
         """``{output name: significant amplitude}`` (SI units: m, rad, mA)."""
         return dict(zip(self.names, self.significant.tolist(), strict=True))
+
+    def residual_significant(self) -> dict[str, float]:
+        """The residual's significant amplitudes in the metrics' names and units
+        (``X, Y, Z`` in mm, ``Rx, Ry, Rz`` in deg, as ``metrics.json`` has them)."""
+        return _display(self.significant[:6])
+
+    def residual_expected_maximum(self) -> dict[str, float]:
+        """The residual's expected maxima over ``duration``, as :meth:`residual_significant`."""
+        return _display(self.expected_maximum[:6])
+
+
+def _display(values: np.ndarray) -> dict[str, float]:
+    scale = np.array([1e3, 1e3, 1e3, *(3 * [180.0 / np.pi])])
+    return dict(zip(DOF_NAMES, (np.asarray(values) * scale).tolist(), strict=True))
 
 
 def screen_model(model: ClosedLoopModel, motion: HarmonicMotion, duration: float) -> ScreenResult:

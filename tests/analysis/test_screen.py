@@ -39,12 +39,22 @@ def test_significant_residuals_of_the_screen_match_the_time_domain(hs):
     sim = Simulator(spec, build_controller(spec)).run()
     t = sim.series["time"]
     measured = 2.0 * sim.series["residual"][t >= 10.0].std(axis=0)
-    predicted = screen(spec).significant[:6]
+    result = screen(spec)
+    predicted = result.significant[:6]
     # the DOFs the sea moves (yaw's residual is 1e-4 of heave's: second order, not linear)
     moved = measured > 0.01 * measured.max()
     assert moved.sum() == 5
     # measured within 4 %; the bound is 15 %
     np.testing.assert_allclose(predicted[moved], measured[moved], rtol=0.15)
+    shown = result.residual_significant()
+    assert shown["Z"] == pytest.approx(predicted[2] * 1e3) and set(shown) == {
+        "X",
+        "Y",
+        "Z",
+        "Rx",
+        "Ry",
+        "Rz",
+    }
 
 
 def test_the_screen_refuses_a_motion_that_is_not_made_of_harmonics(tmp_path):
