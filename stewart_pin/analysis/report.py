@@ -67,6 +67,13 @@ def format_summary(data: dict) -> str:
             + (f", crossing at {data['critical_frequency_hz']:.2f} Hz"
                if data["critical_frequency_hz"] else "")  # fmt: skip
         )
+        legs = [leg for leg in data["legs"] if leg["gain_margin"] is not None]
+        if legs:
+            gms = [leg["gain_margin"] for leg in legs]
+            pms = [leg["phase_margin_deg"] for leg in legs if leg["phase_margin_deg"] is not None]
+            pm_text = f", phase margin {min(pms):.3g}-{max(pms):.3g} deg" if pms else ""
+            lines.append(f"  per leg (others closed): gain margin x{min(gms):.3g}-{max(gms):.3g}"
+                         f"{pm_text}")  # fmt: skip
         d = data["disk_margin"]
         lines.append(f"  disk margin (balanced, multivariable): alpha {d['alpha']:.3g}, gain x"
                      f"{d['gain']:.3g}, phase {d['phase_deg']:.3g} deg")  # fmt: skip
