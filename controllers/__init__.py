@@ -24,6 +24,7 @@ from .filters import CommandFilterParams, SecondOrderTracker, VelocityObserverPa
 from .pid import PIDController, PIDGains, PIDSpec, build_pid
 from .registry import CONTROLLERS, ControllerContext, ControllerEntry, register_controller
 from .spec import controller_from_spec, load_controller, parse_spec
+from .state import ControllerStateError
 
 # the library's controllers: one line each
 register_controller("pid", PIDSpec, build_pid, "PID of Eq. 49 with Table 2's gains (the paper's "
@@ -39,6 +40,7 @@ __all__ = [
     "DEFAULT_RATE",
     "NonFiniteMeasurementError",
     "ControllerSpecError",
+    "ControllerStateError",
     "VelocityObserverParams",
     "CommandFilterParams",
     "SecondOrderTracker",

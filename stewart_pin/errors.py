@@ -30,6 +30,8 @@ __all__ = [
     "ResultsError",
     "OptionalDependencyError",
     "PluginError",
+    "LinearisationError",
+    "OperatingPointError",
 ]
 
 
@@ -150,3 +152,11 @@ class OptionalDependencyError(StewartPinError, ImportError):
 class PluginError(StewartPinError):
     """An installed plugin (a ``stewart_pin.*`` entry point) could not be loaded or is not what
     its group takes, or two parts were registered under one name."""
+class LinearisationError(StewartPinError):
+    """The closed loop cannot be linearised as asked (a controller without readable internal
+    states, an operating point that is not an equilibrium, a bad analysis option)."""
+
+
+class OperatingPointError(LinearisationError, UnreachablePoseError):
+    """The operating point of a linearisation lies outside the workspace (a leg out of its
+    stroke, a singular pose) or cannot be held at rest by the valves."""

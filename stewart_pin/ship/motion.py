@@ -53,6 +53,7 @@ __all__ = [
     "DOF_UNITS",
     "common_options",
     "dof_index",
+    "state_from_coordinates",
 ]
 
 DOFS: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")

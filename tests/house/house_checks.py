@@ -199,6 +199,15 @@ def _names_in(node: ast.AST) -> set[str]:
     return names
 
 
+def _dotted(node: ast.AST) -> str | None:
+    if isinstance(node, ast.Name):
+        return node.id
+    if isinstance(node, ast.Attribute):
+        base = _dotted(node.value)
+        return None if base is None else f"{base}.{node.attr}"
+    return None
+
+
 def all_problems(root: Path, packages: Iterable[str], users: Iterable[Path] = ()) -> list[str]:
     """``__all__`` that names what is not there, misses what others import from it, or exports
     what nothing else uses. ``users``: further files that may import (tests, benchmarks)."""
@@ -232,6 +241,20 @@ def all_problems(root: Path, packages: Iterable[str], users: Iterable[Path] = ()
         sources[f"<{path}>"] = ast.parse(path.read_text(encoding="utf-8"))
     for name, tree in sources.items():
         is_package = name in modules and modules[name].name == "__init__.py"
+        submodules: dict[str, str] = {}  # local name -> module, for `module.attribute` uses
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                for alias in node.names:
+                    if alias.name in modules:
+                        submodules[alias.asname or alias.name] = alias.name
+        for source, symbol in _imports(tree, name, is_package):
+            if f"{source}.{symbol}" in modules:
+                submodules[symbol] = f"{source}.{symbol}"
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute):
+                dotted = _dotted(node.value)
+                if dotted in submodules:
+                    imported.setdefault(submodules[dotted], set()).add(node.attr)
         for source, symbol in _imports(tree, name, is_package):
             if source == name:
                 continue
