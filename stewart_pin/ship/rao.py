@@ -45,6 +45,7 @@ __all__ = [
     "load_mss_rao",
     "transfer_to_point",
     "rao_from_spec",
+    "supply_vessel_path",
 ]
 
 G = 9.81
@@ -178,15 +179,25 @@ class MotionRAO(RAO):
         raise ShipMotionError("a tabulated RAO built in memory has no spec; load it from a file")
 
 
-def load_mss_rao(path: str | Path, speed_index: int = 0) -> MotionRAO:
+def supply_vessel_path() -> Path:
+    """The MSS supply vessel's file shipped with the package (``stewart_pin/data/
+    mss_supply_vessel/supply.mat``: the MSS toolbox's data, Fossen and Perez, MIT licence,
+    ``LICENSE`` beside it); ``rao = { type = "mss" }`` with no ``path`` reads it."""
+    return Path(__file__).resolve().parents[1] / "data" / "mss_supply_vessel" / "supply.mat"
+
+
+def load_mss_rao(path: str | Path | None = None, speed_index: int = 0) -> MotionRAO:
     """Motion RAOs of an MSS vessel file (``vessel.motionRAO``, e.g. the supply vessel).
 
-    Reads ``path`` with :func:`scipy.io.loadmat`; the data stays where the user keeps it.
-    ``info`` holds the vessel's main dimensions (``vessel.main``) as plain floats.
+    Reads ``path`` with :func:`scipy.io.loadmat`; None reads the supply vessel shipped with
+    the package (:func:`supply_vessel_path`), and the RAO's spec then names no path (a run
+    spec that uses it stays valid on any machine). ``info`` holds the vessel's main
+    dimensions (``vessel.main``) as plain floats.
     """
     from scipy.io import loadmat
 
-    path = Path(path)
+    packaged = path is None
+    path = supply_vessel_path() if packaged else Path(path)
     try:
         data = loadmat(str(path), squeeze_me=True, struct_as_record=False)
     except (OSError, ValueError) as error:
@@ -210,7 +221,10 @@ def load_mss_rao(path: str | Path, speed_index: int = 0) -> MotionRAO:
                 raise ShipMotionError(f"rao.speed_index: {speed_index} outside 0..{a.shape[2] - 1}")
             a, p = a[:, :, speed_index], p[:, :, speed_index]
         values[k] = a * np.exp(1j * p)
-    info: dict[str, Any] = {"spec": {"type": "mss", "path": str(path), "speed_index": speed_index}}
+    spec: dict[str, Any] = {"type": "mss", "speed_index": speed_index}
+    if not packaged:
+        spec["path"] = str(path)
+    info: dict[str, Any] = {"spec": spec}
     main = getattr(vessel, "main", None)
     if main is not None:
         for name in getattr(main, "_fieldnames", []):
@@ -355,7 +369,8 @@ _RAO_TYPES = ("mss", "closed-form", "elevation")
 
 
 def rao_from_spec(spec: Mapping[str, Any], path: str = "rao") -> RAO:
-    """``{"type": "mss", "path": ..., "speed_index": 0}``,
+    """``{"type": "mss", "path": ..., "speed_index": 0}`` (no ``path``: the supply vessel
+    shipped with the package),
     ``{"type": "closed-form", "length": "82.8 m", "beam": ..., "draft": ...,
     "block_coefficient": 0.65, "gm": "2.1 m", "roll_radius_of_gyration": ... |
     "roll_period": ..., "roll_damping_ratio": 0.1}`` or ``{"type": "elevation"}``; any of them
@@ -365,8 +380,11 @@ def rao_from_spec(spec: Mapping[str, Any], path: str = "rao") -> RAO:
     rao: RAO
     if kind == "mss":
         _spec.check_keys(spec, ("type", "path", "speed_index", "point"), path)
-        file = _spec.string(spec, "path", path)
-        rao = load_mss_rao(Path(file).expanduser(), _spec.integer(spec, "speed_index", path, 0))
+        file = _spec.string(spec, "path", path) if "path" in spec else None
+        rao = load_mss_rao(
+            None if file is None else Path(file).expanduser(),
+            _spec.integer(spec, "speed_index", path, 0),
+        )
     elif kind == "closed-form":
         keys = (
             "length",

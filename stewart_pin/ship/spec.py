@@ -24,7 +24,7 @@ Example TOML::
     heading = "150 deg"
     seed = 7
     spectrum = { type = "jonswap", hs = "2.5 m", tp = "9 s", gamma = 3.3 }
-    rao = { type = "mss", path = "~/data/supply.mat" }
+    rao = { type = "mss" }    # the MSS supply vessel shipped with the package; or path = "..."
     centre = [5.0, 0.0, 4.0]
 """
 

@@ -262,3 +262,29 @@ def test_mss_irregular_motion_from_spec(mss):
 def test_mss_missing_file_is_a_clear_error(tmp_path):
     with pytest.raises(ShipMotionError, match="cannot read"):
         load_mss_rao(tmp_path / "none.mat")
+
+
+def test_the_mss_type_without_a_path_reads_the_supply_vessel_shipped_with_the_package():
+    from stewart_pin.ship import motion_from_spec
+    from stewart_pin.ship.rao import rao_from_spec, supply_vessel_path
+
+    packaged = supply_vessel_path()
+    assert packaged.is_file() and (packaged.parent / "LICENSE").is_file()
+    rao = rao_from_spec({"type": "mss"})
+    assert rao.values.shape == (6, 36, 36)
+    assert rao.info["Lpp"] == pytest.approx(82.8, abs=1e-3)
+    # the spec names no path, so a run.toml that uses it stays valid on another machine
+    assert rao.to_spec() == {"type": "mss", "speed_index": 0}
+    spec = {
+        "type": "irregular",
+        "spectrum": {"type": "jonswap", "hs": "1 m", "tp": "8 s"},
+        "rao": {"type": "mss"},
+        "heading": "90 deg",
+    }
+    motion = motion_from_spec(spec)
+    again = motion_from_spec(motion.to_spec())
+    times = np.linspace(0.0, 20.0, 41)
+    np.testing.assert_array_equal(motion.sample(times).position, again.sample(times).position)
+    if MSS_FILE.exists():  # the copy is the shared file, byte for byte
+        assert packaged.read_bytes() == MSS_FILE.read_bytes()
+        np.testing.assert_array_equal(rao.values, load_mss_rao(MSS_FILE).values)
