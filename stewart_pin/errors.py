@@ -27,6 +27,7 @@ __all__ = [
     "SimulationDivergedError",
     "ResultsError",
     "OptionalDependencyError",
+    "CampaignError",
 ]
 
 
@@ -132,3 +133,8 @@ class ResultsError(StewartPinError):
 
 class OptionalDependencyError(StewartPinError, ImportError):
     """An optional extra (meshcat for the browser view) is not installed."""
+
+
+class CampaignError(StewartPinError):
+    """A campaign could not run: its directory holds another campaign, the cluster is
+    unreachable, or a case could not be scheduled."""

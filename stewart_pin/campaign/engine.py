@@ -1,0 +1,195 @@
+"""Runs a campaign on Dask distributed: a local cluster by default, or an existing one.
+
+The client (this process) validates the spec, lays out the directory, submits each case as an
+independent task (:func:`.task.run_case`, one per case, named after the directory and the case)
+and writes ``summary.csv`` atomically each time a case finishes. It holds rows, never series.
+
+* Default cluster: a ``LocalCluster`` of worker processes, one thread each, as many as cores
+  (``workers``); ``scheduler`` submits to an existing scheduler instead (``dask scheduler`` /
+  ``dask worker``, dask-jobqueue, Kubernetes), whose workers must import this package.
+* A worker that dies: the scheduler gives its task to another worker, which finds the case's
+  directory ``running`` and resumes it from its last checkpoint (the case's
+  ``checkpoint_interval``, from its run spec; the simulator's checkpoints fall every 2000
+  integration steps at the finest).
+* A failed case (diverged, a bad state) is a row with ``status = failed`` and its reason.
+* A client that dies (Ctrl-C, SIGKILL): every finished case is on disk; ``campaign run`` on
+  the same directory skips those, resumes the partial ones and runs the rest.
+
+Directory layout: ``campaign.toml`` (the spec as given), ``campaign.json`` (the resolved spec:
+the base as a full run spec; a rerun with another spec is refused), ``cases/<case>/`` (results
+directories), ``summary.csv``, and for a search ``envelope.csv``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import logging
+import os
+from collections import deque
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .._atomic import atomic_write_text
+from ..errors import CampaignError, OptionalDependencyError
+from .plan import CASES, Plan
+from .spec import CampaignSpec, Case
+from .summary import ENVELOPE, SUMMARY, write_table
+from .task import disk_state, outcome_from_disk, run_case
+
+__all__ = ["run_campaign", "prepare_directory", "CampaignRun", "SPEC_AS_GIVEN", "RESOLVED"]
+
+SPEC_AS_GIVEN = "campaign.toml"
+RESOLVED = "campaign.json"
+
+
+@dataclass(frozen=True)
+class CampaignRun:
+    """What :func:`run_campaign` did: the directory, the counts, the dashboard's address."""
+
+    directory: Path
+    cases: int
+    ran: int
+    failed: int
+    operable: int
+    dashboard: str
+
+
+def prepare_directory(spec: CampaignSpec, directory: Path) -> None:
+    """Lay out ``directory`` for ``spec``, or check that it already holds this campaign."""
+    resolved = directory / RESOLVED
+    if resolved.is_file():
+        stored = json.loads(resolved.read_text(encoding="utf-8"))
+        if json.dumps(stored, sort_keys=True, separators=(",", ":")) != spec.fingerprint():
+            raise CampaignError(
+                f"{directory} holds another campaign (its {RESOLVED} differs from this spec); "
+                "give another --out, or rerun it with its own spec"
+            )
+    elif directory.exists() and (not directory.is_dir() or any(directory.iterdir())):
+        raise CampaignError(f"--out: {directory} exists and is not a campaign directory")
+    (directory / CASES).mkdir(parents=True, exist_ok=True)
+    if spec.text:
+        atomic_write_text(directory / SPEC_AS_GIVEN, spec.text)
+    atomic_write_text(resolved, json.dumps(spec.to_dict(), indent=1, sort_keys=True))
+
+
+@contextlib.contextmanager
+def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise OptionalDependencyError(
+            "campaigns run on Dask: pip install 'dask[distributed]' (or stewart-pin[campaign])"
+        ) from None
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as error:
+            raise CampaignError(f"--scheduler {scheduler}: cannot connect: {error}") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    count = workers or os.cpu_count() or 1
+    cluster = LocalCluster(
+        n_workers=count,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=":8787",
+        silence_logs=logging.ERROR,
+    )
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def run_campaign(
+    spec: CampaignSpec,
+    directory: str | Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    echo: Callable[[str], None] = print,
+) -> CampaignRun:
+    """Run every case of ``spec`` not finished in ``directory`` (see the module docstring)."""
+    directory = Path(directory)
+    plan = Plan(spec)
+    prepare_directory(spec, directory)
+    cases_dir = directory / CASES
+    token = hashlib.sha256(str(directory.resolve()).encode()).hexdigest()[:10]
+    ready: deque[tuple[Case, dict[str, Any]]] = deque()
+    futures: dict[Any, Case] = {}
+    ran = 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=plan.total, unit="case", desc=spec.name)
+
+    with _client(workers, scheduler) as client:
+        dashboard = str(getattr(client, "dashboard_link", "") or "")
+        echo(f"dashboard: {dashboard or 'not available (pip install bokeh)'}")
+
+        def submit(case: Case) -> None:
+            where = cases_dir / case.id
+            if disk_state(where) in ("complete", "failed"):
+                ready.append((case, outcome_from_disk(where)))
+                return
+            future = client.submit(
+                run_case, str(where), case.run, spec.keep, key=f"stewart-pin-{token}-{case.id}",
+                pure=False,
+            )  # fmt: skip
+            futures[future] = case
+
+        def finish(case: Case, outcome: dict[str, Any]) -> None:
+            for new in plan.record(case, outcome):
+                submit(new)
+            write_table(directory / SUMMARY, plan.summary_rows())
+            if spec.search is not None:
+                write_table(directory / ENVELOPE, plan.envelope_rows())
+            if bar is not None:
+                bar.update(1)
+
+        from dask.distributed import wait
+
+        try:
+            for case in plan.start():
+                submit(case)
+            while ready or futures:
+                while ready:
+                    finish(*ready.popleft())
+                if not futures:
+                    continue
+                done, _ = wait(list(futures), return_when="FIRST_COMPLETED")
+                for future in done:
+                    case = futures.pop(future)
+                    try:
+                        outcome = future.result()
+                    except Exception as error:  # the cluster gave up (a worker died too often)
+                        outcome = {"status": "failed", "metrics": None,
+                                   "reason": f"the task failed on the cluster: {error!r}"}  # fmt: skip
+                    ran += 1
+                    future.release()
+                    finish(case, outcome)
+        finally:
+            if bar is not None:
+                bar.close()
+    rows = plan.summary_rows()
+    write_table(directory / SUMMARY, rows)
+    if spec.search is not None:
+        write_table(directory / ENVELOPE, plan.envelope_rows())
+    return CampaignRun(
+        directory,
+        len(rows),
+        ran,
+        sum(row["status"] != "complete" for row in rows),
+        sum(bool(row["operable"]) for row in rows),
+        dashboard,
+    )

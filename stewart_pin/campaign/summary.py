@@ -1,0 +1,91 @@
+"""``summary.csv`` and ``envelope.csv``: one row per case, one row per search.
+
+``summary.csv`` columns: ``case``, one per axis (its dotted path; values in SI, names as
+given), ``status`` (``complete`` or ``failed``), ``reason`` (why a case failed), ``wall_time``
+(wall-clock seconds of integration, every session of a resumed run), every metric of
+``metrics.json`` flattened with dots (:func:`~.criteria.flatten_metrics`; its units),
+``operable``, and ``margin.<criterion>`` (limit - value) per criterion. Rows are in case
+order. Floats are written with Python's shortest round-trip repr, so a table read back holds
+the very numbers of ``metrics.json``. Both files are written atomically (temporary file,
+rename): a reader, or a client killed mid-write, never leaves half a table.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from .._atomic import atomic_write_text
+from .criteria import Criteria, flatten_metrics
+
+__all__ = ["case_row", "write_table", "read_table", "SUMMARY", "ENVELOPE"]
+
+SUMMARY = "summary.csv"
+ENVELOPE = "envelope.csv"
+
+
+def case_row(
+    case_id: str, values: Mapping[str, Any], outcome: Mapping[str, Any], criteria: Criteria
+) -> dict[str, Any]:
+    """The summary row of one case's outcome (see :func:`.task.outcome_from_disk`)."""
+    metrics = outcome.get("metrics")
+    flat = flatten_metrics(metrics) if metrics else None
+    row: dict[str, Any] = {"case": case_id, **values}
+    row["status"] = outcome["status"]
+    row["reason"] = outcome.get("reason", "")
+    row["wall_time"] = outcome.get("wall_time", math.nan)
+    row.update(flat or {})
+    row["operable"] = outcome["status"] == "complete" and criteria.operable(flat)
+    for key, margin in criteria.margins(flat).items():
+        row[f"margin.{key}"] = margin
+    return row
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return "" if math.isnan(value) else repr(value)
+    return str(value)
+
+
+def write_table(path: str | Path, rows: Iterable[Mapping[str, Any]]) -> Path:
+    """Write ``rows`` as CSV, atomically; the columns are their keys' union, in order."""
+    rows = list(rows)
+    columns: dict[str, None] = {}
+    for row in rows:
+        for key in row:
+            columns.setdefault(key, None)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(list(columns))
+    for row in rows:
+        writer.writerow([_text(row.get(column, "")) for column in columns])
+    return atomic_write_text(path, buffer.getvalue())
+
+
+def read_table(path: str | Path) -> list[dict[str, Any]]:
+    """Read a table back: numbers as floats, ``true``/``false`` as booleans, blanks as NaN
+    (``status``, ``reason``, ``case``, ``note`` and names stay strings)."""
+    with open(path, newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    return [{key: _value(key, text) for key, text in row.items()} for row in rows]
+
+
+def _value(key: str, text: str) -> Any:
+    if key in ("case", "status", "reason", "note"):
+        return text
+    if text == "true":
+        return True
+    if text == "false":
+        return False
+    if text == "":
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        return text
