@@ -159,7 +159,106 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="start a detached server, print its URL and process id, and return",
     )
+    _add_campaign_parser(sub)
     return parser
+
+
+# ---------------------------------------------------------------------- campaign (issue 13)
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
+    return value
+
+
+def _add_campaign_parser(sub) -> None:
+    campaign = sub.add_parser(
+        "campaign",
+        help="run many cases on Dask (a grid or a search for a limit); status; report",
+        description="Campaigns: a grid of run-spec values, or a bisection for a limiting "
+        "value, run as independent tasks on Dask distributed (a local cluster by default).",
+    )
+    actions = campaign.add_subparsers(dest="action", required=True, metavar="ACTION")
+    run = actions.add_parser(
+        "run",
+        help="run (or finish) a campaign",
+        description="Run every case of SPEC not finished in DIR: finished cases are skipped, "
+        "partial ones resume from their last checkpoint.",
+    )
+    run.add_argument("spec", type=Path, metavar="SPEC", help="the campaign spec (TOML)")
+    run.add_argument("--out", type=Path, help="campaign directory (default campaigns/<name>)")
+    run.add_argument(
+        "--workers", type=_positive_int, help="local worker processes (default: the cores)"
+    )
+    run.add_argument(
+        "--scheduler", metavar="ADDR", help="an existing Dask scheduler (tcp://host:8786)"
+    )
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--scatter", type=Path, help="a scatter diagram (CSV) for the report's workability"
+    )
+    status = actions.add_parser(
+        "status", help="counts, slowest and failed cases of a campaign directory"
+    )
+    status.add_argument("directory", type=Path, metavar="DIR")
+    report = actions.add_parser(
+        "report",
+        help="regenerate a campaign's tables and plots from disk",
+        description="Rebuild summary.csv, envelope.csv and the plots from DIR alone; with "
+        "--scatter, the workability per heading.",
+    )
+    report.add_argument("directory", type=Path, metavar="DIR")
+    report.add_argument(
+        "--scatter",
+        type=Path,
+        help="a scatter diagram CSV (Hs x Tp occurrences); 'example' for the shipped one",
+    )
+
+
+def _scatter_path(path: Path | None) -> Path | None:
+    if path is not None and str(path) == "example":
+        from .campaign.scatter import example_scatter_path
+
+        return example_scatter_path()
+    return path
+
+
+def _cmd_campaign(args) -> int:
+    from .campaign.report import status_text, write_report
+
+    if args.action == "status":
+        print(status_text(args.directory))
+        return 0
+    if args.action == "report":
+        for path in write_report(args.directory, _scatter_path(args.scatter)):
+            print(path)
+        return 0
+    from .campaign import CampaignSpec
+    from .campaign.engine import run_campaign
+
+    spec = CampaignSpec.from_toml(args.spec)  # every case validated before DIR is touched
+    out = args.out or Path("campaigns") / spec.name
+    try:
+        done = run_campaign(
+            spec, out, workers=args.workers, scheduler=args.scheduler,
+            progress=not args.no_progress,
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        print(
+            f"stewart-pin campaign: interrupted; finished cases are kept in {out}: run the "
+            "same command again to finish the campaign",
+            file=sys.stderr,
+        )
+        return 130
+    write_report(out, _scatter_path(args.scatter))
+    print(
+        f"{spec.name}: {done.cases} cases ({done.ran} run now), {done.operable} operable, "
+        f"{done.failed} failed; summary: {out / 'summary.csv'}"
+    )
+    return 0
 
 
 _LONG_RUN = 600.0
@@ -340,6 +439,7 @@ _COMMANDS = {
     "params": _cmd_params,
     "urdf": _cmd_urdf,
     "view": _cmd_view,
+    "campaign": _cmd_campaign,
 }
 
 

@@ -173,8 +173,8 @@ def run_campaign(
                     try:
                         outcome = future.result()
                     except Exception as error:  # the cluster gave up (a worker died too often)
-                        outcome = {"status": "failed", "metrics": None,
-                                   "reason": f"the task failed on the cluster: {error!r}"}  # fmt: skip
+                        reason = f"the task failed on the cluster: {error!r}"
+                        outcome = {"status": "failed", "metrics": None, "reason": reason}
                     ran += 1
                     future.release()
                     finish(case, outcome)
