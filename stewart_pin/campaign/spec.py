@@ -213,9 +213,10 @@ class CampaignSpec:
         """
         checker = _PartChecker()
         search = self.search
+        first_end = None if search is None else search["range"][0]
         for path, values in self.axes.items():
             for value in values:
-                self._check(checker, {path: value}, None, f"grid.{path!r}", repr(value))
+                self._check(checker, {path: value}, first_end, f"grid.{path!r}", repr(value))
         if search is not None:
             for end in search["range"]:
                 self._check(checker, {}, end, "search.range", f"{search['axis']} = {end!r}")
