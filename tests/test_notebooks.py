@@ -23,12 +23,13 @@ NOTEBOOKS = sorted(NOTEBOOKS_DIR.glob("*.ipynb"))
 CELL_TIMEOUT = 300
 
 
-def test_there_are_the_three_notebooks():
+def test_there_are_the_four_notebooks():
     names = [p.name for p in NOTEBOOKS]
     assert names == [
         "01_model_validation.ipynb",
         "02_paper_results.ipynb",
         "03_browser_view.ipynb",
+        "04_campaign.ipynb",
     ]
 
 

@@ -151,7 +151,7 @@ def run_campaign(
         def finish(case: Case, outcome: dict[str, Any]) -> None:
             for new in plan.record(case, outcome):
                 submit(new)
-            write_table(directory / SUMMARY, plan.summary_rows())
+            write_table(directory / SUMMARY, plan.summary_rows(), plan.summary_columns())
             if spec.search is not None:
                 write_table(directory / ENVELOPE, plan.envelope_rows())
             if bar is not None:
@@ -182,7 +182,7 @@ def run_campaign(
             if bar is not None:
                 bar.close()
     rows = plan.summary_rows()
-    write_table(directory / SUMMARY, rows)
+    write_table(directory / SUMMARY, rows, plan.summary_columns())
     if spec.search is not None:
         write_table(directory / ENVELOPE, plan.envelope_rows())
     return CampaignRun(

@@ -18,7 +18,7 @@ from typing import Any
 from .criteria import Criteria
 from .search import Bisection
 from .spec import CampaignSpec, Case, Chain
-from .summary import case_row
+from .summary import case_row, summary_columns
 
 __all__ = ["Plan", "replay", "CASES"]
 
@@ -82,6 +82,10 @@ class Plan:
     def summary_rows(self) -> list[dict[str, Any]]:
         """The rows so far, in case order."""
         return [self.rows[c] for c in sorted(self.rows, key=self._order.__getitem__)]
+
+    def summary_columns(self) -> list[str]:
+        axes = list(self.spec.axes) + ([self.spec.search["axis"]] if self.spec.search else [])
+        return summary_columns(axes, self.criteria)
 
     def envelope_rows(self) -> list[dict[str, Any]]:
         """One row per search: the other axes, the searched axis, its limit (the largest

@@ -34,7 +34,7 @@ from .plan import CASES, Plan, replay
 from .scatter import Scatter, read_scatter
 from .spec import CampaignSpec
 from .summary import ENVELOPE, SUMMARY, write_table
-from .task import disk_state
+from .task import disk_state, outcome_from_disk
 
 __all__ = ["load_campaign", "limits", "workability", "write_report", "status_text"]
 
@@ -118,7 +118,7 @@ def write_report(directory: str | Path, scatter: str | Path | None = None) -> li
     directory = Path(directory)
     spec = load_campaign(directory)
     plan = replay(spec, directory)
-    written = [write_table(directory / SUMMARY, plan.summary_rows())]
+    written = [write_table(directory / SUMMARY, plan.summary_rows(), plan.summary_columns())]
     if spec.search is not None:
         written.append(write_table(directory / ENVELOPE, plan.envelope_rows()))
     table = limits(spec, plan)
@@ -144,8 +144,6 @@ def write_report(directory: str | Path, scatter: str | Path | None = None) -> li
 def status_text(directory: str | Path, slowest: int = 5) -> str:
     """Counts of the cases by state, the slowest ones and the failed ones with their reasons
     (read from the cases' directories)."""
-    from ..simulation.results import read_status
-
     directory = Path(directory)
     spec = load_campaign(directory)
     cases_dir = directory / CASES
@@ -156,18 +154,20 @@ def status_text(directory: str | Path, slowest: int = 5) -> str:
         state = disk_state(cases_dir / name)
         counts[state] += 1
         if state in ("complete", "failed"):
-            status = read_status(cases_dir / name)
-            walls.append((float(status.get("wall_time", math.nan)), name))
+            outcome = outcome_from_disk(cases_dir / name)
+            walls.append((outcome["wall_time"], name))
             if state == "failed":
-                failed.append((name, str(status.get("reason", ""))))
+                failed.append((name, outcome["reason"]))
     total = spec.max_cases()
     started = len(names)
     word = "at most " if spec.search is not None else ""
-    lines = [
+    head = (
         f"{spec.name}: {word}{total} cases; {counts['complete']} complete, "
-        f"{counts['failed']} failed, {counts['resumable'] + counts['absent']} unfinished, "
-        f"{max(0, total - started) if spec.search is None else 'the rest'} not started"
-    ]
+        f"{counts['failed']} failed, {counts['resumable'] + counts['absent']} unfinished"
+    )
+    if spec.search is None:
+        head += f", {max(0, total - started)} not started"
+    lines = [head]
     walls = sorted((w for w in walls if not math.isnan(w[0])), reverse=True)[:slowest]
     if walls:
         lines.append("slowest: " + ", ".join(f"{name} {wall:.1f} s" for wall, name in walls))

@@ -22,7 +22,7 @@ from typing import Any
 from .._atomic import atomic_write_text
 from .criteria import Criteria, flatten_metrics
 
-__all__ = ["case_row", "write_table", "read_table", "SUMMARY", "ENVELOPE"]
+__all__ = ["case_row", "summary_columns", "write_table", "read_table", "SUMMARY", "ENVELOPE"]
 
 SUMMARY = "summary.csv"
 ENVELOPE = "envelope.csv"
@@ -53,10 +53,22 @@ def _text(value: Any) -> str:
     return str(value)
 
 
-def write_table(path: str | Path, rows: Iterable[Mapping[str, Any]]) -> Path:
-    """Write ``rows`` as CSV, atomically; the columns are their keys' union, in order."""
+def summary_columns(axes: Iterable[str], criteria: Criteria) -> list[str]:
+    """The columns of ``summary.csv``, in order (fixed by the spec, whatever the rows)."""
+    from .criteria import metric_names
+
+    margins = [f"margin.{key}" for key in criteria.limits]
+    return ["case", *axes, "status", "reason", "wall_time", *metric_names()[0], "operable",
+            *margins]  # fmt: skip
+
+
+def write_table(
+    path: str | Path, rows: Iterable[Mapping[str, Any]], columns: Iterable[str] = ()
+) -> Path:
+    """Write ``rows`` as CSV, atomically: the ``columns`` given, then any other key of the
+    rows (in order of appearance)."""
     rows = list(rows)
-    columns: dict[str, None] = {}
+    columns = dict.fromkeys(columns)
     for row in rows:
         for key in row:
             columns.setdefault(key, None)

@@ -10,7 +10,9 @@ and its run spec, and decides from the directory's ``status.json``
 * ``running`` (its worker died) or ``partial`` after an interruption: resume from the last
   checkpoint (:func:`stewart_pin.runner.resume`, bit for bit the uninterrupted run); without a
   usable checkpoint (the worker died before the first one) the case starts again;
-* no directory or no status: run it.
+* no directory or no status: run it;
+* ``case_failure.json`` (written here when a case fails before its first sample, so that the
+  simulator wrote no status: a state the valves cannot hold at t = 0, say): failed.
 
 So a rescheduled task after a worker was killed resumes where that worker's last checkpoint
 was, and a campaign run again on its directory skips what is done.
@@ -28,6 +30,7 @@ from ..errors import ResultsError, StewartPinError
 __all__ = ["run_case", "outcome_from_disk", "disk_state"]
 
 _INTERRUPTED = "interrupted"
+FAILURE = "case_failure.json"
 
 
 def disk_state(directory: str | Path) -> str:
@@ -37,7 +40,7 @@ def disk_state(directory: str | Path) -> str:
     try:
         status = read_status(directory)
     except ResultsError:
-        return "absent"
+        return "failed" if (Path(directory) / FAILURE).is_file() else "absent"
     state = status.get("status")
     if state == "complete":
         return "complete"
@@ -51,7 +54,10 @@ def outcome_from_disk(directory: str | Path) -> dict[str, Any]:
     from ..simulation.results import read_status
 
     directory = Path(directory)
-    status = read_status(directory)
+    if (directory / FAILURE).is_file() and disk_state(directory) == "failed":
+        status = json.loads((directory / FAILURE).read_text(encoding="utf-8"))
+    else:
+        status = read_status(directory)
     metrics = None
     path = directory / "metrics.json"
     if path.is_file():
@@ -83,15 +89,20 @@ def run_case(directory: str, run: dict[str, Any], keep: str = "metrics") -> dict
         elif state == "absent":
             runner.run(RunSpec.from_dict(run), path, keep_series=False)
     except StewartPinError as error:
-        if disk_state(path) not in ("complete", "failed"):
-            return {"status": "failed", "reason": str(error), "wall_time": math.nan,
-                    "metrics": None}  # fmt: skip
+        _record_failure(path, str(error))
     except Exception as error:  # a bug: recorded with its reason, the campaign goes on
-        if disk_state(path) not in ("complete", "failed"):
-            return {"status": "failed", "reason": f"internal error: {error!r}",
-                    "wall_time": math.nan, "metrics": None}  # fmt: skip
+        _record_failure(path, f"internal error: {error!r}")
     if keep == "metrics":
         series = path / "series.h5"
         if series.exists():
             series.unlink()
     return outcome_from_disk(path)
+
+
+def _record_failure(path: Path, reason: str) -> None:
+    """Write ``case_failure.json`` when the simulator left no final status (see the module)."""
+    if disk_state(path) in ("complete", "failed"):
+        return
+    from .._atomic import atomic_write_text
+
+    atomic_write_text(path / FAILURE, json.dumps({"status": "partial", "reason": reason}))

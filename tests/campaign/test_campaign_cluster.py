@@ -25,6 +25,7 @@ import pytest
 distributed = pytest.importorskip("dask.distributed")
 
 from stewart_pin.campaign import CampaignSpec, expected_runs, run_campaign  # noqa: E402
+from stewart_pin.campaign.report import status_text, write_report  # noqa: E402
 from stewart_pin.campaign.summary import read_table  # noqa: E402
 from stewart_pin.cli import main  # noqa: E402
 
@@ -226,3 +227,12 @@ def test_a_search_brackets_the_limit_of_a_monotone_criterion(cluster, tmp_path):
     assert rows[lower]["operable"] and not rows[upper]["operable"]
     per_metre = rows[lower]["ship_motion_amplitude.Z"] / lower
     assert lower <= 300.0 / per_metre <= upper + 1e-9
+    # the failed case is on disk too: the report rebuilds the same tables from disk alone
+    assert rows[4.0]["status"] == "failed" and "joint" in rows[4.0]["reason"]
+    tables = {name: (out / name).read_bytes() for name in ("summary.csv", "envelope.csv")}
+    write_report(out)
+    assert {name: (out / name).read_bytes() for name in tables} == tables
+    failed = sum(r["status"] == "failed" for r in rows.values())
+    assert status_text(out).startswith(
+        f"search: at most {runs} cases; {runs - failed} complete, {failed} failed, 0 unfinished"
+    )

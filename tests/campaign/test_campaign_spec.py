@@ -125,17 +125,15 @@ def test_a_group_criterion_looks_at_its_largest_entry_and_nan_is_not_operable():
     assert not criteria.operable(None)
 
 
+C = '[criteria]\n"stroke_usage" = 1.0\n'
 BAD = {
-    "unknown path": ('[grid]\n"ship_motion.spectrum.hss" = ["1 m"]\n[criteria]\n"stroke_usage" = 1.0\n',
+    "unknown path": ('[grid]\n"ship_motion.spectrum.hss" = ["1 m"]\n' + C,
                      "ship_motion.spectrum.hss"),
-    "value rejected": ('[grid]\n"ship_motion.heading" = ["1 m"]\n[criteria]\n"stroke_usage" = 1.0\n',
-                       "ship_motion.heading"),
-    "bad controller": ('[grid]\n"controller.name" = ["pid", "nope"]\n[criteria]\n"stroke_usage" = 1\n',
-                       "controller.name"),
-    "negative duration": ('[grid]\n"duration" = ["-1 s"]\n[criteria]\n"stroke_usage" = 1.0\n',
-                          "duration"),
-    "empty grid": ('[grid]\n[criteria]\n"stroke_usage" = 1.0\n', "grid"),
-    "empty axis": ('[grid]\n"duration" = []\n[criteria]\n"stroke_usage" = 1.0\n', "duration"),
+    "value rejected": ('[grid]\n"ship_motion.heading" = ["1 m"]\n' + C, "ship_motion.heading"),
+    "bad controller": ('[grid]\n"controller.name" = ["pid", "nope"]\n' + C, "controller.name"),
+    "negative duration": ('[grid]\n"duration" = ["-1 s"]\n' + C, "duration"),
+    "empty grid": ("[grid]\n" + C, "grid"),
+    "empty axis": ('[grid]\n"duration" = []\n' + C, "duration"),
     "criterion names no metric": ('[grid]\n"duration" = [0.2]\n[criteria]\n"wobble" = 1.0\n',
                                   "criteria.wobble"),
 }  # fmt: skip
