@@ -40,30 +40,43 @@ def _groups(table, drop: tuple[str, ...]):
         key = tuple(sorted(rest.items(), key=lambda kv: kv[0]))
         groups[key].append(entry)
         labels[key] = rest
-    return [(labels[k], groups[k]) for k in sorted(groups, key=str)]
+    def order(key):
+        return [(0, v, "") if isinstance(v, (int, float)) else (1, 0.0, str(v)) for _, v in key]
+
+    return [(labels[k], groups[k]) for k in sorted(groups, key=order)]
 
 
 def limiting_hs_polar(table, report: dict[str, str], path: Path) -> Path:
     """Limiting Hs [m] against the wave heading, one closed curve per other combination.
 
     The heading is the direction the waves travel to, from the bow (up) towards starboard
-    (clockwise): 180 deg is head seas. The campaign's headings only (a curve joins them).
+    (clockwise): 180 deg is head seas. When every heading lies in [0, 180] deg the curve is
+    mirrored onto the other side (headings beta and -beta are mirror images of each other,
+    see :mod:`stewart_pin.ship.rao`), so that it closes as a rose; the campaign's own
+    headings are the filled markers.
     """
     heading = report["heading"]
     fig = _figure((6.4, 6.4))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
+    mirrored = False
     for label, entries in _groups(table, (heading,)):
         points = sorted((e[heading], e["limit"]) for e in entries)
         theta = np.array([p[0] for p in points])
         radius = np.array([0.0 if math.isnan(p[1]) else p[1] for p in points])
-        if len(theta) > 2:
-            theta, radius = np.append(theta, theta[0]), np.append(radius, radius[0])
-        ax.plot(theta, radius, marker="o", label=_label(label))
+        line_theta, line_radius = theta, radius
+        if len(theta) > 1 and theta.min() >= -1e-9 and theta.max() <= math.pi + 1e-9:
+            inner = slice(-2, 0, -1) if theta[-1] >= math.pi - 1e-9 else slice(None, 0, -1)
+            line_theta = np.concatenate([theta, 2 * math.pi - theta[inner], theta[:1]])
+            line_radius = np.concatenate([radius, radius[inner], radius[:1]])
+            mirrored = True
+        (line,) = ax.plot(line_theta, line_radius, label=_label(label))
+        ax.plot(theta, radius, "o", color=line.get_color())
     ax.set_title("Limiting significant wave height Hs [m] per wave heading\n"
-                 "(heading = where the waves travel to; 0 following, 180 head seas)",
-                 fontsize=10)  # fmt: skip
+                 "(heading = where the waves travel to; 0 following, 180 head seas)"
+                 + ("\nmarkers: the campaign's headings; lines: mirrored to port" if mirrored
+                    else ""), fontsize=10)  # fmt: skip
     ax.set_rlabel_position(135)
     ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.12), fontsize=8)
     return _save(fig, path)
