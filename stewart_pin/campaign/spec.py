@@ -27,9 +27,9 @@ controller are constructed once per distinct table, so a bad path or value fails
 library's own message, prefixed by the axis (``grid."ship_motion.spectrum.hs"``). A search's
 range ends and midpoints are checked the same way (the ends, which bound every midpoint).
 
-Seeds: when the base's ship motion is irregular or a paper scenario, ``ship_motion.seed`` is
-set per case, and ``sensor.seed`` when the base has a sensor table, unless the grid itself
-makes that seed an axis (see :mod:`.seeds`).
+Seeds: when a case's ship motion is irregular or a paper spectrum scenario,
+``ship_motion.seed`` is set per case, and ``sensor.seed`` when it has a sensor table, unless
+the grid itself makes that seed an axis (see :mod:`.seeds`).
 """
 
 from __future__ import annotations
@@ -54,7 +54,6 @@ __all__ = ["CampaignSpec", "Case", "Chain", "KEEP"]
 
 KEEP = ("all", "metrics")
 _KEYS = ("name", "seed", "base", "keep", "grid", "criteria", "search", "report")
-_SEEDED_MOTIONS = ("irregular", "scenario")
 _REPORT_DEFAULTS = {
     "hs": "ship_motion.spectrum.hs",
     "tp": "ship_motion.spectrum.tp",
@@ -173,7 +172,7 @@ class CampaignSpec:
         if self.search is not None:
             run = set_path(run, self.search["axis"], searched, "search.axis")
             values[self.search["axis"]] = searched
-        for stream in self._seed_streams():
+        for stream in self._seed_streams(run):
             run = set_path(run, stream, case_seed(self.seed, seeded, stream), stream)
         run["name"] = f"{self.name}-{case_id}"[:200]
         return Case(case_id, values, run)
@@ -196,11 +195,18 @@ class CampaignSpec:
         low, high = self.search["range"]
         return len(self.combinations) * expected_runs(low, high, self.search["tolerance"])
 
-    def _seed_streams(self) -> list[str]:
+    def _seed_streams(self, run: dict[str, Any]) -> list[str]:
+        """The seeds the case's run spec takes: a random sea's, a noisy sensor's."""
+        from ..ship.scenarios import SCENARIOS
+
         streams = []
-        if self.base.get("ship_motion", {}).get("type") in _SEEDED_MOTIONS:
+        motion = run.get("ship_motion", {})
+        if motion.get("type") == "irregular" or (
+            motion.get("type") == "scenario"
+            and SCENARIOS.get(motion.get("name"), {}).get("kind") == "spectrum"
+        ):
             streams.append("ship_motion.seed")
-        if self.base.get("sensor"):
+        if run.get("sensor"):
             streams.append("sensor.seed")
         return [s for s in streams if s not in self.axes and s != (self.search or {}).get("axis")]
 

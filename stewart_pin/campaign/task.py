@@ -16,12 +16,23 @@ and its run spec, and decides from the directory's ``status.json``
 
 So a rescheduled task after a worker was killed resumes where that worker's last checkpoint
 was, and a campaign run again on its directory skips what is done.
+
+One case runs in one place at a time: the task holds an exclusive ``flock`` on
+``cases/.<case>.lock`` while it decides and runs, and waits for it. When a client dies, the
+task it had started may go on in its worker (a thread cannot be stopped) while a new client
+submits the case again: the new task then waits for the old one and reads its result. The
+lock dies with its process, so a killed worker's case is free at once. (``flock`` is local to
+a machine: on a cluster of several machines sharing a file system, the file system's locks
+decide; on a system without ``fcntl`` there is no lock.)
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -63,9 +74,12 @@ def outcome_from_disk(directory: str | Path) -> dict[str, Any]:
     if path.is_file():
         metrics = json.loads(path.read_text(encoding="utf-8"))
     state = "complete" if status.get("status") == "complete" else "failed"
+    reason = str(status.get("reason", ""))
+    if status.get("status") == "running":
+        reason = "the run did not finish (status 'running')"
     return {
         "status": state,
-        "reason": str(status.get("reason", "")),
+        "reason": reason,
         "wall_time": float(status.get("wall_time", math.nan)),
         "metrics": metrics,
     }
@@ -75,10 +89,31 @@ def run_case(directory: str, run: dict[str, Any], keep: str = "metrics") -> dict
     """Run (or resume, or read back) the case in ``directory`` with the run spec ``run`` (its
     dict form); returns :func:`outcome_from_disk`'s dict. ``keep = "metrics"`` deletes the
     series file of a finished case. A failure is an outcome, never an exception."""
+    path = Path(directory)
+    with _case_lock(path):
+        return _run_locked(path, run, keep)
+
+
+@contextlib.contextmanager
+def _case_lock(path: Path) -> Iterator[None]:
+    try:
+        import fcntl
+    except ImportError:  # no flock on this system: no lock
+        yield
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle = os.open(path.parent / f".{path.name}.lock", os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(handle)  # (releases the lock)
+
+
+def _run_locked(path: Path, run: dict[str, Any], keep: str) -> dict[str, Any]:
     from .. import runner
     from ..simulation import RunSpec
 
-    path = Path(directory)
     state = disk_state(path)
     try:
         if state == "resumable":

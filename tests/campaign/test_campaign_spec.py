@@ -164,3 +164,16 @@ def test_a_bad_spec_on_the_real_command_line_prints_no_traceback(tmp_path):
     assert done.returncode == 2, done.stderr
     assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1
     assert key in done.stderr and not out.exists()
+
+
+def test_only_a_random_sea_gets_a_seed_per_case():
+    spec = CampaignSpec.from_dict({
+        "base": {"duration": 0.2, "ship_motion": {"type": "scenario", "name": "roll-sine"}},
+        "grid": {"ship_motion.name": ["roll-sine", "heave-spectrum"]},
+        "criteria": {"stroke_usage": 1.0},
+    })  # fmt: skip
+    sine, spectrum = spec.grid_cases()
+    assert "seed" not in sine.run["ship_motion"]
+    assert spectrum.run["ship_motion"]["seed"] == case_seed(
+        0, {"ship_motion.name": "heave-spectrum"}, "ship_motion.seed"
+    )
