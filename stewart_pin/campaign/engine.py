@@ -13,7 +13,9 @@ and writes ``summary.csv`` atomically each time a case finishes. It holds rows, 
   integration steps at the finest).
 * A failed case (diverged, a bad state) is a row with ``status = failed`` and its reason.
 * A client that dies (Ctrl-C, SIGKILL): every finished case is on disk; ``campaign run`` on
-  the same directory skips those, resumes the partial ones and runs the rest.
+  the same directory skips those, resumes the partial ones and runs the rest. (A task the
+  dead client had started may still be running: the case's lock, :mod:`.task`, makes the new
+  one wait for it.)
 
 Directory layout: ``campaign.toml`` (the spec as given), ``campaign.json`` (the resolved spec:
 the base as a full run spec; a rerun with another spec is refused), ``cases/<case>/`` (results
@@ -76,14 +78,19 @@ def prepare_directory(spec: CampaignSpec, directory: Path) -> None:
     atomic_write_text(resolved, json.dumps(spec.to_dict(), indent=1, sort_keys=True))
 
 
-@contextlib.contextmanager
-def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
+def _require_dask() -> None:
     try:
-        from dask.distributed import Client, LocalCluster
+        import dask.distributed  # noqa: F401
     except ImportError:
         raise OptionalDependencyError(
             "campaigns run on Dask: pip install 'dask[distributed]' (or stewart-pin[campaign])"
         ) from None
+
+
+@contextlib.contextmanager
+def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
+    from dask.distributed import Client, LocalCluster
+
     if scheduler:
         try:
             client = Client(scheduler, timeout="20s")
@@ -121,6 +128,7 @@ def run_campaign(
     """Run every case of ``spec`` not finished in ``directory`` (see the module docstring)."""
     directory = Path(directory)
     plan = Plan(spec)
+    _require_dask()  # before the directory is touched
     prepare_directory(spec, directory)
     cases_dir = directory / CASES
     token = hashlib.sha256(str(directory.resolve()).encode()).hexdigest()[:10]
