@@ -32,6 +32,7 @@ __all__ = [
     "PluginError",
     "LinearisationError",
     "OperatingPointError",
+    "CampaignError",
 ]
 
 
@@ -152,6 +153,8 @@ class OptionalDependencyError(StewartPinError, ImportError):
 class PluginError(StewartPinError):
     """An installed plugin (a ``stewart_pin.*`` entry point) could not be loaded or is not what
     its group takes, or two parts were registered under one name."""
+
+
 class LinearisationError(StewartPinError):
     """The closed loop cannot be linearised as asked (a controller without readable internal
     states, an operating point that is not an equilibrium, a bad analysis option)."""
@@ -160,3 +163,8 @@ class LinearisationError(StewartPinError):
 class OperatingPointError(LinearisationError, UnreachablePoseError):
     """The operating point of a linearisation lies outside the workspace (a leg out of its
     stroke, a singular pose) or cannot be held at rest by the valves."""
+
+
+class CampaignError(StewartPinError):
+    """A campaign could not run: its directory holds another campaign, the cluster is
+    unreachable, or a case could not be scheduled."""
