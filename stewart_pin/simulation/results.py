@@ -10,10 +10,26 @@ Layout of ``RESULTS_DIR``:
 * ``events.json``: the supervisor's events and mode changes (time, kind, detail);
 * ``status.json``: ``{"status": "complete" | "partial" | "running", ...}``. A run stopped by an
   interruption or a divergence is ``partial``: its series holds every sample up to the stop,
-  its metrics cover that span, and ``reason`` says why. A ``running`` directory belongs to a
-  process that died without closing it: :func:`load_results` refuses it;
-* ``checkpoint.pkl``: the last checkpoint of a run with ``checkpoint_interval > 0``
-  (:mod:`stewart_pin.simulation.checkpoint`), removed when the run completes.
+  its metrics cover that span, and ``reason`` says why. A ``running`` directory whose writer
+  holds the lock is still running; one whose writer is gone was *interrupted* (killed before it
+  could close): :func:`load_results` refuses both, :func:`directory_state` tells them apart;
+* ``checkpoint.npz``: the last checkpoint (data only; :mod:`stewart_pin.simulation.checkpoint`),
+  removed once the run is complete;
+* ``.lock``: the lock of the process writing the directory (:mod:`.lock`), removed when it
+  closes.
+
+**Closing order.** A run closes in this order: the series file (still ``.series.h5.partial``)
+is flushed and closed, the simulator writes a last checkpoint (at the end, or at the block
+boundary where a signal stopped it), then ``metrics.json``, ``events.json``, the series is
+renamed ``series.h5``, and ``status.json`` is written last (the commit point); a complete run's
+checkpoint is removed after that, and the lock released. A kill at any instant therefore leaves
+either a complete directory or a ``running`` one whose checkpoint resumes it.
+
+**Write errors.** Any error while writing (a full disk, an I/O error, a read-only mount) ends
+the run with :class:`ResultsWriteError`: one line naming the file and the errno; the status is
+then marked ``partial`` if the disk still takes that small file. Before each flush the writer
+checks that the file system has room for the chunks the flush may allocate, so a full disk is
+reported before HDF5 runs into it.
 
 The metrics of a run with a directory are computed from ``series.h5`` read back in blocks
 (:func:`metrics_from_file`), so a long run never holds its series in memory.
@@ -23,9 +39,14 @@ Every file is written through a temporary file and renamed, so a reader never se
 
 from __future__ import annotations
 
+import contextlib
+import errno as errno_module
 import json
 import math
 import os
+import re
+import signal
+import socket
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,6 +56,7 @@ import numpy as np
 
 from .._atomic import atomic_write_text
 from ..errors import ResultsError
+from .lock import DirectoryLock, describe_owner, lock_owner
 from .metrics import DOF_NAMES, Metrics
 
 __all__ = [
@@ -45,6 +67,10 @@ __all__ = [
     "load_series",
     "MetricsAccumulator",
     "metrics_from_file",
+    "ResultsWriteError",
+    "write_error",
+    "directory_state",
+    "check_series_for_resume",
 ]
 
 SERIES: dict[str, tuple[int, str, str]] = {
@@ -66,6 +92,61 @@ SERIES: dict[str, tuple[int, str, str]] = {
 _STATUS = "status.json"
 _SERIES = "series.h5"
 _PARTIAL = ".series.h5.partial"
+
+
+_CHECKPOINT = "checkpoint.npz"
+_HOST = socket.gethostname()
+_KILL_HOOK = "STEWART_PIN_TEST_KILL_IN_CLOSING"
+"""Test hook: the name of a closing stage at which the process SIGKILLs itself."""
+_CLOSING_STAGES = ("closed", "metrics", "events", "renamed", "status", "checkpoint_removed")
+
+
+class ResultsWriteError(ResultsError):
+    """A results file could not be written (disk full, I/O error...); ``errno`` is the code."""
+
+    def __init__(self, message: str, path: str | Path | None = None, code: int | None = None):
+        super().__init__(message)
+        self.path = None if path is None else Path(path)
+        self.errno = code
+
+
+def write_error(path: str | Path, error: BaseException) -> ResultsWriteError:
+    """One line naming the file and the errno of a failed write (HDF5's long messages cut to
+    their errno and its text)."""
+    code = getattr(error, "errno", None)
+    text = getattr(error, "strerror", None)
+    if not code:
+        found = re.search(r"errno = (\d+)", str(error))
+        code = int(found.group(1)) if found else None
+    if code:
+        name = errno_module.errorcode.get(code, "")
+        text = os.strerror(code)
+        detail = f"[Errno {code}{' ' + name if name else ''}] {text}"
+    else:
+        detail = (text or str(error) or type(error).__name__).splitlines()[0][:200]
+    return ResultsWriteError(f"cannot write {path}: {detail}", path, code)
+
+
+def _closing_stage(stage: str) -> None:
+    """The closing-order test hook (see :data:`_KILL_HOOK`); nothing unless it is set."""
+    if os.environ.get(_KILL_HOOK) == stage:
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+def ensure_space(path: str | Path, needed: int) -> None:
+    """Raise ``OSError(ENOSPC)`` when the file system of ``path`` has less than ``needed``
+    bytes free for this user (a full disk reported before a writer half-writes a file)."""
+    try:
+        stats = os.statvfs(Path(path).parent)
+    except OSError:
+        return
+    free = stats.f_bavail * stats.f_frsize
+    if free < needed:
+        raise OSError(
+            errno_module.ENOSPC,
+            f"{os.strerror(errno_module.ENOSPC)} ({free} bytes free, {needed} needed)",
+            str(path),
+        )
 
 
 def _json_default(value: Any) -> Any:
@@ -96,42 +177,80 @@ class ResultsWriter:
     metrics and the final status.
     """
 
-    def __init__(self, directory: str | Path, spec_toml: str, chunk: int = 2048) -> None:
+    def __init__(
+        self,
+        directory: str | Path,
+        spec_toml: str,
+        chunk: int = 2048,
+        lock: DirectoryLock | None = None,
+    ) -> None:
         self.directory = Path(directory)
-        self.directory.mkdir(parents=True, exist_ok=True)
-        for stale in (_SERIES, "metrics.json", "events.json"):
-            path = self.directory / stale
-            if path.exists():
-                path.unlink()
-        self._write_status({"status": "running"})
-        atomic_write_text(self.directory / "run.toml", spec_toml)
-        self._partial = self.directory / _PARTIAL
-        # no chunk cache: every flush writes whole chunks straight to the file (with HDF5's
-        # default 1 MB cache per dataset the resident memory grew with the file on long runs)
-        self._file = h5py.File(self._partial, "w", rdcc_nbytes=0)
-        self._chunk = chunk
-        self._buffer: dict[str, list] = {name: [] for name in SERIES}
-        self._datasets = {}
-        for name, (width, unit, doc) in SERIES.items():
-            shape = (0,) if width == 0 else (0, width)
-            maxshape = (None,) if width == 0 else (None, width)
-            dataset = self._file.create_dataset(
-                name,
-                shape=shape,
-                maxshape=maxshape,
-                dtype="f8",
-                chunks=(chunk,) if width == 0 else (chunk, width),
-            )
-            dataset.attrs["unit"] = unit
-            dataset.attrs["description"] = doc
-            self._datasets[name] = dataset
+        # the lock first: nothing is written into a directory another live run writes
+        self.lock = lock if lock is not None else DirectoryLock(self.directory)
+        self.broken = False
+        self._file = None
+        try:
+            for stale in (_SERIES, "metrics.json", "events.json", _CHECKPOINT):
+                path = self.directory / stale
+                if path.exists():
+                    path.unlink()
+            self._write_status({"status": "running"})
+            atomic_write_text(self.directory / "run.toml", spec_toml)
+            self._partial = self.directory / _PARTIAL
+            # no chunk cache: every flush writes whole chunks straight to the file (with
+            # HDF5's default 1 MB cache per dataset the resident memory grew with the file)
+            self._file = h5py.File(self._partial, "w", rdcc_nbytes=0)
+            self._chunk = chunk
+            self._buffer: dict[str, list] = {name: [] for name in SERIES}
+            self._datasets = {}
+            for name, (width, unit, doc) in SERIES.items():
+                shape = (0,) if width == 0 else (0, width)
+                maxshape = (None,) if width == 0 else (None, width)
+                dataset = self._file.create_dataset(
+                    name,
+                    shape=shape,
+                    maxshape=maxshape,
+                    dtype="f8",
+                    chunks=(chunk,) if width == 0 else (chunk, width),
+                )
+                dataset.attrs["unit"] = unit
+                dataset.attrs["description"] = doc
+                self._datasets[name] = dataset
+        except (OSError, RuntimeError, ValueError) as error:
+            failed = write_error(getattr(error, "filename", None) or self.directory, error)
+            self._give_up()
+            raise failed from None
         self.samples = 0
         self.closed = False
 
+    def _give_up(self) -> None:
+        """After a failed write: close what can be closed, release the lock."""
+        self.broken = True
+        if self._file is not None:
+            with contextlib.suppress(Exception):
+                self._file.close()
+        self.lock.release()
+
     @classmethod
-    def reopen(cls, directory: str | Path, samples: int, chunk: int = 2048) -> ResultsWriter:
-        """Reopen an unfinished run's series to append to it, cut back to ``samples``."""
+    def reopen(
+        cls,
+        directory: str | Path,
+        samples: int,
+        chunk: int = 2048,
+        lock: DirectoryLock | None = None,
+    ) -> ResultsWriter:
+        """Reopen an unfinished run's series to append to it, cut back to ``samples`` (the
+        caller holds the directory's ``lock``, or it is taken here)."""
         directory = Path(directory)
+        lock = lock if lock is not None else DirectoryLock(directory)
+        try:
+            return cls._reopen(directory, samples, chunk, lock)
+        except BaseException:
+            lock.release()
+            raise
+
+    @classmethod
+    def _reopen(cls, directory: Path, samples: int, chunk: int, lock: DirectoryLock):
         status = _read_json(directory / _STATUS)
         state = status.get("status") if isinstance(status, dict) else None
         if state == "complete":
@@ -145,12 +264,14 @@ class ResultsWriter:
             os.replace(final, partial)
         self = cls.__new__(cls)
         self.directory = directory
+        self.lock = lock
+        self.broken = False
         self._partial = partial
         self._chunk = chunk
         try:
             self._file = h5py.File(partial, "a", rdcc_nbytes=0)
-        except OSError as error:
-            raise ResultsError(f"{partial} is unreadable or corrupt: {error}") from None
+        except (OSError, RuntimeError, ValueError) as error:
+            raise ResultsError(f"{partial} is unreadable or corrupt: {_one_line(error)}") from None
         self._datasets = {}
         for name in SERIES:
             if name not in self._file:
@@ -165,12 +286,19 @@ class ResultsWriter:
                 )
             dataset.resize(samples, axis=0)
             self._datasets[name] = dataset
-        self._file.flush()
-        for stale in ("metrics.json", "events.json"):
-            path = directory / stale
-            if path.exists():
-                path.unlink()
-        self._write_status({"status": "running"})
+        try:
+            self._file.flush()
+            for stale in ("metrics.json", "events.json"):
+                path = directory / stale
+                if path.exists():
+                    path.unlink()
+            for leftover in directory.glob(".*.tmp"):  # a write cut short by a kill
+                leftover.unlink()
+            self._write_status({"status": "running"})
+        except (OSError, RuntimeError) as error:
+            with contextlib.suppress(Exception):
+                self._file.close()
+            raise write_error(getattr(error, "filename", None) or partial, error) from None
         self._buffer = {name: [] for name in SERIES}
         self.samples = samples
         self.closed = False
@@ -182,7 +310,14 @@ class ResultsWriter:
         return self._partial
 
     def _write_status(self, status: dict[str, Any]) -> None:
-        atomic_write_text(self.directory / _STATUS, _json_dumps(status))
+        path = self.directory / _STATUS
+        if status.get("status") == "running":
+            owner = {"pid": os.getpid(), "host": _HOST}
+            status = {**status, "owner": owner}
+        try:
+            atomic_write_text(path, _json_dumps(status))
+        except OSError as error:
+            raise write_error(path, error) from None
 
     def append(self, sample: dict[str, Any]) -> None:
         """One output sample: a value for every name of :data:`SERIES`."""
@@ -193,17 +328,32 @@ class ResultsWriter:
             self.flush()
 
     def flush(self) -> None:
-        """Write the buffered samples to the partial file."""
+        """Write the buffered samples to the partial file.
+
+        Raises:
+            ResultsWriteError: the disk is full or the write failed (the writer is then
+                broken: :meth:`close` only marks the status).
+        """
         count = len(self._buffer["time"])
         if count == 0:
             return
-        for name, dataset in self._datasets.items():
-            block = np.asarray(self._buffer[name], dtype=float)
-            start = dataset.shape[0]
-            dataset.resize(start + count, axis=0)
-            dataset[start:] = block
-            self._buffer[name].clear()
-        self._file.flush()
+        if self.broken:
+            raise ResultsWriteError(f"{self._partial}: an earlier write failed", self._partial)
+        # HDF5 allocates whole chunks: room for the ones this flush may touch, and metadata
+        chunks = -(-count // self._chunk) + 1
+        row_bytes = 8 * sum(max(width, 1) for width, _, _ in SERIES.values())
+        try:
+            ensure_space(self._partial, chunks * self._chunk * row_bytes + (64 << 10))
+            for name, dataset in self._datasets.items():
+                block = np.asarray(self._buffer[name], dtype=float)
+                start = dataset.shape[0]
+                dataset.resize(start + count, axis=0)
+                dataset[start:] = block
+                self._buffer[name].clear()
+            self._file.flush()
+        except (OSError, RuntimeError, ValueError) as error:
+            self.broken = True
+            raise write_error(self._partial, error) from None
 
     def metrics(
         self, window_start: float, rated_current: float, stroke, block: int = 100_000
@@ -224,29 +374,79 @@ class ResultsWriter:
         status: str,
         **extra: Any,
     ) -> Path:
-        """Finish: rename the series into place, then metrics, events and the status, last."""
+        """Finish in the crash-consistent order of the module docstring (the series file
+        closed, metrics, events, the series renamed, the status last, then a complete run's
+        checkpoint removed) and release the lock.
+
+        A broken writer (a write failed) only tries to mark the status ``partial`` (with the
+        reason in ``extra``), leaving the series as it is.
+
+        Raises:
+            ResultsWriteError: a write failed (the status marked partial where possible).
+        """
         if self.closed:
             return self.directory
-        self.flush()
-        self._file.attrs["status"] = status
-        self._file.close()
-        os.replace(self._partial, self.directory / _SERIES)
-        if status == "complete":
-            checkpoint = self.directory / "checkpoint.pkl"
-            if checkpoint.exists():
-                checkpoint.unlink()
-        if metrics is not None:
-            atomic_write_text(self.directory / "metrics.json", _json_dumps(metrics))
-        atomic_write_text(self.directory / "events.json", _json_dumps(events))
-        self._write_status({"status": status, "samples": self.samples, **extra})
         self.closed = True
+        try:
+            if self.broken:
+                self._give_up()
+                with contextlib.suppress(ResultsWriteError):
+                    self._write_status({"status": "partial", "samples": self.samples, **extra})
+                return self.directory
+            try:
+                self.flush()
+                self._file.attrs["status"] = status
+                self._file.close()
+            except (OSError, RuntimeError, ValueError) as error:
+                raise write_error(self._partial, error) from None
+            _closing_stage("closed")
+            if metrics is not None:
+                self._atomic(self.directory / "metrics.json", _json_dumps(metrics))
+            _closing_stage("metrics")
+            self._atomic(self.directory / "events.json", _json_dumps(events))
+            _closing_stage("events")
+            os.replace(self._partial, self.directory / _SERIES)
+            _closing_stage("renamed")
+            self._write_status({"status": status, "samples": self.samples, **extra})
+            _closing_stage("status")
+            if status == "complete":
+                checkpoint = self.directory / _CHECKPOINT
+                if checkpoint.exists():
+                    checkpoint.unlink()
+            _closing_stage("checkpoint_removed")
+        except ResultsWriteError as error:
+            with contextlib.suppress(ResultsWriteError):
+                self._write_status(
+                    {"status": "partial", "samples": self.samples, "reason": str(error)}
+                )
+            raise
+        finally:
+            self.lock.release()
         return self.directory
+
+    def _atomic(self, path: Path, text: str) -> None:
+        try:
+            atomic_write_text(path, text)
+        except OSError as error:
+            raise write_error(path, error) from None
+
+    def fail(self, reason: str) -> None:
+        """Mark the run partial after a write error (as far as the disk allows) and release
+        the lock; the series is left where it is (a resume starts from the checkpoint)."""
+        if self.closed:
+            return
+        self.closed = True
+        self._give_up()
+        with contextlib.suppress(ResultsWriteError):
+            self._write_status({"status": "partial", "samples": self.samples, "reason": reason})
 
     def abandon(self) -> None:
         """Close the file without promoting it (the directory stays marked as running)."""
         if not self.closed:
-            self._file.close()
+            with contextlib.suppress(Exception):
+                self._file.close()
             self.closed = True
+        self.lock.release()
 
 
 @dataclass(frozen=True)
@@ -283,16 +483,57 @@ def read_status(directory: str | Path) -> dict[str, Any]:
     return status
 
 
+def _one_line(error: BaseException) -> str:
+    """An exception's message on one line (HDF5's stacked messages cut to the first)."""
+    text = str(error).strip().splitlines()
+    return (text[0] if text else type(error).__name__)[:300]
+
+
+def directory_state(directory: str | Path) -> dict[str, Any]:
+    """What a results directory is now: ``status.json`` with ``state`` set to ``complete``,
+    ``partial``, ``running`` (its writer holds the lock: ``owner`` is its record) or
+    ``interrupted`` (``running`` on disk, but its writer is gone), and ``checkpoint``: whether
+    a checkpoint file is there.
+
+    Raises:
+        ResultsError: not a results directory, or an unreadable status.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise ResultsError(f"{directory} is not a directory")
+    status = dict(read_status(directory))
+    state = status.get("status")
+    if state == "running":
+        owner = lock_owner(directory)
+        if owner is not None:
+            status["owner"] = owner
+        else:
+            state = "interrupted"
+    status["state"] = state
+    status["checkpoint"] = (directory / _CHECKPOINT).exists()
+    return status
+
+
 def _check_status(directory: Path, allow_partial: bool) -> dict[str, Any]:
     status = _read_json(directory / _STATUS)
     if not isinstance(status, dict):
         raise ResultsError(f"{directory}/{_STATUS}: expected a JSON object, got {status!r:.80}")
     state = status.get("status")
     if state == "running":
+        owner = lock_owner(directory)
+        if owner is not None:
+            raise ResultsError(
+                f"{directory}: the run is still running ({describe_owner(owner)}); read it "
+                "once it has finished"
+            )
+        resumable = (directory / _CHECKPOINT).exists()
         raise ResultsError(
-            f"{directory}: the run did not finish (status 'running'); its process was stopped "
-            "before it could close the results (resume it with stewart-pin simulate --resume "
-            "if it wrote a checkpoint)"
+            f"{directory}: the run was interrupted (status 'running', its process is gone): "
+            + (
+                "resume it with stewart-pin simulate --resume DIR"
+                if resumable
+                else "it wrote no checkpoint, so it must be run again"
+            )
         )
     if state not in ("complete", "partial"):
         raise ResultsError(
@@ -308,8 +549,10 @@ def _open_series(directory: Path):
         return h5py.File(directory / _SERIES, "r")
     except FileNotFoundError:
         raise ResultsError(f"{directory}/{_SERIES} is missing") from None
-    except OSError as error:
-        raise ResultsError(f"{directory}/{_SERIES} is unreadable or corrupt: {error}") from None
+    except Exception as error:  # noqa: BLE001 - h5py raises OSError, RuntimeError, ValueError
+        raise ResultsError(
+            f"{directory}/{_SERIES} is unreadable or corrupt: {_one_line(error)}"
+        ) from None
 
 
 def _check_datasets(directory: Path, handle) -> int:
@@ -356,8 +599,10 @@ def load_results(directory: str | Path, allow_partial: bool = True) -> Results:
             series = {name: np.asarray(handle[name][...], dtype=float) for name in SERIES}
     except ResultsError:
         raise
-    except (OSError, KeyError, ValueError, TypeError) as error:
-        raise ResultsError(f"{directory}/{_SERIES} is unreadable or corrupt: {error}") from None
+    except Exception as error:  # noqa: BLE001 - a corrupt file: h5py raises many kinds
+        raise ResultsError(
+            f"{directory}/{_SERIES} is unreadable or corrupt: {_one_line(error)}"
+        ) from None
     if series["time"].size and not np.all(np.isfinite(series["time"])):
         raise ResultsError(f"{directory}/{_SERIES}: time holds a non-finite value")
     if series["time"].size > 1 and np.any(np.diff(series["time"]) <= 0.0):
@@ -387,10 +632,71 @@ def load_series(
     ``max_samples`` are read (for plots of long runs)."""
     directory = Path(directory)
     _check_status(directory, allow_partial=True)
-    with _open_series(directory) as handle:
-        n = _check_datasets(directory, handle)
-        stride = 1 if not max_samples or n <= max_samples else -(-n // max_samples)
-        return {name: np.asarray(handle[name][::stride], dtype=float) for name in (names or SERIES)}
+    try:
+        with _open_series(directory) as handle:
+            n = _check_datasets(directory, handle)
+            stride = 1 if not max_samples or n <= max_samples else -(-n // max_samples)
+            return {
+                name: np.asarray(handle[name][::stride], dtype=float)
+                for name in (names or SERIES)
+            }
+    except ResultsError:
+        raise
+    except Exception as error:  # noqa: BLE001 - a corrupt file: h5py raises many kinds
+        raise ResultsError(
+            f"{directory}/{_SERIES} is unreadable or corrupt: {_one_line(error)}"
+        ) from None
+
+
+def check_series_for_resume(
+    directory: str | Path, samples: int, last_time: float | None, block: int = 1_000_000
+) -> None:
+    """The series on disk can continue a checkpoint of ``samples`` samples: every series
+    there, at least ``samples`` long, its time finite, strictly increasing from 0 and equal
+    to ``last_time`` at sample ``samples - 1``. Reads only (in blocks); changes nothing.
+
+    Raises:
+        ResultsError: the first thing that does not fit, named.
+    """
+    directory = Path(directory)
+    path = directory / _PARTIAL
+    if not path.exists():
+        path = directory / _SERIES
+    if not path.exists():
+        raise ResultsError(f"{directory}: no series file to resume")
+    try:
+        with h5py.File(path, "r") as handle:
+            for name, (width, _, _) in SERIES.items():
+                dataset = handle.get(name)
+                expected = (width,) if width else ()
+                if not isinstance(dataset, h5py.Dataset) or dataset.shape[1:] != expected:
+                    raise ResultsError(f"{path}: the series {name!r} is missing or malformed")
+                if dataset.shape[0] < samples:
+                    raise ResultsError(
+                        f"{path}: {name} has {dataset.shape[0]} samples, the checkpoint "
+                        f"{samples}: the file does not belong to this checkpoint"
+                    )
+            time = handle["time"]
+            previous = -math.inf
+            for start in range(0, samples, block):
+                values = np.asarray(time[start : min(samples, start + block)], dtype=float)
+                if not np.isfinite(values).all():
+                    raise ResultsError(f"{path}: time holds a non-finite value")
+                steps = np.diff(values, prepend=previous)
+                if (steps <= 0.0).any():
+                    raise ResultsError(f"{path}: time is not strictly increasing")
+                previous = values[-1]
+            if samples and float(time[0]) != 0.0:
+                raise ResultsError(f"{path}: time does not start at 0")
+            if samples and last_time is not None and float(time[samples - 1]) != last_time:
+                raise ResultsError(
+                    f"{path}: sample {samples - 1} is at t = {float(time[samples - 1])!r} s, "
+                    f"the checkpoint expects {last_time!r} s"
+                )
+    except ResultsError:
+        raise
+    except Exception as error:  # noqa: BLE001 - a corrupt file: h5py raises many kinds
+        raise ResultsError(f"{path} is unreadable or corrupt: {_one_line(error)}") from None
 
 
 class MetricsAccumulator:
@@ -492,8 +798,10 @@ def metrics_from_file(
     try:
         with h5py.File(path, "r") as handle:
             return _metrics_of(handle, window_start, rated_current, stroke, block)
-    except (OSError, KeyError) as error:
-        raise ResultsError(f"{path} is unreadable or corrupt: {error}") from None
+    except ResultsError:
+        raise
+    except Exception as error:  # noqa: BLE001 - a corrupt file: h5py raises many kinds
+        raise ResultsError(f"{path} is unreadable or corrupt: {_one_line(error)}") from None
 
 
 def _metrics_of(datasets, window_start, rated_current, stroke, block) -> Metrics:

@@ -97,10 +97,27 @@ from ._step import (
     sample_row,
     state_check,
 )
-from .checkpoint import controller_state, read_checkpoint, restore_controller, write_checkpoint
+from .checkpoint import (
+    CHECKPOINT,
+    CheckpointError,
+    CheckpointLayout,
+    read_checkpoint,
+    validate_checkpoint,
+    write_checkpoint,
+)
 from .faults import FaultInjector, SensorReading
+from .interrupts import DeferredInterrupts, RunInterrupted
+from .lock import DirectoryLock
 from .metrics import Metrics, compute_metrics
-from .results import SERIES, ResultsWriter, read_status
+from .results import (
+    SERIES,
+    ResultsWriteError,
+    ResultsWriter,
+    check_series_for_resume,
+    ensure_space,
+    read_status,
+    write_error,
+)
 from .spec import RunSpec
 from .supervisor import supervisor_from_spec
 
@@ -143,6 +160,13 @@ class ValvesClosed:
 
     def signals(self) -> dict[str, np.ndarray]:
         return {}
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        if state:
+            raise SimulationError(f"ValvesClosed has no state, got the fields {sorted(state)}")
 
 
 @dataclass
@@ -372,25 +396,28 @@ class Simulator:
         if directory is None:
             keep_series = True
         n_steps = int(round(spec.duration / spec.step))
-        h = spec.step
-        chunk = _BLOCK
         events: list[dict[str, Any]] = []
         wall_before = 0.0
         # ---- set up everything that can fail before a directory is touched
+        checkpoints = directory is not None and _can_checkpoint(self.controller)
+        if directory is not None and spec.checkpoint_interval > 0.0 and not checkpoints:
+            raise SimulationError(
+                f"the controller {type(self.controller).__name__} has no get_state() and "
+                "set_state(), so the run cannot be checkpointed: give it both, or set "
+                "checkpoint_interval = 0"
+            )
         if resume:
-            if read_status(directory).get("status") == "complete":
-                raise ResultsError(f"{directory}: the run is complete; nothing to resume")
-            checkpoint = read_checkpoint(directory)
-            if checkpoint.get("spec") != spec.to_toml_string():
-                raise ResultsError(
-                    f"{directory}: the checkpoint belongs to another run spec than this one "
-                    "(resume with the directory's own run.toml)"
-                )
-            start_step = int(checkpoint["step"])
-            pose, xi, hyd, u = self._restore(checkpoint)
-            events = list(checkpoint["events"])
-            wall_before = float(checkpoint["wall_time"])
-            writer = ResultsWriter.reopen(directory, int(checkpoint["samples"]))
+            lock = DirectoryLock(directory)  # before the checkpoint is read: one writer
+            try:
+                checkpoint = self._checked_checkpoint(directory, n_steps)
+                start_step = int(checkpoint["step"])
+                pose, xi, hyd, u = self._restore(checkpoint)
+                events = list(checkpoint["events"])
+                wall_before = float(checkpoint["wall_time"])
+            except BaseException:
+                lock.release()
+                raise
+            writer = ResultsWriter.reopen(directory, int(checkpoint["samples"]), lock=lock)
         else:
             start_step = 0
             pose, xi, hyd = self.initial_state()
@@ -416,6 +443,25 @@ class Simulator:
                 )
             )
             writer = ResultsWriter(directory, spec.to_toml_string()) if directory else None
+        self.stale_lock = writer.lock.stale if writer is not None else None
+        try:
+            with DeferredInterrupts() as interrupts:
+                return self._loop(
+                    spec, writer, progress, keep_series, resume, n_steps, start_step,
+                    pose, xi, hyd, u, events, wall_before, interrupts,
+                )  # fmt: skip
+        finally:
+            if writer is not None and not writer.closed:
+                writer.abandon()  # (a failure in the closing itself: the lock goes with it)
+
+    def _loop(
+        self, spec, writer, progress, keep_series, resume, n_steps, start_step,
+        pose, xi, hyd, u, events, wall_before, interrupts,
+    ) -> SimulationResult:  # fmt: skip
+        """The loop of :meth:`run` and its closing (the run's state set up)."""
+        directory = writer.directory if writer is not None else None
+        h = spec.step
+        chunk = _BLOCK
         memory: dict[str, list] = {name: [] for name in SERIES}
         bar = None
         if progress is True:
@@ -429,6 +475,7 @@ class Simulator:
             every = max(1, int(round(spec.checkpoint_interval / (chunk * h))))
         status, reason = "complete", ""
         error: BaseException | None = None
+        stopped_at: int | None = n_steps  # a block boundary the loop ended at (None: inside)
         start = wallclock.perf_counter()
         lengths = rates = force = None
         time_now = start_step * h
@@ -438,6 +485,12 @@ class Simulator:
         control, rk4 = self._control, self._rk4
         try:
             for block in range(start_step, n_steps, chunk):
+                if interrupts.received:
+                    stopped_at = block
+                    raise RunInterrupted(
+                        f"stopped by {interrupts.name} at t = {block * h:.4f} s",
+                        interrupts.received,
+                    )
                 if every and block > start_step and (block // chunk) % every == 0:
                     writer.flush()
                     self._write_checkpoint(
@@ -515,16 +568,25 @@ class Simulator:
                         callback(time_now + h)
                 if bar is not None:
                     bar.update(count)
+        except RunInterrupted as interrupt:
+            status, reason, error = "partial", str(interrupt), interrupt
         except KeyboardInterrupt as interrupt:
             status, reason, error = "partial", f"interrupted at t = {time_now:.4f} s", interrupt
+            stopped_at = None  # (inside a block: the last periodic checkpoint stands)
+        except ResultsWriteError as failure:
+            status, reason, error = "partial", str(failure), failure
+            stopped_at = None
         except SimulationDivergedError as diverged:
             status, reason, error = "partial", str(diverged), diverged
+            stopped_at = None
         except StewartPinError as failure:
             status, reason = "partial", f"t = {time_now:.4f} s: {failure}"
             error = SimulationDivergedError(str(failure), time_now, {})
+            stopped_at = None
         except Exception as failure:  # a bug: keep what was written, marked partial, re-raise
             status, reason = "partial", f"t = {time_now:.4f} s: internal error: {failure!r}"
             error = failure
+            stopped_at = None
         finally:
             if bar is not None:
                 bar.close()
@@ -533,9 +595,14 @@ class Simulator:
         stroke = (self._length_min, self._length_max)
         rated = self.hydraulics.params.rated_current
         if writer is not None:
-            writer.flush()
+            try:
+                if isinstance(error, ResultsWriteError):
+                    raise error
+                end_time = self._close_series(writer, stopped_at, pose, xi, hyd, u, events, wall)
+            except ResultsWriteError as failure:
+                writer.fail(str(failure))
+                raise failure from None
             samples = writer.samples
-            end_time = float(writer._datasets["time"][samples - 1]) if samples else math.nan
         else:
             samples = len(memory["time"])
             end_time = float(memory["time"][-1]) if samples else math.nan
@@ -547,21 +614,25 @@ class Simulator:
             raise SimulationError("the run wrote no sample (duration shorter than one step?)")
         window = min(spec.transient, 0.5 * end_time)
         if writer is not None:
-            metrics = writer.metrics(window, rated, stroke)
-            if resume and keep_series:
-                series = writer.read_series()
-            elif keep_series:
-                series = {name: np.asarray(v, dtype=float) for name, v in memory.items()}
-            else:
-                series = {}
-            writer.close(
-                metrics.to_dict(),
-                events,
-                status,
-                reason=reason,
-                simulated_time=end_time,
-                wall_time=wall,
-            )
+            try:
+                metrics = writer.metrics(window, rated, stroke)
+                if resume and keep_series:
+                    series = writer.read_series()
+                elif keep_series:
+                    series = {name: np.asarray(v, dtype=float) for name, v in memory.items()}
+                else:
+                    series = {}
+                writer.close(
+                    metrics.to_dict(),
+                    events,
+                    status,
+                    reason=reason,
+                    simulated_time=end_time,
+                    wall_time=wall,
+                )
+            except ResultsWriteError as failure:
+                writer.fail(str(failure))
+                raise failure from None
         else:
             series = {name: np.asarray(values, dtype=float) for name, values in memory.items()}
             metrics = compute_metrics(series, window, rated, stroke)
@@ -597,12 +668,54 @@ class Simulator:
         return self.run(directory, progress=progress, keep_series=keep_series, resume=True)
 
     # ------------------------------------------------------------------ checkpoints
+    def _close_series(self, writer, stopped_at, pose, xi, hyd, u, events, wall) -> float:
+        """Flush the series and, when the state is at a block boundary (the end, or where a
+        signal stopped the loop), write the checkpoint that resumes from there: the first
+        steps of the crash-consistent closing (:mod:`.results`). Returns the last sample's
+        time (NaN: none)."""
+        writer.flush()
+        samples = writer.samples
+        if stopped_at is not None and samples and _can_checkpoint(self.controller):
+            self._write_checkpoint(writer, stopped_at, pose, xi, hyd, u, events, wall)
+        if not samples:
+            return math.nan
+        return float(np.float64((samples - 1) * self.output_every) * self.spec.step)
+
+    def _layout(self, n_steps: int) -> CheckpointLayout:
+        return CheckpointLayout(
+            spec_toml=self.spec.to_toml_string(),
+            n_steps=n_steps,
+            block=_BLOCK,
+            output_every=self.output_every,
+            step=self.spec.step,
+            hyd_size=int(self.hydraulics.n_state),
+            mech_size=MECH_SIZE,
+            mechanism_steps=self._mechanism_steps,
+        )
+
+    def _checked_checkpoint(self, directory, n_steps: int) -> dict[str, Any]:
+        """The directory's checkpoint, checked against this run and the series on disk
+        before anything is changed (see :mod:`.checkpoint`)."""
+        if read_status(directory).get("status") == "complete":
+            raise ResultsError(f"{directory}: the run is complete; nothing to resume")
+        checkpoint = read_checkpoint(directory)
+        layout = self._layout(n_steps)
+        validate_checkpoint(
+            checkpoint,
+            layout,
+            controller=self.controller,
+            supervisor=self.supervisor,
+            faults=self.faults,
+        )
+        samples = int(checkpoint["samples"])
+        last = layout.time_of_sample(samples - 1) if samples else None
+        check_series_for_resume(directory, samples, last)
+        return checkpoint
+
     def _write_checkpoint(self, writer, step, pose, xi, hyd, u, events, wall) -> None:
-        write_checkpoint(
-            writer.directory,
-            {
+        state = {
                 "spec": self.spec.to_toml_string(),
-                "step": step,
+                "step": int(step),
                 "samples": writer.samples,
                 "rotation": pose.rotation.copy(),
                 "translation": pose.translation.copy(),
@@ -611,16 +724,22 @@ class Simulator:
                 "u": np.array(u),
                 "u_valve": np.array(self._u_valve),
                 "mechanism": self._mechanism.copy(),
-                "since_evaluation": self._since_evaluation,
+                "since_evaluation": int(self._since_evaluation),
                 "last_loop_residual": self._last_loop_residual,
-                "controller": controller_state(self.controller),
+                "controller": self.controller.get_state(),
                 "supervisor": self.supervisor.get_state() if self.supervisor else None,
                 "faults": self.faults.get_state() if self.faults else None,
                 "payload": self.payload.to_dict(),
                 "events": list(events),
-                "wall_time": wall,
-            },
-        )
+                "wall_time": float(wall),
+        }  # fmt: skip
+        path = writer.directory / CHECKPOINT
+        try:
+            ensure_space(path, 64 << 10)
+            write_checkpoint(writer.directory, state)
+        except OSError as error:
+            writer.broken = True
+            raise write_error(path, error) from None
 
     def _restore(self, checkpoint: dict[str, Any]):
         try:
@@ -637,15 +756,19 @@ class Simulator:
             self._mechanism = np.array(checkpoint["mechanism"], dtype=float)
             self._since_evaluation = int(checkpoint["since_evaluation"])
             self._last_loop_residual = checkpoint["last_loop_residual"]
-            restore_controller(self.controller, checkpoint["controller"])
+            self.controller.set_state(checkpoint["controller"])
             if (checkpoint["supervisor"] is None) != (self.supervisor is None):
                 raise ResultsError("the checkpoint's supervisor does not match the spec's")
             if self.supervisor is not None:
                 self.supervisor.set_state(checkpoint["supervisor"])
             if self.faults is not None and checkpoint["faults"] is not None:
                 self.faults.set_state(checkpoint["faults"])
-        except KeyError as missing:
-            raise ResultsError(f"the checkpoint lacks {missing}: corrupt or foreign") from None
+        except StewartPinError as failure:
+            raise CheckpointError(f"the checkpoint cannot be restored: {failure}") from None
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError) as failure:
+            raise CheckpointError(
+                f"the checkpoint cannot be restored: {type(failure).__name__}: {failure}"
+            ) from None
         return pose, xi, hyd, u
 
     # ------------------------------------------------------------------ faults
@@ -848,6 +971,12 @@ class Simulator:
             time_now,
             {"translation": translation.tolist()},
         )
+
+
+def _can_checkpoint(controller: Any) -> bool:
+    return callable(getattr(controller, "get_state", None)) and callable(
+        getattr(controller, "set_state", None)
+    )
 
 
 def _first_non_finite(ship) -> int:
