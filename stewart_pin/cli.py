@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -132,6 +133,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     urdf.add_argument("--params", type=Path, help="platform parameters (TOML); default paper")
 
+    status = sub.add_parser(
+        "status",
+        help="say whether a results directory is complete, partial, running or interrupted",
+        description="Print one line on a results directory: complete, partial (and why), "
+        "running (by which process) or interrupted (its process died before closing), and "
+        "whether its checkpoint resumes it (the checkpoint is read and checked).",
+    )
+    status.add_argument("results", type=Path, help="a results directory")
+
     view = sub.add_parser(
         "view",
         help="show a results directory (or the neutral pose) in the browser (MeshCat)",
@@ -197,6 +207,7 @@ def _cmd_simulate(args) -> int:
             )
         out = args.resume
         result = runner.resume(out, progress=not args.no_progress, keep_series=False)
+        _note_stale_lock(result)
         spec = result.spec
         return _report(args, spec, result, out, load_series, plot_results,
                        comparison_rows, format_table)  # fmt: skip
@@ -218,9 +229,19 @@ def _cmd_simulate(args) -> int:
     _check_out(out)
     simulator = runner.build_simulator(spec)  # every part validated before DIR is touched
     long_run = spec.duration > _LONG_RUN
-    result = simulator.run(out, progress=not args.no_progress, keep_series=not long_run)
+    try:
+        result = simulator.run(out, progress=not args.no_progress, keep_series=not long_run)
+    finally:
+        _note_stale_lock(simulator)
     return _report(args, spec, result, out, load_series, plot_results,
                    comparison_rows, format_table)  # fmt: skip
+
+
+def _note_stale_lock(source) -> None:
+    """Say on stderr that a stale lock was taken over (its owner died without closing)."""
+    note = getattr(source, "stale_lock", None)
+    if note:
+        print(f"stewart-pin simulate: note: {note}", file=sys.stderr)
 
 
 def _report(args, spec, result, out, load_series, plot_results, comparison_rows, format_table):
@@ -328,6 +349,50 @@ def _cmd_urdf(args) -> int:
     return 0
 
 
+def _cmd_status(args) -> int:
+    from .simulation.lock import describe_owner
+    from .simulation.results import directory_state
+
+    state = directory_state(args.results)
+    kind = state["state"]
+    where = args.results
+    samples = state.get("samples")
+    if kind == "complete":
+        end = state.get("simulated_time")
+        span = f", {end:g} s simulated" if isinstance(end, (int, float)) else ""
+        print(f"{where}: complete ({samples} samples{span})")
+        return 0
+    if kind == "running":
+        print(f"{where}: running ({describe_owner(state.get('owner'))})")
+        return 0
+    if kind not in ("partial", "interrupted"):
+        print(f"{where}: unknown status {kind!r}")
+        return 2
+    why = state.get("reason") or "no reason given"
+    head = (
+        f"{where}: partial ({why})"
+        if kind == "partial"
+        else f"{where}: interrupted (status 'running' but its process is gone)"
+    )
+    resume = _resumable_from(where) if state["checkpoint"] else None
+    if resume is None:
+        print(f"{head}; no checkpoint: it cannot be resumed")
+    else:
+        print(f"{head}; resumes from t = {resume:g} s: stewart-pin simulate --resume {where}")
+    return 0
+
+
+def _resumable_from(directory: Path) -> float:
+    """The simulated time the directory's checkpoint resumes from (read and fully checked:
+    a bad checkpoint raises the library's error)."""
+    from . import runner
+    from .simulation import RunSpec
+
+    spec = RunSpec.from_toml(directory / "run.toml")
+    simulator = runner.build_simulator(spec)
+    return simulator.checked_resume_point(directory)
+
+
 def _cmd_view(args) -> int:
     from .viz import view_command
 
@@ -340,6 +405,7 @@ _COMMANDS = {
     "params": _cmd_params,
     "urdf": _cmd_urdf,
     "view": _cmd_view,
+    "status": _cmd_status,
 }
 
 
@@ -352,13 +418,17 @@ def main(argv: list[str] | None = None) -> int:
     except StewartPinError as error:
         print(f"stewart-pin {args.command}: error: {error}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as interrupt:
+        for number in (signal.SIGINT, signal.SIGTERM):  # on the way out: no second traceback
+            signal.signal(number, signal.SIG_IGN)
+        number = getattr(interrupt, "signal_number", signal.SIGINT)
+        detail = f"{interrupt}; " if str(interrupt) else ""
         print(
-            f"stewart-pin {args.command}: interrupted (a run with checkpoints continues with "
-            "stewart-pin simulate --resume DIR)",
+            f"stewart-pin {args.command}: interrupted ({detail}a run with a checkpoint "
+            "continues with stewart-pin simulate --resume DIR)",
             file=sys.stderr,
         )
-        return 130
+        return 128 + int(number)
     except OSError as error:  # a file the command could not read or write
         where = f" {error.filename}" if getattr(error, "filename", None) else ""
         print(

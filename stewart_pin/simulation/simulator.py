@@ -183,6 +183,7 @@ class SimulationResult:
         wall_time: Wall-clock seconds spent integrating (all sessions of a resumed run).
         directory: The results directory, or None.
         simulated_time: Time of the last sample [s].
+        stale_lock: When the run took over a stale lock of its directory, whose (else None).
     """
 
     spec: RunSpec
@@ -194,6 +195,7 @@ class SimulationResult:
     wall_time: float
     directory: Path | None
     simulated_time: float = math.nan
+    stale_lock: str | None = None
 
     @property
     def real_time_factor(self) -> float:
@@ -648,6 +650,7 @@ class Simulator:
             wall,
             Path(directory) if directory else None,
             end_time,
+            self.stale_lock,
         )
 
     def resume(
@@ -711,6 +714,17 @@ class Simulator:
         last = layout.time_of_sample(samples - 1) if samples else None
         check_series_for_resume(directory, samples, last)
         return checkpoint
+
+    def checked_resume_point(self, directory: str | Path) -> float:
+        """The simulated time [s] ``directory``'s checkpoint resumes this run from, after the
+        checks a resume makes (nothing is changed; the lock is not taken).
+
+        Raises:
+            ResultsError: no checkpoint, or one that does not fit the run or its series.
+        """
+        n_steps = int(round(self.spec.duration / self.spec.step))
+        checkpoint = self._checked_checkpoint(directory, n_steps)
+        return float(checkpoint["step"]) * self.spec.step
 
     def _write_checkpoint(self, writer, step, pose, xi, hyd, u, events, wall) -> None:
         state = {
