@@ -156,8 +156,14 @@ def encode(value: Any, where: str = "state") -> tuple[Any, dict[str, np.ndarray]
 
 def _array_of(node: Any, arrays: Mapping[str, np.ndarray], where: str) -> np.ndarray:
     if not isinstance(node, str) or node not in arrays:
-        raise CheckpointError(f"checkpoint field {where}: refers to a missing array {node!r}")
-    return arrays[node]
+        raise CheckpointError(f"checkpoint field {where}: refers to a missing array {node!r:.40}")
+    array = arrays[node]
+    if array.dtype.kind not in _KINDS:
+        raise CheckpointError(
+            f"checkpoint field {where}: an array of dtype {array.dtype} (booleans, integers "
+            "and floats only)"
+        )
+    return array
 
 
 def decode(node: Any, arrays: Mapping[str, np.ndarray], where: str = "state") -> Any:
@@ -314,9 +320,6 @@ def read_checkpoint(directory: str | Path) -> dict[str, Any]:
     raw = arrays.pop("manifest", None)
     if raw is None or raw.dtype != np.uint8 or raw.ndim != 1:
         raise CheckpointError(f"{path} is corrupt: no manifest")
-    for name, array in arrays.items():
-        if array.dtype.kind not in _KINDS:
-            raise CheckpointError(f"{path}: array {name} of dtype {array.dtype} refused")
     try:
         manifest = json.loads(raw.tobytes().decode("utf-8"))
     except (UnicodeDecodeError, ValueError, RecursionError) as error:
@@ -407,7 +410,7 @@ def _same_structure(template: Any, value: Any, where: str, owner: type | None = 
     if isinstance(template, np.ndarray):
         if not isinstance(value, np.ndarray):
             raise CheckpointError(f"checkpoint field {where}: expected an array")
-        if value.shape != template.shape or value.dtype.kind != template.dtype.kind:
+        if value.shape != template.shape or value.dtype != template.dtype:
             raise CheckpointError(
                 f"checkpoint field {where}: expected {template.dtype} {template.shape}, got "
                 f"{value.dtype} {value.shape}"

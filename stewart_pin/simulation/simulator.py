@@ -710,6 +710,10 @@ class Simulator:
             supervisor=self.supervisor,
             faults=self.faults,
         )
+        try:
+            PayloadParams.from_dict(checkpoint["payload"], "payload")
+        except (StewartPinError, TypeError, ValueError, KeyError) as failure:
+            raise CheckpointError(f"checkpoint field payload: {failure}") from None
         samples = int(checkpoint["samples"])
         last = layout.time_of_sample(samples - 1) if samples else None
         check_series_for_resume(directory, samples, last)
