@@ -103,6 +103,8 @@ class _Encoder:
         return name
 
     def __call__(self, value: Any, where: str) -> Any:
+        if isinstance(value, np.generic):  # (before float: np.float64 is a float)
+            return {"scalar": self._array(np.asarray(value), where)}
         if value is None or isinstance(value, (bool, str)):
             return value
         if isinstance(value, int):
@@ -111,8 +113,6 @@ class _Encoder:
             return value
         if isinstance(value, np.ndarray):
             return {"array": self._array(value, where)}
-        if isinstance(value, np.generic):
-            return {"scalar": self._array(np.asarray(value), where)}
         if isinstance(value, list):
             return {"list": [self(v, f"{where}[{i}]") for i, v in enumerate(value)]}
         if isinstance(value, tuple):
