@@ -400,11 +400,14 @@ def _number(value: Any, name: str) -> float:
 
 def _same_structure(template: Any, value: Any, where: str, owner: type | None = None) -> None:
     """``value`` has ``template``'s structure: the same keys, types and array shapes (a None
-    in the template admits any value: an optional field not yet set). At the top level
+    in the template admits any plain value: an optional field not yet set). At the top level
     (``owner`` the class whose state it is) every name of the template must be there; a name
-    the fresh state lacks (set later in a run) is admitted unless it names something of the
-    class (a method a state must never replace)."""
+    the fresh state lacks (a private attribute set later in a run: ``_`` and an identifier)
+    is admitted as plain data unless it names something of the class (a method a state must
+    never replace)."""
     if template is None or value is None:
+        if value is not None:  # no template to compare with: plain data at least
+            _plain(value, where)
         return
     numbers = (int, float, np.integer, np.floating)
     if isinstance(template, np.ndarray):
@@ -434,10 +437,16 @@ def _same_structure(template: Any, value: Any, where: str, owner: type | None = 
             if missing:
                 raise CheckpointError(f"checkpoint field {where}: missing {missing}")
             for key in set(value) - set(template):
-                if not isinstance(key, str) or not key.isidentifier() or hasattr(owner, key):
+                if (
+                    not isinstance(key, str)
+                    or not key.startswith("_")
+                    or not key.isidentifier()
+                    or hasattr(owner, key)
+                ):
                     raise CheckpointError(
                         f"checkpoint field {where}: unknown name {key!r:.60}"
                     )
+                _plain(value[key], f"{where}.{key}")
         for key in set(template) & set(value):
             _same_structure(template[key], value[key], f"{where}.{key}")
         return
@@ -456,6 +465,22 @@ def _same_structure(template: Any, value: Any, where: str, owner: type | None = 
             f"checkpoint field {where}: expected a {type(template).__name__}, got "
             f"{type(value).__name__}"
         )
+
+
+def _plain(value: Any, where: str) -> None:
+    """A value with no template to compare with: plain numbers, strings, None, and float64,
+    int64 or bool arrays, in tuples, lists and dicts."""
+    if isinstance(value, np.ndarray):
+        if value.dtype not in (np.float64, np.int64, np.bool_):
+            raise CheckpointError(f"checkpoint field {where}: an array of dtype {value.dtype}")
+    elif isinstance(value, (list, tuple)):
+        for i, item in enumerate(value):
+            _plain(item, f"{where}[{i}]")
+    elif isinstance(value, Mapping):
+        for key, item in value.items():
+            _plain(item, f"{where}.{key}")
+    elif isinstance(value, np.generic) and value.dtype not in (np.float64, np.int64, np.bool_):
+        raise CheckpointError(f"checkpoint field {where}: a scalar of dtype {value.dtype}")
 
 
 def validate_checkpoint(

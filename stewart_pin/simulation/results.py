@@ -528,7 +528,8 @@ def _check_status(directory: Path, allow_partial: bool) -> dict[str, Any]:
             )
         resumable = (directory / _CHECKPOINT).exists()
         raise ResultsError(
-            f"{directory}: the run was interrupted (status 'running', its process is gone): "
+            f"{directory}: the run did not finish: it was interrupted (status 'running', its "
+            "process is gone): "
             + (
                 "resume it with stewart-pin simulate --resume DIR"
                 if resumable

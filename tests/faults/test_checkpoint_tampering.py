@@ -175,9 +175,14 @@ def _array_corruptions(array: np.ndarray, finite: bool = True) -> list[np.ndarra
     return out
 
 
-def _corruptions(manifest: dict, arrays: dict) -> list[tuple[str, object]]:
+def _corruptions(manifest: dict, arrays: dict, known: dict) -> list[tuple[str, object]]:
     """Every (field, corruption) that makes the checkpoint invalid: a corruption is a node to
-    put in place of the field's, ("array", array) for its array, "delete", or a function."""
+    put in place of the field's, ("array", array) for its array, "delete", or "add".
+
+    ``known``: the supervisor's and the injector's fields that a fresh state holds a value
+    of (today's supervisor adds some fields during a run and starts others at None; those
+    have no template to check a shape against, only their dtypes, so only the known ones
+    get every corruption)."""
     out: list[tuple[str, object]] = []
     for name, node in _fields(manifest):
         out.append((name, "delete"))
@@ -192,6 +197,8 @@ def _corruptions(manifest: dict, arrays: dict) -> list[tuple[str, object]]:
             out.append((name, None))
         if name in ("controller", "supervisor", "faults"):
             for key, value in node["dict"]:
+                if name in known and key not in known[name]:
+                    continue
                 out.append((f"{name}.{key}", "delete"))
                 if isinstance(value, dict) and "array" in value:
                     finite = name == "controller"
@@ -222,7 +229,12 @@ def _apply(manifest: dict, arrays: dict, target: str, corruption) -> None:
 
 @pytest.fixture(scope="module")
 def corruptions(case):
-    return _corruptions(*_raw(case[1]))
+    fresh = build_simulator(SPEC)
+    known = {
+        name: {key for key, value in part.get_state().items() if value is not None}
+        for name, part in (("supervisor", fresh.supervisor), ("faults", fresh.faults))
+    }
+    return _corruptions(*_raw(case[1]), known)
 
 
 @settings(
