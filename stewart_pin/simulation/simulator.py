@@ -52,6 +52,14 @@ fault-free run is the same with it or without it.
 Long runs: with a directory, ``keep_series=False`` keeps no series in memory (the metrics are
 read back from the file in blocks), and ``spec.checkpoint_interval`` sets how often a
 checkpoint is written (:mod:`.checkpoint`); :meth:`Simulator.resume` continues from it.
+
+Integrity (:mod:`.lock`, :mod:`.interrupts`, :mod:`.results`): a run takes its directory's
+lock before it writes anything (a second writer gets :class:`~.lock.ResultsLockedError`);
+SIGINT and SIGTERM stop the loop at the next block boundary, where a checkpoint is written and
+the run is closed ``partial`` before :class:`~.interrupts.RunInterrupted` is raised; a write
+error ends the run with :class:`~.results.ResultsWriteError` (the status marked partial where
+the disk allows); the closing writes a last checkpoint first, so a kill while closing leaves a
+directory that resumes.
 """
 
 from __future__ import annotations
