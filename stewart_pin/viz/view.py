@@ -147,8 +147,8 @@ def view_command(args: Any) -> int:
         pid = server.detach()
         print(f"meshcat server pid {pid}; stop it with: kill {pid}", file=sys.stderr)
         return 0
-    print("serving; press Ctrl-C to stop", file=sys.stderr, flush=True)
-    try:
+    try:  # (the message inside: a Ctrl-C right after it is still caught here)
+        print("serving; press Ctrl-C to stop", file=sys.stderr, flush=True)
         while server.process is not None and server.process.poll() is None:
             time.sleep(0.5)
         raise StewartPinError("the meshcat server stopped unexpectedly")
