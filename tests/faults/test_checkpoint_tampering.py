@@ -110,6 +110,10 @@ def test_samples_beyond_the_file_are_refused(case):
     state["samples"] += 150
     write_checkpoint(out, state)
     _refused(case, out, "samples")
+    # fewer samples than the step has written: the resumed series would have a gap
+    state["samples"] -= 160
+    write_checkpoint(out, state)
+    _refused(case, out, "samples")
     # a step and a sample count that agree, but beyond what the series file holds
     state["step"], state["samples"] = 5000, 500
     write_checkpoint(out, state)
@@ -191,6 +195,8 @@ def _corruptions(manifest: dict, arrays: dict, known: dict) -> list[tuple[str, o
             out += [(name, ("array", a)) for a in _array_corruptions(arrays[node["array"]])]
         if name in ("step", "samples", "since_evaluation"):
             out += [(name, g) for g in _INTEGER_GARBAGE]
+        if name in ("step", "samples"):  # one off: a gap or an overlap in the series
+            out += [(name, node - 1), (name, node + 1)]
         if name in ("wall_time", "last_loop_residual"):
             out += [(name, g) for g in _FLOAT_GARBAGE]
         if name in ("supervisor", "faults"):
@@ -238,7 +244,7 @@ def corruptions(case):
 
 
 @settings(
-    max_examples=60,
+    max_examples=50,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
@@ -251,6 +257,20 @@ def test_any_one_corrupted_field_is_refused_and_changes_nothing(case, corruption
     _write_raw(out, manifest, arrays)
     _refused(case, out)
     shutil.rmtree(out)
+
+
+def test_every_one_corrupted_field_is_refused_and_changes_nothing(case, corruptions):
+    """The property's space, exhaustively (about 330 corruptions, a few seconds)."""
+    for target, corruption in corruptions:
+        out = _copy(case)
+        manifest, arrays = _raw(out)
+        _apply(manifest, arrays, target, corruption)
+        _write_raw(out, manifest, arrays)
+        try:
+            _refused(case, out)
+        except BaseException as failure:
+            raise AssertionError(f"{target}: {corruption!r:.200}") from failure
+        shutil.rmtree(out)
 
 
 def test_after_every_refusal_the_same_simulator_resumes_bit_for_bit(case):

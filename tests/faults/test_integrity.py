@@ -140,7 +140,7 @@ def _small_tmpfs(path: Path, size: str):
         subprocess.run(["umount", "-l", str(path)], check=False)
 
 
-@pytest.mark.parametrize("size", ["200k", "1500k"])
+@pytest.mark.parametrize("size", ["200k", pytest.param("1500k", marks=pytest.mark.slow)])
 def test_a_full_disk_ends_with_exit_2_one_line_naming_the_file(tmp_path, size):
     spec = run_spec(LONG, output_rate=500.0)
     spec_path = write_spec(tmp_path / "run.toml", spec)
