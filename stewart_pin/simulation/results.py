@@ -173,8 +173,15 @@ def _json_dumps(data: Any) -> str:
 class ResultsWriter:
     """Streams a run's series to disk in chunks (memory stays flat on long runs).
 
-    Use :meth:`append` for each output sample (a dict of arrays), then :meth:`close` with the
-    metrics and the final status.
+    Takes the directory's lock (:class:`~.lock.DirectoryLock`) before it writes anything, so
+    every run that writes a directory (a single run, a resume, a campaign's case) is its only
+    writer; :meth:`close`, :meth:`fail` and :meth:`abandon` release it. Use :meth:`append` for
+    each output sample (a dict of arrays), then :meth:`close` with the metrics and the final
+    status.
+
+    Raises:
+        ResultsLockedError: another live process writes the directory.
+        ResultsWriteError: a file could not be written (one line: the file and the errno).
     """
 
     def __init__(

@@ -145,7 +145,8 @@ _BLOCK = 2000
 
 
 class Controller(Protocol):
-    """What the simulator needs of a controller (see ``controllers.base``)."""
+    """What the simulator needs of a controller (see ``controllers.base``); a run with
+    checkpoints also needs ``get_state()`` / ``set_state()`` (named arrays)."""
 
     rate: float
 

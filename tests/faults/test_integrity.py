@@ -188,7 +188,9 @@ def test_sigkill_inside_the_closing_leaves_a_resumable_or_complete_directory(
         assert state["state"] == "interrupted" and state["checkpoint"], state
         with pytest.raises(ResultsError, match="interrupted"):
             load_results(out)
-        resume(out)
+        resumed = resume(out)
+        # the killed process's lock record was left behind: taken over, and said whose
+        assert resumed.stale_lock is not None and "is gone" in resumed.stale_lock
     assert_same_results(expected, out)
 
 
