@@ -69,7 +69,7 @@ def _interrupted_dir(tmp_path: Path, spec, at: float) -> Path:
 
 # ---------------------------------------------------------------------- two writers
 def test_a_second_run_into_a_directory_being_written_exits_2_naming_the_owner(tmp_path):
-    spec = run_spec(30.0)  # long enough to be still running when the second one starts
+    spec = run_spec(3600.0)  # still running when the second one starts, however fast
     other = run_spec(30.0).replace(controller={"name": "pid-ff"})
     spec_path = write_spec(tmp_path / "run.toml", spec)
     other_path = write_spec(tmp_path / "other.toml", other)
@@ -79,18 +79,22 @@ def test_a_second_run_into_a_directory_being_written_exits_2_naming_the_owner(tm
         wait_for(lambda: (out / ".series.h5.partial").exists() or first.poll() is not None)
         second = cli(*simulate_args(other_path, out))
         _, err = second.communicate(timeout=120)
-        assert first.poll() is None, "the first run ended before the second tried"
+        assert first.poll() is None, first.communicate()
         assert second.returncode == 2, err
         line = one_line_error(err)
         assert f"pid {first.pid}" in line and "being written" in line
     finally:
+        if first.poll() is None:
+            first.send_signal(signal.SIGTERM)  # the first run stops cleanly, resumable
         _, first_err = first.communicate(timeout=300)
-    assert first.returncode == 0, first_err
+    assert first.returncode == 128 + signal.SIGTERM, first_err
     assert not (out / LOCK_FILE).exists()  # released at the end
-    results = load_results(out, allow_partial=False)  # whole, readable, and the first's own
+    results = load_results(out)  # whole, readable, and the first's own
+    assert results.status["status"] == "partial" and "SIGTERM" in results.status["reason"]
     assert RunSpec.from_toml(out / "run.toml") == spec
     time = results.series["time"]
-    assert time.size == 3000 and time[-1] == pytest.approx(29.99)
+    assert time.size > 0 and np.all(np.diff(time) > 0.0)
+    assert directory_state(out)["checkpoint"]
 
 
 # ---------------------------------------------------------------------- hostile checkpoints
@@ -210,7 +214,7 @@ def _start_and_signal(tmp_path: Path, spec, signals: list[tuple[float, int]]):
 
 def test_sigterm_marks_the_run_partial_and_it_resumes_bit_for_bit(tmp_path, reference):
     spec, expected = reference["long"]
-    code, err, out = _start_and_signal(tmp_path, spec, [(0.5, signal.SIGTERM)])
+    code, err, out = _start_and_signal(tmp_path, spec, [(0.3, signal.SIGTERM)])
     assert code == 128 + signal.SIGTERM, err
     assert "SIGTERM" in one_line_error(err)
     state = directory_state(out)
@@ -225,7 +229,7 @@ def test_repeated_sigint_never_surfaces_a_numba_system_error(tmp_path, reference
     spec, expected = reference["long"]
     rng = random.Random(17)
     volley = [(rng.uniform(0.0, 0.05), signal.SIGINT) for _ in range(12)]
-    code, err, out = _start_and_signal(tmp_path, spec, [(rng.uniform(0.1, 0.8), signal.SIGINT)]
+    code, err, out = _start_and_signal(tmp_path, spec, [(rng.uniform(0.05, 0.4), signal.SIGINT)]
                                        + volley)  # fmt: skip
     assert code == 128 + signal.SIGINT, err
     one_line_error(err)
