@@ -18,7 +18,6 @@ from stewart_pin.errors import LinearisationError, OperatingPointError, Simulati
 from stewart_pin.kinematics import integrate_pose
 from stewart_pin.runner import build_controller
 from stewart_pin.simulation import Simulator
-from stewart_pin.simulation.simulator import ValvesClosed
 from stewart_pin.simulation.spec import paper_run_spec
 
 BASE = paper_run_spec("roll-sine", "pid").replace(supervisor={"enabled": False})
@@ -136,9 +135,21 @@ def test_an_operating_point_outside_the_workspace_is_refused_naming_the_reason()
         linearise(BASE, OperatingPoint(ship_coordinates=(0.0, 0.0, 0.5, 0.0, 0.0, 0.0)))
 
 
+class _Stateless:
+    """A controller following the protocol's loop part only: no get_state / set_state."""
+
+    rate = 1000.0
+
+    def reset(self, measurement=None):
+        pass
+
+    def step(self, measurement, reference, dt):
+        return np.zeros(6)
+
+
 def test_a_controller_without_internal_state_has_no_linearisation():
     with pytest.raises(LinearisationError, match="no linearisation.*get_state"):
-        linearise(BASE, controller=ValvesClosed())
+        linearise(BASE, controller=_Stateless())
 
 
 def test_the_residual_of_a_level_ship_is_zero_at_the_equilibrium(pid_model):
