@@ -148,7 +148,7 @@ def screen(
         LinearisationError: the ship motion is not a sum of harmonics (sine, irregular sea,
             paper scenario); or see :func:`.closed_loop.linearise`.
     """
-    motion = motion_from_spec(run_spec.ship_motion)
+    motion = motion_from_spec(run_spec.ship_motion, "ship_motion")
     if not isinstance(motion, HarmonicMotion):
         raise LinearisationError(
             f"the frequency screen needs a ship motion made of harmonics (sine, irregular, "

@@ -70,8 +70,11 @@ def quantity(
     return dataclasses.field(default=default, metadata=meta)
 
 
-def array_field(default: Any = MISSING, *, shape: tuple[int, ...], unit: str, doc: str) -> Any:
-    """A fixed-shape float array (stored as a read-only ``numpy.ndarray``) in ``unit``."""
+def array_field(
+    default: Any = MISSING, *, shape: tuple[int | None, ...], unit: str, doc: str
+) -> Any:
+    """A float array (stored as a read-only ``numpy.ndarray``) in ``unit`` of the given shape;
+    a None in ``shape`` takes any length on that axis (``(6, None)``: six rows of any length)."""
     meta = {"kind": "array", "unit": unit, "doc": doc, "shape": shape}
     if default is MISSING or default is None:  # None: an optional array, not given
         return dataclasses.field(default=default, metadata=meta)
@@ -110,6 +113,42 @@ def _join(prefix: str, name: str) -> str:
     return f"{prefix}.{name}" if prefix else name
 
 
+def _shape_matches(shape: tuple[int, ...], expected: tuple[int | None, ...]) -> bool:
+    return len(shape) == len(expected) and all(
+        e is None or s == e for s, e in zip(shape, expected, strict=True)
+    )
+
+
+def _shape_text(expected: tuple[int | None, ...]) -> str:
+    """``(6, n)`` for ``(6, None)``."""
+    names = iter("nmkl")
+    parts = [str(e) if e is not None else next(names) for e in expected]
+    return f"({parts[0]},)" if len(parts) == 1 else f"({', '.join(parts)})"
+
+
+def _params_items(hint: Any) -> type[Params] | None:
+    """The item class of a ``tuple[SomeParams, ...]`` field (an array of tables), else None."""
+    if typing.get_origin(hint) is tuple:
+        args = typing.get_args(hint)
+        if len(args) == 2 and args[1] is Ellipsis:
+            item = args[0]
+            if isinstance(item, type) and issubclass(item, Params):
+                return item
+    return None
+
+
+def _missing_message(f: dataclasses.Field) -> str:
+    """``missing; <doc> [unit]`` (or ``; one of [...]`` for a field with choices)."""
+    doc = f.metadata.get("doc", "")
+    unit = f.metadata.get("unit")
+    choices = f.metadata.get("choices")
+    if unit:
+        return f"missing; {doc} [{unit}]"
+    if choices:
+        return f"missing; {doc}, one of {list(choices)}"
+    return f"missing; {doc}"
+
+
 class Params:
     """Base of every parameter dataclass (subclasses are ``@dataclass(frozen=True)``)."""
 
@@ -117,17 +156,27 @@ class Params:
         for f in dataclasses.fields(self):
             kind = f.metadata.get("kind")
             value = getattr(self, f.name)
-            if value is None and f.default is None and kind in ("quantity", "integer", "array"):
+            if value is None and f.default is None and kind in (
+                "quantity", "integer", "array", "option",
+            ):  # fmt: skip
                 continue  # an optional field not given
             if kind == "quantity":
                 self._check_quantity(f, value)
             elif kind == "integer":
                 self._check_integer(f, value)
             elif kind == "array":
-                array = np.array(value, dtype=float)
-                if array.shape != f.metadata["shape"]:
+                try:
+                    array = np.array(value, dtype=float)
+                except (TypeError, ValueError) as error:  # ragged lists, text
+                    shape = _shape_text(f.metadata["shape"])
                     raise ParameterError(
-                        f"expected shape {f.metadata['shape']}, got {array.shape}", f.name
+                        f"expected an array of shape {shape} in {f.metadata['unit']}: {error}",
+                        f.name,
+                    ) from None
+                if not _shape_matches(array.shape, f.metadata["shape"]):
+                    raise ParameterError(
+                        f"expected shape {_shape_text(f.metadata['shape'])}, got {array.shape}",
+                        f.name,
                     )
                 if not np.all(np.isfinite(array)):
                     raise ParameterError("holds a non-finite value", f.name)
@@ -190,6 +239,8 @@ class Params:
             value = getattr(self, f.name)
             if isinstance(value, Params):
                 out[f.name] = value.to_dict()
+            elif isinstance(value, tuple) and value and isinstance(value[0], Params):
+                out[f.name] = [item.to_dict() for item in value]
             elif isinstance(value, np.ndarray):
                 out[f.name] = value.tolist()
             elif value is None:
@@ -221,10 +272,7 @@ class Params:
             path = _join(prefix, name)
             if name not in data:
                 if f.default is MISSING and f.default_factory is MISSING:
-                    raise ParameterError(
-                        f"missing; {f.metadata.get('doc', '')} [{f.metadata.get('unit', '')}]",
-                        path,
-                    )
+                    raise ParameterError(_missing_message(f), path)
                 continue
             kwargs[name] = cls._read_value(f, hints.get(name), data[name], path)
         try:
@@ -247,20 +295,31 @@ class Params:
         if kind == "quantity":
             return convert_to_si(raw, f.metadata["unit"], path)
         if kind == "array":
-            shape = f.metadata["shape"]
+            shape = _shape_text(f.metadata["shape"])
             try:
-                array = np.vectorize(
-                    lambda x: convert_to_si(x, f.metadata["unit"], path), otypes=[float]
-                )(np.array(raw, dtype=object))
-            except ParameterError:
-                raise
-            except Exception as error:  # ragged lists and the like
+                cells = np.array(raw, dtype=object)
+            except Exception as error:  # noqa: BLE001 - numpy's many complaints on odd input
                 raise ParameterError(f"expected an array of shape {shape}: {error}", path) from None
-            if array.shape != shape:
-                raise ParameterError(f"expected shape {shape}, got {array.shape}", path)
+            if not _shape_matches(cells.shape, f.metadata["shape"]):
+                raise ParameterError(f"expected shape {shape}, got {cells.shape}", path)
+            array = np.empty(cells.shape)
+            for index in np.ndindex(cells.shape):  # each cell named in an error: "centre[1]"
+                where = path + "".join(f"[{i}]" for i in index)
+                array[index] = convert_to_si(cells[index], f.metadata["unit"], where)
             return array
         if isinstance(hint, type) and issubclass(hint, Params):
-            return hint.from_dict(raw, path)
+            return raw if isinstance(raw, hint) else hint.from_dict(raw, path)
+        item = _params_items(hint)
+        if item is not None:  # an array of tables
+            if isinstance(raw, (str, bytes, dict)) or not isinstance(raw, (list, tuple)):
+                raise ParameterError(
+                    f"expected an array of tables ({item.__name__}), got {type(raw).__name__}",
+                    path,
+                )
+            return tuple(
+                one if isinstance(one, item) else item.from_dict(one, f"{path}[{i}]")
+                for i, one in enumerate(raw)
+            )
         return raw
 
     @classmethod

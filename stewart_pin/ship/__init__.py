@@ -8,7 +8,9 @@ that body twist (Pinocchio's free-flyer convention).
 Sources: :func:`paper_scenario` (the paper's four inputs), :class:`SineMotion`,
 :class:`IrregularMotion` (wave spectrum x RAOs, seeded random phases), :class:`RecordedMotion`
 (CSV), :class:`RestMotion`; all are :class:`ShipMotion` with ``state(t)``, ``sample(times)``,
-``coordinates(times)`` and ``to_spec()``; :func:`motion_from_spec` builds any of them.
+``coordinates(times)`` and ``to_spec()``; :func:`motion_from_spec` builds any of them, each
+from its ``Params`` (``ScenarioParams``, ``SineParams``, ... :class:`MotionParams` subclasses),
+and :func:`register_motion` adds a source type to :data:`MOTION_TYPES`.
 :class:`MotionSensor` turns a source into measurements.
 
 Why no wave library: mhkit (1.1) pulls xarray, netCDF4, pandas, pyarrow, h5pyd, pecos and
@@ -19,23 +21,28 @@ MSS vessel files, and none synthesises 6-DOF time series with analytic derivativ
 add far more weight than code saved, so the spectra and RAO handling are written here.
 """
 
-from .harmonic import HarmonicMotion, SineComponent, SineMotion
-from .irregular import IrregularMotion, frequency_bins
+from .harmonic import HarmonicMotion, HarmonicParams, SineComponent, SineMotion, SineParams
+from .irregular import IrregularMotion, IrregularParams, frequency_bins
 from .motion import DOFS, MotionSamples, RestMotion, ShipMotion, coordinates_to_samples, smooth_ramp
 from .rao import (
     RAO,
     ClosedFormRAO,
+    ClosedFormRAOSpec,
     ElevationRAO,
+    ElevationRAOSpec,
     MotionRAO,
+    MssRAOSpec,
     RAOAtPoint,
+    RAOSpec,
     load_mss_rao,
     rao_from_spec,
     transfer_to_point,
 )
-from .recorded import RecordedMotion, read_motion_csv, write_motion_csv
-from .scenarios import SCENARIOS, PaperScenario, paper_scenario
+from .recorded import RecordedMotion, RecordedParams, read_motion_csv, write_motion_csv
+from .scenarios import SCENARIOS, PaperScenario, ScenarioParams, paper_scenario
 from .sensor import MotionSensor, sensor_from_spec
-from .spec import MOTION_TYPES, motion_from_spec, motion_from_toml
+from .ship_params import MotionParams, ShipParams
+from .spec import MOTION_TYPES, motion_from_spec, motion_from_toml, register_motion
 from .spectra import (
     JonswapSpectrum,
     PiersonMoskowitzSpectrum,
@@ -82,4 +89,16 @@ __all__ = [
     "motion_from_spec",
     "motion_from_toml",
     "MOTION_TYPES",
+    "register_motion",
+    "ShipParams",
+    "MotionParams",
+    "ScenarioParams",
+    "SineParams",
+    "HarmonicParams",
+    "IrregularParams",
+    "RecordedParams",
+    "RAOSpec",
+    "MssRAOSpec",
+    "ClosedFormRAOSpec",
+    "ElevationRAOSpec",
 ]

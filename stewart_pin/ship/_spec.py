@@ -1,4 +1,5 @@
-"""Small helpers to read the dict / TOML specs of ship-motion sources and sensors.
+"""Small helpers to read the dict / TOML spec of the motion sensor (the ship-motion sources
+read theirs with their ``Params``; these go when the sensor's does too).
 
 Every reader raises :class:`~stewart_pin.errors.ShipMotionError` whose message starts with the
 dotted key path (``"spectrum.hs: ..."``) and says what is allowed.
@@ -36,17 +37,6 @@ def check_keys(spec: Mapping[str, Any], allowed: Sequence[str], path: str) -> No
     unknown = sorted(set(spec) - set(allowed))
     if unknown:
         raise fail(join(path, str(unknown[0])), f"unknown key; allowed keys: {sorted(allowed)}")
-
-
-def choice(spec: Mapping[str, Any], key: str, choices: Sequence[str], path: str, default=_MISSING):
-    if key not in spec:
-        if default is _MISSING:
-            raise fail(join(path, key), f"missing; one of {list(choices)}")
-        return default
-    value = spec[key]
-    if value not in choices:
-        raise fail(join(path, key), f"{value!r} is not one of {list(choices)}")
-    return value
 
 
 def quantity(
@@ -105,15 +95,3 @@ def integer(spec: Mapping[str, Any], key: str, path: str, default=_MISSING, *, m
     if value < min:
         raise fail(field, f"must be >= {min}, got {value}")
     return int(value)
-
-
-def string(spec: Mapping[str, Any], key: str, path: str, default=_MISSING) -> str:
-    field = join(path, key)
-    if key not in spec:
-        if default is _MISSING:
-            raise fail(field, "missing; a string")
-        return default
-    value = spec[key]
-    if not isinstance(value, str):
-        raise fail(field, f"expected a string, got {type(value).__name__}")
-    return value

@@ -13,23 +13,82 @@ all analytic. ``SineMotion`` is the user-facing form for a few sines,
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..errors import ShipMotionError
-from . import _spec
-from .motion import DOF_UNITS, DOFS, ShipMotion, common_options, dof_index
+from ..errors import ParameterError, ShipMotionError
+from ..params.base import array_field, option, quantity
+from ..params.units import convert_to_si
+from .motion import DOF_ALIASES, DOF_UNITS, DOFS, ShipMotion, dof_index
+from .ship_params import MotionParams, ShipParams
 
-__all__ = ["HarmonicMotion", "SineComponent", "SineMotion"]
+__all__ = ["HarmonicMotion", "HarmonicParams", "SineComponent", "SineMotion", "SineParams"]
+
+AMPLITUDE_UNIT = "m or rad"
+"""The unit of an amplitude: m for x, y, z, rad for roll, pitch, yaw (a quantity string is read
+with the unit of its coordinate)."""
+
+
+def _row_units(data: dict[str, Any], key: str, prefix: str) -> None:
+    """Read a (6, n) table of quantities in place, row k in the unit of coordinate k."""
+    if key not in data or isinstance(data[key], np.ndarray):
+        return
+    rows = data[key]
+    where = f"{prefix}.{key}" if prefix else key
+    if not (
+        isinstance(rows, (list, tuple))
+        and len(rows) == 6
+        and all(isinstance(row, (list, tuple, np.ndarray)) for row in rows)
+    ):
+        raise ParameterError(
+            "expected 6 rows (x, y, z, roll, pitch, yaw), one column per angular frequency",
+            where,
+        )
+    data[key] = [
+        [convert_to_si(v, DOF_UNITS[DOFS[k]], f"{where}[{k}][{i}]") for i, v in enumerate(row)]
+        for k, row in enumerate(rows)
+    ]
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class HarmonicParams(MotionParams):
+    """The spec of a :class:`HarmonicMotion`: per component ``i`` an angular frequency and,
+    per coordinate ``k``, an amplitude and a phase (SI numbers, or quantity strings)."""
+
+    omegas: np.ndarray = array_field(shape=(None,), unit="rad/s",
+                                     doc="angular frequency of each component")  # fmt: skip
+    amplitudes: np.ndarray = array_field(
+        shape=(6, None), unit=AMPLITUDE_UNIT,
+        doc="amplitude of each coordinate (rows x, y, z, roll, pitch, yaw) and component",
+    )  # fmt: skip
+    phases: np.ndarray = array_field(shape=(6, None), unit="rad",
+                                     doc="phase of each coordinate and component")  # fmt: skip
+
+    @classmethod
+    def _preprocess(cls, data: dict[str, Any], prefix: str) -> dict[str, Any]:
+        _row_units(data, "amplitudes", prefix)
+        return data
+
+    def validate(self) -> None:
+        n = len(self.omegas)
+        for name in ("amplitudes", "phases"):
+            shape = getattr(self, name).shape
+            if shape != (6, n):
+                raise ParameterError(
+                    f"expected shape (6, {n}), one column per angular frequency, got {shape}",
+                    name,
+                )
 
 
 class HarmonicMotion(ShipMotion):
     """Six coordinates as sums of cosines (analytic derivatives)."""
 
     type_name = "harmonic"
+    Params = HarmonicParams
 
     def __init__(
         self,
@@ -69,28 +128,14 @@ class HarmonicMotion(ShipMotion):
         c2 = cos_wt @ (ac * w**2).T - sin_wt @ (as_ * w**2).T
         return c, -s1, -c2
 
-    def _spec_body(self) -> dict[str, Any]:
-        return {
-            "omegas": self.omegas.tolist(),
-            "amplitudes": self.amplitudes.tolist(),
-            "phases": self.phases.tolist(),
-        }
-
     @classmethod
-    def from_spec(cls, spec: Mapping[str, Any], path: str = "") -> HarmonicMotion:
-        _spec.check_keys(spec, ("type", "omegas", "amplitudes", "phases", "ramp", "centre"), path)
-        for key in ("omegas", "amplitudes", "phases"):
-            if key not in spec:
-                raise _spec.fail(_spec.join(path, key), "missing (SI numbers)")
-        try:
-            omegas = np.asarray(spec["omegas"], dtype=float)
-            amplitudes = np.asarray(spec["amplitudes"], dtype=float)
-            phases = np.asarray(spec["phases"], dtype=float)
-        except (TypeError, ValueError) as error:
-            raise _spec.fail(
-                path, f"omegas/amplitudes/phases must be numeric arrays: {error}"
-            ) from None
-        return cls(amplitudes, omegas, phases, **common_options(spec, path))
+    def from_params(cls, params: HarmonicParams) -> HarmonicMotion:
+        return cls(params.amplitudes, params.omegas, params.phases, ramp=params.ramp,
+                   centre=params.centre)  # fmt: skip
+
+    def params(self) -> HarmonicParams:
+        return HarmonicParams(**self._common(), omegas=self.omegas, amplitudes=self.amplitudes,
+                              phases=self.phases)  # fmt: skip
 
     # ------------------------------------------------------------------ frequency domain
     def variance(self) -> np.ndarray:
@@ -98,14 +143,81 @@ class HarmonicMotion(ShipMotion):
         return 0.5 * np.sum(self.amplitudes**2, axis=1)
 
 
-@dataclass(frozen=True)
-class SineComponent:
-    """``amplitude * sin(2 pi frequency t + phase)`` on one coordinate (SI units)."""
+@dataclass(frozen=True, eq=False)
+class SineComponent(ShipParams):
+    """``amplitude * sin(2 pi frequency t + phase)`` on one coordinate (SI units); one table of
+    a sine spec's ``components``."""
 
-    dof: str
-    amplitude: float
-    frequency: float
-    phase: float = 0.0
+    dof: str = option(doc="the coordinate", choices=tuple(DOF_ALIASES), type=str)
+    amplitude: float = quantity(
+        unit=AMPLITUDE_UNIT, doc="amplitude (m for x, y, z; rad for roll, pitch, yaw)"
+    )
+    frequency: float = quantity(unit="Hz", doc="frequency of the sine", min=0.0)
+    phase: float = quantity(0.0, unit="rad", doc="phase of the sine at t = 0")
+
+    @classmethod
+    def _preprocess(cls, data: dict[str, Any], prefix: str) -> dict[str, Any]:
+        """The amplitude is read in its coordinate's unit (so the coordinate is checked
+        first)."""
+        if "dof" in data:
+            dof = data["dof"]
+            where = f"{prefix}.dof" if prefix else "dof"
+            if not isinstance(dof, str):
+                raise ParameterError(f"expected a string, got {dof!r}", where)
+            if dof not in DOF_ALIASES:
+                raise ParameterError(
+                    f"unknown degree of freedom {dof!r}; allowed: {list(DOF_ALIASES)}", where
+                )
+            if "amplitude" in data:
+                unit = DOF_UNITS[DOF_ALIASES[dof]]
+                amplitude = f"{prefix}.amplitude" if prefix else "amplitude"
+                data["amplitude"] = convert_to_si(data["amplitude"], unit, amplitude)
+        return data
+
+
+_ONE = ("dof", "amplitude", "frequency", "phase")
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class SineParams(MotionParams):
+    """The spec of a :class:`SineMotion`: one component's keys (``dof``, ``amplitude``,
+    ``frequency``, ``phase``) in the table itself, or ``components``, an array of such
+    tables."""
+
+    components: tuple[SineComponent, ...] = option(
+        doc="the sines, each a table of dof, amplitude, frequency and phase"
+    )
+
+    @classmethod
+    def _preprocess(cls, data: dict[str, Any], prefix: str) -> dict[str, Any]:
+        given = [key for key in _ONE if key in data]
+        allowed = {f.name for f in dataclasses.fields(cls)} | set(_ONE)
+        unknown = sorted(set(data) - allowed)
+        if unknown:
+            where = f"{prefix}.{unknown[0]}" if prefix else unknown[0]
+            raise ParameterError(f"unknown key(s) {unknown}; allowed: {sorted(allowed)}", where)
+        if "components" in data:
+            if given:
+                where = f"{prefix}.{given[0]}" if prefix else given[0]
+                raise ParameterError(
+                    "give either 'components' or dof/amplitude/frequency/phase, not both", where
+                )
+            return data
+        one = {key: data.pop(key) for key in given}  # one component: its keys in the table
+        data["components"] = (SineComponent.from_dict(one, prefix),)
+        return data
+
+    def validate(self) -> None:
+        if not self.components:
+            raise ParameterError("expected at least one sine component", "components")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The table; one component's keys in the table itself."""
+        out = super().to_dict()
+        if len(self.components) == 1:
+            one = out.pop("components")[0]
+            out = {"type": out.pop("type"), **one, **out}
+        return out
 
 
 class SineMotion(HarmonicMotion):
@@ -114,6 +226,7 @@ class SineMotion(HarmonicMotion):
     with such tables (``dof`` one of x, y, z, roll, pitch, yaw or surge, sway, heave)."""
 
     type_name = "sine"
+    Params = SineParams
 
     def __init__(
         self,
@@ -128,10 +241,8 @@ class SineMotion(HarmonicMotion):
         n = len(components)
         amplitudes, phases = np.zeros((6, n)), np.zeros((6, n))
         omegas = np.zeros(n)
-        for i, comp in enumerate(components):
+        for i, comp in enumerate(components):  # each checked by its own parameters
             k = dof_index(comp.dof, f"components[{i}].dof")
-            if comp.frequency < 0.0:
-                raise ShipMotionError(f"components[{i}].frequency: must be >= 0 Hz")
             amplitudes[k, i] = comp.amplitude
             omegas[i] = 2.0 * np.pi * comp.frequency
             phases[k, i] = comp.phase - np.pi / 2.0  # sin(x) = cos(x - pi/2)
@@ -146,41 +257,9 @@ class SineMotion(HarmonicMotion):
         )
         super().__init__(amplitudes, omegas, phases, ramp=ramp, centre=centre)
 
-    def _spec_body(self) -> dict[str, Any]:
-        comps = [
-            {"dof": c.dof, "amplitude": c.amplitude, "frequency": c.frequency, "phase": c.phase}
-            for c in self.components
-        ]
-        if len(comps) == 1:
-            return comps[0]
-        return {"components": comps}
-
     @classmethod
-    def from_spec(cls, spec: Mapping[str, Any], path: str = "") -> SineMotion:
-        one = ("dof", "amplitude", "frequency", "phase")
-        _spec.check_keys(spec, ("type", "components", "ramp", "centre", *one), path)
-        if "components" in spec:
-            if any(k in spec for k in one):
-                raise _spec.fail(path, "give either 'components' or dof/amplitude/frequency")
-            raw = spec["components"]
-            if not isinstance(raw, Sequence) or isinstance(raw, str) or not raw:
-                raise _spec.fail(_spec.join(path, "components"), "expected a non-empty list")
-            tables = [(c, _spec.join(path, f"components[{i}]")) for i, c in enumerate(raw)]
-        else:
-            tables = [(spec, path)]
-        comps = []
-        for table, where in tables:
-            table = _spec.as_mapping(table, where, "a sine component")
-            if table is not spec:
-                _spec.check_keys(table, one, where)
-            dof = _spec.string(table, "dof", where)
-            k = dof_index(dof, _spec.join(where, "dof"))
-            comps.append(
-                SineComponent(
-                    dof=DOFS[k],
-                    amplitude=_spec.quantity(table, "amplitude", DOF_UNITS[DOFS[k]], where),
-                    frequency=_spec.quantity(table, "frequency", "Hz", where, min=0.0),
-                    phase=_spec.quantity(table, "phase", "rad", where, 0.0),
-                )
-            )
-        return cls(comps, **common_options(spec, path))
+    def from_params(cls, params: SineParams) -> SineMotion:
+        return cls(params.components, ramp=params.ramp, centre=params.centre)
+
+    def params(self) -> SineParams:
+        return SineParams(**self._common(), components=self.components)

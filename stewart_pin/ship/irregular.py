@@ -20,19 +20,19 @@ frequency domain instead, move the RAOs with ``rao.at_point`` (linear transfer).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ShipMotionError
-from . import _spec
+from ..errors import ParameterError, ShipMotionError
+from ..params.base import integer, option, quantity
 from .harmonic import HarmonicMotion
-from .motion import common_options
-from .rao import RAO, rao_from_spec
-from .spectra import WaveSpectrum, spectrum_from_spec
+from .rao import RAO, RAOSpec
+from .ship_params import MotionParams
+from .spectra import WaveSpectrum
 
-__all__ = ["IrregularMotion", "frequency_bins"]
+__all__ = ["IrregularMotion", "IrregularParams", "frequency_bins"]
 
 
 def frequency_bins(omega_min: float, omega_max: float, n: int) -> tuple[np.ndarray, float]:
@@ -45,6 +45,45 @@ def frequency_bins(omega_min: float, omega_max: float, n: int) -> tuple[np.ndarr
         raise ShipMotionError(f"components: need at least 1, got {n}")
     dw = (omega_max - omega_min) / n
     return omega_min + dw * (np.arange(n) + 0.5), dw
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class IrregularParams(MotionParams):
+    """The spec of an :class:`IrregularMotion` (see its arguments)."""
+
+    spectrum: WaveSpectrum = option(
+        doc="the wave spectrum, a table with type 'jonswap' or 'pierson-moskowitz'"
+    )
+    rao: RAOSpec = option(doc="the vessel's RAOs, a table with type 'mss', 'closed-form' or "
+                              "'elevation'")  # fmt: skip
+    heading: float = quantity(
+        np.pi, unit="rad", doc="wave heading (0 following, pi/2 waves to starboard, pi head seas)"
+    )
+    seed: int = integer(0, doc="seed of the random phases", min=0)
+    components: int = integer(200, doc="number of frequency components", min=1)
+    omega_min: float | None = quantity(
+        None, unit="rad/s", doc="lower end of the band (none: 0.5 * 2 pi / Tp)", min=0.0,
+        min_exclusive=True,
+    )  # fmt: skip
+    omega_max: float | None = quantity(
+        None, unit="rad/s", doc="upper end of the band (none: 5 * 2 pi / Tp)", min=0.0,
+        min_exclusive=True,
+    )  # fmt: skip
+
+    def band(self) -> tuple[float, float]:
+        """The band [rad/s], defaults resolved."""
+        wp = self.spectrum.peak_frequency
+        lo = 0.5 * wp if self.omega_min is None else float(self.omega_min)
+        hi = 5.0 * wp if self.omega_max is None else float(self.omega_max)
+        return lo, hi
+
+    def validate(self) -> None:
+        lo, hi = self.band()
+        if not lo < hi:
+            which = "omega_max" if self.omega_max is not None else "omega_min"
+            raise ParameterError(
+                f"the band needs omega_min < omega_max, got [{lo}, {hi}] rad/s", which
+            )
 
 
 class IrregularMotion(HarmonicMotion):
@@ -61,6 +100,7 @@ class IrregularMotion(HarmonicMotion):
     """
 
     type_name = "irregular"
+    Params = IrregularParams
 
     def __init__(
         self,
@@ -100,49 +140,15 @@ class IrregularMotion(HarmonicMotion):
         H = self.rao.response(omega, self.heading)
         return np.abs(H) ** 2 * self.spectrum.density(omega)[None, :]
 
-    def _spec_body(self) -> dict[str, Any]:
-        return {
-            "spectrum": self.spectrum.to_spec(),
-            "rao": self.rao.to_spec(),
-            "heading": self.heading,
-            "seed": self.seed,
-            "components": self.n_components,
-            "omega_min": self.omega_min,
-            "omega_max": self.omega_max,
-        }
-
     @classmethod
-    def from_spec(cls, spec: Mapping[str, Any], path: str = "") -> IrregularMotion:
-        keys = (
-            "type",
-            "spectrum",
-            "rao",
-            "heading",
-            "seed",
-            "components",
-            "omega_min",
-            "omega_max",
-            "ramp",
-            "centre",
-        )
-        _spec.check_keys(spec, keys, path)
-        if "spectrum" not in spec:
-            raise _spec.fail(
-                _spec.join(path, "spectrum"),
-                "missing; a table with type 'jonswap' or 'pierson-moskowitz'",
-            )
-        if "rao" not in spec:
-            raise _spec.fail(
-                _spec.join(path, "rao"),
-                "missing; a table with type 'mss', 'closed-form' or 'elevation'",
-            )
-        return cls(
-            spectrum_from_spec(spec["spectrum"], _spec.join(path, "spectrum")),
-            rao_from_spec(spec["rao"], _spec.join(path, "rao")),
-            heading=_spec.quantity(spec, "heading", "rad", path, np.pi),
-            seed=_spec.integer(spec, "seed", path, 0),
-            components=_spec.integer(spec, "components", path, 200, min=1),
-            omega_min=_spec.quantity(spec, "omega_min", "rad/s", path, None, positive=True),
-            omega_max=_spec.quantity(spec, "omega_max", "rad/s", path, None, positive=True),
-            **common_options(spec, path),
-        )
+    def from_params(cls, params: IrregularParams) -> IrregularMotion:
+        return cls(params.spectrum, params.rao.build(), heading=params.heading, seed=params.seed,
+                   components=params.components, omega_min=params.omega_min,
+                   omega_max=params.omega_max, ramp=params.ramp, centre=params.centre)  # fmt: skip
+
+    def params(self) -> IrregularParams:
+        return IrregularParams(
+            **self._common(), spectrum=self.spectrum, rao=RAOSpec.from_dict(self.rao.to_spec()),
+            heading=self.heading, seed=self.seed, components=self.n_components,
+            omega_min=self.omega_min, omega_max=self.omega_max,
+        )  # fmt: skip

@@ -27,6 +27,11 @@ A source may also start with a smooth ramp: its coordinates are multiplied by th
 smoothstep ``r(s) = 10 s^3 - 15 s^4 + 6 s^5``, ``s = t / T_ramp`` clipped to [0, 1], which is C2
 (position, velocity and acceleration all start from zero); ``T_ramp = 0`` (the default) is no
 ramp. Times before 0 are then at rest.
+
+A source's spec is its ``Params`` (a :class:`~stewart_pin.ship.ship_params.MotionParams`
+subclass): :meth:`ShipMotion.from_spec` reads a table with it and builds the source with
+:meth:`ShipMotion.from_params`; :meth:`ShipMotion.params` gives the parameters that rebuild a
+source, and :meth:`ShipMotion.to_spec` their table.
 """
 
 from __future__ import annotations
@@ -35,13 +40,14 @@ import abc
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ShipMotionError
+from ..errors import ParameterError, ShipMotionError, ShipSpecError
 from ..states import ShipState
+from .ship_params import MotionParams, ship_spec_error
 
 __all__ = [
     "DOFS",
@@ -51,7 +57,7 @@ __all__ = [
     "smooth_ramp",
     "coordinates_to_samples",
     "DOF_UNITS",
-    "common_options",
+    "DOF_ALIASES",
     "dof_index",
     "state_from_coordinates",
 ]
@@ -67,13 +73,15 @@ DOF_UNITS: dict[str, str] = {
     "pitch": "rad",
     "yaw": "rad",
 }
-# aliases accepted in specs
 DOF_ALIASES: dict[str, str] = {
     "surge": "x",
     "sway": "y",
     "heave": "z",
     **{name: name for name in DOFS},
 }
+"""The names a spec may give a coordinate (surge, sway, heave or the library's) -> the library's."""
+
+M = TypeVar("M", bound="ShipMotion")
 
 
 def dof_index(name: str, field: str) -> int:
@@ -255,8 +263,10 @@ class ShipMotion(abc.ABC):
     """A ship-motion source: the ship's state at any time, exact and self-consistent.
 
     Subclasses implement :meth:`_coordinates` (the six coordinates and their derivatives, before
-    the start ramp) and :meth:`_spec_body` (the keys of their spec besides ``type``, ``ramp`` and
-    ``centre``).
+    the start ramp); a source built from a spec also sets ``type_name`` (its name in
+    ``MOTION_TYPES``) and ``Params`` (its spec, a
+    :class:`~stewart_pin.ship.ship_params.MotionParams` subclass) and implements
+    :meth:`from_params` and :meth:`params`.
 
     Attributes:
         ramp: Duration of the C2 start ramp [s] (0: none).
@@ -264,29 +274,52 @@ class ShipMotion(abc.ABC):
             about which the rotations act [m], ship axes.
     """
 
-    type_name: str = ""
+    type_name: ClassVar[str] = ""
+    Params: ClassVar[type[MotionParams]] = MotionParams
 
     def __init__(self, *, ramp: float = 0.0, centre: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
-        ramp = float(ramp)
-        if not np.isfinite(ramp) or ramp < 0.0:
-            raise ShipMotionError(f"ramp: must be a finite duration >= 0 s, got {ramp}")
-        centre_array = np.array(centre, dtype=float).reshape(-1)
-        if centre_array.shape != (3,) or not np.all(np.isfinite(centre_array)):
-            raise ShipMotionError(f"centre: expected 3 finite coordinates in m, got {centre!r}")
-        centre_array.flags.writeable = False
-        self.ramp = ramp
-        self.centre = centre_array
+        common = MotionParams(type=self.type_name, ramp=ramp, centre=centre)
+        self.ramp = float(common.ramp)
+        self.centre = common.centre
 
     # ---------------------------------------------------------------- to implement
     @abc.abstractmethod
     def _coordinates(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(n, 6) coordinates, rates and accelerations at ``times`` (n,), before the ramp."""
 
-    @abc.abstractmethod
-    def _spec_body(self) -> dict[str, Any]:
-        """The source-specific keys of :meth:`to_spec`, numbers in SI units."""
+    @classmethod
+    def from_params(cls: type[M], params: MotionParams) -> M:
+        """The source its validated parameters describe."""
+        raise ShipMotionError(f"{cls.__name__} cannot be built from a spec")
+
+    def params(self) -> MotionParams:
+        """The parameters (resolved defaults included) that rebuild this source."""
+        raise ShipMotionError(f"a {type(self).__name__} has no spec")
+
+    def _common(self) -> dict[str, Any]:
+        """The keys every source's parameters take, for :meth:`params`."""
+        return {"type": self.type_name, "ramp": self.ramp, "centre": self.centre}
 
     # ---------------------------------------------------------------- public API
+    @classmethod
+    def from_spec(cls: type[M], spec: Mapping[str, Any], path: str = "") -> M:
+        """The source a table describes (its ``type`` may be left out), read by its
+        ``Params``; errors are :class:`~stewart_pin.errors.ShipSpecError` naming
+        ``path.<key>``."""
+        if not isinstance(spec, Mapping):
+            raise ShipSpecError(
+                f"expected a table describing a {cls.type_name} source, got "
+                f"{type(spec).__name__}", path,
+            )  # fmt: skip
+        params = cls.Params.from_dict({"type": cls.type_name, **spec}, path)
+        if params.type != cls.type_name:
+            where = f"{path}.type" if path else "type"
+            raise ShipSpecError(f"{params.type!r} is not {cls.type_name!r}", where)
+        try:
+            return cls.from_params(params)
+        except ParameterError as error:  # a check of the built source, named in the spec
+            raise ship_spec_error(error, path) from None
+
     def coordinates(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(n, 6) coordinates ``q, q', q''`` of the centre at ``times``, ramp included."""
         t = np.atleast_1d(np.asarray(times, dtype=float))
@@ -320,34 +353,29 @@ class ShipMotion(abc.ABC):
         return self.to_spec()
 
     def to_spec(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"type": self.type_name}
-        out.update(self._spec_body())
-        out["ramp"] = self.ramp
-        out["centre"] = self.centre.tolist()
-        return out
+        """The spec of :meth:`params` (a plain, TOML-ready dict)."""
+        return self.params().to_dict()
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}({self.to_spec()!r})"
+        try:
+            return f"{type(self).__name__}({self.to_spec()!r})"
+        except ShipMotionError:  # built from arrays: no spec
+            return f"{type(self).__name__}(ramp={self.ramp}, centre={self.centre.tolist()})"
 
 
 class RestMotion(ShipMotion):
     """The ship at rest on the world frame (spec ``{"type": "rest"}``)."""
 
     type_name = "rest"
+    Params = MotionParams
 
     def _coordinates(self, times):
         z = np.zeros((len(times), 6))
         return z, z.copy(), z.copy()
 
-    def _spec_body(self) -> dict[str, Any]:
-        return {}
+    @classmethod
+    def from_params(cls, params: MotionParams) -> RestMotion:
+        return cls(ramp=params.ramp, centre=params.centre)
 
-
-def common_options(spec: Mapping[str, Any], path: str = "") -> dict[str, Any]:
-    """``ramp`` and ``centre`` read from a source spec."""
-    from . import _spec
-
-    return {
-        "ramp": _spec.quantity(spec, "ramp", "s", path, 0.0, min=0.0),
-        "centre": _spec.vector3(spec, "centre", "m", path),
-    }
+    def params(self) -> MotionParams:
+        return MotionParams(**self._common())

@@ -25,16 +25,18 @@ by pi.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
-from ..errors import ShipMotionError
-from . import _spec
+from ..errors import ShipMotionError, ShipSpecError
+from ..params.base import array_field, integer, option, quantity
+from .ship_params import ShipParams
 
 __all__ = [
     "RAO",
@@ -42,6 +44,10 @@ __all__ = [
     "ElevationRAO",
     "ClosedFormRAO",
     "RAOAtPoint",
+    "RAOSpec",
+    "MssRAOSpec",
+    "ClosedFormRAOSpec",
+    "ElevationRAOSpec",
     "load_mss_rao",
     "transfer_to_point",
     "rao_from_spec",
@@ -312,24 +318,10 @@ class ClosedFormRAO(RAO):
     type_name = "closed-form"
 
     def __post_init__(self) -> None:
-        for name in ("length", "beam", "draft", "block_coefficient", "gm"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ShipMotionError(f"rao.{name}: must be a finite number > 0, got {value}")
-        if not 0.0 < self.block_coefficient <= 1.0:
-            raise ShipMotionError(
-                f"rao.block_coefficient: must lie in (0, 1], got {self.block_coefficient}"
-            )
-        if self.roll_radius_of_gyration is not None and self.roll_period is not None:
-            raise ShipMotionError("rao: give roll_radius_of_gyration or roll_period, not both")
-        for name in ("roll_radius_of_gyration", "roll_period"):
-            value = getattr(self, name)
-            if value is not None and not (math.isfinite(value) and value > 0.0):
-                raise ShipMotionError(f"rao.{name}: must be a finite number > 0, got {value}")
-        if not (math.isfinite(self.roll_damping_ratio) and self.roll_damping_ratio > 0.0):
-            raise ShipMotionError(
-                f"rao.roll_damping_ratio: must be > 0, got {self.roll_damping_ratio}"
-            )
+        ClosedFormRAOSpec(  # the bounds are declared once, in the spec
+            type=ClosedFormRAOSpec.type_name,
+            **{f.name: getattr(self, f.name) for f in dataclasses.fields(self)},
+        )
 
     @property
     def roll_natural_frequency(self) -> float:
@@ -383,7 +375,123 @@ class ClosedFormRAO(RAO):
         return out
 
 
-_RAO_TYPES = ("mss", "closed-form", "elevation")
+# ---------------------------------------------------------------------- the specs
+@dataclass(frozen=True, eq=False, kw_only=True)
+class RAOSpec(ShipParams):
+    """The keys of every ``rao`` table; a subclass per RAO type adds its own and builds the RAO.
+
+    ``RAOSpec.from_dict`` reads any RAO type's table (its ``type`` picks the class).
+    """
+
+    type: str = option(doc="the RAO type", type=str)
+    point: np.ndarray | None = array_field(
+        None, shape=(3,), unit="m",
+        doc="the hull point the RAOs are moved to (linear transfer), ship axes, from the "
+        "reference point; none: the reference point",
+    )  # fmt: skip
+
+    type_name: ClassVar[str] = ""
+
+    @classmethod
+    def from_dict(cls, data: Any, prefix: str = "") -> RAOSpec:
+        """A RAO type's table (on this base, ``type`` picks the class)."""
+        if cls is not RAOSpec:
+            return super().from_dict(data, prefix)
+        if not isinstance(data, Mapping):
+            raise ShipSpecError(
+                f"expected a table describing vessel RAOs, got {type(data).__name__}", prefix
+            )
+        kind = data.get("type")
+        where = f"{prefix}.type" if prefix else "type"
+        if kind is None:
+            raise ShipSpecError(f"missing; one of {list(_RAO_SPECS)}", where)
+        if not isinstance(kind, str) or kind not in _RAO_SPECS:
+            raise ShipSpecError(f"{kind!r} is not one of {list(_RAO_SPECS)}", where)
+        return _RAO_SPECS[kind].from_dict(data, prefix)
+
+    def validate(self) -> None:
+        if self.type != self.type_name:
+            raise ShipSpecError(f"{self.type!r} is not {self.type_name!r}", "type")
+
+    def build(self) -> RAO:
+        """The RAO this table describes, moved to ``point`` if one is given."""
+        rao = self._build()
+        return rao if self.point is None else rao.at_point(self.point)
+
+    def _build(self) -> RAO:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def to_dict(self) -> dict[str, Any]:
+        """The table, ``point`` last (as :meth:`RAOAtPoint.to_spec` writes it)."""
+        out = super().to_dict()
+        if "point" in out:
+            out["point"] = out.pop("point")
+        return out
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class MssRAOSpec(RAOSpec):
+    """``{type = "mss", path = ..., speed_index = 0}``: an MSS vessel file's motion RAOs
+    (:func:`load_mss_rao`; no ``path``: the supply vessel shipped with the package)."""
+
+    path: str | None = option(None, doc="the MSS vessel file (.mat); none: the supply vessel",
+                              type=str)  # fmt: skip
+    speed_index: int = integer(0, doc="the forward-speed column of a table that has several",
+                               min=0)  # fmt: skip
+    type_name: ClassVar[str] = "mss"
+
+    def _build(self) -> MotionRAO:
+        file = None if self.path is None else Path(self.path).expanduser()
+        return load_mss_rao(file, self.speed_index)
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class ClosedFormRAOSpec(RAOSpec):
+    """``{type = "closed-form", length = ..., ...}``: :class:`ClosedFormRAO`'s parameters."""
+
+    length: float = quantity(unit="m", doc="length between perpendiculars L", min=0.0,
+                             min_exclusive=True)  # fmt: skip
+    beam: float = quantity(unit="m", doc="breadth B", min=0.0, min_exclusive=True)
+    draft: float = quantity(unit="m", doc="draught T", min=0.0, min_exclusive=True)
+    block_coefficient: float = quantity(unit="1", doc="block coefficient C_B", min=0.0,
+                                        min_exclusive=True, max=1.0)  # fmt: skip
+    gm: float = quantity(unit="m", doc="transverse metacentric height GM_T", min=0.0,
+                         min_exclusive=True)  # fmt: skip
+    roll_radius_of_gyration: float | None = quantity(
+        None, unit="m", doc="roll radius of gyration r_44, added inertia included (none: 0.4 B)",
+        min=0.0, min_exclusive=True,
+    )  # fmt: skip
+    roll_period: float | None = quantity(
+        None, unit="s", doc="natural roll period (instead of r_44)", min=0.0, min_exclusive=True
+    )
+    roll_damping_ratio: float = quantity(0.1, unit="1", doc="roll damping ratio zeta_4",
+                                         min=0.0, min_exclusive=True)  # fmt: skip
+    type_name: ClassVar[str] = "closed-form"
+
+    def validate(self) -> None:
+        super().validate()
+        if self.roll_radius_of_gyration is not None and self.roll_period is not None:
+            raise ShipSpecError("give roll_radius_of_gyration or roll_period, not both",
+                                "roll_period")  # fmt: skip
+
+    def _build(self) -> ClosedFormRAO:
+        names = [f.name for f in dataclasses.fields(ClosedFormRAO)]
+        return ClosedFormRAO(**{name: getattr(self, name) for name in names})
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class ElevationRAOSpec(RAOSpec):
+    """``{type = "elevation"}``: :class:`ElevationRAO` (no parameters)."""
+
+    type_name: ClassVar[str] = "elevation"
+
+    def _build(self) -> ElevationRAO:
+        return ElevationRAO()
+
+
+_RAO_SPECS: dict[str, type[RAOSpec]] = {
+    spec.type_name: spec for spec in (MssRAOSpec, ClosedFormRAOSpec, ElevationRAOSpec)
+}
 
 
 def rao_from_spec(spec: Mapping[str, Any], path: str = "rao") -> RAO:
@@ -392,46 +500,6 @@ def rao_from_spec(spec: Mapping[str, Any], path: str = "rao") -> RAO:
     ``{"type": "closed-form", "length": "82.8 m", "beam": ..., "draft": ...,
     "block_coefficient": 0.65, "gm": "2.1 m", "roll_radius_of_gyration": ... |
     "roll_period": ..., "roll_damping_ratio": 0.1}`` or ``{"type": "elevation"}``; any of them
-    with ``"point": [x, y, z]`` (m) moves the RAOs to that hull point (linear transfer)."""
-    spec = _spec.as_mapping(spec, path, "vessel RAOs")
-    kind = _spec.choice(spec, "type", _RAO_TYPES, path)
-    rao: RAO
-    if kind == "mss":
-        _spec.check_keys(spec, ("type", "path", "speed_index", "point"), path)
-        file = _spec.string(spec, "path", path) if "path" in spec else None
-        rao = load_mss_rao(
-            None if file is None else Path(file).expanduser(),
-            _spec.integer(spec, "speed_index", path, 0),
-        )
-    elif kind == "closed-form":
-        keys = (
-            "length",
-            "beam",
-            "draft",
-            "block_coefficient",
-            "gm",
-            "roll_radius_of_gyration",
-            "roll_period",
-            "roll_damping_ratio",
-        )
-        _spec.check_keys(spec, ("type", "point", *keys), path)
-        rao = ClosedFormRAO(
-            length=_spec.quantity(spec, "length", "m", path, positive=True),
-            beam=_spec.quantity(spec, "beam", "m", path, positive=True),
-            draft=_spec.quantity(spec, "draft", "m", path, positive=True),
-            block_coefficient=_spec.quantity(spec, "block_coefficient", "", path, positive=True),
-            gm=_spec.quantity(spec, "gm", "m", path, positive=True),
-            roll_radius_of_gyration=_spec.quantity(
-                spec, "roll_radius_of_gyration", "m", path, None, positive=True
-            ),
-            roll_period=_spec.quantity(spec, "roll_period", "s", path, None, positive=True),
-            roll_damping_ratio=_spec.quantity(
-                spec, "roll_damping_ratio", "", path, 0.1, positive=True
-            ),
-        )
-    else:
-        _spec.check_keys(spec, ("type", "point"), path)
-        rao = ElevationRAO()
-    if "point" in spec:
-        rao = rao.at_point(_spec.vector3(spec, "point", "m", path))
-    return rao
+    with ``"point": [x, y, z]`` (m) moves the RAOs to that hull point (linear transfer). Read by
+    the type's :class:`RAOSpec` (errors name ``<path>.<key>``)."""
+    return RAOSpec.from_dict(spec, path).build()

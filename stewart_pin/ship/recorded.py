@@ -37,7 +37,8 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -47,10 +48,11 @@ from scipy.interpolate import CubicSpline
 from .._atomic import atomic_write_text
 from .._text import read_user_text
 from ..errors import RecordedMotionError, ShipMotionError
-from . import _spec
-from .motion import DOFS, ShipMotion, common_options
+from ..params.base import option, quantity
+from .motion import DOFS, ShipMotion
+from .ship_params import MotionParams
 
-__all__ = ["RecordedMotion", "read_motion_csv", "write_motion_csv"]
+__all__ = ["RecordedMotion", "RecordedParams", "read_motion_csv", "write_motion_csv"]
 
 _LINEAR = ("x", "y", "z")
 _ANGULAR = ("roll", "pitch", "yaw")
@@ -162,10 +164,23 @@ def write_motion_csv(
     return atomic_write_text(path, out.getvalue())
 
 
+@dataclass(frozen=True, eq=False, kw_only=True)
+class RecordedParams(MotionParams):
+    """The spec of a :class:`RecordedMotion` read from a CSV file (layout above)."""
+
+    path: str = option(doc="the motion CSV file", type=str)
+    time_shift: float | None = quantity(
+        None, unit="s", doc="the recording's time at t = 0 (none: its first sample's)"
+    )
+    extrapolate: str = option("error", doc="outside the record: raise an error, or hold the "
+                              "end pose", choices=("error", "hold"), type=str)  # fmt: skip
+
+
 class RecordedMotion(ShipMotion):
     """A recorded time series of the six coordinates, C2 cubic-spline interpolated."""
 
     type_name = "recorded"
+    Params = RecordedParams
 
     def __init__(
         self,
@@ -232,26 +247,20 @@ class RecordedMotion(ShipMotion):
             qdd[outside] = 0.0
         return q, qd, qdd
 
-    def _spec_body(self) -> dict[str, Any]:
+    @classmethod
+    def from_params(cls, params: RecordedParams) -> RecordedMotion:
+        return cls.from_csv(Path(params.path).expanduser(), time_shift=params.time_shift,
+                            extrapolate=params.extrapolate, ramp=params.ramp,
+                            centre=params.centre)  # fmt: skip
+
+    def params(self) -> RecordedParams:
         if self.path is None:
             raise ShipMotionError(
                 "a recorded motion built from arrays has no spec; write it "
                 "with write_motion_csv and load it with from_csv"
             )
-        return {"path": self.path, "time_shift": self.time_shift, "extrapolate": self.extrapolate}
-
-    @classmethod
-    def from_spec(cls, spec: Mapping[str, Any], path: str = "") -> RecordedMotion:
-        _spec.check_keys(
-            spec, ("type", "path", "time_shift", "extrapolate", "ramp", "centre"), path
-        )
-        file = _spec.string(spec, "path", path)
-        return cls.from_csv(
-            Path(file).expanduser(),
-            time_shift=_spec.quantity(spec, "time_shift", "s", path, None),
-            extrapolate=_spec.choice(spec, "extrapolate", ("error", "hold"), path, "error"),
-            **common_options(spec, path),
-        )
+        return RecordedParams(**self._common(), path=self.path, time_shift=self.time_shift,
+                              extrapolate=self.extrapolate)  # fmt: skip
 
 
 assert DOFS == _LINEAR + _ANGULAR

@@ -22,19 +22,21 @@ spectrum cases, ``seed``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..errors import ShipMotionError
-from . import _spec
+from ..errors import ParameterError
+from ..params.base import integer, option
 from .harmonic import HarmonicMotion
 from .irregular import frequency_bins
-from .motion import DOFS, common_options
+from .motion import DOFS
+from .ship_params import MotionParams
 from .spectra import jonswap
 
-__all__ = ["SCENARIOS", "PaperScenario", "paper_scenario"]
+__all__ = ["SCENARIOS", "PaperScenario", "ScenarioParams", "paper_scenario"]
 
 #: name -> (kind, dof, peak or amplitude in SI, frequency [Hz] or default seed)
 SCENARIOS: dict[str, dict[str, Any]] = {
@@ -67,10 +69,25 @@ def _band_series(dof: str, peak: float, seed: int) -> tuple[np.ndarray, np.ndarr
     return amplitudes, omegas, phases
 
 
+@dataclass(frozen=True, eq=False, kw_only=True)
+class ScenarioParams(MotionParams):
+    """The spec of a :class:`PaperScenario`."""
+
+    name: str = option(doc="the scenario", choices=tuple(SCENARIOS), type=str)
+    seed: int | None = integer(
+        None, doc="seed of a spectrum scenario's phases (none: the scenario's own)", min=0
+    )
+
+    def validate(self) -> None:
+        if self.seed is not None and SCENARIOS[self.name]["kind"] == "sine":
+            raise ParameterError(f"scenario {self.name!r} is a sine and takes no seed", "seed")
+
+
 class PaperScenario(HarmonicMotion):
     """One of :data:`SCENARIOS` by name (see the module docstring for the exact definitions)."""
 
     type_name = "scenario"
+    Params = ScenarioParams
 
     def __init__(
         self,
@@ -80,13 +97,10 @@ class PaperScenario(HarmonicMotion):
         ramp: float = 0.0,
         centre: Sequence[float] = (0.0, 0.0, 0.0),
     ) -> None:
-        if name not in SCENARIOS:
-            raise ShipMotionError(f"name: unknown scenario {name!r}; allowed: {list(SCENARIOS)}")
+        ScenarioParams(type=self.type_name, name=name, seed=seed, ramp=ramp, centre=centre)
         d = SCENARIOS[name]
         self.name = name
         if d["kind"] == "sine":
-            if seed is not None:
-                raise ShipMotionError(f"seed: scenario {name!r} is a sine and takes no seed")
             k = DOFS.index(d["dof"])
             amplitudes, phases = np.zeros((6, 1)), np.zeros((6, 1))
             amplitudes[k, 0], phases[k, 0] = d["amplitude"], -np.pi / 2.0
@@ -97,23 +111,12 @@ class PaperScenario(HarmonicMotion):
             amplitudes, omegas, phases = _band_series(d["dof"], d["peak"], self.seed)
         super().__init__(amplitudes, omegas, phases, ramp=ramp, centre=centre)
 
-    def _spec_body(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"name": self.name}
-        if self.seed is not None:
-            out["seed"] = self.seed
-        return out
-
     @classmethod
-    def from_spec(cls, spec: Mapping[str, Any], path: str = "") -> PaperScenario:
-        _spec.check_keys(spec, ("type", "name", "seed", "ramp", "centre"), path)
-        name = _spec.choice(spec, "name", tuple(SCENARIOS), path)
-        seed = _spec.integer(spec, "seed", path, None) if "seed" in spec else None
-        try:
-            return cls(name, seed=seed, **common_options(spec, path))
-        except ShipMotionError as error:
-            if path:
-                raise ShipMotionError(f"{path}.{error}") from None
-            raise
+    def from_params(cls, params: ScenarioParams) -> PaperScenario:
+        return cls(params.name, seed=params.seed, ramp=params.ramp, centre=params.centre)
+
+    def params(self) -> ScenarioParams:
+        return ScenarioParams(**self._common(), name=self.name, seed=self.seed)
 
 
 def paper_scenario(

@@ -15,7 +15,19 @@
 
 Every type also takes ``ramp`` (C2 start ramp duration, default 0 s) and ``centre`` (the point of
 the ship frame the coordinates describe, default ``[0, 0, 0]`` m). ``motion_from_spec(m.to_spec())``
-rebuilds ``m``. A bad spec raises :class:`~stewart_pin.errors.ShipMotionError` naming the key.
+rebuilds ``m``. Each type's table is read by its source's ``Params`` (a
+:class:`~stewart_pin.ship.ship_params.MotionParams` dataclass: units, bounds and docs declared
+once); a bad spec raises :class:`~stewart_pin.errors.ShipSpecError` (a
+:class:`~stewart_pin.errors.ShipMotionError`) naming the dotted key (``ship_motion.spectrum.hs``).
+
+The types are the names of :data:`MOTION_TYPES`, a :class:`~stewart_pin.registry.Registry` of
+:class:`~stewart_pin.ship.motion.ShipMotion` classes. A new source is one class (its
+``type_name``, its ``Params``, ``_coordinates``, ``from_params`` and ``params``) and one
+:func:`register_motion` call; an installed package adds one through the
+``stewart_pin.ship_motions`` entry-point group, whose object is the class::
+
+    [project.entry-points."stewart_pin.ship_motions"]
+    my-sea = "my_package.sea:MySeaMotion"
 
 Example TOML::
 
@@ -34,45 +46,85 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..errors import ShipMotionError
+from ..errors import ParameterError, PluginError, ShipMotionError, ShipSpecError
 from ..params.base import read_toml
-from . import _spec
+from ..registry import Registry
 from .harmonic import HarmonicMotion, SineMotion
 from .irregular import IrregularMotion
-from .motion import RestMotion, ShipMotion, common_options
+from .motion import RestMotion, ShipMotion
 from .recorded import RecordedMotion
 from .scenarios import PaperScenario
+from .ship_params import MotionParams
 
-__all__ = ["motion_from_spec", "motion_from_toml", "MOTION_TYPES"]
-
-
-def _rest(spec: Mapping[str, Any], path: str) -> RestMotion:
-    _spec.check_keys(spec, ("type", "ramp", "centre"), path)
-    return RestMotion(**common_options(spec, path))
+__all__ = ["motion_from_spec", "motion_from_toml", "MOTION_TYPES", "register_motion"]
 
 
-MOTION_TYPES = {
-    "rest": _rest,
-    "scenario": PaperScenario.from_spec,
-    "sine": SineMotion.from_spec,
-    "irregular": IrregularMotion.from_spec,
-    "recorded": RecordedMotion.from_spec,
-    "harmonic": HarmonicMotion.from_spec,
-}
+def _check(name: str, value: Any) -> type[ShipMotion]:
+    if not (isinstance(value, type) and issubclass(value, ShipMotion)):
+        raise PluginError(f"ship-motion source {name!r}: expected a ShipMotion subclass, got "
+                          f"{value!r}")  # fmt: skip
+    if getattr(value, "__abstractmethods__", None):
+        raise PluginError(f"ship-motion source {name!r}: {value.__name__} leaves "
+                          f"{sorted(value.__abstractmethods__)} abstract")  # fmt: skip
+    if value.type_name != name:
+        raise PluginError(f"ship-motion source {name!r}: its type_name is {value.type_name!r}")
+    if not (isinstance(value.Params, type) and issubclass(value.Params, MotionParams)):
+        raise PluginError(f"ship-motion source {name!r}: its Params must be a MotionParams "
+                          "subclass")  # fmt: skip
+    for method in ("from_params", "params"):
+        if getattr(value, method) == getattr(ShipMotion, method):
+            raise PluginError(f"ship-motion source {name!r}: {value.__name__} does not "
+                              f"implement {method}")  # fmt: skip
+    return value
+
+
+MOTION_TYPES: Registry[type[ShipMotion]] = Registry(
+    "ship-motion source", "stewart_pin.ship_motions", _check
+)
+"""Every ship-motion source type: the library's, those registered at run time, and plugins."""
+
+
+def register_motion(cls: type[ShipMotion], *, replace: bool = False) -> type[ShipMotion]:
+    """Register a source class under its ``type_name``; usable as a class decorator.
+
+    Raises:
+        PluginError: the name is taken (unless ``replace``) or the class is malformed.
+    """
+    return MOTION_TYPES.register(cls.type_name, cls, replace=replace)
+
+
+# the library's sources: one line each
+for _source in (RestMotion, PaperScenario, SineMotion, IrregularMotion, RecordedMotion,
+                HarmonicMotion):  # fmt: skip
+    register_motion(_source)
+del _source
 
 
 def motion_from_spec(spec: Mapping[str, Any] | ShipMotion, path: str = "") -> ShipMotion:
-    """The ship-motion source a spec describes (a :class:`ShipMotion` passes through)."""
+    """The ship-motion source a spec describes (a :class:`ShipMotion` passes through); errors
+    name ``path.<key>``."""
     if isinstance(spec, ShipMotion):
         return spec
-    spec = _spec.as_mapping(spec, path, "a ship-motion source")
-    kind = _spec.choice(spec, "type", tuple(MOTION_TYPES), path)
+    if not isinstance(spec, Mapping):
+        raise ShipSpecError(
+            f"expected a table describing a ship-motion source, got {type(spec).__name__}", path
+        )
+    where = f"{path}.type" if path else "type"
+    kind = spec.get("type")
+    if kind is None:
+        raise ShipSpecError(f"missing; one of {list(MOTION_TYPES.names())}", where)
     try:
-        return MOTION_TYPES[kind](spec, path)
-    except ShipMotionError:
+        if not isinstance(kind, str):
+            raise KeyError(kind)
+        cls = MOTION_TYPES.get(kind)
+    except KeyError:
+        raise ShipSpecError(MOTION_TYPES.unknown(kind), where) from None
+    try:
+        return cls.from_spec(spec, path)
+    except (ShipMotionError, ParameterError):
         raise
     except (TypeError, ValueError) as error:  # anything unforeseen still names the spec
-        raise _spec.fail(path, f"invalid {kind} spec: {error}") from None
+        raise ShipSpecError(f"invalid {kind} spec: {error}", path) from None
 
 
 def motion_from_toml(file: str | Path, table: str | None = "ship_motion") -> ShipMotion:

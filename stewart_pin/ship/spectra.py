@@ -22,9 +22,9 @@ from typing import Any, ClassVar
 import numpy as np
 from scipy.integrate import quad
 
-from ..errors import ParameterError, ShipSpecError
-from ..params.base import Params, quantity
-from . import _spec
+from ..errors import ShipSpecError
+from ..params.base import quantity
+from .ship_params import ShipParams
 
 __all__ = [
     "WaveSpectrum",
@@ -57,22 +57,41 @@ def jonswap(omega, hs: float, tp: float, gamma: float = 3.3) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class WaveSpectrum(Params):
+class WaveSpectrum(ShipParams):
     """Base of the spectra: ``density(omega)``, moments, spec round trip. A spectrum is its
-    own parameters (a :class:`~stewart_pin.params.base.Params` dataclass: units and bounds
-    declared once, read from a ``[spectrum]`` table by :func:`spectrum_from_spec`)."""
+    own parameters (a :class:`~stewart_pin.ship.ship_params.ShipParams` dataclass: units and
+    bounds declared once); its table names its ``type``, and ``WaveSpectrum.from_dict`` reads
+    any spectrum's table (errors: :class:`~stewart_pin.errors.ShipSpecError` naming the key)."""
 
     hs: float = quantity(unit="m", doc="significant wave height H_s", min=0.0, min_exclusive=True)
     tp: float = quantity(unit="s", doc="peak period T_p", min=0.0, min_exclusive=True)
 
     type_name: ClassVar[str] = ""
 
-    def __post_init__(self) -> None:
-        try:
-            super().__post_init__()
-        except ParameterError as error:  # a ship-motion error, named as in a spec
-            message = str(error).split(": ", 1)[-1]
-            raise ShipSpecError(message, f"spectrum.{error.field}") from None
+    @classmethod
+    def from_dict(cls, data: Any, prefix: str = "") -> WaveSpectrum:
+        """A spectrum from its table: ``type`` picks the class (on this base) or, if given,
+        must be the class's own."""
+        if not isinstance(data, Mapping):
+            raise ShipSpecError(
+                f"expected a table describing a wave spectrum, got {type(data).__name__}", prefix
+            )
+        where = f"{prefix}.type" if prefix else "type"
+        table = dict(data)
+        kind = table.pop("type", None)
+        if cls is WaveSpectrum:
+            if kind is None:
+                raise ShipSpecError(f"missing; one of {list(_SPECTRA)}", where)
+            if not isinstance(kind, str) or kind not in _SPECTRA:
+                raise ShipSpecError(f"{kind!r} is not one of {list(_SPECTRA)}", where)
+            return _SPECTRA[kind].from_dict(table, prefix)
+        if kind is not None and kind != cls.type_name:
+            raise ShipSpecError(f"{kind!r} is not {cls.type_name!r}", where)
+        return super().from_dict(table, prefix)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The spectrum's table, its ``type`` first."""
+        return {"type": self.type_name, **super().to_dict()}
 
     @property
     def peak_frequency(self) -> float:
@@ -106,7 +125,8 @@ class WaveSpectrum(Params):
         return 4.0 * math.sqrt(self.moment(0, omega_min, omega_max))
 
     def to_spec(self) -> dict[str, Any]:
-        return {"type": self.type_name, "hs": self.hs, "tp": self.tp}
+        """The table :func:`spectrum_from_spec` reads back (SI numbers)."""
+        return self.to_dict()
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,9 +149,6 @@ class JonswapSpectrum(WaveSpectrum):
     def density(self, omega) -> np.ndarray:
         return jonswap(omega, self.hs, self.tp, self.gamma)
 
-    def to_spec(self) -> dict[str, Any]:
-        return {**super().to_spec(), "gamma": self.gamma}
-
 
 _SPECTRA = {"jonswap": JonswapSpectrum, "pierson-moskowitz": PiersonMoskowitzSpectrum}
 
@@ -139,11 +156,5 @@ _SPECTRA = {"jonswap": JonswapSpectrum, "pierson-moskowitz": PiersonMoskowitzSpe
 def spectrum_from_spec(spec: Mapping[str, Any], path: str = "spectrum") -> WaveSpectrum:
     """``{"type": "jonswap", "hs": "2 m", "tp": "8 s", "gamma": 3.3}`` or
     ``{"type": "pierson-moskowitz", "hs": ..., "tp": ...}``; read by the spectrum's own
-    parameters (errors name ``spectrum.<field>``)."""
-    spec = _spec.as_mapping(spec, path, "a wave spectrum")
-    kind = _spec.choice(spec, "type", tuple(_SPECTRA), path)
-    table = {k: v for k, v in spec.items() if k != "type"}
-    try:
-        return _SPECTRA[kind].from_dict(table, path)
-    except ParameterError as error:
-        raise ShipSpecError(str(error).split(": ", 1)[-1], error.field) from None
+    parameters (errors name ``<path>.<field>``)."""
+    return WaveSpectrum.from_dict(spec, path)

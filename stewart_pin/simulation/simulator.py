@@ -214,7 +214,7 @@ class Simulator:
                 spec.supervisor, params, spec.hydraulics, self.sensor.sample_rate
             )
         self.supervisor = supervisor or None
-        motion = motion_from_spec(spec.ship_motion)
+        motion = motion_from_spec(spec.ship_motion, "ship_motion")
         self.motion = self.faults.wrap_motion(motion) if self.faults else motion
         self.reference = ReferenceGenerator(params, check_stroke=False)
         check_sea(spec, self.motion, self.reference)  # a sea 10x beyond the stroke: refused

@@ -35,8 +35,10 @@ class ScaledSeaMotion(ShipMotion):
         s, sd, sdd = (1.0 + k * r)[:, None], (k * rd)[:, None], (k * rdd)[:, None]
         return s * q, sd * q + s * qd, sdd * q + 2.0 * sd * qd + s * qdd
 
-    def _spec_body(self) -> dict[str, Any]:
-        return {"base": self.base.to_spec(), "start": self.start, "scale": self.scale}
+    def to_spec(self) -> dict[str, Any]:
+        """A description of the wrapped motion (not a registered type: no spec reads it)."""
+        return {"type": self.type_name, "base": self.base.to_spec(), "start": self.start,
+                "scale": self.scale, "ramp": self.ramp, "centre": self.centre.tolist()}  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
