@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
 from stewart_pin.errors import ConfigFileError, ParameterError, UnitError
 from stewart_pin.params import GeometryParams, LegParams, PayloadParams, PlatformParams
+from stewart_pin.params.base import Params, array_field, option, quantity
 
 
 def test_paper_defaults():
@@ -123,3 +131,40 @@ def test_params_are_frozen():
         legs.rod_mass = 3.0  # type: ignore[misc]
     with pytest.raises(ValueError):
         legs.rod_inertia_about_com[0, 0] = 3.0
+
+
+# ------------------------------------------------------------------ arrays of tables, any length
+
+@dataclass(frozen=True, eq=False)
+class _Mass(Params):
+    mass: float = quantity(unit="kg", doc="a point mass", min=0.0)
+    at: np.ndarray = array_field((0.0, 0.0, 0.0), shape=(3,), unit="m", doc="where it is")
+
+
+@dataclass(frozen=True, eq=False)
+class _Masses(Params):
+    masses: tuple[_Mass, ...] = option(doc="the point masses")
+    samples: np.ndarray = array_field(shape=(2, None), unit="s", doc="two rows, any length")
+
+
+def test_an_array_of_tables_and_an_array_of_any_length_read_and_write_toml():
+    data = {"masses": [{"mass": "2 t"}, {"mass": 3.0, "at": [0, "10 cm", 0]}],
+            "samples": [[0, "1 min", 2], [3, 4, 5]]}  # fmt: skip
+    params = _Masses.from_dict(data, "load")
+    assert params.masses[0].mass == 2000.0 and params.masses[1].at[1] == pytest.approx(0.1)
+    assert params.samples.shape == (2, 3) and params.samples[0, 1] == 60.0
+    again = _Masses.from_dict(tomllib.loads(params.to_toml_string()), "load")
+    assert again == params
+    assert again.to_dict()["masses"][1] == {"mass": 3.0, "at": [0.0, 0.1, 0.0]}
+    # an error names the table's index and the array's cell
+    with pytest.raises(ParameterError) as info:
+        _Masses.from_dict({**data, "masses": [{"mass": 1.0}, {"mass": "3 m"}]}, "load")
+    assert info.value.field == "load.masses[1].mass"
+    with pytest.raises(ParameterError) as info:
+        _Masses.from_dict({**data, "samples": [[0, 1], [2, "3 m"]]}, "load")
+    assert info.value.field == "load.samples[1][1]"
+    with pytest.raises(ParameterError, match=r"expected shape \(2, n\), got \(3, 1\)"):
+        _Masses.from_dict({**data, "samples": [[0], [1], [2]]}, "load")
+    with pytest.raises(ParameterError, match="array of tables") as info:
+        _Masses.from_dict({**data, "masses": {"mass": 1.0}}, "load")
+    assert info.value.field == "load.masses"

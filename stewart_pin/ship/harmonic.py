@@ -134,8 +134,8 @@ class HarmonicMotion(ShipMotion):
                    centre=params.centre)  # fmt: skip
 
     def params(self) -> HarmonicParams:
-        return HarmonicParams(**self._common(), omegas=self.omegas, amplitudes=self.amplitudes,
-                              phases=self.phases)  # fmt: skip
+        return HarmonicParams(**self.common_params(), omegas=self.omegas,
+                              amplitudes=self.amplitudes, phases=self.phases)  # fmt: skip
 
     # ------------------------------------------------------------------ frequency domain
     def variance(self) -> np.ndarray:
@@ -262,4 +262,4 @@ class SineMotion(HarmonicMotion):
         return cls(params.components, ramp=params.ramp, centre=params.centre)
 
     def params(self) -> SineParams:
-        return SineParams(**self._common(), components=self.components)
+        return SineParams(**self.common_params(), components=self.components)

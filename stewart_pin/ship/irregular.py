@@ -148,7 +148,7 @@ class IrregularMotion(HarmonicMotion):
 
     def params(self) -> IrregularParams:
         return IrregularParams(
-            **self._common(), spectrum=self.spectrum, rao=RAOSpec.from_dict(self.rao.to_spec()),
-            heading=self.heading, seed=self.seed, components=self.n_components,
-            omega_min=self.omega_min, omega_max=self.omega_max,
+            **self.common_params(), spectrum=self.spectrum,
+            rao=RAOSpec.from_dict(self.rao.to_spec()), heading=self.heading, seed=self.seed,
+            components=self.n_components, omega_min=self.omega_min, omega_max=self.omega_max,
         )  # fmt: skip

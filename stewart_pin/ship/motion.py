@@ -296,8 +296,9 @@ class ShipMotion(abc.ABC):
         """The parameters (resolved defaults included) that rebuild this source."""
         raise ShipMotionError(f"a {type(self).__name__} has no spec")
 
-    def _common(self) -> dict[str, Any]:
-        """The keys every source's parameters take, for :meth:`params`."""
+    def common_params(self) -> dict[str, Any]:
+        """The keys every source's parameters take (``type``, ``ramp``, ``centre``), as
+        keyword arguments of its ``Params``, for :meth:`params`."""
         return {"type": self.type_name, "ramp": self.ramp, "centre": self.centre}
 
     # ---------------------------------------------------------------- public API
@@ -378,4 +379,4 @@ class RestMotion(ShipMotion):
         return cls(ramp=params.ramp, centre=params.centre)
 
     def params(self) -> MotionParams:
-        return MotionParams(**self._common())
+        return MotionParams(**self.common_params())

@@ -259,7 +259,7 @@ class RecordedMotion(ShipMotion):
                 "a recorded motion built from arrays has no spec; write it "
                 "with write_motion_csv and load it with from_csv"
             )
-        return RecordedParams(**self._common(), path=self.path, time_shift=self.time_shift,
+        return RecordedParams(**self.common_params(), path=self.path, time_shift=self.time_shift,
                               extrapolate=self.extrapolate)  # fmt: skip
 
 

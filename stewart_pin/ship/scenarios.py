@@ -116,7 +116,7 @@ class PaperScenario(HarmonicMotion):
         return cls(params.name, seed=params.seed, ramp=params.ramp, centre=params.centre)
 
     def params(self) -> ScenarioParams:
-        return ScenarioParams(**self._common(), name=self.name, seed=self.seed)
+        return ScenarioParams(**self.common_params(), name=self.name, seed=self.seed)
 
 
 def paper_scenario(

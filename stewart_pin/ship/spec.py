@@ -59,6 +59,12 @@ from .ship_params import MotionParams
 __all__ = ["motion_from_spec", "motion_from_toml", "MOTION_TYPES", "register_motion"]
 
 
+def _function(cls: type, name: str) -> Any:
+    """The function behind a class's method (a classmethod's too)."""
+    method = getattr(cls, name)
+    return getattr(method, "__func__", method)
+
+
 def _check(name: str, value: Any) -> type[ShipMotion]:
     if not (isinstance(value, type) and issubclass(value, ShipMotion)):
         raise PluginError(f"ship-motion source {name!r}: expected a ShipMotion subclass, got "
@@ -72,7 +78,7 @@ def _check(name: str, value: Any) -> type[ShipMotion]:
         raise PluginError(f"ship-motion source {name!r}: its Params must be a MotionParams "
                           "subclass")  # fmt: skip
     for method in ("from_params", "params"):
-        if getattr(value, method) == getattr(ShipMotion, method):
+        if _function(value, method) is _function(ShipMotion, method):
             raise PluginError(f"ship-motion source {name!r}: {value.__name__} does not "
                               f"implement {method}")  # fmt: skip
     return value
