@@ -316,3 +316,20 @@ def test_the_spectrum_and_rao_tables_are_read_by_their_own_params():
                            "block_coefficient": 0.7, "gm": 1.8, "roll_period": 9,
                            "roll_radius_of_gyration": 8}, "ship_motion.rao")  # fmt: skip
     assert info.value.field == "ship_motion.rao.roll_period"
+
+
+def test_the_tables_quantities_are_read_in_si_units():
+    """Head seas roll a hull not at all in the closed-form RAO (its excitation goes as
+    sin(heading)), beam seas do: a heading misread (180 rad for 180 deg) would roll it."""
+    table = {"type": "irregular", "spectrum": {"type": "jonswap", "hs": "150 cm", "tp": "8 s"},
+             "rao": {"type": "closed-form", "length": "80 m", "beam": 20, "draft": 6,
+                     "block_coefficient": 0.7, "gm": "180 cm"},
+             "omega_max": "180 deg/s", "centre": [0, 0, "50 cm"]}  # fmt: skip
+    head = motion_from_spec({**table, "heading": "180 deg"})
+    beam = motion_from_spec({**table, "heading": "90 deg"})
+    assert head.heading == np.pi and beam.heading == pytest.approx(np.pi / 2, rel=1e-15)
+    assert head.spectrum.hs == 1.5 and head.rao.gm == 1.8 and head.centre[2] == 0.5
+    assert head.omega_max == pytest.approx(np.pi, rel=1e-15)
+    # sin(pi) = 1.2e-16: the head-sea roll is that fraction of the beam-sea roll
+    assert np.sqrt(head.variance()[3]) < 1e-12 * np.sqrt(beam.variance()[3])
+    assert np.sqrt(beam.variance()[3]) > np.deg2rad(0.5)
