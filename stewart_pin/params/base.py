@@ -2,10 +2,11 @@
 
 Every physical number of the library lives in exactly one frozen dataclass derived from
 :class:`Params`. Each field is declared with :func:`quantity` (a scalar with an SI unit), or
-:func:`array_field` (a fixed-shape array with an SI unit), or :func:`option` (anything else:
-strings, booleans, nested parameter groups). The declaration carries the unit and the allowed
-range, so that validation, TOML reading and writing, and the documentation printed by the command
-line all come from one place.
+:func:`array_field` (an array with an SI unit, its shape fixed or of any length on an axis), or
+:func:`integer`, or :func:`option` (anything else: strings, booleans, a nested parameter group,
+or an array of tables, a field typed ``tuple[SomeParams, ...]``). The declaration carries the
+unit and the allowed range, so that validation, TOML reading and writing, and the documentation
+printed by the command line all come from one place.
 
 Reading (:meth:`Params.from_dict`, :meth:`Params.from_toml`) rejects unknown keys and missing
 keys (unless the field has a default), converts ``"<number> <unit>"`` strings, and raises
