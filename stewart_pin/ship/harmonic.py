@@ -35,8 +35,8 @@ with the unit of its coordinate)."""
 
 def _row_units(data: dict[str, Any], key: str, prefix: str) -> None:
     """Read a (6, n) table of quantities in place, row k in the unit of coordinate k."""
-    if key not in data or isinstance(data[key], np.ndarray):
-        return
+    if key not in data or (isinstance(data[key], np.ndarray) and data[key].dtype.kind in "fiu"):
+        return  # absent, or numbers already
     rows = data[key]
     where = f"{prefix}.{key}" if prefix else key
     if not (
