@@ -22,6 +22,8 @@ __all__ = [
     "HydraulicsError",
     "ShipMotionError",
     "RecordedMotionError",
+    "SensorSpecError",
+    "EstimatorSpecError",
     "ControllerError",
     "SimulationError",
     "SimulationDivergedError",
@@ -102,6 +104,15 @@ class ShipMotionError(StewartPinError):
 
 class RecordedMotionError(ShipMotionError, ConfigFileError):
     """A recorded motion file is malformed (columns, units, time axis, values)."""
+
+
+class SensorSpecError(ParameterError, ShipMotionError):
+    """A motion-sensor spec is invalid (a field out of range, an unknown preset or key)."""
+
+
+class EstimatorSpecError(ParameterError):
+    """A ship-motion estimator spec is invalid (an unknown name, a tuning that is not
+    positive definite)."""
 
 
 class ControllerError(StewartPinError):

@@ -34,7 +34,13 @@ from .rao import (
 )
 from .recorded import RecordedMotion, read_motion_csv, write_motion_csv
 from .scenarios import SCENARIOS, PaperScenario, paper_scenario
-from .sensor import MotionSensor, sensor_from_spec
+from .sensor import (
+    SENSOR_PRESETS,
+    MotionSensor,
+    MotionSensorParams,
+    sensor_from_spec,
+    sensor_params_from_spec,
+)
 from .spec import MOTION_TYPES, motion_from_spec, motion_from_toml
 from .spectra import (
     JonswapSpectrum,
@@ -79,6 +85,9 @@ __all__ = [
     "write_motion_csv",
     "MotionSensor",
     "sensor_from_spec",
+    "sensor_params_from_spec",
+    "MotionSensorParams",
+    "SENSOR_PRESETS",
     "motion_from_spec",
     "motion_from_toml",
     "MOTION_TYPES",

@@ -1,4 +1,5 @@
-"""A 6-DOF motion sensor (MRU / IMU) model: noise, bias, latency and sample rate, seeded.
+"""A 6-DOF motion sensor (MRU / IMU) model: noise, bias and its drift, latency, sample rate,
+quantisation, and the unit's own heave filter; seeded.
 
 ``MotionSensor().measure(t, source)`` is exactly ``source.state(t)`` (the default sensor is
 perfect). Otherwise, at controller time ``t``:
@@ -11,114 +12,296 @@ perfect). Otherwise, at controller time ``t``:
    independent zero-mean Gaussian white noise of the given standard deviation are added; the
    measured pose is rebuilt from the noisy position and angles.
 
-The noise of sample ``k`` comes from ``numpy.random.default_rng([seed, k])`` (for a continuous
-sensor ``k`` is the bit pattern of ``t``), so a measurement depends only on the seed and the
-instant, not on how often or in which order ``measure`` is called. The measured state is a
-measurement: with noise its parts are no longer derivatives of each other.
+That is the *explicit-noise form*; its noise of sample ``k`` comes from
+``numpy.random.default_rng([seed, k])`` (for a continuous sensor ``k`` is the bit pattern of
+``t``), so a measurement depends only on the seed and the instant.
+
+A *motion reference unit* (what a ship carries; the presets of
+:mod:`~stewart_pin.ship.sensor_presets`) adds what such units do inside:
+
+* **bias drift**: on the angles, the angular rates and the accelerations a first-order
+  Gauss-Markov bias per axis (stationary standard deviation ``*_bias_instability``, correlation
+  time ``bias_correlation_time``), drawn at power-up from its stationary law;
+* **heave, surge and sway from the accelerometers** (``heave_filter_period = T_c > 0``): the
+  unit turns its specific force into a world acceleration with its own (erroneous) attitude,
+  ``a_unit = R_meas (R^T (p'' - g) + bias + drift + noise) + g`` (so an attitude error leaks
+  ``g`` into the horizontal axes, as in a real unit), and integrates it twice through a
+  third-order Butterworth high-pass of corner ``w_c = 2 pi / T_c``,
+  ``h = s / D(s) a_unit`` with ``D(s) = s^3 + 2 w_c s^2 + 2 w_c^2 s + w_c^3``, exactly
+  discretised for an input linear between samples. For exact accelerations
+  ``h = s^3 / D(s) p``, the true position through the high-pass: at frequency ``w`` its gain is
+  ``x^3 / sqrt(1 + x^6)`` (``x = w / w_c``) and its phase a *lead* of about ``2 / x`` rad
+  (9 deg at 8 s for a 100 s corner). The accelerometer's noise and bias reach ``h`` through
+  ``s / D(s)``, a band-pass: a constant bias leaves no heave offset. The unit is taken as
+  powered up long before the run (its filter settled on the motion at its first sample). The
+  velocity output is ``h'`` (then the white ``position_noise`` / ``velocity_noise`` on top);
+* **angular acceleration** ``"differenced"``: the unit has no angular accelerometer; what it
+  reports is the difference of its last two rate outputs over the sample period;
+* **quantisation** of the output words (``*_resolution``; 0: none).
+
+With any of the first three the unit has a state (filter, drifts, last rate) and its output at
+sample ``k`` depends on every sample before: it is computed in order from the first sample
+asked for, kept for the last 4096 samples, and recomputed from the start when an older one is
+asked for (never in a run); :meth:`MotionSensor.get_state` / :meth:`~MotionSensor.set_state`
+carry it through a checkpoint. The drift and the unit's own noise of sample ``k`` come from
+``default_rng([seed, k, 1])``, so the unit's output still depends only on the seed and the
+sample index.
+
+The spec is read by :class:`MotionSensorParams` (one declaration per field: unit, bounds, doc);
+a bad spec raises :class:`~stewart_pin.errors.SensorSpecError` naming the dotted field.
 """
 
 from __future__ import annotations
 
 import math
 import struct
+from collections import OrderedDict
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import expm
 
-from ..errors import ShipMotionError
+from ..errors import ParameterError, SensorSpecError
+from ..params import Params, array_field, option, quantity
 from ..states import ShipState, rotation_from_rpy
-from . import _spec
 from .motion import ShipMotion
+from .sensor_presets import SENSOR_PRESETS
 
-__all__ = ["MotionSensor", "sensor_from_spec"]
+__all__ = [
+    "MotionSensor",
+    "MotionSensorParams",
+    "sensor_from_spec",
+    "sensor_params_from_spec",
+    "SENSOR_PRESETS",
+]
 
-_NOISES = {
-    "position_noise": "m",
-    "angle_noise": "rad",
-    "velocity_noise": "m/s",
-    "angular_rate_noise": "rad/s",
-    "acceleration_noise": "m/s^2",
-    "angular_acceleration_noise": "rad/s^2",
-}
-_BIASES = {name.replace("_noise", "_bias"): unit for name, unit in _NOISES.items()}
+_NOISES = (
+    "position_noise",
+    "angle_noise",
+    "velocity_noise",
+    "angular_rate_noise",
+    "acceleration_noise",
+    "angular_acceleration_noise",
+)
+_BIASES = tuple(name.replace("_noise", "_bias") for name in _NOISES)
+_INSTABILITIES = (
+    "angle_bias_instability",
+    "angular_rate_bias_instability",
+    "acceleration_bias_instability",
+)
+_RESOLUTIONS = (
+    "angle_resolution",
+    "angular_rate_resolution",
+    "acceleration_resolution",
+    "position_resolution",
+)
+_GRAVITY_IN_WORLD = np.array([0.0, 0.0, 9.81])  # world z down
+_KEEP = 4096  # unit outputs kept for re-reading
+_ZERO3 = (0.0, 0.0, 0.0)
 
 
-def _zeros() -> tuple[float, float, float]:
-    return (0.0, 0.0, 0.0)
+def _noise(unit: str, what: str) -> Any:
+    return quantity(0.0, unit=unit, min=0.0, doc=f"standard deviation of the white noise on {what}")
 
 
-@dataclass(frozen=True)
+def _bias(unit: str, what: str) -> Any:
+    return array_field(_ZERO3, shape=(3,), unit=unit, doc=f"constant bias of {what} (3 axes)")
+
+
+@dataclass(frozen=True, eq=False)
+class MotionSensorParams(Params):
+    """The motion sensor's specification (SI units; see the module docstring)."""
+
+    preset: str = option(
+        "", doc="named grade the other fields start from ('' none; see sensor_presets)"
+    )
+    position_noise: float = _noise("m", "the position (heave, surge, sway)")
+    angle_noise: float = _noise("rad", "roll, pitch, yaw")
+    velocity_noise: float = _noise("m/s", "the body linear velocity")
+    angular_rate_noise: float = _noise("rad/s", "the body angular rates")
+    acceleration_noise: float = _noise("m/s^2", "the body linear accelerations")
+    angular_acceleration_noise: float = _noise("rad/s^2", "the body angular accelerations")
+    position_bias: np.ndarray = _bias("m", "the position")
+    angle_bias: np.ndarray = _bias("rad", "roll, pitch, yaw")
+    velocity_bias: np.ndarray = _bias("m/s", "the body linear velocity")
+    angular_rate_bias: np.ndarray = _bias("rad/s", "the angular rates")
+    acceleration_bias: np.ndarray = _bias("m/s^2", "the linear accelerations")
+    angular_acceleration_bias: np.ndarray = _bias("rad/s^2", "the angular accelerations")
+    angle_bias_instability: float = quantity(
+        0.0, unit="rad", min=0.0, doc="stationary std of the Gauss-Markov drift of the angles"
+    )
+    angular_rate_bias_instability: float = quantity(
+        0.0, unit="rad/s", min=0.0, doc="stationary std of the drift of the angular rates"
+    )
+    acceleration_bias_instability: float = quantity(
+        0.0, unit="m/s^2", min=0.0, doc="stationary std of the drift of the accelerations"
+    )
+    bias_correlation_time: float = quantity(
+        300.0, unit="s", min=0.0, min_exclusive=True, doc="correlation time of the bias drifts"
+    )
+    heave_filter_period: float = quantity(
+        0.0, unit="s", min=0.0,
+        doc="corner period of the unit's high-pass on its integrated accelerations (0: the "
+            "position is measured directly)",
+    )  # fmt: skip
+    angular_acceleration: str = option(
+        "measured",
+        doc="'measured' (true + noise) or 'differenced' (from the unit's own rate samples)",
+        choices=("measured", "differenced"),
+    )
+    angle_resolution: float = quantity(0.0, unit="rad", min=0.0, doc="output quantum of angles")
+    angular_rate_resolution: float = quantity(
+        0.0, unit="rad/s", min=0.0, doc="output quantum of the angular rates"
+    )
+    acceleration_resolution: float = quantity(
+        0.0, unit="m/s^2", min=0.0, doc="output quantum of the accelerations"
+    )
+    position_resolution: float = quantity(
+        0.0, unit="m", min=0.0, doc="output quantum of the position"
+    )
+    latency: float = quantity(0.0, unit="s", min=0.0, doc="delay from the motion to its output")
+    sample_rate: float = quantity(0.0, unit="Hz", min=0.0, doc="output rate (0: continuous)")
+    seed: int = option(0, doc="seed of the noise and the drifts")
+
+    @classmethod
+    def _preprocess(cls, data: dict[str, Any], prefix: str) -> dict[str, Any]:
+        name = data.get("preset", "")
+        if name:
+            if name not in SENSOR_PRESETS:
+                raise ParameterError(
+                    f"unknown preset {name!r}; known: {sorted(SENSOR_PRESETS)}",
+                    f"{prefix}.preset" if prefix else "preset",
+                )
+            data = {**SENSOR_PRESETS[name], **data}
+        return data
+
+    def validate(self) -> None:
+        if self.preset and self.preset not in SENSOR_PRESETS:
+            raise ParameterError(
+                f"unknown preset {self.preset!r}; known: {sorted(SENSOR_PRESETS)}", "preset"
+            )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise ParameterError(f"expected an integer, got {self.seed!r}", "seed")
+        object.__setattr__(self, "seed", int(self.seed))
+        if self.has_dynamics and self.sample_rate == 0.0:
+            what = next(
+                n
+                for n in ("heave_filter_period", *_INSTABILITIES, "angular_acceleration")
+                if getattr(self, n) not in (0.0, "measured")
+            )
+            raise ParameterError(
+                "a unit with a heave filter, bias drift or differenced angular acceleration "
+                "samples its inertial sensors: give a sample_rate > 0",
+                what,
+            )
+
+    @property
+    def has_dynamics(self) -> bool:
+        """True when the unit has an internal state (heave filter, drifts, differencing)."""
+        return (
+            self.heave_filter_period > 0.0
+            or any(getattr(self, n) > 0.0 for n in _INSTABILITIES)
+            or self.angular_acceleration == "differenced"
+        )
+
+    @property
+    def is_perfect(self) -> bool:
+        """True when the output is the true state unchanged."""
+        return (
+            all(getattr(self, n) == 0.0 for n in (*_NOISES, *_INSTABILITIES, *_RESOLUTIONS))
+            and all(not np.any(getattr(self, n)) for n in _BIASES)
+            and self.latency == 0.0
+            and self.sample_rate == 0.0
+            and not self.has_dynamics
+        )
+
+    @property
+    def angle_accuracy(self) -> float:
+        """The stated RMS accuracy of the angles: white noise and drift in quadrature [rad]."""
+        return math.hypot(self.angle_noise, self.angle_bias_instability)
+
+
+def _quantise(values: np.ndarray, quantum: float) -> np.ndarray:
+    return values if quantum <= 0.0 else np.round(values / quantum) * quantum
+
+
+class _HeaveFilter:
+    """The unit's heave filter on 3 world axes: ``D(s) y = u`` with
+    ``D(s) = s^3 + 2 w_c s^2 + 2 w_c^2 s + w_c^3`` (third-order Butterworth), heave ``h = y'``
+    and its rate ``h' = y''``, so that ``h = s^3 / D(s) p`` for ``u = p''``; discretised exactly
+    for an input linear between samples (period ``dt``)."""
+
+    def __init__(self, period: float, dt: float) -> None:
+        wc = 2.0 * math.pi / period
+        self.wc = wc
+        m = np.zeros((5, 5))
+        m[0, 1] = m[1, 2] = 1.0
+        m[2, 0], m[2, 1], m[2, 2], m[2, 3] = -(wc**3), -2.0 * wc * wc, -2.0 * wc, 1.0
+        m[3, 4] = 1.0 / dt
+        e = expm(m * dt)
+        self.phi, self.g0, self.g1 = e[:3, :3], e[:3, 3], e[:3, 4]
+
+    def settled(self, position: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """The (3, 3) state of a unit powered up long before: ``h = p``, ``h' = p'`` (the
+        high-pass passes wave-frequency motion) and ``y = 0`` (``y`` is about the integral of
+        ``p``, zero-mean: the start leaves a transient of order ``w_c / w`` of the motion)."""
+        return np.stack([np.zeros(3), position, velocity])
+
+    def step(self, state: np.ndarray, u_before: np.ndarray, u_now: np.ndarray) -> np.ndarray:
+        """New (3, 3) state [y; h; h'] after one period with the input going linearly from
+        ``u_before`` to ``u_now`` (3,)."""
+        return self.phi @ state + np.outer(self.g0, u_before) + np.outer(self.g1, u_now - u_before)
+
+
 class MotionSensor:
-    """Measured ship state (see the module docstring). All fields in SI units.
+    """Measured ship state (see the module docstring).
 
-    Attributes:
-        position_noise, angle_noise, velocity_noise, angular_rate_noise, acceleration_noise,
-            angular_acceleration_noise: Standard deviations (per axis) of the white noise.
-        position_bias, angle_bias, velocity_bias, angular_rate_bias, acceleration_bias,
-            angular_acceleration_bias: Constant offsets, 3 components each.
-        latency: Delay between the true motion and its measurement [s].
-        sample_rate: Output rate [Hz]; 0 is continuous.
-        seed: Seed of the noise.
+    Built from a :class:`MotionSensorParams` (``MotionSensor(params)``) or from its fields
+    (``MotionSensor(latency=0.005, angle_noise=1e-4)``); every field is also an attribute.
     """
 
-    position_noise: float = 0.0
-    angle_noise: float = 0.0
-    velocity_noise: float = 0.0
-    angular_rate_noise: float = 0.0
-    acceleration_noise: float = 0.0
-    angular_acceleration_noise: float = 0.0
-    position_bias: tuple[float, float, float] = field(default_factory=_zeros)
-    angle_bias: tuple[float, float, float] = field(default_factory=_zeros)
-    velocity_bias: tuple[float, float, float] = field(default_factory=_zeros)
-    angular_rate_bias: tuple[float, float, float] = field(default_factory=_zeros)
-    acceleration_bias: tuple[float, float, float] = field(default_factory=_zeros)
-    angular_acceleration_bias: tuple[float, float, float] = field(default_factory=_zeros)
-    latency: float = 0.0
-    sample_rate: float = 0.0
-    seed: int = 0
+    def __init__(self, params: MotionSensorParams | None = None, **values: Any) -> None:
+        if params is None:
+            try:
+                params = MotionSensorParams(**values)
+            except ParameterError as error:
+                raise SensorSpecError(
+                    str(error).split(": ", 1)[-1], _field("sensor", error)
+                ) from None
+            except TypeError as error:
+                raise SensorSpecError(str(error), "sensor") from None
+        elif values:
+            raise TypeError("give a MotionSensorParams or its fields, not both")
+        self.params = params
+        self._reset_unit()
 
-    def __post_init__(self) -> None:
-        for name in (*_NOISES, "latency", "sample_rate"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not (math.isfinite(value) and value >= 0.0)
-            ):
-                raise ShipMotionError(f"sensor.{name}: must be a finite number >= 0, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        for name in _BIASES:
-            value = np.asarray(getattr(self, name), dtype=float).reshape(-1)
-            if value.shape != (3,) or not np.all(np.isfinite(value)):
-                raise ShipMotionError(
-                    f"sensor.{name}: expected 3 finite numbers, got {getattr(self, name)!r}"
-                )
-            object.__setattr__(self, name, tuple(float(v) for v in value))
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-            raise ShipMotionError(f"sensor.seed: expected an integer, got {self.seed!r}")
-        object.__setattr__(self, "seed", int(self.seed))
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_") or name == "params":
+            raise AttributeError(name)
+        value = getattr(self.params, name)
+        return tuple(value.tolist()) if isinstance(value, np.ndarray) else value
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, MotionSensor) and self.params == other.params
+
+    __hash__ = None  # type: ignore[assignment]
 
     @cached_property
     def is_perfect(self) -> bool:
-        """True when the sensor returns the true state unchanged (the sensor is immutable: computed
-        once)."""
-        return (
-            all(getattr(self, n) == 0.0 for n in _NOISES)
-            and all(getattr(self, n) == (0.0, 0.0, 0.0) for n in _BIASES)
-            and self.latency == 0.0
-            and self.sample_rate == 0.0
-        )
+        """True when the sensor returns the true state unchanged."""
+        return self.params.is_perfect
 
     def sample_instant(self, t: float) -> tuple[float, int]:
         """The sample instant ``t_k`` shown at time ``t`` and the noise key ``k``."""
         t = float(t)
-        if self.sample_rate > 0.0:
-            k = math.floor(t * self.sample_rate + 1e-9)
-            return k / self.sample_rate, k & 0xFFFFFFFFFFFFFFFF
+        rate = self.params.sample_rate
+        if rate > 0.0:
+            k = math.floor(t * rate + 1e-9)
+            return k / rate, k & 0xFFFFFFFFFFFFFFFF
         return t, struct.unpack("<Q", struct.pack("<d", t))[0]
 
     def measure(self, t: float, source: ShipMotion) -> ShipState:
@@ -144,19 +327,23 @@ class MotionSensor:
             if key not in index_of:
                 index_of[key] = len(instants)
                 instants.append(t_k)
-        true = source.sample(np.array(instants) - self.latency)
         keys = list(index_of)
-        distinct = [self._noisy(true, i, keys[i]) for i in range(len(keys))]
+        if self.params.has_dynamics:
+            distinct = [self._unit_output(key, source) for key in keys]
+        else:
+            true = source.sample(np.array(instants) - self.params.latency)
+            distinct = [self._noisy(true, i, keys[i]) for i in range(len(keys))]
         states = [distinct[index_of[key]] for _, key in shown]
         return states, np.array([t_k for t_k, _ in shown])
 
+    # ------------------------------------------------------------------ explicit form
     def _noisy(self, true, i: int, key: int) -> ShipState:
         """Sample ``i`` of the true motion ``true`` with the biases and the noise of ``key``."""
-        noise = np.random.default_rng([self.seed, key]).standard_normal(18)
+        p = self.params
+        noise = np.random.default_rng([p.seed, key]).standard_normal(18)
 
         def noisy(value, bias_name, noise_name, block):
-            sigma = getattr(self, noise_name)
-            return value + np.asarray(getattr(self, bias_name)) + sigma * noise[block : block + 3]
+            return value + getattr(p, bias_name) + getattr(p, noise_name) * noise[block : block + 3]
 
         position = noisy(true.position[i], "position_bias", "position_noise", 0)
         rpy = noisy(true.rpy[i], "angle_bias", "angle_noise", 3)
@@ -166,18 +353,141 @@ class MotionSensor:
         wd = noisy(
             true.acceleration[i, 3:], "angular_acceleration_bias", "angular_acceleration_noise", 15
         )
+        if any(getattr(p, n) > 0.0 for n in _RESOLUTIONS):
+            rpy = _quantise(rpy, p.angle_resolution)
+            position = _quantise(position, p.position_resolution)
+            w = _quantise(w, p.angular_rate_resolution)
+            a = _quantise(a, p.acceleration_resolution)
         return ShipState(
             pose_ship_in_world=pin.SE3(rotation_from_rpy(*rpy), position),
             twist_ship_in_ship=pin.Motion(v, w),
             acceleration_ship_in_ship=pin.Motion(a, wd),
         )
 
+    # ------------------------------------------------------------------ the unit's state
+    def _reset_unit(self) -> None:
+        p = self.params
+        self._first: int | None = None  # the unit's first sample (its power-up)
+        self._last = -1  # the last sample computed
+        self._heave = np.zeros((3, 3))  # [y; h; h'] per world axis (see _HeaveFilter)
+        self._drift = np.zeros((3, 3))  # angle, rate, acceleration drifts
+        self._last_rate = np.zeros(3)
+        self._last_input = np.zeros(3)
+        self._kept: OrderedDict[int, ShipState] = OrderedDict()
+        self._filter = (
+            _HeaveFilter(p.heave_filter_period, 1.0 / p.sample_rate)
+            if p.heave_filter_period > 0.0 and p.sample_rate > 0.0
+            else None
+        )
+
+    def _unit_output(self, key: int, source: ShipMotion) -> ShipState:
+        kept = self._kept.get(key)
+        if kept is not None:
+            return kept
+        if self._first is None or key < self._last - len(self._kept) + 1 or key < self._first:
+            first = key if self._first is None or key < self._first else self._first
+            self._reset_unit()
+            self._first, self._last = first, first - 1
+        keys = list(range(self._last + 1, key + 1))
+        rate = self.params.sample_rate
+        true = source.sample(np.array(keys, dtype=float) / rate - self.params.latency)
+        for i, k in enumerate(keys):
+            state = self._advance(true, i, k)
+            self._kept[k] = state
+            if len(self._kept) > _KEEP:
+                self._kept.popitem(last=False)
+        return self._kept[key]
+
+    def _advance(self, true, i: int, k: int) -> ShipState:
+        """The unit's output at its sample ``k`` (the next one), from true sample ``i``."""
+        p = self.params
+        dt = 1.0 / p.sample_rate
+        noise = np.random.default_rng([p.seed, k]).standard_normal(18)
+        fresh = np.random.default_rng([p.seed, k, 1]).standard_normal((3, 3))
+        sigmas = np.array([getattr(p, n) for n in _INSTABILITIES])[:, None]
+        first = k == self._first
+        if first:
+            self._drift = sigmas * fresh
+        else:
+            decay = math.exp(-dt / p.bias_correlation_time)
+            self._drift = decay * self._drift + math.sqrt(1.0 - decay * decay) * sigmas * fresh
+        rotation = true.rotation[i]
+        v_true, w_true = true.twist[i, :3], true.twist[i, 3:]
+        rpy = true.rpy[i] + p.angle_bias + self._drift[0] + p.angle_noise * noise[3:6]
+        rpy = _quantise(rpy, p.angle_resolution)
+        rotation_meas = rotation_from_rpy(*rpy)
+        w = w_true + p.angular_rate_bias + self._drift[1] + p.angular_rate_noise * noise[9:12]
+        w = _quantise(w, p.angular_rate_resolution)
+        accel_error = p.acceleration_bias + self._drift[2] + p.acceleration_noise * noise[12:15]
+        a = _quantise(true.acceleration[i, :3] + accel_error, p.acceleration_resolution)
+        if self._filter is not None:
+            p_ddot = rotation @ (true.acceleration[i, :3] + np.cross(w_true, v_true))
+            specific_force = rotation.T @ (p_ddot - _GRAVITY_IN_WORLD) + accel_error
+            u = rotation_meas @ specific_force + _GRAVITY_IN_WORLD
+            if first:
+                self._heave = self._filter.settled(true.position[i], rotation @ v_true)
+            else:
+                self._heave = self._filter.step(self._heave, self._last_input, u)
+            self._last_input = u
+            position = self._heave[1] + p.position_bias + p.position_noise * noise[0:3]
+            velocity_world = self._heave[2]
+            v = rotation_meas.T @ velocity_world + p.velocity_bias + p.velocity_noise * noise[6:9]
+        else:
+            position = true.position[i] + p.position_bias + p.position_noise * noise[0:3]
+            v = v_true + p.velocity_bias + p.velocity_noise * noise[6:9]
+        position = _quantise(position, p.position_resolution)
+        if p.angular_acceleration == "differenced":
+            wd = np.zeros(3) if first else (w - self._last_rate) / dt
+        else:
+            wd = (
+                true.acceleration[i, 3:]
+                + p.angular_acceleration_bias
+                + p.angular_acceleration_noise * noise[15:18]
+            )
+        self._last_rate = w
+        self._last = k
+        return ShipState(
+            pose_ship_in_world=pin.SE3(rotation_meas, position),
+            twist_ship_in_ship=pin.Motion(v, w),
+            acceleration_ship_in_ship=pin.Motion(a, wd),
+        )
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """The unit's internal state as named arrays (empty for a sensor without one)."""
+        if not self.params.has_dynamics or self._first is None:
+            return {}
+        last = self._kept[self._last]
+        pose = last.pose_ship_in_world
+        return {
+            "samples": np.array([self._first, self._last], dtype=np.int64),
+            "heave": self._heave.copy(),
+            "drift": self._drift.copy(),
+            "last_rate": self._last_rate.copy(),
+            "last_input": self._last_input.copy(),
+            "last_output": np.concatenate([
+                pose.rotation.reshape(-1), pose.translation,
+                last.twist_ship_in_ship.vector, last.acceleration_ship_in_ship.vector,
+            ]),  # fmt: skip
+        }
+
+    def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        """Restore :meth:`get_state`'s value (an empty one: the unit not yet powered up)."""
+        self._reset_unit()
+        if not state:
+            return
+        self._first, self._last = (int(v) for v in state["samples"])
+        self._heave = np.array(state["heave"], dtype=float)
+        self._drift = np.array(state["drift"], dtype=float)
+        self._last_rate = np.array(state["last_rate"], dtype=float)
+        self._last_input = np.array(state["last_input"], dtype=float)
+        out = np.asarray(state["last_output"], dtype=float)
+        self._kept[self._last] = ShipState(
+            pin.SE3(out[:9].reshape(3, 3), out[9:12]), pin.Motion(out[12:18]), pin.Motion(out[18:])
+        )
+
+    # ------------------------------------------------------------------ spec
     def to_spec(self) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for f in fields(self):
-            value = getattr(self, f.name)
-            out[f.name] = list(value) if isinstance(value, tuple) else value
-        return out
+        return self.params.to_dict()
 
     @property
     def spec(self) -> dict[str, Any]:
@@ -188,24 +498,37 @@ class MotionSensor:
         return sensor_from_spec(spec, path)
 
 
+def _field(path: str, error: ParameterError) -> str:
+    field = error.field or ""
+    if not path or field.startswith(path):
+        return field or path
+    return f"{path}.{field}" if field else path
+
+
+def sensor_params_from_spec(
+    spec: Mapping[str, Any] | None, path: str = "sensor"
+) -> MotionSensorParams:
+    """The :class:`MotionSensorParams` of a ``[sensor]`` table (``{}`` or None: perfect)."""
+    if spec is None:
+        return MotionSensorParams()
+    if not isinstance(spec, Mapping):
+        raise SensorSpecError(
+            f"expected a table describing a motion sensor, got {type(spec).__name__}", path
+        )
+    data = dict(spec)
+    if "type" in data and data["type"] != "sensor":
+        raise SensorSpecError(f"{data['type']!r} is not 'sensor'", f"{path}.type")
+    data.pop("type", None)
+    try:
+        return MotionSensorParams.from_dict(data, path)
+    except ParameterError as error:
+        raise SensorSpecError(str(error).split(": ", 1)[-1], _field(path, error)) from None
+
+
 def sensor_from_spec(spec: Mapping[str, Any] | None, path: str = "sensor") -> MotionSensor:
     """A sensor from ``{"position_noise": "1 mm", "angle_noise": "0.01 deg",
-    "latency": "5 ms", "sample_rate": "100 Hz", "seed": 1, "angle_bias": [...], ...}``
-    (any subset; ``{}`` or ``None`` is the perfect sensor). A ``type = "sensor"`` key is
-    accepted and ignored."""
-    if spec is None:
-        return MotionSensor()
-    spec = _spec.as_mapping(spec, path, "a motion sensor")
-    allowed = ("type", *_NOISES, *_BIASES, "latency", "sample_rate", "seed")
-    _spec.check_keys(spec, allowed, path)
-    if "type" in spec and spec["type"] != "sensor":
-        raise _spec.fail(_spec.join(path, "type"), f"{spec['type']!r} is not 'sensor'")
-    kwargs: dict[str, Any] = {}
-    for name, unit in _NOISES.items():
-        kwargs[name] = _spec.quantity(spec, name, unit, path, 0.0, min=0.0)
-    for name, unit in _BIASES.items():
-        kwargs[name] = tuple(_spec.vector3(spec, name, unit, path).tolist())
-    kwargs["latency"] = _spec.quantity(spec, "latency", "s", path, 0.0, min=0.0)
-    kwargs["sample_rate"] = _spec.quantity(spec, "sample_rate", "Hz", path, 0.0, min=0.0)
-    kwargs["seed"] = _spec.integer(spec, "seed", path, 0)
-    return MotionSensor(**kwargs)
+    "latency": "5 ms", "sample_rate": "100 Hz", "seed": 1, "angle_bias": [...], ...}`` or
+    ``{"preset": "mru-standard", "seed": 3}`` (any subset; ``{}`` or ``None`` is the perfect
+    sensor). A ``type = "sensor"`` key is accepted and ignored."""
+    return MotionSensor(sensor_params_from_spec(spec, path))
+
