@@ -35,6 +35,9 @@ A *motion reference unit* (what a ship carries; the presets of
   ``s / D(s)``, a band-pass: a constant bias leaves no heave offset. The unit is taken as
   powered up long before the run (its filter settled on the motion at its first sample). The
   velocity output is ``h'`` (then the white ``position_noise`` / ``velocity_noise`` on top);
+* **gravity leak**: the accelerometers measure the specific force and the unit removes gravity
+  with its own attitude, so its reported linear acceleration carries
+  ``(R_meas^T - R^T) g`` besides its noise and bias (about ``g`` times the attitude error);
 * **angular acceleration** ``"differenced"``: the unit has no angular accelerometer; what it
   reports is the difference of its last two rate outputs over the sample period;
 * **quantisation** of the output words (``*_resolution``; 0: none).
@@ -245,11 +248,14 @@ class _HeaveFilter:
         e = expm(m * dt)
         self.phi, self.g0, self.g1 = e[:3, :3], e[:3, 3], e[:3, 4]
 
-    def settled(self, position: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    def settled(
+        self, position: np.ndarray, velocity: np.ndarray, input_error: np.ndarray
+    ) -> np.ndarray:
         """The (3, 3) state of a unit powered up long before: ``h = p``, ``h' = p'`` (the
-        high-pass passes wave-frequency motion) and ``y = 0`` (``y`` is about the integral of
-        ``p``, zero-mean: the start leaves a transient of order ``w_c / w`` of the motion)."""
-        return np.stack([np.zeros(3), position, velocity])
+        high-pass passes wave-frequency motion) and ``y = e / w_c^3``, the steady state of the
+        slow error ``e`` of its input (``y`` is otherwise about the integral of ``p``,
+        zero-mean: the start leaves a transient of order ``w_c / w`` of the motion)."""
+        return np.stack([input_error / self.wc**3, position, velocity])
 
     def step(self, state: np.ndarray, u_before: np.ndarray, u_now: np.ndarray) -> np.ndarray:
         """New (3, 3) state [y; h; h'] after one period with the input going linearly from
@@ -419,13 +425,24 @@ class MotionSensor:
         w = w_true + p.angular_rate_bias + self._drift[1] + p.angular_rate_noise * noise[9:12]
         w = _quantise(w, p.angular_rate_resolution)
         accel_error = p.acceleration_bias + self._drift[2] + p.acceleration_noise * noise[12:15]
-        a = _quantise(true.acceleration[i, :3] + accel_error, p.acceleration_resolution)
+        # the accelerometers measure the specific force; the unit removes gravity with its own
+        # attitude (so its attitude error leaks g into every acceleration it reports)
+        p_ddot = rotation @ (true.acceleration[i, :3] + np.cross(w_true, v_true))
+        specific_force = rotation.T @ (p_ddot - _GRAVITY_IN_WORLD) + accel_error
+        u = rotation_meas @ specific_force + _GRAVITY_IN_WORLD
+        leak = (
+            specific_force
+            + rotation_meas.T @ _GRAVITY_IN_WORLD
+            - (true.acceleration[i, :3] + np.cross(w_true, v_true) + accel_error)
+        )
+        a = _quantise(true.acceleration[i, :3] + accel_error + leak, p.acceleration_resolution)
         if self._filter is not None:
-            p_ddot = rotation @ (true.acceleration[i, :3] + np.cross(w_true, v_true))
-            specific_force = rotation.T @ (p_ddot - _GRAVITY_IN_WORLD) + accel_error
-            u = rotation_meas @ specific_force + _GRAVITY_IN_WORLD
-            if first:
-                self._heave = self._filter.settled(true.position[i], rotation @ v_true)
+            if first:  # settled on the slow part of its input error (bias, drift, their leak)
+                rotation_slow = rotation_from_rpy(*(true.rpy[i] + p.angle_bias + self._drift[0]))
+                slow = p.acceleration_bias + self._drift[2]
+                u_slow = rotation_slow @ (rotation.T @ (p_ddot - _GRAVITY_IN_WORLD) + slow)
+                error = u_slow + _GRAVITY_IN_WORLD - p_ddot
+                self._heave = self._filter.settled(true.position[i], rotation @ v_true, error)
             else:
                 self._heave = self._filter.step(self._heave, self._last_input, u)
             self._last_input = u
@@ -464,10 +481,14 @@ class MotionSensor:
             "drift": self._drift.copy(),
             "last_rate": self._last_rate.copy(),
             "last_input": self._last_input.copy(),
-            "last_output": np.concatenate([
-                pose.rotation.reshape(-1), pose.translation,
-                last.twist_ship_in_ship.vector, last.acceleration_ship_in_ship.vector,
-            ]),  # fmt: skip
+            "last_output": np.concatenate(
+                [
+                    pose.rotation.reshape(-1),
+                    pose.translation,
+                    last.twist_ship_in_ship.vector,
+                    last.acceleration_ship_in_ship.vector,
+                ]
+            ),  # fmt: skip
         }
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:
@@ -531,4 +552,3 @@ def sensor_from_spec(spec: Mapping[str, Any] | None, path: str = "sensor") -> Mo
     ``{"preset": "mru-standard", "seed": 3}`` (any subset; ``{}`` or ``None`` is the perfect
     sensor). A ``type = "sensor"`` key is accepted and ignored."""
     return MotionSensor(sensor_params_from_spec(spec, path))
-

@@ -1,0 +1,69 @@
+"""What every ship-motion estimator is: one small base class.
+
+An estimator sits between the motion sensor and the reference (see the ARCHITECTURE's data
+flow): at each controller sample it is given the sensor's reading (a
+:class:`~stewart_pin.simulation.faults.SensorReading`-like value: ``ship``, ``stamp``,
+``fresh``, ``nan``) and returns a reading of the same kind whose ship state is its estimate of
+the ship's motion *now* (predicted over the sensor's latency and the sample hold). It never
+lets a non-finite sample into its state: such a reading goes on unchanged with ``nan = True``,
+so that the supervisor sees it and acts, and the estimate restarts from its last good state
+when the sensor recovers. Nothing in the model layer knows an estimator exists.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..states import ShipState
+
+__all__ = ["EstimatedReading", "ShipMotionEstimator"]
+
+
+@dataclass(frozen=True)
+class EstimatedReading:
+    """An estimator's output, read by the supervisor as a sensor reading.
+
+    Attributes:
+        ship: The estimated ship state at the controller's time (or the raw non-finite
+            sample when ``nan``).
+        stamp: The stamp of the sensor sample the estimate last used [s] (so that the
+            supervisor's staleness check still sees the sensor).
+        fresh: Whether the sensor delivered a message at this sample.
+        nan: The sensor's sample held NaN or infinity (not used by the estimator).
+    """
+
+    ship: ShipState | None
+    stamp: float
+    fresh: bool = True
+    nan: bool = False
+
+
+class ShipMotionEstimator(abc.ABC):
+    """The estimator interface (see the module docstring)."""
+
+    name: str = ""
+
+    @abc.abstractmethod
+    def reading(self, t: float, reading) -> EstimatedReading:
+        """The estimate at controller time ``t`` [s] from the sensor's ``reading``."""
+
+    @abc.abstractmethod
+    def reset(self) -> None:
+        """Forget every sample (the state of a newly built estimator)."""
+
+    @abc.abstractmethod
+    def get_state(self) -> dict[str, np.ndarray]:
+        """The estimator's state as named numpy arrays (a checkpoint carries it)."""
+
+    @abc.abstractmethod
+    def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        """Restore a :meth:`get_state` value."""
+
+    @property
+    def rejected_samples(self) -> int:
+        """How many non-finite samples were kept out of the state."""
+        return 0

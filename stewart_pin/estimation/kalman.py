@@ -1,0 +1,397 @@
+"""A Kalman filter for wave-frequency ship motion, predicting over the sensor's latency.
+
+**What it estimates.** The six coordinates ``q = (x, y, z, roll, pitch, yaw)`` of the ship
+frame (:mod:`stewart_pin.ship.motion`), each with its first two time derivatives, as six
+independent three-state filters ``s = (q, q', q'')``. The sensor's body-frame channels are
+turned into coordinate channels first, with the sample's own attitude: Euler rates
+``rpy' = E^-1 w``, ``rpy'' = E^-1 (w' - E' rpy')`` (``E`` the ZYX rate matrix), world
+velocity ``R v`` and acceleration ``R (a + w x v)``; the cross-couplings this leaves out are
+products of two small wave-frequency motions.
+
+**Process model: a damped oscillator over the sea's band.** Each coordinate is the
+band-pass output ``q = s / P(s) w`` of white noise ``w``, with
+``P(s) = (s^2 + 2 zeta w_b s + w_b^2)(s + w_h)^2``, realised with the states
+``(xi, q, q', q'')``, ``xi' = q``. Its spectrum rises as ``w^2`` from zero at DC (the sea has no
+mean, and an MRU's heave, surge and sway hold nothing below its high-pass: a model with power
+there would leave an unobservable drift), peaks at the band's centre ``w_b`` (default 0.1 Hz,
+a 10 s period; ``zeta = 0.7`` spreads it over the 4-25 s periods of ship motion in waves) and
+falls as ``w^-6`` above the double pole ``w_h`` (default 1 Hz): there the model is a constant
+acceleration with white jerk, which is what makes the prediction over a few milliseconds of
+latency accurate. Why not constant acceleration alone: its chain of integrators gives the
+translations, measured through accelerations and a high-passed heave, a position whose
+covariance grows without bound. The intensity of ``w`` is set per coordinate so that the
+model's stationary RMS equals ``design_rms_*`` (default 1 m and 0.1 rad: a design sea for the
+motions a compensated platform works in); it is not tuned on any test case.
+
+**Measurements and their noise.** From the sensor's stated figures only
+(:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
+noise, its bias instability and its quantum (``q^2 / 12``) added, with a floor of
+``(1e-7)^2`` SI so that a noise-free channel is still a proper measurement. Used: the angles,
+the angular rates, the angular accelerations when the unit measures them (not when it
+differences its rates: they would count the rate noise twice), the world accelerations, and
+the position and velocity. A unit whose heave comes from its own accelerometers through a
+high-pass (``heave_filter_period > 0``) reports ``h = s^3 / D(s) p``: the estimator carries
+that filter in its own model (three more states per translation, driven by the modelled
+``p''``, the unit's accelerometer noise entering them as process noise), so the heave is an
+exact linear measurement of the state and the filter's phase lead is undone rather than
+copied. (That the same accelerometer noise also reaches the acceleration channel is left out
+of the covariances: a correlation the size of the acceleration noise.)
+
+**Prediction.** A sample stamped ``t_k`` describes the ship at ``t_k - latency``; the estimate
+at controller time ``t`` is the filter's state moved by the model over ``t - t_k + latency``
+(``predict = false``: not moved). A sample whose values repeat the last one exactly under a
+new stamp is a frozen sensor, not news: the estimate is then held (so that the supervisor's
+frozen check still sees it). A non-finite sample never enters the state (see
+:mod:`.base`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg import expm, solve_continuous_lyapunov
+
+from ..errors import ParameterError
+from ..params import Params, array_field, option, quantity
+from ..ship.motion import state_from_coordinates
+from ..ship.sensor import MotionSensorParams
+from ..states import ShipState
+from .base import EstimatedReading, ShipMotionEstimator
+
+__all__ = ["WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
+
+_FLOOR = 1e-14  # variance floor of a noise-free channel [SI^2]
+_GRAVITY = 9.81
+
+
+def _row(n: int, *indices: int) -> np.ndarray:
+    """A measurement row of ``n`` states: the sum of the states at ``indices``."""
+    row = np.zeros(n)
+    row[list(indices)] = 1.0
+    return row
+
+
+@dataclass(frozen=True, eq=False)
+class WaveKalmanParams(Params):
+    """Tuning of :class:`WaveKalmanEstimator` (see the module docstring)."""
+
+    band_frequency: float = quantity(
+        0.1, unit="Hz", min=0.0, min_exclusive=True,
+        doc="centre of the process model's wave band",
+    )  # fmt: skip
+    band_damping: float = quantity(
+        0.7, unit="1", min=0.0, min_exclusive=True, doc="damping ratio of the band's resonance"
+    )
+    smoothing_frequency: float = quantity(
+        1.0, unit="Hz", min=0.0, min_exclusive=True,
+        doc="the model's double real pole, above the band (white jerk beyond it)",
+    )  # fmt: skip
+    design_rms_translation: np.ndarray = array_field(
+        (1.0, 1.0, 1.0), shape=(3,), unit="m", doc="stationary RMS of x, y, z in the model"
+    )
+    design_rms_rotation: np.ndarray = array_field(
+        (0.1, 0.1, 0.1), shape=(3,), unit="rad", doc="stationary RMS of roll, pitch, yaw"
+    )
+    predict: bool = option(True, doc="predict over the latency and the sample hold")
+
+    def validate(self) -> None:
+        for name in ("design_rms_translation", "design_rms_rotation"):
+            values = getattr(self, name)
+            if not np.all(values > 0.0):
+                raise ParameterError(
+                    f"every entry must be > 0 (the process noise must be positive definite), "
+                    f"got {values.tolist()}",
+                    name,
+                )
+        if self.smoothing_frequency <= self.band_frequency:
+            raise ParameterError(
+                f"must be above band_frequency ({self.band_frequency} Hz), got "
+                f"{self.smoothing_frequency}",
+                "smoothing_frequency",
+            )
+        if not isinstance(self.predict, bool):
+            raise ParameterError(f"expected true or false, got {self.predict!r}", "predict")
+
+
+def ship_coordinates(ship: ShipState) -> np.ndarray:
+    """(3, 6): the coordinates ``q``, ``q'``, ``q''`` (x, y, z, roll, pitch, yaw) of a ship
+    state (the inverse of :func:`~stewart_pin.ship.motion.state_from_coordinates`, centre 0)."""
+    pose = ship.pose_ship_in_world
+    rotation = pose.rotation
+    v, w = ship.twist_ship_in_ship.linear, ship.twist_ship_in_ship.angular
+    a, wd = ship.acceleration_ship_in_ship.linear, ship.acceleration_ship_in_ship.angular
+    out = np.empty((3, 6))
+    out[0, :3] = pose.translation
+    rpy = pin.rpy.matrixToRpy(rotation)
+    out[0, 3:] = rpy
+    out[1, :3] = rotation @ v
+    wxv = np.array(
+        [w[1] * v[2] - w[2] * v[1], w[2] * v[0] - w[0] * v[2], w[0] * v[1] - w[1] * v[0]]
+    )
+    out[2, :3] = rotation @ (a + wxv)
+    r, p = float(rpy[0]), float(rpy[1])
+    sr, cr, sp, cp = math.sin(r), math.cos(r), math.sin(p), math.cos(p)
+    # w = E rpy' with E = [[1, 0, -sp], [0, cr, sr cp], [0, -sr, cr cp]]
+    e = np.array([[1.0, 0.0, -sp], [0.0, cr, sr * cp], [0.0, -sr, cr * cp]])
+    rates = np.linalg.solve(e, w)
+    dr, dp, dy = (float(x) for x in rates)
+    e_dot_rates = np.array([
+        -cp * dp * dy,
+        -sr * dr * dp + cr * cp * dr * dy - sr * sp * dp * dy,
+        -cr * dr * dp - sr * cp * dr * dy - cr * sp * dp * dy,
+    ])  # fmt: skip
+    out[1, 3:] = rates
+    out[2, 3:] = np.linalg.solve(e, wd - e_dot_rates)
+    return out
+
+
+class WaveKalmanEstimator(ShipMotionEstimator):
+    """The filter of the module docstring, for one sensor.
+
+    Args:
+        params: The tuning.
+        sensor: The sensor's specification (its noise sets the measurement covariances; its
+            latency the prediction).
+    """
+
+    name = "kalman"
+
+    def __init__(self, params: WaveKalmanParams, sensor: MotionSensorParams) -> None:
+        self.params = params
+        self.sensor = sensor
+        wh = 2.0 * math.pi * params.smoothing_frequency
+        wb = 2.0 * math.pi * params.band_frequency
+        zeta = params.band_damping
+        # (s + w_h)^2 (s^2 + 2 zeta w_b s + w_b^2) = s^4 + c3 s^3 + c2 s^2 + c1 s + c0
+        poly = np.polymul(np.polymul([1.0, wh], [1.0, wh]), [1.0, 2.0 * zeta * wb, wb * wb])
+        motion = np.zeros((4, 4))  # the state (xi, q, q', q''), xi' = q
+        motion[0, 1] = motion[1, 2] = motion[2, 3] = 1.0
+        motion[3, :] = -poly[:0:-1]
+        s = sensor
+
+        def var(*terms: float) -> float:
+            return float(sum(t * t for t in terms)) + _FLOOR
+
+        q_ang = s.angle_resolution / math.sqrt(12.0)
+        q_rate = s.angular_rate_resolution / math.sqrt(12.0)
+        q_acc = s.acceleration_resolution / math.sqrt(12.0)
+        q_pos = s.position_resolution / math.sqrt(12.0)
+        jerk = np.zeros((4, 1))
+        jerk[3, 0] = 1.0
+        # the translations: [xi, p, p', p'', b] (b: the slow acceleration error, a first-order
+        # Gauss-Markov of the stated bias instability and the gravity its attitude drift
+        # leaks), then for a high-passed heave the unit's filter [y, y', y''] with
+        # D(s) y = p'' + b, its heave h = y' and rate h' = y''
+        sigma_b = max(
+            math.hypot(s.acceleration_bias_instability, _GRAVITY * s.angle_bias_instability),
+            1e-9,
+        )
+        filtered = s.heave_filter_period > 0.0
+        n = 8 if filtered else 5
+        a_t = np.zeros((n, n))
+        a_t[:4, :4] = motion
+        a_t[4, 4] = -1.0 / s.bias_correlation_time
+        g_t = np.zeros((n, 3 if filtered else 2))
+        g_t[3, 0] = g_t[4, 1] = 1.0
+        noises = [None, 2.0 * sigma_b**2 / s.bias_correlation_time]
+        r_acc = var(
+            s.acceleration_noise, q_acc, _GRAVITY * s.angle_noise
+        )  # (gravity leaks through the white attitude noise too)
+        accel = _row(n, 3, 4)
+        if filtered:
+            wc = 2.0 * math.pi / s.heave_filter_period
+            a_t[5, 6] = a_t[6, 7] = 1.0
+            a_t[7, 3] = a_t[7, 4] = 1.0
+            a_t[7, 5], a_t[7, 6], a_t[7, 7] = -(wc**3), -2.0 * wc * wc, -2.0 * wc
+            g_t[7, 2] = 1.0
+            noises.append(r_acc / s.sample_rate)  # the unit's accelerometer noise, a density
+            channels_t = [
+                (_row(n, 6), 0, var(s.position_noise, q_pos)),
+                (_row(n, 7), 1, var(s.velocity_noise)),
+            ]
+        else:
+            channels_t = [
+                (_row(n, 1), 0, var(s.position_noise, q_pos)),
+                (_row(n, 2), 1, var(s.velocity_noise)),
+            ]
+        channels_t.append((accel, 2, r_acc))
+        channels_r = [
+            (_row(4, 1), 0, var(s.angle_noise, s.angle_bias_instability, q_ang)),
+            (_row(4, 2), 1, var(s.angular_rate_noise, s.angular_rate_bias_instability, q_rate)),
+        ]
+        if s.angular_acceleration == "measured":
+            channels_r.append((_row(4, 3), 2, var(s.angular_acceleration_noise)))
+        self.channels = {"translation": channels_t, "rotation": channels_r}
+        unit = solve_continuous_lyapunov(motion, -jerk @ jerk.T)[1, 1]
+        jerk_t = params.design_rms_translation**2 / unit
+        jerk_r = params.design_rms_rotation**2 / unit
+        noises[0] = jerk_t
+        intensity_t = np.stack([np.broadcast_to(v, (3,)) for v in noises], axis=1)
+        self._groups = {
+            "translation": _Group(a_t, g_t, intensity_t),
+            "rotation": _Group(motion, jerk, jerk_r[:, None]),
+        }
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        for group in self._groups.values():
+            group.reset()
+        self._tau = math.nan  # the instant the state describes (a sample's t_k - latency)
+        self._stamp = math.nan  # the stamp of the last sample used
+        self._values = np.full(18, np.nan)  # the last sample's coordinates
+        self._hold_from = math.nan  # a frozen sensor: the estimate held at this time
+        self._last_time = math.nan
+        self._rejected = 0
+
+    @property
+    def rejected_samples(self) -> int:
+        return self._rejected
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        out = {}
+        for name, group in self._groups.items():
+            out[f"{name}_state"] = group.x.copy()
+            out[f"{name}_covariance"] = group.p.copy()
+        out["times"] = np.array([self._tau, self._stamp, self._hold_from, self._last_time])
+        out["last_sample"] = self._values.copy()
+        out["rejected"] = np.array([self._rejected], dtype=np.int64)
+        return out
+
+    def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        for name, group in self._groups.items():
+            group.x = np.array(state[f"{name}_state"], dtype=float).reshape(group.x.shape)
+            group.p = np.array(state[f"{name}_covariance"], dtype=float).reshape(group.p.shape)
+        self._tau, self._stamp, self._hold_from, self._last_time = (
+            float(v) for v in state["times"]
+        )
+        self._values = np.array(state["last_sample"], dtype=float).reshape(18)
+        self._rejected = int(np.asarray(state["rejected"]).reshape(-1)[0])
+
+    # ------------------------------------------------------------------ the filter
+    def update(self, stamp: float, coordinates: np.ndarray) -> None:
+        """Fuse one sample (its stamp [s] and :func:`ship_coordinates` (3, 6))."""
+        tau = stamp - self.sensor.latency
+        start = not math.isfinite(self._tau)
+        for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
+            group = self._groups[name]
+            if not start:
+                group.predict(tau - self._tau)
+            group.update(self.channels[name], coordinates[:, dofs])
+        self._tau, self._stamp = tau, stamp
+
+    def coordinates(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The coordinates ``(q, q', q'')`` (3, 6) at time ``t`` [s] and their covariance
+        (6, 3, 3) per coordinate (moved by the model unless ``predict`` is off)."""
+        dt = max(0.0, t - self._tau) if self.params.predict and math.isfinite(self._tau) else 0.0
+        out, covariance = np.empty((3, 6)), np.empty((6, 3, 3))
+        for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
+            x, p = self._groups[name].moved(dt, covariance=True)
+            out[:, dofs] = x[:, 1:4].T
+            covariance[dofs] = p[:, 1:4, 1:4]
+        return out, covariance
+
+    def estimate(self, t: float) -> ShipState:
+        """The estimated ship state at time ``t`` [s]."""
+        dt = max(0.0, t - self._tau) if self.params.predict and math.isfinite(self._tau) else 0.0
+        xt, _ = self._groups["translation"].moved(dt)
+        xr, _ = self._groups["rotation"].moved(dt)
+        return state_from_coordinates(
+            (*xt[:, 1], *xr[:, 1]), (*xt[:, 2], *xr[:, 2]), (*xt[:, 3], *xr[:, 3])
+        )
+
+    def reading(self, t: float, reading) -> EstimatedReading:
+        ship = reading.ship
+        fresh = getattr(reading, "fresh", True)
+        if ship is None:
+            return EstimatedReading(None, reading.stamp, fresh)
+        stamp = float(reading.stamp)
+        if getattr(reading, "nan", False):
+            self._rejected += 1
+            return EstimatedReading(ship, stamp, fresh, nan=True)
+        if stamp != self._stamp or not math.isfinite(self._tau):
+            coordinates = ship_coordinates(ship)
+            values = coordinates.reshape(-1)
+            if not np.all(np.isfinite(values)):
+                self._rejected += 1
+                return EstimatedReading(ship, stamp, fresh, nan=True)
+            if np.array_equal(values, self._values):
+                if not math.isfinite(self._hold_from):
+                    self._hold_from = self._last_time
+                self._stamp = stamp
+            else:
+                self._hold_from = math.nan
+                self._values = values
+                self.update(stamp, coordinates)
+        self._last_time = t
+        at = self._hold_from if math.isfinite(self._hold_from) else t
+        return EstimatedReading(self.estimate(at), stamp, fresh)
+
+
+class _Group:
+    """Three independent linear filters of one state model (the three translations or the
+    three rotations): ``s' = A s + G w``, ``w`` white of intensities ``intensity`` (3, k)."""
+
+    def __init__(self, a: np.ndarray, g: np.ndarray, intensity: np.ndarray) -> None:
+        self.a, self.g, self.intensity = a, g, intensity
+        n = a.shape[0]
+        self.qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
+        self.stationary = np.stack([solve_continuous_lyapunov(a, -self.qc[d]) for d in range(3)])
+        self._models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self.x, self.p = np.zeros((3, n)), self.stationary.copy()
+
+    def reset(self) -> None:
+        self.x = np.zeros_like(self.x)
+        self.p = self.stationary.copy()
+
+    def model(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``Phi(dt)`` (n, n) and ``Q(dt)`` (3, n, n) (Van Loan's method; cached per ns)."""
+        key = int(round(dt * 1e9))
+        cached = self._models.get(key)
+        if cached is not None:
+            return cached
+        dt = key * 1e-9
+        n = self.a.shape[0]
+        phi = expm(self.a * dt)
+        q = np.empty((3, n, n))
+        m = np.zeros((2 * n, 2 * n))
+        m[:n, :n] = -self.a
+        m[n:, n:] = self.a.T
+        for d in range(3):
+            m[:n, n:] = self.qc[d]
+            e = expm(m * dt)
+            qd = e[n:, n:].T @ e[:n, n:]
+            q[d] = 0.5 * (qd + qd.T)
+        cached = (phi, q)
+        if len(self._models) < 4096:
+            self._models[key] = cached
+        return cached
+
+    def predict(self, dt: float) -> None:
+        phi, q = self.model(dt)
+        self.x = self.x @ phi.T
+        self.p = np.einsum("ij,djk,lk->dil", phi, self.p, phi) + q
+
+    def moved(self, dt: float, covariance: bool = False):
+        if dt == 0.0:
+            return self.x, (self.p if covariance else None)
+        phi, q = self.model(dt)
+        x = self.x @ phi.T
+        if not covariance:
+            return x, None
+        return x, np.einsum("ij,djk,lk->dil", phi, self.p, phi) + q
+
+    def update(self, channels, z: np.ndarray) -> None:
+        """Scalar updates, channel by channel: ``(row h, row of z, variance)``, ``z`` (3, 3)
+        the sample's ``q, q', q''`` of the three coordinates, ``h`` the measurement row."""
+        x, p = self.x, self.p
+        for h, k, variance in channels:
+            ph = p @ h  # (3, n)
+            gain = ph / (ph @ h + variance)[:, None]
+            x = x + gain * (z[k] - x @ h)[:, None]
+            p = p - gain[:, :, None] * ph[:, None, :]
+        self.x, self.p = x, 0.5 * (p + np.transpose(p, (0, 2, 1)))
