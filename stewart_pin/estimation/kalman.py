@@ -342,6 +342,7 @@ class _Group:
         self.qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
         self.stationary = np.stack([solve_continuous_lyapunov(a, -self.qc[d]) for d in range(3)])
         self._models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._transitions: dict[int, np.ndarray] = {}
         self.x, self.p = np.zeros((3, n)), self.stationary.copy()
 
     def reset(self) -> None:
@@ -376,14 +377,24 @@ class _Group:
         self.x = self.x @ phi.T
         self.p = np.einsum("ij,djk,lk->dil", phi, self.p, phi) + q
 
+    def transition(self, dt: float) -> np.ndarray:
+        """``Phi(dt)`` alone (what a prediction of the state needs; cached per ns)."""
+        key = int(round(dt * 1e9))
+        phi = self._transitions.get(key)
+        if phi is None:
+            phi = expm(self.a * (key * 1e-9))
+            if len(self._transitions) < 4096:
+                self._transitions[key] = phi
+        return phi
+
     def moved(self, dt: float, covariance: bool = False):
+        """The state (and its covariance) moved by the model over ``dt`` [s]."""
         if dt == 0.0:
             return self.x, (self.p if covariance else None)
-        phi, q = self.model(dt)
-        x = self.x @ phi.T
         if not covariance:
-            return x, None
-        return x, np.einsum("ij,djk,lk->dil", phi, self.p, phi) + q
+            return self.x @ self.transition(dt).T, None
+        phi, q = self.model(dt)
+        return self.x @ phi.T, np.einsum("ij,djk,lk->dil", phi, self.p, phi) + q
 
     def update(self, channels, z: np.ndarray) -> None:
         """Scalar updates, channel by channel: ``(row h, row of z, variance)``, ``z`` (3, 3)

@@ -61,6 +61,10 @@ SERIES: dict[str, tuple[int, str, str]] = {
     "forces": (6, "N", "actuator forces along the legs, positive extending"),
     "loop_residual": (0, "m", "largest loop-closure residual (Pinocchio) at the sample"),
     "mode": (0, "-", "supervisor mode code (0 = normal)"),
+    "residual_sensing": (6, "m, rad", "sensing part: the given reference's platform vs target"),
+    "residual_tracking": (6, "m, rad", "tracking part: the platform vs its given reference"),
+    "leg_lengths_reference": (6, "m", "the leg lengths of the reference the controller got"),
+    "ship_measured": (6, "m, rad", "the ship pose that reference was built from (estimate)"),
 }
 
 _STATUS = "status.json"

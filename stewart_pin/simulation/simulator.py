@@ -76,6 +76,7 @@ from ..errors import (
     SimulationError,
     StewartPinError,
 )
+from ..estimation import estimator_from_spec
 from ..hydraulics import HydraulicPlant
 from ..model import StewartModel
 from ..params import PayloadParams
@@ -212,6 +213,10 @@ class Simulator:
         self.dynamics = StewartDynamics(self.plant_model)
         self.hydraulics = HydraulicPlant(spec.hydraulics)
         self.sensor = sensor_from_spec(spec.sensor)
+        # the ship-motion estimator between the sensor and the reference (None: a perfect
+        # sensor, whose readings are the truth, or an [estimator] with name = "none")
+        self.estimator = estimator_from_spec(spec.estimator, self.sensor.params)
+        self._given: tuple[Any, ShipState] | None = None  # (reference, ship) of the last sample
         if faults is None:
             faults = FaultInjector(spec.faults, spec.hydraulics) if spec.faults else False
         self.faults = faults or None
@@ -616,6 +621,8 @@ class Simulator:
                 "controller": controller_state(self.controller),
                 "supervisor": self.supervisor.get_state() if self.supervisor else None,
                 "faults": self.faults.get_state() if self.faults else None,
+                "sensor_unit": self.sensor.get_state(),
+                "estimator": self.estimator.get_state() if self.estimator else None,
                 "payload": self.payload.to_dict(),
                 "events": list(events),
                 "wall_time": wall,
@@ -644,6 +651,11 @@ class Simulator:
                 self.supervisor.set_state(checkpoint["supervisor"])
             if self.faults is not None and checkpoint["faults"] is not None:
                 self.faults.set_state(checkpoint["faults"])
+            self.sensor.set_state(checkpoint.get("sensor_unit") or {})
+            if self.estimator is not None:
+                if checkpoint.get("estimator") is None:
+                    raise ResultsError("the checkpoint has no estimator state for this spec's")
+                self.estimator.set_state(checkpoint["estimator"])
         except KeyError as missing:
             raise ResultsError(f"the checkpoint lacks {missing}: corrupt or foreign") from None
         return pose, xi, hyd, u
@@ -744,6 +756,10 @@ class Simulator:
             reading = SensorReading(states[j], float(stamps[j]))
         else:
             reading = SensorReading(*self._sensor_output(time_now))
+        if self.estimator is not None:
+            # the estimate replaces the raw reading (a non-finite sample goes on flagged,
+            # for the supervisor, and never into the estimator's state)
+            reading = self.estimator.reading(time_now, reading)
         if supervisor is not None:
             measured_ship = supervisor.reading(time_now, reading)
         else:
@@ -765,6 +781,7 @@ class Simulator:
         """The controller's step on a sample, then the command faults and guard; returns the
         command sent (the valves get ``self._u_valve``)."""
         faults, supervisor = self.faults, self.supervisor
+        self._given = (reference, measurement.ship)
         u = self.controller.step(measurement, reference, self.controller_period)
         if type(u) is not np.ndarray or u.dtype is not _FLOAT and u.dtype != _FLOAT:
             u = np.asarray(u, dtype=float)
@@ -806,6 +823,7 @@ class Simulator:
         ship_pose = np.empty(6)
         ship_pose[:3] = ship.position[j]
         ship_pose[3:] = ship.rpy[j]
+        sensing, tracking, legs_given, ship_used = self._split(ship, j, pose, row)
         return {
             "time": time_now,
             "ship_pose": ship_pose,
@@ -820,7 +838,38 @@ class Simulator:
             "forces": force,
             "loop_residual": self._last_loop_residual,
             "mode": float(self.supervisor.mode) if self.supervisor is not None else 0.0,
+            "residual_sensing": sensing,
+            "residual_tracking": tracking,
+            "leg_lengths_reference": legs_given,
+            "ship_measured": ship_used,
         }
+
+    def _split(self, ship, j, pose, row):
+        """The residual split at an output sample: the *sensing* part (the platform where the
+        reference it was given would put it, ``X_ws X_sp_given``, against where it should stay)
+        and the *tracking* part (the platform against that pose), both as position differences
+        in world axes and roll, pitch, yaw of ``R_ref^T R``; the reference's leg lengths; the
+        ship pose the reference was built from (x, y, z, roll, pitch, yaw)."""
+        rotation_ws, position_ws = ship.rotation[j], ship.position[j]
+        if self._given is None:  # (no controller sample yet: the true reference)
+            legs = row[SAMPLE_LEGS_DESIRED : SAMPLE_LEGS_DESIRED + 6].copy()
+            ship_used = np.concatenate([position_ws, ship.rpy[j]])
+            return np.zeros(6), row[SAMPLE_RESIDUAL : SAMPLE_RESIDUAL + 6].copy(), legs, ship_used
+        reference, measured = self._given
+        given = reference.platform.pose_platform_in_ship
+        rotation_g = rotation_ws @ given.rotation
+        position_g = position_ws + rotation_ws @ given.translation
+        sensing = np.empty(6)
+        sensing[:3] = position_g - self._position_wp
+        sensing[3:] = pin.rpy.matrixToRpy(self._rotation_wp.T @ rotation_g)
+        tracking = np.empty(6)
+        tracking[:3] = position_ws + rotation_ws @ pose.translation - position_g
+        tracking[3:] = pin.rpy.matrixToRpy(rotation_g.T @ (rotation_ws @ pose.rotation))
+        measured_pose = measured.pose_ship_in_world
+        ship_used = np.empty(6)
+        ship_used[:3] = measured_pose.translation
+        ship_used[3:] = pin.rpy.matrixToRpy(measured_pose.rotation)
+        return sensing, tracking, np.array(reference.leg_lengths, dtype=float), ship_used
 
     def _check(self, time_now: float, pose: pin.SE3, xi: np.ndarray, hyd: np.ndarray) -> None:
         """Divergence: non-finite state, a runaway twist, or the platform far from neutral."""

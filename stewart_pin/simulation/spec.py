@@ -14,6 +14,9 @@ type = "scenario"
 name = "roll-sine"
 
 [sensor]                 # stewart_pin.ship.sensor_from_spec; empty = perfect
+preset = "mru-standard"  #   (or the explicit-noise form: angle_noise = "0.01 deg", ...)
+[estimator]              # stewart_pin.estimation; empty = the Kalman filter whenever the
+                         #   sensor is not perfect; name = "none": the raw readings
 [controller]             # controllers.controller_from_spec
 name = "adaptive-robust"
 
@@ -62,7 +65,7 @@ _SCALARS = {
     "transient": ("s", 0.0, False),
     "checkpoint_interval": ("s", 0.0, False),
 }
-_TABLES = ("ship_motion", "sensor", "controller", "supervisor")
+_TABLES = ("ship_motion", "sensor", "estimator", "controller", "supervisor")
 _PARAMS = {
     "platform": PlatformParams,
     "plant_payload": PayloadParams,
@@ -86,7 +89,8 @@ class RunSpec:
         transient: Start of the metrics window [s].
         checkpoint_interval: Simulated time between checkpoints of a run with a results
             directory [s] (0: none; see :mod:`stewart_pin.simulation.checkpoint`).
-        ship_motion, sensor, controller, supervisor: Specs of those parts (plain dicts).
+        ship_motion, sensor, estimator, controller, supervisor: Specs of those parts (plain
+            dicts).
         faults: Fault injections (list of dicts, see :mod:`stewart_pin.simulation.faults`).
         platform: Mechanical parameters.
         plant_payload: The payload the simulated platform carries.
@@ -105,6 +109,7 @@ class RunSpec:
         default_factory=lambda: {"type": "scenario", "name": "roll-sine"}
     )
     sensor: dict[str, Any] = field(default_factory=dict)
+    estimator: dict[str, Any] = field(default_factory=dict)
     controller: dict[str, Any] = field(default_factory=lambda: {"name": "adaptive-robust"})
     supervisor: dict[str, Any] = field(default_factory=dict)
     faults: tuple[dict[str, Any], ...] = ()
@@ -164,9 +169,13 @@ class RunSpec:
         if not isinstance(self.hydraulics, HydraulicParams):
             raise ParameterError("expected HydraulicParams", "hydraulics")
         # validated here, so that a bad table fails before any run starts
+        from ..estimation.spec import estimator_params_from_spec
+        from ..ship.sensor import sensor_params_from_spec
         from .faults import parse_faults
         from .supervisor import SupervisorParams
 
+        sensor_params_from_spec(self.sensor)
+        estimator_params_from_spec(self.estimator)
         parse_faults(self.faults, self.hydraulics.rated_current)
         SupervisorParams.from_dict(self.supervisor)
 
