@@ -246,6 +246,8 @@ def _report(args, spec, result, out, load_series, plot_results, comparison_rows,
     print(format_table(rows, markdown=False))
     legs = ", ".join(f"{e:.3g}" for e in metrics.leg_error_amplitude_mm)
     print(f"leg tracking error amplitude [mm]: {legs}")
+    if metrics.sensing is not None and not _perfect_split(metrics.sensing):
+        print(_split_table(metrics.sensing))
     print(
         f"peak pressure {metrics.peak_pressure_mpa:.1f} MPa; valve usage up to "
         f"{100 * max(metrics.valve_usage):.0f} %; stroke usage up to "
@@ -256,6 +258,27 @@ def _report(args, spec, result, out, load_series, plot_results, comparison_rows,
         print(f"{len(result.events)} events ({', '.join(kinds)}): {out / 'events.json'}")
     print(f"results: {out}")
     return 0
+
+
+def _perfect_split(sensing: dict) -> bool:
+    """True when the sensing part is nothing (a perfect sensor)."""
+    return all(v == 0.0 for v in sensing["residual_sensing_amplitude"].values())
+
+
+def _split_table(sensing: dict) -> str:
+    """The residual's split (RMS after the transient) as a plain table."""
+    dofs = list(sensing["residual_tracking_rms"])
+    lines = ["residual RMS split (mm, deg): " + " ".join(f"{d:>9}" for d in dofs)]
+    for label, key in (
+        ("  tracking (platform vs its reference)", "residual_tracking_rms"),
+        ("  sensing (that reference vs the truth)", "residual_sensing_rms"),
+        ("  estimator's error (ship, per DOF)", "estimate_error_rms"),
+    ):
+        lines.append(f"{label:<40}" + " ".join(f"{sensing[key][d]:9.4g}" for d in dofs))
+    tracking = ", ".join(f"{e:.3g}" for e in sensing["leg_error_tracking_amplitude_mm"])
+    sensing_legs = ", ".join(f"{e:.3g}" for e in sensing["leg_error_sensing_amplitude_mm"])
+    lines.append(f"leg errors [mm], tracking part: {tracking}; sensing part: {sensing_legs}")
+    return "\n".join(lines)
 
 
 def _cmd_reproduce(args) -> int:

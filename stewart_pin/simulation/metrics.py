@@ -9,6 +9,13 @@ there would be to compensate. The compensation ratio per DOF is ``1 - residual /
 
 Amplitude is the largest absolute value over the window after the start-up transient; RMS is
 taken over the same window. Figures over the whole run (transient included) are reported too.
+
+With an imperfect motion sensor the residual has two parts (``sensing`` in ``metrics.json``):
+the *tracking* part, the platform against the reference it was given, and the *sensing*
+part, that reference against the one a perfect sensor would give (what no controller can
+remove); the same split of the leg errors; and the estimator's own error per DOF (the ship
+pose the reference was built from against the true one). A perfect sensor's sensing part is
+zero.
 """
 
 from __future__ import annotations
@@ -43,9 +50,10 @@ class Metrics:
     peak_pressure_mpa: float
     min_pressure_mpa: float
     max_loop_residual_m: float
+    sensing: dict[str, Any] | None = None
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "window_start_s": self.window_start,
             "units": dict(zip(DOF_NAMES, DOF_UNITS, strict=True)),
             "residual_amplitude": self.residual_amplitude,
@@ -61,6 +69,9 @@ class Metrics:
             "min_pressure_MPa": self.min_pressure_mpa,
             "max_loop_residual_m": self.max_loop_residual_m,
         }
+        if self.sensing is not None:
+            out["sensing"] = self.sensing
+        return out
 
     @classmethod
     def from_dict(cls, data: dict) -> Metrics:
@@ -78,6 +89,7 @@ class Metrics:
             peak_pressure_mpa=data["peak_pressure_MPa"],
             min_pressure_mpa=data["min_pressure_MPa"],
             max_loop_residual_m=data["max_loop_residual_m"],
+            sensing=data.get("sensing"),
         )
 
 
@@ -121,6 +133,10 @@ class MetricsAccumulator:
         self._pmax, self._pmin = -np.inf, np.inf
         self._loop = 0.0
         self._count = 0
+        self._split = {
+            key: {name: {"n": 0, "amp": np.zeros(6), "sq": np.zeros(6)} for name in _SPLIT}
+            for key in ("window", "all")
+        }
 
     @staticmethod
     def _empty() -> dict[str, Any]:
@@ -159,6 +175,15 @@ class MetricsAccumulator:
         loop = block.get("loop_residual")
         if loop is not None and len(loop):
             self._loop = max(self._loop, float(np.max(loop)))
+        if all(key in block for key in _SPLIT_SERIES):
+            parts = _split_parts(block)
+            for key, mask in (("window", window), ("all", slice(None))):
+                for name, values in parts.items():
+                    part, chosen = self._split[key][name], values[mask]
+                    if chosen.shape[0]:
+                        part["n"] += chosen.shape[0]
+                        part["amp"] = np.maximum(part["amp"], _peak(chosen))
+                        part["sq"] += np.sum(chosen**2, axis=0)
 
     def result(self) -> Metrics:
         """The figures of every sample added so far."""
@@ -188,7 +213,52 @@ class MetricsAccumulator:
             peak_pressure_mpa=self._pmax / 1e6,
             min_pressure_mpa=self._pmin / 1e6,
             max_loop_residual_m=self._loop,
+            sensing=self._sensing(),
         )
+
+    def _sensing(self) -> dict[str, Any] | None:
+        """The residual's split (see :func:`_split_parts`); None for a series without it."""
+        split = self._split["window"] if self._parts["window"]["n"] else self._split["all"]
+        if not split["residual_tracking"]["n"]:
+            return None
+        out: dict[str, Any] = {}
+        for name, part in split.items():
+            rms = np.sqrt(part["sq"] / part["n"])
+            if name.startswith("leg"):
+                out[f"{name}_amplitude_mm"] = part["amp"].tolist()
+                out[f"{name}_rms_mm"] = rms.tolist()
+            else:
+                out[f"{name}_amplitude"] = dict(zip(DOF_NAMES, part["amp"].tolist(), strict=True))
+                out[f"{name}_rms"] = dict(zip(DOF_NAMES, rms.tolist(), strict=True))
+        return out
+
+
+_SPLIT_SERIES = ("residual_sensing", "residual_tracking", "leg_lengths_reference", "ship_measured")
+_SPLIT = (
+    "residual_tracking",
+    "residual_sensing",
+    "leg_error_tracking",
+    "leg_error_sensing",
+    "estimate_error",
+)
+
+
+def _split_parts(block: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The parts of a block's residual, in mm and deg: the *tracking* part (the platform
+    against the reference it was given), the *sensing* part (that reference against the one
+    a perfect sensor gives: the platform's target), the same for the leg lengths (legs against
+    the given reference's, and those against the true reference's), and the estimator's own
+    error (the ship pose the reference was built from against the true one; angles wrapped)."""
+    reference = np.asarray(block["leg_lengths_reference"], dtype=float)
+    estimate = np.asarray(block["ship_measured"], dtype=float) - block["ship_pose"]
+    estimate[:, 3:] = (estimate[:, 3:] + np.pi) % (2.0 * np.pi) - np.pi
+    return {
+        "residual_tracking": _to_display(block["residual_tracking"]),
+        "residual_sensing": _to_display(block["residual_sensing"]),
+        "leg_error_tracking": (np.asarray(block["leg_lengths"]) - reference) * 1e3,
+        "leg_error_sensing": (reference - block["leg_lengths_desired"]) * 1e3,
+        "estimate_error": _to_display(estimate),
+    }
 
 
 def compute_metrics(

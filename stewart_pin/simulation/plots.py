@@ -15,7 +15,8 @@ __all__ = ["plot_results"]
 def plot_results(
     series: dict[str, np.ndarray], directory: str | Path, title: str = ""
 ) -> list[Path]:
-    """Write ``residual.png``, ``leg_errors.png``, ``currents.png``, ``pressures.png``."""
+    """Write ``residual.png`` (with an imperfect sensor, its sensing and tracking parts too),
+    ``leg_errors.png``, ``currents.png``, ``pressures.png``."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -36,11 +37,18 @@ def plot_results(
     residual = np.array(series["residual"], dtype=float)
     residual[:, :3] *= 1e3
     residual[:, 3:] = np.degrees(residual[:, 3:])
+    split = "residual_sensing" in series and np.any(series["residual_sensing"])
     fig, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
     for k, ax in enumerate(axes.flat):
-        ax.plot(time, residual[:, k], lw=0.8)
+        ax.plot(time, residual[:, k], lw=0.8, label="residual")
+        if split:  # an imperfect sensor: the residual's two parts
+            scale = 1e3 if k < 3 else np.degrees(1.0)
+            ax.plot(time, series["residual_sensing"][:, k] * scale, lw=0.6, label="sensing part")
+            ax.plot(time, series["residual_tracking"][:, k] * scale, lw=0.6, label="tracking part")
         ax.set_title(f"{DOF_NAMES[k]} [{DOF_UNITS[k]}]")
         ax.grid(alpha=0.3)
+    if split:
+        axes.flat[0].legend(fontsize=7)
     for ax in axes[1]:
         ax.set_xlabel("time [s]")
     fig.suptitle(f"{title}: residual motion of the platform in the inertial frame")
