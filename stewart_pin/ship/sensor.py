@@ -43,10 +43,10 @@ A *motion reference unit* (what a ship carries; the presets of
 * **quantisation** of the output words (``*_resolution``; 0: none).
 
 With any of the first three the unit has a state (filter, drifts, last rate) and its output at
-sample ``k`` depends on every sample before: it is computed in order from the first sample
-asked for, kept for the last 4096 samples, and recomputed from the start when an older one is
-asked for (never in a run); :meth:`MotionSensor.get_state` / :meth:`~MotionSensor.set_state`
-carry it through a checkpoint. The drift and the unit's own noise of sample ``k`` come from
+sample ``k`` depends on every sample before: the unit powers up at sample 0 (t = 0, or the
+earliest sample asked for if that is earlier), its samples are computed in order, the last
+4096 kept, and recomputed from the start when an older one is asked for (never in a run); :meth:`MotionSensor.get_state` / :meth:`~MotionSensor.set_state`
+carry it through a checkpoint. The drift and the unit's white noise of sample ``k`` come from
 ``default_rng([seed, k, 1])``, so the unit's output still depends only on the seed and the
 sample index.
 
@@ -391,7 +391,7 @@ class MotionSensor:
         if kept is not None:
             return kept
         if self._first is None or key < self._last - len(self._kept) + 1 or key < self._first:
-            first = key if self._first is None or key < self._first else self._first
+            first = min(0, key) if self._first is None else min(self._first, key)
             self._reset_unit()
             self._first, self._last = first, first - 1
         keys = list(range(self._last + 1, key + 1))
@@ -408,8 +408,8 @@ class MotionSensor:
         """The unit's output at its sample ``k`` (the next one), from true sample ``i``."""
         p = self.params
         dt = 1.0 / p.sample_rate
-        noise = np.random.default_rng([p.seed, k]).standard_normal(18)
-        fresh = np.random.default_rng([p.seed, k, 1]).standard_normal((3, 3))
+        draws = np.random.default_rng([p.seed, k, 1]).standard_normal(27)
+        noise, fresh = draws[:18], draws[18:].reshape(3, 3)
         sigmas = np.array([getattr(p, n) for n in _INSTABILITIES])[:, None]
         first = k == self._first
         if first:

@@ -1,0 +1,177 @@
+"""The wave-band Kalman filter against the truth: consistency (NEES), noise, prediction."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from stewart_pin.errors import EstimatorSpecError
+from stewart_pin.estimation import estimator_from_spec, ship_coordinates
+from stewart_pin.ship import motion_from_spec, sensor_from_spec
+from stewart_pin.simulation.faults import SensorReading
+
+LATENCY = 0.005
+RATE = 100.0
+
+SEA = {
+    "type": "irregular",
+    "spectrum": {"type": "jonswap", "hs": "2 m", "tp": "8 s", "gamma": 3.3},
+    "rao": {"type": "closed-form", "length": "82.8 m", "beam": "18 m", "draft": "6 m",
+            "block_coefficient": 0.65, "gm": "2.1 m", "roll_period": "10 s"},
+    "heading": "150 deg",
+    "seed": 7,
+    "ramp": "5 s",
+}  # fmt: skip
+
+
+def _sensor(scale: float, seed: int = 2):
+    """White noise on every channel (explicit form), ``scale`` times a middle-grade unit's."""
+    return sensor_from_spec({
+        "sample_rate": RATE, "latency": LATENCY, "seed": seed,
+        "angle_noise": scale * 2e-4, "angular_rate_noise": scale * 1e-3,
+        "position_noise": scale * 0.01, "velocity_noise": scale * 0.01,
+        "acceleration_noise": scale * 0.02, "angular_acceleration_noise": scale * 0.02,
+    })  # fmt: skip
+
+
+def _truth(motion, instants):
+    samples = motion.sample(np.asarray(instants))
+    return np.stack(
+        [samples.coordinates, samples.coordinate_rates, samples.coordinate_accelerations], axis=1
+    )  # (n, 3, 6)
+
+
+def _filtered_errors(motion, sensor, duration=40.0, settle=10.0):
+    """Errors (n, 3, 6) of the filter at each sample's own instant and the NEES (n, 6)."""
+    estimator = estimator_from_spec({}, sensor.params)
+    times = np.arange(0.0, duration, 1.0 / RATE)
+    states, stamps = sensor.measure_block(times, motion)
+    estimates, covariances = [], []
+    for t, state, stamp in zip(times, states, stamps, strict=True):
+        estimator.reading(t, SensorReading(state, stamp))
+        coordinates, covariance = estimator.coordinates(stamp - LATENCY)
+        estimates.append(coordinates)
+        covariances.append(covariance)
+    keep = times >= settle
+    errors = np.array(estimates)[keep] - _truth(motion, stamps[keep] - LATENCY)
+    covariances = np.array(covariances)[keep]
+    nees = np.einsum("nid,ndij,njd->nd", errors, np.linalg.inv(covariances), errors)
+    return errors, nees
+
+
+@pytest.mark.parametrize(
+    "motion", [{"type": "scenario", "name": "roll-sine"}, SEA], ids=["harmonic", "irregular"]
+)
+def test_estimation_error_agrees_with_the_filters_covariance(motion):
+    """NEES of the 3-state (q, q', q'') error per coordinate: a consistent filter gives a mean
+    of 3 (the state's dimension). Samples 10 ms apart are correlated, so the mean is held to
+    the 95 % band of a single chi-square(3) draw scaled to [0.5, 1.5] x 3 (gross inconsistency,
+    an over- or under-confident filter by 2x in variance, falls outside), and the share of
+    samples beyond the 95 % point to at most 10 % (5 % expected)."""
+    errors, nees = _filtered_errors(motion_from_spec(motion), _sensor(1.0))
+    assert np.all(nees.mean(axis=0) > 1.5) and np.all(nees.mean(axis=0) < 4.5), nees.mean(0)
+    assert np.all((nees > chi2.ppf(0.95, 3)).mean(axis=0) < 0.10)
+
+
+def test_the_error_falls_as_the_noise_falls():
+    """Ten times less noise: the position and angle errors fall by at least 4x (a linear
+    filter's error scales with the noise when the process noise is fixed: between sqrt(10) for
+    a random-walk-limited and 10 for a measurement-limited estimate)."""
+    motion = motion_from_spec({"type": "scenario", "name": "roll-sine"})
+    rms = []
+    for scale in (1.0, 0.1):
+        errors, _ = _filtered_errors(motion, _sensor(scale), duration=25.0)
+        rms.append(np.sqrt(np.mean(errors[:, 0, :] ** 2, axis=0)))
+    assert np.all(rms[1] < rms[0] / 4.0), rms
+
+
+def _error_now(motion, sensor, estimator_spec, times):
+    """RMS error per coordinate of the estimate at the controller's instants."""
+    estimator = estimator_from_spec(estimator_spec, sensor.params)
+    states, stamps = sensor.measure_block(times, motion)
+    estimates = [
+        ship_coordinates(estimator.reading(t, SensorReading(state, stamp)).ship)[0]
+        for t, state, stamp in zip(times, states, stamps, strict=True)
+    ]
+    raw = [ship_coordinates(state)[0] for state in states]
+    truth = _truth(motion, times)[:, 0, :]
+    return (np.sqrt(np.mean((np.array(x) - truth) ** 2, axis=0)) for x in (estimates, raw))
+
+
+def test_prediction_over_the_latency_and_the_sample_hold():
+    """100 Hz samples, 5 ms latency, no noise (the issue's orientation case): the reading is
+    up to 15 ms old, 0.035 deg RMS in roll on roll-sine. Predicting over that age must cut the
+    roll error by at least 10x against the filter without prediction and the raw reading."""
+    motion = motion_from_spec({"type": "scenario", "name": "roll-sine"})
+    sensor = sensor_from_spec({"sample_rate": RATE, "latency": LATENCY})
+    times = np.arange(5.0, 15.0, 1e-3)
+    predicted, raw = _error_now(motion, sensor, {}, times)
+    held, _ = _error_now(motion, sensor, {"predict": False}, times)
+    roll = 3
+    assert raw[roll] > np.radians(0.02)
+    factor = held[roll] / predicted[roll]
+    assert factor > 10.0 and raw[roll] / predicted[roll] > 10.0, (factor, predicted, held, raw)
+
+
+def test_a_frozen_sensor_holds_the_estimate_and_a_nan_sample_is_kept_out():
+    motion = motion_from_spec({"type": "scenario", "name": "roll-sine"})
+    sensor = _sensor(1.0)
+    estimator = estimator_from_spec({}, sensor.params)
+    times = np.arange(0.0, 2.0, 1e-3)
+    states, stamps = sensor.measure_block(times, motion)
+    for t, state, stamp in zip(times, states, stamps, strict=True):
+        estimator.reading(t, SensorReading(state, stamp))
+    before = estimator.get_state()
+    nan_state = estimator.reading(2.0, SensorReading(states[-1], 2.0, nan=True))
+    assert nan_state.nan and estimator.rejected_samples == 1
+    after = estimator.get_state()
+    for key in before:
+        if key != "rejected":
+            np.testing.assert_array_equal(before[key], after[key])
+    # the same sample under new stamps: a frozen unit; the estimate stops moving
+    frozen = [estimator.reading(2.0 + k * 0.01, SensorReading(states[-1], 2.0 + k * 0.01)).ship
+              for k in (1, 2, 3)]  # fmt: skip
+    assert frozen[1].pose_ship_in_world == frozen[2].pose_ship_in_world
+
+
+def test_state_round_trip_continues_bit_for_bit():
+    motion = motion_from_spec(SEA)
+    sensor = sensor_from_spec({"preset": "mru-standard", "seed": 5})
+    times = np.arange(0.0, 3.0, 1e-3)
+    states, stamps = sensor.measure_block(times, motion)
+    a = estimator_from_spec({}, sensor.params)
+    for t, state, stamp in zip(times[:1500], states[:1500], stamps[:1500], strict=True):
+        a.reading(t, SensorReading(state, stamp))
+    b = estimator_from_spec({}, sensor.params)
+    b.set_state(a.get_state())
+    for t, state, stamp in zip(times[1500:], states[1500:], stamps[1500:], strict=True):
+        ea = a.reading(t, SensorReading(state, stamp)).ship
+        eb = b.reading(t, SensorReading(state, stamp)).ship
+        assert ea.pose_ship_in_world == eb.pose_ship_in_world
+        np.testing.assert_array_equal(ea.twist_ship_in_ship.vector, eb.twist_ship_in_ship.vector)
+
+
+def test_a_perfect_sensor_gets_no_estimator():
+    perfect = sensor_from_spec({})
+    assert estimator_from_spec({}, perfect.params) is None
+    assert estimator_from_spec({"name": "none"}, _sensor(1.0).params) is None
+    assert estimator_from_spec({}, _sensor(1.0).params) is not None
+
+
+@pytest.mark.parametrize(
+    ("spec", "field"),
+    [
+        ({"name": "particle"}, "estimator.name"),
+        ({"design_rms_rotation": [0.1, 0.0, 0.1]}, "estimator.design_rms_rotation"),
+        ({"design_rms_translation": [1, 1]}, "estimator.design_rms_translation"),
+        ({"band_frequency": "-0.1 Hz"}, "estimator.band_frequency"),
+        ({"smoothing_frequency": "0.05 Hz"}, "estimator.smoothing_frequency"),
+        ({"gain": 3}, "estimator.gain"),
+        ({"name": "none", "band_frequency": 0.1}, "estimator"),
+    ],
+)
+def test_bad_estimator_specs_name_the_field(spec, field):
+    with pytest.raises(EstimatorSpecError) as caught:
+        estimator_from_spec(spec, _sensor(1.0).params)
+    assert caught.value.field == field, str(caught.value)
