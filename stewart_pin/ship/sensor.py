@@ -45,8 +45,9 @@ A *motion reference unit* (what a ship carries; the presets of
 With any of the first three the unit has a state (filter, drifts, last rate) and its output at
 sample ``k`` depends on every sample before: the unit powers up at sample 0 (t = 0, or the
 earliest sample asked for if that is earlier), its samples are computed in order, the last
-4096 kept, and recomputed from the start when an older one is asked for (never in a run); :meth:`MotionSensor.get_state` / :meth:`~MotionSensor.set_state`
-carry it through a checkpoint. The drift and the unit's white noise of sample ``k`` come from
+4096 kept, and recomputed from the start when an older one is asked for (never in a run);
+:meth:`MotionSensor.get_state` / :meth:`~MotionSensor.set_state` carry it through a
+checkpoint. The drift and the unit's white noise of sample ``k`` come from
 ``default_rng([seed, k, 1])``, so the unit's output still depends only on the seed and the
 sample index.
 
@@ -228,6 +229,13 @@ class MotionSensorParams(Params):
         return math.hypot(self.angle_noise, self.angle_bias_instability)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs tens of us on 3-vectors)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def _quantise(values: np.ndarray, quantum: float) -> np.ndarray:
     return values if quantum <= 0.0 else np.round(values / quantum) * quantum
 
@@ -335,7 +343,7 @@ class MotionSensor:
                 instants.append(t_k)
         keys = list(index_of)
         if self.params.has_dynamics:
-            distinct = [self._unit_output(key, source) for key in keys]
+            distinct = self._unit_outputs(keys, source)
         else:
             true = source.sample(np.array(instants) - self.params.latency)
             distinct = [self._noisy(true, i, keys[i]) for i in range(len(keys))]
@@ -386,6 +394,17 @@ class MotionSensor:
             else None
         )
 
+    def _unit_outputs(self, keys: list[int], source: ShipMotion) -> list[ShipState]:
+        """The unit's outputs at samples ``keys`` (in time order): the samples ahead are
+        computed in runs of up to 2048 from one call of the true motion."""
+        out = []
+        for n, key in enumerate(keys):
+            if key not in self._kept and self._first is not None and key > self._last:
+                ahead = [k for k in keys[n : n + 2048] if k - key < 2048]
+                self._advance_to(max(ahead), source)
+            out.append(self._unit_output(key, source))
+        return out
+
     def _unit_output(self, key: int, source: ShipMotion) -> ShipState:
         kept = self._kept.get(key)
         if kept is not None:
@@ -394,15 +413,19 @@ class MotionSensor:
             first = min(0, key) if self._first is None else min(self._first, key)
             self._reset_unit()
             self._first, self._last = first, first - 1
-        keys = list(range(self._last + 1, key + 1))
-        rate = self.params.sample_rate
-        true = source.sample(np.array(keys, dtype=float) / rate - self.params.latency)
-        for i, k in enumerate(keys):
-            state = self._advance(true, i, k)
-            self._kept[k] = state
-            if len(self._kept) > _KEEP:
-                self._kept.popitem(last=False)
+        self._advance_to(key, source)
         return self._kept[key]
+
+    def _advance_to(self, key: int, source: ShipMotion) -> None:
+        """Compute the unit's samples after the last one up to ``key``, in order."""
+        while self._last < key:
+            keys = list(range(self._last + 1, min(key, self._last + 2048) + 1))
+            rate = self.params.sample_rate
+            true = source.sample(np.array(keys, dtype=float) / rate - self.params.latency)
+            for i, k in enumerate(keys):
+                self._kept[k] = self._advance(true, i, k)
+                if len(self._kept) > _KEEP:
+                    self._kept.popitem(last=False)
 
     def _advance(self, true, i: int, k: int) -> ShipState:
         """The unit's output at its sample ``k`` (the next one), from true sample ``i``."""
@@ -427,7 +450,8 @@ class MotionSensor:
         accel_error = p.acceleration_bias + self._drift[2] + p.acceleration_noise * noise[12:15]
         # the accelerometers measure the specific force; the unit removes gravity with its own
         # attitude (so its attitude error leaks g into every acceleration it reports)
-        p_ddot = rotation @ (true.acceleration[i, :3] + np.cross(w_true, v_true))
+        w_cross_v = _cross(w_true, v_true)
+        p_ddot = rotation @ (true.acceleration[i, :3] + w_cross_v)
         specific_force = rotation.T @ (p_ddot - _GRAVITY_IN_WORLD) + accel_error
         u = rotation_meas @ specific_force + _GRAVITY_IN_WORLD
         leak = (
