@@ -32,6 +32,9 @@ What the datasheets leave open, chosen as an offshore engineer would expect (and
   real-time heave error the datasheets' "5 %" hides. The accelerometer bias drift is set so the
   static heave offset it causes through that filter stays within the stated 5 cm.
 * Latency (transmission and processing up to the control computer): 2, 5 and 10 ms.
+* No white noise on the heave, surge and sway or their rates: the unit computes them by
+  integrating its accelerometers, so their errors are the filtered accelerometer errors and the
+  filter's own (modelled), plus the output quantum.
 * Heading is given the roll/pitch accuracy (the units quote heading only with GNSS aiding).
 """
 
@@ -51,7 +54,7 @@ def _grade(angle_deg, rate_deg_s, accel, rate_hz, latency, accel_drift, resoluti
         "angle_noise": half, "angle_bias_instability": half,
         "angular_rate_noise": rate_deg_s * _DEG, "acceleration_noise": accel,
         "acceleration_bias_instability": accel_drift, "bias_correlation_time": 300.0,
-        "position_noise": 0.002, "velocity_noise": 0.002, "heave_filter_period": 100.0,
+        "position_noise": 0.0, "velocity_noise": 0.0, "heave_filter_period": 100.0,
         "angular_acceleration": "differenced", "angle_resolution": resolution_deg * _DEG,
         "position_resolution": 0.001 if resolution_deg < 0.01 else 0.01,
         "sample_rate": rate_hz, "latency": latency,

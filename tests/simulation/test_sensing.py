@@ -1,0 +1,110 @@
+"""The motion sensor and the estimator in the loop: calm valves, a NaN sample kept from the
+valves, the residual's split, a perfect sensor untouched, bad specs caught at the spec."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stewart_pin.errors import ParameterError
+from stewart_pin.runner import build_simulator
+from stewart_pin.simulation import RunSpec, paper_run_spec
+
+MRU = {"preset": "mru-standard", "seed": 1}
+
+
+def _run(controller, sensor, estimator=None, duration=5.0, faults=()):
+    spec = paper_run_spec("roll-sine", controller, duration).replace(
+        sensor=sensor, estimator=estimator or {}, transient=2.5, faults=faults
+    )
+    simulator = build_simulator(spec)
+    return simulator, simulator.run()
+
+
+def _high_frequency_rms(result, window=2.5):
+    """RMS [mA] of the valve currents minus their 0.2 s moving average (what chatters)."""
+    keep = result.series["time"] >= window
+    currents = result.series["currents"][keep]
+    k = int(round(0.2 * 500))
+    smooth = np.stack(
+        [np.convolve(currents[:, i], np.ones(k) / k, mode="same") for i in range(6)], axis=1
+    )
+    return float(np.sqrt(np.mean((currents - smooth)[k:-k] ** 2)))
+
+
+@pytest.mark.parametrize("controller", ["pid", "pid-ff"])
+def test_the_pid_family_stays_calm_with_a_real_motion_sensor(controller):
+    """An MRU 5-grade unit (100 Hz, 5 ms, drift, its own heave filter) on roll-sine, through
+    the estimator: the valves stay below 80 % of the rated current and the sensor adds at most
+    25 % to the high-frequency activity the loop has with a perfect sensor (the PI loop's own
+    3 Hz limit cycle, see the README)."""
+    _, estimated = _run(controller, MRU)
+    _, perfect = _run(controller, {})
+    assert max(estimated.metrics.valve_usage) < 0.8
+    assert _high_frequency_rms(estimated) < 1.25 * _high_frequency_rms(perfect) + 0.02
+
+
+def test_the_adaptive_robust_controller_stays_calm_with_a_real_motion_sensor():
+    """The same unit: through the estimator the valves stay below 80 %, with their
+    high-frequency part at most half of what the raw readings give and below 10 % of the rated
+    10 mA (with a perfect sensor it is 0.0002 mA: what remains is the sensor's, see the
+    README)."""
+    _, estimated = _run("adaptive-robust", MRU)
+    _, raw = _run("adaptive-robust", MRU, {"name": "none"})
+    assert max(estimated.metrics.valve_usage) < 0.8
+    high = _high_frequency_rms(estimated)
+    assert high < 0.5 * _high_frequency_rms(raw) and high < 1.0
+
+
+def test_the_residual_splits_into_tracking_and_sensing_parts():
+    """The split's parts compose: residual = tracking + sensing to first order (the rotations
+    are below 1e-3 rad, so the second-order terms are below 1e-6 of the residual: 1e-6 m and
+    1e-6 rad). The sensing part equals the estimator's error carried rigidly to the platform."""
+    simulator, result = _run("adaptive-robust", MRU, duration=3.0)
+    s = result.series
+    np.testing.assert_allclose(
+        s["residual"], s["residual_tracking"] + s["residual_sensing"], atol=2e-6
+    )
+    sensing = result.metrics.sensing
+    assert sensing is not None
+    # the estimator's own error per DOF is reported and is of the preset's size in roll
+    assert 0.001 < sensing["estimate_error_rms"]["Rx"] < 0.05  # deg (stated 0.02 deg)
+    assert simulator.estimator is not None
+
+
+def test_a_perfect_sensor_bypasses_the_estimator():
+    simulator, result = _run("pid", {}, duration=1.0)
+    assert simulator.estimator is None
+    # the reference is the truth's: the sensing part is rounding (1e-12 m, rad is far below)
+    np.testing.assert_allclose(result.series["residual_sensing"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(
+        result.series["residual_tracking"], result.series["residual"], atol=1e-12
+    )
+
+
+def test_a_non_finite_sample_never_reaches_a_valve():
+    """The sensor sends NaN for 0.3 s: the estimator keeps every such sample out of its state
+    and flags it, the supervisor holds, and every valve current stays finite."""
+    fault = {"type": "sensor_nan", "time": 1.0, "duration": 0.3}
+    simulator, result = _run("adaptive-robust", MRU, duration=2.0, faults=(fault,))
+    assert simulator.estimator.rejected_samples > 0
+    assert np.all(np.isfinite(result.series["currents"]))
+    assert np.all(np.isfinite(result.series["ship_measured"]))
+    kinds = [e["kind"] for e in result.events]
+    assert "sensor_fault" in kinds
+    assert any("NaN" in e.get("detail", "") for e in result.events)
+
+
+@pytest.mark.parametrize(
+    ("table", "spec", "field"),
+    [
+        ("sensor", {"angle_noise": "-1 deg"}, "sensor.angle_noise"),
+        ("sensor", {"preset": "mru-perfect"}, "sensor.preset"),
+        ("estimator", {"design_rms_translation": [1, 0, 1]}, "estimator.design_rms_translation"),
+        ("estimator", {"name": "ukf"}, "estimator.name"),
+    ],
+)
+def test_a_bad_sensor_or_estimator_spec_fails_when_the_spec_is_built(table, spec, field):
+    with pytest.raises(ParameterError) as caught:
+        RunSpec.from_dict({table: spec})
+    assert caught.value.field == field
