@@ -20,8 +20,10 @@ acceleration with white jerk, which is what makes the prediction over a few mill
 latency accurate. Why not constant acceleration alone: its chain of integrators gives the
 translations, measured through accelerations and a high-passed heave, a position whose
 covariance grows without bound. The intensity of ``w`` is set per coordinate so that the
-model's stationary RMS equals ``design_rms_*`` (default 1 m and 0.1 rad: a design sea for the
-motions a compensated platform works in); it is not tuned on any test case.
+model's stationary RMS equals ``design_rms_*`` (default 0.5 m and 0.035 rad = 2 deg: the RMS
+motion of the seas a motion-compensated platform works in, Hs up to about 2.5 m); it is not
+tuned on any test case. A larger design motion widens the filter's bandwidth: less lag in a
+heavy sea, more of the sensor's noise in the reference.
 
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
@@ -91,10 +93,10 @@ class WaveKalmanParams(Params):
         doc="the model's double real pole, above the band (white jerk beyond it)",
     )  # fmt: skip
     design_rms_translation: np.ndarray = array_field(
-        (1.0, 1.0, 1.0), shape=(3,), unit="m", doc="stationary RMS of x, y, z in the model"
+        (0.5, 0.5, 0.5), shape=(3,), unit="m", doc="stationary RMS of x, y, z in the model"
     )
     design_rms_rotation: np.ndarray = array_field(
-        (0.1, 0.1, 0.1), shape=(3,), unit="rad", doc="stationary RMS of roll, pitch, yaw"
+        (0.035, 0.035, 0.035), shape=(3,), unit="rad", doc="stationary RMS of roll, pitch, yaw"
     )
     predict: bool = option(True, doc="predict over the latency and the sample hold")
 
