@@ -108,3 +108,26 @@ def test_a_bad_sensor_or_estimator_spec_fails_when_the_spec_is_built(table, spec
     with pytest.raises(ParameterError) as caught:
         RunSpec.from_dict({table: spec})
     assert caught.value.field == field
+
+
+def test_a_resumed_run_with_an_mru_and_the_estimator_equals_the_uninterrupted_one(tmp_path):
+    """The unit's filter and drifts and the estimator's state ride in the checkpoint: the
+    series after a resume are the uninterrupted run's, bit for bit."""
+    from stewart_pin.runner import resume
+    from stewart_pin.simulation import load_results
+
+    spec = paper_run_spec("roll-sine", "pid", 4.0).replace(
+        sensor=MRU, transient=1.0, checkpoint_interval=1.0, output_rate=250.0
+    )
+    build_simulator(spec).run(tmp_path / "whole", keep_series=False)
+
+    def interrupt(time):
+        if time >= 2.3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build_simulator(spec).run(tmp_path / "cut", progress=interrupt)
+    resume(tmp_path / "cut")
+    a, b = load_results(tmp_path / "whole"), load_results(tmp_path / "cut")
+    for name in a.series:
+        np.testing.assert_array_equal(a.series[name], b.series[name], err_msg=name)
