@@ -111,7 +111,8 @@ def test_a_bad_sensor_or_estimator_spec_fails_when_the_spec_is_built(table, spec
 
 
 def test_a_resumed_run_with_an_mru_and_the_estimator_equals_the_uninterrupted_one(tmp_path):
-    """The unit's filter and drifts and the estimator's state ride in the checkpoint: the
+    """The estimator's state rides in the checkpoint (the unit's too; without it the unit
+    recomputes its samples from its power-up at t = 0, the same numbers, more slowly): the
     series after a resume are the uninterrupted run's, bit for bit."""
     from stewart_pin.runner import resume
     from stewart_pin.simulation import load_results
