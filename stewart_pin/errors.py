@@ -24,6 +24,8 @@ __all__ = [
     "ShipMotionError",
     "ShipSpecError",
     "RecordedMotionError",
+    "SensorSpecError",
+    "EstimatorSpecError",
     "ControllerError",
     "SimulationError",
     "SimulationDivergedError",
@@ -118,6 +120,15 @@ class ShipSpecError(ShipMotionError, ParameterError):
 
 class RecordedMotionError(ShipMotionError, ConfigFileError):
     """A recorded motion file is malformed (columns, units, time axis, values)."""
+
+
+class SensorSpecError(ParameterError, ShipMotionError):
+    """A motion-sensor spec is invalid (a field out of range, an unknown preset or key)."""
+
+
+class EstimatorSpecError(ParameterError):
+    """A ship-motion estimator spec is invalid (an unknown name, a tuning that is not
+    positive definite)."""
 
 
 class ControllerError(StewartPinError):

@@ -376,7 +376,7 @@ class CheckpointLayout:
 _FIELDS = (
     "spec", "step", "samples", "rotation", "translation", "xi", "hyd", "u", "u_valve",
     "mechanism", "since_evaluation", "last_loop_residual", "controller", "supervisor", "faults",
-    "payload", "events", "wall_time",
+    "sensor_unit", "estimator", "payload", "events", "wall_time",
 )  # fmt: skip
 
 
@@ -488,6 +488,7 @@ def validate_checkpoint(
     controller: Any = None,
     supervisor: Any = None,
     faults: Any = None,
+    estimator: Any = None,
 ) -> None:
     """Check a decoded checkpoint against its run (see the module docstring); changes nothing.
 
@@ -499,6 +500,10 @@ def validate_checkpoint(
         supervisor: The freshly built supervisor (None: none); its ``get_state()`` is the
             structure the checkpoint's must have.
         faults: The freshly built fault injector (None: none), likewise.
+        estimator: The run's ship-motion estimator (None: none, a perfect sensor); the
+            checkpoint's ``estimator`` must be present exactly when it is. Its arrays and the
+            sensor unit's (``sensor_unit``) are checked here as named finite arrays, and by
+            their owners' ``set_state`` when restored.
 
     Raises:
         CheckpointError: the first field that is wrong, named.
@@ -550,9 +555,30 @@ def validate_checkpoint(
             if not isinstance(value, dict):
                 raise CheckpointError(f"checkpoint field {name}: expected a mapping")
             _same_structure(part.get_state(), value, name, type(part))
+    if (state["estimator"] is None) != (estimator is None):
+        raise CheckpointError(
+            f"checkpoint field estimator: {'absent' if state['estimator'] is None else 'present'}"
+            f" in the checkpoint, {'absent' if estimator is None else 'present'} in the run spec"
+        )
+    for name in ("sensor_unit", "estimator"):
+        if state[name] is not None:
+            _check_named_arrays(state[name], name)
     if not isinstance(state["payload"], dict):
         raise CheckpointError("checkpoint field payload: expected a mapping")
     _check_events(state["events"], step * layout.step)
+
+
+def _check_named_arrays(value: Any, name: str) -> None:
+    """A mapping of names to numeric arrays, every float finite."""
+    if not isinstance(value, dict) or not all(
+        isinstance(k, str) and isinstance(v, np.ndarray) for k, v in value.items()
+    ):
+        raise CheckpointError(f"checkpoint field {name}: expected named arrays")
+    for key, array in value.items():
+        if array.dtype.kind not in "fiub":
+            raise CheckpointError(f"checkpoint field {name}.{key}: not a numeric array")
+        if array.dtype.kind == "f" and not np.isfinite(array).all():
+            raise CheckpointError(f"checkpoint field {name}.{key}: holds a non-finite value")
 
 
 def _check_controller(value: Any, controller: Any) -> None:
