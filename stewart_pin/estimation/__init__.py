@@ -1,8 +1,8 @@
 """Ship-motion estimation: between the motion sensor and the reference.
 
 One registry, :data:`ESTIMATORS` (``name -> EstimatorEntry(params class, factory)``, plugins
-through the ``stewart_pin.estimators`` entry points), one file per estimator, one small base class (:mod:`.base`). A run spec's ``[estimator]`` table names one
-and tunes it::
+through the ``stewart_pin.estimators`` entry points), one file per estimator, one small base
+class (:mod:`.base`). A run spec's ``[estimator]`` table names one and tunes it::
 
     [estimator]
     name = "kalman"          # the default; "none" passes the sensor's readings on raw

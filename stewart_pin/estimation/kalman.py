@@ -57,7 +57,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import expm, solve_continuous_lyapunov
 
-from ..errors import ParameterError
+from ..errors import EstimatorSpecError, ParameterError
 from ..params import Params, array_field, option, quantity
 from ..ship.motion import state_from_coordinates
 from ..ship.sensor import MotionSensorParams
@@ -265,14 +265,37 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         return out
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        """Restore a :meth:`get_state` value; every array is checked (names, shapes, finite
+        states and symmetric covariances; times and the last sample may be NaN: not set yet)
+        before any is set.
+
+        Raises:
+            EstimatorSpecError: the first bad field, named.
+        """
+        expected = set(self.get_state())
+        if set(state) != expected:
+            raise EstimatorSpecError(
+                f"state names differ: missing {sorted(expected - set(state))}, unknown "
+                f"{sorted(set(state) - expected)}", "estimator"
+            )  # fmt: skip
+        new = {}
         for name, group in self._groups.items():
-            group.x = np.array(state[f"{name}_state"], dtype=float).reshape(group.x.shape)
-            group.p = np.array(state[f"{name}_covariance"], dtype=float).reshape(group.p.shape)
-        self._tau, self._stamp, self._hold_from, self._last_time = (
-            float(v) for v in state["times"]
-        )
-        self._values = np.array(state["last_sample"], dtype=float).reshape(18)
-        self._rejected = int(np.asarray(state["rejected"]).reshape(-1)[0])
+            x = _state_array(state, f"{name}_state", group.x.shape, finite=True)
+            p = _state_array(state, f"{name}_covariance", group.p.shape, finite=True)
+            asymmetry = np.abs(p - np.swapaxes(p, -1, -2)).max(initial=0.0)
+            if asymmetry > 1e-9 * np.abs(p).max(initial=0.0):  # (rounding: far below)
+                raise EstimatorSpecError("not symmetric", f"estimator.{name}_covariance")
+            new[name] = (x, p)
+        times = _state_array(state, "times", (4,), finite=False)
+        values = _state_array(state, "last_sample", (18,), finite=False)
+        rejected = np.asarray(state["rejected"]).reshape(-1)
+        if rejected.shape != (1,) or rejected.dtype.kind not in "iu" or rejected[0] < 0:
+            raise EstimatorSpecError("expected one count >= 0", "estimator.rejected")
+        for name, (x, p) in new.items():
+            self._groups[name].x, self._groups[name].p = x, p
+        self._tau, self._stamp, self._hold_from, self._last_time = (float(v) for v in times)
+        self._values = values
+        self._rejected = int(rejected[0])
 
     # ------------------------------------------------------------------ the filter
     def update(self, stamp: float, coordinates: np.ndarray) -> None:
@@ -408,3 +431,15 @@ class _Group:
             x = x + gain * (z[k] - x @ h)[:, None]
             p = p - gain[:, :, None] * ph[:, None, :]
         self.x, self.p = x, 0.5 * (p + np.transpose(p, (0, 2, 1)))
+
+
+def _state_array(state: Mapping[str, np.ndarray], name: str, shape, finite: bool) -> np.ndarray:
+    array = np.asarray(state[name])
+    if array.dtype.kind != "f" or array.shape != tuple(shape):
+        raise EstimatorSpecError(
+            f"expected a float array of shape {tuple(shape)}, got {array.dtype} {array.shape}",
+            f"estimator.{name}",
+        )
+    if finite and not np.isfinite(array).all():  # (times and the last sample: NaN is unset)
+        raise EstimatorSpecError("holds a non-finite value", f"estimator.{name}")
+    return np.array(array, dtype=float)

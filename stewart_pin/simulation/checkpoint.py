@@ -502,7 +502,7 @@ def validate_checkpoint(
         faults: The freshly built fault injector (None: none), likewise.
         estimator: The run's ship-motion estimator (None: none, a perfect sensor); the
             checkpoint's ``estimator`` must be present exactly when it is. Its arrays and the
-            sensor unit's (``sensor_unit``) are checked here as named finite arrays, and by
+            sensor unit's (``sensor_unit``) are checked here as named numeric arrays, and by
             their owners' ``set_state`` when restored.
 
     Raises:
@@ -569,7 +569,8 @@ def validate_checkpoint(
 
 
 def _check_named_arrays(value: Any, name: str) -> None:
-    """A mapping of names to numeric arrays, every float finite."""
+    """A mapping of names to numeric arrays (their values are the owner's ``set_state``'s to
+    check: an estimator's times may be infinite by design)."""
     if not isinstance(value, dict) or not all(
         isinstance(k, str) and isinstance(v, np.ndarray) for k, v in value.items()
     ):
@@ -577,8 +578,6 @@ def _check_named_arrays(value: Any, name: str) -> None:
     for key, array in value.items():
         if array.dtype.kind not in "fiub":
             raise CheckpointError(f"checkpoint field {name}.{key}: not a numeric array")
-        if array.dtype.kind == "f" and not np.isfinite(array).all():
-            raise CheckpointError(f"checkpoint field {name}.{key}: holds a non-finite value")
 
 
 def _check_controller(value: Any, controller: Any) -> None:

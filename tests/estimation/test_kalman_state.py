@@ -1,0 +1,41 @@
+"""The Kalman estimator's saved state is checked before any of it is restored (a checkpoint
+holds it): names, shapes, finite states, symmetric covariances."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stewart_pin.errors import EstimatorSpecError
+from stewart_pin.estimation import estimator_from_spec
+from stewart_pin.ship import sensor_params_from_spec
+
+
+@pytest.fixture
+def estimator():
+    return estimator_from_spec({}, sensor_params_from_spec({"preset": "mru-standard"}))
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        (lambda s: s.pop("times"), "estimator"),
+        (lambda s: s.update(extra=np.zeros(1)), "estimator"),
+        (lambda s: s.update(times=np.zeros(3)), "estimator.times"),
+        (lambda s: s["rotation_state"].__setitem__((0,) * s["rotation_state"].ndim, np.nan),
+         "estimator.rotation_state"),
+        (lambda s: s.update(translation_covariance=s["translation_covariance"]
+                            + np.triu(np.ones_like(s["translation_covariance"]), 1)),
+         "estimator.translation_covariance"),
+        (lambda s: s.update(rejected=np.array([-1])), "estimator.rejected"),
+    ],
+)  # fmt: skip
+def test_a_bad_state_is_refused_naming_its_field_and_nothing_changes(estimator, change, field):
+    good = estimator.get_state()
+    bad = {k: v.copy() for k, v in good.items()}
+    change(bad)
+    with pytest.raises(EstimatorSpecError) as info:
+        estimator.set_state(bad)
+    assert info.value.field == field
+    after = estimator.get_state()
+    assert all(np.array_equal(after[k], good[k], equal_nan=True) for k in good)
