@@ -11,7 +11,14 @@ and writes ``summary.csv`` atomically each time a case finishes. It holds rows, 
   directory ``running`` and resumes it from its last checkpoint (the case's
   ``checkpoint_interval``, from its run spec; the simulator's checkpoints fall every 2000
   integration steps at the finest).
-* A failed case (diverged, a bad state) is a row with ``status = failed`` and its reason.
+* A failed case (diverged, a bad state) is a row with ``status = failed`` and its reason. So
+  is a case the cluster gave up on (its workers died running it more often than the
+  scheduler's ``distributed.scheduler.allowed-failures``, 3 by default): the client writes its
+  ``case_failure.json`` with the reason, so ``report`` and ``status`` show it failed, and a
+  rerun does not try it again.
+* With a ``[screen]`` (:mod:`.screening`), each case is first screened (a task
+  :func:`.screening.screen_case`, which writes ``cases/<case>/screen.json``); only the cases
+  the screen leaves undecided are then run in the time domain.
 * A client that dies (Ctrl-C, SIGKILL): every finished case is on disk; ``campaign run`` on
   the same directory skips those, resumes the partial ones and runs the rest. (A task the
   dead client had started may still be running: the case's lock, :mod:`.task`, makes the new
@@ -38,9 +45,10 @@ from typing import Any
 from .._atomic import atomic_write_text
 from ..errors import CampaignError, OptionalDependencyError
 from .plan import CASES, Plan
+from .screening import TIME_DOMAIN, read_screen, screen_case
 from .spec import CampaignSpec, Case
 from .summary import ENVELOPE, SUMMARY, write_table
-from .task import disk_state, outcome_from_disk, run_case
+from .task import disk_state, outcome_from_disk, record_failure, run_case
 
 __all__ = [
     "run_campaign",
@@ -62,6 +70,8 @@ class CampaignRun:
     failed: int
     operable: int
     dashboard: str
+    screened: int = 0
+    """Cases decided by the frequency-domain screen (no time-domain run)."""
 
 
 def prepare_directory(spec: CampaignSpec, directory: Path) -> None:
@@ -137,7 +147,7 @@ def run_campaign(
     cases_dir = directory / CASES
     token = hashlib.sha256(str(directory.resolve()).encode()).hexdigest()[:10]
     ready: deque[tuple[Case, dict[str, Any]]] = deque()
-    futures: dict[Any, Case] = {}
+    futures: dict[Any, tuple[Case, str]] = {}
     ran = 0
     bar = None
     if progress:
@@ -151,14 +161,25 @@ def run_campaign(
 
         def submit(case: Case) -> None:
             where = cases_dir / case.id
-            if disk_state(where) in ("complete", "failed"):
+            if disk_state(where) in ("complete", "failed", "screened"):
                 ready.append((case, outcome_from_disk(where)))
                 return
+            if spec.screen is not None and read_screen(where) is None:
+                future = client.submit(
+                    screen_case, str(where), case.run, dict(spec.criteria.limits),
+                    spec.screen.to_dict(), key=f"stewart-pin-{token}-screen-{case.id}",
+                    pure=False,
+                )  # fmt: skip
+                futures[future] = (case, "screen")
+                return
+            submit_run(case)
+
+        def submit_run(case: Case) -> None:
             future = client.submit(
-                run_case, str(where), case.run, spec.keep, key=f"stewart-pin-{token}-{case.id}",
-                pure=False,
+                run_case, str(cases_dir / case.id), case.run, spec.keep,
+                key=f"stewart-pin-{token}-{case.id}", pure=False,
             )  # fmt: skip
-            futures[future] = case
+            futures[future] = (case, "run")
 
         def finish(case: Case, outcome: dict[str, Any]) -> None:
             for new in plan.record(case, outcome):
@@ -181,14 +202,25 @@ def run_campaign(
                     continue
                 done, _ = wait(list(futures), return_when="FIRST_COMPLETED")
                 for future in done:
-                    case = futures.pop(future)
+                    case, kind = futures.pop(future)
+                    where = cases_dir / case.id
                     try:
                         outcome = future.result()
                     except Exception as error:  # the cluster gave up (a worker died too often)
-                        reason = f"the task failed on the cluster: {error!r}"
-                        outcome = {"status": "failed", "metrics": None, "reason": reason}
-                    ran += 1
+                        future.release()
+                        if kind == "screen":  # the time domain decides instead
+                            submit_run(case)
+                            continue
+                        record_failure(where, f"the cluster gave up on the case: {error!r}")
+                        outcome = outcome_from_disk(where)
                     future.release()
+                    if kind == "screen":
+                        if outcome["decision"] == TIME_DOMAIN:
+                            submit_run(case)
+                            continue
+                        outcome = outcome_from_disk(where)
+                    else:
+                        ran += 1
                     finish(case, outcome)
         finally:
             if bar is not None:
@@ -201,7 +233,8 @@ def run_campaign(
         directory,
         len(rows),
         ran,
-        sum(row["status"] != "complete" for row in rows),
+        sum(row["status"] == "failed" for row in rows),
         sum(bool(row["operable"]) for row in rows),
         dashboard,
+        sum(row["status"] == "screened" for row in rows),
     )

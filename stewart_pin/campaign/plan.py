@@ -37,6 +37,7 @@ class Plan:
         self._bisections: list[Bisection] = [spec.bisection() for _ in self._chains]
         self._created: list[int] = [0] * len(self._chains)
         self._in_flight: list[dict[str, float]] = [{} for _ in self._chains]
+        self._case_at: list[dict[float, str]] = [{} for _ in self._chains]
 
     @property
     def total(self) -> int:
@@ -76,6 +77,7 @@ class Plan:
             return []
         k = self._order[case.id][0]
         value = self._in_flight[k].pop(case.id)
+        self._case_at[k][float(value)] = case.id
         self._bisections[k].record(value, bool(row["operable"]))
         return self._due(k)
 
@@ -85,23 +87,36 @@ class Plan:
 
     def summary_columns(self) -> list[str]:
         axes = list(self.spec.axes) + ([self.spec.search["axis"]] if self.spec.search else [])
-        return summary_columns(axes, self.criteria)
+        return summary_columns(axes, self.criteria, self.spec.screen is not None)
 
     def envelope_rows(self) -> list[dict[str, Any]]:
         """One row per search: the other axes, the searched axis, its limit (the largest
         operable value found, SI), the first value found not operable, the runs and a note
-        (``bracketed``, ``below range``, ``above range``, or ``unfinished``)."""
+        (``bracketed``, ``below range``, ``above range``, or ``unfinished``). With a
+        ``[screen]``: ``screened``, how many of the runs the screen decided, and
+        ``limit_source`` / ``upper_source``, whether the limit's and the upper value's case was
+        decided by the ``screen`` or run in the ``time domain`` (blank without one)."""
         rows = []
         axis = self.spec.search["axis"] if self.spec.search else ""
-        for chain, bisection in zip(self._chains, self._bisections, strict=True):
-            rows.append({
+        for k, (chain, bisection) in enumerate(zip(self._chains, self._bisections, strict=True)):
+            row = {
                 **chain.values,
                 "axis": axis,
                 "limit": bisection.limit,
                 "upper": bisection.upper,
                 "runs": len(bisection.runs),
                 "note": bisection.note or "unfinished",
-            })  # fmt: skip
+            }
+            if self.spec.screen is not None:
+                cases = self._case_at[k]
+                row["screened"] = sum(self.rows[c]["status"] == "screened"
+                                      for c in cases.values())  # fmt: skip
+                for name, value in (("limit", bisection.limit), ("upper", bisection.upper)):
+                    case = cases.get(float(value)) if value == value else None
+                    row[f"{name}_source"] = "" if case is None else (
+                        "screen" if self.rows[case]["status"] == "screened" else "time domain"
+                    )
+            rows.append(row)
         return rows
 
 
@@ -116,7 +131,7 @@ def replay(spec: CampaignSpec, directory: str | Path) -> Plan:
     while queue:
         case = queue.pop(0)
         where = cases_dir / case.id
-        if disk_state(where) in ("complete", "failed"):
+        if disk_state(where) in ("complete", "failed", "screened"):
             queue.extend(plan.record(case, outcome_from_disk(where)))
     return plan
 

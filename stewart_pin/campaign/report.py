@@ -158,7 +158,7 @@ def status_text(directory: str | Path, slowest: int = 5) -> str:
     for name in names:
         state = disk_state(cases_dir / name)
         counts[state] += 1
-        if state in ("complete", "failed"):
+        if state in ("complete", "failed"):  # (a screened case's wall time is its screen's)
             outcome = outcome_from_disk(cases_dir / name)
             walls.append((outcome["wall_time"], name))
             if state == "failed":
@@ -172,6 +172,8 @@ def status_text(directory: str | Path, slowest: int = 5) -> str:
     )
     if spec.search is None:
         head += f", {max(0, total - started)} not started"
+    if spec.screen is not None:
+        head += f"; {counts['screened']} decided by the frequency screen (no time-domain run)"
     lines = [head]
     walls = sorted((w for w in walls if not math.isnan(w[0])), reverse=True)[:slowest]
     if walls:

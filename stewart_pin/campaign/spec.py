@@ -16,6 +16,9 @@ keep = "metrics"          # "all": keep each case's series.h5; "metrics": delete
 axis = "ship_motion.spectrum.hs"
 range = ["0.25 m", "4 m"]
 tolerance = "0.05 m"
+[screen]                  # optional: decide clear cases in the frequency domain (screening.py)
+method = "frequency"
+margin = 0.3              # no decision within 30 % of a limit: those cases run in time domain
 [report]                  # optional: which axes the plots read (these are the defaults)
 hs = "ship_motion.spectrum.hs"
 tp = "ship_motion.spectrum.tp"
@@ -47,6 +50,7 @@ from ..params.units import convert_to_si
 from ..simulation import RunSpec
 from .axes import SI_UNITS, set_path, si_value
 from .criteria import Criteria
+from .screening import PREDICTED, ScreenOptions, predicts
 from .search import Bisection, expected_runs
 from .seeds import case_seed
 
@@ -57,7 +61,7 @@ __all__ = [
 ]
 
 KEEP = ("all", "metrics")
-_KEYS = ("name", "seed", "base", "keep", "grid", "criteria", "search", "report")
+_KEYS = ("name", "seed", "base", "keep", "grid", "criteria", "search", "report", "screen")
 _REPORT_DEFAULTS = {
     "hs": "ship_motion.spectrum.hs",
     "tp": "ship_motion.spectrum.tp",
@@ -103,6 +107,7 @@ class CampaignSpec:
     criteria: Criteria
     search: dict[str, Any] | None
     report: dict[str, str]
+    screen: ScreenOptions | None = None
     text: str = field(default="", repr=False, compare=False)
 
     # ------------------------------------------------------------------ reading
@@ -151,7 +156,16 @@ class CampaignSpec:
                     f"expected one of {list(_REPORT_DEFAULTS)} = an axis path", f"report.{key}"
                 )
             report[key] = value
-        spec = cls(name, seed, base, keep, axes, criteria, search, report, text)
+        screen = None
+        if "screen" in data:
+            screen = ScreenOptions.from_spec(data["screen"])
+            if not predicts(criteria):
+                raise ParameterError(
+                    f"no criterion names a metric the screen predicts ({', '.join(PREDICTED)}): "
+                    "it would decide nothing",
+                    "screen",
+                )
+        spec = cls(name, seed, base, keep, axes, criteria, search, report, screen, text)
         spec.validate()
         return spec
 
@@ -247,6 +261,7 @@ class CampaignSpec:
         search = None
         if self.search is not None:
             search = {**self.search, "range": list(self.search["range"])}
+        screen = {} if self.screen is None else {"screen": self.screen.to_dict()}
         return {
             "name": self.name,
             "seed": self.seed,
@@ -256,6 +271,7 @@ class CampaignSpec:
             "criteria": dict(self.criteria.limits),
             "search": search,
             "report": dict(self.report),
+            **screen,
         }
 
     @classmethod
@@ -273,6 +289,7 @@ class CampaignSpec:
             Criteria(dict(data["criteria"])),
             search,
             dict(data["report"]),
+            ScreenOptions.from_spec(data["screen"]) if data.get("screen") else None,
         )
 
     def fingerprint(self) -> str:

@@ -4,10 +4,16 @@
 given), ``status`` (``complete`` or ``failed``), ``reason`` (why a case failed), ``wall_time``
 (wall-clock seconds of integration, every session of a resumed run), every metric of
 ``metrics.json`` flattened with dots (:func:`~.criteria.flatten_metrics`; its units),
-``operable``, and ``margin.<criterion>`` (limit - value) per criterion. Rows are in case
-order. Floats are written with Python's shortest round-trip repr, so a table read back holds
-the very numbers of ``metrics.json``. Both files are written atomically (temporary file,
-rename): a reader, or a client killed mid-write, never leaves half a table.
+``operable``, and ``margin.<criterion>`` (limit - value) per criterion. A campaign with a
+``[screen]`` (:mod:`.screening`) adds ``screen`` (the screen's decision: ``operable``, ``not
+operable``, or ``time domain`` for the cases run in the time domain) and
+``screen.<criterion>`` (the screened value) per criterion; a case the screen decided has
+``status = screened``, its screened figures in the metric columns it predicts (the others
+blank) and its margins from them. ``resumed`` is the simulated time [s] of the checkpoint a
+case's run resumed from after its worker died or its client stopped (blank: it ran in one
+go). Rows are in case order. Floats are written with Python's shortest round-trip repr, so a
+table read back holds the very numbers of ``metrics.json``. Both files are written atomically
+(temporary file, rename): a reader, or a client killed mid-write, never leaves half a table.
 """
 
 from __future__ import annotations
@@ -33,15 +39,24 @@ def case_row(
 ) -> dict[str, Any]:
     """The summary row of one case's outcome (see :func:`.task.outcome_from_disk`)."""
     metrics = outcome.get("metrics")
+    screen = outcome.get("screen")
     flat = flatten_metrics(metrics) if metrics else None
+    if outcome["status"] == "screened":
+        flat = dict(screen["figures"])
     row: dict[str, Any] = {"case": case_id, **values}
     row["status"] = outcome["status"]
     row["reason"] = outcome.get("reason", "")
     row["wall_time"] = outcome.get("wall_time", math.nan)
+    row["resumed"] = outcome.get("resumed", math.nan)
     row.update(flat or {})
-    row["operable"] = outcome["status"] == "complete" and criteria.operable(flat)
+    row["operable"] = outcome["status"] in ("complete", "screened") and criteria.operable(flat)
     for key, margin in criteria.margins(flat).items():
         row[f"margin.{key}"] = margin
+    if screen is not None:
+        row["screen"] = screen["decision"]
+        figures = screen.get("figures") or {}
+        for key in criteria.limits:
+            row[f"screen.{key}"] = criteria.value(figures, key) if figures else math.nan
     return row
 
 
@@ -53,13 +68,14 @@ def _text(value: Any) -> str:
     return str(value)
 
 
-def summary_columns(axes: Iterable[str], criteria: Criteria) -> list[str]:
+def summary_columns(axes: Iterable[str], criteria: Criteria, screen: bool = False) -> list[str]:
     """The columns of ``summary.csv``, in order (fixed by the spec, whatever the rows)."""
     from .criteria import metric_names
 
     margins = [f"margin.{key}" for key in criteria.limits]
-    return ["case", *axes, "status", "reason", "wall_time", *metric_names()[0], "operable",
-            *margins]  # fmt: skip
+    screened = ["screen", *(f"screen.{key}" for key in criteria.limits)] if screen else []
+    return ["case", *axes, "status", "reason", "wall_time", "resumed", *metric_names()[0],
+            "operable", *margins, *screened]  # fmt: skip
 
 
 def write_table(
@@ -89,7 +105,7 @@ def read_table(path: str | Path) -> list[dict[str, Any]]:
 
 
 def _value(key: str, text: str) -> Any:
-    if key in ("case", "status", "reason", "note"):
+    if key in ("case", "status", "reason", "note", "screen", "limit_source", "upper_source"):
         return text
     if text == "true":
         return True

@@ -9,10 +9,17 @@ and its run spec, and decides from the directory's ``status.json``
   case failed; that is its outcome (rerunning it would fail the same way);
 * ``running`` (its worker died) or ``partial`` after an interruption: resume from the last
   checkpoint (:func:`stewart_pin.runner.resume`, bit for bit the uninterrupted run); without a
-  usable checkpoint (the worker died before the first one) the case starts again;
+  usable checkpoint (the worker died before the first one) the case starts again. Either is
+  appended to the case's ``sessions.json`` (``{"kind": "resumed", "time": t}`` with the
+  checkpoint's simulated time [s], or ``{"kind": "restarted", "reason": ...}``), so a
+  resumed case is told from a restarted one; the summary's ``resumed`` column is the time of
+  the last resume;
 * no directory or no status: run it;
 * ``case_failure.json`` (written here when a case fails before its first sample, so that the
-  simulator wrote no status: a state the valves cannot hold at t = 0, say): failed.
+  simulator wrote no status: a state the valves cannot hold at t = 0, say; or by the client
+  when the cluster gave up on the case): failed, whatever a ``running`` status says;
+* ``screen.json`` alone, with a decision (:mod:`.screening`): decided by the frequency-domain
+  screen, ``screened`` (no time-domain run); with the decision ``time domain``: to run.
 
 So a rescheduled task after a worker was killed resumes where that worker's last checkpoint
 was, and a campaign run again on its directory skips what is done.
@@ -38,34 +45,58 @@ from typing import Any
 
 from ..errors import ResultsError, StewartPinError
 
-__all__ = ["run_case", "outcome_from_disk", "disk_state"]
+__all__ = ["run_case", "outcome_from_disk", "disk_state", "record_failure", "case_lock",
+           "read_sessions"]  # fmt: skip
 
 _INTERRUPTED = "interrupted"
 FAILURE = "case_failure.json"
+SESSIONS = "sessions.json"
 
 
 def disk_state(directory: str | Path) -> str:
-    """``absent``, ``complete``, ``failed`` or ``resumable`` (see the module docstring)."""
+    """``absent``, ``complete``, ``failed``, ``resumable`` or ``screened`` (see the module
+    docstring)."""
     from ..simulation.results import read_status
+    from .screening import TIME_DOMAIN, read_screen
 
     try:
         status = read_status(directory)
     except ResultsError:
-        return "failed" if (Path(directory) / FAILURE).is_file() else "absent"
-    state = status.get("status")
+        status = None
+    state = None if status is None else status.get("status")
     if state == "complete":
         return "complete"
+    if (Path(directory) / FAILURE).is_file():
+        return "failed"
+    if status is None:
+        screened = read_screen(directory)
+        if screened is not None and screened.get("decision") != TIME_DOMAIN:
+            return "screened"
+        return "absent"
     if state == "partial" and not str(status.get("reason", "")).startswith(_INTERRUPTED):
         return "failed"
     return "resumable"
 
 
 def outcome_from_disk(directory: str | Path) -> dict[str, Any]:
-    """The outcome of a finished case: status, reason, wall time [s] and metrics (or None)."""
+    """The outcome of a finished case: status, reason, wall time [s], metrics (or None), and
+    ``screen``, its ``screen.json`` (or None). A case decided by the screen has the status
+    ``screened``, its screen's reason and wall time, and no metrics."""
     from ..simulation.results import read_status
+    from .screening import read_screen
 
     directory = Path(directory)
-    if (directory / FAILURE).is_file() and disk_state(directory) == "failed":
+    screen = read_screen(directory)
+    state = disk_state(directory)
+    if state == "screened":
+        return {
+            "status": "screened",
+            "reason": str(screen.get("reason", "")),
+            "wall_time": float(screen.get("wall_time", math.nan)),
+            "metrics": None,
+            "screen": screen,
+        }
+    if (directory / FAILURE).is_file() and state == "failed":
         status = json.loads((directory / FAILURE).read_text(encoding="utf-8"))
     else:
         status = read_status(directory)
@@ -77,11 +108,14 @@ def outcome_from_disk(directory: str | Path) -> dict[str, Any]:
     reason = str(status.get("reason", ""))
     if status.get("status") == "running":
         reason = "the run did not finish (status 'running')"
+    resumes = [s["time"] for s in read_sessions(directory) if s.get("kind") == "resumed"]
     return {
         "status": state,
         "reason": reason,
         "wall_time": float(status.get("wall_time", math.nan)),
         "metrics": metrics,
+        "screen": screen,
+        "resumed": float(resumes[-1]) if resumes else math.nan,
     }
 
 
@@ -90,12 +124,12 @@ def run_case(directory: str, run: dict[str, Any], keep: str = "metrics") -> dict
     dict form); returns :func:`outcome_from_disk`'s dict. ``keep = "metrics"`` deletes the
     series file of a finished case. A failure is an outcome, never an exception."""
     path = Path(directory)
-    with _case_lock(path):
+    with case_lock(path):
         return _run_locked(path, run, keep)
 
 
 @contextlib.contextmanager
-def _case_lock(path: Path) -> Iterator[None]:
+def case_lock(path: Path) -> Iterator[None]:
     try:
         import fcntl
     except ImportError:  # no flock on this system: no lock
@@ -117,16 +151,19 @@ def _run_locked(path: Path, run: dict[str, Any], keep: str) -> dict[str, Any]:
     state = disk_state(path)
     try:
         if state == "resumable":
+            spec = RunSpec.from_dict(run)
             try:
+                _note_session(path, "resumed", _checkpoint_time(path, spec.step))
                 runner.resume(path, keep_series=False)
-            except ResultsError:  # no usable checkpoint: the worker died before the first
-                runner.run(RunSpec.from_dict(run), path, keep_series=False)
+            except ResultsError as error:  # no usable checkpoint: the worker died before it
+                _note_session(path, "restarted", reason=str(error))
+                runner.run(spec, path, keep_series=False)
         elif state == "absent":
             runner.run(RunSpec.from_dict(run), path, keep_series=False)
     except StewartPinError as error:
-        _record_failure(path, str(error))
+        record_failure(path, str(error))
     except Exception as error:  # a bug: recorded with its reason, the campaign goes on
-        _record_failure(path, f"internal error: {error!r}")
+        record_failure(path, f"internal error: {error!r}")
     if keep == "metrics":
         series = path / "series.h5"
         if series.exists():
@@ -134,10 +171,44 @@ def _run_locked(path: Path, run: dict[str, Any], keep: str) -> dict[str, Any]:
     return outcome_from_disk(path)
 
 
-def _record_failure(path: Path, reason: str) -> None:
-    """Write ``case_failure.json`` when the simulator left no final status (see the module)."""
+def _checkpoint_time(path: Path, step: float) -> float:
+    """The simulated time [s] of the directory's last checkpoint (ResultsError: none usable)."""
+    from ..simulation.checkpoint import read_checkpoint
+
+    return int(read_checkpoint(path)["step"]) * step
+
+
+def _note_session(path: Path, kind: str, time: float = math.nan, reason: str = "") -> None:
+    """Append to ``sessions.json`` that the case was ``resumed`` from its checkpoint at
+    ``time`` [s] or ``restarted`` from t = 0 (``reason``: why it could not resume)."""
+    from .._atomic import atomic_write_text
+
+    sessions = read_sessions(path)
+    entry: dict[str, Any] = {"kind": kind}
+    if kind == "resumed":
+        entry["time"] = float(time)
+    else:
+        entry["reason"] = reason
+    sessions.append(entry)
+    atomic_write_text(path / SESSIONS, json.dumps(sessions, indent=1))
+
+
+def read_sessions(path: str | Path) -> list[dict[str, Any]]:
+    """The case's resumes and restarts after its first session (``sessions.json``; empty when
+    it ran in one go)."""
+    file = Path(path) / SESSIONS
+    if not file.is_file():
+        return []
+    return list(json.loads(file.read_text(encoding="utf-8")))
+
+
+def record_failure(path: Path, reason: str) -> None:
+    """Write ``case_failure.json`` unless the case is complete or failed already: when the
+    simulator left no final status (see the module), or the cluster gave up on the case (its
+    ``status.json`` then says ``running``; the failure file overrides it)."""
     if disk_state(path) in ("complete", "failed"):
         return
     from .._atomic import atomic_write_text
 
+    path.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path / FAILURE, json.dumps({"status": "partial", "reason": reason}))

@@ -27,6 +27,7 @@ distributed = pytest.importorskip("dask.distributed")
 from stewart_pin.campaign import CampaignSpec, expected_runs, run_campaign  # noqa: E402
 from stewart_pin.campaign.report import status_text, write_report  # noqa: E402
 from stewart_pin.campaign.summary import read_table  # noqa: E402
+from stewart_pin.campaign.task import read_sessions  # noqa: E402
 from stewart_pin.cli import main  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
@@ -83,6 +84,7 @@ def _rows(directory: Path) -> list[dict]:
     rows = read_table(directory / "summary.csv")
     for row in rows:
         row.pop("wall_time")
+        row.pop("resumed")
     return rows
 
 
@@ -125,7 +127,7 @@ def _assert_close(a, b, tol):
 def test_a_worker_killed_mid_case_loses_nothing(cluster, grid_spec, undisturbed, tmp_path):
     local, client = cluster
     out = tmp_path / "grid"
-    killed: list[int] = []
+    killed: list[tuple[int, str]] = []
 
     def kill_when_a_case_has_checkpointed():
         deadline = time.monotonic() + 60
@@ -139,7 +141,7 @@ def test_a_worker_killed_mid_case_loses_nothing(cluster, grid_spec, undisturbed,
                         if any(str(k).endswith(key) for k in keys):
                             pid = client.run(os.getpid, workers=[address])[address]
                             os.kill(pid, signal.SIGKILL)
-                            killed.append(pid)
+                            killed.append((pid, Path(case).name))
                             return
             time.sleep(0.01)
 
@@ -151,6 +153,15 @@ def test_a_worker_killed_mid_case_loses_nothing(cluster, grid_spec, undisturbed,
     assert killed, "no worker was killed mid-case (the cases ran too fast to catch)"
     assert done.cases == 4 and done.failed == 0
     assert _rows(out) == _rows(undisturbed)
+    # the killed case resumed from a checkpoint (every 2 s of its 4.5 s), not from t = 0; the
+    # others ran in one go
+    (_, name), = killed
+    sessions = read_sessions(out / "cases" / name)
+    assert [s["kind"] for s in sessions] == ["resumed"]
+    assert sessions[0]["time"] in (2.0, 4.0)
+    resumed = {r["case"]: r["resumed"] for r in read_table(out / "summary.csv")}
+    assert resumed.pop(name) == sessions[0]["time"]
+    assert all(math.isnan(t) for t in resumed.values())
     client.wait_for_workers(2, timeout=60)  # the nanny restarts the killed worker
 
 
