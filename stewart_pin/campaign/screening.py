@@ -30,8 +30,9 @@ valve usage, pressures, leg errors, compensation ratios, keys added later) it ca
 * **time domain** otherwise: some value lies within the margin of its limit, or a criterion the
   screen does not predict decides (a case clearly operable on its residuals but with a
   ``stroke_usage`` criterion runs in the time domain), or the screen cannot be used at all: a
-  ship motion that is not made of harmonics, a run with faults, a linear loop that is unstable
-  (its figures mean nothing), a linearisation that fails.
+  ship motion that is not made of harmonics, a run with faults, a motion sensor with noise or
+  bias (the screen has its latency and sample rate only), a linear loop that is unstable (its
+  figures mean nothing), a linearisation that fails.
 
 A decided case's directory holds ``screen.json`` only (its figures and decision; no series,
 no ``status.json``); its summary row has ``status = screened`` and the screened figures in the
@@ -64,6 +65,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from ..errors import ParameterError, StewartPinError
 from .criteria import Criteria
@@ -242,9 +245,17 @@ class LinearisationCache:
         """:func:`stewart_pin.analysis.screen` of ``spec``, its linearisations from the cache."""
         from ..analysis import screen
         from ..analysis.screen import piston_speed_std
+        from ..errors import LinearisationError
         from ..ship import motion_from_spec
+        from ..ship.harmonic import HarmonicMotion
 
-        centre = tuple(float(c) for c in motion_from_spec(spec.ship_motion).centre)
+        motion = motion_from_spec(spec.ship_motion)
+        if not isinstance(motion, HarmonicMotion):  # (before any linearisation)
+            raise LinearisationError(
+                f"the frequency screen needs a ship motion made of harmonics, not "
+                f"{motion.type_name!r}"
+            )
+        centre = tuple(float(c) for c in motion.centre)
         context = _context_key(spec.to_dict(), centre)
         if friction != "equivalent":
             return screen(spec, model=self.model(spec, context, centre, friction))
@@ -299,6 +310,11 @@ def screen_case(
         try:
             if spec.faults:
                 raise _Unscreenable("the screen does not model faults")
+            noisy = _unmodelled_sensor(spec)
+            if noisy:
+                raise _Unscreenable(
+                    f"the screen models a sensor's latency and rate, not its {', '.join(noisy)}"
+                )
             result = _CACHE.screen(spec, opts.friction)
             stable = bool(result.stable)
             figures = screened_figures(result)
@@ -307,6 +323,8 @@ def screen_case(
             decision, reason = decide(figures, criteria, opts.margin)
         except (StewartPinError, _Unscreenable) as error:
             decision, reason = TIME_DOMAIN, f"not screened: {error}"
+        except Exception as error:  # a bug: the time domain decides, the reason is kept
+            decision, reason = TIME_DOMAIN, f"not screened: internal error: {error!r}"
         record = {
             "decision": decision,
             "reason": reason,
@@ -320,6 +338,19 @@ def screen_case(
         path.mkdir(parents=True, exist_ok=True)
         atomic_write_text(path / SCREEN_FILE, json.dumps(record, indent=1, allow_nan=True))
         return record
+
+
+def _unmodelled_sensor(spec) -> list[str]:
+    """The motion sensor's noises and biases that are not zero (the screen leaves them out)."""
+    import dataclasses
+
+    from ..ship import sensor_from_spec
+
+    if not spec.sensor:
+        return []
+    sensor = sensor_from_spec(spec.sensor, "sensor")
+    names = [f.name for f in dataclasses.fields(sensor) if f.name.endswith(("_noise", "_bias"))]
+    return [n for n in names if np.any(np.asarray(getattr(sensor, n), dtype=float) != 0.0)]
 
 
 class _Unscreenable(Exception):

@@ -116,6 +116,29 @@ def test_a_grid_over_hs_and_heading_linearises_once_with_a_fixed_friction_slope(
     assert z[2] != pytest.approx(z[1], rel=1e-3)  # another heading, another response
 
 
+def test_the_screen_leaves_to_the_time_domain_what_it_does_not_model(tmp_path):
+    import numpy as np
+
+    from stewart_pin.campaign.screening import read_screen, screen_case
+    from stewart_pin.ship.recorded import write_motion_csv
+
+    csv = tmp_path / "m.csv"
+    write_motion_csv(csv, np.linspace(0.0, 2.0, 21), np.zeros((21, 6)))
+    base = RunSpec.from_dict({"duration": 1.0, "transient": 0.5, "controller": {"name": "pid"}})
+    limits = {"residual_rms.Z": 1.0}
+    options = {"method": "frequency"}
+    cases = {
+        "noise": (base.replace(sensor={"angle_noise": "0.01 deg"}), "angle_noise"),
+        "recorded": (base.replace(ship_motion={"type": "recorded", "path": str(csv)}),
+                     "harmonics"),
+    }  # fmt: skip
+    for name, (spec, why) in cases.items():
+        record = screen_case(str(tmp_path / name), spec.to_dict(), limits, options)
+        assert record["decision"] == TIME_DOMAIN and why in record["reason"]
+        assert record["linearisations"] == 0 and record["figures"] is None
+        assert read_screen(tmp_path / name) == record
+
+
 # ---------------------------------------------------------------------- bad options
 BAD = {
     "unknown method": ('[screen]\nmethod = "modal"\n', "screen.method"),
