@@ -38,6 +38,7 @@ __all__ = [
     "ScreenResult",
     "screen",
     "screen_model",
+    "piston_speed_std",
     "OUTPUT_NAMES",
 ]
 

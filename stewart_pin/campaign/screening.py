@@ -79,7 +79,6 @@ __all__ = [
     "screen_case",
     "read_screen",
     "LinearisationCache",
-    "SCREEN_FILE",
     "OPERABLE",
     "NOT_OPERABLE",
     "TIME_DOMAIN",
@@ -224,7 +223,6 @@ class LinearisationCache:
 
     def model(self, spec, context: str, centre: tuple[float, ...], friction: str | float):
         from ..analysis import OperatingPoint, linearise
-        from ..analysis.closed_loop import DEFAULT_SETTLE, settled_controller
 
         key = (context, friction)
         if key in self._models:
@@ -232,11 +230,11 @@ class LinearisationCache:
             return self._models[key]
         point = OperatingPoint(centre=centre, friction=friction)
         settled = self._settled.get(context)
-        if settled is None:
-            name = spec.controller.get("name", "adaptive-robust")
-            settled = settled_controller(spec, point, DEFAULT_SETTLE.get(name, 1.0))
-            self._remember(self._settled, context, settled)
-        model = linearise(spec, point, controller=settled)
+        if settled is None:  # the first linearisation of the context settles its controller
+            model = linearise(spec, point)
+            self._remember(self._settled, context, model.settled)
+        else:
+            model = linearise(spec, point, controller=settled)
         self.linearisations += 1
         self._remember(self._models, key, model)
         return model
