@@ -10,9 +10,10 @@ operable``, or ``time domain`` for the cases run in the time domain) and
 ``screen.<criterion>`` (the screened value) per criterion; a case the screen decided has
 ``status = screened``, its screened figures in the metric columns it predicts (the others
 blank) and its margins from them. ``resumed`` is the simulated time [s] of the checkpoint a
-case's run resumed from after its worker died or its client stopped (blank: it ran in one
-go). Rows are in case order. Floats are written with Python's shortest round-trip repr, so a
-table read back holds the very numbers of ``metrics.json``. Both files are written atomically
+case's last session resumed from after its worker died or its client stopped (blank: it ran
+in one go, or its last session restarted from t = 0). Rows are in case order. Floats are
+written with Python's shortest round-trip repr, so a table read back holds the very numbers
+of ``metrics.json``. Both files are written atomically
 (temporary file, rename): a reader, or a client killed mid-write, never leaves half a table.
 """
 

@@ -13,7 +13,8 @@ and its run spec, and decides from the directory's ``status.json``
   appended to the case's ``sessions.json`` (``{"kind": "resumed", "time": t}`` with the
   checkpoint's simulated time [s], or ``{"kind": "restarted", "reason": ...}``), so a
   resumed case is told from a restarted one; the summary's ``resumed`` column is the time of
-  the last resume;
+  the last session's checkpoint when that session resumed (blank when it ran in one go or
+  its last session restarted from t = 0, a resume that failed included);
 * no directory or no status: run it;
 * ``case_failure.json`` (written here when a case fails before its first sample, so that the
   simulator wrote no status: a state the valves cannot hold at t = 0, say; or by the client
@@ -108,14 +109,15 @@ def outcome_from_disk(directory: str | Path) -> dict[str, Any]:
     reason = str(status.get("reason", ""))
     if status.get("status") == "running":
         reason = "the run did not finish (status 'running')"
-    resumes = [s["time"] for s in read_sessions(directory) if s.get("kind") == "resumed"]
+    sessions = read_sessions(directory)
+    last = sessions[-1] if sessions else {}
     return {
         "status": state,
         "reason": reason,
         "wall_time": float(status.get("wall_time", math.nan)),
         "metrics": metrics,
         "screen": screen,
-        "resumed": float(resumes[-1]) if resumes else math.nan,
+        "resumed": float(last["time"]) if last.get("kind") == "resumed" else math.nan,
     }
 
 
