@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ParameterError
-from ..simulation import DOF_NAMES, Metrics
+from ..simulation.metrics import metrics_template
 
 __all__ = ["flatten_metrics", "metric_names", "Criteria"]
 
@@ -27,17 +27,18 @@ __all__ = ["flatten_metrics", "metric_names", "Criteria"]
 def flatten_metrics(metrics: Mapping[str, Any]) -> dict[str, float]:
     """``metrics.json`` as one flat dict of numbers (dict entries by key, lists 1-based)."""
     flat: dict[str, float] = {}
-    for key, value in metrics.items():
-        if key == "units":
-            continue
+
+    def visit(prefix: str, value: Any) -> None:
         if isinstance(value, dict):
             for sub, entry in value.items():
-                flat[f"{key}.{sub}"] = _number(entry)
+                visit(f"{prefix}.{sub}" if prefix else str(sub), entry)
         elif isinstance(value, list):
             for index, entry in enumerate(value, start=1):
-                flat[f"{key}.{index}"] = _number(entry)
+                visit(f"{prefix}.{index}", entry)
         else:
-            flat[key] = _number(value)
+            flat[prefix] = _number(value)
+
+    visit("", {k: v for k, v in metrics.items() if k != "units"})
     return flat
 
 
@@ -46,13 +47,13 @@ def _number(value: Any) -> float:
 
 
 def metric_names() -> tuple[list[str], list[str]]:
-    """The flattened metric names and the grouped ones (per-DOF and per-leg metrics)."""
-    dof = {name: 0.0 for name in DOF_NAMES}
-    legs = [0.0] * 6
-    sample = Metrics(0.0, dof, dof, dof, dof, dof, legs, legs, legs, legs, 0.0, 0.0, 0.0)
-    data = sample.to_dict()
-    groups = [k for k, v in data.items() if k != "units" and isinstance(v, (dict, list))]
-    return list(flatten_metrics(data)), groups
+    """The flattened metric names and the grouped ones (per-DOF and per-leg metrics, at any
+    depth: ``sensing.residual_tracking_amplitude`` is a group)."""
+    data = {k: v for k, v in metrics_template().to_dict().items() if k != "units"}
+    names = list(flatten_metrics(data))
+    groups = sorted({name.rsplit(".", 1)[0] for name in names if "." in name}
+                    | {name.split(".", 1)[0] for name in names if "." in name})  # fmt: skip
+    return names, groups
 
 
 @dataclass(frozen=True)

@@ -339,16 +339,29 @@ def screen_case(
 
 
 def _unmodelled_sensor(spec) -> list[str]:
-    """The motion sensor's noises and biases that are not zero (the screen leaves them out)."""
+    """What of the motion sensor the screen leaves out: every noise, bias, drift, resolution
+    and the unit's heave filter that is not zero, and the estimator (on for any imperfect
+    sensor unless ``name = "none"``); the screen models a sensor's latency and rate only."""
     import dataclasses
 
-    from ..ship import sensor_from_spec
+    from ..ship import sensor_params_from_spec
 
     if not spec.sensor:
         return []
-    sensor = sensor_from_spec(spec.sensor, "sensor")
-    names = [f.name for f in dataclasses.fields(sensor) if f.name.endswith(("_noise", "_bias"))]
-    return [n for n in names if np.any(np.asarray(getattr(sensor, n), dtype=float) != 0.0)]
+    params = sensor_params_from_spec(spec.sensor, "sensor")
+    if params.is_perfect:
+        return []
+    names = []
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if f.name in ("preset", "latency", "sample_rate", "seed") or value is None:
+            continue
+        if isinstance(value, (int, float, np.ndarray)) and not isinstance(value, bool):
+            if np.any(np.asarray(value, dtype=float) != 0.0):
+                names.append(f.name)
+    if (spec.estimator or {}).get("name", "kalman") != "none":
+        names.append("estimator")
+    return names
 
 
 class _Unscreenable(Exception):

@@ -27,7 +27,14 @@ import numpy as np
 
 from ..errors import ResultsError
 
-__all__ = ["DOF_NAMES", "DOF_UNITS", "Metrics", "MetricsAccumulator", "compute_metrics"]
+__all__ = [
+    "DOF_NAMES",
+    "DOF_UNITS",
+    "Metrics",
+    "MetricsAccumulator",
+    "compute_metrics",
+    "metrics_template",
+]
 
 DOF_NAMES = ("X", "Y", "Z", "Rx", "Ry", "Rz")
 DOF_UNITS = ("mm", "mm", "mm", "deg", "deg", "deg")
@@ -221,16 +228,33 @@ class MetricsAccumulator:
         split = self._split["window"] if self._parts["window"]["n"] else self._split["all"]
         if not split["residual_tracking"]["n"]:
             return None
-        out: dict[str, Any] = {}
-        for name, part in split.items():
-            rms = np.sqrt(part["sq"] / part["n"])
-            if name.startswith("leg"):
-                out[f"{name}_amplitude_mm"] = part["amp"].tolist()
-                out[f"{name}_rms_mm"] = rms.tolist()
-            else:
-                out[f"{name}_amplitude"] = dict(zip(DOF_NAMES, part["amp"].tolist(), strict=True))
-                out[f"{name}_rms"] = dict(zip(DOF_NAMES, rms.tolist(), strict=True))
-        return out
+        return sensing_block(
+            {name: (part["amp"], np.sqrt(part["sq"] / part["n"])) for name, part in split.items()}
+        )
+
+
+def sensing_block(parts: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any]:
+    """The ``sensing`` block of ``metrics.json`` from each part's (amplitude, RMS): per leg in
+    mm for the leg parts, per DOF (mm, deg) for the others."""
+    out: dict[str, Any] = {}
+    for name, (amp, rms) in parts.items():
+        if name.startswith("leg"):
+            out[f"{name}_amplitude_mm"] = np.asarray(amp).tolist()
+            out[f"{name}_rms_mm"] = np.asarray(rms).tolist()
+        else:
+            out[f"{name}_amplitude"] = dict(zip(DOF_NAMES, np.asarray(amp).tolist(), strict=True))
+            out[f"{name}_rms"] = dict(zip(DOF_NAMES, np.asarray(rms).tolist(), strict=True))
+    return out
+
+
+def metrics_template() -> Metrics:
+    """A :class:`Metrics` of zeros with every field, the ``sensing`` block included: the names
+    and groups ``metrics.json`` can hold (for tables with fixed columns)."""
+    dof = dict.fromkeys(DOF_NAMES, 0.0)
+    legs = [0.0] * 6
+    zeros = (np.zeros(6), np.zeros(6))
+    return Metrics(0.0, dof, dof, dof, dof, dof, legs, legs, legs, legs, 0.0, 0.0, 0.0,
+                   sensing=sensing_block(dict.fromkeys(_SPLIT, zeros)))  # fmt: skip
 
 
 _SPLIT_SERIES = ("residual_sensing", "residual_tracking", "leg_lengths_reference", "ship_measured")
