@@ -14,7 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
-from stewart_pin._kernels import projection_kernel
+from stewart_pin._dynamics_kernels import projection_kernel
+from stewart_pin.small_linalg import cross, matmul, transpose_times
 
 __all__ = [
     "arc_step",
@@ -26,48 +27,6 @@ __all__ = [
     "tracker_update",
     "tracker_update_mean_input",
 ]
-
-
-@njit(cache=True)
-def _mm(a, b):
-    """``a @ b`` with plain loops (BLAS calls cost more than the work at these sizes)."""
-    if b.ndim == 1:
-        out = np.zeros(a.shape[0])
-        for i in range(a.shape[0]):
-            acc = 0.0
-            for k in range(a.shape[1]):
-                acc += a[i, k] * b[k]
-            out[i] = acc
-        return out
-    return _mm2(a, b)
-
-
-@njit(cache=True)
-def _mm2(a, b):
-    out = np.zeros((a.shape[0], b.shape[1]))
-    for i in range(a.shape[0]):
-        for j in range(b.shape[1]):
-            acc = 0.0
-            for k in range(a.shape[1]):
-                acc += a[i, k] * b[k, j]
-            out[i, j] = acc
-    return out
-
-
-@njit(cache=True)
-def _rt(r, x0, x1, x2):
-    """``R^T x`` of a 3-vector given as scalars."""
-    return (
-        r[0, 0] * x0 + r[1, 0] * x1 + r[2, 0] * x2,
-        r[0, 1] * x0 + r[1, 1] * x1 + r[2, 1] * x2,
-        r[0, 2] * x0 + r[1, 2] * x1 + r[2, 2] * x2,
-    )
-
-
-@njit(cache=True)
-def _cx(a0, a1, a2, b0, b1, b2):
-    """``a x b`` of 3-vectors given as scalars."""
-    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
 @njit(cache=True)
@@ -87,7 +46,7 @@ def body_regressor(v, w, a, alpha):
 @njit(cache=True)
 def _body_regressor_into(v0, v1, v2, w0, w1, w2, a0, a1, a2, b0, b1, b2, out):
     """:func:`body_regressor` from scalars into ``out`` (6x10, zeros where it is zero)."""
-    c0, c1, c2 = _cx(w0, w1, w2, v0, v1, v2)
+    c0, c1, c2 = cross(w0, w1, w2, v0, v1, v2)
     acc0, acc1, acc2 = a0 + c0, a1 + c1, a2 + c2
     out[0, 0], out[1, 0], out[2, 0] = acc0, acc1, acc2
     # [alpha]x + [w]x^2 = [alpha]x + w w^T - |w|^2 1 (rows: force, columns: h)
@@ -114,7 +73,7 @@ def _body_regressor_into(v0, v1, v2, w0, w1, w2, a0, a1, a2, b0, b1, b2, out):
             l0, l1, l2, m0, m1, m2 = 0.0, b2, b1, 0.0, w2, w1
         else:
             l0, l1, l2, m0, m1, m2 = 0.0, 0.0, b2, 0.0, 0.0, w2
-        d0, d1, d2 = _cx(w0, w1, w2, m0, m1, m2)
+        d0, d1, d2 = cross(w0, w1, w2, m0, m1, m2)
         out[3, 4 + k] = l0 + d0
         out[4, 4 + k] = l1 + d1
         out[5, 4 + k] = l2 + d2
@@ -127,30 +86,30 @@ def task_regressor(rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity
     Same as :func:`controllers.adaptive_robust.payload_task_regressor` (see there), on scalars.
     """
     td0, td1, td2, om0, om1, om2 = xi[0], xi[1], xi[2], xi[3], xi[4], xi[5]
-    v_rel = _rt(rot, td0, td1, td2)
-    w_rel = _rt(rot, om0, om1, om2)
-    c = _cx(om0, om1, om2, td0, td1, td2)
-    a_rel = _rt(rot, xi_dot[0] - c[0], xi_dot[1] - c[1], xi_dot[2] - c[2])
-    al_rel = _rt(rot, xi_dot[3], xi_dot[4], xi_dot[5])
+    v_rel = transpose_times(rot, td0, td1, td2)
+    w_rel = transpose_times(rot, om0, om1, om2)
+    c = cross(om0, om1, om2, td0, td1, td2)
+    a_rel = transpose_times(rot, xi_dot[0] - c[0], xi_dot[1] - c[1], xi_dot[2] - c[2])
+    al_rel = transpose_times(rot, xi_dot[3], xi_dot[4], xi_dot[5])
     # X_sp^-1 acting on a motion (v, w): (R^T (v - p x w), R^T w)
     p0, p1, p2 = trans[0], trans[1], trans[2]
     ws0, ws1, ws2 = ship_twist[3], ship_twist[4], ship_twist[5]
-    c = _cx(p0, p1, p2, ws0, ws1, ws2)
-    v_s = _rt(rot, ship_twist[0] - c[0], ship_twist[1] - c[1], ship_twist[2] - c[2])
-    w_s = _rt(rot, ws0, ws1, ws2)
+    c = cross(p0, p1, p2, ws0, ws1, ws2)
+    v_s = transpose_times(rot, ship_twist[0] - c[0], ship_twist[1] - c[1], ship_twist[2] - c[2])
+    w_s = transpose_times(rot, ws0, ws1, ws2)
     als0, als1, als2 = ship_acc[3], ship_acc[4], ship_acc[5]
-    c = _cx(p0, p1, p2, als0, als1, als2)
-    a_s = _rt(rot, ship_acc[0] - c[0], ship_acc[1] - c[1], ship_acc[2] - c[2])
-    al_s = _rt(rot, als0, als1, als2)
+    c = cross(p0, p1, p2, als0, als1, als2)
+    a_s = transpose_times(rot, ship_acc[0] - c[0], ship_acc[1] - c[1], ship_acc[2] - c[2])
+    al_s = transpose_times(rot, als0, als1, als2)
     vp0, vp1, vp2 = v_s[0] + v_rel[0], v_s[1] + v_rel[1], v_s[2] + v_rel[2]
     wp0, wp1, wp2 = w_s[0] + w_rel[0], w_s[1] + w_rel[1], w_s[2] + w_rel[2]
     # + v_p x v_rel (spatial cross product of motions)
-    c1 = _cx(wp0, wp1, wp2, v_rel[0], v_rel[1], v_rel[2])
-    c2 = _cx(vp0, vp1, vp2, w_rel[0], w_rel[1], w_rel[2])
-    c3 = _cx(wp0, wp1, wp2, w_rel[0], w_rel[1], w_rel[2])
+    c1 = cross(wp0, wp1, wp2, v_rel[0], v_rel[1], v_rel[2])
+    c2 = cross(vp0, vp1, vp2, w_rel[0], w_rel[1], w_rel[2])
+    c3 = cross(wp0, wp1, wp2, w_rel[0], w_rel[1], w_rel[2])
     # gravity in platform axes: (R_ws R)^T g = R^T (R_ws^T g)
-    gs = _rt(rot_ws, gravity[0], gravity[1], gravity[2])
-    gp = _rt(rot, gs[0], gs[1], gs[2])
+    gs = transpose_times(rot_ws, gravity[0], gravity[1], gravity[2])
+    gp = transpose_times(rot, gs[0], gs[1], gs[2])
     ap0 = a_s[0] + a_rel[0] + c1[0] + c2[0] - gp[0]
     ap1 = a_s[1] + a_rel[1] + c1[1] + c2[1] - gp[1]
     ap2 = a_s[2] + a_rel[2] + c1[2] + c2[2] - gp[2]
@@ -213,11 +172,11 @@ def arc_law(
     lr_dot = ld_dot - lam1 * e - lam2 * integral
     lr_ddot = ld_ddot - lam1 * e_dot - lam2 * e
     # -- step 1: model terms (desired compensation), payload regressor, friction, feedback
-    xi_r_dot = xi_dot + _mm(jac_inv, lr_ddot - ld_ddot)
+    xi_r_dot = xi_dot + matmul(jac_inv, lr_ddot - ld_ddot)
     w = task_regressor(rot, trans, xi, xi_r_dot, ship_twist, ship_acc, rot_ws, gravity)
-    y[:, :] = _mm2(jac_inv.T, w)
-    f_model = _mm(mass, lr_ddot) + _mm(coriolis, lr_dot) + grav_l + coupling
-    f_model += _mm(y, theta - theta0)
+    y[:, :] = matmul(jac_inv.T, w)
+    f_model = matmul(mass, lr_ddot) + matmul(coriolis, lr_dot) + grav_l + coupling
+    f_model += matmul(y, theta - theta0)
     f_robust = np.empty(6)
     for i in range(6):
         yv = lr_dot[i] if viscous_reference else ld_dot[i]
@@ -229,7 +188,7 @@ def arc_law(
         work[ROW_F_FRICTION, i] = ff
         f_robust[i] = -k1 * s[i] - k2 * math.tanh(s[i] / sb)
     if gains[G_WEIGHTING] > 0.5:
-        f_robust = _mm(mass, f_robust) / gains[G_MEAN_MASS]
+        f_robust = matmul(mass, f_robust) / gains[G_MEAN_MASS]
     # -- the command filter on x3d (its rate is dx3d/dt)
     started = filt_gains[2] > 0.5
     alpha, beta_over_dt = filt_gains[0], filt_gains[1]
@@ -273,7 +232,7 @@ def arc_law(
         work[ROW_E, i] = e[i]
         work[ROW_E_DOT, i] = e_dot[i]
     filt_gains[2] = 1.0
-    return 0.5 * np.dot(s, _mm(mass, s))
+    return 0.5 * np.dot(s, matmul(mass, s))
 
 
 @njit(cache=True)
@@ -301,7 +260,7 @@ def arc_update(u, work, y, a_hat, theta, friction, rates, friction_rates, com_mi
         a_hat[i] = min(max(value, -a_lim), a_lim)
     active = False
     if settings[U_ADAPT_PAYLOAD] > 0.5:
-        step = theta - dt * rates * _mm(y.T, s)
+        step = theta - dt * rates * matmul(y.T, s)
         mmin, mmax = settings[U_MASS_MIN], settings[U_MASS_MAX]
         lo, hi = settings[U_LO], settings[U_HI]
         if not sigma_in_bounds(step, mmin, mmax, com_min, com_max, lo, hi):
@@ -335,8 +294,9 @@ def arc_step(
     limit, u_sat, shown, rates, friction_rates, com_min, com_max, settings,
 ):  # fmt: skip
     """One whole sample of the adaptive robust controller in one compiled call: the leg-space
-    model terms from the tree quantities (:func:`stewart_pin._kernels.projection_kernel`), the
-    law (:func:`arc_law`), the saturation at ``limit`` into ``u_sat``, and, for a finite
+    model terms from the tree quantities
+    (:func:`stewart_pin._dynamics_kernels.projection_kernel`), the law (:func:`arc_law`), the
+    saturation at ``limit`` into ``u_sat``, and, for a finite
     command, the estimators (:func:`arc_update`) after ``shown`` has kept the estimates the
     law used (``SHOWN_*``).
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._kernels import mass_bias_kernel, projection_kernel
+from ._dynamics_kernels import mass_bias_kernel, projection_kernel
 from .errors import DynamicsError, NonFiniteError, SingularityError
 from .model import StewartModel, TreeMap
 from .params import PayloadParams
@@ -268,7 +268,7 @@ class StewartDynamics:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The Pinocchio passes of :meth:`terms_raw`: the tree map into :attr:`tree`, then
         ``(crba(q), C(q, v_rel), g(q), rnea(q, v, (a_ship, 0)))`` on the whole tree (what
-        :func:`~stewart_pin._kernels.projection_kernel` projects).
+        :func:`~stewart_pin._dynamics_kernels.projection_kernel` projects).
 
         With ``separate_gravity=False`` the third entry is zeros (one Pinocchio pass fewer):
         the projected coupling ``h`` then holds ``G + h``, for a caller that only needs the
@@ -292,14 +292,14 @@ class StewartDynamics:
     @property
     def blocks(self) -> np.ndarray:
         """(n, 2) diagonal blocks ``(start, size)`` of the relative joints (see
-        :func:`~stewart_pin._kernels.projection_kernel`)."""
+        :func:`~stewart_pin._dynamics_kernels.projection_kernel`)."""
         return self._blocks
 
     @property
     def projection_buffers(self) -> tuple[np.ndarray, np.ndarray]:
         """``(matrices (5, 6, 6), vectors (4, 6))`` that :meth:`terms_raw` fills (see
-        :func:`~stewart_pin._kernels.projection_kernel`: M_p, C_p, M_l, C_l, J^-1 and G_p, h_p,
-        G_l, h_l), for a compiled caller that runs the projection itself."""
+        :func:`~stewart_pin._dynamics_kernels.projection_kernel`: M_p, C_p, M_l, C_l, J^-1 and
+        G_p, h_p, G_l, h_l), for a compiled caller that runs the projection itself."""
         return self._terms_matrices, self._terms_vectors
 
     def terms_raw(
@@ -496,7 +496,7 @@ class StewartDynamics:
     ) -> tuple[np.ndarray, np.ndarray]:
         """The Pinocchio passes of :meth:`mass_and_bias_raw`: the tree map into :attr:`tree`,
         then ``(crba(q), rnea(q, v, a_ship + G_dot xi))`` on the whole tree (what
-        :func:`~stewart_pin._kernels.mass_bias_kernel` projects)."""
+        :func:`~stewart_pin._dynamics_kernels.mass_bias_kernel` projects)."""
         model, data = self.model, self.data
         b = self.stewart.fill_tree(
             self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship,

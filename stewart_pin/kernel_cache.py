@@ -42,15 +42,11 @@ import warnings
 from pathlib import Path
 
 __all__ = [
-    "KERNEL_PACKAGES",
     "configure_kernel_cache",
     "kernel_cache_directory",
     "kernel_cache_key",
     "kernel_source_files",
 ]
-
-KERNEL_PACKAGES = ("stewart_pin", "controllers")
-"""The packages whose files hold the library's compiled kernels."""
 
 _ENV = "NUMBA_CACHE_DIR"
 _OURS = "STEWART_PIN_NUMBA_CACHE_DIR"  # the value the library set (a parent's, when inherited)
@@ -61,8 +57,9 @@ _configured: Path | None = None
 
 
 def _package_directories() -> list[Path]:
-    """The directories of :data:`KERNEL_PACKAGES`: ``controllers`` beside ``stewart_pin`` (how
-    both are installed), else where the import system finds it (without importing it)."""
+    """The directories of the packages that hold the kernels (``stewart_pin`` and
+    ``controllers``): ``controllers`` beside ``stewart_pin`` (how both are installed), else
+    where the import system finds it (without importing it)."""
     here = Path(__file__).resolve().parent
     directories = [here]
     sibling = here.parent / "controllers"

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._kernels import legs_kernel
+from ._kinematics_kernels import leg_lengths_into, legs_into, legs_kernel
 from .errors import (
     ForwardKinematicsError,
     NonFiniteError,
@@ -43,6 +43,10 @@ __all__ = [
     "integrate_pose",
     "difference_pose",
     "DEFAULT_MAX_CONDITION",
+    # the compiled kernels (stewart_pin._kinematics_kernels)
+    "legs_kernel",
+    "legs_into",
+    "leg_lengths_into",
 ]
 
 _ZERO_TWIST = np.zeros(6)

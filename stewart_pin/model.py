@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._kernels import tree_map_into
+from ._model_kernels import tree_map_into
 from .errors import NonFiniteError, UnreachablePoseError
 from .kinematics import LegKinematics
 from .params import PayloadParams, PlatformParams

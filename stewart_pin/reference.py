@@ -20,12 +20,20 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._kernels import reference_block_kernel, reference_kernel
+from ._reference_kernels import reference_block_kernel, reference_kernel
 from .kinematics import check_stroke
 from .params import PlatformParams
 from .states import PlatformState, ShipState
 
-__all__ = ["Reference", "ReferenceBlock", "Measurement", "ReferenceGenerator"]
+__all__ = [
+    "Reference",
+    "ReferenceBlock",
+    "Measurement",
+    "ReferenceGenerator",
+    # the compiled kernels (stewart_pin._reference_kernels)
+    "reference_kernel",
+    "reference_block_kernel",
+]
 
 
 @dataclass(frozen=True)

@@ -26,10 +26,16 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ._kernels import finite_state
+from ._states_kernels import finite_state
 from .errors import NonFiniteError
 
-__all__ = ["ShipState", "PlatformState", "rotation_from_rpy", "rpy_from_rotation"]
+__all__ = [
+    "ShipState",
+    "PlatformState",
+    "rotation_from_rpy",
+    "rpy_from_rotation",
+    "finite_state",  # compiled (stewart_pin._states_kernels)
+]
 
 
 def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:

@@ -243,11 +243,12 @@ def test_circular_layout_rejects_bad_chords():
 
 
 # ---------------------------------------------------------------- the compiled leg kernels
-# The simulator and the controllers call the compiled kernels of stewart_pin._kernels directly
-# (legs_into and leg_lengths_into in the step, legs_kernel through legs_and_jacobians, the
-# reference kernels in the reference generator). Each is checked here against an independent
-# twin: Pinocchio's SE3 action on the hinge points, the NumPy dJ/dt of this module, and finite
-# differences. Same formulas in another order: rounding is a few ulp of lengths ~1.7 m and of
+# The simulator and the controllers call the compiled kernels of stewart_pin.kinematics and
+# stewart_pin.reference directly (legs_into and leg_lengths_into in the step, legs_kernel
+# through legs_and_jacobians, the reference kernels in the reference generator). Each is
+# checked here against an independent twin: Pinocchio's SE3 action on the hinge points, the
+# NumPy dJ/dt of this module, and finite differences. Same formulas in another order:
+# rounding is a few ulp of lengths ~1.7 m and of
 # Jacobian entries ~1 (1e-14); finite differences as argued at each one.
 
 
@@ -269,8 +270,7 @@ def _kernel_args(geometry, pose):
 
 
 def test_compiled_leg_kernels_match_pinocchio_and_numpy(paper_params):
-    from stewart_pin._kernels import leg_lengths_into, legs_into, legs_kernel
-    from stewart_pin.kinematics import LegKinematics
+    from stewart_pin.kinematics import LegKinematics, leg_lengths_into, legs_into, legs_kernel
 
     geometry = paper_params.geometry
     rng = np.random.default_rng(40)
@@ -301,7 +301,7 @@ def test_compiled_leg_kernels_match_pinocchio_and_numpy(paper_params):
 
 
 def test_compiled_leg_jacobian_and_its_rate_against_finite_differences(paper_params):
-    from stewart_pin._kernels import leg_lengths_into, legs_kernel
+    from stewart_pin.kinematics import leg_lengths_into, legs_kernel
 
     geometry = paper_params.geometry
 
@@ -343,8 +343,7 @@ def test_compiled_reference_kernels_match_the_generators_numpy_form(paper_params
     """reference_kernel (what ReferenceGenerator calls) against platform_state (Pinocchio's
     actInv and NumPy) followed by the Pinocchio legs; the block kernel row by row; the leg
     rates and accelerations against finite differences along a ship trajectory."""
-    from stewart_pin._kernels import reference_block_kernel, reference_kernel
-    from stewart_pin.reference import ReferenceGenerator
+    from stewart_pin.reference import ReferenceGenerator, reference_block_kernel, reference_kernel
     from stewart_pin.states import ShipState
 
     geometry = paper_params.geometry
@@ -403,7 +402,8 @@ def test_compiled_reference_kernels_match_the_generators_numpy_form(paper_params
 
 
 def test_compiled_quaternions_and_finite_check_match_pinocchio(paper_params):
-    from stewart_pin._kernels import finite_state, quaternions_xyzw
+    from stewart_pin.small_linalg import quaternions_xyzw
+    from stewart_pin.states import finite_state
 
     rng = np.random.default_rng(42)
     rotations = np.array([pin.exp3(rng.normal(size=3) * s) for s in (0.1, 1.0, 3.0, 3.14)])

@@ -14,8 +14,10 @@ import math
 import numpy as np
 from numba import njit
 
-from .._kernels import leg_lengths_into, legs_into, mass_bias_kernel, rpy_into
+from .._dynamics_kernels import mass_bias_kernel
+from .._kinematics_kernels import leg_lengths_into, legs_into
 from ..hydraulics._kernel import hydraulic_derivative
+from ..small_linalg import rpy_into
 
 __all__ = [
     "measurement_arrays",
@@ -215,7 +217,7 @@ def plant_step(
 
     The mechanism terms ``M_p^-1`` and ``b_p`` are evaluated every ``interval`` seconds (a
     whole number of steps): with ``evaluate``, from the tree's Pinocchio terms
-    (:func:`stewart_pin._kernels.mass_bias_kernel`), their rates taken from the previous
+    (:func:`stewart_pin._dynamics_kernels.mass_bias_kernel`), their rates taken from the previous
     evaluation ``interval`` earlier (zero without one); in between they are extrapolated
     linearly from the last evaluation, ``elapsed`` seconds before the step's start, and within
     the step at the RK4 stages (:func:`rk4_step`). ``mechanism`` (``MECH_*`` layout) holds the

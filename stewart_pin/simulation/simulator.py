@@ -74,7 +74,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .._kernels import legs_kernel, quaternions_xyzw
+from .._kinematics_kernels import legs_kernel
 from ..dynamics import StewartDynamics
 from ..errors import (
     DynamicsError,
@@ -89,6 +89,7 @@ from ..model import StewartModel
 from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
+from ..small_linalg import quaternions_xyzw
 from ..states import ShipState
 from ._step import (
     MECH_SIZE,

@@ -6,7 +6,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from stewart_pin._kernels import rpy_into
 from stewart_pin.kinematics import legs_and_jacobians
 from stewart_pin.params import PlatformParams
 from stewart_pin.simulation._step import (
@@ -19,6 +18,7 @@ from stewart_pin.simulation._step import (
     measurement_arrays,
     sample_row,
 )
+from stewart_pin.small_linalg import rpy_into
 
 
 def _rotation(rng, scale):

@@ -6,9 +6,8 @@ import numpy as np
 from numpy_reference import legs_numpy
 from stewart_helpers import random_pose
 
-from stewart_pin._kernels import legs_kernel
 from stewart_pin.hydraulics import HydraulicParams, HydraulicPlant
-from stewart_pin.kinematics import inverse_kinematics, leg_jacobian_derivative
+from stewart_pin.kinematics import inverse_kinematics, leg_jacobian_derivative, legs_kernel
 
 
 def test_legs_kernel_matches_numpy(paper_params):
