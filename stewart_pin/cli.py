@@ -152,6 +152,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     urdf.add_argument("--params", type=Path, help="platform parameters (TOML); default paper")
 
+    compile_ = sub.add_parser(
+        "compile",
+        help="compile the kernels ahead (once after installing: the first run is then warm)",
+        description="Compile the numba kernels that runs of the paper scenarios use with "
+        "each controller, into numba's cache (see stewart_pin.kernel_cache); a run does the "
+        "same for its own kernels first and reports it apart from its real-time factor.",
+    )
+    compile_.add_argument(
+        "--controllers", nargs="+", choices=controller_names, default=list(controller_names)
+    )
+    compile_.add_argument("--scenarios", nargs="+", choices=PAPER_SCENARIOS, default=["roll-sine"])
+
     status = sub.add_parser(
         "status",
         help="say whether a results directory is complete, partial, running or interrupted",
@@ -408,6 +420,8 @@ def _cmd_simulate(args) -> int:
                 "--resume",
             )
         out = args.resume
+        if (out / "run.toml").is_file():  # else runner.resume says what is wrong
+            _warm_up(runner, RunSpec.from_toml(out / "run.toml"))
         result = runner.resume(out, progress=not args.no_progress, keep_series=False)
         _note_stale_lock(result)
         spec = result.spec
@@ -436,6 +450,7 @@ def _cmd_simulate(args) -> int:
     out = args.out or Path("results") / spec.name
     _check_out(out)
     simulator = runner.build_simulator(spec)  # every part validated before DIR is touched
+    _warm_up(runner, spec)
     long_run = spec.duration > _LONG_RUN
     try:
         result = simulator.run(out, progress=not args.no_progress, keep_series=not long_run)
@@ -443,6 +458,17 @@ def _cmd_simulate(args) -> int:
         _note_stale_lock(simulator)
     return _report(args, spec, result, out, load_series, plot_results,
                    comparison_rows, format_table)  # fmt: skip
+
+
+def _warm_up(runner, spec) -> None:
+    """Compile the run's kernels first (:func:`stewart_pin.runner.warm_up`), so that the run's
+    real-time factor is its own; say how long it took (stderr: stdout may be JSON)."""
+    from .kernel_cache import kernel_cache_directory
+
+    seconds = runner.warm_up(spec)
+    where = kernel_cache_directory()
+    cache = f"numba cache {where}" if where is not None else "numba's default cache"
+    print(f"compiled kernels in {seconds:.1f} s ({cache})", file=sys.stderr)
 
 
 def _note_stale_lock(source) -> None:
@@ -601,6 +627,23 @@ def _resumable_from(directory: Path) -> float:
     return simulator.checked_resume_point(directory)
 
 
+def _cmd_compile(args) -> int:
+    from . import runner
+    from .kernel_cache import kernel_cache_directory
+    from .simulation import paper_run_spec
+
+    where = kernel_cache_directory()
+    print(f"numba cache: {where if where is not None else 'numba default (beside the sources)'}")
+    total = 0.0
+    for scenario in args.scenarios:
+        for controller in args.controllers:
+            seconds = runner.warm_up(paper_run_spec(scenario, controller))
+            total += seconds
+            print(f"{scenario}, {controller}: {seconds:.1f} s")
+    print(f"compiled kernels in {total:.1f} s")
+    return 0
+
+
 def _cmd_view(args) -> int:
     from .viz import view_command
 
@@ -616,6 +659,7 @@ _COMMANDS = {
     "analyse": _cmd_analyse,
     "campaign": _cmd_campaign,
     "status": _cmd_status,
+    "compile": _cmd_compile,
 }
 
 

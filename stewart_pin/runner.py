@@ -7,6 +7,7 @@ controller interface.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +16,11 @@ from .hydraulics import DesignModel
 from .model import StewartModel
 from .simulation import RunSpec, SimulationResult, Simulator
 
-__all__ = ["build_controller", "build_simulator", "run", "resume"]
+__all__ = ["WARM_UP_DURATION", "build_controller", "build_simulator", "run", "resume", "warm_up"]
+
+WARM_UP_DURATION = 0.05
+"""Simulated time [s] of :func:`warm_up`'s short run (50 steps of 1 ms: every controller
+sample, output sample and mechanism evaluation of the loop at least once)."""
 
 
 def build_controller(spec: RunSpec) -> Any:
@@ -56,3 +61,20 @@ def resume(
         raise ResultsError(f"{spec_path} is missing: not a results directory")
     spec = RunSpec.from_toml(spec_path)
     return build_simulator(spec).resume(directory, progress=progress, keep_series=keep_series)
+
+
+def warm_up(spec: RunSpec) -> float:
+    """Compile (or load from numba's cache, :mod:`stewart_pin.kernel_cache`) the kernels a run
+    of ``spec`` uses, by running a :data:`WARM_UP_DURATION` copy of it with no output; return
+    the wall time it took [s].
+
+    The kernels are compiled for the argument types they are called with, so the copy runs the
+    same loop on the same parts (controller, sensor, supervisor, faults; a fault that starts
+    later compiles its few kernels when it starts). After it, the run's own wall time and
+    real-time factor no longer include compilation.
+    """
+    start = time.perf_counter()
+    duration = min(WARM_UP_DURATION, spec.duration)
+    short = spec.replace(duration=duration, transient=min(spec.transient, 0.5 * duration))
+    build_simulator(short).run(None, progress=False, keep_series=False)
+    return time.perf_counter() - start
