@@ -449,8 +449,8 @@ def _cmd_simulate(args) -> int:
         spec = spec.replace(step=args.step)
     out = args.out or Path("results") / spec.name
     _check_out(out)
+    _warm_up(runner, spec)  # builds (so validates) every part of the run; DIR is not touched
     simulator = runner.build_simulator(spec)  # every part validated before DIR is touched
-    _warm_up(runner, spec)
     long_run = spec.duration > _LONG_RUN
     try:
         result = simulator.run(out, progress=not args.no_progress, keep_series=not long_run)

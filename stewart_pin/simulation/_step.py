@@ -10,6 +10,7 @@ one step with :func:`rk4_step`, which extrapolates them linearly to its stages (
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 from numba import njit
@@ -20,6 +21,7 @@ from ..hydraulics._kernel import hydraulic_derivative
 from ..small_linalg import rpy_into
 
 __all__ = [
+    "StepStatus",
     "measurement_arrays",
     "plant_step",
     "sample_row",
@@ -38,6 +40,21 @@ __all__ = [
     "SAMPLE_SHIP_AT_PLATFORM",
     "finite_vector",
 ]
+
+
+class StepStatus(IntEnum):
+    """What :func:`state_check`, :func:`rk4_step` and :func:`plant_step` return (the compiled
+    code returns these members; their integers are the loop's status codes)."""
+
+    SOUND = 0
+    NON_FINITE = 1
+    """A state entry is NaN or infinite."""
+    TWIST_ABOVE_BOUND = 2
+    """The platform's twist above its bound."""
+    FAR_FROM_NEUTRAL = 3
+    """The platform farther from its neutral pose than the bound."""
+    SINGULAR_MASS = 4
+    """A singular task-space mass matrix (:func:`plant_step`; its outputs not written)."""
 
 
 @njit(cache=True)
@@ -146,8 +163,8 @@ def rk4_step(
     force,
 ):
     """One RK4 step into the ``new_*`` arrays (the new state) and ``lengths``, ``rates``,
-    ``force`` (at the step's start); returns the :func:`state_check` code of the new state
-    (0: sound).
+    ``force`` (at the step's start); returns the :func:`state_check` status of the new state
+    (:class:`StepStatus`).
 
     ``mass_inv`` and ``bias`` are the mechanism's ``M_p^-1`` and ``b_p`` at the step's start;
     at stage time ``t + tau`` they are extrapolated linearly with the rates given (see
@@ -223,8 +240,8 @@ def plant_step(
     the step at the RK4 stages (:func:`rk4_step`). ``mechanism`` (``MECH_*`` layout) holds the
     last evaluation, the rates and whether they are valid.
 
-    Returns :func:`rk4_step`'s code; 4 for a singular task-space mass matrix (the outputs then
-    not written).
+    Returns :func:`rk4_step`'s :class:`StepStatus`; ``SINGULAR_MASS`` for a singular
+    task-space mass matrix (the outputs then not written).
     """
     mass_inv_last = mechanism[MECH_MASS_INV:MECH_BIAS].reshape(6, 6)
     bias_last = mechanism[MECH_BIAS:MECH_MASS_INV_RATE]
@@ -233,7 +250,7 @@ def plant_step(
     if evaluate:
         mass_inv, bias, ok = mass_bias_kernel(g_map, mass_full, bias_full, blocks)
         if not ok:
-            return 4
+            return StepStatus.SINGULAR_MASS
         if mechanism[MECH_VALID] > 0.5:
             for i in range(6):
                 bias_rate[i] = (bias[i] - bias_last[i]) / interval
@@ -261,7 +278,8 @@ def plant_step(
 
 @njit(cache=True)
 def state_check(xi, hyd, translation, neutral_translation, twist_bound, offset_bound):
-    """0 if the state is sound; 1 non-finite, 2 twist above its bound, 3 too far from neutral."""
+    """:class:`StepStatus`: ``SOUND``, or ``NON_FINITE``, ``TWIST_ABOVE_BOUND``,
+    ``FAR_FROM_NEUTRAL``."""
     total = 0.0
     twist = 0.0
     for i in range(6):
@@ -274,12 +292,12 @@ def state_check(xi, hyd, translation, neutral_translation, twist_bound, offset_b
         total += translation[i]
         offset = max(offset, abs(translation[i] - neutral_translation[i]))
     if not math.isfinite(total):
-        return 1
+        return StepStatus.NON_FINITE
     if twist > twist_bound:
-        return 2
+        return StepStatus.TWIST_ABOVE_BOUND
     if offset > offset_bound:
-        return 3
-    return 0
+        return StepStatus.FAR_FROM_NEUTRAL
+    return StepStatus.SOUND
 
 
 @njit(cache=True)

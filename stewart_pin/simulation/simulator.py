@@ -100,6 +100,7 @@ from ._step import (
     SAMPLE_PRESSURES,
     SAMPLE_RESIDUAL,
     SAMPLE_SHIP_AT_PLATFORM,
+    StepStatus,
     finite_vector,
     measurement_arrays,
     plant_step,
@@ -356,7 +357,7 @@ class Simulator:
             rates,
             force,
         )
-        if code == 4:
+        if code == StepStatus.SINGULAR_MASS:
             raise DynamicsError("singular task-space mass matrix")
         self._since_evaluation += 1
         return pin.SE3(rotation_out, translation_out), new_xi, new_hyd, lengths, rates, force, code
@@ -974,15 +975,15 @@ class Simulator:
         code = state_check(
             xi, hyd, translation, self._neutral_translation, _TWIST_BOUND, _OFFSET_BOUND
         )
-        if code == 0:
+        if code == StepStatus.SOUND:
             return
-        if code == 1:
+        if code == StepStatus.NON_FINITE:
             raise SimulationDivergedError(
                 "the state became non-finite (step too large for the plant, or a bad command)",
                 time_now,
                 {"xi": xi.tolist()},
             )
-        if code == 2:
+        if code == StepStatus.TWIST_ABOVE_BOUND:
             raise SimulationDivergedError(
                 f"the platform's twist reached {np.abs(xi).max():.3g} (bound 20 m/s, rad/s)",
                 time_now,

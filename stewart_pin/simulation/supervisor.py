@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import Any
 
 import numpy as np
@@ -81,13 +82,25 @@ __all__ = [
     "Supervisor",
     "SupervisorParams",
     "supervisor_from_spec",
+    "Mode",
     "NORMAL",
     "REDUCED",
     "HOLD",
     "PARK",
 ]
 
-NORMAL, REDUCED, HOLD, PARK = 0, 1, 2, 3
+
+
+class Mode(IntEnum):
+    """The supervisor's modes; their integers are the ``mode`` series' codes (table above)."""
+
+    NORMAL = 0
+    REDUCED = 1
+    HOLD = 2
+    PARK = 3
+
+
+NORMAL, REDUCED, HOLD, PARK = Mode.NORMAL, Mode.REDUCED, Mode.HOLD, Mode.PARK
 MODES = {NORMAL: "normal", REDUCED: "reduced", HOLD: "hold", PARK: "park"}
 
 
@@ -617,11 +630,13 @@ class Supervisor:
         out = {}
         for key, value in state.items():
             out[key] = _pose_out(value)
+        out["mode"] = int(self.mode)  # plain data
         return out
 
     def set_state(self, state: dict[str, Any]) -> None:
         for key, value in state.items():
             setattr(self, key, _pose_in(value))
+        self.mode = Mode(self.mode)
 
 
 def _pose_out(value):

@@ -53,3 +53,19 @@ def test_compiled_hydraulics_match_the_vectorised_reference():
             got, force = plant.derivative(state, x, v, u)
             np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-9)
             np.testing.assert_allclose(force, expected_force, rtol=1e-13, atol=1e-9)
+
+
+def test_the_state_check_names_each_problem_of_a_state():
+    """Each bound broken alone gives its status (twist bound 20, offset bound 1 m)."""
+    from stewart_pin.simulation._step import StepStatus, state_check
+
+    xi, hyd, neutral = np.zeros(6), np.full(24, 1e7), np.array([0.0, 0.0, 2.0])
+
+    def check(xi=xi, hyd=hyd, translation=neutral):
+        return state_check(xi, hyd, translation, neutral, 20.0, 1.0)
+
+    assert check() is StepStatus.SOUND
+    assert check(hyd=np.where(np.arange(24) == 5, np.nan, hyd)) is StepStatus.NON_FINITE
+    assert check(xi=np.array([0.0, 0.0, 0.0, 0.0, 20.5, 0.0])) is StepStatus.TWIST_ABOVE_BOUND
+    assert check(translation=neutral + [0.0, 1.01, 0.0]) is StepStatus.FAR_FROM_NEUTRAL
+    assert [int(s) for s in StepStatus] == [0, 1, 2, 3, 4]  # the codes of the series' notes
