@@ -43,8 +43,9 @@ __all__ = [
 
 
 class StepStatus(IntEnum):
-    """What :func:`state_check`, :func:`rk4_step` and :func:`plant_step` return (the compiled
-    code returns these members; their integers are the loop's status codes)."""
+    """What :func:`state_check`, :func:`rk4_step` and :func:`plant_step` return: the compiled
+    code returns these integers (plain ints: numba boxes an enum member through the class, half
+    a microsecond a call), which compare equal to the members."""
 
     SOUND = 0
     NON_FINITE = 1
@@ -250,7 +251,7 @@ def plant_step(
     if evaluate:
         mass_inv, bias, ok = mass_bias_kernel(g_map, mass_full, bias_full, blocks)
         if not ok:
-            return StepStatus.SINGULAR_MASS
+            return 4  # StepStatus.SINGULAR_MASS
         if mechanism[MECH_VALID] > 0.5:
             for i in range(6):
                 bias_rate[i] = (bias[i] - bias_last[i]) / interval
@@ -292,12 +293,12 @@ def state_check(xi, hyd, translation, neutral_translation, twist_bound, offset_b
         total += translation[i]
         offset = max(offset, abs(translation[i] - neutral_translation[i]))
     if not math.isfinite(total):
-        return StepStatus.NON_FINITE
+        return 1  # StepStatus.NON_FINITE
     if twist > twist_bound:
-        return StepStatus.TWIST_ABOVE_BOUND
+        return 2  # StepStatus.TWIST_ABOVE_BOUND
     if offset > offset_bound:
-        return StepStatus.FAR_FROM_NEUTRAL
-    return StepStatus.SOUND
+        return 3  # StepStatus.FAR_FROM_NEUTRAL
+    return 0  # StepStatus.SOUND
 
 
 @njit(cache=True)

@@ -63,7 +63,7 @@ def test_one_short_step_follows_forward_dynamics_and_the_hydraulics():
             params.legs.length_min, plant.compiled_constants(), True, 0.0, 2e-3,
             np.zeros(MECH_SIZE), pose.translation.copy(), 20.0, 1.0, *outs,
         )  # fmt: skip
-        assert code is StepStatus.SOUND
+        assert code == StepStatus.SOUND
         rotation, translation, new_xi, new_hyd, lengths, rates, force = outs
         dhyd, expected_force = plant.derivative_reference(hyd, x, v, u)
         np.testing.assert_allclose(force, expected_force, rtol=1e-12)
@@ -116,7 +116,7 @@ def test_between_evaluations_the_terms_are_extrapolated_from_the_last_one():
         dynamics.blocks, h, params.legs.length_min, plant.compiled_constants(), False, elapsed,
         2e-3, mechanism, pose.translation.copy(), 20.0, 1.0, *outs,
     )  # fmt: skip
-    assert code is StepStatus.SOUND
+    assert code == StepStatus.SOUND
     new_xi, force = outs[2], outs[6]
     _, jac, _ = legs_and_jacobians(geometry, pose, xi)
     expected = (mass_inv + elapsed * rate_mass) @ (jac.T @ force - (bias + elapsed * rate_bias))

@@ -62,7 +62,7 @@ def test_the_state_check_names_each_problem_of_a_state():
     xi, hyd, neutral = np.zeros(6), np.full(24, 1e7), np.array([0.0, 0.0, 2.0])
 
     def check(xi=xi, hyd=hyd, translation=neutral):
-        return state_check(xi, hyd, translation, neutral, 20.0, 1.0)
+        return StepStatus(state_check(xi, hyd, translation, neutral, 20.0, 1.0))
 
     assert check() is StepStatus.SOUND
     assert check(hyd=np.where(np.arange(24) == 5, np.nan, hyd)) is StepStatus.NON_FINITE
