@@ -215,8 +215,8 @@ from stewart_pin.params.base import Params, array_field, option, quantity
 from stewart_pin.reference import Measurement, Reference
 from stewart_pin.states import ShipState
 
-from . import _kernels as K
-from ._kernels import arc_step
+from . import _adaptive_robust_kernels as K
+from ._adaptive_robust_kernels import arc_step, body_regressor, project_payload, task_regressor
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
 from .filters import CommandFilterParams, VelocityObserverParams, tracker_gains
 from .state import StateField
@@ -233,6 +233,10 @@ __all__ = [
     "payload_task_regressor",
     "project_payload_parameters",
     "build_adaptive_robust",
+    # the compiled kernels (controllers._adaptive_robust_kernels)
+    "body_regressor",
+    "task_regressor",
+    "project_payload",
 ]
 
 

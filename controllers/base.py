@@ -29,7 +29,7 @@ from stewart_pin.errors import ControllerError, NonFiniteError, ParameterError
 from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.reference import Measurement, Reference
 
-from ._kernels import checked_load_pressures, saturate
+from ._base_kernels import checked_load_pressures, saturate
 from .filters import SecondOrderTracker, VelocityObserverParams
 from .state import StateField, checked_state, copy_state, optional_field
 

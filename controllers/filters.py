@@ -43,7 +43,7 @@ import numpy as np
 
 from stewart_pin.params.base import Params, option, quantity
 
-from ._kernels import tracker_update, tracker_update_mean_input
+from ._filters_kernels import tracker_update, tracker_update_mean_input
 
 __all__ = ["SecondOrderTracker", "VelocityObserverParams", "CommandFilterParams", "tracker_gains"]
 

@@ -365,7 +365,7 @@ def test_payload_estimate_moves_to_the_true_21_t(nominal, plant_model, design):
 
 
 def test_compiled_regressors_match_pinocchio(nominal):
-    from controllers._kernels import body_regressor, task_regressor
+    from controllers.adaptive_robust import body_regressor, task_regressor
 
     rng = np.random.default_rng(11)
     gravity = np.array(nominal.model.gravity.linear)
@@ -423,7 +423,7 @@ def test_friction_estimate_moves_to_the_truth_and_the_error_drops(nominal, plant
 
 
 def test_compiled_projection_matches_the_reference():
-    from controllers._kernels import project_payload
+    from controllers.adaptive_robust import project_payload
 
     bounds = AdaptationParams()
     nominal = payload_parameters(PayloadParams.paper_nominal())

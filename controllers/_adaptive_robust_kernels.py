@@ -1,4 +1,5 @@
-"""Compiled (numba) kernels of the adaptive robust controller's arithmetic.
+"""Compiled (numba) kernels of the adaptive robust controller's arithmetic
+(:mod:`controllers.adaptive_robust`).
 
 NumPy costs about a microsecond per call on 6-vectors and the control law has some eighty of
 them; these kernels do the same arithmetic in well under that. Each kernel has a plain
@@ -19,13 +20,9 @@ from stewart_pin.small_linalg import cross, matmul, transpose_times
 
 __all__ = [
     "arc_step",
-    "project_payload",
     "body_regressor",
+    "project_payload",
     "task_regressor",
-    "checked_load_pressures",
-    "saturate",
-    "tracker_update",
-    "tracker_update_mean_input",
 ]
 
 
@@ -425,89 +422,3 @@ def project_payload(theta, mass_min, mass_max, com_min, com_max, lo, hi):
     out[4], out[5], out[6] = io[0, 0], io[0, 1], io[1, 1]
     out[7], out[8], out[9] = io[0, 2], io[1, 2], io[2, 2]
     return out, True
-
-
-@njit(cache=True)
-def all_finite(lengths, pressures, l_d, ld_dot, ld_ddot):
-    """True when no entry of the step's inputs is NaN or infinite (one pass, no temporaries)."""
-    for i in range(lengths.shape[0]):
-        if not (
-            math.isfinite(lengths[i])
-            and math.isfinite(l_d[i])
-            and math.isfinite(ld_dot[i])
-            and math.isfinite(ld_ddot[i])
-        ):
-            return False
-    for i in range(pressures.shape[0]):
-        for j in range(pressures.shape[1]):
-            if not math.isfinite(pressures[i, j]):
-                return False
-    return True
-
-
-@njit(cache=True)
-def checked_load_pressures(lengths, pressures, l_d, ld_dot, ld_ddot, area_ratio):
-    """``(finite, x3)``: :func:`all_finite` of a step's inputs and :func:`load_pressures`, in
-    one call."""
-    return all_finite(lengths, pressures, l_d, ld_dot, ld_ddot), load_pressures(
-        pressures, area_ratio
-    )
-
-
-@njit(cache=True)
-def load_pressures(pressures, area_ratio):
-    """``x3 = P1 - n P2`` per leg [Pa] from the (6, 2) chamber pressures."""
-    out = np.empty(pressures.shape[0])
-    for i in range(pressures.shape[0]):
-        out[i] = pressures[i, 0] - area_ratio * pressures[i, 1]
-    return out
-
-
-@njit(cache=True)
-def saturate(u, limit):
-    """``(clip(u, -limit, limit), finite)``: the saturated command (a new array) and whether
-    every entry of ``u`` is finite."""
-    out = np.empty(u.shape[0])
-    finite = True
-    for i in range(u.shape[0]):
-        if not math.isfinite(u[i]):
-            finite = False
-        out[i] = min(max(u[i], -limit), limit)
-    return out, finite
-
-
-@njit(cache=True)
-def tracker_update_mean_input(position, rate, measurement, dt, input_a, input_b, alpha,
-                              beta_over_dt):  # fmt: skip
-    """:func:`tracker_update` with the known input ``(input_a + input_b) / 2`` (the mean of
-    the input at the sample's two ends), without forming it."""
-    n = position.shape[0]
-    x = np.empty(n)
-    v = np.empty(n)
-    half = 0.5 * dt * dt
-    for i in range(n):
-        a = 0.5 * (input_a[i] + input_b[i])
-        xp = position[i] + dt * rate[i] + half * a
-        r = measurement[i] - xp
-        x[i] = xp + alpha * r
-        v[i] = rate[i] + dt * a + beta_over_dt * r
-    return x, v
-
-
-@njit(cache=True)
-def tracker_update(position, rate, measurement, dt, acceleration, alpha, beta_over_dt):
-    """One sample of :class:`controllers.filters.SecondOrderTracker` (new arrays).
-
-    ``acceleration`` is the known input (zeros when there is none).
-    """
-    n = position.shape[0]
-    x = np.empty(n)
-    v = np.empty(n)
-    half = 0.5 * dt * dt
-    for i in range(n):
-        a = acceleration[i]
-        xp = position[i] + dt * rate[i] + half * a
-        r = measurement[i] - xp
-        x[i] = xp + alpha * r
-        v[i] = rate[i] + dt * a + beta_over_dt * r
-    return x, v
