@@ -5,6 +5,8 @@ Every controller follows :class:`controllers.base.Controller` and is registered 
 with :func:`controllers.spec.controller_from_spec`.
 """
 
+import stewart_pin  # noqa: F401  (first: it sets numba's cache directory, stewart_pin.kernel_cache)
+
 from .adaptive_robust import (
     AdaptationParams,
     AdaptiveRobustController,

@@ -146,3 +146,21 @@ def test_this_process_caches_in_the_directory_of_this_version_of_the_kernels():
     from stewart_pin.kinematics import legs_kernel
 
     assert Path(legs_kernel.stats.cache_path).is_relative_to(directory)
+
+
+def test_a_controllers_kernel_module_imported_first_caches_in_the_library_directory(
+    library_copy,
+):
+    """``controllers`` is a package of its own: importing one of its kernel modules before
+    anything else still sets the cache directory before numba places the kernels."""
+    source, env, _ = library_copy
+    done = subprocess.run(
+        [sys.executable, "-c", "import controllers._filters_kernels as m\n"
+         "from stewart_pin.kernel_cache import kernel_cache_directory\n"
+         "print(m.tracker_update.stats.cache_path, kernel_cache_directory())"],
+        env={**env, "PYTHONPATH": str(source)},
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    cache_path, directory = done.stdout.split()
+    assert Path(cache_path).is_relative_to(directory)
