@@ -421,7 +421,7 @@ def _cmd_simulate(args) -> int:
             )
         out = args.resume
         if (out / "run.toml").is_file():  # else runner.resume says what is wrong
-            _warm_up(runner, RunSpec.from_toml(out / "run.toml"))
+            _warm_up(runner, RunSpec.from_toml(out / "run.toml"), args.json)
         result = runner.resume(out, progress=not args.no_progress, keep_series=False)
         _note_stale_lock(result)
         spec = result.spec
@@ -449,7 +449,7 @@ def _cmd_simulate(args) -> int:
         spec = spec.replace(step=args.step)
     out = args.out or Path("results") / spec.name
     _check_out(out)
-    _warm_up(runner, spec)  # builds (so validates) every part of the run; DIR is not touched
+    _warm_up(runner, spec, args.json)  # builds, so validates, every part; DIR not touched
     simulator = runner.build_simulator(spec)  # every part validated before DIR is touched
     long_run = spec.duration > _LONG_RUN
     try:
@@ -460,15 +460,18 @@ def _cmd_simulate(args) -> int:
                    comparison_rows, format_table)  # fmt: skip
 
 
-def _warm_up(runner, spec) -> None:
+def _warm_up(runner, spec, quiet: bool) -> None:
     """Compile the run's kernels first (:func:`stewart_pin.runner.warm_up`), so that the run's
-    real-time factor is its own; say how long it took (stderr: stdout may be JSON)."""
+    real-time factor is its own; say how long it took on stdout (unless ``quiet``: stdout is
+    then JSON; stderr is kept for the one-line error)."""
     from .kernel_cache import kernel_cache_directory
 
     seconds = runner.warm_up(spec)
+    if quiet:
+        return
     where = kernel_cache_directory()
     cache = f"numba cache {where}" if where is not None else "numba's default cache"
-    print(f"compiled kernels in {seconds:.1f} s ({cache})", file=sys.stderr)
+    print(f"compiled kernels in {seconds:.1f} s ({cache})", flush=True)
 
 
 def _note_stale_lock(source) -> None:
