@@ -74,7 +74,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .._kernels import legs_kernel, quaternions_xyzw
+from .._kinematics_kernels import legs_kernel
 from ..dynamics import StewartDynamics
 from ..errors import (
     DynamicsError,
@@ -90,6 +90,7 @@ from ..model import StewartModel
 from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
+from ..small_linalg import quaternions_xyzw
 from ..states import ShipState
 from ._step import (
     MECH_SIZE,
@@ -100,6 +101,7 @@ from ._step import (
     SAMPLE_PRESSURES,
     SAMPLE_RESIDUAL,
     SAMPLE_SHIP_AT_PLATFORM,
+    StepStatus,
     finite_vector,
     measurement_arrays,
     plant_step,
@@ -360,7 +362,7 @@ class Simulator:
             rates,
             force,
         )
-        if code == 4:
+        if code == StepStatus.SINGULAR_MASS:
             raise DynamicsError("singular task-space mass matrix")
         self._since_evaluation += 1
         return pin.SE3(rotation_out, translation_out), new_xi, new_hyd, lengths, rates, force, code
@@ -1023,15 +1025,15 @@ class Simulator:
         code = state_check(
             xi, hyd, translation, self._neutral_translation, _TWIST_BOUND, _OFFSET_BOUND
         )
-        if code == 0:
+        if code == StepStatus.SOUND:
             return
-        if code == 1:
+        if code == StepStatus.NON_FINITE:
             raise SimulationDivergedError(
                 "the state became non-finite (step too large for the plant, or a bad command)",
                 time_now,
                 {"xi": xi.tolist()},
             )
-        if code == 2:
+        if code == StepStatus.TWIST_ABOVE_BOUND:
             raise SimulationDivergedError(
                 f"the platform's twist reached {np.abs(xi).max():.3g} (bound 20 m/s, rad/s)",
                 time_now,
