@@ -1,92 +1,127 @@
-"""Real-time factor of a paper scenario and cost per integration step.
+"""The cost of a simulated second, in calls of ``pin.constraintDynamics`` (issue 18's yardstick).
 
-Run: ``python benchmarks/bench_simulation.py [--duration 10] [--repeat 3]``. Prints the plant's
-cost per integration step as a ratio to one ``pin.constraintDynamics`` call on the same model
-(a step that evaluates the mechanism terms with Pinocchio, one that extrapolates them, and
-their mean at the default ``mechanism_steps``), then the real-time factor (simulated seconds
-per wall-clock second, one core, the best of ``--repeat`` runs and their median) of the
-roll-sine scenario with each controller, and the cost of a simulated second in calls of
-``pin.constraintDynamics`` (a figure that does not depend on how fast the machine runs today).
-Targets (issue 7): 10x real time with the adaptive robust controller; the step within 5x of
-that Pinocchio call.
+Run: ``python benchmarks/bench_simulation.py [--duration 10] [--repeat 3]``.
+
+For each case the script runs the closed loop through its public entry points (``RunSpec``,
+:func:`stewart_pin.runner.build_simulator`, ``Simulator.run``): one warm-up run (numba's caches,
+allocations), then ``--repeat`` timed runs. It prints the wall time of a simulated second
+divided by the time of one ``pin.constraintDynamics`` call on the plant's own model (six loop
+closures and the ship held by a 6-D constraint), measured in the same process just before the
+case, so the figure does not depend on how fast the shared machine is at the moment; best and
+median of the runs, and the real-time factor beside it.
+
+Cases (issue 18):
+
+* ``roll-sine``: the paper's roll sine, the adaptive robust controller, a perfect sensor;
+* ``head-sea``: the MSS supply vessel in a JONSWAP head sea (Hs 0.5 m, Tp 8 s), a 200 Hz MRU
+  with noise (``preset = "mru-high-grade"``: 0.01 deg, 2 ms latency), the Kalman estimator
+  (the default with an imperfect sensor), the adaptive robust controller.
+
+Targets (issue 18): at most 1500 calls per simulated second on roll-sine, 1800 on head-sea.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 from _timing import median_us
 
-from stewart_pin.runner import build_controller
-from stewart_pin.simulation import Simulator, paper_run_spec
-from stewart_pin.simulation._step import MECH_VALID
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from stewart_pin.runner import build_simulator  # noqa: E402
+from stewart_pin.simulation import paper_run_spec  # noqa: E402
+
+MSS = ROOT.parent / "shared" / "data" / "mss-supply-vessel" / "supply.mat"
+HEAD_SEA = {
+    "type": "irregular",
+    "spectrum": {"type": "jonswap", "hs": "0.5 m", "tp": "8 s", "gamma": 3.3},
+    "rao": {"type": "mss", "path": str(MSS)},
+    "heading": "180 deg",
+    "seed": 1,
+    "ramp": "10 s",
+    "centre": [0.0, 0.0, 5.0],  # the RAO (keel) reference 5 m below the platform (z down)
+}
+TARGETS = {"roll-sine": 1500.0, "head-sea": 1800.0}
+
+
+def case_spec(case: str, duration: float):
+    """The RunSpec of one of the benchmark's cases."""
+    spec = paper_run_spec("roll-sine", "adaptive-robust", duration)
+    spec = spec.replace(name=case, transient=min(spec.transient, duration / 2))
+    if case == "head-sea":
+        spec = spec.replace(ship_motion=HEAD_SEA, sensor={"preset": "mru-high-grade"})
+    return spec
+
+
+def constraint_dynamics_us(simulator) -> float:
+    """Median time of one ``pin.constraintDynamics`` call on the simulator's plant model [us]:
+    the model's six loop constraints and the ship joint held by a 6-D constraint (as
+    :meth:`StewartDynamics.constrained_forward_dynamics` sets them up), at the run's initial
+    state."""
+    stewart = simulator.plant_model
+    model = stewart.model
+    cmodels = pin.StdVec_RigidConstraintModel()
+    for cmodel in stewart.loop_constraints:
+        cmodels.append(cmodel)
+    cmodels.append(
+        pin.RigidConstraintModel(
+            pin.ContactType.CONTACT_6D, model, stewart.ship_joint_id, pin.SE3.Identity(), 0,
+            pin.SE3.Identity(), pin.LOCAL,
+        )
+    )  # fmt: skip
+    cdatas = pin.StdVec_RigidConstraintData()
+    for cmodel in cmodels:
+        cdatas.append(cmodel.createData())
+    data = model.createData()
+    pin.initConstraintDynamics(model, data, cmodels, cdatas)
+    settings = pin.ProximalSettings(1e-14, 1e-12, 3)
+    pose, xi, _ = simulator.initial_state()
+    tree = stewart.tree_map(pose, xi)
+    v, tau = tree.G @ xi, np.zeros(model.nv)
+    q = tree.q
+    return median_us(lambda: pin.constraintDynamics(model, data, q, v, tau, cmodels, cdatas,
+                                                    settings))  # fmt: skip
+
+
+def measure(case: str, duration: float, repeat: int) -> dict[str, float]:
+    """Best and median cost of a simulated second of ``case``, in constraintDynamics calls."""
+    spec = case_spec(case, duration)
+    build_simulator(spec).run()  # warm-up (numba caches, allocations)
+    cd_us = constraint_dynamics_us(build_simulator(spec))
+    factors = [build_simulator(spec).run().real_time_factor for _ in range(max(1, repeat))]
+    calls = sorted(1e6 / factor / cd_us for factor in factors)
+    return {
+        "cd_us": cd_us,
+        "best": calls[0],
+        "median": statistics.median(calls),
+        "factor_best": max(factors),
+        "factor_median": statistics.median(factors),
+        "runs": len(factors),
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per controller")
+    parser.add_argument("--repeat", type=int, default=3, help="timed runs per case")
+    parser.add_argument("--cases", nargs="+", default=list(TARGETS), choices=list(TARGETS))
     args = parser.parse_args()
-    spec = paper_run_spec("roll-sine", "adaptive-robust", args.duration)
-    sim = Simulator(spec, build_controller(spec))
-    pose, xi, hyd = sim.initial_state()
-    ship = sim.motion.sample(np.array([0.0]))
-    ship_qs = pin.SE3ToXYZQUAT(pin.SE3(ship.rotation[0], ship.position[0]))[None, :]
-    u = np.zeros(6)
-    args_step = (pose, xi, hyd, u, ship, ship_qs, 0, spec.step)
-    sim._rk4(*args_step)  # the mechanism terms once, so that they can be extrapolated
-
-    def evaluating():
-        sim._since_evaluation = sim._mechanism_steps
-        sim._rk4(*args_step)
-
-    def extrapolating():
-        sim._since_evaluation = 1
-        sim._mechanism[MECH_VALID] = 1.0
-        sim._rk4(*args_step)
-
-    evaluate_us, extrapolate_us = median_us(evaluating), median_us(extrapolating)
-    steps = sim._mechanism_steps
-    mean_us = (evaluate_us + (steps - 1) * extrapolate_us) / steps
-    dyn = sim.dynamics
-    tree = sim.plant_model.tree_map(pose, xi)
-    tau = np.zeros(sim.plant_model.nv)
-    v = tree.G @ xi
-    cd_us = median_us(
-        lambda: pin.constraintDynamics(
-            dyn.model,
-            dyn._constraint_data,
-            tree.q,
-            v,
-            tau,
-            dyn._cmodels,
-            dyn._cdatas,
-            dyn.proximal_settings,
-        )
-    )
-    print(f"pin.constraintDynamics on the same model: {cd_us:.1f} us")
-    print(
-        f"integration step (RK4, plant, {spec.step * 1e3:g} ms): {evaluate_us:.1f} us with the "
-        f"mechanism terms = {evaluate_us / cd_us:.2f}x, {extrapolate_us:.1f} us extrapolating "
-        f"them = {extrapolate_us / cd_us:.2f}x; mean at one evaluation per "
-        f"{steps} steps: {mean_us:.1f} us = {mean_us / cd_us:.2f}x"
-    )
-    for controller in ("pid", "pid-ff", "adaptive-robust"):
-        spec = paper_run_spec("roll-sine", controller, args.duration)
-        Simulator(spec, build_controller(spec)).run()  # warm-up (numba caches, allocations)
-        factors = [
-            Simulator(spec, build_controller(spec)).run().real_time_factor
-            for _ in range(max(1, args.repeat))
-        ]
-        per_second_us = 1e6 / max(factors)
+    for case in args.cases:
+        if case == "head-sea" and not MSS.exists():
+            print(f"skipping head-sea: {MSS} not found")
+            continue
+        r = measure(case, args.duration, args.repeat)
         print(
-            f"roll-sine, {controller:<16} {args.duration:g} s simulated: "
-            f"{max(factors):.1f}x real time (best of {len(factors)}; median "
-            f"{statistics.median(factors):.1f}x); a simulated second costs "
-            f"{per_second_us / 1e3:.0f} ms = {per_second_us / cd_us:.0f} pin.constraintDynamics"
+            f"{case:<10} {args.duration:g} s simulated, adaptive robust: a simulated second "
+            f"costs {r['best']:.0f} pin.constraintDynamics calls (best of {r['runs']}; median "
+            f"{r['median']:.0f}; one call {r['cd_us']:.1f} us); {r['factor_best']:.1f}x real "
+            f"time (median {r['factor_median']:.1f}x); target <= {TARGETS[case]:.0f}"
         )
 
 
