@@ -222,6 +222,12 @@ class Simulator:
             ``spec.faults``; False: none.
         lock_legs: Hold every leg at its initial length, rigidly (a kinematic lock: the
             platform then moves exactly with the ship; the hydraulics are not integrated).
+        block_ahead: Compute what is exogenous to the plant a block ahead (the sensor's
+            readings, the estimator's estimates and their references, for the controller
+            samples of each block of ``2000`` steps) and let a sample on which the supervisor
+            has nothing to do through its one-check path (:meth:`.Supervisor.quiet_sample`).
+            False: one sample at a time through the general composition (the reference the
+            tests compare the fast path against; the results are the same, bit for bit).
     """
 
     def __init__(
@@ -231,8 +237,10 @@ class Simulator:
         supervisor: Any | None = None,
         faults: Any | None = None,
         lock_legs: bool = False,
+        block_ahead: bool = True,
     ) -> None:
         self.spec = spec
+        self.block_ahead = bool(block_ahead)
         self.lock_legs = lock_legs
         self.controller = controller
         params = spec.platform
@@ -286,9 +294,8 @@ class Simulator:
         self._sensor_key: int | None = None  # the sample last measured (see _sensor_output)
         self._sensor_block = None  # (states, stamps) of the block, without faults
         self._sensor_state: ShipState | None = None
-        self._references = None
-        self._quiet = True  # the supervisor's one-check path (False: always the full path)
-        self._ahead = True  # the block's references computed ahead (False: one per sample)
+        self._references = None  # the references of the block's readings, ahead (or None)
+        self._readings = None  # the block's (estimated) readings per sample, ahead (or None)
         # the mechanism terms: evaluated every _mechanism_steps steps (see plant_step)
         self._mechanism_steps = int(spec.mechanism_steps)
         self._mechanism_interval = self._mechanism_steps * spec.step
@@ -519,18 +526,24 @@ class Simulator:
                     self.reference.block(
                         ship.rotation, ship.position, ship.twist, ship.acceleration
                     )
-                    if self._ahead and self._perfect and self.faults is None
+                    if self.block_ahead and self._perfect and self.faults is None
                     else None
                 )
                 # an imperfect sensor's readings of the block, measured at once (up to a bad
                 # sample; a reading that cannot be built leaves it to the sample's own call)
-                self._sensor_block = None
-                if not self._perfect and self.faults is None:
+                self._sensor_block = self._readings = None
+                # (with faults: only ahead, and only when none acts on the sensor)
+                faults = self.faults
+                if not self._perfect and (
+                    faults is None or (self.block_ahead and not faults.acts_on_sensor)
+                ):
                     ahead = times_array if bad_sample < 0 else times_array[:bad_sample]
                     try:
                         self._sensor_block = self.sensor.measure_block(ahead, self.motion)
                     except NonFiniteError:
                         self._sensor_block = None
+                    if self.block_ahead and self._sensor_block is not None:
+                        self._readings_ahead(block, times, ship)
                 for j in range(count):
                     step = block + j
                     time_now = times[j]
@@ -870,6 +883,35 @@ class Simulator:
             self._sensor_key = key
         return self._sensor_state, stamp
 
+    def _readings_ahead(self, block: int, times: list[float], ship) -> None:
+        """The readings of the block's controller samples (the sensor's, through the
+        estimator when there is one) and their references, a block ahead: the sensor, the
+        estimator and the reference do not depend on the plant, so the estimator sees the same
+        readings at the same times as one sample at a time, and its state at the next block's
+        start (where checkpoints are written) is the same."""
+        states, stamps = self._sensor_block
+        estimator, faults = self.estimator, self.faults
+        rotations, positions = ship.rotation.copy(), ship.position.copy()
+        twists, accelerations = ship.twist.copy(), ship.acceleration.copy()
+        readings: list[Any] = [None] * len(times)
+        for j in range((-block) % self.substeps, len(states), self.substeps):
+            state, stamp = states[j], float(stamps[j])
+            if faults is not None:  # (no sensor fault: the healthy reading, remembered)
+                reading = faults.sensor(times[j], lambda t, s=state, k=stamp: (s, k))
+            else:
+                reading = SensorReading(state, stamp)
+            if estimator is not None:
+                reading = estimator.reading(times[j], reading)
+            readings[j] = reading
+            state = reading.ship
+            if state is not None:  # (a non-finite one: its reference is never used)
+                pose = state.pose_ship_in_world
+                rotations[j], positions[j] = pose.rotation, pose.translation
+                twists[j] = state.twist_ship_in_ship.vector
+                accelerations[j] = state.acceleration_ship_in_ship.vector
+        self._readings = readings
+        self._references = self.reference.block(rotations, positions, twists, accelerations)
+
     def _control(
         self, time_now: float, pose: pin.SE3, hyd: np.ndarray, ship, j, events=None
     ) -> np.ndarray:
@@ -882,11 +924,24 @@ class Simulator:
         )
         references = self._references
         ahead = references.at(j) if references is not None else None  # (true state's, ahead)
-        if faults is not None:
+        estimator = self.estimator
+        readings = self._readings
+        if readings is not None and readings[j] is not None:
+            # the block's reading (estimated) and its reference, computed ahead
+            reading, estimator = readings[j], None
+            measured = reading.ship
+            if supervisor is not None and measured is not None and supervisor.quiet_sample(
+                time_now, measured, lengths, pressures, self._supply, ahead,
+                self.controller_period, stamp=reading.stamp,
+            ):  # fmt: skip
+                measurement = Measurement(time_now, lengths, pressures, measured,
+                                          self._supply, valve_currents=currents)  # fmt: skip
+                return self._command(time_now, measurement, ahead, hyd, events)
+        elif faults is not None:
             reading = faults.sensor(time_now, self._reading(time_now, ship, j))
         elif self._perfect:
             true_ship = self._ship_at(ship, j)
-            if ahead is not None and supervisor is not None and self._quiet:
+            if ahead is not None and supervisor is not None and self.block_ahead:
                 # the common sample: the true state read on time, its reference computed
                 # ahead, and nothing for the supervisor to do (else: the full path below)
                 if supervisor.quiet_sample(
@@ -902,10 +957,10 @@ class Simulator:
             reading = SensorReading(states[j], float(stamps[j]))
         else:
             reading = SensorReading(*self._sensor_output(time_now))
-        if self.estimator is not None:
+        if estimator is not None:
             # the estimate replaces the raw reading (a non-finite sample goes on flagged,
             # for the supervisor, and never into the estimator's state)
-            reading = self.estimator.reading(time_now, reading)
+            reading = estimator.reading(time_now, reading)
         if supervisor is not None:
             measured_ship = supervisor.reading(time_now, reading)
         else:

@@ -335,12 +335,14 @@ class Supervisor:
         supply: float,
         reference: Reference,
         dt: float,
+        stamp: float | None = None,
     ) -> bool:
-        """The common sample in one check: :meth:`reading` of a fresh, on-time ``ship``
-        (stamped ``t``) followed by :meth:`reference` of ``reference``, when neither would
-        report, change mode or change the reference. Then their state updates are made and
-        True returned: the loop uses ``ship`` and ``reference`` as they are. Otherwise nothing
-        changes and False is returned: call :meth:`reading` and :meth:`reference`.
+        """The common sample in one check: :meth:`reading` of a fresh ``ship`` (stamped
+        ``stamp``; None: ``t``, on time) followed by :meth:`reference` of ``reference``, when
+        neither would report, change mode or change the reference. Then their state updates
+        are made and True returned: the loop uses ``ship`` and ``reference`` as they are.
+        Otherwise nothing changes and False is returned: call :meth:`reading` and
+        :meth:`reference`.
 
         The simulator's tests check that a run is the same, bit for bit, with and without it.
         """
@@ -355,6 +357,8 @@ class Supervisor:
             or self._pressure_since is not None
         ):
             return False
+        if stamp is not None and not t - stamp <= self.stale_time + 1e-12:
+            return False  # (stale: reading() reports it)
         p = self.params
         if math.isfinite(supply) and supply < p.supply_low * self.supply_nominal:
             return False

@@ -244,8 +244,7 @@ def test_the_supervisors_one_check_path_changes_nothing(controller, motion, expe
         spec = spec.replace(ship_motion=motion)
     runs = []
     for shortcuts in (True, False):
-        simulator = Simulator(spec, build_controller(spec))
-        simulator._quiet = simulator._ahead = shortcuts
+        simulator = Simulator(spec, build_controller(spec), block_ahead=shortcuts)
         runs.append(simulator.run())
     fast, full = runs
     for name, values in full.series.items():
@@ -253,3 +252,42 @@ def test_the_supervisors_one_check_path_changes_nothing(controller, motion, expe
     assert fast.events == full.events
     kinds = {event["kind"] for event in full.events}
     assert (expected in kinds) if expected else not kinds
+
+
+_MRU_HIGH = {"preset": "mru-high-grade", "seed": 3}
+
+
+@pytest.mark.parametrize(
+    "case, sensor, faults, expected",
+    [
+        # an MRU and the Kalman estimator: the supervisor stays quiet
+        ("sensor", _MRU_HIGH, (), None),
+        # a roll beyond the stroke: the supervisor reports, reduces and changes the reference
+        # (the one-check path must refuse those samples)
+        ("beyond the stroke", _MRU_HIGH, (), "reference_beyond_stroke"),
+        # a fault that leaves the sensor alone: the readings still computed ahead
+        ("valve fault", _MRU_HIGH, ({"type": "valve_stuck", "time": 1.0, "leg": 2},),
+         "fault_injected"),
+        # a sensor fault: the readings one sample at a time (the general path) in both runs
+        ("sensor fault", _MRU_HIGH, ({"type": "sensor_dropout", "time": 1.0, "duration": 0.2},),
+         "fault_injected"),
+    ],
+)  # fmt: skip
+def test_the_block_ahead_readings_equal_the_sample_by_sample_path(case, sensor, faults, expected):
+    """With a real sensor (the MRU, its estimator) the readings, estimates and references
+    computed a block ahead, and the supervisor's one-check path, give the series and events of
+    the general composition one sample at a time, bit for bit (the same arithmetic, in the
+    same order: only when it is done differs)."""
+    spec = _short("roll-sine", "adaptive-robust", duration=2.5, sensor=sensor, faults=faults)
+    if case == "beyond the stroke":
+        spec = spec.replace(ship_motion={"type": "sine", "dof": "roll", "amplitude": 0.3,
+                                         "frequency": 0.25})  # fmt: skip
+    runs = [
+        Simulator(spec, build_controller(spec), block_ahead=ahead).run() for ahead in (True, False)
+    ]
+    fast, full = runs
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    kinds = {event["kind"] for event in full.events}
+    assert (expected in kinds) if expected else not kinds, kinds

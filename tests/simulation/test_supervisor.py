@@ -135,3 +135,31 @@ def test_the_end_stop_guard_closes_a_valve_driving_a_leg_into_either_end(end):
     # driven away from the end: untouched
     away = supervisor.command(0.02, -u, Measurement(0.02, lengths, pressures, ship))
     np.testing.assert_array_equal(away, -u)
+
+
+def test_the_one_check_path_refuses_a_stale_reading_and_takes_a_fresh_one():
+    """``quiet_sample`` with a reading's stamp: one older than the stale time is left to
+    ``reading`` (which reports it), one on time is taken (a moving ship in mid-stroke, the
+    legs on their reference, pressures inside the bounds: nothing to do)."""
+    from stewart_pin.simulation.faults import SensorReading
+
+    supervisor = Supervisor(SupervisorParams(), PLATFORM, HydraulicParams.paper())
+    mid = _heave_for_leg_length(0.5 * (LMIN + LMAX))
+    pressures = np.column_stack([np.full(6, 8e6), np.full(6, 4e6)])
+    dt = 0.01
+    measured = GENERATOR(_ship(mid)).leg_lengths
+    for k in range(300):  # 3 s (past the load baseline's start): the checks' memory set
+        t = k * dt
+        ship = _ship(mid + 1e-3 * math.sin(t), 1e-3 * math.cos(t), -1e-3 * math.sin(t))
+        used = supervisor.reading(t, SensorReading(ship, t))
+        measurement = Measurement(t, measured, pressures, used)
+        measured = np.array(supervisor.reference(t, measurement, GENERATOR(used), dt).leg_lengths)
+    t = 300 * dt
+    ship = _ship(mid + 1e-3 * math.sin(t), 1e-3 * math.cos(t), -1e-3 * math.sin(t))
+    reference = GENERATOR(ship)
+    stale = t - 2.0 * supervisor.stale_time
+    assert not supervisor.quiet_sample(t, ship, measured, pressures, math.nan, reference, dt,
+                                       stamp=stale)  # fmt: skip
+    assert supervisor.quiet_sample(t, ship, measured, pressures, math.nan, reference, dt,
+                                   stamp=t - 0.5 * supervisor.stale_time)  # fmt: skip
+    assert supervisor.mode == NORMAL and not supervisor.events

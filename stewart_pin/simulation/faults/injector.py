@@ -131,6 +131,12 @@ class FaultInjector:
         return fault.supply_pressure(t, self._supply, self._return)
 
     @property
+    def acts_on_sensor(self) -> bool:
+        """Whether any fault changes the sensor's readings (else :meth:`sensor` passes the
+        healthy reading through, whenever it is asked)."""
+        return bool(self._sensor_faults)
+
+    @property
     def changes_supply(self) -> bool:
         return self._pump is not None
 
