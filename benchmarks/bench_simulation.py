@@ -8,7 +8,8 @@ allocations), then ``--repeat`` timed runs. It prints the wall time of a simulat
 divided by the time of one ``pin.constraintDynamics`` call on the plant's own model (six loop
 closures and the ship held by a 6-D constraint), measured in the same process just before the
 case, so the figure does not depend on how fast the shared machine is at the moment; best and
-median of the runs, and the real-time factor beside it.
+median of the runs, and the real-time factor beside it. Each run is divided by the call timed
+just before it (the machine is shared: its speed drifts between runs).
 
 Cases (issue 18):
 
@@ -62,8 +63,8 @@ def case_spec(case: str, duration: float):
 def constraint_dynamics_us(simulator) -> float:
     """Median time of one ``pin.constraintDynamics`` call on the simulator's plant model [us]:
     the model's six loop constraints and the ship joint held by a 6-D constraint (as
-    :meth:`StewartDynamics.constrained_forward_dynamics` sets them up), at the run's initial
-    state."""
+    :meth:`StewartDynamics.constrained_forward_dynamics` sets them up), the platform at its
+    neutral pose, at rest, on a ship at rest (the same state for every case)."""
     stewart = simulator.plant_model
     model = stewart.model
     cmodels = pin.StdVec_RigidConstraintModel()
@@ -81,8 +82,8 @@ def constraint_dynamics_us(simulator) -> float:
     data = model.createData()
     pin.initConstraintDynamics(model, data, cmodels, cdatas)
     settings = pin.ProximalSettings(1e-14, 1e-12, 3)
-    pose, xi, _ = simulator.initial_state()
-    tree = stewart.tree_map(pose, xi)
+    xi = np.zeros(6)
+    tree = stewart.tree_map(stewart.neutral_pose(), xi)
     v, tau = tree.G @ xi, np.zeros(model.nv)
     q = tree.q
     return median_us(lambda: pin.constraintDynamics(model, data, q, v, tau, cmodels, cdatas,
@@ -93,11 +94,15 @@ def measure(case: str, duration: float, repeat: int) -> dict[str, float]:
     """Best and median cost of a simulated second of ``case``, in constraintDynamics calls."""
     spec = case_spec(case, duration)
     build_simulator(spec).run()  # warm-up (numba caches, allocations)
-    cd_us = constraint_dynamics_us(build_simulator(spec))
-    factors = [build_simulator(spec).run().real_time_factor for _ in range(max(1, repeat))]
-    calls = sorted(1e6 / factor / cd_us for factor in factors)
+    factors, calls, cd = [], [], []
+    for _ in range(max(1, repeat)):  # (each run against the call timed just before it)
+        simulator = build_simulator(spec)
+        cd.append(constraint_dynamics_us(simulator))
+        factors.append(simulator.run().real_time_factor)
+        calls.append(1e6 / factors[-1] / cd[-1])
+    calls.sort()
     return {
-        "cd_us": cd_us,
+        "cd_us": statistics.median(cd),
         "best": calls[0],
         "median": statistics.median(calls),
         "factor_best": max(factors),
@@ -120,8 +125,9 @@ def main() -> None:
         print(
             f"{case:<10} {args.duration:g} s simulated, adaptive robust: a simulated second "
             f"costs {r['best']:.0f} pin.constraintDynamics calls (best of {r['runs']}; median "
-            f"{r['median']:.0f}; one call {r['cd_us']:.1f} us); {r['factor_best']:.1f}x real "
-            f"time (median {r['factor_median']:.1f}x); target <= {TARGETS[case]:.0f}"
+            f"{r['median']:.0f}; one call {r['cd_us']:.1f} us, median); "
+            f"{r['factor_best']:.1f}x real time (median {r['factor_median']:.1f}x); "
+            f"target <= {TARGETS[case]:.0f}"
         )
 
 
