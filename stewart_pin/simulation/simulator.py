@@ -69,7 +69,7 @@ import time as wallclock
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -147,6 +147,15 @@ _OFFSET_BOUND = 1.0
 
 _BLOCK = 2000
 """Integration steps per block (ship motion sampled per block; checkpoints at block starts)."""
+
+
+class LoopState(NamedTuple):
+    """The integrated state between steps, and the command the controller sent last."""
+
+    pose: pin.SE3  # the platform in the ship
+    xi: np.ndarray  # its twist (ship axes) [m/s, rad/s]
+    hyd: np.ndarray  # the hydraulic state: P1, P2 [Pa], spool, spool rate
+    u: np.ndarray  # the controller's last command [mA]
 
 
 class ValvesClosed:
@@ -316,6 +325,7 @@ class Simulator:
         self._rotation_wp = pose_wp.rotation.copy()
         self._position_wp = pose_wp.translation.copy()
         self._last_loop_residual: float | None = None
+        self._time_now = 0.0  # the step the loop is at (for the messages of a failure)
         self._imax = self.hydraulics.params.rated_current
 
     # ------------------------------------------------------------------ one step
@@ -414,9 +424,25 @@ class Simulator:
         if directory is None:
             keep_series = True
         n_steps = int(round(spec.duration / spec.step))
-        events: list[dict[str, Any]] = []
-        wall_before = 0.0
-        # ---- set up everything that can fail before a directory is touched
+        writer, start_step, state, events, wall_before = self._start(directory, resume, n_steps)
+        self.stale_lock = writer.lock.stale if writer is not None else None
+        try:
+            with DeferredInterrupts() as interrupts:
+                return self._loop(
+                    writer, progress, keep_series, resume, n_steps, start_step, state, events,
+                    wall_before, interrupts,
+                )  # fmt: skip
+        finally:
+            if writer is not None and not writer.closed:
+                writer.abandon()  # (a failure in the closing itself: the lock goes with it)
+
+    # ------------------------------------------------------------------ start, block, finish
+    def _start(self, directory, resume: bool, n_steps: int):
+        """Everything that can fail before a directory is touched, then the run's first state:
+        restored from the checkpoint (``resume``) or the platform on its reference at rest.
+        Returns ``(writer or None, first step, (pose, xi, hyd, u), events, wall time before)``.
+        """
+        spec = self.spec
         checkpoints = directory is not None and _can_checkpoint(self.controller)
         if directory is not None and spec.checkpoint_interval > 0.0 and not checkpoints:
             raise SimulationError(
@@ -428,56 +454,42 @@ class Simulator:
             lock = DirectoryLock(directory)  # before the checkpoint is read: one writer
             try:
                 checkpoint = self._checked_checkpoint(directory, n_steps)
-                start_step = int(checkpoint["step"])
-                pose, xi, hyd, u = self._restore(checkpoint)
+                state = LoopState(*self._restore(checkpoint))
                 events = list(checkpoint["events"])
                 wall_before = float(checkpoint["wall_time"])
             except BaseException:
                 lock.release()
                 raise
             writer = ResultsWriter.reopen(directory, int(checkpoint["samples"]), lock=lock)
-        else:
-            start_step = 0
-            pose, xi, hyd = self.initial_state()
-            if self.lock_legs:
-                xi = np.zeros(6)
-            self._mechanism[:] = 0.0
-            self._since_evaluation = 0
-            u = np.zeros(6)
-            self._u_valve = u
-            ship0 = self.motion.state(0.0)
-            _, lengths0, *_ = legs_kernel(
-                self._base, self._top, pose.rotation, pose.translation, _ZERO6
+            return writer, int(checkpoint["step"]), state, events, wall_before
+        pose, xi, hyd = self.initial_state()
+        if self.lock_legs:
+            xi = np.zeros(6)
+        self._mechanism[:] = 0.0
+        self._since_evaluation = 0
+        u = np.zeros(6)
+        self._u_valve = u
+        ship0 = self.motion.state(0.0)
+        _, lengths0, *_ = legs_kernel(
+            self._base, self._top, pose.rotation, pose.translation, _ZERO6
+        )
+        pressures0 = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
+        # the controller starts from what it measures (a bumpless start: the loop was holding)
+        self.controller.reset(
+            Measurement(
+                0.0, lengths0, pressures0, ship0, valve_currents=hyd[self.hydraulics.spool].copy()
             )
-            pressures0 = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
-            # the controller starts from what it measures (a bumpless start: the loop was holding)
-            self.controller.reset(
-                Measurement(
-                    0.0,
-                    lengths0,
-                    pressures0,
-                    ship0,
-                    valve_currents=hyd[self.hydraulics.spool].copy(),
-                )
-            )
-            writer = ResultsWriter(directory, spec.to_toml_string()) if directory else None
-        self.stale_lock = writer.lock.stale if writer is not None else None
-        try:
-            with DeferredInterrupts() as interrupts:
-                return self._loop(
-                    spec, writer, progress, keep_series, resume, n_steps, start_step,
-                    pose, xi, hyd, u, events, wall_before, interrupts,
-                )  # fmt: skip
-        finally:
-            if writer is not None and not writer.closed:
-                writer.abandon()  # (a failure in the closing itself: the lock goes with it)
+        )
+        writer = ResultsWriter(directory, spec.to_toml_string()) if directory else None
+        return writer, 0, LoopState(pose, xi, hyd, u), [], 0.0
 
     def _loop(
-        self, spec, writer, progress, keep_series, resume, n_steps, start_step,
-        pose, xi, hyd, u, events, wall_before, interrupts,
+        self, writer, progress, keep_series, resume, n_steps, start_step, state, events,
+        wall_before, interrupts,
     ) -> SimulationResult:  # fmt: skip
-        """The loop of :meth:`run` and its closing (the run's state set up)."""
-        directory = writer.directory if writer is not None else None
+        """The blocks of :meth:`run` (checkpoints and signals between them), then
+        :meth:`_finish`."""
+        spec = self.spec
         h = spec.step
         chunk = _BLOCK
         memory: dict[str, list] = {name: [] for name in SERIES}
@@ -488,6 +500,7 @@ class Simulator:
             bar = tqdm(total=n_steps, initial=start_step, unit="step", desc=spec.name,
                        leave=False)  # fmt: skip
         callback = progress if callable(progress) else None
+        sink = (writer, memory if keep_series else None, callback)
         every = 0
         if writer is not None and spec.checkpoint_interval > 0.0:
             every = max(1, int(round(spec.checkpoint_interval / (chunk * h))))
@@ -495,12 +508,7 @@ class Simulator:
         error: BaseException | None = None
         stopped_at: int | None = n_steps  # a block boundary the loop ended at (None: inside)
         start = wallclock.perf_counter()
-        lengths = rates = force = None
-        time_now = start_step * h
-        # (the loop's constants and methods as locals: one lookup per run, not per step)
-        substeps, output_every, lock_legs = self.substeps, self.output_every, self.lock_legs
-        supply_changes = self._supply_changes
-        control, rk4 = self._control, self._rk4
+        self._time_now = start_step * h
         try:
             for block in range(start_step, n_steps, chunk):
                 if interrupts.received:
@@ -512,90 +520,18 @@ class Simulator:
                 if every and block > start_step and (block // chunk) % every == 0:
                     writer.flush()
                     self._write_checkpoint(
-                        writer, block, pose, xi, hyd, u, events,
+                        writer, block, *state, events,
                         wall_before + wallclock.perf_counter() - start,
                     )  # fmt: skip
                 count = min(chunk, n_steps - block)
-                times_array = (block + np.arange(count)) * h
-                ship = self.motion.sample(times_array)
-                bad_sample = _first_non_finite(ship)  # (the states are then built unchecked)
-                times = times_array.tolist()  # (Python floats: cheaper scalar arithmetic)
-                ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
-                # the references of the true ship states, ahead (a perfect sensor reads them)
-                self._references = (
-                    self.reference.block(
-                        ship.rotation, ship.position, ship.twist, ship.acceleration
-                    )
-                    if self.block_ahead and self._perfect and self.faults is None
-                    else None
-                )
-                # an imperfect sensor's readings of the block, measured at once (up to a bad
-                # sample; a reading that cannot be built leaves it to the sample's own call)
-                self._sensor_block = self._readings = None
-                # (with faults: only ahead, and only when none acts on the sensor)
-                faults = self.faults
-                if not self._perfect and (
-                    faults is None or (self.block_ahead and not faults.acts_on_sensor)
-                ):
-                    ahead = times_array if bad_sample < 0 else times_array[:bad_sample]
-                    try:
-                        self._sensor_block = self.sensor.measure_block(ahead, self.motion)
-                    except NonFiniteError:
-                        self._sensor_block = None
-                    if self.block_ahead and self._sensor_block is not None:
-                        self._readings_ahead(block, times, ship)
-                for j in range(count):
-                    step = block + j
-                    time_now = times[j]
-                    if j == bad_sample:
-                        _raise_non_finite(ship, j, time_now)
-                    if time_now >= self._next_shift:
-                        self._apply_payload(time_now, events)
-                    if step % substeps == 0:
-                        u = control(time_now, pose, hyd, ship, j, events)
-                    if supply_changes:
-                        self._supply_at(time_now)
-                    if lock_legs:
-                        new_pose, new_xi, new_hyd = pose, xi, hyd
-                        _, lengths, *_ = legs_kernel(
-                            self._base, self._top, pose.rotation, pose.translation, xi
-                        )
-                        rates, force = _ZERO6, self.hydraulics.force(hyd, lengths, _ZERO6)
-                        code = 1
-                    else:
-                        new_pose, new_xi, new_hyd, lengths, rates, force, code = rk4(
-                            pose, xi, hyd, self._u_valve, ship, ship_qs, j, h
-                        )
-                    if step % output_every == 0:
-                        sample = self._sample(
-                            time_now,
-                            pose,
-                            hyd,
-                            u,
-                            ship,
-                            j,
-                            ship_qs[j],
-                            lengths,
-                            rates,
-                            force,
-                            loop=(step % (50 * output_every) == 0),
-                        )
-                        if writer is not None:
-                            writer.append(sample)
-                        if keep_series:
-                            for name, value in sample.items():
-                                memory[name].append(value)
-                    pose, xi, hyd = new_pose, new_xi, new_hyd
-                    if code:  # (the compiled step checked the new state: 0 is sound)
-                        self._check(time_now + h, pose, xi, hyd)
-                    if callback is not None:
-                        callback(time_now + h)
+                state = self._block(block, count, state, events, sink)
                 if bar is not None:
                     bar.update(count)
         except RunInterrupted as interrupt:
             status, reason, error = "partial", str(interrupt), interrupt
         except KeyboardInterrupt as interrupt:
-            status, reason, error = "partial", f"interrupted at t = {time_now:.4f} s", interrupt
+            status, reason = "partial", f"interrupted at t = {self._time_now:.4f} s"
+            error = interrupt
             stopped_at = None  # (inside a block: the last periodic checkpoint stands)
         except ResultsWriteError as failure:
             status, reason, error = "partial", str(failure), failure
@@ -604,17 +540,116 @@ class Simulator:
             status, reason, error = "partial", str(diverged), diverged
             stopped_at = None
         except StewartPinError as failure:
-            status, reason = "partial", f"t = {time_now:.4f} s: {failure}"
-            error = SimulationDivergedError(str(failure), time_now, {})
+            status, reason = "partial", f"t = {self._time_now:.4f} s: {failure}"
+            error = SimulationDivergedError(str(failure), self._time_now, {})
             stopped_at = None
         except Exception as failure:  # a bug: keep what was written, marked partial, re-raise
-            status, reason = "partial", f"t = {time_now:.4f} s: internal error: {failure!r}"
+            status, reason = "partial", f"t = {self._time_now:.4f} s: internal error: {failure!r}"
             error = failure
             stopped_at = None
         finally:
             if bar is not None:
                 bar.close()
         wall = wall_before + wallclock.perf_counter() - start
+        # (a block left inside: ``state`` is its start's, used only at a block boundary)
+        return self._finish(
+            writer, memory, keep_series, resume, status, reason, error, stopped_at, state,
+            events, wall,
+        )  # fmt: skip
+
+    def _block_ahead(self, block: int, count: int):
+        """What the block needs before its first step: the true ship motion of its steps (and
+        the index of a non-finite sample, -1: none), their times, the ship's free-flyer
+        configurations, and what is exogenous to the plant computed ahead (the references of a
+        perfect sensor, or the readings of a real one; see ``block_ahead``)."""
+        h = self.spec.step
+        times_array = (block + np.arange(count)) * h
+        ship = self.motion.sample(times_array)
+        bad_sample = _first_non_finite(ship)  # (the states are then built unchecked)
+        times = times_array.tolist()  # (Python floats: cheaper scalar arithmetic)
+        ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
+        faults = self.faults
+        # the references of the true ship states, ahead (a perfect sensor reads them)
+        self._references = (
+            self.reference.block(ship.rotation, ship.position, ship.twist, ship.acceleration)
+            if self.block_ahead and self._perfect and faults is None
+            else None
+        )
+        # an imperfect sensor's readings of the block, measured at once (up to a bad sample;
+        # a reading that cannot be built leaves it to the sample's own call); with faults:
+        # only ahead, and only when none acts on the sensor
+        self._sensor_block = self._readings = None
+        if not self._perfect and (
+            faults is None or (self.block_ahead and not faults.acts_on_sensor)
+        ):
+            ahead = times_array if bad_sample < 0 else times_array[:bad_sample]
+            try:
+                self._sensor_block = self.sensor.measure_block(ahead, self.motion)
+            except NonFiniteError:
+                self._sensor_block = None
+            if self.block_ahead and self._sensor_block is not None:
+                self._readings_ahead(block, times, ship)
+        return ship, bad_sample, times, ship_qs
+
+    def _block(self, block: int, count: int, state: LoopState, events: list, sink) -> LoopState:
+        """The ``count`` steps of one block from ``state``: controller
+        samples, plant steps, output samples into ``sink`` ``(writer or None, the series in
+        memory or None, progress callback or None)``. Returns the state at the block's end."""
+        h = self.spec.step
+        ship, bad_sample, times, ship_qs = self._block_ahead(block, count)
+        writer, memory, callback = sink
+        pose, xi, hyd, u = state
+        # (the loop's constants and methods as locals: one lookup per block, not per step)
+        substeps, output_every, lock_legs = self.substeps, self.output_every, self.lock_legs
+        supply_changes = self._supply_changes
+        control, rk4 = self._control, self._rk4
+        for j in range(count):
+            step = block + j
+            time_now = self._time_now = times[j]
+            if j == bad_sample:
+                _raise_non_finite(ship, j, time_now)
+            if time_now >= self._next_shift:
+                self._apply_payload(time_now, events)
+            if step % substeps == 0:
+                u = control(time_now, pose, hyd, ship, j, events)
+            if supply_changes:
+                self._supply_at(time_now)
+            if lock_legs:
+                new_pose, new_xi, new_hyd = pose, xi, hyd
+                _, lengths, *_ = legs_kernel(
+                    self._base, self._top, pose.rotation, pose.translation, xi
+                )
+                rates, force = _ZERO6, self.hydraulics.force(hyd, lengths, _ZERO6)
+                code = 1
+            else:
+                new_pose, new_xi, new_hyd, lengths, rates, force, code = rk4(
+                    pose, xi, hyd, self._u_valve, ship, ship_qs, j, h
+                )
+            if step % output_every == 0:
+                sample = self._sample(
+                    time_now, pose, hyd, u, ship, j, ship_qs[j], lengths, rates, force,
+                    loop=(step % (50 * output_every) == 0),
+                )  # fmt: skip
+                if writer is not None:
+                    writer.append(sample)
+                if memory is not None:
+                    for name, value in sample.items():
+                        memory[name].append(value)
+            pose, xi, hyd = new_pose, new_xi, new_hyd
+            if code:  # (the compiled step checked the new state: 0 is sound)
+                self._check(time_now + h, pose, xi, hyd)
+            if callback is not None:
+                callback(time_now + h)
+        return LoopState(pose, xi, hyd, u)
+
+    def _finish(
+        self, writer, memory, keep_series, resume, status, reason, error, stopped_at, state,
+        events, wall,
+    ) -> SimulationResult:  # fmt: skip
+        """The run's closing: the series flushed (and the last checkpoint, at a block
+        boundary), the metrics, the status; the loop's error raised after it."""
+        spec = self.spec
+        directory = writer.directory if writer is not None else None
         events.sort(key=lambda e: e["time"])
         stroke = (self._length_min, self._length_max)
         rated = self.hydraulics.params.rated_current
@@ -622,7 +657,7 @@ class Simulator:
             try:
                 if isinstance(error, ResultsWriteError):
                     raise error
-                end_time = self._close_series(writer, stopped_at, pose, xi, hyd, u, events, wall)
+                end_time = self._close_series(writer, stopped_at, *state, events, wall)
             except ResultsWriteError as failure:
                 writer.fail(str(failure))
                 raise failure from None
