@@ -35,11 +35,18 @@ So the adaptive robust controller's sub-micron residuals (ideal sensors) sit at 
 the integration error, and their digits below 0.1 um are not meaningful.
 
 The controller runs at its own rate with a zero-order hold; it sees only what a real one sees
-(:class:`~stewart_pin.reference.Measurement`). With a perfect sensor and no faults, the
-references of each block of true ship states are computed ahead
-(:meth:`~stewart_pin.reference.ReferenceGenerator.block`), and a sample on which the supervisor
-has nothing to do goes through its one-check path (:meth:`.Supervisor.quiet_sample`); a test runs
-each case with and without both and finds the series and events equal, bit for bit.
+(:class:`~stewart_pin.reference.Measurement`). What is exogenous to the plant is computed a
+block ahead (``Simulator(..., block_ahead=True)``, the default): with a perfect sensor and no
+faults, the references of each block of true ship states
+(:meth:`~stewart_pin.reference.ReferenceGenerator.block`); with a real sensor (and no fault that
+acts on the sensor), its readings, the estimator's estimates of the block's controller samples
+and their references, so the estimator sees the same readings at the same times and its state
+at a block boundary, where checkpoints are written, is the same. A sample on which the
+supervisor has nothing to do goes through its one-check path (:meth:`.Supervisor.quiet_sample`,
+which also refuses a stale stamp). Tests run each case with ``block_ahead`` and without (one
+sample at a time through the general composition) and find the series and events equal, bit for
+bit: ideal, supervisor-reduced, sensor, sensor and supervisor-reduced, a valve fault, a sensor
+fault.
 
 One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
 sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
