@@ -8,8 +8,10 @@ allocations), then ``--repeat`` timed runs. It prints the wall time of a simulat
 divided by the time of one ``pin.constraintDynamics`` call on the plant's own model (six loop
 closures and the ship held by a 6-D constraint), measured in the same process just before the
 case, so the figure does not depend on how fast the shared machine is at the moment; best and
-median of the runs, and the real-time factor beside it. Each run is divided by the call timed
-just before it (the machine is shared: its speed drifts between runs).
+median of the runs, and the real-time factor beside it (also as calls of the one timed when the
+process started: after a run the same call can time up to 30 % slower in the same process).
+Each run is divided by the call timed just before it (the machine is shared: its speed drifts
+between runs).
 
 Cases (issue 18):
 
@@ -26,11 +28,11 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from _timing import median_us
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -60,8 +62,22 @@ def case_spec(case: str, duration: float):
     return spec
 
 
+def best_us(function, repeat: int = 15, number: int = 200) -> float:
+    """The fastest of ``repeat`` runs of the mean time of ``number`` calls [us] (one warm-up):
+    on a shared machine the other users' bursts only ever add time, so the least is the
+    machine's own speed."""
+    function()
+    samples = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            function()
+        samples.append((time.perf_counter() - start) / number * 1e6)
+    return min(samples)
+
+
 def constraint_dynamics_us(simulator) -> float:
-    """Median time of one ``pin.constraintDynamics`` call on the simulator's plant model [us]:
+    """Time of one ``pin.constraintDynamics`` call on the simulator's plant model [us]:
     the model's six loop constraints and the ship joint held by a 6-D constraint (as
     :meth:`StewartDynamics.constrained_forward_dynamics` sets them up), the platform at its
     neutral pose, at rest, on a ship at rest (the same state for every case)."""
@@ -86,12 +102,14 @@ def constraint_dynamics_us(simulator) -> float:
     tree = stewart.tree_map(stewart.neutral_pose(), xi)
     v, tau = tree.G @ xi, np.zeros(model.nv)
     q = tree.q
-    return median_us(lambda: pin.constraintDynamics(model, data, q, v, tau, cmodels, cdatas,
+    return best_us(lambda: pin.constraintDynamics(model, data, q, v, tau, cmodels, cdatas,
                                                     settings))  # fmt: skip
 
 
-def measure(case: str, duration: float, repeat: int) -> dict[str, float]:
-    """Best and median cost of a simulated second of ``case``, in constraintDynamics calls."""
+def measure(case: str, duration: float, repeat: int, cd_start: float) -> dict[str, float]:
+    """Best and median cost of a simulated second of ``case``, in constraintDynamics calls:
+    each run against the call timed just before it, and the best also against ``cd_start``
+    (the call timed when the process started, before any run)."""
     spec = case_spec(case, duration)
     build_simulator(spec).run()  # warm-up (numba caches, allocations)
     factors, calls, cd = [], [], []
@@ -104,6 +122,7 @@ def measure(case: str, duration: float, repeat: int) -> dict[str, float]:
     return {
         "cd_us": statistics.median(cd),
         "best": calls[0],
+        "best_start": 1e6 / max(factors) / cd_start,
         "median": statistics.median(calls),
         "factor_best": max(factors),
         "factor_median": statistics.median(factors),
@@ -117,17 +136,19 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3, help="timed runs per case")
     parser.add_argument("--cases", nargs="+", default=list(TARGETS), choices=list(TARGETS))
     args = parser.parse_args()
+    cd_start = constraint_dynamics_us(build_simulator(case_spec("roll-sine", args.duration)))
+    print(f"pin.constraintDynamics at the process start: {cd_start:.1f} us")
     for case in args.cases:
         if case == "head-sea" and not MSS.exists():
             print(f"skipping head-sea: {MSS} not found")
             continue
-        r = measure(case, args.duration, args.repeat)
+        r = measure(case, args.duration, args.repeat, cd_start)
         print(
             f"{case:<10} {args.duration:g} s simulated, adaptive robust: a simulated second "
             f"costs {r['best']:.0f} pin.constraintDynamics calls (best of {r['runs']}; median "
             f"{r['median']:.0f}; one call {r['cd_us']:.1f} us, median); "
-            f"{r['factor_best']:.1f}x real time (median {r['factor_median']:.1f}x); "
-            f"target <= {TARGETS[case]:.0f}"
+            f"{r['factor_best']:.1f}x real time (median {r['factor_median']:.1f}x) = "
+            f"{r['best_start']:.0f} calls of the process start's; target <= {TARGETS[case]:.0f}"
         )
 
 
