@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from stewart_pin.errors import PluginError
+from stewart_pin.errors import ParameterError, PluginError
 from stewart_pin.params.base import Params
 from stewart_pin.registry import Registry
 
@@ -84,6 +84,14 @@ def _check(name: str, value: Any) -> ControllerEntry:
                           "'name' field")  # fmt: skip
     if not callable(value.factory):
         raise PluginError(f"controller {name!r}: its factory is not callable")
+    try:  # the name must be one its spec class reads (else every use would fail)
+        spec_class.from_dict({"name": name})
+    except ParameterError as error:
+        if error.field == "name":
+            raise PluginError(
+                f"controller {name!r}: its spec class {spec_class.__name__} does not take "
+                f"this name ({error})"
+            ) from None
     return value
 
 

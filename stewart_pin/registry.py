@@ -67,7 +67,6 @@ class Registry(Generic[T]):
             )
         entry = self._check(name, value)
         self._entries[name] = entry
-        self._broken.pop(name, None)
         return entry
 
     def unregister(self, name: str) -> None:
@@ -79,11 +78,17 @@ class Registry(Generic[T]):
             return
         self._plugins_read = True
         for point in metadata.entry_points(group=self.group):
-            if point.name in self._entries:
-                continue  # a part of the library, or registered at run time, comes first
             where = f"entry point {point.name!r} = {point.value!r} of group {self.group!r}"
+            if point.name in self._entries:  # the library's part, or one registered at run time
+                self._broken[point.name] = (
+                    f"{where} is shadowed by the {self.role} of the same name registered "
+                    "before it (rename the plugin's entry point)"
+                )
+                continue
             try:
                 value = point.load()
+                if point.name in self._entries:  # its module registered it on import
+                    continue
                 self.register(point.name, value)
             except PluginError as error:
                 self._broken[point.name] = f"{where}: {error}"
@@ -102,7 +107,7 @@ class Registry(Generic[T]):
         self._read_plugins()
         if name in self._entries:
             return self._entries[name]
-        if name in self._broken:
+        if name in self._broken:  # (a plugin that failed to load)
             raise PluginError(self._broken[name])
         raise KeyError(name)
 
@@ -116,7 +121,8 @@ class Registry(Generic[T]):
         return tuple(self._entries)
 
     def broken(self) -> dict[str, str]:
-        """Installed plugins that failed to load: name -> reason."""
+        """Installed plugins that failed to load, or that a part of the same name shadows:
+        name -> reason."""
         self._read_plugins()
         return dict(self._broken)
 

@@ -57,3 +57,26 @@ def test_a_broken_plugin_is_listed_as_broken_and_the_others_still_load(monkeypat
     with pytest.raises(PluginError, match="expected a positive int"):
         registry.get("wrong")
     assert set(registry.broken()) == {"bad", "wrong"}
+
+
+def test_a_plugin_shadowed_by_a_part_of_its_name_is_reported_and_one_that_registers_itself_is_not(
+    monkeypatch,
+):
+    registry = Registry("number", "stewart_pin.test_shadow", _positive)
+
+    def registers_itself():
+        registry.register("self-made", 5)
+        return 5
+
+    points = [_Point("builtin", "pkg:B", lambda: 9), _Point("self-made", "pkg:S", registers_itself)]
+    group_name = "stewart_pin.test_shadow"
+
+    def entry_points(group):
+        return points if group == group_name else []
+
+    monkeypatch.setattr(metadata, "entry_points", entry_points)
+    registry.register("builtin", 1)
+    assert registry.get("builtin") == 1  # the library's part stands
+    assert registry.get("self-made") == 5
+    assert set(registry.broken()) == {"builtin"}
+    assert "shadowed" in registry.broken()["builtin"]

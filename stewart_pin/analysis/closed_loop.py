@@ -241,7 +241,9 @@ def linearise(
     G_B[:N_PLANT] = gamma_u
     G_C = np.hstack([Dx, Cz])
     loop = control.ss(G_A, G_B, -G_C, np.zeros((6, 6)), dt=T)
-    sensor = spec.sensor or {}
+    from ..ship import sensor_params_from_spec
+
+    sensor = sensor_params_from_spec(spec.sensor, "sensor")  # a preset's figures, units read
     return ClosedLoopModel(
         spec=spec,
         point=point,
@@ -252,8 +254,8 @@ def linearise(
         system=system,
         loop=loop,
         state_names=(*STATE_NAMES, *(f"controller.{s}" for s in ctrl.names)),
-        latency=float(sensor.get("latency", 0.0)),
-        sensor_rate=float(sensor.get("sample_rate", 0.0)),
+        latency=float(sensor.latency),
+        sensor_rate=float(sensor.sample_rate),
         settled=controller,
     )
 

@@ -45,6 +45,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ResultsError, StewartPinError
+from ..simulation.lock import ResultsLockedError
+from ..simulation.results import ResultsWriteError
 
 __all__ = ["run_case", "outcome_from_disk", "disk_state", "record_failure", "case_lock",
            "read_sessions"]  # fmt: skip
@@ -157,6 +159,8 @@ def _run_locked(path: Path, run: dict[str, Any], keep: str) -> dict[str, Any]:
             try:
                 _note_session(path, "resumed", _checkpoint_time(path, spec.step))
                 runner.resume(path, keep_series=False)
+            except (ResultsWriteError, ResultsLockedError):
+                raise  # a full disk or another writer: the checkpoint stays, the case fails
             except ResultsError as error:  # no usable checkpoint: the worker died before it
                 _note_session(path, "restarted", reason=str(error))
                 runner.run(spec, path, keep_series=False)

@@ -338,7 +338,9 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         if getattr(reading, "nan", False):
             self._rejected += 1
             return EstimatedReading(ship, stamp, fresh, nan=True)
-        if stamp != self._stamp or not math.isfinite(self._tau):
+        # a stamp that does not move forward (a repeat, or a latency spike's older sample)
+        # carries nothing new for the filter, which never predicts backward in time
+        if stamp > self._stamp or not math.isfinite(self._tau):
             coordinates = ship_coordinates(ship)
             values = coordinates.reshape(-1)
             if not np.all(np.isfinite(values)):

@@ -72,12 +72,13 @@ def estimator_params_from_spec(spec: Mapping[str, Any] | None, path: str = "esti
                 f"the estimator is off: no tuning keys allowed, got {sorted(data)}", path
             )
         return _OFF, None
-    if not isinstance(name, str) or name not in ESTIMATORS:
+    try:
+        kind = ESTIMATORS.get(name).params_class  # (PluginError: a plugin that failed to load)
+    except (KeyError, TypeError):
         raise EstimatorSpecError(
             f"unknown estimator {name!r}; known: {sorted([*ESTIMATORS.names(), _OFF])}",
             f"{path}.name",
-        )
-    kind = ESTIMATORS.get(name).params_class
+        ) from None
     try:
         return name, kind.from_dict(data, path)
     except ParameterError as error:

@@ -234,12 +234,17 @@ class ResultsWriter:
         self.samples = 0
         self.closed = False
 
-    def _give_up(self) -> None:
-        """After a failed write: close what can be closed, release the lock."""
+    def _give_up(self, status: dict[str, Any] | None = None) -> None:
+        """After a failed write: close what can be closed, write ``status`` (as far as the disk
+        allows) while the lock is still held, then release the lock (so no other writer can
+        take the directory between the two)."""
         self.broken = True
         if self._file is not None:
             with contextlib.suppress(Exception):
                 self._file.close()
+        if status is not None:
+            with contextlib.suppress(ResultsWriteError):
+                self._write_status(status)
         self.lock.release()
 
     @classmethod
@@ -400,9 +405,7 @@ class ResultsWriter:
         self.closed = True
         try:
             if self.broken:
-                self._give_up()
-                with contextlib.suppress(ResultsWriteError):
-                    self._write_status({"status": "partial", "samples": self.samples, **extra})
+                self._give_up({"status": "partial", "samples": self.samples, **extra})
                 return self.directory
             try:
                 self.flush()
@@ -447,9 +450,7 @@ class ResultsWriter:
         if self.closed:
             return
         self.closed = True
-        self._give_up()
-        with contextlib.suppress(ResultsWriteError):
-            self._write_status({"status": "partial", "samples": self.samples, "reason": reason})
+        self._give_up({"status": "partial", "samples": self.samples, "reason": reason})
 
     def abandon(self) -> None:
         """Close the file without promoting it (the directory stays marked as running)."""

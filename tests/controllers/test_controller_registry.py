@@ -113,6 +113,9 @@ def test_a_malformed_controller_entry_is_refused():
         register_controller("x", Nameless, HoldController)
     with pytest.raises(PluginError, match="already registered"):
         register_controller("pid", HoldSpec, HoldController)
+    with pytest.raises(PluginError, match="does not take this name"):
+        register_controller("hold-other", HoldSpec, HoldController)  # its name is 'hold-test'
+    assert "hold-other" not in CONTROLLERS
     assert "x" not in CONTROLLERS
     assert isinstance(CONTROLLERS.get("pid"), ControllerEntry)
 

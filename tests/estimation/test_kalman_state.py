@@ -39,3 +39,23 @@ def test_a_bad_state_is_refused_naming_its_field_and_nothing_changes(estimator, 
     assert info.value.field == field
     after = estimator.get_state()
     assert all(np.array_equal(after[k], good[k], equal_nan=True) for k in good)
+
+
+def test_a_sample_stamped_before_the_last_one_never_moves_the_filter_backward(estimator):
+    """A latency spike delivers a sample older than the last one: the filter keeps its state
+    (a prediction over a negative interval would make its covariance indefinite)."""
+    from stewart_pin.ship import motion_from_spec
+    from stewart_pin.simulation.faults import SensorReading
+
+    motion = motion_from_spec({"type": "scenario", "name": "roll-sine"})
+    for k in range(1, 401):  # 2 s at 200 Hz
+        t = k / 200.0
+        estimator.reading(t, SensorReading(motion.state(t), t))
+    before = estimator.get_state()
+    estimator.reading(2.005, SensorReading(motion.state(1.5), 1.5))  # stamped 0.5 s back
+    after = estimator.get_state()
+    for name in ("translation_state", "translation_covariance", "rotation_covariance"):
+        assert np.array_equal(after[name], before[name]), name
+    for name in ("translation_covariance", "rotation_covariance"):
+        p = after[name].reshape(-1, *after[name].shape[-2:])
+        assert min(np.linalg.eigvalsh(m).min() for m in p) > 0.0
