@@ -123,7 +123,11 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         dashboard_address=":8787",
         silence_logs=logging.ERROR,
     )
-    client = Client(cluster)
+    try:
+        client = Client(cluster)
+    except BaseException:
+        cluster.close()
+        raise
     try:
         yield client
     finally:

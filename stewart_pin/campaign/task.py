@@ -51,7 +51,9 @@ from ..simulation.results import ResultsWriteError
 __all__ = ["run_case", "outcome_from_disk", "disk_state", "record_failure", "case_lock",
            "read_sessions"]  # fmt: skip
 
-_INTERRUPTED = "interrupted"
+_INTERRUPTED = ("interrupted", "stopped by")
+"""How a resumable partial run's reason starts: Ctrl-C, or a signal (SIGINT/SIGTERM) that the
+loop took at a block boundary."""
 FAILURE = "case_failure.json"
 SESSIONS = "sessions.json"
 

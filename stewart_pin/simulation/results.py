@@ -419,14 +419,19 @@ class ResultsWriter:
             _closing_stage("metrics")
             self._atomic(self.directory / "events.json", _json_dumps(events))
             _closing_stage("events")
-            os.replace(self._partial, self.directory / _SERIES)
+            try:
+                os.replace(self._partial, self.directory / _SERIES)
+            except OSError as error:
+                raise write_error(self.directory / _SERIES, error) from None
             _closing_stage("renamed")
             self._write_status({"status": status, "samples": self.samples, **extra})
             _closing_stage("status")
             if status == "complete":
                 checkpoint = self.directory / _CHECKPOINT
-                if checkpoint.exists():
-                    checkpoint.unlink()
+                try:
+                    checkpoint.unlink(missing_ok=True)
+                except OSError as error:  # (the run is complete; the checkpoint is left over)
+                    raise write_error(checkpoint, error) from None
             _closing_stage("checkpoint_removed")
         except ResultsWriteError as error:
             with contextlib.suppress(ResultsWriteError):
