@@ -32,21 +32,13 @@ import pinocchio as pin
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _cases import HEAD_SEA  # noqa: E402
+
 from stewart_pin._atomic import atomic_write_text  # noqa: E402
 from stewart_pin.runner import build_simulator  # noqa: E402
 from stewart_pin.ship import SENSOR_PRESETS, MotionSensorParams  # noqa: E402
 from stewart_pin.simulation import paper_run_spec  # noqa: E402
 
-MSS = ROOT.parent / "shared" / "data" / "mss-supply-vessel" / "supply.mat"
-HEAD_SEA = {
-    "type": "irregular",
-    "spectrum": {"type": "jonswap", "hs": "0.5 m", "tp": "8 s", "gamma": 3.3},
-    "rao": {"type": "mss", "path": str(MSS)},
-    "heading": "180 deg",
-    "seed": 1,
-    "ramp": "10 s",
-    "centre": [0.0, 0.0, 5.0],  # the RAO (keel) reference 5 m below the platform (z down)
-}
 SCENARIOS = ("roll-sine", "heave-sine", "heave-spectrum", "roll-spectrum", "head-sea")
 CONTROLLERS = ("pid", "pid-ff", "adaptive-robust")
 
@@ -211,9 +203,6 @@ def main(argv=None) -> int:
     parser.add_argument("--no-raw", action="store_true", help="skip the presets without estimator")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "sensing_results.md")
     args = parser.parse_args(argv)
-    if "head-sea" in args.scenarios and not MSS.exists():
-        print(f"skipping head-sea: {MSS} not found")
-        args.scenarios = [s for s in args.scenarios if s != "head-sea"]
     rows = []
     cases = [("perfect", True)]
     for preset in args.presets:

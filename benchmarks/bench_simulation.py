@@ -37,19 +37,11 @@ import pinocchio as pin
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _cases import HEAD_SEA  # noqa: E402
+
 from stewart_pin.runner import build_simulator  # noqa: E402
 from stewart_pin.simulation import paper_run_spec  # noqa: E402
 
-MSS = ROOT.parent / "shared" / "data" / "mss-supply-vessel" / "supply.mat"
-HEAD_SEA = {
-    "type": "irregular",
-    "spectrum": {"type": "jonswap", "hs": "0.5 m", "tp": "8 s", "gamma": 3.3},
-    "rao": {"type": "mss", "path": str(MSS)},
-    "heading": "180 deg",
-    "seed": 1,
-    "ramp": "10 s",
-    "centre": [0.0, 0.0, 5.0],  # the RAO (keel) reference 5 m below the platform (z down)
-}
 TARGETS = {"roll-sine": 1500.0, "head-sea": 1800.0}
 
 
@@ -139,9 +131,6 @@ def main() -> None:
     cd_start = constraint_dynamics_us(build_simulator(case_spec("roll-sine", args.duration)))
     print(f"pin.constraintDynamics at the process start: {cd_start:.1f} us")
     for case in args.cases:
-        if case == "head-sea" and not MSS.exists():
-            print(f"skipping head-sea: {MSS} not found")
-            continue
         r = measure(case, args.duration, args.repeat, cd_start)
         print(
             f"{case:<10} {args.duration:g} s simulated, adaptive robust: a simulated second "
