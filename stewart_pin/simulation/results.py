@@ -433,7 +433,10 @@ class ResultsWriter:
                 except OSError as error:  # (the run is complete; the checkpoint is left over)
                     raise write_error(checkpoint, error) from None
             _closing_stage("checkpoint_removed")
-        except ResultsWriteError as error:
+        except Exception as error:  # (a write error, or a bug: never left "running")
+            self.broken = True
+            with contextlib.suppress(Exception):
+                self._file.close()
             with contextlib.suppress(ResultsWriteError):
                 self._write_status(
                     {"status": "partial", "samples": self.samples, "reason": str(error)}

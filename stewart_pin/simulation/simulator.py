@@ -65,8 +65,9 @@ lock before it writes anything (a second writer gets :class:`~.lock.ResultsLocke
 SIGINT and SIGTERM stop the loop at the next block boundary, where a checkpoint is written and
 the run is closed ``partial`` before :class:`~.interrupts.RunInterrupted` is raised; a write
 error ends the run with :class:`~.results.ResultsWriteError` (the status marked partial where
-the disk allows); the closing writes a last checkpoint first, so a kill while closing leaves a
-directory that resumes.
+the disk allows); the closing writes a last checkpoint first (unless
+``checkpoint_interval = 0``: then none is ever written), so a kill while closing leaves a
+directory that resumes; any other failure while closing marks the run partial.
 """
 
 from __future__ import annotations
@@ -511,7 +512,7 @@ class Simulator:
         callback = progress if callable(progress) else None
         sink = (writer, memory if keep_series else None, callback)
         every = 0
-        if writer is not None and spec.checkpoint_interval > 0.0:
+        if self._checkpoints(writer):
             every = max(1, int(round(spec.checkpoint_interval / (chunk * h))))
         status, reason = "complete", ""
         error: BaseException | None = None
@@ -670,6 +671,9 @@ class Simulator:
             except ResultsWriteError as failure:
                 writer.fail(str(failure))
                 raise failure from None
+            except Exception as failure:  # (never left "running": marked partial, re-raised)
+                writer.fail(f"the closing failed: {failure}")
+                raise
             samples = writer.samples
         else:
             samples = len(memory["time"])
@@ -701,6 +705,9 @@ class Simulator:
             except ResultsWriteError as failure:
                 writer.fail(str(failure))
                 raise failure from None
+            except Exception as failure:
+                writer.fail(f"the closing failed: {failure}")
+                raise
         else:
             series = {name: np.asarray(values, dtype=float) for name, values in memory.items()}
             metrics = compute_metrics(series, window, rated, stroke)
@@ -744,11 +751,17 @@ class Simulator:
         time (NaN: none)."""
         writer.flush()
         samples = writer.samples
-        if stopped_at is not None and samples and _can_checkpoint(self.controller):
+        if stopped_at is not None and samples and self._checkpoints(writer):
             self._write_checkpoint(writer, stopped_at, pose, xi, hyd, u, events, wall)
         if not samples:
             return math.nan
         return float(np.float64((samples - 1) * self.output_every) * self.spec.step)
+
+    def _checkpoints(self, writer) -> bool:
+        """Whether this run writes checkpoints: into a directory, every
+        ``spec.checkpoint_interval`` (> 0) s; with 0, none at all, not even the closing one
+        (the controller then need not have a state that encodes)."""
+        return writer is not None and self.spec.checkpoint_interval > 0.0
 
     def _layout(self, n_steps: int) -> CheckpointLayout:
         return CheckpointLayout(

@@ -99,7 +99,8 @@ class RunSpec:
         output_rate: Samples written per simulated second [Hz].
         transient: Start of the metrics window [s].
         checkpoint_interval: Simulated time between checkpoints of a run with a results
-            directory [s] (0: none; see :mod:`stewart_pin.simulation.checkpoint`).
+            directory [s] (0: none at all, not even at the closing or at a signal; see
+            :mod:`stewart_pin.simulation.checkpoint`).
         ship_motion, sensor, estimator, controller, supervisor: Specs of those parts (plain
             dicts).
         faults: Fault injections (list of dicts, see :mod:`stewart_pin.simulation.faults`).

@@ -1,0 +1,53 @@
+"""One run per Simulator, and a closing that never leaves a directory ``running``: with
+``checkpoint_interval = 0`` no checkpoint is ever written (so a controller whose state cannot
+be checkpointed runs to the end), and a failure while closing marks the run ``partial``."""
+
+from __future__ import annotations
+
+import pytest
+
+from stewart_pin.errors import SimulationError
+from stewart_pin.simulation import Simulator, ValvesClosed, load_results, paper_run_spec
+from stewart_pin.simulation.checkpoint import CHECKPOINT
+from stewart_pin.simulation.lock import LOCK_FILE
+from stewart_pin.simulation.results import directory_state
+
+
+class _Stateless(ValvesClosed):
+    """Valves held closed, with no get_state() / set_state() (allowed with interval 0)."""
+
+    get_state = None
+    set_state = None
+
+
+class _Unencodable(ValvesClosed):
+    """Valves held closed, with a state that is not plain data (cannot be checkpointed)."""
+
+    def get_state(self):
+        return {"handle": object()}
+
+
+def _spec(duration: float = 1.0, interval: float = 0.0):
+    return paper_run_spec("roll-sine", "pid", duration).replace(
+        transient=0.5 * duration, output_rate=100.0, checkpoint_interval=interval
+    )
+
+
+@pytest.mark.parametrize("controller", [_Stateless, _Unencodable])
+def test_with_interval_zero_no_checkpoint_is_written_and_the_run_completes(tmp_path, controller):
+    result = Simulator(_spec(), controller()).run(tmp_path / "run")
+    assert result.status == "complete"
+    assert load_results(tmp_path / "run").complete
+    assert not (tmp_path / "run" / CHECKPOINT).exists()
+
+
+def test_a_checkpoint_that_cannot_be_written_at_the_closing_leaves_the_run_partial(tmp_path):
+    """Interval 10 s on a 1 s run: the closing checkpoint is the run's only one; the state does
+    not encode, so the closing fails: the run says why, and the directory is ``partial`` (not
+    ``running``) with its lock released."""
+    with pytest.raises(SimulationError, match="plain data|not"):
+        Simulator(_spec(interval=10.0), _Unencodable()).run(tmp_path / "run")
+    state = directory_state(tmp_path / "run")
+    assert state["state"] == "partial", state
+    assert "closing" in state["reason"]
+    assert not (tmp_path / "run" / LOCK_FILE).exists()
