@@ -67,7 +67,8 @@ the run is closed ``partial`` before :class:`~.interrupts.RunInterrupted` is rai
 error ends the run with :class:`~.results.ResultsWriteError` (the status marked partial where
 the disk allows); the closing writes a last checkpoint first (unless
 ``checkpoint_interval = 0``: then none is ever written), so a kill while closing leaves a
-directory that resumes; any other failure while closing marks the run partial.
+directory that resumes; any other failure while closing marks the run partial. A Simulator
+runs once (a second :meth:`Simulator.run` is refused: it would start from the first's end).
 """
 
 from __future__ import annotations
@@ -262,6 +263,7 @@ class Simulator:
         self.block_ahead = bool(block_ahead)
         self.lock_legs = lock_legs
         self.controller = controller
+        self._used = False  # run() once per Simulator (a second run would start from the end)
         params = spec.platform
         self.payload = spec.plant_payload
         self.plant_model = StewartModel(params.with_payload(spec.plant_payload))
@@ -431,6 +433,13 @@ class Simulator:
         spec = self.spec
         if resume and directory is None:
             raise SimulationError("resume needs the results directory of the run")
+        if self._used:
+            raise SimulationError(
+                "this Simulator has run already and holds that run's end state: build a new "
+                "one for another run (Simulator(spec, controller), or runner.build_simulator), "
+                "and continue an unfinished run with resume=True on a fresh one"
+            )
+        self._used = True
         if directory is None:
             keep_series = True
         n_steps = int(round(spec.duration / spec.step))

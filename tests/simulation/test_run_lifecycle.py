@@ -4,6 +4,7 @@ be checkpointed runs to the end), and a failure while closing marks the run ``pa
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from stewart_pin.errors import SimulationError
@@ -51,3 +52,16 @@ def test_a_checkpoint_that_cannot_be_written_at_the_closing_leaves_the_run_parti
     assert state["state"] == "partial", state
     assert "closing" in state["reason"]
     assert not (tmp_path / "run" / LOCK_FILE).exists()
+
+
+def test_a_second_run_on_one_simulator_is_refused(tmp_path):
+    simulator = Simulator(_spec(0.2), ValvesClosed())
+    first = simulator.run()
+    with pytest.raises(SimulationError, match="has run already"):
+        simulator.run()
+    with pytest.raises(SimulationError, match="has run already"):
+        simulator.run(tmp_path / "again")
+    assert not (tmp_path / "again").exists()  # refused before anything was written
+    # a fresh Simulator of the same spec is the way to run again: the same series
+    again = Simulator(_spec(0.2), ValvesClosed()).run()
+    np.testing.assert_array_equal(first.series["residual"], again.series["residual"])
