@@ -8,6 +8,7 @@ errors exit with 2 too (argparse's convention).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import signal
 import sys
@@ -422,7 +423,8 @@ def _cmd_simulate(args) -> int:
         out = args.resume
         if (out / "run.toml").is_file():  # else runner.resume says what is wrong
             _warm_up(runner, RunSpec.from_toml(out / "run.toml"), args.json)
-        result = runner.resume(out, progress=not args.no_progress, keep_series=False)
+        with _report_if_complete(args, out):
+            result = runner.resume(out, progress=not args.no_progress, keep_series=False)
         _note_stale_lock(result)
         spec = result.spec
         return _report(args, spec, result, out, load_series, plot_results,
@@ -453,11 +455,30 @@ def _cmd_simulate(args) -> int:
     simulator = runner.build_simulator(spec)  # every part validated before DIR is touched
     long_run = spec.duration > _LONG_RUN
     try:
-        result = simulator.run(out, progress=not args.no_progress, keep_series=not long_run)
+        with _report_if_complete(args, out):
+            result = simulator.run(out, progress=not args.no_progress, keep_series=not long_run)
     finally:
         _note_stale_lock(simulator)
     return _report(args, spec, result, out, load_series, plot_results,
                    comparison_rows, format_table)  # fmt: skip
+
+
+@contextlib.contextmanager
+def _report_if_complete(args, out: Path):
+    """A signal that came as the run ended (:class:`~.simulation.interrupts.RunInterrupted`
+    with a result): the complete run is reported (without plots: the user asked to stop; the
+    directory is complete), then the signal goes on to :func:`main`, which exits with its
+    code."""
+    try:
+        yield
+    except KeyboardInterrupt as interrupt:
+        result = getattr(interrupt, "result", None)
+        if result is not None:
+            from .paper import comparison_rows, format_table
+
+            quick = argparse.Namespace(**{**vars(args), "no_plots": True})
+            _report(quick, result.spec, result, out, None, None, comparison_rows, format_table)
+        raise
 
 
 def _warm_up(runner, spec, quiet: bool) -> None:
@@ -702,6 +723,9 @@ def main(argv: list[str] | None = None) -> int:
         for number in (signal.SIGINT, signal.SIGTERM):  # on the way out: no second traceback
             signal.signal(number, signal.SIG_IGN)
         number = getattr(interrupt, "signal_number", signal.SIGINT)
+        if getattr(interrupt, "result", None) is not None:  # the run completed first
+            print(f"stewart-pin {args.command}: interrupted ({interrupt})", file=sys.stderr)
+            return 128 + int(number)
         detail = f"{interrupt}; " if str(interrupt) else ""
         print(
             f"stewart-pin {args.command}: interrupted ({detail}a run with a checkpoint "

@@ -7,8 +7,10 @@ process before it can close its results. While a run is inside :class:`DeferredI
 both signals only set a flag; the loop reads it between blocks of steps (every 2000 steps, a
 fraction of a second of wall time), stops there, writes a checkpoint at that boundary, marks
 the run ``partial`` and raises :class:`RunInterrupted` (a ``KeyboardInterrupt``), so the run
-resumes bit for bit. Outside the main thread (a campaign worker) signals cannot be caught and
-nothing is installed.
+resumes bit for bit. A signal received during the last block or the closing comes when the
+run can only finish: it is closed ``complete`` (a partial run of a few steps less would have to
+be resumed for nothing) and :class:`RunInterrupted` is raised after that, carrying the result.
+Outside the main thread (a campaign worker) signals cannot be caught and nothing is installed.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import signal
 import threading
 from types import FrameType
+from typing import Any
 
 __all__ = ["DeferredInterrupts", "RunInterrupted"]
 
@@ -23,11 +26,19 @@ _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class RunInterrupted(KeyboardInterrupt):
-    """A run stopped by a signal at a block boundary; ``signal_number`` says which."""
+    """A run stopped by a signal at a block boundary; ``signal_number`` says which.
 
-    def __init__(self, message: str, signal_number: int) -> None:
+    ``result`` is None for a run stopped before its end (closed ``partial``, resumable); a
+    signal received during the last block or the closing finds nothing left to stop: the run
+    is closed ``complete`` and this is raised after it, with that run's
+    :class:`~stewart_pin.simulation.simulator.SimulationResult` as ``result`` (so a caller
+    still learns of the signal, and the command line exits with its code).
+    """
+
+    def __init__(self, message: str, signal_number: int, result: Any = None) -> None:
         super().__init__(message)
         self.signal_number = signal_number
+        self.result = result
 
 
 class DeferredInterrupts:

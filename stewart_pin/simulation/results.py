@@ -101,7 +101,8 @@ _PARTIAL = ".series.h5.partial"
 _CHECKPOINT = "checkpoint.npz"
 _HOST = socket.gethostname()
 _KILL_HOOK = "STEWART_PIN_TEST_KILL_IN_CLOSING"
-"""Test hook: the name of a closing stage at which the process SIGKILLs itself."""
+"""Test hook: the name of a closing stage at which the process SIGKILLs itself (``STAGE``), or
+sends itself another signal (``STAGE:SIGTERM``)."""
 _CLOSING_STAGES = ("closed", "metrics", "events", "renamed", "status", "checkpoint_removed")
 
 
@@ -133,8 +134,9 @@ def write_error(path: str | Path, error: BaseException) -> ResultsWriteError:
 
 def _closing_stage(stage: str) -> None:
     """The closing-order test hook (see :data:`_KILL_HOOK`); nothing unless it is set."""
-    if os.environ.get(_KILL_HOOK) == stage:
-        os.kill(os.getpid(), signal.SIGKILL)
+    hook, _, name = os.environ.get(_KILL_HOOK, "").partition(":")
+    if hook == stage:
+        os.kill(os.getpid(), signal.Signals[name] if name else signal.SIGKILL)
 
 
 def ensure_space(path: str | Path, needed: int) -> None:

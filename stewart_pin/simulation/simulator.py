@@ -447,13 +447,21 @@ class Simulator:
         self.stale_lock = writer.lock.stale if writer is not None else None
         try:
             with DeferredInterrupts() as interrupts:
-                return self._loop(
+                result = self._loop(
                     writer, progress, keep_series, resume, n_steps, start_step, state, events,
                     wall_before, interrupts,
                 )  # fmt: skip
         finally:
             if writer is not None and not writer.closed:
                 writer.abandon()  # (a failure in the closing itself: the lock goes with it)
+        if interrupts.received:  # in the last block or the closing: the run completed first
+            raise RunInterrupted(
+                f"{interrupts.name} received as the run ended: it completed, closed "
+                f"{result.status}" + (f" in {result.directory}" if result.directory else ""),
+                interrupts.received,
+                result=result,
+            )
+        return result
 
     # ------------------------------------------------------------------ start, block, finish
     def _start(self, directory, resume: bool, n_steps: int):
