@@ -439,11 +439,11 @@ class Simulator:
                 "one for another run (Simulator(spec, controller), or runner.build_simulator), "
                 "and continue an unfinished run with resume=True on a fresh one"
             )
-        self._used = True
         if directory is None:
             keep_series = True
         n_steps = int(round(spec.duration / spec.step))
         writer, start_step, state, events, wall_before = self._start(directory, resume, n_steps)
+        self._used = True  # (a run refused before this point, e.g. a bad checkpoint: not used)
         self.stale_lock = writer.lock.stale if writer is not None else None
         try:
             with DeferredInterrupts() as interrupts:
