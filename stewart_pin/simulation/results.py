@@ -290,21 +290,42 @@ class ResultsWriter:
             self._file = h5py.File(partial, "a", rdcc_nbytes=0)
         except (OSError, RuntimeError, ValueError) as error:
             raise ResultsError(f"{partial} is unreadable or corrupt: {_one_line(error)}") from None
+        try:  # (the file closed on every failure below, whatever it is)
+            self._cut_back(samples)
+        except BaseException:
+            with contextlib.suppress(Exception):
+                self._file.close()
+            raise
+        self._buffer = {name: [] for name in SERIES}
+        self.samples = samples
+        self.closed = False
+        return self
+
+    def _cut_back(self, samples: int) -> None:
+        """The reopened file's series checked and cut back to ``samples``, stale files
+        removed, the status ``running`` (the caller closes the file when this raises)."""
+        partial, directory = self._partial, self.directory
         self._datasets = {}
-        for name in SERIES:
-            if name not in self._file:
-                self._file.close()
+        for name, (width, _, _) in SERIES.items():
+            dataset = self._file.get(name)
+            if not isinstance(dataset, h5py.Dataset):
                 raise ResultsError(f"{partial} lacks the series {name!r}")
-            dataset = self._file[name]
+            shape = (None,) if width == 0 else (None, width)
+            if dataset.maxshape != shape or dataset.chunks is None:
+                raise ResultsError(
+                    f"{partial}: {name} has the shape {dataset.shape} (largest "
+                    f"{dataset.maxshape}, chunks {dataset.chunks}), not a series this library "
+                    "writes: the file does not belong to this run"
+                )
             if dataset.shape[0] < samples:
-                self._file.close()
                 raise ResultsError(
                     f"{partial}: {name} has {dataset.shape[0]} samples, the checkpoint "
                     f"{samples}: the file does not belong to this checkpoint"
                 )
-            dataset.resize(samples, axis=0)
             self._datasets[name] = dataset
         try:
+            for dataset in self._datasets.values():
+                dataset.resize(samples, axis=0)
             self._file.flush()
             for stale in ("metrics.json", "events.json"):
                 path = directory / stale
@@ -313,14 +334,8 @@ class ResultsWriter:
             for leftover in directory.glob(".*.tmp"):  # a write cut short by a kill
                 leftover.unlink()
             self._write_status({"status": "running"})
-        except (OSError, RuntimeError) as error:
-            with contextlib.suppress(Exception):
-                self._file.close()
+        except (OSError, RuntimeError, ValueError, TypeError) as error:
             raise write_error(getattr(error, "filename", None) or partial, error) from None
-        self._buffer = {name: [] for name in SERIES}
-        self.samples = samples
-        self.closed = False
-        return self
 
     @property
     def path(self) -> Path:
