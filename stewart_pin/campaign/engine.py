@@ -44,6 +44,7 @@ from typing import Any
 
 from .._atomic import atomic_write_text
 from ..errors import CampaignError, OptionalDependencyError
+from .files import read_json
 from .plan import CASES, Plan
 from .screening import TIME_DOMAIN, read_screen, screen_case
 from .spec import CampaignSpec, Case
@@ -78,7 +79,7 @@ def prepare_directory(spec: CampaignSpec, directory: Path) -> None:
     """Lay out ``directory`` for ``spec``, or check that it already holds this campaign."""
     resolved = directory / RESOLVED
     if resolved.is_file():
-        stored = json.loads(resolved.read_text(encoding="utf-8"))
+        stored = read_json(resolved, dict)
         if json.dumps(stored, sort_keys=True, separators=(",", ":")) != spec.fingerprint():
             raise CampaignError(
                 f"{directory} holds another campaign (its {RESOLVED} differs from this spec); "

@@ -20,7 +20,6 @@ The axes the plots read are the spec's ``[report]`` paths (default
 
 from __future__ import annotations
 
-import json
 import math
 from collections import defaultdict
 from pathlib import Path
@@ -30,6 +29,7 @@ import numpy as np
 
 from ..errors import ResultsError
 from .engine import RESOLVED
+from .files import read_json
 from .plan import CASES, Plan, replay
 from .scatter import Scatter, read_scatter
 from .spec import CampaignSpec
@@ -50,7 +50,7 @@ def load_campaign(directory: str | Path) -> CampaignSpec:
     if not path.is_file():
         raise ResultsError(f"{directory} is not a campaign directory (no {RESOLVED})")
     try:
-        return CampaignSpec.from_resolved(json.loads(path.read_text(encoding="utf-8")))
+        return CampaignSpec.from_resolved(read_json(path, dict))
     except (ValueError, KeyError, TypeError) as error:
         raise ResultsError(f"{path} is corrupt: {error!r}") from None
 

@@ -70,6 +70,7 @@ import numpy as np
 
 from ..errors import ParameterError, StewartPinError
 from .criteria import Criteria
+from .files import read_json
 
 __all__ = [
     "ScreenOptions",
@@ -277,7 +278,7 @@ def read_screen(directory: str | Path) -> dict[str, Any] | None:
     path = Path(directory) / SCREEN_FILE
     if not path.is_file():
         return None
-    return json.loads(path.read_text(encoding="utf-8"))
+    return read_json(path, dict)
 
 
 def screen_case(

@@ -47,6 +47,7 @@ from typing import Any
 from ..errors import ResultsError, StewartPinError
 from ..simulation.lock import ResultsLockedError
 from ..simulation.results import ResultsWriteError
+from .files import read_json
 
 __all__ = ["run_case", "outcome_from_disk", "disk_state", "record_failure", "case_lock",
            "read_sessions"]  # fmt: skip
@@ -102,13 +103,13 @@ def outcome_from_disk(directory: str | Path) -> dict[str, Any]:
             "screen": screen,
         }
     if (directory / FAILURE).is_file() and state == "failed":
-        status = json.loads((directory / FAILURE).read_text(encoding="utf-8"))
+        status = read_json(directory / FAILURE, dict)
     else:
         status = read_status(directory)
     metrics = None
     path = directory / "metrics.json"
     if path.is_file():
-        metrics = json.loads(path.read_text(encoding="utf-8"))
+        metrics = read_json(path, dict)
     state = "complete" if status.get("status") == "complete" else "failed"
     reason = str(status.get("reason", ""))
     if status.get("status") == "running":
@@ -207,7 +208,7 @@ def read_sessions(path: str | Path) -> list[dict[str, Any]]:
     file = Path(path) / SESSIONS
     if not file.is_file():
         return []
-    return list(json.loads(file.read_text(encoding="utf-8")))
+    return list(read_json(file, list))
 
 
 def record_failure(path: Path, reason: str) -> None:
