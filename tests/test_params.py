@@ -14,7 +14,10 @@ except ModuleNotFoundError:  # Python 3.10
 
 from stewart_pin.errors import ConfigFileError, ParameterError, UnitError
 from stewart_pin.params import GeometryParams, LegParams, PayloadParams, PlatformParams
-from stewart_pin.params.base import Params, array_field, option, quantity
+from stewart_pin.params.base import Params, array_field, integer, option, quantity
+from stewart_pin.ship import motion_from_spec
+from stewart_pin.ship.harmonic import AMPLITUDE_UNIT
+from stewart_pin.simulation.faults import parse_faults
 
 
 def test_paper_defaults():
@@ -135,6 +138,7 @@ def test_params_are_frozen():
 
 # ------------------------------------------------------------------ arrays of tables, any length
 
+
 @dataclass(frozen=True, eq=False)
 class _Mass(Params):
     mass: float = quantity(unit="kg", doc="a point mass", min=0.0)
@@ -168,3 +172,50 @@ def test_an_array_of_tables_and_an_array_of_any_length_read_and_write_toml():
     with pytest.raises(ParameterError, match="array of tables") as info:
         _Masses.from_dict({**data, "masses": {"mass": 1.0}}, "load")
     assert info.value.field == "load.masses"
+
+
+@dataclass(frozen=True, eq=False)
+class _Counted(Params):
+    count: int = integer(doc="how many")
+    ratio: float = quantity(unit="1", doc="a ratio", min=0.0)
+    times: np.ndarray = array_field(shape=(None,), unit="s", doc="at least one time")
+    marks: np.ndarray = array_field((), shape=(None,), unit="s", doc="any", allow_empty=True)
+    amplitude: float = quantity(0.0, unit=AMPLITUDE_UNIT, doc="an amplitude, no coordinate")
+
+
+def test_integers_and_dimensionless_fields_print_no_unit():
+    assert dict((name, unit) for name, unit, _ in _Counted.describe())["count"] == ""
+    for missing, field in (({"ratio": 1.0, "times": [1.0]}, "count"),
+                           ({"count": 1, "times": [1.0]}, "ratio")):  # fmt: skip
+        with pytest.raises(ParameterError) as info:
+            _Counted.from_dict(missing)
+        assert info.value.field == field and "[1]" not in str(info.value), info.value
+    with pytest.raises(ParameterError, match="expected a plain number, got str"):
+        _Counted(count=1, ratio="x", times=np.ones(1))
+    # (a fault's required field: the same message)
+    with pytest.raises(ParameterError, match=r"grows by$"):
+        parse_faults([{"type": "sea_state", "time": 1.0}])
+
+
+def test_a_free_array_axis_of_length_zero_is_refused_unless_the_field_allows_it():
+    with pytest.raises(ParameterError, match="at least one entry") as info:
+        _Counted.from_dict({"count": 1, "ratio": 1.0, "times": []}, "t")
+    assert info.value.field == "t.times"
+    with pytest.raises(ParameterError, match="at least one entry"):
+        _Counted(count=1, ratio=1.0, times=np.zeros(0))
+    params = _Counted.from_dict({"count": 1, "ratio": 1.0, "times": [1.0], "marks": []})
+    assert params.marks.shape == (0,)
+    # a harmonic motion of no component is a mistake, not a ship at rest
+    with pytest.raises(ParameterError, match="at least one entry"):
+        motion_from_spec({"type": "harmonic", "omegas": [], "amplitudes": [[]] * 6,
+                          "phases": [[]] * 6})  # fmt: skip
+
+
+def test_a_coordinate_dependent_unit_read_without_its_coordinate_says_what_to_give():
+    with pytest.raises(UnitError, match="depends on its coordinate") as info:
+        _Counted.from_dict({"count": 1, "ratio": 1.0, "times": [1.0], "amplitude": "2 deg"}, "c")
+    assert info.value.field == "c.amplitude" and "bare number in SI" in str(info.value)
+    assert (
+        _Counted.from_dict({"count": 1, "ratio": 1, "times": [1], "amplitude": 0.1}).amplitude
+        == 0.1
+    )

@@ -35,7 +35,9 @@ from .._text import read_user_text
 from ..errors import ConfigFileError, ParameterError
 from .units import convert_to_si
 
-__all__ = ["Params", "quantity", "array_field", "option", "integer", "MISSING", "read_toml"]
+__all__ = [
+    "Params", "quantity", "array_field", "option", "integer", "MISSING", "read_toml", "unit_label",
+]  # fmt: skip
 
 MISSING = dataclasses.MISSING
 _TYPE_WORDS = {bool: "true or false", str: "a string"}
@@ -72,11 +74,17 @@ def quantity(
 
 
 def array_field(
-    default: Any = MISSING, *, shape: tuple[int | None, ...], unit: str, doc: str
+    default: Any = MISSING,
+    *,
+    shape: tuple[int | None, ...],
+    unit: str,
+    doc: str,
+    allow_empty: bool = False,
 ) -> Any:
     """A float array (stored as a read-only ``numpy.ndarray``) in ``unit`` of the given shape;
-    a None in ``shape`` takes any length on that axis (``(6, None)``: six rows of any length)."""
-    meta = {"kind": "array", "unit": unit, "doc": doc, "shape": shape}
+    a None in ``shape`` takes any length on that axis (``(6, None)``: six rows of any length),
+    at least one unless ``allow_empty`` (an empty array is then a valid value)."""
+    meta = {"kind": "array", "unit": unit, "doc": doc, "shape": shape, "allow_empty": allow_empty}
     if default is MISSING or default is None:  # None: an optional array, not given
         return dataclasses.field(default=default, metadata=meta)
     default_array = np.asarray(default, dtype=float)
@@ -105,8 +113,9 @@ def integer(
     min: int | None = None,  # noqa: A002
     max: int | None = None,  # noqa: A002
 ) -> Any:
-    """A whole number (a count, an index) within ``[min, max]``; None as default: optional."""
-    meta = {"kind": "integer", "doc": doc, "min": min, "max": max, "unit": "1"}
+    """A whole number (a count, an index) within ``[min, max]``; None as default: optional.
+    It has no unit (none is printed in messages, ``--help`` or the documentation)."""
+    meta = {"kind": "integer", "doc": doc, "min": min, "max": max, "unit": ""}
     return dataclasses.field(default=default, metadata=meta)
 
 
@@ -127,6 +136,27 @@ def _shape_text(expected: tuple[int | None, ...]) -> str:
     return f"({parts[0]},)" if len(parts) == 1 else f"({', '.join(parts)})"
 
 
+def unit_label(unit: str | None) -> str:
+    """A unit as printed in messages and documentation: "" for none and for the
+    dimensionless "1" (a count or a ratio needs no unit after it)."""
+    return "" if unit in (None, "", "1") else unit
+
+
+def _check_not_empty(f: dataclasses.Field, shape: tuple[int, ...], path: str) -> None:
+    """A free axis (None in the declared shape) of length 0 refused, unless the field allows
+    an empty array."""
+    expected = f.metadata["shape"]
+    if f.metadata.get("allow_empty") or all(
+        e is not None or n > 0 for n, e in zip(shape, expected, strict=True)
+    ):
+        return
+    raise ParameterError(
+        f"expected shape {_shape_text(expected)} with at least one entry on its free axis, "
+        f"got {shape} (empty)",
+        path,
+    )
+
+
 def _params_items(hint: Any) -> type[Params] | None:
     """The item class of a ``tuple[SomeParams, ...]`` field (an array of tables), else None."""
     if typing.get_origin(hint) is tuple:
@@ -141,7 +171,7 @@ def _params_items(hint: Any) -> type[Params] | None:
 def _missing_message(f: dataclasses.Field) -> str:
     """``missing; <doc> [unit]`` (or ``; one of [...]`` for a field with choices)."""
     doc = f.metadata.get("doc", "")
-    unit = f.metadata.get("unit")
+    unit = unit_label(f.metadata.get("unit"))
     choices = f.metadata.get("choices")
     if unit:
         return f"missing; {doc} [{unit}]"
@@ -179,6 +209,7 @@ class Params:
                         f"expected shape {_shape_text(f.metadata['shape'])}, got {array.shape}",
                         f.name,
                     )
+                _check_not_empty(f, array.shape, f.name)
                 if not np.all(np.isfinite(array)):
                     raise ParameterError("holds a non-finite value", f.name)
                 array.flags.writeable = False
@@ -200,13 +231,15 @@ class Params:
     @staticmethod
     def _check_quantity(f: dataclasses.Field, value: Any) -> None:
         if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+            unit = unit_label(f.metadata["unit"])
             raise ParameterError(
-                f"expected a number in {f.metadata['unit']}, got {type(value).__name__}", f.name
-            )
+                f"expected a {'number in ' + unit if unit else 'plain number'}, got "
+                f"{type(value).__name__}", f.name
+            )  # fmt: skip
         if math.isnan(value) or (math.isinf(value) and not f.metadata.get("allow_inf")):
             raise ParameterError(f"must be finite, got {value}", f.name)
         lo, hi = f.metadata["min"], f.metadata["max"]
-        unit = "" if f.metadata["unit"] == "1" else f.metadata["unit"]  # "1": dimensionless
+        unit = unit_label(f.metadata["unit"])
         if lo is not None:
             bad = value <= lo if f.metadata["min_exclusive"] else value < lo
             if bad:
@@ -303,6 +336,7 @@ class Params:
                 raise ParameterError(f"expected an array of shape {shape}: {error}", path) from None
             if not _shape_matches(cells.shape, f.metadata["shape"]):
                 raise ParameterError(f"expected shape {shape}, got {cells.shape}", path)
+            _check_not_empty(f, cells.shape, path)
             array = np.empty(cells.shape)
             for index in np.ndindex(cells.shape):  # each cell named in an error: "centre[1]"
                 where = path + "".join(f"[{i}]" for i in index)
@@ -347,7 +381,8 @@ class Params:
 
     @classmethod
     def describe(cls) -> list[tuple[str, str, str]]:
-        """(field, unit, description) for every field, for documentation and ``--help``."""
+        """(field, unit, description) for every field, for documentation and ``--help``
+        (the unit "" for an integer, an option or a nested group)."""
         return [
             (f.name, f.metadata.get("unit", ""), f.metadata.get("doc", ""))
             for f in dataclasses.fields(cls)

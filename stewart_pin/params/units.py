@@ -187,6 +187,14 @@ def convert_to_si(value: object, si_unit: str, field: str) -> float:
     number, unit = float(match.group(1)), match.group(2)
     if unit == "":
         return number
+    if " or " in si_unit:  # e.g. "m or rad": the unit is its coordinate's, not known here
+        raise UnitError(
+            f"cannot read {value!r} here: this field's unit depends on its coordinate "
+            f"({si_unit}), which was not known when it was read; give a bare number in SI "
+            "(m for x, y, z; rad for roll, pitch, yaw), or the quantity where its coordinate "
+            "is given with it (dof = ..., or the rows x, y, z, roll, pitch, yaw)",
+            field,
+        )
     try:
         return number * _factor(unit, si_unit)
     except ValueError as error:

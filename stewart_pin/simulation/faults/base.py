@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from ...errors import ParameterError, PluginError
-from ...params.base import Params, integer, option, quantity
+from ...params.base import Params, integer, option, quantity, unit_label
 from ...registry import Registry
 
 if TYPE_CHECKING:
@@ -101,7 +101,9 @@ def required(params: Params, *names: str) -> None:
     for name in names:
         if getattr(params, name) is None:
             f = next(f for f in dataclasses.fields(params) if f.name == name)
-            raise ParameterError(f"missing; {f.metadata['doc']} [{f.metadata['unit']}]", name)
+            unit = unit_label(f.metadata.get("unit"))
+            raise ParameterError(f"missing; {f.metadata['doc']}" + (f" [{unit}]" if unit else ""),
+                                 name)  # fmt: skip
 
 
 class Fault:
