@@ -11,11 +11,11 @@ the RK4 step, the projection in the controller's sample), so numba's own keying 
 imported, so before numba picks a cache location for any kernel) points numba's cache directory
 (``NUMBA_CACHE_DIR``, read by numba's ``UserProvidedCacheLocator`` when each ``@njit(cache=True)``
 function is decorated) at ``<user cache>/stewart-pin/numba/<key>``, where the key hashes the
-source of every kernel file of the library (every ``.py`` file of ``stewart_pin`` and
-``controllers`` that imports numba), numba's and Python's versions and the CPU. Any edit of
-any kernel file makes a new key, so every kernel is compiled afresh: a stale callee cannot
-survive. ``<user cache>`` is ``$XDG_CACHE_HOME`` or ``~/.cache`` (a per-user temporary directory
-when that is not writable).
+source of every kernel file of the library (every ``.py`` file of ``stewart_pin`` and of the
+``controllers`` package Python imports, that imports numba), numba's and Python's versions and
+the CPU. Any edit of any kernel file makes a new key, so every kernel is compiled afresh: a
+stale callee cannot survive. ``<user cache>`` is ``$XDG_CACHE_HOME`` or ``~/.cache`` (a
+per-user temporary directory when that is not writable).
 
 The setting is process-wide (numba has one cache directory): numba functions of the user's
 own code decorated after ``import stewart_pin`` cache under the same directory, each in a
@@ -57,18 +57,18 @@ _configured: Path | None = None
 
 
 def _package_directories() -> list[Path]:
-    """The directories of the packages that hold the kernels (``stewart_pin`` and
-    ``controllers``): ``controllers`` beside ``stewart_pin`` (how both are installed), else
-    where the import system finds it (without importing it)."""
+    """The directories of the packages that hold the kernels: ``stewart_pin`` (this one) and
+    the ``controllers`` package Python imports (found by the import system without importing
+    it: the one imported already, or the first on ``sys.path``), wherever it lies; a
+    ``controllers`` folder beside ``stewart_pin`` that Python would not import is not keyed."""
     here = Path(__file__).resolve().parent
     directories = [here]
-    sibling = here.parent / "controllers"
-    if (sibling / "__init__.py").is_file():
-        directories.append(sibling)
-    else:
+    try:
         spec = importlib.util.find_spec("controllers")
-        if spec is not None and spec.submodule_search_locations:
-            directories.extend(Path(p).resolve() for p in spec.submodule_search_locations)
+    except (ImportError, ValueError):  # (a broken entry in sys.modules: nothing to key on)
+        spec = None
+    if spec is not None and spec.submodule_search_locations:
+        directories.extend(Path(p).resolve() for p in spec.submodule_search_locations)
     return directories
 
 

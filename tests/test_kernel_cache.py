@@ -164,3 +164,37 @@ def test_a_controllers_kernel_module_imported_first_caches_in_the_library_direct
     assert done.returncode == 0, done.stderr
     cache_path, directory = done.stdout.split()
     assert Path(cache_path).is_relative_to(directory)
+
+
+def test_the_key_follows_the_controllers_package_python_imports(library_copy):
+    """A ``controllers`` folder beside ``stewart_pin`` that Python does not import (another
+    copy comes first on the path) is not what runs: the key hashes the imported one's files,
+    so an edit there makes a new key and an edit of the folder beside does not."""
+    source, env, tmp_path = library_copy
+    imported = tmp_path / "first"
+    shutil.copytree(source / "controllers", imported / "controllers")
+    probe = ("import json, controllers, stewart_pin.kernel_cache as k\n"
+             "print(json.dumps({'files': [str(p) for p in k.kernel_source_files()],\n"
+             "                  'key': k.kernel_cache_key(),\n"
+             "                  'imported': controllers.__file__}))")  # fmt: skip
+    path = os.pathsep.join([str(imported), str(source)])
+
+    def key_files() -> dict:
+        done = subprocess.run(
+            [sys.executable, "-c", probe], capture_output=True, text=True,
+            env={**env, "PYTHONPATH": path}, cwd=tmp_path, timeout=120,
+        )  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout.strip().splitlines()[-1])
+
+    first = key_files()
+    assert Path(first["imported"]).is_relative_to(imported)
+    controllers_files = [Path(f) for f in first["files"] if "controllers" in Path(f).parts]
+    assert controllers_files  # the controllers' kernels are keyed ...
+    assert all(f.is_relative_to(imported) for f in controllers_files)  # ... the imported ones
+    kernel = next(f for f in controllers_files if f.name.endswith("_kernels.py"))
+    beside = source / "controllers" / kernel.name
+    beside.write_text(beside.read_text() + "\n# edited beside\n")
+    assert key_files()["key"] == first["key"]
+    kernel.write_text(kernel.read_text() + "\n# edited where it is imported from\n")
+    assert key_files()["key"] != first["key"]
