@@ -28,8 +28,10 @@ class FiniteDifference:
     Attributes:
         matrix: (m, n) the Jacobian.
         steps: (n,) the step kept for each column (in the variable's unit).
-        error: (n,) the column's change between the kept step and its neighbour, relative to
-            the column's norm (the error estimate).
+        error: (n,) the column's change between the kept step and its larger neighbour,
+            relative to the kept column's norm (the error estimate; a column whose error is
+            truncation, ``O(h^2)``, errs by about a tenth of it with the sweep's ratio of
+            about 3 between steps).
     """
 
     matrix: np.ndarray
@@ -64,11 +66,16 @@ def jacobian(
     steps = np.empty(n)
     error = np.empty(n)
     for j, sweep in enumerate(columns):
-        norms = np.linalg.norm(sweep, axis=1)
         change = np.linalg.norm(np.diff(sweep, axis=0), axis=1)
-        scale = max(norms.max(), 1e-300)
         best = int(np.argmin(change))
         matrix[:, j] = sweep[best + 1]
         steps[j] = scales[j] * factors[best + 1]
-        error[j] = change[best] / scale if norms.max() > 0.0 else 0.0
+        # relative to the kept column itself (not to the largest column of the sweep, which a
+        # large step's curvature can inflate by orders of magnitude); a zero column: 0 when
+        # the sweep agrees on it, else infinite
+        kept = float(np.linalg.norm(sweep[best + 1]))
+        if kept > 0.0:
+            error[j] = change[best] / kept
+        else:
+            error[j] = 0.0 if change[best] == 0.0 else np.inf
     return FiniteDifference(matrix, steps, error)
