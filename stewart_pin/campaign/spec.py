@@ -30,7 +30,8 @@ controller are constructed once per distinct table, so a bad path or value fails
 library's own message, prefixed by the axis (``grid."ship_motion.spectrum.hs"``). A search's
 range ends and midpoints are checked the same way (the ends, which bound every midpoint).
 
-Seeds: when a case's ship motion is irregular or a paper spectrum scenario,
+Seeds: when a case's ship motion is random (its source class says so: ``ShipMotion.random``,
+``takes_seed``: an irregular sea, a paper spectrum scenario, a random plugin),
 ``ship_motion.seed`` is set per case, and ``sensor.seed`` when it has a sensor table, unless
 the grid itself makes that seed an axis (see :mod:`.seeds`).
 """
@@ -215,14 +216,13 @@ class CampaignSpec:
 
     def _seed_streams(self, run: dict[str, Any]) -> list[str]:
         """The seeds the case's run spec takes: a random sea's, a noisy sensor's."""
-        from ..ship.scenarios import SCENARIOS
+        from ..ship import MOTION_TYPES
 
         streams = []
         motion = run.get("ship_motion", {})
-        if motion.get("type") == "irregular" or (
-            motion.get("type") == "scenario"
-            and SCENARIOS.get(motion.get("name"), {}).get("kind") == "spectrum"
-        ):
+        kind = motion.get("type") if isinstance(motion, dict) else None
+        source = MOTION_TYPES.get(kind) if isinstance(kind, str) and kind in MOTION_TYPES else None
+        if source is not None and source.takes_seed(motion):  # (a random source: see .random)
             streams.append("ship_motion.seed")
         if run.get("sensor"):
             streams.append("sensor.seed")

@@ -101,6 +101,7 @@ class IrregularMotion(HarmonicMotion):
 
     type_name = "irregular"
     Params = IrregularParams
+    random = True
 
     def __init__(
         self,

@@ -276,6 +276,16 @@ class ShipMotion(abc.ABC):
 
     type_name: ClassVar[str] = ""
     Params: ClassVar[type[MotionParams]] = MotionParams
+    random: ClassVar[bool] = False
+    """A random source (an irregular sea): its spec's ``seed`` picks one realisation, and a
+    campaign gives each case a seed of its own. Its ``Params`` then has a ``seed`` field."""
+
+    @classmethod
+    def takes_seed(cls, spec: Mapping[str, Any]) -> bool:
+        """Whether the source ``spec`` (this class's table, as given) is random, so takes a
+        per-case ``seed``: :attr:`random` unless the class decides per spec (the paper's
+        scenarios: only the spectrum ones)."""
+        return cls.random
 
     def __init__(self, *, ramp: float = 0.0, centre: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         common = MotionParams(type=self.type_name, ramp=ramp, centre=centre)

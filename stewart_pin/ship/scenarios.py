@@ -22,7 +22,7 @@ spectrum cases, ``seed``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -88,6 +88,11 @@ class PaperScenario(HarmonicMotion):
 
     type_name = "scenario"
     Params = ScenarioParams
+    random = True  # (the spectrum scenarios; the sines take no seed: see takes_seed)
+
+    @classmethod
+    def takes_seed(cls, spec: Mapping[str, Any]) -> bool:
+        return SCENARIOS.get(spec.get("name"), {}).get("kind") == "spectrum"
 
     def __init__(
         self,

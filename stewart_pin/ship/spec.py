@@ -42,6 +42,7 @@ Example TOML::
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -77,6 +78,9 @@ def _check(name: str, value: Any) -> type[ShipMotion]:
     if not (isinstance(value.Params, type) and issubclass(value.Params, MotionParams)):
         raise PluginError(f"ship-motion source {name!r}: its Params must be a MotionParams "
                           "subclass")  # fmt: skip
+    if value.random and "seed" not in {f.name for f in dataclasses.fields(value.Params)}:
+        raise PluginError(f"ship-motion source {name!r}: {value.__name__} is random but its "
+                          "Params has no seed field")  # fmt: skip
     for method in ("from_params", "params"):
         if _function(value, method) is _function(ShipMotion, method):
             raise PluginError(f"ship-motion source {name!r}: {value.__name__} does not "
