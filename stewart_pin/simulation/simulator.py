@@ -701,7 +701,8 @@ class Simulator:
             if error is not None:
                 raise error
             raise SimulationError("the run wrote no sample (duration shorter than one step?)")
-        window = min(spec.transient, 0.5 * end_time)
+        # the transient as given; a run that stopped before its end: the second half of it
+        window = spec.transient if end_time > spec.transient else 0.5 * end_time
         if writer is not None:
             try:
                 metrics = writer.metrics(window, rated, stroke)

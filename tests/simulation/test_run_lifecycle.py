@@ -65,3 +65,18 @@ def test_a_second_run_on_one_simulator_is_refused(tmp_path):
     # a fresh Simulator of the same spec is the way to run again: the same series
     again = Simulator(_spec(0.2), ValvesClosed()).run()
     np.testing.assert_array_equal(first.series["residual"], again.series["residual"])
+
+
+def test_the_metrics_window_starts_at_the_transient_as_given(tmp_path, capsys):
+    """A 1 s run with a 0.5 s transient: its last sample is at 0.99 s (100 Hz output), and the
+    window is still the transient given, not half of 0.99 s; the command line says so."""
+    result = Simulator(_spec(1.0), ValvesClosed()).run()
+    assert result.metrics.window_start == 0.5
+    from stewart_pin.cli import main
+
+    out = tmp_path / "run"
+    argv = ["simulate", "--scenario", "heave-sine", "--controller", "pid", "--duration", "2",
+            "--out", str(out), "--no-plots", "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    assert "metrics after t = 1 s" in capsys.readouterr().out
+    assert load_results(out).metrics["window_start_s"] == 1.0
