@@ -436,19 +436,20 @@ def _cmd_simulate(args) -> int:
         spec = RunSpec.from_dict(data)
         if args.controller:
             spec = spec.replace(controller={"name": args.controller})
+        changes = {"step": args.step} if args.step else {}  # (with the duration: one check)
         if args.duration:
-            spec = spec.replace(
-                duration=args.duration, transient=min(spec.transient, 0.5 * args.duration)
-            )
+            changes.update(duration=args.duration,
+                           transient=min(spec.transient, 0.5 * args.duration))  # fmt: skip
+        if changes:
+            spec = spec.replace(**changes)
     else:
         spec = paper_run_spec(
             args.scenario or "roll-sine",
             args.controller or "adaptive-robust",
             args.duration,
             force=args.force,
+            step=args.step or None,
         )
-    if args.step:
-        spec = spec.replace(step=args.step)
     out = args.out or Path("results") / spec.name
     _check_out(out)
     _warm_up(runner, spec, args.json)  # builds, so validates, every part; DIR not touched

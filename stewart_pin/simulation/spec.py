@@ -286,11 +286,14 @@ def paper_run_spec(
     controller: str = "adaptive-robust",
     duration: float | None = None,
     force: bool = False,
+    step: float | None = None,
 ) -> RunSpec:
     """The paper's setting for one scenario and controller (21 t plant, 16 t model).
 
     Default durations: 40 s for roll-sine (four periods), 20 s for the others; the metrics
-    window starts after one roll period (10 s) or 5 s.
+    window starts after one roll period (10 s) or 5 s. ``step`` [s] (default 1 ms) is set
+    together with the duration, so a run shorter than the default step but several of the
+    given one is accepted.
     """
     if scenario not in PAPER_SCENARIOS:
         raise SimulationError(f"unknown paper scenario {scenario!r}; choose from {PAPER_SCENARIOS}")
@@ -308,4 +311,5 @@ def paper_run_spec(
         ship_motion={"type": "scenario", "name": scenario},
         controller={"name": controller},
         force=force,
+        **({} if step is None else {"step": float(step)}),
     )

@@ -80,3 +80,20 @@ def test_the_metrics_window_starts_at_the_transient_as_given(tmp_path, capsys):
     assert main(argv) == 0
     assert "metrics after t = 1 s" in capsys.readouterr().out
     assert load_results(out).metrics["window_start_s"] == 1.0
+
+
+def test_a_run_shorter_than_the_default_step_takes_its_own_step_with_its_duration(tmp_path):
+    """0.5 ms with a 0.1 ms step is five steps: accepted when the step and the duration are
+    set together (set one after the other, the 0.5 ms met the default 1 ms step first)."""
+    from stewart_pin.cli import main
+
+    spec = paper_run_spec("roll-sine", "pid", 0.0005, step=1e-4)
+    assert (spec.duration, spec.step) == (0.0005, 1e-4)
+    given = tmp_path / "given.toml"
+    given.write_text(paper_run_spec("roll-sine", "pid", 1.0).to_toml_string(), encoding="utf-8")
+    for source in (["--scenario", "roll-sine", "--controller", "pid"], ["--spec", str(given)]):
+        out = tmp_path / source[1].replace("/", "_")
+        argv = ["simulate", *source, "--duration", "0.0005", "--step", "0.0001",
+                "--out", str(out), "--no-plots", "--no-progress", "--json"]  # fmt: skip
+        assert main(argv) == 0
+        assert load_results(out).complete
