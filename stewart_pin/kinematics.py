@@ -314,10 +314,12 @@ def forward_kinematics(
     residual = np.inf
     iterations = 0
     rejected = ""
+    history: list[float] = []  # the residual at each iteration [m]
     for iterations in range(max_iterations + 1):
         legs = inverse_kinematics(geometry, pose)
         error = target - legs.lengths
         residual = float(np.abs(error).max())
+        history.append(residual)
         jac = legs.jacobian()
         if residual <= tolerance:
             rejected = _assembly_rule(legs, jac, assembly, max_condition)
@@ -346,7 +348,30 @@ def forward_kinematics(
         )
     if raise_on_failure:
         raise ForwardKinematicsError(
-            f"forward kinematics did not converge to a valid assembly: residual {residual:.3g} m "
-            f"after {iterations} iterations (tolerance {tolerance:.1e} m); try a closer guess"
+            f"forward kinematics did not converge: {_why_not_converged(history)}; residual "
+            f"{residual:.3g} m after {iterations} iterations (tolerance {tolerance:.1e} m)"
         )
     return result
+
+
+def _why_not_converged(history: list[float]) -> str:
+    """Why Newton's iteration stopped short, from its residuals [m]: it diverged (ended above
+    where it started, or non-finite), it was still converging when the step limit stopped it
+    (the residual fell at each of the last three iterations), or it stalled."""
+    first, last = history[0], history[-1]
+    if not np.isfinite(last) or last > first:
+        return (
+            f"it diverged (the residual grew from {first:.3g} m to {last:.3g} m): try a closer "
+            "guess"
+        )
+    tail = history[-4:]
+    if len(tail) >= 2 and all(b < a for a, b in zip(tail[:-1], tail[1:], strict=True)):
+        return (
+            f"the step limit stopped it while the residual still fell ({tail[0]:.3g} to "
+            f"{last:.3g} m over the last {len(tail) - 1} iterations): raise max_iterations, or "
+            "give a closer guess"
+        )
+    return (
+        f"it stalled (the residual {first:.3g} m at the start, {last:.3g} m at the step limit, "
+        "no longer falling): the lengths may have no assembly near the guess; try a closer one"
+    )

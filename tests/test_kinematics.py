@@ -88,13 +88,28 @@ def test_fk_from_far_guess_is_valid_or_raises(paper_params):
 
 
 def test_fk_reports_non_convergence(paper_params):
-    # legs 10 m long: no assembly exists
+    # legs 10 m long: the assembly 9.9 m below is 45 iterations of at most 0.2 m away
     with pytest.raises(ForwardKinematicsError, match="did not converge"):
         forward_kinematics(paper_params.geometry, np.full(6, 10.0), max_iterations=20)
     result = forward_kinematics(
         paper_params.geometry, np.full(6, 10.0), max_iterations=20, raise_on_failure=False
     )
     assert not result.converged and result.residual > 1e-6
+    assert forward_kinematics(paper_params.geometry, np.full(6, 10.0), max_iterations=100).converged
+
+
+def test_fk_says_why_it_stopped(paper_params):
+    """The step limit on an iteration still converging (10 m legs, 20 of the 45 iterations it
+    needs; the paper's neutral lengths, 1 of the 3) says to raise it; one that stalls (0.1 m
+    legs, far shorter than the hinges' spread: no assembly) says the guess or the lengths; a
+    converged pose rejected by a rule says which rule (tested below, the general 6-6)."""
+    geometry = paper_params.geometry
+    for lengths, limit in ((np.full(6, 10.0), 20), (np.full(6, 1.65), 1)):
+        with pytest.raises(ForwardKinematicsError, match="step limit.*still fell.*max_iterations"):
+            forward_kinematics(geometry, lengths, max_iterations=limit)
+    with pytest.raises(ForwardKinematicsError, match="stalled") as info:
+        forward_kinematics(geometry, np.full(6, 0.1), max_iterations=20)
+    assert "max_iterations" not in str(info.value)
 
 
 def test_jacobian_against_finite_differences_of_ik_on_se3(paper_params):
