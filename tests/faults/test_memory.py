@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -14,25 +15,28 @@ from stewart_pin.simulation.simulator import _quaternions
 from stewart_pin.states import rotation_from_rpy
 
 _PROBE = r"""
-import gc, os, sys, tempfile
+import json, os, sys, tempfile
 from stewart_pin.simulation import Simulator, ValvesClosed, paper_run_spec
 
 def rss():
     with open("/proc/self/statm") as handle:
         return int(handle.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
 
-spec = paper_run_spec("roll-sine", "pid", 30.0).replace(transient=1.0)
+spec = paper_run_spec("roll-sine", "pid", float(sys.argv[1])).replace(transient=1.0)
 directory = tempfile.mkdtemp()
-growth = []
-for k in range(2):  # the first run absorbs one-time allocations (compilation, HDF5)
-    simulator = Simulator(spec, ValvesClosed())
-    gc.collect()
-    before = rss()
-    simulator.run(os.path.join(directory, str(k)), keep_series=False)
-    del simulator
-    gc.collect()
-    growth.append(rss() - before)
-print(growth[-1])
+# a warm-up run absorbs the one-time allocations (compilation, HDF5's first file)
+Simulator(spec.replace(duration=4.0), ValvesClosed()).run(os.path.join(directory, "warm"),
+                                                          keep_series=False)
+samples, due = [], [0.0]
+
+def progress(t):
+    if t >= due[0]:
+        samples.append((t, rss()))
+        due[0] += float(sys.argv[2])
+
+Simulator(spec, ValvesClosed()).run(os.path.join(directory, "run"), progress=progress,
+                                    keep_series=False)
+print(json.dumps(samples))
 """
 
 
@@ -45,14 +49,41 @@ def test_compiled_quaternions_equal_pinocchio():
     np.testing.assert_allclose(ours, theirs, atol=1e-15)
 
 
+DURATION = 60.0  # s simulated in the measured run
+EVERY = 2.5  # s simulated between RSS samples
+SETTLE = 10.0  # s: samples before it are left out (the first HDF5 chunks, the first blocks)
+LEAK_FOUND = 0.16  # MB per simulated second: the integration loop's leak before its fix
+BOUND = 0.03  # MB per simulated second
+
+
+def _theil_sen_slope(t: np.ndarray, y: np.ndarray) -> float:
+    """The median of the slopes between every pair of samples: a single jump of the RSS (an
+    allocator arena, a page of HDF5 metadata) moves it little, a steady growth fully."""
+    i, j = np.triu_indices(len(t), k=1)
+    return float(np.median((y[j] - y[i]) / (t[j] - t[i])))
+
+
 @pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="needs Linux /proc")
 def test_resident_memory_stays_flat_over_a_streamed_run():
-    """A second 30 s streamed run in a fresh process grows the RSS by less than 1.5 MB.
+    """The RSS over 50 simulated seconds of a streamed run (after a warm-up run and 10 s)
+    grows by less than 0.03 MB per simulated second (the Theil-Sen slope of 21 samples).
 
-    (Before the fix the integration loop leaked 0.16 MB per simulated second: 4.8 MB here.)
+    Why this bound: the leak this guards against (the integration loop, before its fix) was
+    0.16 MB/s, 5x the bound; a steady leak a fifth as large still fails it. This code
+    measures 0.002 MB/s (HDF5's growing index; 0.0023 MB/s, least squares 0.0024), and a
+    single step of the RSS, like the 1.58 MB jump that made the former one-run difference
+    flaky under load, changes fewer than a third of the pairs, so leaves the median where it
+    was. Checked with a deliberate leak (each ship-motion block kept: 0.37 MB/s): fails.
     """
     out = subprocess.run(
-        [sys.executable, "-c", _PROBE], check=True, capture_output=True, text=True, timeout=600
+        [sys.executable, "-c", _PROBE, str(DURATION), str(EVERY)],
+        check=True, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    samples = np.array(json.loads(out.stdout.strip().splitlines()[-1]))
+    kept = samples[samples[:, 0] >= SETTLE]
+    assert len(kept) >= 20, samples
+    slope = _theil_sen_slope(kept[:, 0], kept[:, 1])
+    assert slope < BOUND, (
+        f"RSS grows {slope:.3f} MB per simulated second (bound {BOUND}, the leak fixed "
+        f"before: {LEAK_FOUND}); samples (t [s], RSS [MB]): {kept.tolist()}"
     )
-    growth = float(out.stdout.strip().splitlines()[-1])
-    assert growth < 1.5, f"RSS grew {growth:.2f} MB over 30 simulated seconds"
