@@ -56,24 +56,26 @@ LEAK_FOUND = 0.16  # MB per simulated second: the integration loop's leak before
 BOUND = 0.03  # MB per simulated second
 
 
-def _theil_sen_slope(t: np.ndarray, y: np.ndarray) -> float:
-    """The median of the slopes between every pair of samples: a single jump of the RSS (an
-    allocator arena, a page of HDF5 metadata) moves it little, a steady growth fully."""
-    i, j = np.triu_indices(len(t), k=1)
-    return float(np.median((y[j] - y[i]) / (t[j] - t[i])))
+def _growth_rate(t: np.ndarray, y: np.ndarray) -> float:
+    """The RSS growth [MB per simulated second] from the first sample to the last, net of the
+    largest single step between two samples: one jump (an allocator arena, a page of HDF5
+    metadata mapped once) is left out whatever its size, while a steady leak, spread over
+    every interval, loses only one interval's share (1/20) of its growth."""
+    steps = np.diff(y)
+    return float((y[-1] - y[0] - max(steps.max(), 0.0)) / (t[-1] - t[0]))
 
 
 @pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="needs Linux /proc")
 def test_resident_memory_stays_flat_over_a_streamed_run():
     """The RSS over 50 simulated seconds of a streamed run (after a warm-up run and 10 s)
-    grows by less than 0.03 MB per simulated second (the Theil-Sen slope of 21 samples).
+    grows by less than 0.03 MB per simulated second, net of its largest single step.
 
     Why this bound: the leak this guards against (the integration loop, before its fix) was
     0.16 MB/s, 5x the bound; a steady leak a fifth as large still fails it. This code
-    measures 0.002 MB/s (HDF5's growing index; 0.0023 MB/s, least squares 0.0024), and a
-    single step of the RSS, like the 1.58 MB jump that made the former one-run difference
-    flaky under load, changes fewer than a third of the pairs, so leaves the median where it
-    was. Checked with a deliberate leak (each ship-motion block kept: 0.37 MB/s): fails.
+    measures 0 to 0.002 MB/s. The former check, one run's difference below 1.5 MB, flaked at
+    1.58 MB: it measured the 1.6 MB the RSS gains in the first seconds of a run (here before
+    t = 10 s, left out); one jump of any size later is left out too. Checked with a
+    deliberate leak (each ship-motion block kept: 0.34-0.37 MB/s): fails.
     """
     out = subprocess.run(
         [sys.executable, "-c", _PROBE, str(DURATION), str(EVERY)],
@@ -82,7 +84,7 @@ def test_resident_memory_stays_flat_over_a_streamed_run():
     samples = np.array(json.loads(out.stdout.strip().splitlines()[-1]))
     kept = samples[samples[:, 0] >= SETTLE]
     assert len(kept) >= 20, samples
-    slope = _theil_sen_slope(kept[:, 0], kept[:, 1])
+    slope = _growth_rate(kept[:, 0], kept[:, 1])
     assert slope < BOUND, (
         f"RSS grows {slope:.3f} MB per simulated second (bound {BOUND}, the leak fixed "
         f"before: {LEAK_FOUND}); samples (t [s], RSS [MB]): {kept.tolist()}"
