@@ -9,67 +9,15 @@ restarted worker, dies again, and the scheduler gives up); the other case comple
 
 from __future__ import annotations
 
-import sys
-import textwrap
-
 import pytest
 
 distributed = pytest.importorskip("dask.distributed")
 dask = pytest.importorskip("dask")
 
-from controllers import CONTROLLERS  # noqa: E402
 from stewart_pin.campaign import CampaignSpec, run_campaign  # noqa: E402
 from stewart_pin.campaign.report import status_text, write_report  # noqa: E402
 from stewart_pin.campaign.summary import read_table  # noqa: E402
 from stewart_pin.campaign.task import read_sessions  # noqa: E402
-
-PLUGIN = '''
-import os
-import signal
-from dataclasses import dataclass
-
-import numpy as np
-from distributed import WorkerPlugin
-
-from controllers import CONTROLLERS, register_controller
-from controllers.base import BaseController
-from stewart_pin.params.base import Params, option, quantity
-
-
-@dataclass(frozen=True, eq=False)
-class KSpec(Params):
-    name: str = option("kills-its-worker", doc="controller name", choices=("kills-its-worker",))
-    rate: float = quantity(500.0, unit="Hz", doc="sample rate", min=0.0, min_exclusive=True)
-    kp: float = quantity(50.0, unit="mA/m", doc="proportional gain", min=0.0)
-
-
-class KillsItsWorker(BaseController):
-    name = "kills-its-worker"
-
-    def __init__(self, spec, context):
-        super().__init__(design=context.design, rate=spec.rate)
-        self.spec = spec
-
-    def to_spec(self):
-        return self.spec.to_dict()
-
-    def _control(self, measurement, reference, dt, lengths, velocity, load_pressure):
-        if self.spec.kp > 40.0:  # the case with the larger gain takes its process down
-            os.kill(os.getpid(), signal.SIGKILL)
-        return self.spec.kp * (np.asarray(reference.leg_lengths) - lengths)
-
-
-def register():
-    if "kills-its-worker" not in CONTROLLERS:
-        register_controller("kills-its-worker", KSpec, KillsItsWorker, "a test plugin")
-
-
-class Register(WorkerPlugin):
-    """Registers the controller on every worker, those that join later too."""
-
-    def setup(self, worker):
-        register()
-'''
 
 SPEC = """
 name = "dies"
@@ -87,46 +35,38 @@ name = "kills-its-worker"
 
 
 def test_a_case_whose_worker_dies_every_time_is_recorded_failed_with_the_reason(
-    tmp_path, monkeypatch
+    tmp_path, controller_plugin
 ):
-    (tmp_path / "campaign_kill_plugin_test.py").write_text(textwrap.dedent(PLUGIN),
-                                                           encoding="utf-8")  # fmt: skip
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setenv("PYTHONPATH", f"{tmp_path}:{':'.join(sys.path)}")  # the workers' path
-    import campaign_kill_plugin_test as plugin
-
-    plugin.register()
+    # the case with the larger gain takes its process down at its first sample
+    plugin = controller_plugin("campaign_kill_plugin_test", "kills-its-worker", kill_above=40.0)
     out = tmp_path / "out"
     path = tmp_path / "dies.toml"
     path.write_text(SPEC, encoding="utf-8")
-    try:
-        spec = CampaignSpec.from_toml(path)
-        with dask.config.set({"distributed.scheduler.allowed-failures": 1}), \
-                distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                         dashboard_address=None) as local, \
-                distributed.Client(local) as client:  # fmt: skip
-            client.register_plugin(plugin.Register())
-            done = run_campaign(spec, out, scheduler=local.scheduler_address, progress=False,
-                                echo=lambda text: None)  # fmt: skip
-            assert done.cases == 2 and done.failed == 1
-            rows = {row["controller.kp"]: row for row in read_table(out / "summary.csv")}
-            assert rows[25.0]["status"] == "complete"
-            dead = rows[50.0]
-            assert dead["status"] == "failed" and not dead["operable"]
-            assert "gave up" in dead["reason"] and "KilledWorker" in dead["reason"]
-            # on disk: the second try found no checkpoint (it died at t = 0) and restarted
-            case = out / "cases" / dead["case"]
-            assert [s["kind"] for s in read_sessions(case)] == ["restarted"]
-            # the report and the status read it back failed, not unfinished
-            table = (out / "summary.csv").read_bytes()
-            write_report(out)
-            assert (out / "summary.csv").read_bytes() == table
-            text = status_text(out)
-            assert text.startswith("dies: 2 cases; 1 complete, 1 failed, 0 unfinished")
-            assert f"failed {dead['case']}: the cluster gave up" in text
-            # a rerun does not try it again
-            again = run_campaign(spec, out, scheduler=local.scheduler_address,
-                                 progress=False, echo=lambda text: None)  # fmt: skip
-            assert again.ran == 0 and again.failed == 1
-    finally:
-        CONTROLLERS.unregister("kills-its-worker")
+    spec = CampaignSpec.from_toml(path)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}), \
+            distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                     dashboard_address=None) as local, \
+            distributed.Client(local) as client:  # fmt: skip
+        client.register_plugin(plugin.Register())
+        done = run_campaign(spec, out, scheduler=local.scheduler_address, progress=False,
+                            echo=lambda text: None)  # fmt: skip
+        assert done.cases == 2 and done.failed == 1
+        rows = {row["controller.kp"]: row for row in read_table(out / "summary.csv")}
+        assert rows[25.0]["status"] == "complete"
+        dead = rows[50.0]
+        assert dead["status"] == "failed" and not dead["operable"]
+        assert "gave up" in dead["reason"] and "KilledWorker" in dead["reason"]
+        # on disk: the second try found no checkpoint (it died at t = 0) and restarted
+        case = out / "cases" / dead["case"]
+        assert [s["kind"] for s in read_sessions(case)] == ["restarted"]
+        # the report and the status read it back failed, not unfinished
+        table = (out / "summary.csv").read_bytes()
+        write_report(out)
+        assert (out / "summary.csv").read_bytes() == table
+        text = status_text(out)
+        assert text.startswith("dies: 2 cases; 1 complete, 1 failed, 0 unfinished")
+        assert f"failed {dead['case']}: the cluster gave up" in text
+        # a rerun does not try it again
+        again = run_campaign(spec, out, scheduler=local.scheduler_address,
+                             progress=False, echo=lambda text: None)  # fmt: skip
+        assert again.ran == 0 and again.failed == 1
