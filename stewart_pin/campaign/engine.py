@@ -55,6 +55,7 @@ __all__ = [
     "run_campaign",
     "CampaignRun",
     "RESOLVED",
+    "prepare_directory",
 ]
 
 SPEC_AS_GIVEN = "campaign.toml"

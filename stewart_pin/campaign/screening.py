@@ -83,6 +83,7 @@ __all__ = [
     "OPERABLE",
     "NOT_OPERABLE",
     "TIME_DOMAIN",
+    "SCREEN_FILE",
 ]
 
 SCREEN_FILE = "screen.json"

@@ -26,7 +26,10 @@ from ..params.units import convert_to_si
 from .motion import DOF_ALIASES, DOF_UNITS, DOFS, ShipMotion, dof_index
 from .ship_params import MotionParams, ShipParams
 
-__all__ = ["HarmonicMotion", "HarmonicParams", "SineComponent", "SineMotion", "SineParams"]
+__all__ = [
+    "AMPLITUDE_UNIT", "HarmonicMotion", "HarmonicParams", "SineComponent", "SineMotion",
+    "SineParams",
+]  # fmt: skip
 
 AMPLITUDE_UNIT = "m or rad"
 """The unit of an amplitude: m for x, y, z, rad for roll, pitch, yaw (a quantity string is read
