@@ -20,9 +20,13 @@ from stewart_pin.small_linalg import cross, matmul, transpose_times
 
 __all__ = [
     "arc_step",
+    "arc_step_projected",
     "body_regressor",
     "project_payload",
+    "model_terms_extrapolated",
+    "model_terms_knot",
     "task_regressor",
+    "TERMS_SIZE",
 ]
 
 
@@ -303,6 +307,26 @@ def arc_step(
     if not projection_kernel(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship,
                              v_rel, jac, jac_dot, True, blocks, matrices, vectors):  # fmt: skip
         return 1, 0.0, False
+    return arc_step_projected(
+        matrices, vectors, lengths, velocity, x3, l_d, ld_dot, ld_ddot, rot, trans, xi, xi_dot,
+        ship_twist, ship_acc, rot_ws, gravity, theta, theta0, friction, integral, a_hat, filt,
+        filt_gains, dt, gains, work, y, limit, u_sat, shown, rates, friction_rates, com_min,
+        com_max, settings,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def arc_step_projected(
+    matrices, vectors, lengths, velocity, x3, l_d, ld_dot, ld_ddot,
+    rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity,
+    theta, theta0, friction, integral, a_hat, filt, filt_gains, dt, gains, work, y,
+    limit, u_sat, shown, rates, friction_rates, com_min, com_max, settings,
+):  # fmt: skip
+    """:func:`arc_step` from the leg-space model terms already in ``matrices`` (``[2]`` M_l,
+    ``[3]`` C_l, ``[4]`` J^-1) and ``vectors`` (``[2]`` G_l, ``[3]`` h_l), the layout of
+    :func:`stewart_pin._dynamics_kernels.projection_kernel`: the law, the saturation and the
+    estimators. Returns ``(status, V_s, projection_active)`` (status 0 or 2, as
+    :func:`arc_step`)."""
     v_s = arc_law(
         lengths, velocity, x3, l_d, ld_dot, ld_ddot, rot, trans, xi, xi_dot, ship_twist,
         ship_acc, rot_ws, gravity, matrices[2], matrices[3], vectors[2], vectors[3],
@@ -422,3 +446,44 @@ def project_payload(theta, mass_min, mass_max, com_min, com_max, lo, hi):
     out[4], out[5], out[6] = io[0, 0], io[0, 1], io[1, 1]
     out[7], out[8], out[9] = io[0, 2], io[1, 2], io[2, 2]
     return out, True
+
+
+# layout of one knot of the leg-space model terms (a row of the (2, TERMS_SIZE) buffer of
+# :func:`model_terms_knot`): M_l, C_l, J^-1 (row-major 6x6 each), G_l, h_l
+TERMS_MASS, TERMS_CORIOLIS, TERMS_JACOBIAN_INV, TERMS_GRAVITY, TERMS_COUPLING = 0, 36, 72, 108, 114
+TERMS_SIZE = 120
+
+
+@njit(cache=True)
+def model_terms_knot(matrices, vectors, knots):
+    """A new knot: ``knots[1] = knots[0]`` (the previous), then ``knots[0]`` = the leg-space
+    terms the projection left in ``matrices`` and ``vectors`` (``TERMS_*`` layout)."""
+    for k in range(TERMS_SIZE):
+        knots[1, k] = knots[0, k]
+    for i in range(6):
+        for j in range(6):
+            knots[0, TERMS_MASS + 6 * i + j] = matrices[2, i, j]
+            knots[0, TERMS_CORIOLIS + 6 * i + j] = matrices[3, i, j]
+            knots[0, TERMS_JACOBIAN_INV + 6 * i + j] = matrices[4, i, j]
+        knots[0, TERMS_GRAVITY + i] = vectors[2, i]
+        knots[0, TERMS_COUPLING + i] = vectors[3, i]
+
+
+@njit(cache=True)
+def model_terms_extrapolated(knots, fraction, matrices, vectors):
+    """The leg-space terms ``fraction`` knot intervals after the last knot, extrapolated
+    linearly from the last two (``last + fraction (last - previous)``), into ``matrices`` and
+    ``vectors`` (the layout :func:`arc_step_projected` reads)."""
+    for i in range(6):
+        for j in range(6):
+            k = 6 * i + j
+            last = knots[0, TERMS_MASS + k]
+            matrices[2, i, j] = last + fraction * (last - knots[1, TERMS_MASS + k])
+            last = knots[0, TERMS_CORIOLIS + k]
+            matrices[3, i, j] = last + fraction * (last - knots[1, TERMS_CORIOLIS + k])
+            last = knots[0, TERMS_JACOBIAN_INV + k]
+            matrices[4, i, j] = last + fraction * (last - knots[1, TERMS_JACOBIAN_INV + k])
+        last = knots[0, TERMS_GRAVITY + i]
+        vectors[2, i] = last + fraction * (last - knots[1, TERMS_GRAVITY + i])
+        last = knots[0, TERMS_COUPLING + i]
+        vectors[3, i] = last + fraction * (last - knots[1, TERMS_COUPLING + i])

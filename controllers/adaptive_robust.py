@@ -211,15 +211,23 @@ from stewart_pin.errors import ControllerError, SingularityError
 from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.model import StewartModel
 from stewart_pin.params import PlatformParams
-from stewart_pin.params.base import Params, array_field, option, quantity
+from stewart_pin.params.base import Params, array_field, integer, option, quantity
 from stewart_pin.reference import Measurement, Reference
 from stewart_pin.states import ShipState
 
 from . import _adaptive_robust_kernels as K
-from ._adaptive_robust_kernels import arc_step, body_regressor, project_payload, task_regressor
+from ._adaptive_robust_kernels import (
+    arc_step,
+    arc_step_projected,
+    body_regressor,
+    model_terms_extrapolated,
+    model_terms_knot,
+    project_payload,
+    task_regressor,
+)
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
 from .filters import CommandFilterParams, VelocityObserverParams, tracker_gains
-from .state import StateField
+from .state import ControllerStateError, StateField
 
 if TYPE_CHECKING:
     from .registry import ControllerContext
@@ -241,6 +249,11 @@ __all__ = [
 
 
 # ---------------------------------------------------------------------- parameters
+MODEL_TERMS_EVERY = 1
+"""Default samples between evaluations of the model terms at the desired state (see
+:class:`AdaptiveRobustController`; the bound of its effect: ``benchmarks/bench_accuracy.py``)."""
+
+
 @dataclass(frozen=True, eq=False)
 class ArcGains(Params):
     """Gains of the adaptive robust controller (see the module docstring for units)."""
@@ -432,6 +445,14 @@ class ArcSpec(Params):
     command_filter: CommandFilterParams = option(
         CommandFilterParams(), doc="tracking differentiator giving dx3d/dt"
     )
+    model_terms_every: int = integer(
+        MODEL_TERMS_EVERY,
+        doc="samples between Pinocchio evaluations of the leg-space model terms at the desired "
+        "state (M_l, C_l, J^-1, G_l + h_l); in between they are extrapolated linearly from "
+        "the last two (1: every sample)",
+        min=1,
+        max=100,
+    )
 
 
 # ---------------------------------------------------------------------- pieces
@@ -576,8 +597,19 @@ class AdaptiveRobustController(BaseController):
         command_filter: CommandFilterParams | None = None,
         rate: float = DEFAULT_RATE,
         friction: FrictionParams | None = None,
+        model_terms_every: int = MODEL_TERMS_EVERY,
     ) -> None:
         super().__init__(design=design, observer=observer, rate=rate)
+        if (
+            isinstance(model_terms_every, bool)
+            or not isinstance(model_terms_every, (int, np.integer))
+            or not 1 <= model_terms_every <= 100
+        ):
+            raise ControllerSpecError(
+                f"must be a whole number of samples in [1, 100], got {model_terms_every!r}",
+                "model_terms_every",
+            )
+        self.model_terms_every = int(model_terms_every)
         if model is None:
             model = StewartModel(PlatformParams.paper())
         if isinstance(model, StewartModel):
@@ -643,6 +675,9 @@ class AdaptiveRobustController(BaseController):
         self._regressor = np.zeros((6, 10))
         self._filter_gains = np.zeros(3)  # alpha, beta / dt, started
         self._filter_dt = float("nan")
+        # the model terms between their evaluations: the last two knots (TERMS_* layout) and
+        # the leg-space buffers the law reads, extrapolated (model_terms_every > 1)
+        self._knot_matrices, self._knot_vectors = np.zeros((5, 6, 6)), np.zeros((4, 6))
         self._reset_state()
 
     # ------------------------------------------------------------------ state
@@ -656,10 +691,13 @@ class AdaptiveRobustController(BaseController):
         self._v_s = 0.0
         self._projection_active = False
         self._stepped = False
+        self._knots = np.zeros((2, K.TERMS_SIZE))  # the last and the previous knot
+        self._knots_held = 0  # knots evaluated so far (0, 1, 2: enough to extrapolate)
+        self._since_knot = 0  # samples since the last knot
 
     def _own_state_schema(self) -> dict[str, StateField]:
         six = StateField((6,))
-        return {
+        schema = {
             "integral": six,
             "theta_hat": StateField((10,)),
             "friction_hat": StateField((6, 2)),
@@ -667,6 +705,11 @@ class AdaptiveRobustController(BaseController):
             "command_filter": StateField((2, 6)),
             "command_filter_started": StateField((), "bool"),
         }
+        if self.model_terms_every > 1:  # (the knots of the model terms, and where they stand)
+            schema["model_terms_knots"] = StateField((2, K.TERMS_SIZE))
+            schema["model_terms_knots_held"] = StateField((), "int")
+            schema["model_terms_since_knot"] = StateField((), "int")
+        return schema
 
     def _get_own_state(self) -> dict[str, Any]:
         return {
@@ -676,6 +719,15 @@ class AdaptiveRobustController(BaseController):
             "disturbance_hat": self.disturbance_hat,
             "command_filter": self._filter_state,
             "command_filter_started": self._filter_gains[2] > 0.5,
+            **(
+                {
+                    "model_terms_knots": self._knots,
+                    "model_terms_knots_held": self._knots_held,
+                    "model_terms_since_knot": self._since_knot,
+                }
+                if self.model_terms_every > 1
+                else {}
+            ),
         }
 
     def _set_own_state(self, state: dict[str, np.ndarray]) -> None:
@@ -685,9 +737,23 @@ class AdaptiveRobustController(BaseController):
         self.disturbance_hat = state["disturbance_hat"]
         self._filter_state = state["command_filter"]
         self._filter_gains[2] = 1.0 if bool(state["command_filter_started"]) else 0.0
+        if self.model_terms_every > 1:
+            self._knots = state["model_terms_knots"]
+            self._knots_held = int(state["model_terms_knots_held"])
+            self._since_knot = int(state["model_terms_since_knot"])
         self._v_s = 0.0
         self._projection_active = False
         self._stepped = False
+
+    def _check_own_state(self, state: dict[str, np.ndarray]) -> None:
+        if self.model_terms_every > 1:
+            held, since = int(state["model_terms_knots_held"]), int(state["model_terms_since_knot"])
+            if not 0 <= held <= 2:
+                raise ControllerStateError(f"{held} is not 0, 1 or 2", "model_terms_knots_held")
+            if not 0 <= since <= self.model_terms_every:
+                raise ControllerStateError(
+                    f"{since} is outside [0, {self.model_terms_every}]", "model_terms_since_knot"
+                )
 
     def to_spec(self) -> dict[str, Any]:
         return ArcSpec(
@@ -697,6 +763,7 @@ class AdaptiveRobustController(BaseController):
             friction=self.friction,
             observer=self.observer_params,
             command_filter=self.command_filter_params,
+            model_terms_every=self.model_terms_every,
         ).to_dict()
 
     @property
@@ -730,28 +797,50 @@ class AdaptiveRobustController(BaseController):
             self._filter_dt = dt
         # -- the tree at the desired state (Pinocchio), then everything else in one compiled
         # call: the leg-space model terms, Eq. (15)-(26), friction, the command filter, the
-        # saturation and the estimators (rows K.ROW_* of work)
-        dynamics = self.dynamics
-        # (the law needs G + h only: the coupling carries both, one Pinocchio pass fewer)
-        mass, coriolis, gravity, with_ship = dynamics.tree_terms(
-            rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship,
-            acceleration_ship, False,
-        )  # fmt: skip
-        tree = dynamics.tree
-        matrices, vectors = dynamics.projection_buffers
+        # saturation and the estimators (rows K.ROW_* of work); between the knots of the model
+        # terms (model_terms_every > 1) the leg-space terms extrapolated instead of the tree
         u_sat = np.empty(6)
-        status, v_s, active = arc_step(
-            tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel, tree.jacobian,
-            tree.jacobian_dot, dynamics.blocks, matrices, vectors,
-            lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
-            reference.leg_accelerations, rotation, translation, xi,
-            platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
-            self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
-            self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
-            self._law, self._work, self._regressor,
-            self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
-            self._com_min, self._com_max, self._update_settings,
-        )  # fmt: skip
+        every = self.model_terms_every
+        if every > 1 and self._knots_held and self._since_knot < every:
+            fraction = self._since_knot / every if self._knots_held > 1 else 0.0
+            matrices, vectors = self._knot_matrices, self._knot_vectors
+            model_terms_extrapolated(self._knots, fraction, matrices, vectors)
+            status, v_s, active = arc_step_projected(
+                matrices, vectors, lengths, velocity, load_pressure, reference.leg_lengths,
+                reference.leg_rates, reference.leg_accelerations, rotation, translation, xi,
+                platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
+                self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
+                self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
+                self._law, self._work, self._regressor,
+                self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
+                self._com_min, self._com_max, self._update_settings,
+            )  # fmt: skip
+            self._since_knot += 1
+        else:
+            dynamics = self.dynamics
+            # (the law needs G + h only: the coupling carries both, one Pinocchio pass fewer)
+            mass, coriolis, gravity, with_ship = dynamics.tree_terms(
+                rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship,
+                acceleration_ship, False,
+            )  # fmt: skip
+            tree = dynamics.tree
+            matrices, vectors = dynamics.projection_buffers
+            status, v_s, active = arc_step(
+                tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel,
+                tree.jacobian, tree.jacobian_dot, dynamics.blocks, matrices, vectors,
+                lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
+                reference.leg_accelerations, rotation, translation, xi,
+                platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
+                self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
+                self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
+                self._law, self._work, self._regressor,
+                self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
+                self._com_min, self._com_max, self._update_settings,
+            )  # fmt: skip
+            if every > 1 and status != 1:
+                model_terms_knot(matrices, vectors, self._knots)
+                self._knots_held = min(self._knots_held + 1, 2)
+                self._since_knot = 1
         u = self._work[K.ROW_U].copy()
         if status == 1:
             raise SingularityError("the leg Jacobian is singular at the desired pose")
@@ -810,4 +899,5 @@ def build_adaptive_robust(spec: ArcSpec, context: ControllerContext) -> Adaptive
         observer=spec.observer,
         command_filter=spec.command_filter,
         rate=spec.rate,
+        model_terms_every=spec.model_terms_every,
     )

@@ -251,6 +251,7 @@ class BaseController(abc.ABC):
             ControllerStateError: a missing or unknown field, a wrong shape or dtype, a NaN.
         """
         s = checked_state(state, self.state_schema(), type(self).__name__)
+        self._check_own_state(s)
         obs = self._observer
         if bool(s["observer_initialized"]):
             obs.reset(s["observer_position"], s["observer_rate"])
@@ -330,6 +331,11 @@ class BaseController(abc.ABC):
 
     def _set_own_state(self, state: dict[str, np.ndarray]) -> None:
         """Subclasses: take their fields from a checked state (arrays already copied)."""
+        return None
+
+    def _check_own_state(self, state: dict[str, np.ndarray]) -> None:
+        """Subclasses: refuse (``ControllerStateError``) a checked state whose values do not
+        fit, before anything is changed."""
         return None
 
     def _command(

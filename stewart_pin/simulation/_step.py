@@ -25,6 +25,7 @@ __all__ = [
     "measurement_arrays",
     "plant_step",
     "sample_row",
+    "split_row",
     "state_check",
     "MECH_BIAS",
     "MECH_BIAS_RATE",
@@ -38,6 +39,10 @@ __all__ = [
     "SAMPLE_PRESSURES",
     "SAMPLE_RESIDUAL",
     "SAMPLE_SHIP_AT_PLATFORM",
+    "SPLIT_SENSING",
+    "SPLIT_SHIP_USED",
+    "SPLIT_SIZE",
+    "SPLIT_TRACKING",
     "finite_vector",
 ]
 
@@ -389,6 +394,37 @@ def sample_row(base, top, rot_ship, pos_ship, rot_p, pos_p, rot_wp, pos_wp, rot_
         out[SAMPLE_CURRENTS + k] = min(max(u[k], -rated), rated)
     for i in range(12):
         out[SAMPLE_PRESSURES + i] = hyd[i]
+    return out
+
+
+# entries of the row :func:`split_row` fills
+SPLIT_SENSING, SPLIT_TRACKING, SPLIT_SHIP_USED, SPLIT_SIZE = 0, 6, 12, 18
+
+
+@njit(cache=True)
+def split_row(rot_ship, pos_ship, rot_given, pos_given, rot_p, pos_p, rot_wp, pos_wp, rot_m,
+              pos_m):  # fmt: skip
+    """The residual split of one output sample in one pass (see ``SPLIT_*`` for the layout).
+
+    With ``X_ws`` the true ship, ``X_sp_given`` the platform pose in the ship the controller's
+    reference asked for, ``X_sp`` the platform's, ``X_wp`` where it is to stay and ``X_m`` the
+    (measured) ship pose that reference was built from: the *sensing* part ``X_ws X_sp_given``
+    against ``X_wp``, the *tracking* part ``X_ws X_sp`` against ``X_ws X_sp_given`` (both as
+    position differences in world axes and roll, pitch, yaw of ``R_ref^T R``), and ``X_m`` as
+    x, y, z, roll, pitch, yaw.
+    """
+    out = np.empty(SPLIT_SIZE)
+    rot_g = np.empty((3, 3))
+    pos_g = np.empty(3)
+    _compose(rot_ship, pos_ship, rot_given, pos_given, rot_g, pos_g)
+    _pose_error_into(rot_wp, pos_wp, rot_g, pos_g, out, SPLIT_SENSING)
+    rot = np.empty((3, 3))
+    pos = np.empty(3)
+    _compose(rot_ship, pos_ship, rot_p, pos_p, rot, pos)
+    _pose_error_into(rot_g, pos_g, rot, pos, out, SPLIT_TRACKING)
+    for i in range(3):
+        out[SPLIT_SHIP_USED + i] = pos_m[i]
+    rpy_into(rot_m, out, SPLIT_SHIP_USED + 3)
     return out
 
 

@@ -10,13 +10,17 @@ checkpoint holds everything the loop carries from one step to the next:
 * the step index and the number of samples written (the series file is cut back to it);
 * the platform's pose, twist and hydraulic state, the held valve command, the RK4
   extrapolation memory of the mechanism terms, the last loop-closure residual;
+* what the residual split needs of the last controller sample (``given``: the platform pose
+  and leg lengths of the reference the controller got, the ship pose it was built from; None
+  before the first sample), so that the split series resume bit for bit also when a block
+  does not end on a controller sample;
 * the controller's state as named arrays (its ``get_state()``; ``set_state()`` restores it);
 * the supervisor's and the fault injector's ``get_state()``, serialised generically;
 * the payload in effect, the events so far, the run spec (TOML) and the wall time spent.
 
 **Format** (version :data:`FORMAT`): a NumPy ``.npz`` archive (a zip of ``.npy`` arrays)
 whose member ``manifest`` is UTF-8 JSON (``{"format": "stewart-pin checkpoint", "version":
-3, "state": ...}``) and whose other members are the arrays the manifest points to. Values are
+4, "state": ...}``) and whose other members are the arrays the manifest points to. Values are
 encoded as JSON (``null``, booleans, numbers, strings) or as one-key objects: ``{"array":
 name}`` (an array member), ``{"scalar": name}`` (a NumPy scalar), ``{"list": [...]}``,
 ``{"tuple": [...]}``, ``{"set": [...]}``, ``{"dict": [[key, value], ...]}``, and three value
@@ -75,7 +79,7 @@ __all__ = [
 
 CHECKPOINT = "checkpoint.npz"
 LEGACY_CHECKPOINT = "checkpoint.pkl"
-FORMAT = 3
+FORMAT = 4
 _MAGIC = "stewart-pin checkpoint"
 _MAX_MEMBER = 1 << 30
 """Largest uncompressed archive member accepted [bytes] (a checkpoint is kilobytes)."""
@@ -375,9 +379,31 @@ class CheckpointLayout:
 
 _FIELDS = (
     "spec", "step", "samples", "rotation", "translation", "xi", "hyd", "u", "u_valve",
-    "mechanism", "since_evaluation", "last_loop_residual", "controller", "supervisor", "faults",
-    "sensor_unit", "estimator", "payload", "events", "wall_time",
+    "mechanism", "since_evaluation", "last_loop_residual", "given", "controller", "supervisor",
+    "faults", "sensor_unit", "estimator", "payload", "events", "wall_time",
 )  # fmt: skip
+
+_GIVEN = {
+    "rotation_platform_to_ship": (3, 3),
+    "translation_platform_in_ship": (3,),
+    "leg_lengths": (6,),
+    "rotation_ship_to_world": (3, 3),
+    "translation_ship_in_world": (3,),
+}
+"""The fields of the checkpoint's ``given`` (see the module docstring) and their shapes."""
+
+
+def _check_given(value: Any) -> None:
+    if value is None:
+        return
+    if not isinstance(value, dict) or set(value) != set(_GIVEN):
+        raise CheckpointError(
+            f"checkpoint field given: expected None or the named arrays {sorted(_GIVEN)}"
+        )
+    for name, shape in _GIVEN.items():
+        array = _float_array(value[name], shape, f"given.{name}")
+        if name.startswith("rotation"):
+            _check_rotation(array, f"given.{name}")
 
 
 def _integer(state: dict, name: str, lo: int, hi: int) -> int:
@@ -541,6 +567,7 @@ def validate_checkpoint(
     residual = state["last_loop_residual"]
     if residual is not None and not _number(residual, "last_loop_residual") >= 0.0:
         raise CheckpointError("checkpoint field last_loop_residual: negative")
+    _check_given(state["given"])
     if not _number(state["wall_time"], "wall_time") >= 0.0:
         raise CheckpointError("checkpoint field wall_time: negative")
     _check_controller(state["controller"], controller)

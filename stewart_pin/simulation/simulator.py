@@ -108,11 +108,15 @@ from ._step import (
     SAMPLE_PRESSURES,
     SAMPLE_RESIDUAL,
     SAMPLE_SHIP_AT_PLATFORM,
+    SPLIT_SENSING,
+    SPLIT_SHIP_USED,
+    SPLIT_TRACKING,
     StepStatus,
     finite_vector,
     measurement_arrays,
     plant_step,
     sample_row,
+    split_row,
     state_check,
 )
 from .checkpoint import (
@@ -165,6 +169,18 @@ class LoopState(NamedTuple):
     xi: np.ndarray  # its twist (ship axes) [m/s, rad/s]
     hyd: np.ndarray  # the hydraulic state: P1, P2 [Pa], spool, spool rate
     u: np.ndarray  # the controller's last command [mA]
+
+
+class GivenReference(NamedTuple):
+    """What the residual split of an output sample needs of the last controller sample (the
+    reference it got and the ship state that reference was built from; carried between blocks
+    and in the checkpoint)."""
+
+    rotation_platform_to_ship: np.ndarray  # the reference's platform pose in the ship
+    translation_platform_in_ship: np.ndarray  # [m]
+    leg_lengths: np.ndarray  # the reference's leg lengths [m]
+    rotation_ship_to_world: np.ndarray  # the (measured) ship pose it was built from
+    translation_ship_in_world: np.ndarray  # [m]
 
 
 class ValvesClosed:
@@ -270,7 +286,8 @@ class Simulator:
         # the ship-motion estimator between the sensor and the reference (None: a perfect
         # sensor, whose readings are the truth, or an [estimator] with name = "none")
         self.estimator = estimator_from_spec(spec.estimator, self.sensor.params)
-        self._given: tuple[Any, ShipState] | None = None  # (reference, ship) of the last sample
+        # (reference, ship) of the last controller sample, or after a restore its arrays
+        self._given: tuple[Any, ShipState] | GivenReference | None = None
         if faults is None:
             faults = FaultInjector(spec.faults, spec.hydraulics) if spec.faults else False
         self.faults = faults or None
@@ -811,6 +828,7 @@ class Simulator:
                 "mechanism": self._mechanism.copy(),
                 "since_evaluation": int(self._since_evaluation),
                 "last_loop_residual": self._last_loop_residual,
+                "given": self._given_state(),
                 "controller": self.controller.get_state(),
                 "supervisor": self.supervisor.get_state() if self.supervisor else None,
                 "faults": self.faults.get_state() if self.faults else None,
@@ -828,6 +846,13 @@ class Simulator:
             writer.broken = True
             raise write_error(path, error) from None
 
+    def _given_state(self) -> dict[str, np.ndarray] | None:
+        """The checkpoint's ``given``: :meth:`_given_arrays` as named copies (None: none)."""
+        given = self._given_arrays()
+        if given is None:
+            return None
+        return {name: np.array(value, dtype=float) for name, value in given._asdict().items()}
+
     def _restore(self, checkpoint: dict[str, Any]):
         try:
             payload = PayloadParams.from_dict(checkpoint["payload"], "payload")
@@ -843,6 +868,8 @@ class Simulator:
             self._mechanism = np.array(checkpoint["mechanism"], dtype=float)
             self._since_evaluation = int(checkpoint["since_evaluation"])
             self._last_loop_residual = checkpoint["last_loop_residual"]
+            given = checkpoint["given"]
+            self._given = None if given is None else GivenReference(**given)
             self.controller.set_state(checkpoint["controller"])
             if (checkpoint["supervisor"] is None) != (self.supervisor is None):
                 raise ResultsError("the checkpoint's supervisor does not match the spec's")
@@ -1094,27 +1121,38 @@ class Simulator:
         reference it was given would put it, ``X_ws X_sp_given``, against where it should stay)
         and the *tracking* part (the platform against that pose), both as position differences
         in world axes and roll, pitch, yaw of ``R_ref^T R``; the reference's leg lengths; the
-        ship pose the reference was built from (x, y, z, roll, pitch, yaw)."""
-        rotation_ws, position_ws = ship.rotation[j], ship.position[j]
-        if self._given is None:  # (no controller sample yet: the true reference)
+        ship pose the reference was built from (x, y, z, roll, pitch, yaw). One compiled pass
+        (:func:`~stewart_pin.simulation._step.split_row`)."""
+        given = self._given_arrays()
+        if given is None:  # (no controller sample yet: the true reference)
             legs = row[SAMPLE_LEGS_DESIRED : SAMPLE_LEGS_DESIRED + 6].copy()
-            ship_used = np.concatenate([position_ws, ship.rpy[j]])
+            ship_used = np.concatenate([ship.position[j], ship.rpy[j]])
             return np.zeros(6), row[SAMPLE_RESIDUAL : SAMPLE_RESIDUAL + 6].copy(), legs, ship_used
-        reference, measured = self._given
-        given = reference.platform.pose_platform_in_ship
-        rotation_g = rotation_ws @ given.rotation
-        position_g = position_ws + rotation_ws @ given.translation
-        sensing = np.empty(6)
-        sensing[:3] = position_g - self._position_wp
-        sensing[3:] = pin.rpy.matrixToRpy(self._rotation_wp.T @ rotation_g)
-        tracking = np.empty(6)
-        tracking[:3] = position_ws + rotation_ws @ pose.translation - position_g
-        tracking[3:] = pin.rpy.matrixToRpy(rotation_g.T @ (rotation_ws @ pose.rotation))
+        split = split_row(
+            ship.rotation[j], ship.position[j], given.rotation_platform_to_ship,
+            given.translation_platform_in_ship, pose.rotation, pose.translation,
+            self._rotation_wp, self._position_wp, given.rotation_ship_to_world,
+            given.translation_ship_in_world,
+        )  # fmt: skip
+        return (
+            split[SPLIT_SENSING : SPLIT_SENSING + 6],
+            split[SPLIT_TRACKING : SPLIT_TRACKING + 6],
+            np.array(given.leg_lengths, dtype=float),
+            split[SPLIT_SHIP_USED : SPLIT_SHIP_USED + 6],
+        )
+
+    def _given_arrays(self) -> GivenReference | None:
+        """:attr:`_given` as arrays (None: no controller sample yet)."""
+        given = self._given
+        if given is None or isinstance(given, GivenReference):
+            return given
+        reference, measured = given
+        pose = reference.platform.pose_platform_in_ship
         measured_pose = measured.pose_ship_in_world
-        ship_used = np.empty(6)
-        ship_used[:3] = measured_pose.translation
-        ship_used[3:] = pin.rpy.matrixToRpy(measured_pose.rotation)
-        return sensing, tracking, np.array(reference.leg_lengths, dtype=float), ship_used
+        return GivenReference(
+            pose.rotation, pose.translation, np.asarray(reference.leg_lengths, dtype=float),
+            measured_pose.rotation, measured_pose.translation,
+        )  # fmt: skip
 
     def _check(self, time_now: float, pose: pin.SE3, xi: np.ndarray, hyd: np.ndarray) -> None:
         """Divergence: non-finite state, a runaway twist, or the platform far from neutral."""

@@ -62,8 +62,13 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path, controller):
         {"faults": (), "sensor": {"sample_rate": 200.0, "latency": 0.002, "angle_noise": 1e-4}},
         # the supply decaying across the checkpoint
         {"faults": ({"type": "pump_trip", "time": 1.5, "time_constant": 20.0},)},
+        # a controller period of 3 steps: the blocks of 2000 steps end between two controller
+        # samples, so the split series after the checkpoint read the reference given before it
+        {"faults": (), "controller": {"name": "adaptive-robust", "rate": 1000.0 / 3.0}},
+        # the model terms every 7 samples: the checkpoint falls between two knots
+        {"faults": (), "controller": {"name": "adaptive-robust", "model_terms_every": 7}},
     ],
-    ids=["quiet", "sensor", "pump-trip"],
+    ids=["quiet", "sensor", "pump-trip", "controller-period-across-blocks", "model-terms-knots"],
 )
 def test_resumed_run_equals_the_uninterrupted_one_on_the_fast_paths(tmp_path, changes):
     spec = _spec().replace(**changes)
