@@ -25,6 +25,7 @@ __all__ = [
     "project_payload",
     "model_terms_extrapolated",
     "model_terms_knot",
+    "ship_acceleration_coupling",
     "task_regressor",
     "TERMS_SIZE",
 ]
@@ -449,32 +450,64 @@ def project_payload(theta, mass_min, mass_max, com_min, com_max, lo, hi):
 
 
 # layout of one knot of the leg-space model terms (a row of the (2, TERMS_SIZE) buffer of
-# :func:`model_terms_knot`): M_l, C_l, J^-1 (row-major 6x6 each), G_l, h_l
+# :func:`model_terms_knot`): M_l, C_l, J^-1 (row-major 6x6 each), G_l, the coupling without the
+# ship's acceleration n_l, the leg-space ship-acceleration coupling K_l (row-major 6x6)
 TERMS_MASS, TERMS_CORIOLIS, TERMS_JACOBIAN_INV, TERMS_GRAVITY, TERMS_COUPLING = 0, 36, 72, 108, 114
-TERMS_SIZE = 120
+TERMS_SHIP_COUPLING, TERMS_SIZE = 120, 156
 
 
 @njit(cache=True)
-def model_terms_knot(matrices, vectors, knots):
+def ship_acceleration_coupling(g_map, mass_full, blocks, ship_start, jinv, out):
+    """``out`` (6, 6) = ``K_l = J^-T G_r^T M_rs``: the leg-space coupling ``h_l`` is linear in
+    the ship's acceleration ``a_s`` (``rnea`` is linear in the accelerations), ``h_l = n_l +
+    K_l a_s``, with ``M_rs`` the relative rows' ship columns of the CRBA's mass matrix (the ship
+    joint's rows come first: ``M_rs = M_sr^T``, in the valid upper triangle)."""
+    coupling_p = np.zeros((6, 6))
+    for b in range(blocks.shape[0]):
+        start, size = blocks[b, 0], blocks[b, 1]
+        for i in range(size):
+            r = start + i
+            for c in range(6):
+                m_rc = mass_full[ship_start + c, r]
+                for a in range(6):
+                    coupling_p[a, c] += g_map[r, a] * m_rc
+    for a in range(6):
+        for c in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += jinv[k, a] * coupling_p[k, c]
+            out[a, c] = acc
+
+
+@njit(cache=True)
+def model_terms_knot(g_map, mass_full, blocks, ship_start, matrices, vectors, a_ship, knots):
     """A new knot: ``knots[1] = knots[0]`` (the previous), then ``knots[0]`` = the leg-space
-    terms the projection left in ``matrices`` and ``vectors`` (``TERMS_*`` layout)."""
+    terms the projection left in ``matrices`` and ``vectors`` (``TERMS_*`` layout), the ship's
+    acceleration ``a_ship`` taken out of the coupling (:func:`ship_acceleration_coupling`)."""
     for k in range(TERMS_SIZE):
         knots[1, k] = knots[0, k]
+    coupling = np.empty((6, 6))
+    ship_acceleration_coupling(g_map, mass_full, blocks, ship_start, matrices[4], coupling)
     for i in range(6):
+        known = 0.0
         for j in range(6):
             knots[0, TERMS_MASS + 6 * i + j] = matrices[2, i, j]
             knots[0, TERMS_CORIOLIS + 6 * i + j] = matrices[3, i, j]
             knots[0, TERMS_JACOBIAN_INV + 6 * i + j] = matrices[4, i, j]
+            knots[0, TERMS_SHIP_COUPLING + 6 * i + j] = coupling[i, j]
+            known += coupling[i, j] * a_ship[j]
         knots[0, TERMS_GRAVITY + i] = vectors[2, i]
-        knots[0, TERMS_COUPLING + i] = vectors[3, i]
+        knots[0, TERMS_COUPLING + i] = vectors[3, i] - known
 
 
 @njit(cache=True)
-def model_terms_extrapolated(knots, fraction, matrices, vectors):
+def model_terms_extrapolated(knots, fraction, a_ship, matrices, vectors):
     """The leg-space terms ``fraction`` knot intervals after the last knot, extrapolated
-    linearly from the last two (``last + fraction (last - previous)``), into ``matrices`` and
-    ``vectors`` (the layout :func:`arc_step_projected` reads)."""
+    linearly from the last two (``last + fraction (last - previous)``), the coupling with the
+    ship's acceleration ``a_ship`` of this sample, into ``matrices`` and ``vectors`` (the
+    layout :func:`arc_step_projected` reads)."""
     for i in range(6):
+        coupling = 0.0
         for j in range(6):
             k = 6 * i + j
             last = knots[0, TERMS_MASS + k]
@@ -483,7 +516,9 @@ def model_terms_extrapolated(knots, fraction, matrices, vectors):
             matrices[3, i, j] = last + fraction * (last - knots[1, TERMS_CORIOLIS + k])
             last = knots[0, TERMS_JACOBIAN_INV + k]
             matrices[4, i, j] = last + fraction * (last - knots[1, TERMS_JACOBIAN_INV + k])
+            last = knots[0, TERMS_SHIP_COUPLING + k]
+            coupling += (last + fraction * (last - knots[1, TERMS_SHIP_COUPLING + k])) * a_ship[j]
         last = knots[0, TERMS_GRAVITY + i]
         vectors[2, i] = last + fraction * (last - knots[1, TERMS_GRAVITY + i])
         last = knots[0, TERMS_COUPLING + i]
-        vectors[3, i] = last + fraction * (last - knots[1, TERMS_COUPLING + i])
+        vectors[3, i] = last + fraction * (last - knots[1, TERMS_COUPLING + i]) + coupling

@@ -223,6 +223,7 @@ from ._adaptive_robust_kernels import (
     model_terms_extrapolated,
     model_terms_knot,
     project_payload,
+    ship_acceleration_coupling,
     task_regressor,
 )
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
@@ -245,11 +246,13 @@ __all__ = [
     "body_regressor",
     "task_regressor",
     "project_payload",
+    "ship_acceleration_coupling",
+    "MODEL_TERMS_EVERY",
 ]
 
 
 # ---------------------------------------------------------------------- parameters
-MODEL_TERMS_EVERY = 1
+MODEL_TERMS_EVERY = 5
 """Default samples between evaluations of the model terms at the desired state (see
 :class:`AdaptiveRobustController`; the bound of its effect: ``benchmarks/bench_accuracy.py``)."""
 
@@ -678,6 +681,9 @@ class AdaptiveRobustController(BaseController):
         # the model terms between their evaluations: the last two knots (TERMS_* layout) and
         # the leg-space buffers the law reads, extrapolated (model_terms_every > 1)
         self._knot_matrices, self._knot_vectors = np.zeros((5, 6, 6)), np.zeros((4, 6))
+        self._ship_start = int(model.stewart.ship_v.start)  # (the ship's rows of the tree)
+        if self._ship_start + 6 > int(model.blocks[:, 0].min()):
+            raise ControllerSpecError("the ship joint's rows must come before the legs'", "model")
         self._reset_state()
 
     # ------------------------------------------------------------------ state
@@ -804,7 +810,7 @@ class AdaptiveRobustController(BaseController):
         if every > 1 and self._knots_held and self._since_knot < every:
             fraction = self._since_knot / every if self._knots_held > 1 else 0.0
             matrices, vectors = self._knot_matrices, self._knot_vectors
-            model_terms_extrapolated(self._knots, fraction, matrices, vectors)
+            model_terms_extrapolated(self._knots, fraction, acceleration_ship, matrices, vectors)
             status, v_s, active = arc_step_projected(
                 matrices, vectors, lengths, velocity, load_pressure, reference.leg_lengths,
                 reference.leg_rates, reference.leg_accelerations, rotation, translation, xi,
@@ -838,7 +844,10 @@ class AdaptiveRobustController(BaseController):
                 self._com_min, self._com_max, self._update_settings,
             )  # fmt: skip
             if every > 1 and status != 1:
-                model_terms_knot(matrices, vectors, self._knots)
+                model_terms_knot(
+                    tree.G, mass, dynamics.blocks, self._ship_start, matrices, vectors,
+                    acceleration_ship, self._knots,
+                )  # fmt: skip
                 self._knots_held = min(self._knots_held + 1, 2)
                 self._since_knot = 1
         u = self._work[K.ROW_U].copy()

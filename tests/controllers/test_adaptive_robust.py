@@ -22,6 +22,7 @@ from controllers import (
 from controllers.adaptive_robust import (
     payload_task_regressor,
     project_payload_parameters,
+    ship_acceleration_coupling,
 )
 from controllers.filters import tracker_gains
 from stewart_pin.dynamics import StewartDynamics, payload_parameters
@@ -437,3 +438,77 @@ def test_compiled_projection_matches_the_reference():
         )  # fmt: skip
         assert got_active == active
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-9)
+
+
+def test_the_ship_acceleration_coupling_is_the_linear_part_of_pinocchios_coupling(nominal):
+    """``h_l`` is linear in the ship's acceleration (RNEA is linear in the accelerations), so
+    the compiled ``K_l`` must give ``h_l(a) - h_l(0) = K_l a`` on Pinocchio's own terms, to
+    rounding (1e-10 of the term: the sums run over a few dozen products of order 1e4)."""
+    from stewart_pin._dynamics_kernels import projection_kernel
+
+    rng = np.random.default_rng(11)
+    tree = nominal.tree
+    for _ in range(5):
+        rotation = pin.rpy.rpyToMatrix(*rng.uniform(-0.05, 0.05, 3))
+        translation = nominal.stewart.neutral_pose().translation + rng.uniform(-0.02, 0.02, 3)
+        xi = rng.uniform(-0.2, 0.2, 6)
+        ship = roll_ship(rng.uniform(0.0, 5.0), np.deg2rad(6.0), 0.12)
+        q_ship = pin.SE3ToXYZQUAT(ship.pose_ship_in_world)
+        twist = ship.twist_ship_in_ship.vector
+        acceleration = rng.uniform(-2.0, 2.0, 6)
+        couplings, coupling_matrix = [], np.empty((6, 6))
+        for a in (acceleration, np.zeros(6)):
+            mass, coriolis, gravity, with_ship = nominal.tree_terms(
+                rotation, translation, xi, q_ship, twist, a, False
+            )
+            matrices, vectors = np.empty((5, 6, 6)), np.empty((4, 6))
+            assert projection_kernel(
+                tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel,
+                tree.jacobian, tree.jacobian_dot, True, nominal.blocks, matrices, vectors,
+            )  # fmt: skip
+            couplings.append(vectors[3].copy())
+            ship_acceleration_coupling(
+                tree.G, mass, nominal.blocks, nominal.stewart.ship_v.start, matrices[4],
+                coupling_matrix,
+            )  # fmt: skip
+        scale = np.abs(couplings[0]).max()
+        np.testing.assert_allclose(
+            couplings[0] - couplings[1], coupling_matrix @ acceleration, atol=1e-10 * scale
+        )
+
+
+def test_model_terms_between_knots_stay_close_to_every_sample(nominal, design, rolling_case):
+    """Against the law with Pinocchio's terms at every sample, on a ship rolling 8 deg at 0.1 Hz
+    and a constant leg error (the command ramps from 3.4 to 7 mA):
+
+    * the first sample is a knot: the same command, bit for bit;
+    * with one knot the terms are held, a first-order error: the terms move by ~1e-4 of
+      themselves per ms (omega theta = 0.63 rad/s * 0.14 rad), ~2.3e-4 mA of the command per
+      sample; bound 3e-4 mA per sample held;
+    * with two knots they are extrapolated linearly (second order): the difference stops
+      growing (what remains is the command filter's memory of the held samples).
+    """
+    controllers = [
+        AdaptiveRobustController(nominal, design, model_terms_every=n) for n in (1, 5)
+    ]
+    for c in controllers:
+        c.reset()
+    from stewart_pin.reference import ReferenceGenerator
+
+    generator = ReferenceGenerator(nominal.stewart.params)
+    differences = []
+    for k in range(16):
+        ship = roll_ship(1.3 + k * DT, np.deg2rad(8.0), 0.1)
+        ref = generator(ship)
+        meas = make_measurement(ship, ref, ERROR, np.full(6, 5e6), t=1.3 + k * DT)
+        exact, knots = (c.step(meas, ref, DT) for c in controllers)
+        if k == 0:
+            np.testing.assert_array_equal(knots, exact)
+        differences.append(np.abs(knots - exact).max())
+    for k in range(1, 5):
+        assert differences[k] <= 3e-4 * k, (k, differences)
+    assert max(differences[5:]) <= differences[4], differences
+    state = controllers[1].get_state()
+    assert int(state["model_terms_knots_held"]) == 2
+    assert int(state["model_terms_since_knot"]) == 1
+    assert "model_terms_knots" not in controllers[0].get_state()

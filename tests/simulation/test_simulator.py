@@ -291,3 +291,24 @@ def test_the_block_ahead_readings_equal_the_sample_by_sample_path(case, sensor, 
     assert fast.events == full.events
     kinds = {event["kind"] for event in full.events}
     assert (expected in kinds) if expected else not kinds, kinds
+
+
+_UM_UDEG = np.array([1e6, 1e6, 1e6, 180e6 / np.pi, 180e6 / np.pi, 180e6 / np.pi])
+
+
+@pytest.mark.parametrize("sensor", [{}, _MRU_HIGH], ids=["perfect sensor", "MRU and Kalman"])
+def test_the_adaptive_controllers_model_term_knots_move_the_residual_little(sensor):
+    """The adaptive robust controller's model terms every 5 samples (the default), extrapolated
+    in between, against Pinocchio's at every sample: ``benchmarks/bench_accuracy.py`` measures
+    at most 0.1 um and 12 udeg of residual change on 12 s of roll-sine (the step halved: 0.12
+    um, 35 udeg) and 0.04 um, 10 udeg on the MSS head sea with the MRU (the ship's acceleration
+    enters the coupling exactly at every sample; held instead, 7 um). Bound: 0.3 um, 40 udeg
+    on 3 s of roll (the start-up transient, where the terms move fastest, included)."""
+    spec = _short("roll-sine", "adaptive-robust", duration=3.0, sensor=sensor)
+    runs = []
+    for every in (1, 5):
+        changed = spec.replace(controller={**spec.controller, "model_terms_every": every})
+        runs.append(Simulator(changed, build_controller(changed)).run().series["residual"])
+    change = np.abs(runs[1] - runs[0]).max(axis=0) * _UM_UDEG
+    assert change[:3].max() <= 0.3 and change[3:].max() <= 40.0, change
+    assert change.max() > 0.0  # (the knots are in use: the arithmetic differs)
