@@ -586,6 +586,19 @@ class AdaptiveRobustController(BaseController):
         observer: leg-velocity observer settings.
         command_filter: settings of the tracking differentiator for dx3d/dt.
         rate: sample rate [Hz].
+        model_terms_every: samples between Pinocchio evaluations of the model terms at the
+            desired state (default :data:`MODEL_TERMS_EVERY` = 5: every 5 ms at 1 kHz; 1:
+            every sample). They are exogenous to the plant (the reference's pose and twist,
+            the measured ship) and move at the sea's frequencies, so in between the leg-space
+            terms ``M_l, C_l, J^-1, G_l`` and the coupling without the ship's acceleration are
+            extrapolated linearly from the last two evaluations (the first sample after the
+            first evaluation holds it), while the coupling with the ship's acceleration,
+            ``K_l a_s`` (``h_l`` is linear in ``a_s``; :func:`ship_acceleration_coupling`),
+            takes the sample's own measured acceleration: a noisy estimate extrapolated would
+            move the results 200 times more. ``python benchmarks/bench_accuracy.py``: the
+            residual moves by at most 0.1 um and 12 udeg on 12 s of roll-sine and 0.04 um, 10
+            udeg on the MSS head sea with an MRU (halving the step: 0.12 um, 35 udeg); every
+            10 samples, 4-5x that. The knots are part of :meth:`get_state`.
     """
 
     name = "adaptive-robust"

@@ -47,6 +47,14 @@ import pinocchio as pin
 
 from ..errors import ParameterError, ShipMotionError, ShipSpecError
 from ..states import ShipState
+from ._motion_kernels import (
+    SHIP_ACCELERATION,
+    SHIP_POSITION,
+    SHIP_ROTATION,
+    SHIP_SIZE,
+    SHIP_TWIST,
+    ship_state_kernel,
+)
 from .ship_params import MotionParams, ship_spec_error
 
 __all__ = [
@@ -60,6 +68,7 @@ __all__ = [
     "DOF_ALIASES",
     "dof_index",
     "state_from_coordinates",
+    "state_from_coordinates_reference",
 ]
 
 DOFS: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -149,8 +158,34 @@ class MotionSamples:
         return np.einsum("nij,nj->ni", self.rotation, a + _cross(w, v))
 
 
-def state_from_coordinates(q, qd, qdd, centre=(0.0, 0.0, 0.0)) -> ShipState:
-    """The scalar twin of :func:`coordinates_to_samples` for one instant (fast path)."""
+_NO_CENTRE = np.zeros(3)
+
+
+def state_from_coordinates(q, qd, qdd, centre=_NO_CENTRE) -> ShipState:
+    """The ship state of one instant from the coordinates ``q, q', q''`` (x, y, z, roll,
+    pitch, yaw and their rates) of the motion centre ``centre`` (ship axes): the scalar twin of
+    :func:`coordinates_to_samples`, compiled
+    (:func:`~stewart_pin.ship._motion_kernels.ship_state_kernel`; the same formulas as
+    :func:`state_from_coordinates_reference`, to rounding).
+
+    Raises:
+        NonFiniteError: a non-finite coordinate.
+    """
+    row, finite = ship_state_kernel(
+        np.asarray(q, dtype=float), np.asarray(qd, dtype=float), np.asarray(qdd, dtype=float),
+        np.asarray(centre, dtype=float),
+    )  # fmt: skip
+    pose = pin.SE3(row[SHIP_ROTATION:SHIP_POSITION].reshape(3, 3), row[SHIP_POSITION:SHIP_TWIST])
+    twist = pin.Motion(row[SHIP_TWIST:SHIP_ACCELERATION])
+    acceleration = pin.Motion(row[SHIP_ACCELERATION:SHIP_SIZE])
+    if finite:
+        return ShipState.from_checked(pose, twist, acceleration)
+    return ShipState(pose, twist, acceleration)  # (its check names the non-finite part)
+
+
+def state_from_coordinates_reference(q, qd, qdd, centre=(0.0, 0.0, 0.0)) -> ShipState:
+    """The scalar twin of :func:`coordinates_to_samples` for one instant, in NumPy and
+    Pinocchio (the reference of :func:`state_from_coordinates`)."""
     x, y, z, r, p, yw = (float(v) for v in q)
     dx, dy_, dz, dr, dp, dy = (float(v) for v in qd)
     ddx, ddy_, ddz, ddr, ddp, ddy = (float(v) for v in qdd)

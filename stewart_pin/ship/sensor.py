@@ -291,6 +291,8 @@ class MotionSensor:
         elif values:
             raise TypeError("give a MotionSensorParams or its fields, not both")
         self.params = params
+        # the bias instabilities (3, 1): angle, rate, acceleration [rad, rad/s, m/s^2]
+        self._sigmas = np.array([getattr(params, n) for n in _INSTABILITIES])[:, None]
         self._reset_unit()
 
     def __getattr__(self, name: str) -> Any:
@@ -433,7 +435,7 @@ class MotionSensor:
         dt = 1.0 / p.sample_rate
         draws = np.random.default_rng([p.seed, k, 1]).standard_normal(27)
         noise, fresh = draws[:18], draws[18:].reshape(3, 3)
-        sigmas = np.array([getattr(p, n) for n in _INSTABILITIES])[:, None]
+        sigmas = self._sigmas
         first = k == self._first
         if first:
             self._drift = sigmas * fresh
@@ -457,7 +459,7 @@ class MotionSensor:
         leak = (
             specific_force
             + rotation_meas.T @ _GRAVITY_IN_WORLD
-            - (true.acceleration[i, :3] + np.cross(w_true, v_true) + accel_error)
+            - (true.acceleration[i, :3] + w_cross_v + accel_error)
         )
         a = _quantise(true.acceleration[i, :3] + accel_error + leak, p.acceleration_resolution)
         if self._filter is not None:

@@ -355,3 +355,36 @@ def test_any_sine_motion_is_consistent(amplitudes, frequencies, phases, centre, 
     np.testing.assert_allclose(
         state.acceleration_ship_in_ship.vector, body_acc_fd(motion, t), atol=TOL * scale
     )
+
+
+def test_the_compiled_ship_state_matches_its_numpy_and_pinocchio_twin():
+    """``state_from_coordinates`` (compiled) against ``state_from_coordinates_reference``
+    (NumPy, ``pin.rpy.rpyToMatrix``) and the vectorised ``coordinates_to_samples``, on random
+    coordinates, rates and centres of order 1: the same formulas, so the same numbers to
+    rounding (1e-13: a few dozen products of order 1 each); a non-finite coordinate is named."""
+    from stewart_pin.errors import NonFiniteError
+    from stewart_pin.ship.motion import (
+        coordinates_to_samples,
+        state_from_coordinates,
+        state_from_coordinates_reference,
+    )
+
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        q, qd, qdd = rng.normal(size=6), rng.normal(size=6), rng.normal(size=6)
+        centre = rng.normal(size=3) * 5.0
+        got = state_from_coordinates(q, qd, qdd, centre)
+        expected = state_from_coordinates_reference(q, qd, qdd, centre)
+        block = coordinates_to_samples(np.zeros(1), q, qd, qdd, centre)
+        for want in (expected, block.state(0)):
+            np.testing.assert_allclose(
+                got.pose_ship_in_world.homogeneous, want.pose_ship_in_world.homogeneous,
+                rtol=0, atol=1e-13 * 5.0,
+            )  # fmt: skip
+            for name in ("twist_ship_in_ship", "acceleration_ship_in_ship"):
+                np.testing.assert_allclose(
+                    getattr(got, name).vector, getattr(want, name).vector, rtol=0, atol=1e-12
+                )
+    q[4] = np.nan
+    with pytest.raises(NonFiniteError):
+        state_from_coordinates(q, qd, qdd)
