@@ -11,7 +11,9 @@ case, so the figure does not depend on how fast the shared machine is at the mom
 median of the runs, and the real-time factor beside it (also as calls of the one timed when the
 process started: after a run the same call can time up to 30 % slower in the same process).
 Each run is divided by the call timed just before it (the machine is shared: its speed drifts
-between runs).
+between runs). Also printed: the process's own CPU time of a simulated second in the same
+calls (``time.process_time``), which the other users' load inflates less than the wall time
+when the machine is crowded (more processes than cores).
 
 Cases (issue 18):
 
@@ -104,14 +106,19 @@ def measure(case: str, duration: float, repeat: int, cd_start: float) -> dict[st
     (the call timed when the process started, before any run)."""
     spec = case_spec(case, duration)
     build_simulator(spec).run()  # warm-up (numba caches, allocations)
-    factors, calls, cd = [], [], []
+    factors, calls, cd, cpu_calls = [], [], [], []
     for _ in range(max(1, repeat)):  # (each run against the call timed just before it)
         simulator = build_simulator(spec)
         cd.append(constraint_dynamics_us(simulator))
-        factors.append(simulator.run().real_time_factor)
+        cpu_start = time.process_time()
+        result = simulator.run()
+        cpu = time.process_time() - cpu_start
+        factors.append(result.real_time_factor)
         calls.append(1e6 / factors[-1] / cd[-1])
+        cpu_calls.append(cpu / result.simulated_time * 1e6 / cd[-1])
     calls.sort()
     return {
+        "cpu_best": min(cpu_calls),
         "cd_us": statistics.median(cd),
         "best": calls[0],
         "best_start": 1e6 / max(factors) / cd_start,
@@ -138,6 +145,7 @@ def main() -> None:
             f"{r['median']:.0f}; one call {r['cd_us']:.1f} us, median); "
             f"{r['factor_best']:.1f}x real time (median {r['factor_median']:.1f}x) = "
             f"{r['best_start']:.0f} calls of the process start's; target <= {TARGETS[case]:.0f}"
+            f"; the process's CPU time of a simulated second: {r['cpu_best']:.0f} calls (best)"
         )
 
 

@@ -27,7 +27,6 @@ __all__ = [
     "model_terms_knot",
     "ship_acceleration_coupling",
     "task_regressor",
-    "TERMS_SIZE",
 ]
 
 

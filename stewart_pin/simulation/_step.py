@@ -41,7 +41,6 @@ __all__ = [
     "SAMPLE_SHIP_AT_PLATFORM",
     "SPLIT_SENSING",
     "SPLIT_SHIP_USED",
-    "SPLIT_SIZE",
     "SPLIT_TRACKING",
     "finite_vector",
 ]
