@@ -133,6 +133,29 @@ def test_a_string_rotation_is_refused_on_the_command_line(case):
     assert "rotation" in one_line_error(err)
 
 
+@pytest.mark.parametrize(
+    "field, change",
+    [
+        ("rotation_platform_to_ship", lambda a: a * 1.01),  # not a rotation
+        ("translation_platform_in_ship", lambda a: a * np.nan),
+        ("leg_lengths", lambda a: a[:5]),
+        ("rotation_ship_to_world", lambda a: a.astype(np.float32)),
+    ],
+)
+def test_a_bad_given_reference_is_refused(case, field, change):
+    """The reference the split reads after the checkpoint (``given``): each array checked
+    (shape, dtype, finite, a rotation), the field named."""
+    out = _copy(case)
+    state = read_checkpoint(out)
+    assert set(state["given"]) >= {field}
+    state["given"][field] = change(state["given"][field])
+    write_checkpoint(out, state)
+    _refused(case, out, f"given.{field}")
+    state["given"] = {"leg_lengths": np.zeros(6)}
+    write_checkpoint(out, state)
+    _refused(case, out, "given")
+
+
 def test_a_series_whose_time_goes_back_is_refused(case):
     out = _copy(case)
     with h5py.File(out / "series.h5", "r+") as handle:  # (a partial run: promoted)
