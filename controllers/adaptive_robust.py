@@ -595,10 +595,11 @@ class AdaptiveRobustController(BaseController):
             first evaluation holds it), while the coupling with the ship's acceleration,
             ``K_l a_s`` (``h_l`` is linear in ``a_s``; :func:`ship_acceleration_coupling`),
             takes the sample's own measured acceleration: a noisy estimate extrapolated would
-            move the results 200 times more. ``python benchmarks/bench_accuracy.py``: the
-            residual moves by at most 0.1 um and 12 udeg on 12 s of roll-sine and 0.04 um, 10
-            udeg on the MSS head sea with an MRU (halving the step: 0.12 um, 35 udeg); every
-            10 samples, 4-5x that. The knots are part of :meth:`get_state`.
+            move the results 200 times more. ``python benchmarks/bench_accuracy.py`` (12 s):
+            the residual moves by at most 0.1 um and 12 udeg on roll-sine, 0.5 um on
+            heave-sine and 0.04 um, 10 udeg on the MSS head sea with an MRU (halving the step:
+            0.12 um and 35 udeg, 0.24 um, 0.07 um and 11 udeg); every 10 samples, 2-5x that.
+            The knots are part of :meth:`get_state`.
     """
 
     name = "adaptive-robust"
