@@ -20,8 +20,12 @@ from stewart_pin.small_linalg import cross, matmul, transpose_times
 
 __all__ = [
     "arc_step",
+    "arc_step_projected",
     "body_regressor",
     "project_payload",
+    "model_terms_extrapolated",
+    "model_terms_knot",
+    "ship_acceleration_coupling",
     "task_regressor",
 ]
 
@@ -303,6 +307,26 @@ def arc_step(
     if not projection_kernel(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship,
                              v_rel, jac, jac_dot, True, blocks, matrices, vectors):  # fmt: skip
         return 1, 0.0, False
+    return arc_step_projected(
+        matrices, vectors, lengths, velocity, x3, l_d, ld_dot, ld_ddot, rot, trans, xi, xi_dot,
+        ship_twist, ship_acc, rot_ws, gravity, theta, theta0, friction, integral, a_hat, filt,
+        filt_gains, dt, gains, work, y, limit, u_sat, shown, rates, friction_rates, com_min,
+        com_max, settings,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def arc_step_projected(
+    matrices, vectors, lengths, velocity, x3, l_d, ld_dot, ld_ddot,
+    rot, trans, xi, xi_dot, ship_twist, ship_acc, rot_ws, gravity,
+    theta, theta0, friction, integral, a_hat, filt, filt_gains, dt, gains, work, y,
+    limit, u_sat, shown, rates, friction_rates, com_min, com_max, settings,
+):  # fmt: skip
+    """:func:`arc_step` from the leg-space model terms already in ``matrices`` (``[2]`` M_l,
+    ``[3]`` C_l, ``[4]`` J^-1) and ``vectors`` (``[2]`` G_l, ``[3]`` h_l), the layout of
+    :func:`stewart_pin._dynamics_kernels.projection_kernel`: the law, the saturation and the
+    estimators. Returns ``(status, V_s, projection_active)`` (status 0 or 2, as
+    :func:`arc_step`)."""
     v_s = arc_law(
         lengths, velocity, x3, l_d, ld_dot, ld_ddot, rot, trans, xi, xi_dot, ship_twist,
         ship_acc, rot_ws, gravity, matrices[2], matrices[3], vectors[2], vectors[3],
@@ -422,3 +446,78 @@ def project_payload(theta, mass_min, mass_max, com_min, com_max, lo, hi):
     out[4], out[5], out[6] = io[0, 0], io[0, 1], io[1, 1]
     out[7], out[8], out[9] = io[0, 2], io[1, 2], io[2, 2]
     return out, True
+
+
+# layout of one knot of the leg-space model terms (a row of the (2, TERMS_SIZE) buffer of
+# :func:`model_terms_knot`): M_l, C_l, J^-1 (row-major 6x6 each), G_l, the coupling without the
+# ship's acceleration n_l, the leg-space ship-acceleration coupling K_l (row-major 6x6)
+TERMS_MASS, TERMS_CORIOLIS, TERMS_JACOBIAN_INV, TERMS_GRAVITY, TERMS_COUPLING = 0, 36, 72, 108, 114
+TERMS_SHIP_COUPLING, TERMS_SIZE = 120, 156
+
+
+@njit(cache=True)
+def ship_acceleration_coupling(g_map, mass_full, blocks, ship_start, jinv, out):
+    """``out`` (6, 6) = ``K_l = J^-T G_r^T M_rs``: the leg-space coupling ``h_l`` is linear in
+    the ship's acceleration ``a_s`` (``rnea`` is linear in the accelerations), ``h_l = n_l +
+    K_l a_s``, with ``M_rs`` the relative rows' ship columns of the CRBA's mass matrix (the ship
+    joint's rows come first: ``M_rs = M_sr^T``, in the valid upper triangle)."""
+    coupling_p = np.zeros((6, 6))
+    for b in range(blocks.shape[0]):
+        start, size = blocks[b, 0], blocks[b, 1]
+        for i in range(size):
+            r = start + i
+            for c in range(6):
+                m_rc = mass_full[ship_start + c, r]
+                for a in range(6):
+                    coupling_p[a, c] += g_map[r, a] * m_rc
+    for a in range(6):
+        for c in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += jinv[k, a] * coupling_p[k, c]
+            out[a, c] = acc
+
+
+@njit(cache=True)
+def model_terms_knot(g_map, mass_full, blocks, ship_start, matrices, vectors, a_ship, knots):
+    """A new knot: ``knots[1] = knots[0]`` (the previous), then ``knots[0]`` = the leg-space
+    terms the projection left in ``matrices`` and ``vectors`` (``TERMS_*`` layout), the ship's
+    acceleration ``a_ship`` taken out of the coupling (:func:`ship_acceleration_coupling`)."""
+    for k in range(TERMS_SIZE):
+        knots[1, k] = knots[0, k]
+    coupling = np.empty((6, 6))
+    ship_acceleration_coupling(g_map, mass_full, blocks, ship_start, matrices[4], coupling)
+    for i in range(6):
+        known = 0.0
+        for j in range(6):
+            knots[0, TERMS_MASS + 6 * i + j] = matrices[2, i, j]
+            knots[0, TERMS_CORIOLIS + 6 * i + j] = matrices[3, i, j]
+            knots[0, TERMS_JACOBIAN_INV + 6 * i + j] = matrices[4, i, j]
+            knots[0, TERMS_SHIP_COUPLING + 6 * i + j] = coupling[i, j]
+            known += coupling[i, j] * a_ship[j]
+        knots[0, TERMS_GRAVITY + i] = vectors[2, i]
+        knots[0, TERMS_COUPLING + i] = vectors[3, i] - known
+
+
+@njit(cache=True)
+def model_terms_extrapolated(knots, fraction, a_ship, matrices, vectors):
+    """The leg-space terms ``fraction`` knot intervals after the last knot, extrapolated
+    linearly from the last two (``last + fraction (last - previous)``), the coupling with the
+    ship's acceleration ``a_ship`` of this sample, into ``matrices`` and ``vectors`` (the
+    layout :func:`arc_step_projected` reads)."""
+    for i in range(6):
+        coupling = 0.0
+        for j in range(6):
+            k = 6 * i + j
+            last = knots[0, TERMS_MASS + k]
+            matrices[2, i, j] = last + fraction * (last - knots[1, TERMS_MASS + k])
+            last = knots[0, TERMS_CORIOLIS + k]
+            matrices[3, i, j] = last + fraction * (last - knots[1, TERMS_CORIOLIS + k])
+            last = knots[0, TERMS_JACOBIAN_INV + k]
+            matrices[4, i, j] = last + fraction * (last - knots[1, TERMS_JACOBIAN_INV + k])
+            last = knots[0, TERMS_SHIP_COUPLING + k]
+            coupling += (last + fraction * (last - knots[1, TERMS_SHIP_COUPLING + k])) * a_ship[j]
+        last = knots[0, TERMS_GRAVITY + i]
+        vectors[2, i] = last + fraction * (last - knots[1, TERMS_GRAVITY + i])
+        last = knots[0, TERMS_COUPLING + i]
+        vectors[3, i] = last + fraction * (last - knots[1, TERMS_COUPLING + i]) + coupling

@@ -211,15 +211,24 @@ from stewart_pin.errors import ControllerError, SingularityError
 from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.model import StewartModel
 from stewart_pin.params import PlatformParams
-from stewart_pin.params.base import Params, array_field, option, quantity
+from stewart_pin.params.base import Params, array_field, integer, option, quantity
 from stewart_pin.reference import Measurement, Reference
 from stewart_pin.states import ShipState
 
 from . import _adaptive_robust_kernels as K
-from ._adaptive_robust_kernels import arc_step, body_regressor, project_payload, task_regressor
+from ._adaptive_robust_kernels import (
+    arc_step,
+    arc_step_projected,
+    body_regressor,
+    model_terms_extrapolated,
+    model_terms_knot,
+    project_payload,
+    ship_acceleration_coupling,
+    task_regressor,
+)
 from .base import DEFAULT_RATE, BaseController, ControllerSpecError
 from .filters import CommandFilterParams, VelocityObserverParams, tracker_gains
-from .state import StateField
+from .state import ControllerStateError, StateField
 
 if TYPE_CHECKING:
     from .registry import ControllerContext
@@ -237,10 +246,17 @@ __all__ = [
     "body_regressor",
     "task_regressor",
     "project_payload",
+    "ship_acceleration_coupling",
+    "MODEL_TERMS_EVERY",
 ]
 
 
 # ---------------------------------------------------------------------- parameters
+MODEL_TERMS_EVERY = 5
+"""Default samples between evaluations of the model terms at the desired state (see
+:class:`AdaptiveRobustController`; the bound of its effect: ``benchmarks/bench_accuracy.py``)."""
+
+
 @dataclass(frozen=True, eq=False)
 class ArcGains(Params):
     """Gains of the adaptive robust controller (see the module docstring for units)."""
@@ -432,6 +448,14 @@ class ArcSpec(Params):
     command_filter: CommandFilterParams = option(
         CommandFilterParams(), doc="tracking differentiator giving dx3d/dt"
     )
+    model_terms_every: int = integer(
+        MODEL_TERMS_EVERY,
+        doc="samples between Pinocchio evaluations of the leg-space model terms at the desired "
+        "state (M_l, C_l, J^-1, G_l + h_l); in between they are extrapolated linearly from "
+        "the last two (1: every sample)",
+        min=1,
+        max=100,
+    )
 
 
 # ---------------------------------------------------------------------- pieces
@@ -562,6 +586,20 @@ class AdaptiveRobustController(BaseController):
         observer: leg-velocity observer settings.
         command_filter: settings of the tracking differentiator for dx3d/dt.
         rate: sample rate [Hz].
+        model_terms_every: samples between Pinocchio evaluations of the model terms at the
+            desired state (default :data:`MODEL_TERMS_EVERY` = 5: every 5 ms at 1 kHz; 1:
+            every sample). They are exogenous to the plant (the reference's pose and twist,
+            the measured ship) and move at the sea's frequencies, so in between the leg-space
+            terms ``M_l, C_l, J^-1, G_l`` and the coupling without the ship's acceleration are
+            extrapolated linearly from the last two evaluations (the first sample after the
+            first evaluation holds it), while the coupling with the ship's acceleration,
+            ``K_l a_s`` (``h_l`` is linear in ``a_s``; :func:`ship_acceleration_coupling`),
+            takes the sample's own measured acceleration: a noisy estimate extrapolated would
+            move the results 200 times more. ``python benchmarks/bench_accuracy.py`` (12 s):
+            the residual moves by at most 0.1 um and 12 udeg on roll-sine, 0.5 um on
+            heave-sine and 0.04 um, 10 udeg on the MSS head sea with an MRU (halving the step:
+            0.12 um and 35 udeg, 0.24 um, 0.07 um and 11 udeg); every 10 samples, 2-5x that.
+            The knots are part of :meth:`get_state`.
     """
 
     name = "adaptive-robust"
@@ -576,8 +614,19 @@ class AdaptiveRobustController(BaseController):
         command_filter: CommandFilterParams | None = None,
         rate: float = DEFAULT_RATE,
         friction: FrictionParams | None = None,
+        model_terms_every: int = MODEL_TERMS_EVERY,
     ) -> None:
         super().__init__(design=design, observer=observer, rate=rate)
+        if (
+            isinstance(model_terms_every, bool)
+            or not isinstance(model_terms_every, (int, np.integer))
+            or not 1 <= model_terms_every <= 100
+        ):
+            raise ControllerSpecError(
+                f"must be a whole number of samples in [1, 100], got {model_terms_every!r}",
+                "model_terms_every",
+            )
+        self.model_terms_every = int(model_terms_every)
         if model is None:
             model = StewartModel(PlatformParams.paper())
         if isinstance(model, StewartModel):
@@ -643,6 +692,12 @@ class AdaptiveRobustController(BaseController):
         self._regressor = np.zeros((6, 10))
         self._filter_gains = np.zeros(3)  # alpha, beta / dt, started
         self._filter_dt = float("nan")
+        # the model terms between their evaluations: the last two knots (TERMS_* layout) and
+        # the leg-space buffers the law reads, extrapolated (model_terms_every > 1)
+        self._knot_matrices, self._knot_vectors = np.zeros((5, 6, 6)), np.zeros((4, 6))
+        self._ship_start = int(model.stewart.ship_v.start)  # (the ship's rows of the tree)
+        if self._ship_start + 6 > int(model.blocks[:, 0].min()):
+            raise ControllerSpecError("the ship joint's rows must come before the legs'", "model")
         self._reset_state()
 
     # ------------------------------------------------------------------ state
@@ -656,10 +711,13 @@ class AdaptiveRobustController(BaseController):
         self._v_s = 0.0
         self._projection_active = False
         self._stepped = False
+        self._knots = np.zeros((2, K.TERMS_SIZE))  # the last and the previous knot
+        self._knots_held = 0  # knots evaluated so far (0, 1, 2: enough to extrapolate)
+        self._since_knot = 0  # samples since the last knot
 
     def _own_state_schema(self) -> dict[str, StateField]:
         six = StateField((6,))
-        return {
+        schema = {
             "integral": six,
             "theta_hat": StateField((10,)),
             "friction_hat": StateField((6, 2)),
@@ -667,6 +725,11 @@ class AdaptiveRobustController(BaseController):
             "command_filter": StateField((2, 6)),
             "command_filter_started": StateField((), "bool"),
         }
+        if self.model_terms_every > 1:  # (the knots of the model terms, and where they stand)
+            schema["model_terms_knots"] = StateField((2, K.TERMS_SIZE))
+            schema["model_terms_knots_held"] = StateField((), "int")
+            schema["model_terms_since_knot"] = StateField((), "int")
+        return schema
 
     def _get_own_state(self) -> dict[str, Any]:
         return {
@@ -676,6 +739,15 @@ class AdaptiveRobustController(BaseController):
             "disturbance_hat": self.disturbance_hat,
             "command_filter": self._filter_state,
             "command_filter_started": self._filter_gains[2] > 0.5,
+            **(
+                {
+                    "model_terms_knots": self._knots,
+                    "model_terms_knots_held": self._knots_held,
+                    "model_terms_since_knot": self._since_knot,
+                }
+                if self.model_terms_every > 1
+                else {}
+            ),
         }
 
     def _set_own_state(self, state: dict[str, np.ndarray]) -> None:
@@ -685,9 +757,23 @@ class AdaptiveRobustController(BaseController):
         self.disturbance_hat = state["disturbance_hat"]
         self._filter_state = state["command_filter"]
         self._filter_gains[2] = 1.0 if bool(state["command_filter_started"]) else 0.0
+        if self.model_terms_every > 1:
+            self._knots = state["model_terms_knots"]
+            self._knots_held = int(state["model_terms_knots_held"])
+            self._since_knot = int(state["model_terms_since_knot"])
         self._v_s = 0.0
         self._projection_active = False
         self._stepped = False
+
+    def _check_own_state(self, state: dict[str, np.ndarray]) -> None:
+        if self.model_terms_every > 1:
+            held, since = int(state["model_terms_knots_held"]), int(state["model_terms_since_knot"])
+            if not 0 <= held <= 2:
+                raise ControllerStateError(f"{held} is not 0, 1 or 2", "model_terms_knots_held")
+            if not 0 <= since <= self.model_terms_every:
+                raise ControllerStateError(
+                    f"{since} is outside [0, {self.model_terms_every}]", "model_terms_since_knot"
+                )
 
     def to_spec(self) -> dict[str, Any]:
         return ArcSpec(
@@ -697,6 +783,7 @@ class AdaptiveRobustController(BaseController):
             friction=self.friction,
             observer=self.observer_params,
             command_filter=self.command_filter_params,
+            model_terms_every=self.model_terms_every,
         ).to_dict()
 
     @property
@@ -730,28 +817,53 @@ class AdaptiveRobustController(BaseController):
             self._filter_dt = dt
         # -- the tree at the desired state (Pinocchio), then everything else in one compiled
         # call: the leg-space model terms, Eq. (15)-(26), friction, the command filter, the
-        # saturation and the estimators (rows K.ROW_* of work)
-        dynamics = self.dynamics
-        # (the law needs G + h only: the coupling carries both, one Pinocchio pass fewer)
-        mass, coriolis, gravity, with_ship = dynamics.tree_terms(
-            rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship,
-            acceleration_ship, False,
-        )  # fmt: skip
-        tree = dynamics.tree
-        matrices, vectors = dynamics.projection_buffers
+        # saturation and the estimators (rows K.ROW_* of work); between the knots of the model
+        # terms (model_terms_every > 1) the leg-space terms extrapolated instead of the tree
         u_sat = np.empty(6)
-        status, v_s, active = arc_step(
-            tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel, tree.jacobian,
-            tree.jacobian_dot, dynamics.blocks, matrices, vectors,
-            lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
-            reference.leg_accelerations, rotation, translation, xi,
-            platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
-            self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
-            self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
-            self._law, self._work, self._regressor,
-            self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
-            self._com_min, self._com_max, self._update_settings,
-        )  # fmt: skip
+        every = self.model_terms_every
+        if every > 1 and self._knots_held and self._since_knot < every:
+            fraction = self._since_knot / every if self._knots_held > 1 else 0.0
+            matrices, vectors = self._knot_matrices, self._knot_vectors
+            model_terms_extrapolated(self._knots, fraction, acceleration_ship, matrices, vectors)
+            status, v_s, active = arc_step_projected(
+                matrices, vectors, lengths, velocity, load_pressure, reference.leg_lengths,
+                reference.leg_rates, reference.leg_accelerations, rotation, translation, xi,
+                platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
+                self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
+                self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
+                self._law, self._work, self._regressor,
+                self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
+                self._com_min, self._com_max, self._update_settings,
+            )  # fmt: skip
+            self._since_knot += 1
+        else:
+            dynamics = self.dynamics
+            # (the law needs G + h only: the coupling carries both, one Pinocchio pass fewer)
+            mass, coriolis, gravity, with_ship = dynamics.tree_terms(
+                rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship,
+                acceleration_ship, False,
+            )  # fmt: skip
+            tree = dynamics.tree
+            matrices, vectors = dynamics.projection_buffers
+            status, v_s, active = arc_step(
+                tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel,
+                tree.jacobian, tree.jacobian_dot, dynamics.blocks, matrices, vectors,
+                lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
+                reference.leg_accelerations, rotation, translation, xi,
+                platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
+                self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
+                self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
+                self._law, self._work, self._regressor,
+                self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
+                self._com_min, self._com_max, self._update_settings,
+            )  # fmt: skip
+            if every > 1 and status != 1:
+                model_terms_knot(
+                    tree.G, mass, dynamics.blocks, self._ship_start, matrices, vectors,
+                    acceleration_ship, self._knots,
+                )  # fmt: skip
+                self._knots_held = min(self._knots_held + 1, 2)
+                self._since_knot = 1
         u = self._work[K.ROW_U].copy()
         if status == 1:
             raise SingularityError("the leg Jacobian is singular at the desired pose")
@@ -810,4 +922,5 @@ def build_adaptive_robust(spec: ArcSpec, context: ControllerContext) -> Adaptive
         observer=spec.observer,
         command_filter=spec.command_filter,
         rate=spec.rate,
+        model_terms_every=spec.model_terms_every,
     )
