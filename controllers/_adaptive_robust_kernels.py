@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from stewart_pin._dynamics_kernels import projection_kernel
+from stewart_pin._dynamics_kernels import leg_projection_into, task_projection_into
 from stewart_pin.small_linalg import cross, matmul, transpose_times
 
 __all__ = [
@@ -171,7 +171,12 @@ def arc_law(
     # -- step 1: model terms (desired compensation), payload regressor, friction, feedback
     xi_r_dot = xi_dot + matmul(jac_inv, lr_ddot - ld_ddot)
     w = task_regressor(rot, trans, xi, xi_r_dot, ship_twist, ship_acc, rot_ws, gravity)
-    y[:, :] = matmul(jac_inv.T, w)
+    for i in range(6):  # y = J^-T w (a loop: J^-T is a Fortran-ordered view)
+        for j in range(10):
+            acc = 0.0
+            for k in range(6):
+                acc += jac_inv[k, i] * w[k, j]
+            y[i, j] = acc
     f_model = matmul(mass, lr_ddot) + matmul(coriolis, lr_dot) + grav_l + coupling
     f_model += matmul(y, theta - theta0)
     f_robust = np.empty(6)
@@ -257,12 +262,18 @@ def arc_update(u, work, y, a_hat, theta, friction, rates, friction_rates, com_mi
         a_hat[i] = min(max(value, -a_lim), a_lim)
     active = False
     if settings[U_ADAPT_PAYLOAD] > 0.5:
-        step = theta - dt * rates * matmul(y.T, s)
+        step = np.empty(10)  # theta - dt rates Y^T s
+        for i in range(10):
+            acc = 0.0
+            for k in range(6):
+                acc += y[k, i] * s[k]
+            step[i] = theta[i] - dt * rates[i] * acc
         mmin, mmax = settings[U_MASS_MIN], settings[U_MASS_MAX]
         lo, hi = settings[U_LO], settings[U_HI]
         if not sigma_in_bounds(step, mmin, mmax, com_min, com_max, lo, hi):
             step, active = project_payload(step, mmin, mmax, com_min, com_max, lo, hi)
-        theta[:] = step
+        for i in range(10):
+            theta[i] = step[i]
     if settings[U_ADAPT_FRICTION] > 0.5:
         individual = settings[U_INDIVIDUAL]
         for j in range(2):
@@ -292,7 +303,8 @@ def arc_step(
 ):  # fmt: skip
     """One whole sample of the adaptive robust controller in one compiled call: the leg-space
     model terms from the tree quantities
-    (:func:`stewart_pin._dynamics_kernels.projection_kernel`), the law (:func:`arc_law`), the
+    (the two halves of :func:`stewart_pin._dynamics_kernels.projection_kernel`), the law
+    (:func:`arc_law`), the
     saturation at ``limit`` into ``u_sat``, and, for a finite
     command, the estimators (:func:`arc_update`) after ``shown`` has kept the estimates the
     law used (``SHOWN_*``).
@@ -300,8 +312,9 @@ def arc_step(
     Returns ``(status, V_s, projection_active)``: status 0 (fine), 1 (a singular leg
     Jacobian: nothing updated), 2 (a non-finite command: the estimators not updated).
     """
-    if not projection_kernel(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship,
-                             v_rel, jac, jac_dot, True, blocks, matrices, vectors):  # fmt: skip
+    task_projection_into(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship, v_rel,
+                         blocks, matrices, vectors)  # fmt: skip
+    if not leg_projection_into(jac, jac_dot, matrices, vectors):
         return 1, 0.0, False
     v_s = arc_law(
         lengths, velocity, x3, l_d, ld_dot, ld_ddot, rot, trans, xi, xi_dot, ship_twist,

@@ -15,8 +15,11 @@ from numba import njit
 from .small_linalg import inv6, matmul_into, symmetrise
 
 __all__ = [
+    "leg_projection_into",
     "mass_bias_kernel",
     "projection_kernel",
+    "task_projection_into",
+    "zero_leg_terms",
 ]
 
 
@@ -51,7 +54,23 @@ def projection_kernel(
     Writes ``matrices`` (5, 6, 6) = (M_p, C_p, M_l, C_l, J^-1) and ``vectors`` (4, 6) = (G_p,
     h_p, G_l, h_l); the leg-space entries are zeros when ``joint_space`` is False. Returns False
     for a singular J.
+
+    The two halves are :func:`task_projection_into` and :func:`leg_projection_into`; compiled
+    callers call those (a constant ``joint_space`` would compile a second copy of this).
     """
+    task_projection_into(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship,
+                         v_rel, blocks, matrices, vectors)  # fmt: skip
+    if not joint_space:
+        zero_leg_terms(matrices, vectors)
+        return True
+    return leg_projection_into(jac, jac_dot, matrices, vectors)
+
+
+@njit(cache=True)
+def task_projection_into(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship, v_rel,
+                         blocks, matrices, vectors):  # fmt: skip
+    """The task-space half of :func:`projection_kernel`: ``matrices[0:2]`` = (M_p, C_p) and
+    ``vectors[0:2]`` = (G_p, h_p)."""
     mass_p = matrices[0]
     coriolis_p = matrices[1]
     gravity_p = vectors[0]
@@ -94,20 +113,37 @@ def projection_kernel(
                 mass_p[a, c] += acc_m
                 coriolis_p[a, c] += acc_r
     symmetrise(mass_p)
+
+
+@njit(cache=True)
+def zero_leg_terms(matrices, vectors):
+    """Zeros in the leg-space entries ``matrices[2:4]`` and ``vectors[2:4]``."""
+    matrices[2, :, :] = 0.0
+    matrices[3, :, :] = 0.0
+    vectors[2, :] = 0.0
+    vectors[3, :] = 0.0
+
+
+@njit(cache=True)
+def leg_projection_into(jac, jac_dot, matrices, vectors):
+    """The leg-space half of :func:`projection_kernel` from its task-space half (in
+    ``matrices[0:2]``, ``vectors[0:2]``): ``matrices[2:5]`` = (M_l, C_l, J^-1) and
+    ``vectors[2:4]`` = (G_l, h_l); False (the leg entries zero) for a singular J."""
+    mass_p = matrices[0]
+    coriolis_p = matrices[1]
+    gravity_p = vectors[0]
+    coupling_p = vectors[1]
     mass_l = matrices[2]
     coriolis_l = matrices[3]
     gravity_l = vectors[2]
     coupling_l = vectors[3]
-    mass_l[:, :] = 0.0
-    coriolis_l[:, :] = 0.0
-    gravity_l[:] = 0.0
-    coupling_l[:] = 0.0
-    if not joint_space:
-        return True
+    zero_leg_terms(matrices, vectors)
     jinv, ok = inv6(jac)
     if not ok:
         return False
-    matrices[4, :, :] = jinv
+    for a in range(6):
+        for c in range(6):
+            matrices[4, a, c] = jinv[a, c]
     # M_l = J^-T M_p J^-1, C_l = J^-T (C_p - M_p J^-1 J_dot) J^-1
     m_jinv = np.empty((6, 6))
     matmul_into(mass_p, jinv, m_jinv)

@@ -34,7 +34,8 @@ def legs_kernel(base, top, rotation, translation, xi):
     arms = np.empty((6, 3))
     jac = np.empty((6, 6))
     jac_dot = np.empty((6, 6))
-    legs_into(base, top, rotation, translation, xi, vectors, lengths, units, arms, jac, jac_dot)
+    rotation_c = np.ascontiguousarray(rotation)  # one layout for legs_into (Pinocchio's is F)
+    legs_into(base, top, rotation_c, translation, xi, vectors, lengths, units, arms, jac, jac_dot)
     return vectors, lengths, units, arms, jac, jac_dot
 
 

@@ -70,6 +70,7 @@ def tree_map_into(
             finite = finite and math.isfinite(rotation[i, j])
     for i in range(6):
         finite = finite and math.isfinite(xi[i])
+    rotation = np.ascontiguousarray(rotation)  # one layout for the callees (Pinocchio's is F)
     legs_into(base, top, rotation, translation, xi, vectors, lengths, units, arms, jac, jac_dot)
     w0, w1, w2 = xi[3], xi[4], xi[5]
     status = 0

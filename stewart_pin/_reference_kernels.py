@@ -82,11 +82,14 @@ def reference_block_kernel(base, top, rotation_wp, position_wp, rotations_ws, po
             base, top, rotation_wp, position_wp, rotations_ws[k], positions_ws[k], twists_s[k],
             accelerations_s[k],
         )  # fmt: skip
-        rotations[k] = r
-        ts[k] = t
-        xis[k] = xi
-        xi_dots[k] = xi_dot
-        lengths[k] = ln
-        rates[k] = rt
-        accelerations[k] = ac
+        for i in range(3):  # loops: an array assigned to a slice compiles numba's shape error
+            ts[k, i] = t[i]
+            for j in range(3):
+                rotations[k, i, j] = r[i, j]
+        for i in range(6):
+            xis[k, i] = xi[i]
+            xi_dots[k, i] = xi_dot[i]
+            lengths[k, i] = ln[i]
+            rates[k, i] = rt[i]
+            accelerations[k, i] = ac[i]
     return rotations, ts, xis, xi_dots, lengths, rates, accelerations

@@ -23,6 +23,12 @@ subdirectory of its own source directory. It is also set in the environment, so 
 processes (Dask workers, multiprocessing) inherit it; a child recomputes the key, since it may
 run another copy of the library.
 
+Compiling is also made cheaper: with ``colorama`` installed, numba colours the message of every
+failed overload attempt while it types a kernel (tens of thousands per cold compile of the
+library, about 1 s of CPU in all, measured with cProfile); :func:`configure_kernel_cache` sets
+``NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING`` (unless the user set it) before numba is imported,
+so numba's error messages come uncoloured. It changes no compiled code.
+
 A user who sets ``NUMBA_CACHE_DIR`` (or ``numba.config.CACHE_DIR`` before importing the library)
 keeps control: the library then leaves numba's cache directory alone, and the caches in it are
 the user's to clear after editing a kernel.
@@ -49,6 +55,7 @@ __all__ = [
 ]
 
 _ENV = "NUMBA_CACHE_DIR"
+_NO_HIGHLIGHTING = "NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING"  # read by numba when imported
 _OURS = "STEWART_PIN_NUMBA_CACHE_DIR"  # the value the library set (a parent's, when inherited)
 _KEY_LENGTH = 20
 _IMPORTS_NUMBA = re.compile(rb"^\s*(?:from|import)\s+numba\b", re.MULTILINE)
@@ -144,6 +151,8 @@ def configure_kernel_cache() -> Path | None:
     global _configured
     if _configured is not None:
         return _configured
+    if "numba" not in sys.modules:
+        os.environ.setdefault(_NO_HIGHLIGHTING, "1")
     given = os.environ.get(_ENV, "")
     config = _numba_config()
     if given and given != os.environ.get(_OURS):

@@ -244,6 +244,7 @@ def plant_step(
     Returns :func:`rk4_step`'s :class:`StepStatus`; ``SINGULAR_MASS`` for a singular
     task-space mass matrix (the outputs then not written).
     """
+    rotation = np.ascontiguousarray(rotation)  # one layout for the callees (Pinocchio's is F)
     mass_inv_last = mechanism[MECH_MASS_INV:MECH_BIAS].reshape(6, 6)
     bias_last = mechanism[MECH_BIAS:MECH_MASS_INV_RATE]
     mass_inv_rate = mechanism[MECH_MASS_INV_RATE:MECH_BIAS_RATE].reshape(6, 6)
@@ -260,8 +261,10 @@ def plant_step(
         else:
             bias_rate[:] = 0.0
             mass_inv_rate[:, :] = 0.0
-        mass_inv_last[:, :] = mass_inv
-        bias_last[:] = bias
+        for i in range(6):
+            bias_last[i] = bias[i]
+            for j in range(6):
+                mass_inv_last[i, j] = mass_inv[i, j]
         mechanism[MECH_VALID] = 1.0
     else:
         mass_inv = np.empty((6, 6))
@@ -306,7 +309,7 @@ def measurement_arrays(base, top, rotation, translation, hyd):
     """What the leg sensors report at a state: ``(lengths (6,), chamber pressures (6, 2),
     spool currents (6,))``, the hydraulic state laid out as ``P1, P2, spool, spool_rate``."""
     lengths = np.empty(6)
-    leg_lengths_into(base, top, rotation, translation, lengths)
+    leg_lengths_into(base, top, np.ascontiguousarray(rotation), translation, lengths)
     pressures = np.empty((6, 2))
     currents = np.empty(6)
     for k in range(6):
@@ -361,6 +364,7 @@ def sample_row(base, top, rot_ship, pos_ship, rot_p, pos_p, rot_wp, pos_wp, rot_
     leg lengths ``IK(X_ws^-1 X_wp)``, the chamber pressures and the currents clipped at
     ``rated``.
     """
+    rot_p = np.ascontiguousarray(rot_p)  # one layout for the callees (Pinocchio's is F)
     out = np.empty(SAMPLE_SIZE)
     rot = np.empty((3, 3))
     pos = np.empty(3)
