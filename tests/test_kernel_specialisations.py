@@ -1,0 +1,81 @@
+"""A run compiles each kernel once: no second copy for another array layout or a constant.
+
+numba compiles a kernel afresh, with all its callees inside it, for every distinct set of
+argument types it is called with: a Fortran-ordered rotation (Pinocchio's) where another caller
+passes a C-ordered one, or a constant (``True``, a module-level offset) where another passes a
+variable, makes a second copy. Before issue 18's cold-start work a roll-sine run with the adaptive
+robust controller compiled 138 functions, about a tenth of them such copies (4 s of its 28 s of
+compiling). The rule new kernels follow (README, "Compiled kernels"): a kernel called from other
+kernels gets C-ordered arrays (``np.ascontiguousarray`` at the entry kernel, once) and no
+constant arguments.
+
+The probe runs in a fresh interpreter (other tests call kernels with other types on purpose):
+``runner.warm_up`` of the run, then the signatures every kernel of the library was compiled or
+loaded for (loaded from numba's cache, so this costs a few seconds once the kernels are cached).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+_PROBE = """
+import json, sys
+from numba.core.registry import CPUDispatcher
+from stewart_pin import runner
+from stewart_pin.simulation import paper_run_spec
+
+runner.warm_up(paper_run_spec("roll-sine", sys.argv[1], 10.0))
+copies = {}
+for name, module in list(sys.modules.items()):
+    if not name.startswith(("stewart_pin", "controllers")):
+        continue
+    for attr, value in vars(module).items():
+        if isinstance(value, CPUDispatcher) and value.py_func.__module__ == name:
+            copies[name + "." + attr] = [[str(t) for t in s] for s in value.signatures]
+print(json.dumps(copies))
+"""
+
+# Entry kernels that Python calls with two layouts (their callees still compile once) and the
+# small kernels that get a constant from a compiled caller; each costs a few tenths of a second.
+_KNOWN = {
+    "stewart_pin._kinematics_kernels.legs_kernel": 2,  # F rotations (Pinocchio) and C ones
+    "stewart_pin.simulation._supervisor_kernels.reading_values": 2,  # True from quiet_checks
+    "stewart_pin.simulation._step._pose_error_into": 2,  # two SAMPLE_* offsets
+}
+
+
+def _compiled(controller: str) -> dict[str, list[list[str]]]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
+    out = subprocess.run(
+        [sys.executable, "-c", _PROBE, controller],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+        env=env,
+        timeout=600,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_an_adaptive_robust_run_compiles_every_kernel_once():
+    compiled = _compiled("adaptive-robust")
+    assert compiled["controllers._adaptive_robust_kernels.arc_step"], "the probe ran no ARC step"
+    assert compiled["stewart_pin.simulation._step.plant_step"], "the probe ran no plant step"
+    copies = {
+        name: signatures
+        for name, signatures in compiled.items()
+        if len(signatures) > _KNOWN.get(name, 1)
+    }
+    assert not copies, f"kernels compiled more than once in one run: {copies}"
+    total = sum(len(signatures) for signatures in compiled.values())
+    # 56 of the library's own (numba's helpers come on top): a bound, so that a change that
+    # adds many is seen and stated (README, "Compiled kernels")
+    assert total <= 60, f"{total} kernel compilations in one run"
