@@ -161,15 +161,26 @@ def arc_law(
     )  # fmt: skip
     lim, a1, inv_vs = gains[G_INTEGRAL_LIMIT], gains[G_A1], gains[G_INV_VS]
     viscous_reference = gains[G_VISCOUS_REFERENCE] > 0.5
-    e = lengths - l_d
-    e_dot = velocity - ld_dot
+    # (loops, not array expressions: numba compiles a subroutine for each array expression)
+    e = np.empty(6)
+    e_dot = np.empty(6)
     for i in range(6):
+        e[i] = lengths[i] - l_d[i]
+        e_dot[i] = velocity[i] - ld_dot[i]
         integral[i] = min(max(integral[i] + dt * e[i], -lim), lim)
-    s = e_dot + lam1 * e + lam2 * integral
-    lr_dot = ld_dot - lam1 * e - lam2 * integral
-    lr_ddot = ld_ddot - lam1 * e_dot - lam2 * e
+    s = np.empty(6)
+    lr_dot = np.empty(6)
+    lr_ddot = np.empty(6)
+    lr_ddot_offset = np.empty(6)
+    for i in range(6):
+        s[i] = e_dot[i] + lam1 * e[i] + lam2 * integral[i]
+        lr_dot[i] = ld_dot[i] - lam1 * e[i] - lam2 * integral[i]
+        lr_ddot[i] = ld_ddot[i] - lam1 * e_dot[i] - lam2 * e[i]
+        lr_ddot_offset[i] = lr_ddot[i] - ld_ddot[i]
     # -- step 1: model terms (desired compensation), payload regressor, friction, feedback
-    xi_r_dot = xi_dot + matmul(jac_inv, lr_ddot - ld_ddot)
+    xi_r_dot = matmul(jac_inv, lr_ddot_offset)
+    for i in range(6):
+        xi_r_dot[i] = xi_dot[i] + xi_r_dot[i]
     w = task_regressor(rot, trans, xi, xi_r_dot, ship_twist, ship_acc, rot_ws, gravity)
     for i in range(6):  # y = J^-T w (a loop: J^-T is a Fortran-ordered view)
         for j in range(10):
@@ -177,8 +188,15 @@ def arc_law(
             for k in range(6):
                 acc += jac_inv[k, i] * w[k, j]
             y[i, j] = acc
-    f_model = matmul(mass, lr_ddot) + matmul(coriolis, lr_dot) + grav_l + coupling
-    f_model += matmul(y, theta - theta0)
+    theta_offset = np.empty(10)
+    for i in range(10):
+        theta_offset[i] = theta[i] - theta0[i]
+    f_model = matmul(mass, lr_ddot)
+    f_coriolis = matmul(coriolis, lr_dot)
+    f_payload = matmul(y, theta_offset)
+    for i in range(6):
+        f_model[i] = f_model[i] + f_coriolis[i] + grav_l[i] + coupling[i]
+        f_model[i] += f_payload[i]
     f_robust = np.empty(6)
     for i in range(6):
         yv = lr_dot[i] if viscous_reference else ld_dot[i]
@@ -190,7 +208,9 @@ def arc_law(
         work[ROW_F_FRICTION, i] = ff
         f_robust[i] = -k1 * s[i] - k2 * math.tanh(s[i] / sb)
     if gains[G_WEIGHTING] > 0.5:
-        f_robust = matmul(mass, f_robust) / gains[G_MEAN_MASS]
+        f_robust = matmul(mass, f_robust)
+        for i in range(6):
+            f_robust[i] = f_robust[i] / gains[G_MEAN_MASS]
     # -- the command filter on x3d (its rate is dx3d/dt)
     started = filt_gains[2] > 0.5
     alpha, beta_over_dt = filt_gains[0], filt_gains[1]

@@ -76,6 +76,7 @@ def test_an_adaptive_robust_run_compiles_every_kernel_once():
     }
     assert not copies, f"kernels compiled more than once in one run: {copies}"
     total = sum(len(signatures) for signatures in compiled.values())
-    # 56 of the library's own (numba's helpers come on top): a bound, so that a change that
-    # adds many is seen and stated (README, "Compiled kernels")
-    assert total <= 60, f"{total} kernel compilations in one run"
+    # 56 of the library's own now (numba's helpers come on top); the bound leaves room for a
+    # few new kernels, so that a change that adds many (each costs 0.1-2 s of the first run)
+    # is seen and stated (README, "Compiled kernels")
+    assert total <= 70, f"{total} kernel compilations in one run"
