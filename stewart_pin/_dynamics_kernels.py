@@ -19,7 +19,6 @@ __all__ = [
     "mass_bias_kernel",
     "projection_kernel",
     "task_projection_into",
-    "zero_leg_terms",
 ]
 
 
@@ -61,7 +60,7 @@ def projection_kernel(
     task_projection_into(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship,
                          v_rel, blocks, matrices, vectors)  # fmt: skip
     if not joint_space:
-        zero_leg_terms(matrices, vectors)
+        _zero_leg_terms(matrices, vectors)
         return True
     return leg_projection_into(jac, jac_dot, matrices, vectors)
 
@@ -116,7 +115,7 @@ def task_projection_into(g_map, g_dot, mass_full, coriolis_full, gravity_full, w
 
 
 @njit(cache=True)
-def zero_leg_terms(matrices, vectors):
+def _zero_leg_terms(matrices, vectors):
     """Zeros in the leg-space entries ``matrices[2:4]`` and ``vectors[2:4]``."""
     matrices[2, :, :] = 0.0
     matrices[3, :, :] = 0.0
@@ -137,7 +136,7 @@ def leg_projection_into(jac, jac_dot, matrices, vectors):
     coriolis_l = matrices[3]
     gravity_l = vectors[2]
     coupling_l = vectors[3]
-    zero_leg_terms(matrices, vectors)
+    _zero_leg_terms(matrices, vectors)
     jinv, ok = inv6(jac)
     if not ok:
         return False
