@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from stewart_pin._dynamics_kernels import projection_kernel
+from stewart_pin._dynamics_kernels import leg_projection_into, task_projection_into
 from stewart_pin.small_linalg import cross, matmul, transpose_times
 
 __all__ = [
@@ -165,19 +165,42 @@ def arc_law(
     )  # fmt: skip
     lim, a1, inv_vs = gains[G_INTEGRAL_LIMIT], gains[G_A1], gains[G_INV_VS]
     viscous_reference = gains[G_VISCOUS_REFERENCE] > 0.5
-    e = lengths - l_d
-    e_dot = velocity - ld_dot
+    # (loops, not array expressions: numba compiles a subroutine for each array expression)
+    e = np.empty(6)
+    e_dot = np.empty(6)
     for i in range(6):
+        e[i] = lengths[i] - l_d[i]
+        e_dot[i] = velocity[i] - ld_dot[i]
         integral[i] = min(max(integral[i] + dt * e[i], -lim), lim)
-    s = e_dot + lam1 * e + lam2 * integral
-    lr_dot = ld_dot - lam1 * e - lam2 * integral
-    lr_ddot = ld_ddot - lam1 * e_dot - lam2 * e
+    s = np.empty(6)
+    lr_dot = np.empty(6)
+    lr_ddot = np.empty(6)
+    lr_ddot_offset = np.empty(6)
+    for i in range(6):
+        s[i] = e_dot[i] + lam1 * e[i] + lam2 * integral[i]
+        lr_dot[i] = ld_dot[i] - lam1 * e[i] - lam2 * integral[i]
+        lr_ddot[i] = ld_ddot[i] - lam1 * e_dot[i] - lam2 * e[i]
+        lr_ddot_offset[i] = lr_ddot[i] - ld_ddot[i]
     # -- step 1: model terms (desired compensation), payload regressor, friction, feedback
-    xi_r_dot = xi_dot + matmul(jac_inv, lr_ddot - ld_ddot)
+    xi_r_dot = matmul(jac_inv, lr_ddot_offset)
+    for i in range(6):
+        xi_r_dot[i] = xi_dot[i] + xi_r_dot[i]
     w = task_regressor(rot, trans, xi, xi_r_dot, ship_twist, ship_acc, rot_ws, gravity)
-    y[:, :] = matmul(jac_inv.T, w)
-    f_model = matmul(mass, lr_ddot) + matmul(coriolis, lr_dot) + grav_l + coupling
-    f_model += matmul(y, theta - theta0)
+    for i in range(6):  # y = J^-T w (a loop: J^-T is a Fortran-ordered view)
+        for j in range(10):
+            acc = 0.0
+            for k in range(6):
+                acc += jac_inv[k, i] * w[k, j]
+            y[i, j] = acc
+    theta_offset = np.empty(10)
+    for i in range(10):
+        theta_offset[i] = theta[i] - theta0[i]
+    f_model = matmul(mass, lr_ddot)
+    f_coriolis = matmul(coriolis, lr_dot)
+    f_payload = matmul(y, theta_offset)
+    for i in range(6):
+        f_model[i] = f_model[i] + f_coriolis[i] + grav_l[i] + coupling[i]
+        f_model[i] += f_payload[i]
     f_robust = np.empty(6)
     for i in range(6):
         yv = lr_dot[i] if viscous_reference else ld_dot[i]
@@ -189,7 +212,9 @@ def arc_law(
         work[ROW_F_FRICTION, i] = ff
         f_robust[i] = -k1 * s[i] - k2 * math.tanh(s[i] / sb)
     if gains[G_WEIGHTING] > 0.5:
-        f_robust = matmul(mass, f_robust) / gains[G_MEAN_MASS]
+        f_robust = matmul(mass, f_robust)
+        for i in range(6):
+            f_robust[i] = f_robust[i] / gains[G_MEAN_MASS]
     # -- the command filter on x3d (its rate is dx3d/dt)
     started = filt_gains[2] > 0.5
     alpha, beta_over_dt = filt_gains[0], filt_gains[1]
@@ -261,12 +286,18 @@ def arc_update(u, work, y, a_hat, theta, friction, rates, friction_rates, com_mi
         a_hat[i] = min(max(value, -a_lim), a_lim)
     active = False
     if settings[U_ADAPT_PAYLOAD] > 0.5:
-        step = theta - dt * rates * matmul(y.T, s)
+        step = np.empty(10)  # theta - dt rates Y^T s
+        for i in range(10):
+            acc = 0.0
+            for k in range(6):
+                acc += y[k, i] * s[k]
+            step[i] = theta[i] - dt * rates[i] * acc
         mmin, mmax = settings[U_MASS_MIN], settings[U_MASS_MAX]
         lo, hi = settings[U_LO], settings[U_HI]
         if not sigma_in_bounds(step, mmin, mmax, com_min, com_max, lo, hi):
             step, active = project_payload(step, mmin, mmax, com_min, com_max, lo, hi)
-        theta[:] = step
+        for i in range(10):
+            theta[i] = step[i]
     if settings[U_ADAPT_FRICTION] > 0.5:
         individual = settings[U_INDIVIDUAL]
         for j in range(2):
@@ -296,7 +327,8 @@ def arc_step(
 ):  # fmt: skip
     """One whole sample of the adaptive robust controller in one compiled call: the leg-space
     model terms from the tree quantities
-    (:func:`stewart_pin._dynamics_kernels.projection_kernel`), the law (:func:`arc_law`), the
+    (the two halves of :func:`stewart_pin._dynamics_kernels.projection_kernel`), the law
+    (:func:`arc_law`), the
     saturation at ``limit`` into ``u_sat``, and, for a finite
     command, the estimators (:func:`arc_update`) after ``shown`` has kept the estimates the
     law used (``SHOWN_*``).
@@ -304,8 +336,9 @@ def arc_step(
     Returns ``(status, V_s, projection_active)``: status 0 (fine), 1 (a singular leg
     Jacobian: nothing updated), 2 (a non-finite command: the estimators not updated).
     """
-    if not projection_kernel(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship,
-                             v_rel, jac, jac_dot, True, blocks, matrices, vectors):  # fmt: skip
+    task_projection_into(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship, v_rel,
+                         blocks, matrices, vectors)  # fmt: skip
+    if not leg_projection_into(jac, jac_dot, matrices, vectors):
         return 1, 0.0, False
     return arc_step_projected(
         matrices, vectors, lengths, velocity, x3, l_d, ld_dot, ld_ddot, rot, trans, xi, xi_dot,
