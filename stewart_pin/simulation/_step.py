@@ -416,6 +416,10 @@ def split_row(rot_ship, pos_ship, rot_given, pos_given, rot_p, pos_p, rot_wp, po
     position differences in world axes and roll, pitch, yaw of ``R_ref^T R``), and ``X_m`` as
     x, y, z, roll, pitch, yaw.
     """
+    # one layout for the callees (Pinocchio's rotations are F-ordered)
+    rot_ship, rot_given = np.ascontiguousarray(rot_ship), np.ascontiguousarray(rot_given)
+    rot_p, rot_wp = np.ascontiguousarray(rot_p), np.ascontiguousarray(rot_wp)
+    rot_m = np.ascontiguousarray(rot_m)
     out = np.empty(SPLIT_SIZE)
     rot_g = np.empty((3, 3))
     pos_g = np.empty(3)
