@@ -68,6 +68,7 @@ __all__ = ["WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
 
 _FLOOR = 1e-14  # variance floor of a noise-free channel [SI^2]
 _GRAVITY = 9.81
+_MOTION_STATES = 5  # (xi, q, q', q'', f) per coordinate
 
 
 def _row(n: int, *indices: int) -> np.ndarray:
@@ -99,6 +100,11 @@ class WaveKalmanParams(Params):
         (0.035, 0.035, 0.035), shape=(3,), unit="rad", doc="stationary RMS of roll, pitch, yaw"
     )
     predict: bool = option(True, doc="predict over the latency and the sample hold")
+    output_bandwidth: float = quantity(
+        4.0, unit="Hz", min=0.0,
+        doc="bandwidth of the output stage that spreads each sample's correction smoothly "
+            "(a triple integrator following the filter; 0: the filter's estimate as it is)",
+    )  # fmt: skip
 
     def validate(self) -> None:
         for name in ("design_rms_translation", "design_rms_rotation"):
@@ -114,6 +120,12 @@ class WaveKalmanParams(Params):
                 f"must be above band_frequency ({self.band_frequency} Hz), got "
                 f"{self.smoothing_frequency}",
                 "smoothing_frequency",
+            )
+        if 0.0 < self.output_bandwidth <= self.band_frequency:
+            raise ParameterError(
+                f"must be 0 (off) or above band_frequency ({self.band_frequency} Hz), got "
+                f"{self.output_bandwidth}",
+                "output_bandwidth",
             )
         if not isinstance(self.predict, bool):
             raise ParameterError(f"expected true or false, got {self.predict!r}", "predict")
@@ -170,9 +182,13 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         zeta = params.band_damping
         # (s + w_h)^2 (s^2 + 2 zeta w_b s + w_b^2) = s^4 + c3 s^3 + c2 s^2 + c1 s + c0
         poly = np.polymul(np.polymul([1.0, wh], [1.0, wh]), [1.0, 2.0 * zeta * wb, wb * wb])
-        motion = np.zeros((4, 4))  # the state (xi, q, q', q''), xi' = q
-        motion[0, 1] = motion[1, 2] = motion[2, 3] = 1.0
-        motion[3, :] = -poly[:0:-1]
+        # the state (xi, q, q', q'', f), xi' = q; f the forcing (the model's jerk beyond its
+        # own dynamics), a first-order Gauss-Markov of corner w_h driven by the white noise
+        m = _MOTION_STATES
+        motion = np.zeros((m, m))
+        motion[0, 1] = motion[1, 2] = motion[2, 3] = motion[3, 4] = 1.0
+        motion[3, :4] = -poly[:0:-1]
+        motion[4, 4] = -wh
         s = sensor
 
         def var(*terms: float) -> float:
@@ -182,38 +198,42 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         q_rate = s.angular_rate_resolution / math.sqrt(12.0)
         q_acc = s.acceleration_resolution / math.sqrt(12.0)
         q_pos = s.position_resolution / math.sqrt(12.0)
-        jerk = np.zeros((4, 1))
-        jerk[3, 0] = 1.0
+        jerk = np.zeros((m, 1))
+        jerk[4, 0] = 1.0
         # the translations: [xi, p, p', p'', b] (b: the slow acceleration error, a first-order
         # Gauss-Markov of the stated bias instability and the gravity its attitude drift
         # leaks), then for a high-passed heave the unit's filter [y, y', y''] with
         # D(s) y = p'' + b, its heave h = y' and rate h' = y''
-        sigma_b = max(
-            math.hypot(s.acceleration_bias_instability, _GRAVITY * s.angle_bias_instability),
+        # per world axis: the attitude drift leaks g into x and y only (second order in z)
+        leak = _GRAVITY * s.angle_bias_instability
+        sigma_b = np.maximum(
+            np.array([math.hypot(s.acceleration_bias_instability, leak)] * 2
+                     + [s.acceleration_bias_instability]),
             1e-9,
-        )
+        )  # fmt: skip
         filtered = s.heave_filter_period > 0.0
-        n = 8 if filtered else 5
+        n = m + 4 if filtered else m + 1
         a_t = np.zeros((n, n))
-        a_t[:4, :4] = motion
-        a_t[4, 4] = -1.0 / s.bias_correlation_time
+        a_t[:m, :m] = motion
+        a_t[m, m] = -1.0 / s.bias_correlation_time
         g_t = np.zeros((n, 3 if filtered else 2))
-        g_t[3, 0] = g_t[4, 1] = 1.0
+        g_t[4, 0] = g_t[m, 1] = 1.0
         noises = [None, 2.0 * sigma_b**2 / s.bias_correlation_time]
         r_acc = var(
             s.acceleration_noise, q_acc, _GRAVITY * s.angle_noise
         )  # (gravity leaks through the white attitude noise too)
-        accel = _row(n, 3, 4)
+        accel = _row(n, 3, m)
         if filtered:
             wc = 2.0 * math.pi / s.heave_filter_period
-            a_t[5, 6] = a_t[6, 7] = 1.0
-            a_t[7, 3] = a_t[7, 4] = 1.0
-            a_t[7, 5], a_t[7, 6], a_t[7, 7] = -(wc**3), -2.0 * wc * wc, -2.0 * wc
-            g_t[7, 2] = 1.0
+            y = m + 1  # the unit's filter state [y, y', y'']
+            a_t[y, y + 1] = a_t[y + 1, y + 2] = 1.0
+            a_t[y + 2, 3] = a_t[y + 2, m] = 1.0
+            a_t[y + 2, y], a_t[y + 2, y + 1], a_t[y + 2, y + 2] = -(wc**3), -2 * wc * wc, -2 * wc
+            g_t[y + 2, 2] = 1.0
             noises.append(r_acc / s.sample_rate)  # the unit's accelerometer noise, a density
             channels_t = [
-                (_row(n, 6), 0, var(s.position_noise, q_pos)),
-                (_row(n, 7), 1, var(s.velocity_noise)),
+                (_row(n, y + 1), 0, var(s.position_noise, q_pos)),
+                (_row(n, y + 2), 1, var(s.velocity_noise)),
             ]
         else:
             channels_t = [
@@ -222,19 +242,33 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             ]
         channels_t.append((accel, 2, r_acc))
         channels_r = [
-            (_row(4, 1), 0, var(s.angle_noise, s.angle_bias_instability, q_ang)),
-            (_row(4, 2), 1, var(s.angular_rate_noise, s.angular_rate_bias_instability, q_rate)),
+            (_row(m, 1), 0, var(s.angle_noise, s.angle_bias_instability, q_ang)),
+            (_row(m, 2), 1, var(s.angular_rate_noise, s.angular_rate_bias_instability, q_rate)),
         ]
         if s.angular_acceleration == "measured":
-            channels_r.append((_row(4, 3), 2, var(s.angular_acceleration_noise)))
+            channels_r.append((_row(m, 3), 2, var(s.angular_acceleration_noise)))
         self.channels = {"translation": channels_t, "rotation": channels_r}
         unit = solve_continuous_lyapunov(motion, -jerk @ jerk.T)[1, 1]
         jerk_t = params.design_rms_translation**2 / unit
         jerk_r = params.design_rms_rotation**2 / unit
         noises[0] = jerk_t
         intensity_t = np.stack([np.broadcast_to(v, (3,)) for v in noises], axis=1)
+        translation = _Group(a_t, g_t, intensity_t)
+        if filtered:
+            # the unit powers up with its filter settled on the motion (its heave and rate
+            # the true ones, y the steady state of its slow input error: see the sensor):
+            # at the first sample the filter states are those functions of the motion's
+            # states, not independent of them as in the stationary law
+            settle = np.zeros((n, m + 1))
+            settle[: m + 1, : m + 1] = np.eye(m + 1)
+            settle[y, m] = 1.0 / wc**3
+            settle[y + 1, 1] = settle[y + 2, 2] = 1.0
+            start = settle @ translation.stationary[:, : m + 1, : m + 1] @ settle.T
+            spread = np.zeros(n)
+            spread[y + 1 :] = (var(s.position_noise, q_pos), var(s.velocity_noise))
+            translation.set_initial(start + np.diag(spread))
         self._groups = {
-            "translation": _Group(a_t, g_t, intensity_t),
+            "translation": translation,
             "rotation": _Group(motion, jerk, jerk_r[:, None]),
         }
         self.reset()
@@ -249,6 +283,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._hold_from = math.nan  # a frozen sensor: the estimate held at this time
         self._last_time = math.nan
         self._rejected = 0
+        self._output = _OutputStage(self.params.output_bandwidth)
 
     @property
     def rejected_samples(self) -> int:
@@ -262,6 +297,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         out["times"] = np.array([self._tau, self._stamp, self._hold_from, self._last_time])
         out["last_sample"] = self._values.copy()
         out["rejected"] = np.array([self._rejected], dtype=np.int64)
+        out.update(self._output.get_state())
         return out
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:
@@ -288,6 +324,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             new[name] = (x, p)
         times = _state_array(state, "times", (4,), finite=False)
         values = _state_array(state, "last_sample", (18,), finite=False)
+        output = {
+            name: _state_array(state, name, shape, finite=False)
+            for name, shape in _OutputStage.SHAPES.items()
+        }
         rejected = np.asarray(state["rejected"]).reshape(-1)
         if rejected.shape != (1,) or rejected.dtype.kind not in "iu" or rejected[0] < 0:
             raise EstimatorSpecError("expected one count >= 0", "estimator.rejected")
@@ -296,6 +336,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._tau, self._stamp, self._hold_from, self._last_time = (float(v) for v in times)
         self._values = values
         self._rejected = int(rejected[0])
+        self._output.set_state(output)
 
     # ------------------------------------------------------------------ the filter
     def update(self, stamp: float, coordinates: np.ndarray) -> None:
@@ -329,6 +370,18 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             (*xt[:, 1], *xr[:, 1]), (*xt[:, 2], *xr[:, 2]), (*xt[:, 3], *xr[:, 3])
         )
 
+    def _target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The filter's ``(q, q', q'')`` (3, 6) at ``t`` [s] and its model's jerk (6,) there
+        (what the output stage follows)."""
+        dt = max(0.0, t - self._tau) if self.params.predict and math.isfinite(self._tau) else 0.0
+        target, jerk = np.empty((3, 6)), np.empty(6)
+        for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
+            group = self._groups[name]
+            x, _ = group.moved(dt)
+            target[:, dofs] = x[:, 1:4].T
+            jerk[dofs] = x @ group.a[3]
+        return target, jerk
+
     def reading(self, t: float, reading) -> EstimatedReading:
         ship = reading.ship
         fresh = getattr(reading, "fresh", True)
@@ -355,8 +408,83 @@ class WaveKalmanEstimator(ShipMotionEstimator):
                 self._values = values
                 self.update(stamp, coordinates)
         self._last_time = t
-        at = self._hold_from if math.isfinite(self._hold_from) else t
-        return EstimatedReading(self.estimate(at), stamp, fresh)
+        if self.params.output_bandwidth == 0.0:
+            at = self._hold_from if math.isfinite(self._hold_from) else t
+            return EstimatedReading(self.estimate(at), stamp, fresh)
+        if math.isfinite(self._hold_from):  # a frozen sensor: the output held where it is
+            q = self._output.held()
+            if q is None:
+                q, _ = self._target(self._hold_from)
+        else:
+            q = self._output.step(t, *self._target(t))
+        return EstimatedReading(state_from_coordinates(q[0], q[1], q[2]), stamp, fresh)
+
+
+class _OutputStage:
+    """What the reference is given: a triple integrator per coordinate, ``(q, q', q'')``
+    with ``q''' = j``, made to follow the filter's estimate ``x`` (and its model's jerk
+    ``j_x``) by ``j = j_x - k (o - x)`` with the gains of ``(s + w_o)^3``
+    (``w_o = 2 pi output_bandwidth``), the jerk held over each controller period and the
+    integrator moved exactly.
+
+    Between samples the filter's estimate follows its own model and the stage follows it (to
+    the cubic's ``O(dt^4)``); a sample's correction, a step in ``x``, ``x'`` and ``x''``, is
+    spread over about ``3 / w_o`` instead of reaching the reference as a jump. So the
+    output's derivatives are exactly those of its position and its acceleration is
+    continuous: the desired leg accelerations a controller feeds forward are consistent with
+    the leg lengths it tracks. What it costs: the corrections reach the output through
+    ``w_o^3 / (s + w_o)^3``, a delay of ``3 / w_o`` (0.12 s at 4 Hz) on what the model did
+    not predict (the forcing state keeps that small: the corrections are then mostly the
+    sensor's noise). The default 4 Hz is eight times the highest wave frequency of the
+    paper's scenarios (0.5 Hz) and 25 to 50 times below the units' sample rates, whose
+    corrections it smooths. A gap longer than ``0.5 / w_o`` (a restart) puts the stage on the
+    estimate.
+    """
+
+    SHAPES = {"output": (3, 6), "output_target": (4, 6), "output_time": (1,)}
+
+    def __init__(self, bandwidth: float) -> None:
+        w = 2.0 * math.pi * bandwidth
+        self.w = w
+        self.gains = np.array([w**3, 3.0 * w * w, 3.0 * w])
+        self.state = np.full((3, 6), np.nan)  # (q, q', q'') of the output
+        self.target = np.full((4, 6), np.nan)  # the last (x, x', x'', j_x) followed
+        self.time = math.nan
+
+    def held(self) -> np.ndarray | None:
+        """The output as it stands (None before the first step)."""
+        return self.state.copy() if math.isfinite(self.time) else None
+
+    def step(self, t: float, target: np.ndarray, jerk: np.ndarray) -> np.ndarray:
+        """The output at ``t`` [s]: the stage moved from its last time with the jerk of the
+        last target, then given the new target (3, 6) and its jerk (6,)."""
+        dt = t - self.time
+        if not (math.isfinite(self.time) and dt * self.w <= 0.5):
+            self.state = target.copy()
+        elif dt > 0.0:
+            j = self.target[3] - self.gains @ (self.state - self.target[:3])
+            q, v, a = self.state
+            self.state = np.stack([
+                q + dt * (v + dt * (0.5 * a + dt * j / 6.0)),
+                v + dt * (a + 0.5 * dt * j),
+                a + dt * j,
+            ])  # fmt: skip
+        if not dt <= 0.0:  # (a repeated or older time leaves the stage as it is)
+            self.target = np.concatenate([target, jerk[None, :]])
+            self.time = t
+        return self.state.copy()
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        return {
+            "output": self.state.copy(),
+            "output_target": self.target.copy(),
+            "output_time": np.array([self.time]),
+        }
+
+    def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        self.state = np.array(state["output"], dtype=float)
+        self.target = np.array(state["output_target"], dtype=float)
+        self.time = float(np.asarray(state["output_time"]).reshape(-1)[0])
 
 
 class _Group:
@@ -370,11 +498,17 @@ class _Group:
         self.stationary = np.stack([solve_continuous_lyapunov(a, -self.qc[d]) for d in range(3)])
         self._models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._transitions: dict[int, np.ndarray] = {}
+        self.initial = self.stationary
         self.x, self.p = np.zeros((3, n)), self.stationary.copy()
+
+    def set_initial(self, covariance: np.ndarray) -> None:
+        """The covariance (n, n) or (3, n, n) the state starts from (default: stationary)."""
+        self.initial = np.broadcast_to(covariance, self.stationary.shape).copy()
+        self.reset()
 
     def reset(self) -> None:
         self.x = np.zeros_like(self.x)
-        self.p = self.stationary.copy()
+        self.p = self.initial.copy()
 
     def model(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """``Phi(dt)`` (n, n) and ``Q(dt)`` (3, n, n) (Van Loan's method; cached per ns)."""
