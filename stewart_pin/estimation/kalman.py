@@ -68,7 +68,6 @@ __all__ = ["WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
 
 _FLOOR = 1e-14  # variance floor of a noise-free channel [SI^2]
 _GRAVITY = 9.81
-_MOTION_STATES = 5  # (xi, q, q', q'', f) per coordinate
 
 
 def _row(n: int, *indices: int) -> np.ndarray:
@@ -99,6 +98,11 @@ class WaveKalmanParams(Params):
     design_rms_rotation: np.ndarray = array_field(
         (0.035, 0.035, 0.035), shape=(3,), unit="rad", doc="stationary RMS of roll, pitch, yaw"
     )
+    longest_period: float = quantity(
+        25.0, unit="s", min=0.0,
+        doc="the translations' low cut: periods longer than this are not wave motion (a "
+            "second zero at DC; 0: none)",
+    )  # fmt: skip
     predict: bool = option(True, doc="predict over the latency and the sample hold")
     output_bandwidth: float = quantity(
         4.0, unit="Hz", min=0.0,
@@ -180,15 +184,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         wh = 2.0 * math.pi * params.smoothing_frequency
         wb = 2.0 * math.pi * params.band_frequency
         zeta = params.band_damping
-        # (s + w_h)^2 (s^2 + 2 zeta w_b s + w_b^2) = s^4 + c3 s^3 + c2 s^2 + c1 s + c0
-        poly = np.polymul(np.polymul([1.0, wh], [1.0, wh]), [1.0, 2.0 * zeta * wb, wb * wb])
-        # the state (xi, q, q', q'', f), xi' = q; f the forcing (the model's jerk beyond its
-        # own dynamics), a first-order Gauss-Markov of corner w_h driven by the white noise
-        m = _MOTION_STATES
-        motion = np.zeros((m, m))
-        motion[0, 1] = motion[1, 2] = motion[2, 3] = motion[3, 4] = 1.0
-        motion[3, :4] = -poly[:0:-1]
-        motion[4, 4] = -wh
+        wl = 2.0 * math.pi / params.longest_period if params.longest_period > 0.0 else None
+        motion, jerk, m = _wave_model(wb, zeta, wh, None)
+        motion_t, jerk_t_input, mt = _wave_model(wb, zeta, wh, wl)
+        k = mt - 4  # the index of p in the translations' state
         s = sensor
 
         def var(*terms: float) -> float:
@@ -198,36 +197,36 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         q_rate = s.angular_rate_resolution / math.sqrt(12.0)
         q_acc = s.acceleration_resolution / math.sqrt(12.0)
         q_pos = s.position_resolution / math.sqrt(12.0)
-        jerk = np.zeros((m, 1))
-        jerk[4, 0] = 1.0
-        # the translations: [xi, p, p', p'', b] (b: the slow acceleration error, a first-order
-        # Gauss-Markov of the stated bias instability and the gravity its attitude drift
-        # leaks), then for a high-passed heave the unit's filter [y, y', y''] with
-        # D(s) y = p'' + b, its heave h = y' and rate h' = y''
-        # per world axis: the attitude drift leaks g into x and y only (second order in z)
-        leak = _GRAVITY * s.angle_bias_instability
-        sigma_b = np.maximum(
-            np.array([math.hypot(s.acceleration_bias_instability, leak)] * 2
-                     + [s.acceleration_bias_instability]),
+        # the translations: the wave model [..., p, p', p'', f], then b (the slow
+        # acceleration error, a first-order Gauss-Markov of the stated bias instability and
+        # the gravity the attitude drift leaks), then for a high-passed heave the unit's
+        # filter [y, y', y''] with D(s) y = p'' + b, its heave h = y', rate h' = y''. (In z
+        # the leak is second order; b keeps its size there as the allowance for the slow
+        # errors of twice-integrated accelerations: with the bias instability alone, the
+        # head sea's heave estimate drifted 28 mm in a minute, high-grade unit.)
+        sigma_b = max(
+            math.hypot(s.acceleration_bias_instability, _GRAVITY * s.angle_bias_instability),
             1e-9,
-        )  # fmt: skip
+        )
         filtered = s.heave_filter_period > 0.0
-        n = m + 4 if filtered else m + 1
+        b = mt
+        n = mt + 4 if filtered else mt + 1
         a_t = np.zeros((n, n))
-        a_t[:m, :m] = motion
-        a_t[m, m] = -1.0 / s.bias_correlation_time
+        a_t[:mt, :mt] = motion_t
+        a_t[b, b] = -1.0 / s.bias_correlation_time
         g_t = np.zeros((n, 3 if filtered else 2))
-        g_t[4, 0] = g_t[m, 1] = 1.0
+        g_t[:mt, 0] = jerk_t_input[:, 0]
+        g_t[b, 1] = 1.0
         noises = [None, 2.0 * sigma_b**2 / s.bias_correlation_time]
         r_acc = var(
             s.acceleration_noise, q_acc, _GRAVITY * s.angle_noise
         )  # (gravity leaks through the white attitude noise too)
-        accel = _row(n, 3, m)
+        accel = _row(n, k + 2, b)
         if filtered:
             wc = 2.0 * math.pi / s.heave_filter_period
-            y = m + 1  # the unit's filter state [y, y', y'']
+            y = b + 1  # the unit's filter state [y, y', y'']
             a_t[y, y + 1] = a_t[y + 1, y + 2] = 1.0
-            a_t[y + 2, 3] = a_t[y + 2, m] = 1.0
+            a_t[y + 2, k + 2] = a_t[y + 2, b] = 1.0
             a_t[y + 2, y], a_t[y + 2, y + 1], a_t[y + 2, y + 2] = -(wc**3), -2 * wc * wc, -2 * wc
             g_t[y + 2, 2] = 1.0
             noises.append(r_acc / s.sample_rate)  # the unit's accelerometer noise, a density
@@ -237,8 +236,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             ]
         else:
             channels_t = [
-                (_row(n, 1), 0, var(s.position_noise, q_pos)),
-                (_row(n, 2), 1, var(s.velocity_noise)),
+                (_row(n, k), 0, var(s.position_noise, q_pos)),
+                (_row(n, k + 1), 1, var(s.velocity_noise)),
             ]
         channels_t.append((accel, 2, r_acc))
         channels_r = [
@@ -248,28 +247,29 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         if s.angular_acceleration == "measured":
             channels_r.append((_row(m, 3), 2, var(s.angular_acceleration_noise)))
         self.channels = {"translation": channels_t, "rotation": channels_r}
-        unit = solve_continuous_lyapunov(motion, -jerk @ jerk.T)[1, 1]
-        jerk_t = params.design_rms_translation**2 / unit
-        jerk_r = params.design_rms_rotation**2 / unit
+        unit_t = solve_continuous_lyapunov(motion_t, -jerk_t_input @ jerk_t_input.T)[k, k]
+        unit_r = solve_continuous_lyapunov(motion, -jerk @ jerk.T)[1, 1]
+        jerk_t = params.design_rms_translation**2 / unit_t
+        jerk_r = params.design_rms_rotation**2 / unit_r
         noises[0] = jerk_t
         intensity_t = np.stack([np.broadcast_to(v, (3,)) for v in noises], axis=1)
-        translation = _Group(a_t, g_t, intensity_t)
+        translation = _Group(a_t, g_t, intensity_t, k)
         if filtered:
             # the unit powers up with its filter settled on the motion (its heave and rate
             # the true ones, y the steady state of its slow input error: see the sensor):
             # at the first sample the filter states are those functions of the motion's
             # states, not independent of them as in the stationary law
-            settle = np.zeros((n, m + 1))
-            settle[: m + 1, : m + 1] = np.eye(m + 1)
-            settle[y, m] = 1.0 / wc**3
-            settle[y + 1, 1] = settle[y + 2, 2] = 1.0
-            start = settle @ translation.stationary[:, : m + 1, : m + 1] @ settle.T
+            settle = np.zeros((n, b + 1))
+            settle[: b + 1, : b + 1] = np.eye(b + 1)
+            settle[y, b] = 1.0 / wc**3
+            settle[y + 1, k] = settle[y + 2, k + 1] = 1.0
+            start = settle @ translation.stationary[:, : b + 1, : b + 1] @ settle.T
             spread = np.zeros(n)
             spread[y + 1 :] = (var(s.position_noise, q_pos), var(s.velocity_noise))
             translation.set_initial(start + np.diag(spread))
         self._groups = {
             "translation": translation,
-            "rotation": _Group(motion, jerk, jerk_r[:, None]),
+            "rotation": _Group(motion, jerk, jerk_r[:, None], 1),
         }
         self.reset()
 
@@ -357,8 +357,9 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         out, covariance = np.empty((3, 6)), np.empty((6, 3, 3))
         for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             x, p = self._groups[name].moved(dt, covariance=True)
-            out[:, dofs] = x[:, 1:4].T
-            covariance[dofs] = p[:, 1:4, 1:4]
+            k = self._groups[name].k
+            out[:, dofs] = x[:, k : k + 3].T
+            covariance[dofs] = p[:, k : k + 3, k : k + 3]
         return out, covariance
 
     def estimate(self, t: float) -> ShipState:
@@ -366,8 +367,9 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         dt = max(0.0, t - self._tau) if self.params.predict and math.isfinite(self._tau) else 0.0
         xt, _ = self._groups["translation"].moved(dt)
         xr, _ = self._groups["rotation"].moved(dt)
+        k = self._groups["translation"].k
         return state_from_coordinates(
-            (*xt[:, 1], *xr[:, 1]), (*xt[:, 2], *xr[:, 2]), (*xt[:, 3], *xr[:, 3])
+            (*xt[:, k], *xr[:, 1]), (*xt[:, k + 1], *xr[:, 2]), (*xt[:, k + 2], *xr[:, 3])
         )
 
     def _target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -378,8 +380,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             group = self._groups[name]
             x, _ = group.moved(dt)
-            target[:, dofs] = x[:, 1:4].T
-            jerk[dofs] = x @ group.a[3]
+            target[:, dofs] = x[:, group.k : group.k + 3].T
+            jerk[dofs] = x @ group.a[group.k + 2]
         return target, jerk
 
     def reading(self, t: float, reading) -> EstimatedReading:
@@ -418,6 +420,27 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         else:
             q = self._output.step(t, *self._target(t))
         return EstimatedReading(state_from_coordinates(q[0], q[1], q[2]), stamp, fresh)
+
+
+def _wave_model(wb: float, zeta: float, wh: float, wl: float | None):
+    """The wave model of one coordinate (module docstring): ``A`` (d+1, d+1), the noise's
+    input column (d+1, 1) and ``d + 1``. States: a chain of ``d`` integrals ending in
+    ``(q, q', q'')`` (``d = 4``: ``(xi, q, q', q'')``; with the low cut ``w_l``, ``d = 5``:
+    ``(xi2, xi, q, q', q'')``) and the forcing ``f``, ``q''' = -c z + f``,
+    ``f' = -w_h f + w``: ``q = s^(d-3) / (C(s) (s + w_h)) w`` with
+    ``C(s) = (s + w_h)^2 (s^2 + 2 zeta w_b s + w_b^2) [(s + w_l)]``."""
+    poly = np.polymul(np.polymul([1.0, wh], [1.0, wh]), [1.0, 2.0 * zeta * wb, wb * wb])
+    if wl is not None:
+        poly = np.polymul(poly, [1.0, wl])
+    d = len(poly) - 1
+    a = np.zeros((d + 1, d + 1))
+    for i in range(d):
+        a[i, i + 1] = 1.0
+    a[d - 1, :d] = -poly[:0:-1]
+    a[d, d] = -wh
+    g = np.zeros((d + 1, 1))
+    g[d, 0] = 1.0
+    return a, g, d + 1
 
 
 class _OutputStage:
@@ -491,8 +514,8 @@ class _Group:
     """Three independent linear filters of one state model (the three translations or the
     three rotations): ``s' = A s + G w``, ``w`` white of intensities ``intensity`` (3, k)."""
 
-    def __init__(self, a: np.ndarray, g: np.ndarray, intensity: np.ndarray) -> None:
-        self.a, self.g, self.intensity = a, g, intensity
+    def __init__(self, a: np.ndarray, g: np.ndarray, intensity: np.ndarray, k: int) -> None:
+        self.a, self.g, self.intensity, self.k = a, g, intensity, k  # (k: the index of q)
         n = a.shape[0]
         self.qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
         self.stationary = np.stack([solve_continuous_lyapunov(a, -self.qc[d]) for d in range(3)])
