@@ -9,14 +9,24 @@ velocity ``R v`` and acceleration ``R (a + w x v)``; the cross-couplings this le
 products of two small wave-frequency motions.
 
 **Process model: a damped oscillator over the sea's band.** Each coordinate is the
-band-pass output ``q = s / P(s) w`` of white noise ``w``, with
+band-pass output ``q = s / (P(s) (s + w_h)) w`` of white noise ``w``, with
 ``P(s) = (s^2 + 2 zeta w_b s + w_b^2)(s + w_h)^2``, realised with the states
-``(xi, q, q', q'')``, ``xi' = q``. Its spectrum rises as ``w^2`` from zero at DC (the sea has no
-mean, and an MRU's heave, surge and sway hold nothing below its high-pass: a model with power
-there would leave an unobservable drift), peaks at the band's centre ``w_b`` (default 0.1 Hz,
-a 10 s period; ``zeta = 0.7`` spreads it over the 4-25 s periods of ship motion in waves) and
-falls as ``w^-6`` above the double pole ``w_h`` (default 1 Hz): there the model is a constant
-acceleration with white jerk, which is what makes the prediction over a few milliseconds of
+``(xi, q, q', q'', f)``, ``xi' = q``, ``q''' = -c (xi, q, q', q'') + f`` and the *forcing*
+``f' = -w_h f + w``. The forcing is a state so that the model's jerk is the one its estimate
+needs: with white jerk the model predicts the accelerations of wave motion decaying at
+``w_h``, and every sample's correction then carries a systematic part (about
+``2 zeta w_h^2 / w_b``, 90 times the true jerk at the defaults), which the output stage
+below would delay; with ``f`` estimated, the corrections are mostly the sensor's noise.
+The translations get one more zero at DC and a pole at ``w_l = 2 pi / longest_period``
+(default 25 s, the longest heave period the MRU datasheets state), the states
+``(xi2, xi, q, q', q'', f)``: their spectrum falls as ``w^4`` below ``w_l``, so that slow
+accelerometer errors, twice integrated, are less taken for ship motion. The rotations'
+spectrum rises as ``w^2`` from zero at DC (the sea has no mean, and an MRU's heave, surge
+and sway hold nothing below its high-pass: a model with power there would leave an
+unobservable drift), peaks at the band's centre ``w_b`` (default 0.1 Hz, a 10 s period;
+``zeta = 0.7`` spreads it over the 4-25 s periods of ship motion in waves) and falls as
+``w^-8`` above the triple pole ``w_h`` (default 1 Hz): there the model is nearly a constant
+acceleration, which is what makes the prediction over a few milliseconds of
 latency accurate. Why not constant acceleration alone: its chain of integrators gives the
 translations, measured through accelerations and a high-passed heave, a position whose
 covariance grows without bound. The intensity of ``w`` is set per coordinate so that the
@@ -38,6 +48,20 @@ that filter in its own model (three more states per translation, driven by the m
 exact linear measurement of the state and the filter's phase lead is undone rather than
 copied. (That the same accelerometer noise also reaches the acceleration channel is left out
 of the covariances: a correlation the size of the acceleration noise.)
+
+**Power-up.** The unit's filter starts settled on the motion (its heave and rate the true
+ones, see :mod:`~stewart_pin.ship.sensor`); the filter's first covariance says so (the
+unit-filter states are those functions of the motion states) instead of the stationary
+law's independence, which mistook the unit's start transient (16 s) for its phase lead
+(heave-sine, high-grade: 11 mm RMS before, 0.9 mm now).
+
+**Output stage.** What :meth:`~WaveKalmanEstimator.reading` returns is not the filter's
+estimate itself but a triple integrator that follows it (:class:`_OutputStage`,
+``output_bandwidth``): each sample's correction is spread over about ``3 / w_o`` and the
+output's rate and acceleration are exactly the derivatives of its pose, so the reference's
+desired leg accelerations agree with its leg lengths. :meth:`~WaveKalmanEstimator.estimate`
+and :meth:`~WaveKalmanEstimator.coordinates` are the filter's own (what the consistency
+tests check).
 
 **Prediction.** A sample stamped ``t_k`` describes the ship at ``t_k - latency``; the estimate
 at controller time ``t`` is the filter's state moved by the model over ``t - t_k + latency``

@@ -167,6 +167,8 @@ def test_a_perfect_sensor_gets_no_estimator():
         ({"design_rms_translation": [1, 1]}, "estimator.design_rms_translation"),
         ({"band_frequency": "-0.1 Hz"}, "estimator.band_frequency"),
         ({"smoothing_frequency": "0.05 Hz"}, "estimator.smoothing_frequency"),
+        ({"output_bandwidth": "0.05 Hz"}, "estimator.output_bandwidth"),
+        ({"longest_period": "-1 s"}, "estimator.longest_period"),
         ({"gain": 3}, "estimator.gain"),
         ({"name": "none", "band_frequency": 0.1}, "estimator"),
     ],
@@ -175,3 +177,67 @@ def test_bad_estimator_specs_name_the_field(spec, field):
     with pytest.raises(EstimatorSpecError) as caught:
         estimator_from_spec(spec, _sensor(1.0).params)
     assert caught.value.field == field, str(caught.value)
+
+
+def _outputs(estimator_spec, sensor, motion, times):
+    """The readings' coordinates (n, 3, 6) at the controller's instants."""
+    estimator = estimator_from_spec(estimator_spec, sensor.params)
+    states, stamps = sensor.measure_block(times, motion)
+    return np.array([
+        ship_coordinates(estimator.reading(t, SensorReading(state, stamp)).ship)
+        for t, state, stamp in zip(times, states, stamps, strict=True)
+    ])  # fmt: skip
+
+
+def test_the_output_rates_are_the_derivatives_of_its_pose():
+    """mru-standard at 100 Hz read at 1 kHz on roll-sine: the output's rate against the
+    central difference of its angles and position, and its acceleration against that of its
+    rates. The output stage moves a triple integrator exactly (jerk held per period), so the
+    difference is the central difference's own error, ``dt^2 / 6`` times the jerk (about
+    1e-7 of the rates here); the filter's own estimate (``output_bandwidth = 0``) jumps at
+    every sample by its correction, which the difference sees as an impulse in the rates.
+    Bounds: 100x less inconsistency than the filter's, in both the rates and the
+    accelerations (measured: 1e-4 and 2e-3 to 8e-3 of it), and the largest step of the
+    acceleration from one 1 ms period to the next a fifth of the filter's: a correction
+    ``da`` reaches the stage's jerk as ``3 w_o da``, a ramp over ``1 / (3 w_o)`` = 13 ms at
+    4 Hz, so a step of about 1/13 of it per period, plus the model's own jerk (measured:
+    0.11-0.15 of the filter's)."""
+    motion = motion_from_spec({"type": "scenario", "name": "roll-sine"})
+    sensor = sensor_from_spec({"preset": "mru-standard", "seed": 3})
+    dt = 1e-3
+    times = np.arange(0.0, 8.0, dt)
+    keep = slice(3000, -1)
+    mismatch = []
+    for spec in ({}, {"output_bandwidth": 0.0}):
+        q = _outputs(spec, sensor, motion, times)
+        rate = (q[2:, 0] - q[:-2, 0]) / (2 * dt)
+        acceleration = (q[2:, 1] - q[:-2, 1]) / (2 * dt)
+        mismatch.append((
+            np.sqrt(np.mean((rate - q[1:-1, 1])[keep] ** 2, axis=0)),
+            np.sqrt(np.mean((acceleration - q[1:-1, 2])[keep] ** 2, axis=0)),
+            np.abs(np.diff(q[3000:, 2], axis=0)).max(axis=0),
+        ))  # fmt: skip
+    (rate_stage, acc_stage, step_stage), (rate_filter, acc_filter, step_filter) = mismatch
+    assert np.all(rate_stage < rate_filter / 100.0), (rate_stage, rate_filter)
+    assert np.all(acc_stage < acc_filter / 100.0), (acc_stage, acc_filter)
+    assert np.all(step_stage < step_filter / 5.0), (step_stage, step_filter)
+
+
+def test_the_units_power_up_leaves_no_start_transient_in_the_heave():
+    """heave-sine starts at 0.63 m/s with the unit's filter settled on it (the sensor's
+    power-up). The estimator that knows it has no 16 s transient to wait for: its heave error
+    over 2-20 s stays below the raw unit's (whose 100 s high-pass leads 4 % at 0.5 Hz: about
+    6 mm) and below 2 mm RMS (the accelerometer's 0.001 m/s^2 white noise twice integrated
+    over the wave band is a fraction of a millimetre; 2 mm leaves room for the filter's
+    settling in the first seconds). Measured: 0.9 mm against the unit's 4.9 mm."""
+    motion = motion_from_spec({"type": "scenario", "name": "heave-sine"})
+    sensor = sensor_from_spec({"preset": "mru-high-grade", "seed": 1})
+    times = np.arange(0.0, 20.0, 1.0 / 200.0)
+    q = _outputs({}, sensor, motion, times)
+    states, _ = sensor.measure_block(times, motion)
+    raw = np.array([ship_coordinates(state)[0, 2] for state in states])
+    truth = _truth(motion, times)[:, 0, 2]
+    keep = times >= 2.0
+    error = np.sqrt(np.mean((q[keep, 0, 2] - truth[keep]) ** 2))
+    raw_error = np.sqrt(np.mean((raw[keep] - truth[keep]) ** 2))
+    assert error < 0.002 and error < raw_error, (error, raw_error)
