@@ -129,7 +129,7 @@ class WaveKalmanParams(Params):
     )  # fmt: skip
     predict: bool = option(True, doc="predict over the latency and the sample hold")
     output_bandwidth: float = quantity(
-        4.0, unit="Hz", min=0.0,
+        2.0, unit="Hz", min=0.0,
         doc="bandwidth of the output stage that spreads each sample's correction smoothly "
             "(a triple integrator following the filter; 0: the filter's estimate as it is)",
     )  # fmt: skip
@@ -480,11 +480,15 @@ class _OutputStage:
     output's derivatives are exactly those of its position and its acceleration is
     continuous: the desired leg accelerations a controller feeds forward are consistent with
     the leg lengths it tracks. What it costs: the corrections reach the output through
-    ``w_o^3 / (s + w_o)^3``, a delay of ``3 / w_o`` (0.12 s at 4 Hz) on what the model did
+    ``w_o^3 / (s + w_o)^3``, a delay of ``3 / w_o`` (0.24 s at 2 Hz) on what the model did
     not predict (the forcing state keeps that small: the corrections are then mostly the
-    sensor's noise). The default 4 Hz is eight times the highest wave frequency of the
-    paper's scenarios (0.5 Hz) and 25 to 50 times below the units' sample rates, whose
-    corrections it smooths. A gap longer than ``0.5 / w_o`` (a restart) puts the stage on the
+    sensor's noise). The default 2 Hz is four times the highest wave frequency of the
+    paper's scenarios (0.5 Hz) and 50 to 100 times below the units' sample rates, whose
+    corrections it smooths. Measured (roll-sine, high-grade, adaptive robust): at 4 Hz the
+    roll residual is 0.005 deg and the PID-FF's valve currents carry twice the perfect
+    sensor's activity above 2.5 Hz (the stage's own noise band); at 2 Hz 0.021 deg (under
+    3x the unit's 0.01 deg accuracy) and 1.5x; the tracking part of the leg errors 0.13 mm
+    at either. A gap longer than ``0.5 / w_o`` (a restart) puts the stage on the
     estimate.
     """
 

@@ -199,9 +199,8 @@ def test_the_output_rates_are_the_derivatives_of_its_pose():
     Bounds: 100x less inconsistency than the filter's, in both the rates and the
     accelerations (measured: 1e-4 and 2e-3 to 8e-3 of it), and the largest step of the
     acceleration from one 1 ms period to the next a fifth of the filter's: a correction
-    ``da`` reaches the stage's jerk as ``3 w_o da``, a ramp over ``1 / (3 w_o)`` = 13 ms at
-    4 Hz, so a step of about 1/13 of it per period, plus the model's own jerk (measured:
-    0.11-0.15 of the filter's)."""
+    ``da`` reaches the stage's jerk as ``3 w_o da``, a ramp over ``1 / (3 w_o)`` = 27 ms at
+    the default 2 Hz, so a step of about 1/27 of it per period, plus the model's own jerk."""
     motion = motion_from_spec({"type": "scenario", "name": "roll-sine"})
     sensor = sensor_from_spec({"preset": "mru-standard", "seed": 3})
     dt = 1e-3
