@@ -193,14 +193,16 @@ def test_the_output_rates_are_the_derivatives_of_its_pose():
     """mru-standard at 100 Hz read at 1 kHz on roll-sine: the output's rate against the
     central difference of its angles and position, and its acceleration against that of its
     rates. The output stage moves a triple integrator exactly (jerk held per period), so the
-    difference is the central difference's own error, ``dt^2 / 6`` times the jerk (about
-    1e-7 of the rates here); the filter's own estimate (``output_bandwidth = 0``) jumps at
-    every sample by its correction, which the difference sees as an impulse in the rates.
-    Bounds: 100x less inconsistency than the filter's, in both the rates and the
-    accelerations (measured: 1e-4 and 2e-3 to 8e-3 of it), and the largest step of the
-    acceleration from one 1 ms period to the next a fifth of the filter's: a correction
-    ``da`` reaches the stage's jerk as ``3 w_o da``, a ramp over ``1 / (3 w_o)`` = 27 ms at
-    the default 2 Hz, so a step of about 1/27 of it per period, plus the model's own jerk."""
+    difference is the central difference's own error, ``dt^2 / 6`` times the jerk's change;
+    the filter's own estimate (``output_bandwidth = 0``) jumps at every sample by its
+    correction, which the difference sees as an impulse in the rates. Bounds: the roll rate
+    within a fifth of ``dt / 2`` times the roll acceleration (what a position moved without
+    its acceleration term, or a rate half a period late, would be off by; measured 0.035);
+    100x less inconsistency than the filter's in both the rates and the accelerations
+    (measured: 1e-4 and 2e-3 to 8e-3 of it); and the largest step of the acceleration from
+    one 1 ms period to the next a fifth of the filter's: a correction ``da`` reaches the
+    stage's jerk as ``3 w_o da``, a ramp over ``1 / (3 w_o)`` = 27 ms at the default 2 Hz, so
+    a step of about 1/27 of it per period, plus the jerk fed forward."""
     motion = motion_from_spec({"type": "scenario", "name": "roll-sine"})
     sensor = sensor_from_spec({"preset": "mru-standard", "seed": 3})
     dt = 1e-3
@@ -211,6 +213,10 @@ def test_the_output_rates_are_the_derivatives_of_its_pose():
         q = _outputs(spec, sensor, motion, times)
         rate = (q[2:, 0] - q[:-2, 0]) / (2 * dt)
         acceleration = (q[2:, 1] - q[:-2, 1]) / (2 * dt)
+        if not spec:  # the stage: exact to the central difference's own dt^2 / 6 j'
+            slip = 0.5 * dt * np.sqrt(np.mean(q[3000:, 2, 3] ** 2))
+            roll_mismatch = np.sqrt(np.mean((rate - q[1:-1, 1])[keep, 3] ** 2))
+            assert roll_mismatch < 0.2 * slip, (roll_mismatch, slip)
         mismatch.append((
             np.sqrt(np.mean((rate - q[1:-1, 1])[keep] ** 2, axis=0)),
             np.sqrt(np.mean((acceleration - q[1:-1, 2])[keep] ** 2, axis=0)),
