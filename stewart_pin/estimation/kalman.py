@@ -9,14 +9,24 @@ velocity ``R v`` and acceleration ``R (a + w x v)``; the cross-couplings this le
 products of two small wave-frequency motions.
 
 **Process model: a damped oscillator over the sea's band.** Each coordinate is the
-band-pass output ``q = s / P(s) w`` of white noise ``w``, with
+band-pass output ``q = s / (P(s) (s + w_h)) w`` of white noise ``w``, with
 ``P(s) = (s^2 + 2 zeta w_b s + w_b^2)(s + w_h)^2``, realised with the states
-``(xi, q, q', q'')``, ``xi' = q``. Its spectrum rises as ``w^2`` from zero at DC (the sea has no
-mean, and an MRU's heave, surge and sway hold nothing below its high-pass: a model with power
-there would leave an unobservable drift), peaks at the band's centre ``w_b`` (default 0.1 Hz,
-a 10 s period; ``zeta = 0.7`` spreads it over the 4-25 s periods of ship motion in waves) and
-falls as ``w^-6`` above the double pole ``w_h`` (default 1 Hz): there the model is a constant
-acceleration with white jerk, which is what makes the prediction over a few milliseconds of
+``(xi, q, q', q'', f)``, ``xi' = q``, ``q''' = -c (xi, q, q', q'') + f`` and the *forcing*
+``f' = -w_h f + w``. The forcing is a state so that the model's jerk is the one its estimate
+needs: with white jerk the model predicts the accelerations of wave motion decaying at
+``w_h``, and every sample's correction then carries a systematic part (about
+``2 zeta w_h^2 / w_b``, 90 times the true jerk at the defaults), which the output stage
+below would delay; with ``f`` estimated, the corrections are mostly the sensor's noise.
+The translations get one more zero at DC and a pole at ``w_l = 2 pi / longest_period``
+(default 25 s, the longest heave period the MRU datasheets state), the states
+``(xi2, xi, q, q', q'', f)``: their spectrum falls as ``w^4`` below ``w_l``, so that slow
+accelerometer errors, twice integrated, are less taken for ship motion. The rotations'
+spectrum rises as ``w^2`` from zero at DC (the sea has no mean, and an MRU's heave, surge
+and sway hold nothing below its high-pass: a model with power there would leave an
+unobservable drift), peaks at the band's centre ``w_b`` (default 0.1 Hz, a 10 s period;
+``zeta = 0.7`` spreads it over the 4-25 s periods of ship motion in waves) and falls as
+``w^-8`` above the triple pole ``w_h`` (default 1 Hz): there the model is nearly a constant
+acceleration, which is what makes the prediction over a few milliseconds of
 latency accurate. Why not constant acceleration alone: its chain of integrators gives the
 translations, measured through accelerations and a high-passed heave, a position whose
 covariance grows without bound. The intensity of ``w`` is set per coordinate so that the
@@ -38,6 +48,20 @@ that filter in its own model (three more states per translation, driven by the m
 exact linear measurement of the state and the filter's phase lead is undone rather than
 copied. (That the same accelerometer noise also reaches the acceleration channel is left out
 of the covariances: a correlation the size of the acceleration noise.)
+
+**Power-up.** The unit's filter starts settled on the motion (its heave and rate the true
+ones, see :mod:`~stewart_pin.ship.sensor`); the filter's first covariance says so (the
+unit-filter states are those functions of the motion states) instead of the stationary
+law's independence, which mistook the unit's start transient (16 s) for its phase lead
+(heave-sine, high-grade: 11 mm RMS before, 0.9 mm now).
+
+**Output stage.** What :meth:`~WaveKalmanEstimator.reading` returns is not the filter's
+estimate itself but a triple integrator that follows it (:class:`_OutputStage`,
+``output_bandwidth``): each sample's correction is spread over about ``3 / w_o`` and the
+output's rate and acceleration are exactly the derivatives of its pose, so the reference's
+desired leg accelerations agree with its leg lengths. :meth:`~WaveKalmanEstimator.estimate`
+and :meth:`~WaveKalmanEstimator.coordinates` are the filter's own (what the consistency
+tests check).
 
 **Prediction.** A sample stamped ``t_k`` describes the ship at ``t_k - latency``; the estimate
 at controller time ``t`` is the filter's state moved by the model over ``t - t_k + latency``
@@ -98,7 +122,17 @@ class WaveKalmanParams(Params):
     design_rms_rotation: np.ndarray = array_field(
         (0.035, 0.035, 0.035), shape=(3,), unit="rad", doc="stationary RMS of roll, pitch, yaw"
     )
+    longest_period: float = quantity(
+        25.0, unit="s", min=0.0,
+        doc="the translations' low cut: periods longer than this are not wave motion (a "
+            "second zero at DC; 0: none)",
+    )  # fmt: skip
     predict: bool = option(True, doc="predict over the latency and the sample hold")
+    output_bandwidth: float = quantity(
+        2.0, unit="Hz", min=0.0,
+        doc="bandwidth of the output stage that spreads each sample's correction smoothly "
+            "(a triple integrator following the filter; 0: the filter's estimate as it is)",
+    )  # fmt: skip
 
     def validate(self) -> None:
         for name in ("design_rms_translation", "design_rms_rotation"):
@@ -114,6 +148,12 @@ class WaveKalmanParams(Params):
                 f"must be above band_frequency ({self.band_frequency} Hz), got "
                 f"{self.smoothing_frequency}",
                 "smoothing_frequency",
+            )
+        if 0.0 < self.output_bandwidth <= self.band_frequency:
+            raise ParameterError(
+                f"must be 0 (off) or above band_frequency ({self.band_frequency} Hz), got "
+                f"{self.output_bandwidth}",
+                "output_bandwidth",
             )
         if not isinstance(self.predict, bool):
             raise ParameterError(f"expected true or false, got {self.predict!r}", "predict")
@@ -168,11 +208,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         wh = 2.0 * math.pi * params.smoothing_frequency
         wb = 2.0 * math.pi * params.band_frequency
         zeta = params.band_damping
-        # (s + w_h)^2 (s^2 + 2 zeta w_b s + w_b^2) = s^4 + c3 s^3 + c2 s^2 + c1 s + c0
-        poly = np.polymul(np.polymul([1.0, wh], [1.0, wh]), [1.0, 2.0 * zeta * wb, wb * wb])
-        motion = np.zeros((4, 4))  # the state (xi, q, q', q''), xi' = q
-        motion[0, 1] = motion[1, 2] = motion[2, 3] = 1.0
-        motion[3, :] = -poly[:0:-1]
+        wl = 2.0 * math.pi / params.longest_period if params.longest_period > 0.0 else None
+        motion, jerk, m = _wave_model(wb, zeta, wh, None)
+        motion_t, jerk_t_input, mt = _wave_model(wb, zeta, wh, wl)
+        k = mt - 4  # the index of p in the translations' state
         s = sensor
 
         def var(*terms: float) -> float:
@@ -182,60 +221,79 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         q_rate = s.angular_rate_resolution / math.sqrt(12.0)
         q_acc = s.acceleration_resolution / math.sqrt(12.0)
         q_pos = s.position_resolution / math.sqrt(12.0)
-        jerk = np.zeros((4, 1))
-        jerk[3, 0] = 1.0
-        # the translations: [xi, p, p', p'', b] (b: the slow acceleration error, a first-order
-        # Gauss-Markov of the stated bias instability and the gravity its attitude drift
-        # leaks), then for a high-passed heave the unit's filter [y, y', y''] with
-        # D(s) y = p'' + b, its heave h = y' and rate h' = y''
+        # the translations: the wave model [..., p, p', p'', f], then b (the slow
+        # acceleration error, a first-order Gauss-Markov of the stated bias instability and
+        # the gravity the attitude drift leaks), then for a high-passed heave the unit's
+        # filter [y, y', y''] with D(s) y = p'' + b, its heave h = y', rate h' = y''. (In z
+        # the leak is second order; b keeps its size there as the allowance for the slow
+        # errors of twice-integrated accelerations: with the bias instability alone, the
+        # head sea's heave estimate drifted 28 mm in a minute, high-grade unit.)
         sigma_b = max(
             math.hypot(s.acceleration_bias_instability, _GRAVITY * s.angle_bias_instability),
             1e-9,
         )
         filtered = s.heave_filter_period > 0.0
-        n = 8 if filtered else 5
+        b = mt
+        n = mt + 4 if filtered else mt + 1
         a_t = np.zeros((n, n))
-        a_t[:4, :4] = motion
-        a_t[4, 4] = -1.0 / s.bias_correlation_time
+        a_t[:mt, :mt] = motion_t
+        a_t[b, b] = -1.0 / s.bias_correlation_time
         g_t = np.zeros((n, 3 if filtered else 2))
-        g_t[3, 0] = g_t[4, 1] = 1.0
+        g_t[:mt, 0] = jerk_t_input[:, 0]
+        g_t[b, 1] = 1.0
         noises = [None, 2.0 * sigma_b**2 / s.bias_correlation_time]
         r_acc = var(
             s.acceleration_noise, q_acc, _GRAVITY * s.angle_noise
         )  # (gravity leaks through the white attitude noise too)
-        accel = _row(n, 3, 4)
+        accel = _row(n, k + 2, b)
         if filtered:
             wc = 2.0 * math.pi / s.heave_filter_period
-            a_t[5, 6] = a_t[6, 7] = 1.0
-            a_t[7, 3] = a_t[7, 4] = 1.0
-            a_t[7, 5], a_t[7, 6], a_t[7, 7] = -(wc**3), -2.0 * wc * wc, -2.0 * wc
-            g_t[7, 2] = 1.0
+            y = b + 1  # the unit's filter state [y, y', y'']
+            a_t[y, y + 1] = a_t[y + 1, y + 2] = 1.0
+            a_t[y + 2, k + 2] = a_t[y + 2, b] = 1.0
+            a_t[y + 2, y], a_t[y + 2, y + 1], a_t[y + 2, y + 2] = -(wc**3), -2 * wc * wc, -2 * wc
+            g_t[y + 2, 2] = 1.0
             noises.append(r_acc / s.sample_rate)  # the unit's accelerometer noise, a density
             channels_t = [
-                (_row(n, 6), 0, var(s.position_noise, q_pos)),
-                (_row(n, 7), 1, var(s.velocity_noise)),
+                (_row(n, y + 1), 0, var(s.position_noise, q_pos)),
+                (_row(n, y + 2), 1, var(s.velocity_noise)),
             ]
         else:
             channels_t = [
-                (_row(n, 1), 0, var(s.position_noise, q_pos)),
-                (_row(n, 2), 1, var(s.velocity_noise)),
+                (_row(n, k), 0, var(s.position_noise, q_pos)),
+                (_row(n, k + 1), 1, var(s.velocity_noise)),
             ]
         channels_t.append((accel, 2, r_acc))
         channels_r = [
-            (_row(4, 1), 0, var(s.angle_noise, s.angle_bias_instability, q_ang)),
-            (_row(4, 2), 1, var(s.angular_rate_noise, s.angular_rate_bias_instability, q_rate)),
+            (_row(m, 1), 0, var(s.angle_noise, s.angle_bias_instability, q_ang)),
+            (_row(m, 2), 1, var(s.angular_rate_noise, s.angular_rate_bias_instability, q_rate)),
         ]
         if s.angular_acceleration == "measured":
-            channels_r.append((_row(4, 3), 2, var(s.angular_acceleration_noise)))
+            channels_r.append((_row(m, 3), 2, var(s.angular_acceleration_noise)))
         self.channels = {"translation": channels_t, "rotation": channels_r}
-        unit = solve_continuous_lyapunov(motion, -jerk @ jerk.T)[1, 1]
-        jerk_t = params.design_rms_translation**2 / unit
-        jerk_r = params.design_rms_rotation**2 / unit
+        unit_t = solve_continuous_lyapunov(motion_t, -jerk_t_input @ jerk_t_input.T)[k, k]
+        unit_r = solve_continuous_lyapunov(motion, -jerk @ jerk.T)[1, 1]
+        jerk_t = params.design_rms_translation**2 / unit_t
+        jerk_r = params.design_rms_rotation**2 / unit_r
         noises[0] = jerk_t
         intensity_t = np.stack([np.broadcast_to(v, (3,)) for v in noises], axis=1)
+        translation = _Group(a_t, g_t, intensity_t, k)
+        if filtered:
+            # the unit powers up with its filter settled on the motion (its heave and rate
+            # the true ones, y the steady state of its slow input error: see the sensor):
+            # at the first sample the filter states are those functions of the motion's
+            # states, not independent of them as in the stationary law
+            settle = np.zeros((n, b + 1))
+            settle[: b + 1, : b + 1] = np.eye(b + 1)
+            settle[y, b] = 1.0 / wc**3
+            settle[y + 1, k] = settle[y + 2, k + 1] = 1.0
+            start = settle @ translation.stationary[:, : b + 1, : b + 1] @ settle.T
+            spread = np.zeros(n)
+            spread[y + 1 :] = (var(s.position_noise, q_pos), var(s.velocity_noise))
+            translation.set_initial(start + np.diag(spread))
         self._groups = {
-            "translation": _Group(a_t, g_t, intensity_t),
-            "rotation": _Group(motion, jerk, jerk_r[:, None]),
+            "translation": translation,
+            "rotation": _Group(motion, jerk, jerk_r[:, None], 1),
         }
         self.reset()
 
@@ -249,6 +307,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._hold_from = math.nan  # a frozen sensor: the estimate held at this time
         self._last_time = math.nan
         self._rejected = 0
+        self._output = _OutputStage(self.params.output_bandwidth)
 
     @property
     def rejected_samples(self) -> int:
@@ -262,6 +321,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         out["times"] = np.array([self._tau, self._stamp, self._hold_from, self._last_time])
         out["last_sample"] = self._values.copy()
         out["rejected"] = np.array([self._rejected], dtype=np.int64)
+        out.update(self._output.get_state())
         return out
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:
@@ -288,6 +348,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             new[name] = (x, p)
         times = _state_array(state, "times", (4,), finite=False)
         values = _state_array(state, "last_sample", (18,), finite=False)
+        output = {
+            name: _state_array(state, name, shape, finite=False)
+            for name, shape in _OutputStage.SHAPES.items()
+        }
         rejected = np.asarray(state["rejected"]).reshape(-1)
         if rejected.shape != (1,) or rejected.dtype.kind not in "iu" or rejected[0] < 0:
             raise EstimatorSpecError("expected one count >= 0", "estimator.rejected")
@@ -296,6 +360,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._tau, self._stamp, self._hold_from, self._last_time = (float(v) for v in times)
         self._values = values
         self._rejected = int(rejected[0])
+        self._output.set_state(output)
 
     # ------------------------------------------------------------------ the filter
     def update(self, stamp: float, coordinates: np.ndarray) -> None:
@@ -316,8 +381,9 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         out, covariance = np.empty((3, 6)), np.empty((6, 3, 3))
         for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             x, p = self._groups[name].moved(dt, covariance=True)
-            out[:, dofs] = x[:, 1:4].T
-            covariance[dofs] = p[:, 1:4, 1:4]
+            k = self._groups[name].k
+            out[:, dofs] = x[:, k : k + 3].T
+            covariance[dofs] = p[:, k : k + 3, k : k + 3]
         return out, covariance
 
     def estimate(self, t: float) -> ShipState:
@@ -325,9 +391,22 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         dt = max(0.0, t - self._tau) if self.params.predict and math.isfinite(self._tau) else 0.0
         xt, _ = self._groups["translation"].moved(dt)
         xr, _ = self._groups["rotation"].moved(dt)
+        k = self._groups["translation"].k
         return state_from_coordinates(
-            (*xt[:, 1], *xr[:, 1]), (*xt[:, 2], *xr[:, 2]), (*xt[:, 3], *xr[:, 3])
+            (*xt[:, k], *xr[:, 1]), (*xt[:, k + 1], *xr[:, 2]), (*xt[:, k + 2], *xr[:, 3])
         )
+
+    def _target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The filter's ``(q, q', q'')`` (3, 6) at ``t`` [s] and its model's jerk (6,) there
+        (what the output stage follows)."""
+        dt = max(0.0, t - self._tau) if self.params.predict and math.isfinite(self._tau) else 0.0
+        target, jerk = np.empty((3, 6)), np.empty(6)
+        for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
+            group = self._groups[name]
+            x, _ = group.moved(dt)
+            target[:, dofs] = x[:, group.k : group.k + 3].T
+            jerk[dofs] = x @ group.a[group.k + 2]
+        return target, jerk
 
     def reading(self, t: float, reading) -> EstimatedReading:
         ship = reading.ship
@@ -355,26 +434,138 @@ class WaveKalmanEstimator(ShipMotionEstimator):
                 self._values = values
                 self.update(stamp, coordinates)
         self._last_time = t
-        at = self._hold_from if math.isfinite(self._hold_from) else t
-        return EstimatedReading(self.estimate(at), stamp, fresh)
+        if self.params.output_bandwidth == 0.0:
+            at = self._hold_from if math.isfinite(self._hold_from) else t
+            return EstimatedReading(self.estimate(at), stamp, fresh)
+        if math.isfinite(self._hold_from):  # a frozen sensor: the output held where it is
+            q = self._output.held()
+            if q is None:
+                q, _ = self._target(self._hold_from)
+        else:
+            q = self._output.step(t, *self._target(t))
+        return EstimatedReading(state_from_coordinates(q[0], q[1], q[2]), stamp, fresh)
+
+
+def _wave_model(wb: float, zeta: float, wh: float, wl: float | None):
+    """The wave model of one coordinate (module docstring): ``A`` (d+1, d+1), the noise's
+    input column (d+1, 1) and ``d + 1``. States: a chain of ``d`` integrals ending in
+    ``(q, q', q'')`` (``d = 4``: ``(xi, q, q', q'')``; with the low cut ``w_l``, ``d = 5``:
+    ``(xi2, xi, q, q', q'')``) and the forcing ``f``, ``q''' = -c z + f``,
+    ``f' = -w_h f + w``: ``q = s^(d-3) / (C(s) (s + w_h)) w`` with
+    ``C(s) = (s + w_h)^2 (s^2 + 2 zeta w_b s + w_b^2) [(s + w_l)]``."""
+    poly = np.polymul(np.polymul([1.0, wh], [1.0, wh]), [1.0, 2.0 * zeta * wb, wb * wb])
+    if wl is not None:
+        poly = np.polymul(poly, [1.0, wl])
+    d = len(poly) - 1
+    a = np.zeros((d + 1, d + 1))
+    for i in range(d):
+        a[i, i + 1] = 1.0
+    a[d - 1, :d] = -poly[:0:-1]
+    a[d, d] = -wh
+    g = np.zeros((d + 1, 1))
+    g[d, 0] = 1.0
+    return a, g, d + 1
+
+
+class _OutputStage:
+    """What the reference is given: a triple integrator per coordinate, ``(q, q', q'')``
+    with ``q''' = j``, made to follow the filter's estimate ``x`` by
+    ``j = j_f - k (o - x)``, with the gains of ``(s + w_o)^3``
+    (``w_o = 2 pi output_bandwidth``), the jerk held over each controller period and the
+    integrator moved exactly. The jerk fed forward ``j_f`` is the filter's acceleration
+    differenced over the period, through a first-order lag at ``w_o``: it carries what the
+    filter's corrections do on average (what its model did not predict), so that they reach
+    the output delayed by about ``1 / w_o`` rather than the loop's ``3 / w_o``; fed the
+    model's own jerk instead, the roll-spectrum roll error was 3x larger (0.021 against
+    0.0076 deg RMS, high-grade unit, 2 Hz).
+
+    A sample's correction, a step in ``x``, ``x'`` and ``x''``, is spread over about
+    ``3 / w_o`` instead of reaching the reference as a jump. So the output's derivatives are
+    exactly those of its position and its acceleration is continuous: the desired leg
+    accelerations a controller feeds forward are consistent with the leg lengths it tracks.
+    The default 2 Hz is four times the highest wave frequency of the paper's scenarios
+    (0.5 Hz) and 50 to 100 times below the units' sample rates, whose corrections it
+    smooths; at 4 Hz the PID-FF's valve currents carried twice the perfect sensor's activity
+    above 2.5 Hz (the stage's own noise band). A gap longer than ``0.5 / w_o`` (a restart)
+    puts the stage on the estimate.
+    """
+
+    SHAPES = {"output": (3, 6), "output_target": (4, 6), "output_jerk": (6,), "output_time": (1,)}
+
+    def __init__(self, bandwidth: float) -> None:
+        w = 2.0 * math.pi * bandwidth
+        self.w = w
+        self.gains = np.array([w**3, 3.0 * w * w, 3.0 * w])
+        self.state = np.full((3, 6), np.nan)  # (q, q', q'') of the output
+        self.target = np.full((4, 6), np.nan)  # the last (x, x', x'', j_x) followed
+        self.jerk = np.full(6, np.nan)  # the jerk fed forward
+        self.time = math.nan
+
+    def held(self) -> np.ndarray | None:
+        """The output as it stands (None before the first step)."""
+        return self.state.copy() if math.isfinite(self.time) else None
+
+    def step(self, t: float, target: np.ndarray, jerk: np.ndarray) -> np.ndarray:
+        """The output at ``t`` [s]: the stage moved from its last time with the jerk of the
+        last target, then given the new target (3, 6) and its jerk (6,)."""
+        dt = t - self.time
+        if not (math.isfinite(self.time) and dt * self.w <= 0.5):
+            self.state = target.copy()
+            self.jerk = jerk.copy()
+        elif dt > 0.0:
+            # the jerk fed forward: the filter's acceleration differenced over the period
+            # (its corrections included), through a first-order lag at w_o
+            lag = 1.0 - math.exp(-self.w * dt)
+            self.jerk = self.jerk + lag * ((target[2] - self.target[2]) / dt - self.jerk)
+            j = self.jerk - self.gains @ (self.state - self.target[:3])
+            q, v, a = self.state
+            self.state = np.stack([
+                q + dt * (v + dt * (0.5 * a + dt * j / 6.0)),
+                v + dt * (a + 0.5 * dt * j),
+                a + dt * j,
+            ])  # fmt: skip
+        if not dt <= 0.0:  # (a repeated or older time leaves the stage as it is)
+            self.target = np.concatenate([target, jerk[None, :]])
+            self.time = t
+        return self.state.copy()
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        return {
+            "output": self.state.copy(),
+            "output_target": self.target.copy(),
+            "output_jerk": self.jerk.copy(),
+            "output_time": np.array([self.time]),
+        }
+
+    def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        self.state = np.array(state["output"], dtype=float)
+        self.target = np.array(state["output_target"], dtype=float)
+        self.jerk = np.array(state["output_jerk"], dtype=float)
+        self.time = float(np.asarray(state["output_time"]).reshape(-1)[0])
 
 
 class _Group:
     """Three independent linear filters of one state model (the three translations or the
     three rotations): ``s' = A s + G w``, ``w`` white of intensities ``intensity`` (3, k)."""
 
-    def __init__(self, a: np.ndarray, g: np.ndarray, intensity: np.ndarray) -> None:
-        self.a, self.g, self.intensity = a, g, intensity
+    def __init__(self, a: np.ndarray, g: np.ndarray, intensity: np.ndarray, k: int) -> None:
+        self.a, self.g, self.intensity, self.k = a, g, intensity, k  # (k: the index of q)
         n = a.shape[0]
         self.qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
         self.stationary = np.stack([solve_continuous_lyapunov(a, -self.qc[d]) for d in range(3)])
         self._models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._transitions: dict[int, np.ndarray] = {}
+        self.initial = self.stationary
         self.x, self.p = np.zeros((3, n)), self.stationary.copy()
+
+    def set_initial(self, covariance: np.ndarray) -> None:
+        """The covariance (n, n) or (3, n, n) the state starts from (default: stationary)."""
+        self.initial = np.broadcast_to(covariance, self.stationary.shape).copy()
+        self.reset()
 
     def reset(self) -> None:
         self.x = np.zeros_like(self.x)
-        self.p = self.stationary.copy()
+        self.p = self.initial.copy()
 
     def model(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """``Phi(dt)`` (n, n) and ``Q(dt)`` (3, n, n) (Van Loan's method; cached per ns)."""
