@@ -311,7 +311,9 @@ class StewartModel:
             geometry.platform_hinges_in_platform,
             self.rotations_leg_base_to_ship,
             self.neutral_leg_lengths,
-            rotation_platform_to_ship,
+            # (C-ordered: the loop's buffers are; Pinocchio's rotations are F-ordered, and one
+            # layout compiles the kernel once)
+            np.ascontiguousarray(rotation_platform_to_ship),
             translation_platform_in_ship,
             xi,
             q_ship,

@@ -358,11 +358,14 @@ class Simulator:
         self._imax = self.hydraulics.params.rated_current
 
     # ------------------------------------------------------------------ one step
-    def _rk4(self, pose, xi, hyd, u, ship, ship_qs, j, h):
-        """One RK4 step from sample ``j`` of the ship-motion block (``ship_qs``: its free-flyer
-        configurations): the tree's Pinocchio passes when the mechanism terms are due, then the
-        compiled :func:`~stewart_pin.simulation._step.plant_step`."""
-        rotation, translation = pose.rotation, pose.translation
+    def _rk4(self, rotation, translation, xi, hyd, u, ship, ship_qs, j, h, out) -> int:
+        """One RK4 step of the pose ``(rotation, translation)`` (the platform in the ship), its
+        twist ``xi`` and the hydraulic state ``hyd`` from sample ``j`` of the ship-motion block
+        (``ship_qs``: its free-flyer configurations): the tree's Pinocchio passes when the
+        mechanism terms are due, then the compiled
+        :func:`~stewart_pin.simulation._step.plant_step`, its results into the preallocated
+        ``out`` = (rotation, translation, xi, hyd, leg lengths, leg rates, forces; the last
+        three at the step's start). Returns the step's :class:`StepStatus`."""
         mechanism = self._mechanism
         evaluate = self._since_evaluation >= self._mechanism_steps or mechanism[MECH_VALID] < 0.5
         if evaluate:
@@ -372,44 +375,18 @@ class Simulator:
             self._since_evaluation = 0
         else:
             mass, bias = self._no_mass, self._no_bias
-        rotation_out, translation_out = np.empty((3, 3)), np.empty(3)
-        new_xi, new_hyd = np.empty(6), np.empty(hyd.shape[0])
-        lengths, rates, force = np.empty(6), np.empty(6), np.empty(6)
+        dynamics = self.dynamics
         # (the compiled plant saturates the command at the rated current itself)
         code = plant_step(
-            self._base,
-            self._top,
-            rotation,
-            translation,
-            xi,
-            hyd,
-            u,
-            self.dynamics.tree.G,
-            mass,
-            bias,
-            self.dynamics.blocks,
-            h,
-            self._length_min,
-            self._hyd_constants,
-            evaluate,
-            self._since_evaluation * h,
-            self._mechanism_interval,
-            mechanism,
-            self._neutral_translation,
-            _TWIST_BOUND,
-            _OFFSET_BOUND,
-            rotation_out,
-            translation_out,
-            new_xi,
-            new_hyd,
-            lengths,
-            rates,
-            force,
-        )
+            self._base, self._top, rotation, translation, xi, hyd, u, dynamics.tree.G, mass,
+            bias, dynamics.blocks, h, self._length_min, self._hyd_constants, evaluate,
+            self._since_evaluation * h, self._mechanism_interval, mechanism,
+            self._neutral_translation, _TWIST_BOUND, _OFFSET_BOUND, *out,
+        )  # fmt: skip
         if code == StepStatus.SINGULAR_MASS:
             raise DynamicsError("singular task-space mass matrix")
         self._since_evaluation += 1
-        return pin.SE3(rotation_out, translation_out), new_xi, new_hyd, lengths, rates, force, code
+        return code
 
     # ------------------------------------------------------------------ initial state
     def initial_state(self) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
@@ -643,6 +620,18 @@ class Simulator:
         ship, bad_sample, times, ship_qs = self._block_ahead(block, count)
         writer, memory, callback = sink
         pose, xi, hyd, u = state
+        # the state in two sets of buffers of this block, swapped after each step (a step
+        # reads one set and writes the other); nothing kept beyond a step aliases them: an
+        # output sample copies what it keeps, the end state returned is this block's
+        current = (
+            np.array(pose.rotation, dtype=float, order="C"),
+            np.array(pose.translation, dtype=float),
+            np.array(xi, dtype=float),
+            np.array(hyd, dtype=float),
+        )
+        spare = (np.empty((3, 3)), np.empty(3), np.empty(6), np.empty(current[3].shape[0]))
+        lengths, rates, force = np.empty(6), np.empty(6), np.empty(6)
+        outputs = (lengths, rates, force)
         # (the loop's constants and methods as locals: one lookup per block, not per step)
         substeps, output_every, lock_legs = self.substeps, self.output_every, self.lock_legs
         supply_changes = self._supply_changes
@@ -650,28 +639,26 @@ class Simulator:
         for j in range(count):
             step = block + j
             time_now = self._time_now = times[j]
+            rotation, translation, xi, hyd = current
             if j == bad_sample:
                 _raise_non_finite(ship, j, time_now)
             if time_now >= self._next_shift:
                 self._apply_payload(time_now, events)
             if step % substeps == 0:
-                u = control(time_now, pose, hyd, ship, j, events)
+                u = control(time_now, rotation, translation, hyd, ship, j, events)
             if supply_changes:
                 self._supply_at(time_now)
             if lock_legs:
-                new_pose, new_xi, new_hyd = pose, xi, hyd
-                _, lengths, *_ = legs_kernel(
-                    self._base, self._top, pose.rotation, pose.translation, xi
-                )
+                _, lengths, *_ = legs_kernel(self._base, self._top, rotation, translation, xi)
                 rates, force = _ZERO6, self.hydraulics.force(hyd, lengths, _ZERO6)
                 code = 1
             else:
-                new_pose, new_xi, new_hyd, lengths, rates, force, code = rk4(
-                    pose, xi, hyd, self._u_valve, ship, ship_qs, j, h
-                )
+                code = rk4(rotation, translation, xi, hyd, self._u_valve, ship, ship_qs, j, h,
+                           spare + outputs)  # fmt: skip
             if step % output_every == 0:
                 sample = self._sample(
-                    time_now, pose, hyd, u, ship, j, ship_qs[j], lengths, rates, force,
+                    time_now, rotation, translation, hyd, u, ship, j, ship_qs[j],
+                    lengths.copy(), rates.copy(), force.copy(),
                     loop=(step % (50 * output_every) == 0),
                 )  # fmt: skip
                 if writer is not None:
@@ -679,12 +666,14 @@ class Simulator:
                 if memory is not None:
                     for name, value in sample.items():
                         memory[name].append(value)
-            pose, xi, hyd = new_pose, new_xi, new_hyd
+            if not lock_legs:
+                current, spare = spare, current
             if code:  # (the compiled step checked the new state: 0 is sound)
-                self._check(time_now + h, pose, xi, hyd)
+                self._check(time_now + h, current[1], current[2], current[3])
             if callback is not None:
                 callback(time_now + h)
-        return LoopState(pose, xi, hyd, u)
+        rotation, translation, xi, hyd = current
+        return LoopState(pin.SE3(rotation, translation), xi, hyd, u)
 
     def _finish(
         self, writer, memory, keep_series, resume, status, reason, error, stopped_at, state,
@@ -1015,14 +1004,15 @@ class Simulator:
         self._references = self.reference.block(rotations, positions, twists, accelerations)
 
     def _control(
-        self, time_now: float, pose: pin.SE3, hyd: np.ndarray, ship, j, events=None
-    ) -> np.ndarray:
+        self, time_now: float, rotation: np.ndarray, translation: np.ndarray, hyd: np.ndarray,
+        ship, j, events=None,
+    ) -> np.ndarray:  # fmt: skip
         """One controller sample: measure, build the reference, step the controller; with
         faults and a supervisor (see the module docstring). Returns the command sent (the
         valves get ``self._u_valve``)."""
         faults, supervisor = self.faults, self.supervisor
         lengths, pressures, currents = measurement_arrays(
-            self._base, self._top, pose.rotation, pose.translation, hyd
+            self._base, self._top, rotation, translation, hyd
         )
         references = self._references
         ahead = references.at(j) if references is not None else None  # (true state's, ahead)
@@ -1110,23 +1100,27 @@ class Simulator:
         return u
 
     def _sample(
-        self, time_now, pose, hyd, u, ship, j, ship_q, lengths, rates, force, loop: bool
-    ) -> dict[str, Any]:
+        self, time_now, rotation, translation, hyd, u, ship, j, ship_q, lengths, rates, force,
+        loop: bool,
+    ) -> dict[str, Any]:  # fmt: skip
         """One output sample of the state at the start of the step just taken (the pose
         figures in one compiled pass, :func:`~stewart_pin.simulation._step.sample_row`)."""
         row = sample_row(
-            self._base, self._top, ship.rotation[j], ship.position[j], pose.rotation,
-            pose.translation, self._rotation_wp, self._position_wp, self._rotation_neutral,
+            self._base, self._top, ship.rotation[j], ship.position[j], rotation,
+            translation, self._rotation_wp, self._position_wp, self._rotation_neutral,
             self._neutral_translation, hyd, u, self._imax,
         )  # fmt: skip
         if loop or self._last_loop_residual is None:
+            pose = pin.SE3(rotation, translation)
             q = self.plant_model.tree_map_raw(pose, _ZERO6, ship_q).q
             position_residual, _, _ = self.plant_model.loop_residuals(self._loop_data, q)
             self._last_loop_residual = float(np.abs(position_residual).max())
         ship_pose = np.empty(6)
         ship_pose[:3] = ship.position[j]
         ship_pose[3:] = ship.rpy[j]
-        sensing, tracking, legs_given, ship_used = self._split(ship, j, pose, row)
+        sensing, tracking, legs_given, ship_used = self._split(
+            ship, j, rotation, translation, row
+        )
         return {
             "time": time_now,
             "ship_pose": ship_pose,
@@ -1147,7 +1141,7 @@ class Simulator:
             "ship_measured": ship_used,
         }
 
-    def _split(self, ship, j, pose, row):
+    def _split(self, ship, j, rotation, translation, row):
         """The residual split at an output sample: the *sensing* part (the platform where the
         reference it was given would put it, ``X_ws X_sp_given``, against where it should stay)
         and the *tracking* part (the platform against that pose), both as position differences
@@ -1161,9 +1155,8 @@ class Simulator:
             return np.zeros(6), row[SAMPLE_RESIDUAL : SAMPLE_RESIDUAL + 6].copy(), legs, ship_used
         split = split_row(
             ship.rotation[j], ship.position[j], given.rotation_platform_to_ship,
-            given.translation_platform_in_ship, pose.rotation, pose.translation,
-            self._rotation_wp, self._position_wp, given.rotation_ship_to_world,
-            given.translation_ship_in_world,
+            given.translation_platform_in_ship, rotation, translation, self._rotation_wp,
+            self._position_wp, given.rotation_ship_to_world, given.translation_ship_in_world,
         )  # fmt: skip
         return (
             split[SPLIT_SENSING : SPLIT_SENSING + 6],
@@ -1185,9 +1178,11 @@ class Simulator:
             measured_pose.rotation, measured_pose.translation,
         )  # fmt: skip
 
-    def _check(self, time_now: float, pose: pin.SE3, xi: np.ndarray, hyd: np.ndarray) -> None:
-        """Divergence: non-finite state, a runaway twist, or the platform far from neutral."""
-        translation = pose.translation
+    def _check(
+        self, time_now: float, translation: np.ndarray, xi: np.ndarray, hyd: np.ndarray
+    ) -> None:
+        """Divergence: non-finite state, a runaway twist, or the platform far from neutral
+        (``translation``: the platform's in the ship [m])."""
         code = state_check(
             xi, hyd, translation, self._neutral_translation, _TWIST_BOUND, _OFFSET_BOUND
         )
