@@ -801,14 +801,9 @@ class AdaptiveRobustController(BaseController):
         velocity: np.ndarray,
         load_pressure: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        platform = reference.platform
         ship = measurement.ship
-        pose = platform.pose_platform_in_ship
-        rotation, translation = pose.rotation, pose.translation
-        xi = platform.twist.vector
-        pose_ship = ship.pose_ship_in_world
-        twist_ship = ship.twist_ship_in_ship.vector
-        acceleration_ship = ship.acceleration_ship_in_ship.vector
+        rotation, translation, xi, acceleration_p = reference.platform.arrays()
+        rotation_ship, _, twist_ship, acceleration_ship = ship.arrays()
         if dt != self._filter_dt:
             alpha, beta = tracker_gains(
                 self.command_filter_params.bandwidth, self.command_filter_params.damping, dt
@@ -828,7 +823,7 @@ class AdaptiveRobustController(BaseController):
             status, v_s, active = arc_step_projected(
                 matrices, vectors, lengths, velocity, load_pressure, reference.leg_lengths,
                 reference.leg_rates, reference.leg_accelerations, rotation, translation, xi,
-                platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
+                acceleration_p, twist_ship, acceleration_ship, rotation_ship,
                 self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
                 self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
                 self._law, self._work, self._regressor,
@@ -840,7 +835,7 @@ class AdaptiveRobustController(BaseController):
             dynamics = self.dynamics
             # (the law needs G + h only: the coupling carries both, one Pinocchio pass fewer)
             mass, coriolis, gravity, with_ship = dynamics.tree_terms(
-                rotation, translation, xi, pin.SE3ToXYZQUAT(pose_ship), twist_ship,
+                rotation, translation, xi, pin.SE3ToXYZQUAT(ship.pose_ship_in_world), twist_ship,
                 acceleration_ship, False,
             )  # fmt: skip
             tree = dynamics.tree
@@ -850,7 +845,7 @@ class AdaptiveRobustController(BaseController):
                 tree.jacobian, tree.jacobian_dot, dynamics.blocks, matrices, vectors,
                 lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
                 reference.leg_accelerations, rotation, translation, xi,
-                platform.acceleration.vector, twist_ship, acceleration_ship, pose_ship.rotation,
+                acceleration_p, twist_ship, acceleration_ship, rotation_ship,
                 self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
                 self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
                 self._law, self._work, self._regressor,

@@ -74,6 +74,25 @@ class Measurement:
     supply_pressure: float = float("nan")
     valve_currents: np.ndarray | None = None
 
+    @classmethod
+    def of(
+        cls,
+        time: float,
+        leg_lengths: np.ndarray,
+        chamber_pressures: np.ndarray,
+        ship: ShipState,
+        supply_pressure: float,
+        valve_currents: np.ndarray | None,
+    ) -> Measurement:
+        """The same as the constructor with every field given, without the frozen
+        dataclass's six ``object.__setattr__`` calls (a simulator builds one per sample)."""
+        measurement = object.__new__(cls)
+        measurement.__dict__.update(
+            time=time, leg_lengths=leg_lengths, chamber_pressures=chamber_pressures, ship=ship,
+            supply_pressure=supply_pressure, valve_currents=valve_currents,
+        )  # fmt: skip
+        return measurement
+
 
 class ReferenceBlock:
     """The references of a run of ship states, computed at once
@@ -87,15 +106,18 @@ class ReferenceBlock:
         return self.leg_lengths.shape[0]
 
     def at(self, k: int) -> Reference:
-        """The reference of the ``k``-th ship state (the same as the generator's call)."""
-        platform = PlatformState(
-            pin.SE3(self.rotations[k], self.translations[k]),
-            pin.Motion(self.twists[k]),
-            pin.Motion(self.accelerations[k]),
+        """The reference of the ``k``-th ship state (the same as the generator's call; its
+        platform state held as views of the block's arrays, its Pinocchio values built on
+        first access: :meth:`PlatformState.from_arrays`)."""
+        platform = PlatformState.from_arrays(
+            self.rotations[k], self.translations[k], self.twists[k], self.accelerations[k]
         )
-        return Reference(
-            self.leg_lengths[k], self.leg_rates[k], self.leg_accelerations[k], platform
-        )
+        reference = object.__new__(Reference)  # (the frozen dataclass's fields, set at once)
+        reference.__dict__.update(
+            leg_lengths=self.leg_lengths[k], leg_rates=self.leg_rates[k],
+            leg_accelerations=self.leg_accelerations[k], platform=platform,
+        )  # fmt: skip
+        return reference
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

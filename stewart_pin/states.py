@@ -21,7 +21,9 @@ Conventions (also in the README):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -92,6 +94,33 @@ class ShipState:
         return state
 
     @classmethod
+    def from_arrays_checked(
+        cls,
+        rotation_ship_to_world: np.ndarray,
+        position_ship_in_world: np.ndarray,
+        twist: np.ndarray,
+        acceleration: np.ndarray,
+    ) -> ShipState:
+        """A ship state from arrays the caller has already checked to be finite and will not
+        write to (rotation (3, 3), position (3,) [m], body twist and acceleration (6,)); its
+        Pinocchio values are built on first access (a simulator's samples are mostly read as
+        :meth:`arrays` only)."""
+        state = object.__new__(_ShipStateOfArrays)
+        state.__dict__["_arrays"] = (
+            rotation_ship_to_world, position_ship_in_world, twist, acceleration
+        )  # fmt: skip
+        return state
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(rotation_ship_to_world, position_ship_in_world [m], twist (6,), acceleration
+        (6,))``: the state's values as C-ordered arrays (read only: views where it can; the
+        rotation a C-ordered copy of Pinocchio's Fortran-ordered one, so that a compiled
+        consumer sees one layout)."""
+        pose = self.pose_ship_in_world
+        return (np.ascontiguousarray(pose.rotation), pose.translation,
+                self.twist_ship_in_ship.vector, self.acceleration_ship_in_ship.vector)  # fmt: skip
+
+    @classmethod
     def at_rest(cls) -> ShipState:
         """The ship still, its frame on the world frame."""
         return cls()
@@ -120,3 +149,104 @@ class PlatformState:
     pose_platform_in_ship: pin.SE3
     twist: pin.Motion = field(default_factory=pin.Motion.Zero)
     acceleration: pin.Motion = field(default_factory=pin.Motion.Zero)
+
+    @classmethod
+    def from_arrays(
+        cls,
+        rotation_platform_to_ship: np.ndarray,
+        translation_platform_in_ship: np.ndarray,
+        twist: np.ndarray,
+        acceleration: np.ndarray,
+    ) -> PlatformState:
+        """A platform state from arrays the caller will not write to (rotation (3, 3),
+        translation (3,) [m], twist and acceleration (6,) in ship axes); its Pinocchio values
+        are built on first access."""
+        state = object.__new__(_PlatformStateOfArrays)
+        state.__dict__["_arrays"] = (
+            rotation_platform_to_ship, translation_platform_in_ship, twist, acceleration
+        )  # fmt: skip
+        return state
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(rotation_platform_to_ship, translation_platform_in_ship [m], twist (6,),
+        acceleration (6,))``: the state's values as C-ordered arrays (as
+        :meth:`ShipState.arrays`)."""
+        pose = self.pose_platform_in_ship
+        return (np.ascontiguousarray(pose.rotation), pose.translation, self.twist.vector,
+                self.acceleration.vector)  # fmt: skip
+
+
+def _same_values(a: Any, b: Any, base: type) -> bool:
+    """Equality of two states of ``base`` (either held as arrays): their fields equal."""
+    names = [f.name for f in fields(base)]
+    return all(getattr(a, n) == getattr(b, n) for n in names)
+
+
+def _built(state: Any, name: str, build: Callable[[], Any]) -> Any:
+    """``state``'s cached ``name``, built by ``build`` on first access."""
+    cache = state.__dict__
+    value = cache.get(name)
+    if value is None:
+        value = build()
+        cache[name] = value
+    return value
+
+
+class _ShipStateOfArrays(ShipState):
+    """A :class:`ShipState` held as its arrays (:meth:`ShipState.from_arrays_checked`); the
+    same values, its Pinocchio objects built on first access."""
+
+    _arrays: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+    @property
+    def pose_ship_in_world(self) -> pin.SE3:  # type: ignore[override]
+        a = self._arrays
+        return _built(self, "_pose", lambda: pin.SE3(a[0], a[1]))
+
+    @property
+    def twist_ship_in_ship(self) -> pin.Motion:  # type: ignore[override]
+        return _built(self, "_twist", lambda: pin.Motion(self._arrays[2]))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, ShipState):
+            return NotImplemented
+        return _same_values(self, other, ShipState)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    @property
+    def acceleration_ship_in_ship(self) -> pin.Motion:  # type: ignore[override]
+        return _built(self, "_acceleration", lambda: pin.Motion(self._arrays[3]))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self._arrays
+
+
+class _PlatformStateOfArrays(PlatformState):
+    """A :class:`PlatformState` held as its arrays (:meth:`PlatformState.from_arrays`); the
+    same values, its Pinocchio objects built on first access."""
+
+    _arrays: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+    @property
+    def pose_platform_in_ship(self) -> pin.SE3:  # type: ignore[override]
+        a = self._arrays
+        return _built(self, "_pose", lambda: pin.SE3(a[0], a[1]))
+
+    @property
+    def twist(self) -> pin.Motion:  # type: ignore[override]
+        return _built(self, "_twist", lambda: pin.Motion(self._arrays[2]))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, PlatformState):
+            return NotImplemented
+        return _same_values(self, other, PlatformState)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    @property
+    def acceleration(self) -> pin.Motion:  # type: ignore[override]
+        return _built(self, "_acceleration", lambda: pin.Motion(self._arrays[3]))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self._arrays

@@ -946,10 +946,8 @@ class Simulator:
 
     def _ship_at(self, ship, j) -> ShipState:
         """The true ship state of sample ``j`` of the block (checked finite with the block)."""
-        return ShipState.from_checked(
-            pin.SE3(ship.rotation[j], ship.position[j]),
-            pin.Motion(ship.twist[j]),
-            pin.Motion(ship.acceleration[j]),
+        return ShipState.from_arrays_checked(
+            ship.rotation[j], ship.position[j], ship.twist[j], ship.acceleration[j]
         )
 
     def _reading(self, time_now: float, ship, j):
@@ -1026,8 +1024,8 @@ class Simulator:
                 time_now, measured, lengths, pressures, self._supply, ahead,
                 self.controller_period, stamp=reading.stamp,
             ):  # fmt: skip
-                measurement = Measurement(time_now, lengths, pressures, measured,
-                                          self._supply, valve_currents=currents)  # fmt: skip
+                measurement = Measurement.of(time_now, lengths, pressures, measured,
+                                             self._supply, currents)  # fmt: skip
                 return self._command(time_now, measurement, ahead, hyd, events)
         elif faults is not None:
             reading = faults.sensor(time_now, self._reading(time_now, ship, j))
@@ -1040,8 +1038,8 @@ class Simulator:
                     time_now, true_ship, lengths, pressures, self._supply, ahead,
                     self.controller_period,
                 ):  # fmt: skip
-                    measurement = Measurement(time_now, lengths, pressures, true_ship,
-                                              self._supply, valve_currents=currents)  # fmt: skip
+                    measurement = Measurement.of(time_now, lengths, pressures, true_ship,
+                                                 self._supply, currents)  # fmt: skip
                     return self._command(time_now, measurement, ahead, hyd, events)
             reading = SensorReading(true_ship, time_now)
         elif self._sensor_block is not None:
@@ -1171,11 +1169,11 @@ class Simulator:
         if given is None or isinstance(given, GivenReference):
             return given
         reference, measured = given
-        pose = reference.platform.pose_platform_in_ship
-        measured_pose = measured.pose_ship_in_world
+        rotation, translation, _, _ = reference.platform.arrays()
+        rotation_ship, translation_ship, _, _ = measured.arrays()
         return GivenReference(
-            pose.rotation, pose.translation, np.asarray(reference.leg_lengths, dtype=float),
-            measured_pose.rotation, measured_pose.translation,
+            rotation, translation, np.asarray(reference.leg_lengths, dtype=float),
+            rotation_ship, translation_ship,
         )  # fmt: skip
 
     def _check(

@@ -375,10 +375,10 @@ class Supervisor:
         p = self.params
         if math.isfinite(supply) and supply < p.supply_low * self.supply_nominal:
             return False
-        pose = ship.pose_ship_in_world
+        rotation, position, twist, acceleration = ship.arrays()
         quiet, load = quiet_checks(
-            self._spare_values, self._previous_values, pose.rotation, pose.translation,
-            ship.twist_ship_in_ship.vector, ship.acceleration_ship_in_ship.vector, pressures,
+            self._spare_values, self._previous_values, rotation, position, twist, acceleration,
+            pressures,
             self.relief, self.cavitation, self._a1, self._a2, lengths, self._last_legs,
             p.tracking_limit, self._tracking_since, reference.leg_lengths, self._lo_ref,
             self._hi_ref,
