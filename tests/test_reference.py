@@ -97,6 +97,11 @@ def test_reference_block_equals_one_call_per_state(paper_params):
         assert ahead.platform.pose_platform_in_ship.isApprox(
             one.platform.pose_platform_in_ship, 1e-14
         )
+        # (held as the block's arrays: its Pinocchio values and its arrays the same)
+        assert ahead.platform.twist.isApprox(one.platform.twist, 1e-12)
+        assert ahead.platform.acceleration.isApprox(one.platform.acceleration, 1e-12)
+        for mine, theirs in zip(ahead.platform.arrays(), one.platform.arrays(), strict=True):
+            np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-12)
 
 
 def test_reference_block_checks_the_stroke(paper_params):

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from stewart_pin.errors import ParameterError, ResultsError, SimulationDivergedError
-from stewart_pin.hydraulics import HydraulicParams
+from stewart_pin.hydraulics import HydraulicParams, HydraulicPlant
+from stewart_pin.kinematics import inverse_kinematics
 from stewart_pin.runner import build_controller
 from stewart_pin.simulation import (
     PAPER_SCENARIOS,
@@ -16,6 +18,7 @@ from stewart_pin.simulation import (
     load_results,
     paper_run_spec,
 )
+from stewart_pin.states import rotation_from_rpy
 
 
 def _short(scenario: str, controller: str, duration: float = 3.0, **changes) -> RunSpec:
@@ -312,3 +315,35 @@ def test_the_adaptive_controllers_model_term_knots_move_the_residual_little(sens
     change = np.abs(runs[1] - runs[0]).max(axis=0) * _UM_UDEG
     assert change[:3].max() <= 0.3 and change[3:].max() <= 40.0, change
     assert change.max() > 0.0  # (the knots are in use: the arithmetic differs)
+
+
+def test_each_output_sample_holds_the_legs_and_forces_of_its_own_pose_and_pressures():
+    """The loop reuses its state and step buffers from step to step: every output sample must
+    still hold its own values. The recorded leg lengths are the inverse kinematics of the
+    recorded platform pose (to 1e-9 m: the pose is recorded as roll, pitch, yaw, whose round
+    trip costs ~1e-15 rad, ~1e-15 m on 1.6 m legs), the recorded forces the actuator force of
+    the recorded chamber pressures at the recorded leg lengths and rates (to 1e-6 of the
+    largest: the NumPy plant against the compiled one, same formulas), and the recorded leg
+    rates agree with the central differences of the lengths (to 5 % of the largest rate: the
+    2 ms output interval on a 0.1 Hz roll)."""
+    spec = _short("roll-sine", "adaptive-robust", duration=1.0).replace(output_rate=500.0)
+    series = Simulator(spec, build_controller(spec)).run().series
+    geometry = spec.platform.geometry
+    pose, lengths = series["platform_pose_in_ship"], series["leg_lengths"]
+    assert np.ptp(lengths, axis=0).min() > 1e-4  # the legs did move
+    expected = np.array([
+        inverse_kinematics(geometry, pin.SE3(rotation_from_rpy(*p[3:]), p[:3])).lengths
+        for p in pose
+    ])  # fmt: skip
+    np.testing.assert_allclose(lengths, expected, rtol=0, atol=1e-9)
+    plant = HydraulicPlant(spec.hydraulics)
+    pressures = np.asarray(series["pressures"]).reshape(len(lengths), 12)
+    rates, forces = series["leg_rates"], series["forces"]
+    for k in range(len(lengths)):
+        state = np.zeros(plant.n_state)
+        state[:12] = pressures[k]
+        force = plant.force(state, lengths[k] - spec.platform.legs.length_min, rates[k])
+        np.testing.assert_allclose(forces[k], force, rtol=0, atol=1e-9 * np.abs(forces).max())
+    dt = np.diff(series["time"])[0]
+    central = (lengths[2:] - lengths[:-2]) / (2.0 * dt)
+    np.testing.assert_allclose(rates[1:-1], central, rtol=0, atol=0.02 * np.abs(rates).max())
