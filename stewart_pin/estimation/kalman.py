@@ -35,6 +35,28 @@ motion of the seas a motion-compensated platform works in, Hs up to about 2.5 m)
 tuned on any test case. A larger design motion widens the filter's bandwidth: less lag in a
 heavy sea, more of the sensor's noise in the reference.
 
+**Sea-adaptive level (surge and sway).** An MRU's surge and sway drift: its attitude drift
+leaks ``g`` times itself into the horizontal accelerations, and the change of that leak over a
+run, twice integrated through the unit's 100 s high-pass, is a slow swing of 0.1-0.2 m in a
+minute (mru-standard at rest: 222 mm in 38 s). The leak reaches the acceleration channel and
+the position channel alike, so nothing in the readings tells it from ship motion but the
+wave model's prior; at the design level (0.5 m RMS) that prior still holds power at the 40-80 s
+periods of the swing and the estimate followed two thirds of it (124 mm RMS in x, the
+roll-sine with no surge at all). The gyros cannot observe the attitude drift either (their
+random walk over the swing is 3-6 times the drift's change). So the level of the surge and
+sway models follows the sea: the world accelerations, through a second-order low-pass at the
+band centre (``_MATCH_BAND``: the wave band, where the sea's accelerations are; unfiltered,
+the model's accelerations near ``w_h`` dominate and the level came out a hundredfold low), have
+their variance about their running mean taken (forgetting at ``adapt_time``, 30 s: three band
+periods), less the channel's noise through the same low-pass; the ratio to the design model's
+variance through it, within ``[adapt_floor^2, 1]`` (0.05: a 25 mm RMS sea at the floor, never
+above the design), scales the wave model's intensity. It starts from the design's level with
+a weight of 0.1 s of readings. Measured (estimator alone, the output's RMS error after 10 s):
+roll-sine at rest, mru-standard x/y 124/96 -> 24/20 mm, high-grade 65/27 -> 16/8 mm; head sea
+(surge 45 mm RMS), x 101 -> 33 mm and 54 -> 26 mm. Heave keeps the design level: there the
+leak is second order, and adapting it cost the head sea's heave (high-grade 4.0 -> 5.9 mm,
+the sea's acceleration in the matching band under-reading its level at 8 s periods).
+
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
 noise, its bias instability and its quantum (``q^2 / 12``) added, with a floor of
@@ -92,6 +114,8 @@ __all__ = ["WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
 
 _FLOOR = 1e-14  # variance floor of a noise-free channel [SI^2]
 _GRAVITY = 9.81
+_ADAPT_PRIOR = 0.1  # the weight [s] of the design's level in the sea-adaptive level
+_MATCH_BAND = 1.0  # the matching low-pass's corner, in band frequencies
 
 
 def _row(n: int, *indices: int) -> np.ndarray:
@@ -126,6 +150,15 @@ class WaveKalmanParams(Params):
         25.0, unit="s", min=0.0,
         doc="the translations' low cut: periods longer than this are not wave motion (a "
             "second zero at DC; 0: none)",
+    )  # fmt: skip
+    adapt_time: float = quantity(
+        30.0, unit="s", min=0.0,
+        doc="the translations' wave level measured from the acceleration readings, forgetting "
+            "at this time constant (0: the design level throughout)",
+    )  # fmt: skip
+    adapt_floor: float = quantity(
+        0.05, unit="1", min=0.0, min_exclusive=True, max=1.0,
+        doc="the least wave level the adaptation may reach, a fraction of the design RMS",
     )  # fmt: skip
     predict: bool = option(True, doc="predict over the latency and the sample hold")
     output_bandwidth: float = quantity(
@@ -295,6 +328,23 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             "translation": translation,
             "rotation": _Group(motion, jerk, jerk_r[:, None], 1),
         }
+        # the sea-adaptive level: the wave band's acceleration (through the matching
+        # low-pass) in the design model, and the channel's noise through it
+        wm = 2.0 * math.pi * _MATCH_BAND * params.band_frequency
+        self._match = (np.array([[0.0, 1.0], [-wm * wm, -math.sqrt(2.0) * wm]]),
+                       np.array([0.0, wm * wm]))  # fmt: skip
+        lp_a, lp_b = self._match
+        aug = np.zeros((mt + 2, mt + 2))
+        aug[:mt, :mt] = motion_t
+        aug[mt:, mt:] = lp_a
+        aug[mt:, k + 2] = lp_b
+        g_aug = np.zeros((mt + 2, 1))
+        g_aug[:mt] = jerk_t_input
+        unit_band = solve_continuous_lyapunov(aug, -g_aug @ g_aug.T)[mt, mt]
+        self._acc_design = jerk_t * unit_band
+        density = r_acc / max(s.sample_rate, 1.0)  # (the white noise as a density [SI^2 s])
+        self._r_acc = density * solve_continuous_lyapunov(lp_a, -np.outer(lp_b, lp_b))[0, 0]
+        self._match_models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -308,6 +358,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._last_time = math.nan
         self._rejected = 0
         self._output = _OutputStage(self.params.output_bandwidth)
+        self._level = np.zeros((5, 3))  # weight [s], sum y dt, sum y^2 dt, low-pass (y, y')
 
     @property
     def rejected_samples(self) -> int:
@@ -321,6 +372,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         out["times"] = np.array([self._tau, self._stamp, self._hold_from, self._last_time])
         out["last_sample"] = self._values.copy()
         out["rejected"] = np.array([self._rejected], dtype=np.int64)
+        out["wave_level"] = self._level.copy()
+        out["translation_intensity"] = self._groups["translation"].intensity.copy()
         out.update(self._output.get_state())
         return out
 
@@ -352,6 +405,13 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             name: _state_array(state, name, shape, finite=False)
             for name, shape in _OutputStage.SHAPES.items()
         }
+        level = _state_array(state, "wave_level", (5, 3), finite=True)
+        intensity = _state_array(
+            state, "translation_intensity", self._groups["translation"].intensity.shape, True
+        )
+        if not np.all(intensity > 0.0):
+            raise EstimatorSpecError("every intensity must be > 0",
+                                     "estimator.translation_intensity")  # fmt: skip
         rejected = np.asarray(state["rejected"]).reshape(-1)
         if rejected.shape != (1,) or rejected.dtype.kind not in "iu" or rejected[0] < 0:
             raise EstimatorSpecError("expected one count >= 0", "estimator.rejected")
@@ -360,6 +420,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._tau, self._stamp, self._hold_from, self._last_time = (float(v) for v in times)
         self._values = values
         self._rejected = int(rejected[0])
+        self._level = level
+        self._groups["translation"].intensity = intensity
         self._output.set_state(output)
 
     # ------------------------------------------------------------------ the filter
@@ -367,12 +429,45 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         """Fuse one sample (its stamp [s] and :func:`ship_coordinates` (3, 6))."""
         tau = stamp - self.sensor.latency
         start = not math.isfinite(self._tau)
+        if self.params.adapt_time > 0.0:
+            self._adapt(0.0 if start else tau - self._tau, coordinates[2, :3])
         for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             group = self._groups[name]
             if not start:
                 group.predict(tau - self._tau)
             group.update(self.channels[name], coordinates[:, dofs])
         self._tau, self._stamp = tau, stamp
+
+    def _adapt(self, dt: float, acceleration: np.ndarray) -> None:
+        """The translations' wave level from the world accelerations ``acceleration`` (3,)
+        [m/s^2] of a sample ``dt`` [s] after the last (module docstring, *Sea-adaptive
+        level*): the readings' variance about their running mean, less the channel's noise,
+        forgetting at ``adapt_time``, starting from the design's with a weight of
+        ``_ADAPT_PRIOR`` s; the wave model's intensity scaled to it within
+        ``[adapt_floor^2, 1]`` of the design's."""
+        weight = dt if dt > 0.0 else 1.0 / max(self.sensor.sample_rate, 1.0)
+        key = int(round(weight * 1e9))
+        cached = self._match_models.get(key)
+        if cached is None:
+            lp_a, lp_b = self._match
+            phi = expm(lp_a * key * 1e-9)
+            cached = (phi, np.linalg.solve(lp_a, (phi - np.eye(2)) @ lp_b))  # (held input)
+            if len(self._match_models) < 4096:
+                self._match_models[key] = cached
+        phi, gamma = cached
+        level = self._level
+        level[3:] = phi @ level[3:] + np.outer(gamma, acceleration)
+        y = level[3]
+        forget = math.exp(-weight / self.params.adapt_time)
+        level[:3] *= forget
+        level[:3] += weight * np.stack([np.ones(3), y, y * y])
+        w, total, square = level[:3]
+        variance = np.maximum(square / w - (total / w) ** 2 - self._r_acc, 0.0)
+        prior = _ADAPT_PRIOR
+        variance = (prior * self._acc_design + w * variance) / (prior + w)
+        scale = np.clip(variance / self._acc_design, self.params.adapt_floor**2, 1.0)
+        group = self._groups["translation"]
+        group.intensity[:2, 0] = group.design[:2, 0] * scale[:2]  # (surge and sway only)
 
     def coordinates(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The coordinates ``(q, q', q'')`` (3, 6) at time ``t`` [s] and their covariance
@@ -549,10 +644,12 @@ class _Group:
     three rotations): ``s' = A s + G w``, ``w`` white of intensities ``intensity`` (3, k)."""
 
     def __init__(self, a: np.ndarray, g: np.ndarray, intensity: np.ndarray, k: int) -> None:
-        self.a, self.g, self.intensity, self.k = a, g, intensity, k  # (k: the index of q)
+        self.a, self.g, self.k = a, g, k  # (k: the index of q)
+        self.design = np.array(intensity, dtype=float)
+        self.intensity = self.design.copy()
         n = a.shape[0]
-        self.qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
-        self.stationary = np.stack([solve_continuous_lyapunov(a, -self.qc[d]) for d in range(3)])
+        qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
+        self.stationary = np.stack([solve_continuous_lyapunov(a, -qc[d]) for d in range(3)])
         self._models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._transitions: dict[int, np.ndarray] = {}
         self.initial = self.stationary
@@ -566,26 +663,32 @@ class _Group:
     def reset(self) -> None:
         self.x = np.zeros_like(self.x)
         self.p = self.initial.copy()
+        self.intensity = self.design.copy()
 
     def model(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """``Phi(dt)`` (n, n) and ``Q(dt)`` (3, n, n) (Van Loan's method; cached per ns)."""
+        """``Phi(dt)`` (n, n) and ``Q(dt)`` (3, n, n) at the current intensities (Van Loan's
+        method per noise source at unit intensity, cached per ns; ``Q`` is linear in them)."""
+        phi, units = self._unit_model(dt)
+        return phi, np.einsum("dk,kij->dij", self.intensity, units)
+
+    def _unit_model(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         key = int(round(dt * 1e9))
         cached = self._models.get(key)
         if cached is not None:
             return cached
         dt = key * 1e-9
-        n = self.a.shape[0]
+        n, sources = self.a.shape[0], self.g.shape[1]
         phi = expm(self.a * dt)
-        q = np.empty((3, n, n))
+        units = np.empty((sources, n, n))
         m = np.zeros((2 * n, 2 * n))
         m[:n, :n] = -self.a
         m[n:, n:] = self.a.T
-        for d in range(3):
-            m[:n, n:] = self.qc[d]
+        for i in range(sources):
+            m[:n, n:] = np.outer(self.g[:, i], self.g[:, i])
             e = expm(m * dt)
             qd = e[n:, n:].T @ e[:n, n:]
-            q[d] = 0.5 * (qd + qd.T)
-        cached = (phi, q)
+            units[i] = 0.5 * (qd + qd.T)
+        cached = (phi, units)
         if len(self._models) < 4096:
             self._models[key] = cached
         return cached
