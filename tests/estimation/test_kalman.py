@@ -246,3 +246,33 @@ def test_the_units_power_up_leaves_no_start_transient_in_the_heave():
     error = np.sqrt(np.mean((q[keep, 0, 2] - truth[keep]) ** 2))
     raw_error = np.sqrt(np.mean((raw[keep] - truth[keep]) ** 2))
     assert error < 0.002 and error < raw_error, (error, raw_error)
+
+
+def test_the_surge_and_sway_levels_follow_the_sea_so_the_units_drift_is_not_motion():
+    """roll-sine has no surge or sway, but an MRU's attitude drift leaks g into its horizontal
+    accelerations and its own surge/sway swing by 0.1-0.2 m over the run (the leak's change,
+    twice integrated through its 100 s high-pass). Both channels carry the leak alike, so only
+    the wave model's prior tells it from motion: at the design level (0.5 m RMS) the estimate
+    follows most of the swing. Measured from the wave band's accelerations (noise alone here)
+    the level falls and the drift is left out: the surge/sway error over 10-30 s at most half
+    the design level's (measured: about a fifth), while heave keeps the design level and no
+    level leaves ``[adapt_floor^2, 1]`` of the design's."""
+    motion = motion_from_spec({"type": "scenario", "name": "roll-sine"})
+    sensor = sensor_from_spec({"preset": "mru-standard", "seed": 1})
+    times = np.arange(0.0, 30.0, 1.0 / 100.0)
+    truth = _truth(motion, times)[:, 0, :2]
+    keep = times >= 10.0
+    errors = {}
+    for spec in ({}, {"adapt_time": 0.0}):
+        q = _outputs(spec, sensor, motion, times)
+        errors[bool(spec)] = np.sqrt(np.mean((q[keep, 0, :2] - truth[keep]) ** 2, axis=0))
+    assert np.all(errors[False] < 0.5 * errors[True]), errors
+    estimator = estimator_from_spec({}, sensor.params)
+    fixed = estimator.get_state()["translation_intensity"]
+    states, stamps = sensor.measure_block(times, motion)
+    for t, state, stamp in zip(times, states, stamps, strict=True):
+        estimator.reading(t, SensorReading(state, stamp))
+    ratio = estimator.get_state()["translation_intensity"] / fixed
+    assert np.all(ratio[:2, 0] < 0.1) and np.all(ratio[:2, 0] >= 0.05**2 * (1 - 1e-12)), ratio
+    assert np.array_equal(ratio[2], np.ones_like(ratio[2])), ratio  # heave: the design level
+    assert np.array_equal(ratio[:2, 1:], np.ones_like(ratio[:2, 1:])), ratio  # (other sources)
