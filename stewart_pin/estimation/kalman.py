@@ -188,6 +188,13 @@ class WaveKalmanParams(Params):
                 f"{self.output_bandwidth}",
                 "output_bandwidth",
             )
+        if 0.0 < self.longest_period <= 1.0 / self.band_frequency:
+            raise ParameterError(
+                f"must be 0 (no low cut) or longer than the wave band's period "
+                f"(1 / band_frequency = {1.0 / self.band_frequency:.4g} s): a low cut inside "
+                f"the band removes the motion the filter estimates; got {self.longest_period}",
+                "longest_period",
+            )
         if not isinstance(self.predict, bool):
             raise ParameterError(f"expected true or false, got {self.predict!r}", "predict")
 
@@ -405,7 +412,19 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             name: _state_array(state, name, shape, finite=False)
             for name, shape in _OutputStage.SHAPES.items()
         }
+        if math.isfinite(output["output_time"][0]):  # (a stage that has started: all finite)
+            for name in ("output", "output_target", "output_jerk"):
+                if not np.all(np.isfinite(output[name])):
+                    raise EstimatorSpecError(
+                        "must be finite once output_time is (the output stage has started)",
+                        f"estimator.{name}",
+                    )
         level = _state_array(state, "wave_level", (5, 3), finite=True)
+        if not (np.all(level[0] >= 0.0) and np.all(level[2] >= 0.0)):
+            raise EstimatorSpecError(
+                "its weights (row 0) and sums of squares (row 2) must be >= 0",
+                "estimator.wave_level",
+            )
         intensity = _state_array(
             state, "translation_intensity", self._groups["translation"].intensity.shape, True
         )

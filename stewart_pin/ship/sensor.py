@@ -518,7 +518,15 @@ class MotionSensor:
         }
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:
-        """Restore :meth:`get_state`'s value (an empty one: the unit not yet powered up)."""
+        """Restore :meth:`get_state`'s value (an empty one: the unit not yet powered up).
+
+        Raises:
+            SensorSpecError: a missing or unknown name, a wrong shape, a non-finite value, a
+                sample count out of order, or a last output whose rotation is not one
+                (nothing is changed then).
+        """
+        if state:
+            _check_unit_state(state, self.params.has_dynamics)
         self._reset_unit()
         if not state:
             return
@@ -543,6 +551,44 @@ class MotionSensor:
     @classmethod
     def from_spec(cls, spec: Mapping[str, Any] | None, path: str = "sensor") -> MotionSensor:
         return sensor_from_spec(spec, path)
+
+
+_UNIT_STATE_SHAPES = {
+    "samples": (2,), "heave": (3, 3), "drift": (3, 3), "last_rate": (3,), "last_input": (3,),
+    "last_output": (24,),
+}  # fmt: skip
+
+
+def _check_unit_state(state: Mapping[str, Any], has_dynamics: bool) -> None:
+    """The unit's saved state (see :meth:`MotionSensor.get_state`) before any of it is used."""
+    if not has_dynamics:
+        raise SensorSpecError("this sensor has no unit state to restore", "sensor_unit")
+    if set(state) != set(_UNIT_STATE_SHAPES):
+        raise SensorSpecError(
+            f"expected the names {sorted(_UNIT_STATE_SHAPES)}, got {sorted(state)}",
+            "sensor_unit",
+        )
+    for name, shape in _UNIT_STATE_SHAPES.items():
+        value = np.asarray(state[name])
+        if value.shape != shape or value.dtype.kind not in "fiu":
+            raise SensorSpecError(
+                f"expected numbers of shape {shape}, got {value.dtype} {value.shape}",
+                f"sensor_unit.{name}",
+            )
+        if not np.all(np.isfinite(value)):
+            raise SensorSpecError("must be finite", f"sensor_unit.{name}")
+    first, last = (int(v) for v in state["samples"])
+    if not 0 <= first <= last or np.any(np.asarray(state["samples"]) % 1 != 0):
+        raise SensorSpecError(
+            f"expected whole sample numbers 0 <= first <= last, got {first}, {last}",
+            "sensor_unit.samples",
+        )
+    rotation = np.asarray(state["last_output"][:9], dtype=float).reshape(3, 3)
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-9) or np.linalg.det(
+        rotation
+    ) <= 0.0:
+        raise SensorSpecError("its first nine entries are not a rotation",
+                              "sensor_unit.last_output")  # fmt: skip
 
 
 def _field(path: str, error: ParameterError) -> str:

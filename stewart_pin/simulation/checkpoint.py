@@ -332,7 +332,8 @@ def read_checkpoint(directory: str | Path) -> dict[str, Any]:
     if manifest.get("version") != FORMAT:
         raise CheckpointError(
             f"{path}: checkpoint format {manifest.get('version')!r}, this version reads "
-            f"{FORMAT} only"
+            f"{FORMAT} only: finish the run with the stewart-pin version that wrote it, or "
+            "run it again from the start"
         )
     try:
         state = decode(manifest.get("state"), arrays)

@@ -280,6 +280,7 @@ class Simulator:
         self.lock_legs = lock_legs
         self.controller = controller
         self._used = False  # run() once per Simulator (a second run would start from the end)
+        self._restored_partly = False  # a refused resume changed some parts (see run)
         params = spec.platform
         self.payload = spec.plant_payload
         self.plant_model = StewartModel(params.with_payload(spec.plant_payload))
@@ -433,6 +434,12 @@ class Simulator:
                 "one for another run (Simulator(spec, controller), or runner.build_simulator), "
                 "and continue an unfinished run with resume=True on a fresh one"
             )
+        if self._restored_partly and not resume:
+            raise SimulationError(
+                "a resume of this Simulator was refused after part of the checkpoint had been "
+                "restored into it, so it no longer holds a fresh start: build a new one for a "
+                "fresh run (runner.build_simulator), or retry resume=True"
+            )
         if directory is None:
             keep_series = True
         n_steps = int(round(spec.duration / spec.step))
@@ -475,6 +482,9 @@ class Simulator:
             lock = DirectoryLock(directory)  # before the checkpoint is read: one writer
             try:
                 checkpoint = self._checked_checkpoint(directory, n_steps)
+                # (from here a refusal may leave some parts restored: a retried resume
+                # overwrites them all, a fresh run would start from them; see run)
+                self._restored_partly = True
                 state = LoopState(*self._restore(checkpoint))
                 events = list(checkpoint["events"])
                 wall_before = float(checkpoint["wall_time"])
@@ -707,8 +717,12 @@ class Simulator:
             if error is not None:
                 raise error
             raise SimulationError("the run wrote no sample (duration shorter than one step?)")
-        # the transient as given; a run that stopped before its end: the second half of it
-        window = spec.transient if end_time > spec.transient else 0.5 * end_time
+        # a complete run: the transient as given; one that stopped before its end (diverged,
+        # interrupted): at most its second half, so that its metrics cover some time
+        if status == "complete" and end_time > spec.transient:
+            window = spec.transient
+        else:
+            window = min(spec.transient, 0.5 * end_time)
         if writer is not None:
             try:
                 metrics = writer.metrics(window, rated, stroke)

@@ -169,6 +169,7 @@ def test_a_perfect_sensor_gets_no_estimator():
         ({"smoothing_frequency": "0.05 Hz"}, "estimator.smoothing_frequency"),
         ({"output_bandwidth": "0.05 Hz"}, "estimator.output_bandwidth"),
         ({"longest_period": "-1 s"}, "estimator.longest_period"),
+        ({"longest_period": "2 s"}, "estimator.longest_period"),  # inside the 10 s band
         ({"adapt_time": "-1 s"}, "estimator.adapt_time"),
         ({"adapt_floor": 0.0}, "estimator.adapt_floor"),
         ({"adapt_floor": 1.5}, "estimator.adapt_floor"),

@@ -28,6 +28,9 @@ def estimator():
                             + np.triu(np.ones_like(s["translation_covariance"]), 1)),
          "estimator.translation_covariance"),
         (lambda s: s.update(rejected=np.array([-1])), "estimator.rejected"),
+        # the output stage started (a finite time) with no output: NaN would reach the valves
+        (lambda s: s.update(output_time=np.array([1.0])), "estimator.output"),
+        (lambda s: s["wave_level"].__setitem__((0, 0), -1.0), "estimator.wave_level"),
     ],
 )  # fmt: skip
 def test_a_bad_state_is_refused_naming_its_field_and_nothing_changes(estimator, change, field):

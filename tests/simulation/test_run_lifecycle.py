@@ -97,3 +97,65 @@ def test_a_run_shorter_than_the_default_step_takes_its_own_step_with_its_duratio
                 "--out", str(out), "--no-plots", "--no-progress", "--json"]  # fmt: skip
         assert main(argv) == 0
         assert load_results(out).complete
+
+
+def test_a_resume_refused_after_part_of_the_checkpoint_was_restored_refuses_a_fresh_run(
+    tmp_path,
+):
+    """A sensor unit's saved state that is refused only when the sensor restores it (the last
+    part restored): the resume says which field; the same Simulator then refuses a fresh run,
+    which would start from the parts already restored (a fault already injected, the plant's
+    payload, the supervisor's mode), and still resumes the genuine checkpoint bit for bit."""
+    import shutil
+
+    from stewart_pin.runner import build_simulator
+    from stewart_pin.simulation.checkpoint import (
+        CheckpointError,
+        read_checkpoint,
+        write_checkpoint,
+    )
+
+    spec = paper_run_spec("roll-sine", "pid", 3.0).replace(
+        transient=0.5, output_rate=100.0, checkpoint_interval=2.0,
+        sensor={"preset": "mru-standard", "seed": 3},
+    )  # fmt: skip
+    whole = build_simulator(spec).run(tmp_path / "whole")
+
+    def stop(t):
+        if t >= 2.5:  # (the checkpoint at the block boundary, 2 s)
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build_simulator(spec).run(tmp_path / "cut", progress=stop)
+    genuine = tmp_path / "genuine"
+    shutil.copytree(tmp_path / "cut", genuine)
+    state = read_checkpoint(tmp_path / "cut")
+    state["sensor_unit"]["samples"] = np.array([5, 2], dtype=np.int64)  # out of order
+    write_checkpoint(tmp_path / "cut", state)
+    simulator = build_simulator(spec)
+    with pytest.raises(CheckpointError, match="sensor_unit.samples: expected whole sample"):
+        simulator.run(tmp_path / "cut", resume=True)
+    with pytest.raises(SimulationError, match="resume of this Simulator was refused"):
+        simulator.run()
+    resumed = simulator.run(genuine, resume=True)
+    assert resumed.status == "complete"
+    for name in ("residual", "pressures", "currents"):
+        np.testing.assert_array_equal(resumed.series[name], whole.series[name])
+
+
+def test_a_run_that_stopped_just_after_its_transient_keeps_half_its_time_for_metrics(tmp_path):
+    """A 3 s run with a 1.5 s transient, interrupted at 1.6 s: with the transient as given its
+    metrics would cover 0.1 s; a partial run's window starts at most at half its end (0.8 s; a
+    complete run's is the transient as given, above)."""
+
+    def stop(t):
+        if t >= 1.6:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        Simulator(_spec(3.0), ValvesClosed()).run(tmp_path / "run", progress=stop)
+    results = load_results(tmp_path / "run")
+    assert not results.complete
+    end = float(results.series["time"][-1])
+    assert 1.5 < end < 1.7
+    assert results.metrics["window_start_s"] == pytest.approx(0.5 * end)
