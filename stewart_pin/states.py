@@ -192,11 +192,29 @@ def _built(state: Any, name: str, build: Callable[[], Any]) -> Any:
     return value
 
 
+def _hold(state: Any, pose: pin.SE3, twist: pin.Motion, acceleration: pin.Motion) -> None:
+    """Fill a state held as arrays from Pinocchio values (copies: nothing shared)."""
+    cache = state.__dict__
+    cache["_arrays"] = (
+        np.ascontiguousarray(pose.rotation).copy(), pose.translation.copy(),
+        twist.vector.copy(), acceleration.vector.copy(),
+    )  # fmt: skip
+    cache["_pose"], cache["_twist"], cache["_acceleration"] = (
+        pin.SE3(pose), pin.Motion(twist), pin.Motion(acceleration)
+    )
+
+
 class _ShipStateOfArrays(ShipState):
     """A :class:`ShipState` held as its arrays (:meth:`ShipState.from_arrays_checked`); the
     same values, its Pinocchio objects built on first access."""
 
     _arrays: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        # (what ``dataclasses.replace`` calls: the state of these values, held as arrays)
+        plain = ShipState(*args, **kwargs)
+        _hold(self, plain.pose_ship_in_world, plain.twist_ship_in_ship,
+              plain.acceleration_ship_in_ship)  # fmt: skip
 
     @property
     def pose_ship_in_world(self) -> pin.SE3:  # type: ignore[override]
@@ -227,6 +245,11 @@ class _PlatformStateOfArrays(PlatformState):
     same values, its Pinocchio objects built on first access."""
 
     _arrays: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        # (what ``dataclasses.replace`` calls: the state of these values, held as arrays)
+        plain = PlatformState(*args, **kwargs)
+        _hold(self, plain.pose_platform_in_ship, plain.twist, plain.acceleration)
 
     @property
     def pose_platform_in_ship(self) -> pin.SE3:  # type: ignore[override]

@@ -49,3 +49,24 @@ def test_a_platform_state_held_as_arrays_is_the_same_state():
     for mine, theirs in zip(held.arrays(), built.arrays(), strict=True):
         assert np.array_equal(mine, theirs)
     assert PlatformState.from_arrays(_ROTATION, _POSITION, _ACCELERATION, _TWIST) != built
+
+
+def test_dataclasses_replace_works_on_states_held_as_arrays():
+    """A plugin may derive a state with ``dataclasses.replace``, whatever the simulator built:
+    the changed field changed, the others kept, nothing shared with the block's arrays."""
+    import dataclasses
+
+    rotation, position = _ROTATION.copy(), _POSITION.copy()
+    ship = ShipState.from_arrays_checked(rotation, position, _TWIST, _ACCELERATION)
+    calm = dataclasses.replace(ship, twist_ship_in_ship=pin.Motion.Zero())
+    assert np.array_equal(calm.twist_ship_in_ship.vector, np.zeros(6))
+    assert calm.pose_ship_in_world == ship.pose_ship_in_world
+    assert np.array_equal(calm.acceleration_ship_in_ship.vector, _ACCELERATION)
+    assert np.array_equal(calm.arrays()[2], np.zeros(6))
+    position[0] += 1.0  # the block's array written afterwards: the replaced state keeps its own
+    assert calm.pose_ship_in_world.translation[0] == _POSITION[0]
+    platform = PlatformState.from_arrays(_ROTATION, _POSITION, _TWIST, _ACCELERATION)
+    still = dataclasses.replace(platform, twist=pin.Motion.Zero())
+    assert np.array_equal(still.twist.vector, np.zeros(6))
+    assert still.pose_platform_in_ship == platform.pose_platform_in_ship
+    assert np.array_equal(still.arrays()[3], _ACCELERATION)
