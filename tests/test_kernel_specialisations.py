@@ -30,7 +30,10 @@ from numba.core.registry import CPUDispatcher
 from stewart_pin import runner
 from stewart_pin.simulation import paper_run_spec
 
-runner.warm_up(paper_run_spec("roll-sine", sys.argv[1], 10.0))
+spec = paper_run_spec("roll-sine", sys.argv[1], 10.0)
+if len(sys.argv) > 2:  # a motion sensor (the MRU model and the Kalman estimator)
+    spec = spec.replace(sensor={"preset": sys.argv[2]})
+runner.warm_up(spec)
 copies = {}
 for name, module in list(sys.modules.items()):
     if not name.startswith(("stewart_pin", "controllers")):
@@ -50,11 +53,11 @@ _KNOWN = {
 }
 
 
-def _compiled(controller: str) -> dict[str, list[list[str]]]:
+def _compiled(controller: str, *sensor: str) -> dict[str, list[list[str]]]:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
     out = subprocess.run(
-        [sys.executable, "-c", _PROBE, controller],
+        [sys.executable, "-c", _PROBE, controller, *sensor],
         capture_output=True,
         text=True,
         check=True,
@@ -80,3 +83,17 @@ def test_an_adaptive_robust_run_compiles_every_kernel_once():
     # few new kernels, so that a change that adds many (each costs 0.1-2 s of the first run)
     # is seen and stated (README, "Compiled kernels")
     assert total <= 70, f"{total} kernel compilations in one run"
+
+
+def test_a_run_with_a_motion_sensor_compiles_every_kernel_once():
+    """The realistic path: the MRU unit, the Kalman estimator and the ship states they build
+    (a read-only array where others pass a writable one is another type too)."""
+    compiled = _compiled("adaptive-robust", "mru-high-grade")
+    assert compiled["stewart_pin.ship._motion_kernels.ship_state_kernel"], "no ship state built"
+    assert compiled["controllers._adaptive_robust_kernels.arc_step_projected"], "no knots"
+    copies = {
+        name: signatures
+        for name, signatures in compiled.items()
+        if len(signatures) > _KNOWN.get(name, 1)
+    }
+    assert not copies, f"kernels compiled more than once in one run: {copies}"

@@ -173,7 +173,7 @@ def state_from_coordinates(q, qd, qdd, centre=_NO_CENTRE) -> ShipState:
     """
     row, finite = ship_state_kernel(
         np.asarray(q, dtype=float), np.asarray(qd, dtype=float), np.asarray(qdd, dtype=float),
-        np.asarray(centre, dtype=float),
+        np.array(centre, dtype=float),  # (a copy: a Params array is read-only, another type)
     )  # fmt: skip
     pose = pin.SE3(row[SHIP_ROTATION:SHIP_POSITION].reshape(3, 3), row[SHIP_POSITION:SHIP_TWIST])
     twist = pin.Motion(row[SHIP_TWIST:SHIP_ACCELERATION])
