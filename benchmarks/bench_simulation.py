@@ -40,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from _cases import HEAD_SEA  # noqa: E402
+from _timing import batch_us  # noqa: E402
 
 from stewart_pin.runner import build_simulator  # noqa: E402
 from stewart_pin.simulation import paper_run_spec  # noqa: E402
@@ -60,14 +61,7 @@ def best_us(function, repeat: int = 15, number: int = 200) -> float:
     """The fastest of ``repeat`` runs of the mean time of ``number`` calls [us] (one warm-up):
     on a shared machine the other users' bursts only ever add time, so the least is the
     machine's own speed."""
-    function()
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(number):
-            function()
-        samples.append((time.perf_counter() - start) / number * 1e6)
-    return min(samples)
+    return min(batch_us(function, repeat, number))
 
 
 def constraint_dynamics_us(simulator) -> float:

@@ -815,21 +815,22 @@ class AdaptiveRobustController(BaseController):
         # saturation and the estimators (rows K.ROW_* of work); between the knots of the model
         # terms (model_terms_every > 1) the leg-space terms extrapolated instead of the tree
         u_sat = np.empty(6)
+        # the law's arguments after the leg-space terms (the same on both paths below)
+        law = (
+            lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
+            reference.leg_accelerations, rotation, translation, xi, acceleration_p, twist_ship,
+            acceleration_ship, rotation_ship, self._gravity, self.theta_hat, self.theta_nominal,
+            self.friction_hat, self.integral, self.disturbance_hat, self._filter_state,
+            self._filter_gains, dt, self._law, self._work, self._regressor, self.rated_current,
+            u_sat, self._shown, self._rates, self._friction_rates, self._com_min, self._com_max,
+            self._update_settings,
+        )  # fmt: skip
         every = self.model_terms_every
         if every > 1 and self._knots_held and self._since_knot < every:
             fraction = self._since_knot / every if self._knots_held > 1 else 0.0
             matrices, vectors = self._knot_matrices, self._knot_vectors
             model_terms_extrapolated(self._knots, fraction, acceleration_ship, matrices, vectors)
-            status, v_s, active = arc_step_projected(
-                matrices, vectors, lengths, velocity, load_pressure, reference.leg_lengths,
-                reference.leg_rates, reference.leg_accelerations, rotation, translation, xi,
-                acceleration_p, twist_ship, acceleration_ship, rotation_ship,
-                self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
-                self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
-                self._law, self._work, self._regressor,
-                self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
-                self._com_min, self._com_max, self._update_settings,
-            )  # fmt: skip
+            status, v_s, active = arc_step_projected(matrices, vectors, *law)
             self._since_knot += 1
         else:
             dynamics = self.dynamics
@@ -843,14 +844,7 @@ class AdaptiveRobustController(BaseController):
             status, v_s, active = arc_step(
                 tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel,
                 tree.jacobian, tree.jacobian_dot, dynamics.blocks, matrices, vectors,
-                lengths, velocity, load_pressure, reference.leg_lengths, reference.leg_rates,
-                reference.leg_accelerations, rotation, translation, xi,
-                acceleration_p, twist_ship, acceleration_ship, rotation_ship,
-                self._gravity, self.theta_hat, self.theta_nominal, self.friction_hat,
-                self.integral, self.disturbance_hat, self._filter_state, self._filter_gains, dt,
-                self._law, self._work, self._regressor,
-                self.rated_current, u_sat, self._shown, self._rates, self._friction_rates,
-                self._com_min, self._com_max, self._update_settings,
+                *law,
             )  # fmt: skip
             if every > 1 and status != 1:
                 model_terms_knot(
