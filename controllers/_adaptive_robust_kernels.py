@@ -13,12 +13,33 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from typing import NamedTuple
+
 from numba import njit
 
 from stewart_pin._dynamics_kernels import leg_projection_into, task_projection_into
+from stewart_pin.simulation._step import (
+    interval_plant_step,
+    mechanism_due,
+    measurement_arrays,
+    take_given,
+)
+from stewart_pin.simulation._supervisor_kernels import (
+    guard_commit,
+    guard_cuts,
+    quiet_commit,
+    quiet_sample_check,
+)
 from stewart_pin.small_linalg import cross, matmul, transpose_times
 
+from ._base_kernels import all_finite, load_pressures
+from ._filters_kernels import tracker_update_into
+
 __all__ = [
+    "ArcBlock",
+    "ArcConstants",
+    "ArcState",
+    "arc_interval",
     "arc_step",
     "arc_step_projected",
     "body_regressor",
@@ -518,18 +539,41 @@ def model_terms_knot(g_map, mass_full, blocks, ship_start, matrices, vectors, a_
     acceleration ``a_ship`` taken out of the coupling (:func:`ship_acceleration_coupling`)."""
     for k in range(TERMS_SIZE):
         knots[1, k] = knots[0, k]
+    knot_row_into(g_map, mass_full, blocks, ship_start, matrices, vectors, a_ship, knots[0])
+
+
+@njit(cache=True)
+def knot_row_into(g_map, mass_full, blocks, ship_start, matrices, vectors, a_ship, row):
+    """One knot's leg-space terms into ``row`` (``TERMS_*`` layout), from the projection in
+    ``matrices`` and ``vectors`` (see :func:`model_terms_knot`)."""
     coupling = np.empty((6, 6))
     ship_acceleration_coupling(g_map, mass_full, blocks, ship_start, matrices[4], coupling)
     for i in range(6):
         known = 0.0
         for j in range(6):
-            knots[0, TERMS_MASS + 6 * i + j] = matrices[2, i, j]
-            knots[0, TERMS_CORIOLIS + 6 * i + j] = matrices[3, i, j]
-            knots[0, TERMS_JACOBIAN_INV + 6 * i + j] = matrices[4, i, j]
-            knots[0, TERMS_SHIP_COUPLING + 6 * i + j] = coupling[i, j]
+            row[TERMS_MASS + 6 * i + j] = matrices[2, i, j]
+            row[TERMS_CORIOLIS + 6 * i + j] = matrices[3, i, j]
+            row[TERMS_JACOBIAN_INV + 6 * i + j] = matrices[4, i, j]
+            row[TERMS_SHIP_COUPLING + 6 * i + j] = coupling[i, j]
             known += coupling[i, j] * a_ship[j]
-        knots[0, TERMS_GRAVITY + i] = vectors[2, i]
-        knots[0, TERMS_COUPLING + i] = vectors[3, i] - known
+        row[TERMS_GRAVITY + i] = vectors[2, i]
+        row[TERMS_COUPLING + i] = vectors[3, i] - known
+
+
+@njit(cache=True)
+def model_terms_knot_ahead(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship,
+                           v_rel, jac, jac_dot, blocks, ship_start, a_ship, matrices, vectors,
+                           row):  # fmt: skip
+    """A knot computed a block ahead (the compiled loop): the projection :func:`arc_step`
+    makes of the tree's terms into ``matrices`` and ``vectors`` (what the knot's sample's law
+    reads) and :func:`knot_row_into`'s ``row``. Returns False for a singular leg Jacobian
+    (the sample then goes through :func:`arc_step`, which reports it)."""
+    task_projection_into(g_map, g_dot, mass_full, coriolis_full, gravity_full, with_ship, v_rel,
+                         blocks, matrices, vectors)  # fmt: skip
+    if not leg_projection_into(jac, jac_dot, matrices, vectors):
+        return False
+    knot_row_into(g_map, mass_full, blocks, ship_start, matrices, vectors, a_ship, row)
+    return True
 
 
 @njit(cache=True)
@@ -554,3 +598,219 @@ def model_terms_extrapolated(knots, fraction, a_ship, matrices, vectors):
         vectors[2, i] = last + fraction * (last - knots[1, TERMS_GRAVITY + i])
         last = knots[0, TERMS_COUPLING + i]
         vectors[3, i] = last + fraction * (last - knots[1, TERMS_COUPLING + i]) + coupling
+
+
+# ---------------------------------------------------------------------- the compiled loop
+class ArcConstants(NamedTuple):
+    """What the compiled samples of the adaptive robust controller read only."""
+
+    law: np.ndarray  # the G_* gains of arc_law
+    settings: np.ndarray  # the U_* settings of arc_update
+    rates: np.ndarray  # payload adaptation rates
+    friction_rates: np.ndarray
+    com_min: np.ndarray  # [m]
+    com_max: np.ndarray
+    gravity: np.ndarray  # [m/s^2]
+    theta_nominal: np.ndarray
+    no_input: np.ndarray  # zeros: the observer's input without feedforward
+    every: int  # model_terms_every
+    ship_start: int
+    rated: float  # [mA]
+    area_ratio: float  # n
+    observer_alpha: float
+    observer_beta_over_dt: float
+    feedforward: bool  # the observer's reference feedforward
+
+
+class ArcState(NamedTuple):
+    """The controller's own arrays that its compiled samples update in place (the arrays
+    :meth:`~controllers.adaptive_robust.AdaptiveRobustController.get_state` reads)."""
+
+    observer_position: np.ndarray
+    observer_rate: np.ndarray
+    previous_acceleration: np.ndarray  # the last reference's leg accelerations
+    output: np.ndarray  # the held (saturated) command [mA]
+    integral: np.ndarray
+    theta_hat: np.ndarray
+    friction_hat: np.ndarray  # (6, 2)
+    disturbance_hat: np.ndarray
+    filter_state: np.ndarray  # (2, 6)
+    filter_gains: np.ndarray  # alpha, beta / dt, started
+    knots: np.ndarray  # (2, TERMS_SIZE)
+    counters: np.ndarray  # int64: knots held, samples since the last knot
+    work: np.ndarray  # the law's rows (ROW_*)
+    shown: np.ndarray
+    regressor: np.ndarray
+    matrices: np.ndarray  # the extrapolated leg-space terms
+    vectors: np.ndarray
+    u_sat: np.ndarray  # the last sample's command [mA]
+    velocity: np.ndarray  # its velocity estimate [m/s]
+    x3: np.ndarray  # its load pressures [Pa]
+    last: np.ndarray  # its V_s and projection flag
+    saved: np.ndarray  # a sample's starting state (arc_save), for a sample given back
+
+
+class ArcBlock(NamedTuple):
+    """The knots of the model terms of a block's samples, computed ahead (Pinocchio's
+    passes at the desired state: :meth:`AdaptiveRobustController._command`'s)."""
+
+    knot_at: np.ndarray  # int64 per step of the block: the knot's index, -1: none
+    matrices: np.ndarray  # (knots, 5, 6, 6) the projections
+    vectors: np.ndarray  # (knots, 4, 6)
+    rows: np.ndarray  # (knots, TERMS_SIZE)
+    ok: np.ndarray  # bool: a regular leg Jacobian
+
+
+@njit(cache=True)
+def _copy_state(st, saved, back):
+    """``saved`` <- the sample's starting state (``back`` False), or the reverse."""
+    k = 0
+    for a in (st.observer_position, st.observer_rate, st.previous_acceleration, st.integral,
+              st.disturbance_hat, st.filter_gains, st.theta_hat):  # fmt: skip
+        for i in range(a.shape[0]):
+            if back:
+                a[i] = saved[k]
+            else:
+                saved[k] = a[i]
+            k += 1
+    for a in (st.friction_hat, st.filter_state, st.knots):
+        for i in range(a.shape[0]):
+            for m in range(a.shape[1]):
+                if back:
+                    a[i, m] = saved[k]
+                else:
+                    saved[k] = a[i, m]
+                k += 1
+    for i in range(2):
+        if back:
+            st.counters[i] = int(saved[k])
+        else:
+            saved[k] = float(st.counters[i])
+        k += 1
+
+
+@njit(cache=True)
+def arc_sample(ac, st, blk, j, lengths, pressures, l_d, ld_dot, ld_ddot, rot, trans, xi,
+               xi_dot, ship_twist, ship_acc, rot_ws, dt):  # fmt: skip
+    """One sample of :meth:`BaseController.step` and
+    :meth:`AdaptiveRobustController._command` on arrays: the input check, the observer, the
+    model terms (the block's knot computed ahead, or extrapolated), :func:`arc_step_projected`;
+    the command into ``st.u_sat``. Returns False (the state as it was, :func:`arc_restore`)
+    when the sample must go through the Python path (a non-finite input or command, a
+    singular knot): it reports those."""
+    if not all_finite(lengths, pressures, l_d, ld_dot, ld_ddot):
+        return False
+    _copy_state(st, st.saved, False)
+    x3 = load_pressures(pressures, ac.area_ratio)
+    previous = st.previous_acceleration
+    tracker_update_into(
+        st.observer_position, st.observer_rate, lengths, dt, previous,
+        ld_ddot if ac.feedforward else ac.no_input, ac.feedforward, ac.observer_alpha,
+        ac.observer_beta_over_dt,
+    )  # fmt: skip
+    for i in range(6):
+        previous[i] = ld_ddot[i]
+        st.velocity[i] = st.observer_rate[i]
+        st.x3[i] = x3[i]
+    every = ac.every
+    held, since = st.counters[0], st.counters[1]
+    velocity = st.velocity
+    if every > 1 and held > 0 and since < every:
+        fraction = since / every if held > 1 else 0.0
+        model_terms_extrapolated(st.knots, fraction, ship_acc, st.matrices, st.vectors)
+        matrices, vectors = st.matrices, st.vectors
+        knot = -1
+    else:
+        knot = blk.knot_at[j]
+        if knot < 0 or not blk.ok[knot]:
+            _copy_state(st, st.saved, True)
+            return False
+        matrices, vectors = blk.matrices[knot], blk.vectors[knot]
+    status, v_s, active = arc_step_projected(
+        matrices, vectors, lengths, velocity, x3, l_d, ld_dot, ld_ddot, rot, trans, xi, xi_dot,
+        ship_twist, ship_acc, rot_ws, ac.gravity, st.theta_hat, ac.theta_nominal,
+        st.friction_hat, st.integral, st.disturbance_hat, st.filter_state, st.filter_gains, dt,
+        ac.law, st.work, st.regressor, ac.rated, st.u_sat, st.shown, ac.rates,
+        ac.friction_rates, ac.com_min, ac.com_max, ac.settings,
+    )  # fmt: skip
+    if status != 0:
+        _copy_state(st, st.saved, True)
+        return False
+    if knot < 0:
+        st.counters[1] = since + 1
+    elif every > 1:
+        for m in range(TERMS_SIZE):
+            st.knots[1, m] = st.knots[0, m]
+            st.knots[0, m] = blk.rows[knot, m]
+        st.counters[0] = min(held + 1, 2)
+        st.counters[1] = 1
+    st.last[0] = v_s
+    st.last[1] = 1.0 if active else 0.0
+    return True
+
+
+@njit(cache=True)
+def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
+    """One controller sample of the compiled loop: the measurement, the supervisor's quiet
+    checks, :func:`arc_sample`, the end-stop guard, then the supervisor's, the valves' and the
+    residual split's updates. Returns False, nothing changed, for a sample the general
+    composition must take."""
+    pc, plant, m, r, sq = loop.plant_constants, loop.plant, loop.measured, loop.references, \
+        loop.supervisor
+    if not m.valid[j]:
+        return False
+    lengths, pressures, _ = measurement_arrays(pc.base, pc.top, plant.rotation,
+                                               plant.translation, plant.hyd)  # fmt: skip
+    quiet, filtered, baseline = quiet_sample_check(
+        sq, t, m.rotation[j], m.position[j], m.twist[j], m.acceleration[j], m.stamp[j],
+        pressures, lengths, r.leg_lengths[j], dt, supply,
+    )  # fmt: skip
+    if not quiet:
+        return False
+    if not arc_sample(ac, st, blk, j, lengths, pressures, r.leg_lengths[j], r.leg_rates[j],
+                      r.leg_accelerations[j], r.rotations[j], r.translations[j], r.twists[j],
+                      r.accelerations[j], m.twist[j], m.acceleration[j], m.rotation[j], dt):
+        return False  # fmt: skip
+    if guard_cuts(sq, lengths, st.u_sat, t) > 0:
+        _copy_state(st, st.saved, True)
+        return False
+    quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j)
+    guard_commit(sq, lengths, t)
+    for i in range(6):
+        st.output[i] = st.u_sat[i]
+        plant.u_valve[i] = st.u_sat[i]
+        plant.u_sent[i] = st.u_sat[i]
+    take_given(loop.given, r.rotations[j], r.translations[j], r.leg_lengths[j], m.rotation[j],
+               m.position[j])  # fmt: skip
+    return True
+
+
+@njit(cache=True)
+def arc_interval(loop, ac, st, blk, j0, stop, step0, k, evaluate, supply, dt):
+    """The compiled loop's steps ``j0 <= j < stop`` of a block (``step0``: the block's first
+    step) with the adaptive robust controller (:class:`controllers.base.CompiledLaw`):
+    controller samples (:func:`arc_loop_sample`), plant steps
+    (:func:`~stewart_pin.simulation._step.interval_plant_step`, the mechanism evaluated at
+    ``j0`` with ``evaluate``), output rows from ``k``. Returns ``(LoopStatus, next step, next
+    row)``."""
+    pc, plant = loop.plant_constants, loop.plant
+    j = j0
+    while j < stop:
+        if j > j0 and mechanism_due(pc, plant):
+            return 1, j, k  # LoopStatus.MECHANISM_DUE
+        step = step0 + j
+        t = loop.times[j]
+        if step % pc.substeps == 0:
+            if not arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
+                return 2, j, k  # LoopStatus.GENERAL_SAMPLE
+        output = step % pc.output_every == 0
+        code = interval_plant_step(pc, plant, loop.ship, loop.given, j, t, evaluate and j == j0,
+                                   output, loop.rows, k)  # fmt: skip
+        if code == 4:
+            return 4, j, k  # LoopStatus.SINGULAR
+        if output:
+            k += 1
+        j += 1
+        if code != 0:
+            return 3, j, k  # LoopStatus.STATE_CHECK
+    return 0, j, k  # LoopStatus.DONE

@@ -49,3 +49,17 @@ def tracker_update(position, rate, measurement, dt, acceleration, alpha, beta_ov
         x[i] = xp + alpha * r
         v[i] = rate[i] + dt * a + beta_over_dt * r
     return x, v
+
+
+@njit(cache=True)
+def tracker_update_into(position, rate, measurement, dt, input_a, input_b, mean_input, alpha,
+                        beta_over_dt):  # fmt: skip
+    """:func:`tracker_update_mean_input` (``mean_input``) or :func:`tracker_update` with the
+    known input ``input_b``, in place (the compiled loop's observer; the same arithmetic)."""
+    half = 0.5 * dt * dt
+    for i in range(position.shape[0]):
+        a = 0.5 * (input_a[i] + input_b[i]) if mean_input else input_b[i]
+        xp = position[i] + dt * rate[i] + half * a
+        r = measurement[i] - xp
+        position[i] = xp + alpha * r
+        rate[i] = rate[i] + dt * a + beta_over_dt * r

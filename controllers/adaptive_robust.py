@@ -226,7 +226,7 @@ from ._adaptive_robust_kernels import (
     ship_acceleration_coupling,
     task_regressor,
 )
-from .base import DEFAULT_RATE, BaseController, ControllerSpecError
+from .base import DEFAULT_RATE, BaseController, CompiledLaw, ControllerSpecError
 from .filters import CommandFilterParams, VelocityObserverParams, tracker_gains
 from .state import ControllerStateError, StateField
 
@@ -253,6 +253,7 @@ __all__ = [
 
 # ---------------------------------------------------------------------- parameters
 MODEL_TERMS_EVERY = 5
+_SAVED_SIZE = 6 * 5 + 3 + 10 + 12 + 12 + 2 * K.TERMS_SIZE + 2  # (ArcState.saved)
 """Default samples between evaluations of the model terms at the desired state (see
 :class:`AdaptiveRobustController`; the bound of its effect: ``benchmarks/bench_accuracy.py``)."""
 
@@ -862,6 +863,93 @@ class AdaptiveRobustController(BaseController):
         self._projection_active = active
         self._stepped = True
         return u, u_sat
+
+    # ------------------------------------------------------------------ compiled loop
+    def compiled_law(self, dt: float) -> CompiledLaw | None:
+        """The law for the simulator's compiled loop (:class:`~controllers.base.CompiledLaw`:
+        :func:`~controllers._adaptive_robust_kernels.arc_interval`), from the second sample
+        on (the observer and the command filter started at ``dt``); None before."""
+        observer = self._compiled_observer()
+        if observer is None or self._filter_gains[2] < 0.5 or dt != self._filter_dt:
+            return None
+        alpha, beta = tracker_gains(self.observer_params.bandwidth,
+                                    self.observer_params.damping, dt)  # fmt: skip
+        constants = K.ArcConstants(
+            self._law, self._update_settings, self._rates, self._friction_rates, self._com_min,
+            self._com_max, self._gravity, self.theta_nominal, np.zeros(6),
+            self.model_terms_every, self._ship_start, self.rated_current, self._n, alpha,
+            beta / dt, bool(self.observer_params.reference_feedforward),
+        )  # fmt: skip
+        counters = np.array([self._knots_held, self._since_knot], dtype=np.int64)
+        self._counters = counters
+        # (owned, C-ordered arrays: a restored state's are copies already)
+        for name in ("integral", "theta_hat", "friction_hat", "disturbance_hat"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name), dtype=float))
+        self._filter_state = np.ascontiguousarray(self._filter_state, dtype=float)
+        self._knots = np.ascontiguousarray(self._knots, dtype=float)
+        position, rate, previous = observer
+        state = K.ArcState(
+            position, rate, previous, self._u, self.integral, self.theta_hat,
+            self.friction_hat, self.disturbance_hat, self._filter_state, self._filter_gains,
+            self._knots, counters, self._work, self._shown, self._regressor,
+            self._knot_matrices, self._knot_vectors, np.zeros(6), np.zeros(6), np.zeros(6),
+            np.full(2, np.nan), np.zeros(_SAVED_SIZE),
+        )  # fmt: skip
+        return CompiledLaw(K.arc_interval, constants, state, self._knots_ahead,
+                           lambda: self._sync_compiled(state))  # fmt: skip
+
+    def _knots_ahead(self, samples: np.ndarray, references: Any, measured: Any) -> K.ArcBlock:
+        """The knots of the model terms that the block's controller ``samples`` (step
+        indices) will use, computed ahead at their desired states (Pinocchio's passes, as
+        :meth:`_command` makes them at its knots), on the knot schedule the samples follow
+        from the present state (a sample that the compiled loop gives back computes its own)."""
+        every = self.model_terms_every
+        held, since = self._knots_held, self._since_knot
+        knot_samples = []
+        for j in samples.tolist():
+            if every > 1 and held and since < every:
+                since += 1
+            else:
+                knot_samples.append(j)
+                held, since = min(held + 1, 2), 1
+        count = len(measured.valid)
+        knot_at = np.full(count, -1, dtype=np.int64)
+        n = len(knot_samples)
+        matrices, vectors = np.zeros((n, 5, 6, 6)), np.zeros((n, 4, 6))
+        rows, ok = np.zeros((n, K.TERMS_SIZE)), np.zeros(n, dtype=bool)
+        dynamics = self.dynamics
+        tree = dynamics.tree
+        for k, j in enumerate(knot_samples):
+            knot_at[j] = k
+            if not measured.valid[j]:
+                continue
+            rotation_ship, position_ship = measured.rotation[j], measured.position[j]
+            acceleration_ship = measured.acceleration[j]
+            mass, coriolis, gravity, with_ship = dynamics.tree_terms(
+                references.rotations[j], references.translations[j], references.twists[j],
+                pin.SE3ToXYZQUAT(pin.SE3(rotation_ship, position_ship)), measured.twist[j],
+                acceleration_ship, False,
+            )  # fmt: skip
+            ok[k] = K.model_terms_knot_ahead(
+                tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel,
+                tree.jacobian, tree.jacobian_dot, dynamics.blocks, self._ship_start,
+                acceleration_ship, matrices[k], vectors[k], rows[k],
+            )  # fmt: skip
+        return K.ArcBlock(knot_at, matrices, vectors, rows, ok)
+
+    def _sync_compiled(self, state: K.ArcState) -> None:
+        """:class:`~controllers.base.CompiledLaw`'s sync: the knot counters and the last
+        compiled sample's signals back into the controller."""
+        self._knots_held, self._since_knot = int(state.counters[0]), int(state.counters[1])
+        if state.last[0] != state.last[0]:  # (NaN: no compiled sample since the last sync)
+            return
+        self._v_s, self._x3 = float(state.last[0]), state.x3.copy()
+        self._projection_active = bool(state.last[1] > 0.5)
+        self._stepped = True
+        self._signals["u"] = state.u_sat.copy()
+        self._signals["u_unsaturated"] = self._work[K.ROW_U].copy()
+        self._signals["velocity_estimate"] = state.velocity.copy()
+        state.last[0] = np.nan
 
     def signals(self) -> dict[str, np.ndarray]:
         """Internal signals of the last step (new arrays, built on demand)."""

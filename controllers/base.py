@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import abc
 import math
-from typing import Any, Protocol, runtime_checkable
+from collections.abc import Callable
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -34,6 +35,7 @@ from .filters import SecondOrderTracker, VelocityObserverParams
 from .state import StateField, checked_state, copy_state, optional_field
 
 __all__ = [
+    "CompiledLaw",
     "Controller",
     "BaseController",
     "NonFiniteMeasurementError",
@@ -51,6 +53,42 @@ class NonFiniteMeasurementError(NonFiniteError, ControllerError):
 
 class ControllerSpecError(ControllerError, ParameterError):
     """A controller spec is invalid; ``field`` is the dotted path of the offending key."""
+
+
+class CompiledLaw(NamedTuple):
+    """A controller's law for the simulator's compiled loop (the optional
+    :meth:`BaseController.compiled_law` of the protocol).
+
+    The simulator runs the plant's steps between its Pinocchio passes in one compiled call;
+    a controller that offers this runs its samples inside that call. Without it (a plugin),
+    the controller is stepped from Python at every sample, in the same loop.
+
+    Attributes:
+        interval: The law's interval kernel (numba), ``interval(loop, constants, state, block,
+            j0, stop, step0, row, evaluate, supply, dt) -> (status, next step, next row)``:
+            the steps ``j0 <= j < stop`` of a block with this law's samples, composed from
+            the loop's step kernels (:mod:`stewart_pin.simulation._step`: ``loop`` is a
+            :class:`~stewart_pin.simulation._step.LoopBundle`, the status a
+            :class:`~stewart_pin.simulation._step.LoopStatus`). A sample it cannot take
+            (the supervisor would act, a status of the law) is left untouched, and the status
+            says so: the simulator then steps the controller from Python on that sample.
+        constants: A NamedTuple of what the law reads only.
+        state: A NamedTuple of the controller's own state arrays, updated in place (so that
+            :meth:`get_state` sees them once :attr:`sync` has run).
+        block: ``block(samples, references, measured)``: the law's inputs for one block
+            computed ahead (the block's controller samples, their
+            :class:`~stewart_pin.reference.ReferenceBlock` and
+            :class:`~stewart_pin.simulation._step.MeasuredShip`), a NamedTuple.
+        sync: Take back what the compiled samples changed beyond the arrays (counters, the
+            signals of the last sample); the simulator calls it before anything else reads
+            or steps the controller.
+    """
+
+    interval: Any
+    constants: Any
+    state: Any
+    block: Callable[..., Any]
+    sync: Callable[[], None]
 
 
 @runtime_checkable
@@ -210,6 +248,32 @@ class BaseController(abc.ABC):
     def signals(self) -> dict[str, np.ndarray]:
         """Internal signals of the last step (new arrays each step, safe to keep)."""
         return dict(self._signals)
+
+    def compiled_law(self, dt: float) -> CompiledLaw | None:
+        """The law for the simulator's compiled loop at the sample period ``dt`` [s]
+        (:class:`CompiledLaw`), or None: not offered, or not from the controller's present
+        state (before its first sample, say; the simulator asks again later). The default:
+        None (the controller is stepped from Python)."""
+        return None
+
+    def _compiled_observer(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The observer's ``(position, rate, previous reference acceleration)`` as arrays of
+        the controller's own, for a compiled law to update in place, when the observer runs
+        (after the first sample); else None."""
+        obs = self._observer
+        if (
+            not obs.initialized
+            or self._start_lengths is not None
+            or self._previous_reference_acceleration is None
+        ):
+            return None
+        obs.position = np.array(obs.position, dtype=float)
+        obs.rate = np.array(obs.rate, dtype=float)
+        self._previous_reference_acceleration = np.array(
+            self._previous_reference_acceleration, dtype=float
+        )
+        self._u = np.array(self._u, dtype=float)
+        return obs.position, obs.rate, self._previous_reference_acceleration
 
     def state_schema(self) -> dict[str, StateField]:
         """The fields of :meth:`get_state`: the observer's, the held output, the subclass's."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -442,3 +443,230 @@ def finite_vector(values):
         if not math.isfinite(values[i]):
             return False
     return True
+
+
+# ---------------------------------------------------------------------- the compiled loop
+# One output sample as one row of floats, the series of
+# :data:`~stewart_pin.simulation.results.SERIES` in their order (a width of 0 is one column);
+# ``tests/simulation/test_compiled_loop.py`` checks the layout against SERIES.
+(ROW_TIME, ROW_SHIP_POSE, ROW_RESIDUAL, ROW_SHIP_AT_PLATFORM, ROW_POSE_IN_SHIP, ROW_LEG_LENGTHS,
+ ROW_LEGS_DESIRED, ROW_LEG_RATES, ROW_CURRENTS, ROW_PRESSURES, ROW_FORCES, ROW_LOOP_RESIDUAL,
+ ROW_MODE, ROW_SENSING, ROW_TRACKING, ROW_LEGS_REFERENCE, ROW_SHIP_MEASURED, ROW_SIZE) = (
+    0, 1, 7, 13, 19, 25, 31, 37, 43, 49, 61, 67, 68, 69, 75, 81, 87, 93)  # fmt: skip
+# beyond the series: the platform pose at the sample (for the loop residual's Pinocchio pass)
+ROW_POSE_ROTATION, ROW_POSE_TRANSLATION, ROW_WIDTH = 93, 102, 105
+
+
+class LoopStatus(IntEnum):
+    """Where a compiled interval (:func:`interval_steps` and the laws' drivers) stopped."""
+
+    DONE = 0
+    """Every step asked for was taken."""
+    MECHANISM_DUE = 1
+    """The next step needs the plant's Pinocchio pass (the mechanism terms are due)."""
+    GENERAL_SAMPLE = 2
+    """The next step's controller sample is not quiet (the supervisor would act, a reading is
+    stale, missing or non-finite, the law reports a status): the general composition takes it."""
+    STATE_CHECK = 3
+    """The step just taken left a state that :func:`state_check` refuses."""
+    SINGULAR = 4
+    """The next step's task-space mass matrix is singular (nothing of it done)."""
+
+
+class PlantConstants(NamedTuple):
+    """What the plant's compiled steps read and never write (one bundle per run)."""
+
+    base: np.ndarray  # (6, 3) base hinges in the ship [m]
+    top: np.ndarray  # (6, 3) platform hinges in the platform [m]
+    blocks: np.ndarray  # (n, 2) the relative joints' blocks of the tree
+    length_min: float  # [m]
+    step: float  # h [s]
+    interval: float  # the mechanism interval [s]
+    mechanism_steps: int
+    substeps: int  # integration steps per controller sample
+    output_every: int  # integration steps per output sample
+    neutral_translation: np.ndarray  # [m]
+    rotation_neutral: np.ndarray
+    twist_bound: float
+    offset_bound: float
+    rotation_wp: np.ndarray  # where the platform is to stay (world)
+    position_wp: np.ndarray  # [m]
+    rated: float  # the valves' rated current [mA]
+
+
+class PlantBuffers(NamedTuple):
+    """The plant's state and work arrays the compiled steps update in place."""
+
+    rotation: np.ndarray  # the platform in the ship (C-ordered)
+    translation: np.ndarray  # [m]
+    xi: np.ndarray  # twist (ship axes) [m/s, rad/s]
+    hyd: np.ndarray  # P1, P2 [Pa], spool, spool rate
+    new_rotation: np.ndarray  # the step's results, copied into the state after it
+    new_translation: np.ndarray
+    new_xi: np.ndarray
+    new_hyd: np.ndarray
+    lengths: np.ndarray  # the step's leg lengths, rates and forces (at its start)
+    rates: np.ndarray
+    force: np.ndarray
+    mechanism: np.ndarray  # the MECH_* buffer of plant_step
+    counters: np.ndarray  # int64: [steps since the mechanism's evaluation]
+    u_valve: np.ndarray  # what the valves get [mA]
+    u_sent: np.ndarray  # the controller's last command (the series' currents) [mA]
+    hyd_constants: np.ndarray  # the hydraulic plant's compiled constants
+    g_map: np.ndarray  # the tree's map of the last Pinocchio pass
+    mass: np.ndarray  # its crba and rnea (read when the step evaluates)
+    bias: np.ndarray
+
+
+class ShipBlock(NamedTuple):
+    """A block's true ship motion, per step."""
+
+    rotation: np.ndarray  # (n, 3, 3) ship to world
+    position: np.ndarray  # (n, 3) [m]
+    rpy: np.ndarray  # (n, 3) [rad]
+
+
+class GivenBuffers(NamedTuple):
+    """:class:`~stewart_pin.simulation.simulator.GivenReference` as arrays written in place."""
+
+    rotation_platform_to_ship: np.ndarray
+    translation_platform_in_ship: np.ndarray
+    leg_lengths: np.ndarray
+    rotation_ship_to_world: np.ndarray
+    translation_ship_in_world: np.ndarray
+
+
+@njit(cache=True)
+def take_given(given, rotation, translation, legs, rotation_ship, translation_ship):
+    """Copy a sample's reference and the ship state it was built from into ``given``."""
+    for i in range(3):
+        given.translation_platform_in_ship[i] = translation[i]
+        given.translation_ship_in_world[i] = translation_ship[i]
+        for k in range(3):
+            given.rotation_platform_to_ship[i, k] = rotation[i, k]
+            given.rotation_ship_to_world[i, k] = rotation_ship[i, k]
+    for i in range(6):
+        given.leg_lengths[i] = legs[i]
+
+
+@njit(cache=True)
+def output_row(pc, plant, ship, given, j, time_now, rows, k):
+    """Row ``k`` of ``rows``: the output sample of step ``j`` (the state at its start, still in
+    ``plant``'s state arrays; the step's leg lengths, rates and forces), as
+    :meth:`Simulator._sample` builds it (:func:`sample_row`, :func:`split_row`); the loop
+    residual is left NaN (a Pinocchio pass, done by the caller) and the mode 0 (normal)."""
+    row = rows[k]
+    row[ROW_TIME] = time_now
+    for i in range(3):
+        row[ROW_SHIP_POSE + i] = ship.position[j, i]
+        row[ROW_SHIP_POSE + 3 + i] = ship.rpy[j, i]
+    figures = sample_row(
+        pc.base, pc.top, ship.rotation[j], ship.position[j], plant.rotation, plant.translation,
+        pc.rotation_wp, pc.position_wp, pc.rotation_neutral, pc.neutral_translation, plant.hyd,
+        plant.u_sent, pc.rated,
+    )  # fmt: skip
+    for i in range(6):
+        row[ROW_RESIDUAL + i] = figures[SAMPLE_RESIDUAL + i]
+        row[ROW_SHIP_AT_PLATFORM + i] = figures[SAMPLE_SHIP_AT_PLATFORM + i]
+        row[ROW_POSE_IN_SHIP + i] = figures[SAMPLE_POSE_IN_SHIP + i]
+        row[ROW_LEG_LENGTHS + i] = plant.lengths[i]
+        row[ROW_LEGS_DESIRED + i] = figures[SAMPLE_LEGS_DESIRED + i]
+        row[ROW_LEG_RATES + i] = plant.rates[i]
+        row[ROW_CURRENTS + i] = figures[SAMPLE_CURRENTS + i]
+        row[ROW_FORCES + i] = plant.force[i]
+        row[ROW_LEGS_REFERENCE + i] = given.leg_lengths[i]
+    for i in range(12):
+        row[ROW_PRESSURES + i] = figures[SAMPLE_PRESSURES + i]
+    row[ROW_LOOP_RESIDUAL] = math.nan
+    row[ROW_MODE] = 0.0
+    for i in range(3):
+        row[ROW_POSE_TRANSLATION + i] = plant.translation[i]
+        for m in range(3):
+            row[ROW_POSE_ROTATION + 3 * i + m] = plant.rotation[i, m]
+    split = split_row(
+        ship.rotation[j], ship.position[j], given.rotation_platform_to_ship,
+        given.translation_platform_in_ship, plant.rotation, plant.translation, pc.rotation_wp,
+        pc.position_wp, given.rotation_ship_to_world, given.translation_ship_in_world,
+    )  # fmt: skip
+    for i in range(6):
+        row[ROW_SENSING + i] = split[SPLIT_SENSING + i]
+        row[ROW_TRACKING + i] = split[SPLIT_TRACKING + i]
+        row[ROW_SHIP_MEASURED + i] = split[SPLIT_SHIP_USED + i]
+
+
+@njit(cache=True)
+def mechanism_due(pc, plant):
+    """Whether the next step needs the plant's Pinocchio pass (as :meth:`Simulator._rk4`)."""
+    return plant.counters[0] >= pc.mechanism_steps or plant.mechanism[MECH_VALID] < 0.5
+
+
+@njit(cache=True)
+def interval_plant_step(pc, plant, ship, given, j, time_now, evaluate, output, rows, k):
+    """The plant's part of one step of a compiled interval: :func:`plant_step` (the mechanism
+    terms evaluated from ``plant.mass``, ``plant.bias`` with ``evaluate``), the output row
+    ``k`` of ``rows`` when ``output`` (:func:`output_row`), the new state copied into
+    ``plant``'s state arrays. Returns the :class:`StepStatus` of the new state."""
+    code = plant_step(
+        pc.base, pc.top, plant.rotation, plant.translation, plant.xi, plant.hyd, plant.u_valve,
+        plant.g_map, plant.mass, plant.bias, pc.blocks, pc.step, pc.length_min,
+        plant.hyd_constants, evaluate, plant.counters[0] * pc.step, pc.interval,
+        plant.mechanism, pc.neutral_translation, pc.twist_bound, pc.offset_bound,
+        plant.new_rotation, plant.new_translation, plant.new_xi, plant.new_hyd, plant.lengths,
+        plant.rates, plant.force,
+    )  # fmt: skip
+    if code == 4:
+        return code
+    if evaluate:
+        plant.counters[0] = 0
+    plant.counters[0] += 1
+    if output:
+        output_row(pc, plant, ship, given, j, time_now, rows, k)
+    for i in range(3):
+        plant.translation[i] = plant.new_translation[i]
+        for m in range(3):
+            plant.rotation[i, m] = plant.new_rotation[i, m]
+    for i in range(6):
+        plant.xi[i] = plant.new_xi[i]
+    for i in range(plant.hyd.shape[0]):
+        plant.hyd[i] = plant.new_hyd[i]
+    return code
+
+
+class MeasuredShip(NamedTuple):
+    """The ship states the controller's samples of a block get (the true ones with a perfect
+    sensor, else the estimator's), per step of the block (rows of other steps unused)."""
+
+    rotation: np.ndarray  # (n, 3, 3) ship to world
+    position: np.ndarray  # (n, 3) [m]
+    twist: np.ndarray  # (n, 6) ship axes
+    acceleration: np.ndarray  # (n, 6)
+    stamp: np.ndarray  # (n,) the reading's time stamp [s]
+    valid: np.ndarray  # (n,) bool: a finite reading computed ahead
+
+
+class ReferenceArrays(NamedTuple):
+    """The references of a block's measured ship states
+    (:class:`~stewart_pin.reference.ReferenceBlock`'s arrays)."""
+
+    rotations: np.ndarray  # (n, 3, 3) the desired platform in the ship
+    translations: np.ndarray  # (n, 3) [m]
+    twists: np.ndarray  # (n, 6)
+    accelerations: np.ndarray  # (n, 6)
+    leg_lengths: np.ndarray  # (n, 6) [m]
+    leg_rates: np.ndarray  # [m/s]
+    leg_accelerations: np.ndarray  # [m/s^2]
+
+
+class LoopBundle(NamedTuple):
+    """Everything of the loop a law's interval kernel gets (see
+    :class:`controllers.base.CompiledLaw`)."""
+
+    plant_constants: PlantConstants
+    plant: PlantBuffers
+    ship: ShipBlock
+    given: GivenBuffers
+    supervisor: Any  # a SupervisorQuiet (stewart_pin.simulation._supervisor_kernels)
+    measured: MeasuredShip
+    references: ReferenceArrays
+    rows: np.ndarray  # (outputs of the block, ROW_SIZE) the output samples
+    times: np.ndarray  # (n,) the block's step times [s]

@@ -10,10 +10,17 @@ from __future__ import annotations
 
 import math
 
+from typing import NamedTuple
+
+import numpy as np
 from numba import njit
 
 __all__ = [
+    "SupervisorQuiet",
     "guard_check",
+    "guard_commit",
+    "quiet_commit",
+    "quiet_sample_check",
     "pressure_check",
     "quiet_checks",
     "reading_values",
@@ -124,3 +131,105 @@ def quiet_checks(
     if at_limit or tracking_check(lengths, last_legs, tracking_limit, tracking_since):
         return False, load
     return within(reference_legs, low, high), load
+
+
+# ---------------------------------------------------------------------- the compiled loop
+# entries of SupervisorQuiet.scalars
+(Q_LOAD_FILTERED, Q_LOAD_BASELINE, Q_LAST_TIME, Q_TIME_BEFORE, Q_TAKEN, Q_LAST_SAMPLE,
+ Q_SIZE) = range(7)  # fmt: skip
+
+
+class SupervisorQuiet(NamedTuple):
+    """The supervisor's state and thresholds that its quiet samples read and update, as
+    arrays (:meth:`.Supervisor.quiet_bundle`; the arrays are the supervisor's own, so that
+    :meth:`.Supervisor.get_state` sees what the compiled loop wrote, after
+    :meth:`.Supervisor.quiet_sync` has copied back ``scalars``)."""
+
+    previous: np.ndarray  # (24,) the last reading, packed (reading_values)
+    spare: np.ndarray  # (24,) the other buffer
+    last_legs: np.ndarray  # the last reference's leg lengths [m]
+    tracking_since: np.ndarray  # tracking timers (NaN: none runs)
+    lengths_before: np.ndarray  # the legs at the last command [m]
+    speed: np.ndarray  # the guard's work arrays (guard_check)
+    margin_low: np.ndarray
+    margin_high: np.ndarray
+    cut: np.ndarray
+    scalars: np.ndarray  # Q_* entries (the load baseline NaN: none yet)
+    relief: float  # [Pa]
+    cavitation: float  # [Pa]
+    area_1: float  # [m^2]
+    area_2: float  # [m^2]
+    tracking_limit: float  # [m]
+    reference_low: float  # the stroke margin's ends [m]
+    reference_high: float
+    load_change: float  # relative
+    stale_time: float  # [s]
+    supply_low: float  # [Pa]
+    length_min: float  # [m]
+    length_max: float
+    guard_margin: float  # [m]
+    guard_time: float  # [s]
+
+
+@njit(cache=True)
+def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pressures,
+                       lengths, reference_legs, dt, supply):  # fmt: skip
+    """:meth:`.Supervisor.quiet_sample`'s checks after its state's (which the caller made
+    when it built ``sq``): ``(quiet, filtered load, load baseline)``; nothing is updated (see
+    :func:`quiet_commit`)."""
+    if not t - stamp <= sq.stale_time + 1e-12:
+        return False, 0.0, 0.0
+    if math.isfinite(supply) and supply < sq.supply_low:
+        return False, 0.0, 0.0
+    quiet, load = quiet_checks(
+        sq.spare, sq.previous, rotation, position, twist, acceleration, pressures, sq.relief,
+        sq.cavitation, sq.area_1, sq.area_2, lengths, sq.last_legs, sq.tracking_limit,
+        sq.tracking_since, reference_legs, sq.reference_low, sq.reference_high,
+    )  # fmt: skip
+    if not quiet:
+        return False, 0.0, 0.0
+    current = sq.scalars[Q_LOAD_FILTERED]
+    filtered = current + min(1.0, dt / 2.0) * (load - current)
+    baseline = sq.scalars[Q_LOAD_BASELINE]
+    if t >= 2.0:
+        if math.isnan(baseline):
+            baseline = filtered
+        if abs(baseline) > 0 and abs(filtered - baseline) > sq.load_change * abs(baseline):
+            return False, 0.0, 0.0
+    return True, filtered, baseline
+
+
+@njit(cache=True)
+def quiet_commit(sq, filtered, baseline, reference_legs, t, sample):
+    """What :meth:`.Supervisor.quiet_sample` updates on a quiet sample (the two reading
+    buffers swapped by value; ``sample``: its index in the block, for the sync)."""
+    for i in range(sq.previous.shape[0]):
+        value = sq.spare[i]
+        sq.spare[i] = sq.previous[i]
+        sq.previous[i] = value
+    for i in range(sq.last_legs.shape[0]):
+        sq.last_legs[i] = reference_legs[i]
+    sq.scalars[Q_LOAD_FILTERED] = filtered
+    sq.scalars[Q_LOAD_BASELINE] = baseline
+    sq.scalars[Q_LAST_TIME] = t
+    sq.scalars[Q_TAKEN] += 1.0
+    sq.scalars[Q_LAST_SAMPLE] = sample
+
+
+@njit(cache=True)
+def guard_cuts(sq, lengths, u, t):
+    """How many legs :meth:`.Supervisor.command`'s end-stop guard would cut (nothing of the
+    supervisor's state updated; the caller made sure no leg is guarded)."""
+    elapsed = t - sq.scalars[Q_TIME_BEFORE]
+    return guard_check(
+        lengths, sq.lengths_before, elapsed, u, sq.length_min, sq.length_max, sq.guard_margin,
+        sq.guard_time, sq.speed, sq.margin_low, sq.margin_high, sq.cut,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def guard_commit(sq, lengths, t):
+    """What :meth:`.Supervisor.command` updates when it cuts nothing."""
+    for i in range(lengths.shape[0]):
+        sq.lengths_before[i] = lengths[i]
+    sq.scalars[Q_TIME_BEFORE] = t

@@ -360,6 +360,15 @@ class ResultsWriter:
         if len(self._buffer["time"]) >= self._chunk:
             self.flush()
 
+    def append_rows(self, columns: dict[str, Any], count: int) -> None:
+        """``count`` output samples at once: for every name of :data:`SERIES` its values
+        (a 1-D array of ``count``, or ``count`` rows)."""
+        for name in SERIES:
+            self._buffer[name].extend(columns[name])
+        self.samples += count
+        if len(self._buffer["time"]) >= self._chunk:
+            self.flush()
+
     def flush(self) -> None:
         """Write the buffered samples to the partial file.
 

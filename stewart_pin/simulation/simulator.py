@@ -104,6 +104,19 @@ from ..states import ShipState
 from ._step import (
     MECH_SIZE,
     MECH_VALID,
+    ROW_LOOP_RESIDUAL,
+    ROW_POSE_ROTATION,
+    ROW_POSE_TRANSLATION,
+    ROW_TIME,
+    ROW_WIDTH,
+    GivenBuffers,
+    LoopBundle,
+    LoopStatus,
+    MeasuredShip,
+    PlantBuffers,
+    PlantConstants,
+    ReferenceArrays,
+    ShipBlock,
     SAMPLE_CURRENTS,
     SAMPLE_LEGS_DESIRED,
     SAMPLE_POSE_IN_SHIP,
@@ -144,6 +157,7 @@ from .results import (
     write_error,
 )
 from .spec import RunSpec
+from ._supervisor_kernels import Q_LAST_SAMPLE
 from .supervisor import supervisor_from_spec
 
 if TYPE_CHECKING:  # the one controller interface; the loop needs nothing else of controllers
@@ -162,6 +176,18 @@ _OFFSET_BOUND = 1.0
 
 _BLOCK = 2000
 """Integration steps per block (ship motion sampled per block; checkpoints at block starts)."""
+
+
+def _row_columns() -> dict[str, int]:
+    """The first column of each series in the compiled loop's output rows (``ROW_*``)."""
+    columns, at = {}, 0
+    for name, (width, _, _) in SERIES.items():
+        columns[name] = at
+        at += max(width, 1)
+    return columns
+
+
+_ROW_COLUMNS = _row_columns()
 
 
 class LoopState(NamedTuple):
@@ -335,6 +361,8 @@ class Simulator:
         self._sensor_state: ShipState | None = None
         self._references = None  # the references of the block's readings, ahead (or None)
         self._readings = None  # the block's (estimated) readings per sample, ahead (or None)
+        self._measured_block: MeasuredShip | None = None  # their ship states, as arrays
+        self._times_block = np.zeros(0)  # the block's step times [s]
         # the mechanism terms: evaluated every _mechanism_steps steps (see plant_step)
         self._mechanism_steps = int(spec.mechanism_steps)
         self._mechanism_interval = self._mechanism_steps * spec.step
@@ -357,6 +385,9 @@ class Simulator:
         self._last_loop_residual: float | None = None
         self._time_now = 0.0  # the step the loop is at (for the messages of a failure)
         self._imax = self.hydraulics.params.rated_current
+        self.compiled_steps = 0
+        """Integration steps this Simulator took in the compiled loop (the rest: one at a
+        time through the general composition; see ``block_ahead``)."""
 
     # ------------------------------------------------------------------ one step
     def _rk4(self, rotation, translation, xi, hyd, u, ship, ship_qs, j, h, out) -> int:
@@ -609,6 +640,15 @@ class Simulator:
         # an imperfect sensor's readings of the block, measured at once (up to a bad sample;
         # a reading that cannot be built leaves it to the sample's own call); with faults:
         # only ahead, and only when none acts on the sensor
+        self._times_block = times_array
+        self._measured_block = None
+        if self._references is not None:  # (the true states read on time, up to a bad one)
+            valid = np.ones(count, dtype=bool)
+            if bad_sample >= 0:
+                valid[bad_sample:] = False
+            self._measured_block = MeasuredShip(
+                ship.rotation, ship.position, ship.twist, ship.acceleration, times_array, valid
+            )
         self._sensor_block = self._readings = None
         if not self._perfect and (
             faults is None or (self.block_ahead and not faults.acts_on_sensor)
@@ -625,14 +665,14 @@ class Simulator:
     def _block(self, block: int, count: int, state: LoopState, events: list, sink) -> LoopState:
         """The ``count`` steps of one block from ``state``: controller
         samples, plant steps, output samples into ``sink`` ``(writer or None, the series in
-        memory or None, progress callback or None)``. Returns the state at the block's end."""
-        h = self.spec.step
-        ship, bad_sample, times, ship_qs = self._block_ahead(block, count)
-        writer, memory, callback = sink
+        memory or None, progress callback or None)``. Returns the state at the block's end.
+        With a compiled law (:meth:`_compiled_law`) the steps run in the compiled loop
+        (:meth:`_block_compiled`), else one at a time (:meth:`_general_step`)."""
+        ahead = self._block_ahead(block, count)
         pose, xi, hyd, u = state
-        # the state in two sets of buffers of this block, swapped after each step (a step
-        # reads one set and writes the other); nothing kept beyond a step aliases them: an
-        # output sample copies what it keeps, the end state returned is this block's
+        # the state in two sets of buffers of this block, swapped after each general step (a
+        # step reads one set and writes the other); nothing kept beyond a step aliases them:
+        # an output sample copies what it keeps, the end state returned is this block's
         current = (
             np.array(pose.rotation, dtype=float, order="C"),
             np.array(pose.translation, dtype=float),
@@ -640,50 +680,234 @@ class Simulator:
             np.array(hyd, dtype=float),
         )
         spare = (np.empty((3, 3)), np.empty(3), np.empty(6), np.empty(current[3].shape[0]))
-        lengths, rates, force = np.empty(6), np.empty(6), np.empty(6)
-        outputs = (lengths, rates, force)
-        # (the loop's constants and methods as locals: one lookup per block, not per step)
-        substeps, output_every, lock_legs = self.substeps, self.output_every, self.lock_legs
-        supply_changes = self._supply_changes
-        control, rk4 = self._control, self._rk4
-        for j in range(count):
-            step = block + j
-            time_now = self._time_now = times[j]
-            rotation, translation, xi, hyd = current
-            if j == bad_sample:
-                _raise_non_finite(ship, j, time_now)
-            if time_now >= self._next_shift:
-                self._apply_payload(time_now, events)
-            if step % substeps == 0:
-                u = control(time_now, rotation, translation, hyd, ship, j, events)
-            if supply_changes:
-                self._supply_at(time_now)
-            if lock_legs:
-                _, lengths, *_ = legs_kernel(self._base, self._top, rotation, translation, xi)
-                rates, force = _ZERO6, self.hydraulics.force(hyd, lengths, _ZERO6)
-                code = 1
-            else:
-                code = rk4(rotation, translation, xi, hyd, self._u_valve, ship, ship_qs, j, h,
-                           spare + outputs)  # fmt: skip
-            if step % output_every == 0:
-                sample = self._sample(
-                    time_now, rotation, translation, hyd, u, ship, j, ship_qs[j],
-                    lengths.copy(), rates.copy(), force.copy(),
-                    loop=(step % (50 * output_every) == 0),
-                )  # fmt: skip
-                if writer is not None:
-                    writer.append(sample)
-                if memory is not None:
-                    for name, value in sample.items():
-                        memory[name].append(value)
-            if not lock_legs:
-                current, spare = spare, current
-            if code:  # (the compiled step checked the new state: 0 is sound)
-                self._check(time_now + h, current[1], current[2], current[3])
-            if callback is not None:
-                callback(time_now + h)
+        buffers = [current, spare, (np.empty(6), np.empty(6), np.empty(6)), u]
+        if self._compiled_law() is not None:
+            self._block_compiled(block, count, ahead, buffers, events, sink)
+        else:
+            for j in range(count):
+                self._general_step(block, j, ahead, buffers, events, sink)
+        rotation, translation, xi, hyd = buffers[0]
+        return LoopState(pin.SE3(rotation, translation), xi, hyd, buffers[3])
+
+    def _general_step(self, block: int, j: int, ahead, buffers: list, events, sink) -> None:
+        """Step ``j`` of the block through the general composition: the controller sample
+        (:meth:`_control`), the plant step (:meth:`_rk4`), the output sample; ``buffers`` =
+        ``[current, spare, (lengths, rates, forces), u]``, updated."""
+        ship, bad_sample, times, ship_qs = ahead
+        writer, memory, callback = sink
+        h = self.spec.step
+        current, spare, outputs, u = buffers
+        lengths, rates, force = outputs
+        step = block + j
+        time_now = self._time_now = times[j]
         rotation, translation, xi, hyd = current
-        return LoopState(pin.SE3(rotation, translation), xi, hyd, u)
+        if j == bad_sample:
+            _raise_non_finite(ship, j, time_now)
+        if time_now >= self._next_shift:
+            self._apply_payload(time_now, events)
+        if step % self.substeps == 0:
+            u = buffers[3] = self._control(time_now, rotation, translation, hyd, ship, j, events)
+        if self._supply_changes:
+            self._supply_at(time_now)
+        if self.lock_legs:
+            _, lengths, *_ = legs_kernel(self._base, self._top, rotation, translation, xi)
+            rates, force = _ZERO6, self.hydraulics.force(hyd, lengths, _ZERO6)
+            code = 1
+        else:
+            code = self._rk4(rotation, translation, xi, hyd, self._u_valve, ship, ship_qs, j, h,
+                             spare + outputs)  # fmt: skip
+        if step % self.output_every == 0:
+            sample = self._sample(
+                time_now, rotation, translation, hyd, u, ship, j, ship_qs[j],
+                lengths.copy(), rates.copy(), force.copy(),
+                loop=(step % (50 * self.output_every) == 0),
+            )  # fmt: skip
+            if writer is not None:
+                writer.append(sample)
+            if memory is not None:
+                for name, value in sample.items():
+                    memory[name].append(value)
+        if not self.lock_legs:
+            buffers[0], buffers[1] = current, spare = spare, current
+        if code:  # (the compiled step checked the new state: 0 is sound)
+            self._check(time_now + h, current[1], current[2], current[3])
+        if callback is not None:
+            callback(time_now + h)
+
+
+    # ------------------------------------------------------------------ the compiled loop
+    def _compiled_law(self):
+        """Whether this block runs in the compiled loop: the controller offers a compiled law
+        (:meth:`controllers.base.BaseController.compiled_law`; it may decline a sample, which
+        then goes through :meth:`_general_step`), the references of the block's measured ship
+        states are computed ahead, and there is a supervisor, no fault and no leg lock (those
+        run one step at a time). Returns the controller's ``compiled_law`` or None."""
+        offer = getattr(self.controller, "compiled_law", None)
+        if (
+            offer is None
+            or not self.block_ahead
+            or self._references is None
+            or self._measured_block is None
+            or self.faults is not None
+            or self.supervisor is None
+            or self.lock_legs
+        ):
+            return None
+        return offer
+
+    def _compiled_bundles(self, block: int, ahead, buffers: list, rows: np.ndarray):
+        """The compiled loop's bundles from the present state (``None`` when the controller
+        or the supervisor is not in a state the compiled samples start from): ``(law,
+        LoopBundle)``; the arrays are the loop's and its parts' own, updated in place."""
+        law = self.controller.compiled_law(self.controller_period)
+        if law is None:
+            return None
+        quiet = self.supervisor.quiet_bundle()
+        given = self._given_arrays()
+        if quiet is None or given is None:
+            return None
+        ship, _, _, _ = ahead
+        current, spare, (lengths, rates, force), u = buffers
+        nv = self.plant_model.nv
+        plant = PlantBuffers(
+            *current, *spare, lengths, rates, force, self._mechanism,
+            np.array([self._since_evaluation], dtype=np.int64), np.array(self._u_valve,
+            dtype=float), np.array(u, dtype=float), self._hyd_constants, self.dynamics.tree.G,
+            np.zeros((nv, nv)), np.zeros(nv),
+        )  # fmt: skip
+        constants = PlantConstants(
+            self._base, self._top, self.dynamics.blocks, float(self._length_min),
+            float(self.spec.step), float(self._mechanism_interval), self._mechanism_steps,
+            self.substeps, self.output_every, self._neutral_translation, self._rotation_neutral,
+            _TWIST_BOUND, _OFFSET_BOUND, self._rotation_wp, self._position_wp, float(self._imax),
+        )  # fmt: skip
+        taken = GivenBuffers(*(np.array(value, dtype=float, order="C") for value in given))
+        references = self._references
+        loop = LoopBundle(
+            constants, plant, ShipBlock(ship.rotation, ship.position, ship.rpy), taken, quiet,
+            self._measured_block, ReferenceArrays(
+                references.rotations, references.translations, references.twists,
+                references.accelerations, references.leg_lengths, references.leg_rates,
+                references.leg_accelerations,
+            ), rows, self._times_block,
+        )  # fmt: skip
+        return law, loop
+
+    def _compiled_sync(self, law, loop, buffers: list) -> None:
+        """What the compiled samples changed, back into the simulator, the controller and
+        the supervisor (before a general step, at the block's end, on an error)."""
+        plant = loop.plant
+        self._since_evaluation = int(plant.counters[0])
+        self._u_valve = plant.u_valve.copy()
+        buffers[3] = plant.u_sent.copy()
+        self._given = GivenReference(*(value.copy() for value in loop.given))
+        law.sync()
+        measured, references = loop.measured, loop.references
+        j = int(loop.supervisor.scalars[Q_LAST_SAMPLE])
+        self.supervisor.quiet_sync(
+            loop.supervisor,
+            lambda: ShipState.from_arrays_checked(
+                measured.rotation[j], measured.position[j], measured.twist[j],
+                measured.acceleration[j],
+            ),
+            lambda: pin.SE3(references.rotations[j], references.translations[j]),
+        )  # fmt: skip
+
+    def _block_compiled(self, block: int, count: int, ahead, buffers: list, events, sink):
+        """The block's steps in the compiled loop: per mechanism interval the plant's
+        Pinocchio pass, then one compiled call (the law's ``interval`` kernel) for the
+        interval's steps; a sample it gives back goes through :meth:`_general_step`, and the
+        loop goes on after it."""
+        ship, bad_sample, times, ship_qs = ahead
+        h = self.spec.step
+        callback = sink[2]
+        first = (-block) % self.output_every
+        rows = np.empty((max(0, -(-(count - first) // self.output_every)), ROW_WIDTH))
+        samples = np.arange((-block) % self.substeps, count, self.substeps)
+        law_block = None
+        bundles = None
+        k = pushed = 0
+        j = 0
+        stop = count if bad_sample < 0 else bad_sample
+        given_back = -1  # a step the compiled loop gave back (the general path takes it)
+        try:
+            while j < count:
+                if j < stop and bundles is None and j != given_back:
+                    bundles = self._compiled_bundles(block, ahead, buffers, rows)
+                    if bundles is not None and law_block is None:
+                        law_block = bundles[0].block(samples[samples >= j], self._references,
+                                                     self._measured_block)  # fmt: skip
+                if j >= stop or bundles is None or j == given_back:
+                    pushed = self._emit_rows(rows, pushed, k, block, ship_qs, sink)
+                    self._general_step(block, j, ahead, buffers, events, sink)
+                    j += 1
+                    continue
+                law, loop = bundles
+                plant = loop.plant
+                evaluate = bool(
+                    plant.counters[0] >= self._mechanism_steps
+                    or plant.mechanism[MECH_VALID] < 0.5
+                )
+                if evaluate:
+                    mass, bias = self.dynamics.tree_mass_and_bias(
+                        plant.rotation, plant.translation, plant.xi, ship_qs[j], ship.twist[j],
+                        ship.acceleration[j],
+                    )  # fmt: skip
+                    plant.mass[...] = mass
+                    plant.bias[...] = bias
+                started = j
+                status, j, k = law.interval(
+                    loop, law.constants, law.state, law_block, j, stop, block, k, evaluate,
+                    self._supply, self.controller_period,
+                )  # fmt: skip
+                self.compiled_steps += j - started
+                self._time_now = times[min(j, count - 1)]
+                if callback is not None and j > 0:
+                    callback(times[j - 1] + h)
+                if status == LoopStatus.DONE or status == LoopStatus.MECHANISM_DUE:
+                    continue
+                self._compiled_sync(law, loop, buffers)
+                bundles = None
+                given_back = j
+                if status == LoopStatus.SINGULAR:
+                    raise DynamicsError("singular task-space mass matrix")
+                if status == LoopStatus.STATE_CHECK:
+                    self._time_now = times[j - 1]
+                    self._check(times[j - 1] + h, plant.translation, plant.xi, plant.hyd)
+        finally:
+            if bundles is not None:
+                self._compiled_sync(*bundles, buffers)
+            self._emit_rows(rows, pushed, k, block, ship_qs, sink)
+
+    def _emit_rows(self, rows: np.ndarray, start: int, stop: int, block: int, ship_qs,
+                   sink) -> int:  # fmt: skip
+        """The compiled loop's output rows ``start <= k < stop`` into the sink, their loop
+        residuals (Pinocchio, every 50th output sample, as :meth:`_sample`) filled in first.
+        Returns ``stop``."""
+        if stop <= start:
+            return stop
+        writer, memory, _ = sink
+        h = self.spec.step
+        chunk = rows[start:stop]
+        for row in chunk:
+            step = int(round(row[ROW_TIME] / h))
+            if step % (50 * self.output_every) == 0 or self._last_loop_residual is None:
+                pose = pin.SE3(row[ROW_POSE_ROTATION:ROW_POSE_ROTATION + 9].reshape(3, 3),
+                               row[ROW_POSE_TRANSLATION:ROW_POSE_TRANSLATION + 3])  # fmt: skip
+                q = self.plant_model.tree_map_raw(pose, _ZERO6, ship_qs[step - block]).q
+                position_residual, _, _ = self.plant_model.loop_residuals(self._loop_data, q)
+                self._last_loop_residual = float(np.abs(position_residual).max())
+            row[ROW_LOOP_RESIDUAL] = self._last_loop_residual
+        columns = {}
+        for name, (width, _, _) in SERIES.items():
+            column = _ROW_COLUMNS[name]
+            columns[name] = chunk[:, column] if width == 0 else chunk[:, column:column + width]
+        if writer is not None:
+            writer.append_rows(columns, stop - start)
+        if memory is not None:
+            for name, values in columns.items():
+                memory[name].extend(values.tolist() if values.ndim == 1 else values)
+        return stop
 
     def _finish(
         self, writer, memory, keep_series, resume, status, reason, error, stopped_at, state,
@@ -997,6 +1221,8 @@ class Simulator:
         rotations, positions = ship.rotation.copy(), ship.position.copy()
         twists, accelerations = ship.twist.copy(), ship.acceleration.copy()
         readings: list[Any] = [None] * len(times)
+        stamps_used = np.array(times)
+        valid = np.zeros(len(times), dtype=bool)
         for j in range((-block) % self.substeps, len(states), self.substeps):
             state, stamp = states[j], float(stamps[j])
             if faults is not None:  # (no sensor fault: the healthy reading, remembered)
@@ -1008,12 +1234,17 @@ class Simulator:
             readings[j] = reading
             state = reading.ship
             if state is not None:  # (a non-finite one: its reference is never used)
+                valid[j] = True
+                stamps_used[j] = reading.stamp
                 pose = state.pose_ship_in_world
                 rotations[j], positions[j] = pose.rotation, pose.translation
                 twists[j] = state.twist_ship_in_ship.vector
                 accelerations[j] = state.acceleration_ship_in_ship.vector
         self._readings = readings
         self._references = self.reference.block(rotations, positions, twists, accelerations)
+        # the compiled loop's view of the readings (see _compiled_law)
+        self._measured_block = MeasuredShip(rotations, positions, twists, accelerations,
+                                            stamps_used, valid)  # fmt: skip
 
     def _control(
         self, time_now: float, rotation: np.ndarray, translation: np.ndarray, hyd: np.ndarray,

@@ -70,6 +70,14 @@ from ..params.base import Params, option, quantity
 from ..reference import Measurement, Reference
 from ..states import PlatformState, ShipState
 from ._supervisor_kernels import (
+    Q_LAST_SAMPLE,
+    Q_LAST_TIME,
+    Q_LOAD_BASELINE,
+    Q_LOAD_FILTERED,
+    Q_SIZE,
+    Q_TAKEN,
+    Q_TIME_BEFORE,
+    SupervisorQuiet,
     guard_check,
     pressure_check,
     quiet_checks,
@@ -403,6 +411,67 @@ class Supervisor:
         self._remember(reference)
         self._last_time = t
         return True
+
+    def quiet_bundle(self) -> SupervisorQuiet | None:
+        """The state the compiled loop's quiet samples read and update, as arrays
+        (:class:`~._supervisor_kernels.SupervisorQuiet`), when the supervisor is in the state
+        :meth:`quiet_sample` requires (normal mode, no blend, the sensor healthy, a reading, a
+        reference and a load filter held, no pressure timer, no leg guarded, a command
+        before); else None. The arrays are the supervisor's own: call :meth:`quiet_sync` before
+        anything else reads or changes it."""
+        if (
+            self.mode != NORMAL
+            or self._blend is not None
+            or self._sensor_bad_since is not None
+            or self._alpha != 1.0
+            or self._previous_values is None
+            or self._last_pose is None
+            or self._load_filtered is None
+            or self._pressure_since is not None
+            or self._guarded
+            or self._lengths_before is None
+        ):
+            return None
+        p = self.params
+        # (owned arrays: the reference's legs were a view of the block's references)
+        self._last_legs = np.array(self._last_legs, dtype=float)
+        scalars = np.zeros(Q_SIZE)
+        scalars[Q_LOAD_FILTERED] = self._load_filtered
+        baseline = self._load_baseline
+        scalars[Q_LOAD_BASELINE] = math.nan if baseline is None else baseline
+        scalars[Q_LAST_TIME] = self._last_time
+        scalars[Q_TIME_BEFORE] = self._time_before
+        scalars[Q_LAST_SAMPLE] = -1.0
+        speed, margin_low, margin_high, cut = self._guard_buffers
+        return SupervisorQuiet(
+            self._previous_values, self._spare_values, self._last_legs, self._tracking_since,
+            self._lengths_before, speed, margin_low, margin_high, cut, scalars,
+            float(self.relief), float(self.cavitation), float(self._a1), float(self._a2),
+            float(p.tracking_limit), float(self._lo_ref), float(self._hi_ref),
+            float(p.load_change), float(self.stale_time),
+            float(p.supply_low * self.supply_nominal), float(self.lmin), float(self.lmax),
+            float(p.guard_margin), float(p.guard_time),
+        )  # fmt: skip
+
+    def quiet_sync(self, bundle: SupervisorQuiet, ship: Any, pose: Any) -> None:
+        """Take back what the compiled loop's quiet samples changed in ``bundle``: its
+        scalars, and ``ship`` (a :class:`ShipState`) and ``pose`` (a ``pin.SE3``), the last
+        quiet sample's reading and reference pose, built by ``ship()`` and ``pose()`` only
+        when a quiet sample was taken."""
+        s = bundle.scalars
+        self._time_before = float(s[Q_TIME_BEFORE])
+        if s[Q_TAKEN] == 0.0:
+            return
+        self._moved = True
+        self._unchanged_since = None
+        self._pressure_reported = False
+        self._good = ship()
+        self._last_pose = pose()
+        self._load_filtered = float(s[Q_LOAD_FILTERED])
+        baseline = float(s[Q_LOAD_BASELINE])
+        self._load_baseline = None if math.isnan(baseline) else baseline
+        self._last_time = float(s[Q_LAST_TIME])
+        s[Q_TAKEN] = 0.0
 
     def _park(self, t: float, which: str, reason: str) -> None:
         if self.mode == PARK:
