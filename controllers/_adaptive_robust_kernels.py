@@ -11,17 +11,16 @@ the law from :class:`~stewart_pin.dynamics.StewartDynamics` and the design model
 from __future__ import annotations
 
 import math
-
-import numpy as np
 from typing import NamedTuple
 
+import numpy as np
 from numba import njit
 
 from stewart_pin._dynamics_kernels import leg_projection_into, task_projection_into
 from stewart_pin.simulation._step import (
     interval_plant_step,
-    mechanism_due,
     measurement_arrays,
+    mechanism_due,
     take_given,
 )
 from stewart_pin.simulation._supervisor_kernels import (

@@ -9,7 +9,6 @@ one pass and leave the decisions (events, modes) to the supervisor's Python code
 from __future__ import annotations
 
 import math
-
 from typing import NamedTuple
 
 import numpy as np

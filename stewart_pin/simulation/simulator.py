@@ -109,14 +109,6 @@ from ._step import (
     ROW_POSE_TRANSLATION,
     ROW_TIME,
     ROW_WIDTH,
-    GivenBuffers,
-    LoopBundle,
-    LoopStatus,
-    MeasuredShip,
-    PlantBuffers,
-    PlantConstants,
-    ReferenceArrays,
-    ShipBlock,
     SAMPLE_CURRENTS,
     SAMPLE_LEGS_DESIRED,
     SAMPLE_POSE_IN_SHIP,
@@ -126,6 +118,14 @@ from ._step import (
     SPLIT_SENSING,
     SPLIT_SHIP_USED,
     SPLIT_TRACKING,
+    GivenBuffers,
+    LoopBundle,
+    LoopStatus,
+    MeasuredShip,
+    PlantBuffers,
+    PlantConstants,
+    ReferenceArrays,
+    ShipBlock,
     StepStatus,
     finite_vector,
     measurement_arrays,
@@ -134,6 +134,7 @@ from ._step import (
     split_row,
     state_check,
 )
+from ._supervisor_kernels import Q_LAST_SAMPLE
 from .checkpoint import (
     CHECKPOINT,
     CheckpointError,
@@ -157,7 +158,6 @@ from .results import (
     write_error,
 )
 from .spec import RunSpec
-from ._supervisor_kernels import Q_LAST_SAMPLE
 from .supervisor import supervisor_from_spec
 
 if TYPE_CHECKING:  # the one controller interface; the loop needs nothing else of controllers
@@ -385,6 +385,7 @@ class Simulator:
         self._last_loop_residual: float | None = None
         self._time_now = 0.0  # the step the loop is at (for the messages of a failure)
         self._imax = self.hydraulics.params.rated_current
+        self._interval_entry = None  # (a law's interval kernel, its entry point)
         self.compiled_steps = 0
         """Integration steps this Simulator took in the compiled loop (the rest: one at a
         time through the general composition; see ``block_ahead``)."""
@@ -856,11 +857,16 @@ class Simulator:
                     plant.mass[...] = mass
                     plant.bias[...] = bias
                 started = j
-                status, j, k = law.interval(
+                interval = self._interval_entry
+                if interval is None or interval[0] is not law.interval:
+                    interval = (law.interval, law.interval)
+                status, j, k = interval[1](
                     loop, law.constants, law.state, law_block, j, stop, block, k, evaluate,
                     self._supply, self.controller_period,
                 )  # fmt: skip
                 self.compiled_steps += j - started
+                if interval[1] is law.interval:  # (compiled or loaded now: its entry point)
+                    self._interval_entry = (law.interval, _entry_point(law.interval))
                 self._time_now = times[min(j, count - 1)]
                 if callback is not None and j > 0:
                     callback(times[j - 1] + h)
@@ -1449,6 +1455,21 @@ class Simulator:
             time_now,
             {"translation": translation.tolist()},
         )
+
+
+def _entry_point(kernel: Any) -> Any:
+    """The compiled entry point of a kernel compiled for one signature, else the kernel.
+
+    numba's dispatcher computes the type of every argument at each call: for the compiled
+    loop's bundles (about a hundred arrays in named tuples) that costs ~50 us a call, more than
+    the interval's arithmetic (measured: 75 us through the dispatcher, 22 us through the entry
+    point, which unboxes the arguments by the types it was compiled for). The loop builds its
+    bundles of the same types at every call (C-ordered float arrays; the kernel rules of
+    ARCHITECTURE.md), so the one compilation is the one that fits."""
+    signatures = getattr(kernel, "signatures", ())
+    if len(signatures) != 1:
+        return kernel
+    return kernel.overloads[signatures[0]].entry_point
 
 
 def _can_checkpoint(controller: Any) -> bool:
