@@ -35,9 +35,6 @@ from ._base_kernels import all_finite, load_pressures
 from ._filters_kernels import tracker_update_into
 
 __all__ = [
-    "ArcBlock",
-    "ArcConstants",
-    "ArcState",
     "arc_interval",
     "arc_step",
     "arc_step_projected",

@@ -11,6 +11,8 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "all_finite",
+    "load_pressures",
     "checked_load_pressures",
     "saturate",
 ]

@@ -9,6 +9,7 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "tracker_update_into",
     "tracker_update",
     "tracker_update_mean_input",
 ]

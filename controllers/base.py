@@ -64,7 +64,7 @@ class CompiledLaw(NamedTuple):
     the controller is stepped from Python at every sample, in the same loop.
 
     Attributes:
-        interval: The law's interval kernel (numba), ``interval(loop, constants, state, block,
+        interval: The law's interval kernel (compiled), ``interval(loop, constants, state, block,
             j0, stop, step0, row, evaluate, supply, dt) -> (status, next step, next row)``:
             the steps ``j0 <= j < stop`` of a block with this law's samples, composed from
             the loop's step kernels (:mod:`stewart_pin.simulation._step`: ``loop`` is a

@@ -72,6 +72,8 @@ def test_an_adaptive_robust_run_compiles_every_kernel_once():
     compiled = _compiled("adaptive-robust")
     assert compiled["controllers._adaptive_robust_kernels.arc_step"], "the probe ran no ARC step"
     assert compiled["stewart_pin.simulation._step.plant_step"], "the probe ran no plant step"
+    # the compiled loop (one kernel per mechanism interval) and its parts, once each
+    assert compiled["controllers._adaptive_robust_kernels.arc_interval"], "no compiled loop"
     copies = {
         name: signatures
         for name, signatures in compiled.items()
@@ -90,7 +92,9 @@ def test_a_run_with_a_motion_sensor_compiles_every_kernel_once():
     (a read-only array where others pass a writable one is another type too)."""
     compiled = _compiled("adaptive-robust", "mru-high-grade")
     assert compiled["stewart_pin.ship._motion_kernels.ship_state_kernel"], "no ship state built"
-    assert compiled["controllers._adaptive_robust_kernels.arc_step_projected"], "no knots"
+    # (the knots ahead, the compiled loop on the estimator's readings)
+    assert compiled["controllers._adaptive_robust_kernels.model_terms_knot_ahead"], "no knots"
+    assert compiled["controllers._adaptive_robust_kernels.arc_interval"], "no compiled loop"
     copies = {
         name: signatures
         for name, signatures in compiled.items()

@@ -15,6 +15,14 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "Q_LAST_SAMPLE",
+    "Q_LAST_TIME",
+    "Q_LOAD_BASELINE",
+    "Q_LOAD_FILTERED",
+    "Q_SIZE",
+    "Q_TAKEN",
+    "Q_TIME_BEFORE",
+    "guard_cuts",
     "SupervisorQuiet",
     "guard_check",
     "guard_commit",

@@ -48,6 +48,14 @@ sample at a time through the general composition) and find the series and events
 bit: ideal, supervisor-reduced, sensor, sensor and supervisor-reduced, a valve fault, a sensor
 fault.
 
+The compiled loop (README, "The compiled loop"): with a controller that offers a compiled law
+(:meth:`controllers.base.BaseController.compiled_law`), the references ahead, a supervisor and
+no fault, the steps between two of the plant's Pinocchio passes run in one compiled call
+(:meth:`_block_compiled`: the measurement, the supervisor's quiet checks, the law, the guard,
+the RK4 step, the output rows); a sample it gives back goes through :meth:`_general_step`, the
+one-step-at-a-time composition. ``tests/simulation/test_compiled_loop.py`` checks it against
+``block_ahead=False`` bit for bit.
+
 One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
 sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
 -> supervisor's reference -> controller -> command faults -> supervisor's command guard ->
@@ -1460,7 +1468,7 @@ class Simulator:
 def _entry_point(kernel: Any) -> Any:
     """The compiled entry point of a kernel compiled for one signature, else the kernel.
 
-    numba's dispatcher computes the type of every argument at each call: for the compiled
+    The compiler's dispatcher types every argument at each call: for the compiled
     loop's bundles (about a hundred arrays in named tuples) that costs ~50 us a call, more than
     the interval's arithmetic (measured: 75 us through the dispatcher, 22 us through the entry
     point, which unboxes the arguments by the types it was compiled for). The loop builds its
