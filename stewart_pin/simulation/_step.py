@@ -32,7 +32,6 @@ __all__ = [
     "ShipBlock",
     "interval_plant_step",
     "mechanism_due",
-    "output_row",
     "take_given",
     "ROW_CURRENTS",
     "ROW_LEGS_REFERENCE",
