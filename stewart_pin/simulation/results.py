@@ -47,6 +47,7 @@ import os
 import re
 import signal
 import socket
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -425,43 +426,62 @@ class ResultsWriter:
                 self._give_up({"status": "partial", "samples": self.samples, **extra})
                 return self.directory
             try:
-                self.flush()
-                self._file.attrs["status"] = status
-                self._file.close()
-            except (OSError, RuntimeError, ValueError) as error:
-                raise write_error(self._partial, error) from None
-            _closing_stage("closed")
-            if metrics is not None:
-                self._atomic(self.directory / "metrics.json", _json_dumps(metrics))
-            _closing_stage("metrics")
-            self._atomic(self.directory / "events.json", _json_dumps(events))
-            _closing_stage("events")
-            try:
-                os.replace(self._partial, self.directory / _SERIES)
-            except OSError as error:
-                raise write_error(self.directory / _SERIES, error) from None
-            _closing_stage("renamed")
-            self._write_status({"status": status, "samples": self.samples, **extra})
-            _closing_stage("status")
+                self._close_in_order(metrics, events, status, extra)
+            except Exception as error:  # (a write error, or a bug: never left "running")
+                self.broken = True
+                with contextlib.suppress(Exception):
+                    self._file.close()
+                with contextlib.suppress(ResultsWriteError):
+                    self._write_status(
+                        {"status": "partial", "samples": self.samples, "reason": str(error)}
+                    )
+                raise
             if status == "complete":
-                checkpoint = self.directory / _CHECKPOINT
-                try:
-                    checkpoint.unlink(missing_ok=True)
-                except OSError as error:  # (the run is complete; the checkpoint is left over)
-                    raise write_error(checkpoint, error) from None
+                self._remove_checkpoint()
             _closing_stage("checkpoint_removed")
-        except Exception as error:  # (a write error, or a bug: never left "running")
-            self.broken = True
-            with contextlib.suppress(Exception):
-                self._file.close()
-            with contextlib.suppress(ResultsWriteError):
-                self._write_status(
-                    {"status": "partial", "samples": self.samples, "reason": str(error)}
-                )
-            raise
         finally:
             self.lock.release()
         return self.directory
+
+    def _close_in_order(
+        self, metrics: dict[str, Any] | None, events: list[dict[str, Any]], status: str,
+        extra: dict[str, Any],
+    ) -> None:  # fmt: skip
+        """The closing up to the status (see :meth:`close`); any failure leaves it partial."""
+        try:
+            self.flush()
+            self._file.attrs["status"] = status
+            self._file.close()
+        except (OSError, RuntimeError, ValueError) as error:
+            raise write_error(self._partial, error) from None
+        _closing_stage("closed")
+        if metrics is not None:
+            self._atomic(self.directory / "metrics.json", _json_dumps(metrics))
+        _closing_stage("metrics")
+        self._atomic(self.directory / "events.json", _json_dumps(events))
+        _closing_stage("events")
+        try:
+            os.replace(self._partial, self.directory / _SERIES)
+        except OSError as error:
+            raise write_error(self.directory / _SERIES, error) from None
+        _closing_stage("renamed")
+        self._write_status({"status": status, "samples": self.samples, **extra})
+        _closing_stage("status")
+
+    def _remove_checkpoint(self) -> None:
+        """A complete run's checkpoint removed. The status already says complete, and a
+        complete directory is read (and refused for resume) whether its checkpoint is there or
+        not, so a failure here leaves only a stale file: a warning, not a partial run."""
+        checkpoint = self.directory / _CHECKPOINT
+        try:
+            checkpoint.unlink(missing_ok=True)
+        except OSError as error:
+            warnings.warn(
+                f"the run in {self.directory} is complete, but its checkpoint {checkpoint} "
+                f"could not be removed ({error}); it is a leftover, safe to delete",
+                ResourceWarning,
+                stacklevel=3,
+            )
 
     def _atomic(self, path: Path, text: str) -> None:
         try:

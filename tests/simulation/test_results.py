@@ -6,13 +6,16 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import h5py
 import pytest
 
 from stewart_pin.errors import ResultsError
 from stewart_pin.simulation import ResultsWriter, Simulator, ValvesClosed, paper_run_spec
+from stewart_pin.simulation.checkpoint import CHECKPOINT
 from stewart_pin.simulation.lock import LOCK_FILE
+from stewart_pin.simulation.results import directory_state, load_results
 
 
 def _open_files() -> int:
@@ -84,3 +87,28 @@ def test_a_sound_file_reopens_cut_back_to_the_samples_asked(finished, tmp_path):
     finally:
         writer.abandon()
     assert _open_files() == before
+
+
+def test_a_complete_run_whose_checkpoint_cannot_be_removed_stays_complete(tmp_path, monkeypatch):
+    """The status says complete before the checkpoint goes; a checkpoint that cannot be
+    removed (here: unlink refused) is a leftover to warn about, not a reason to mark the run
+    partial: its series, metrics and events are all written."""
+    spec = paper_run_spec("roll-sine", "pid", 0.4).replace(
+        transient=0.1, output_rate=100.0, checkpoint_interval=0.1
+    )
+    out = tmp_path / "run"
+    real_unlink = Path.unlink
+
+    def refuse_checkpoint(path, *args, **kwargs):
+        if path.name == CHECKPOINT:
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_unlink(path, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "unlink", refuse_checkpoint)
+    with pytest.warns(ResourceWarning, match="leftover"):
+        Simulator(spec, ValvesClosed()).run(out)
+    monkeypatch.undo()
+    assert (out / CHECKPOINT).exists()
+    assert directory_state(out)["state"] == "complete"
+    assert load_results(out).status["status"] == "complete"
+    assert not (out / LOCK_FILE).exists()
