@@ -843,6 +843,10 @@ class Simulator:
             while j < count:
                 if j < stop and bundles is None and j != given_back:
                     bundles = self._compiled_bundles(block, ahead, buffers, rows)
+                    # new bundle objects: their first call is typed by the dispatcher, which
+                    # checks every argument (and compiles if a type differs); the entry point
+                    # (no checks) serves only the later calls on these same objects
+                    self._interval_entry = None
                     if bundles is not None and law_block is None:
                         law_block = bundles[0].block(samples[samples >= j], self._references,
                                                      self._measured_block)  # fmt: skip
@@ -1471,9 +1475,10 @@ def _entry_point(kernel: Any) -> Any:
     The compiler's dispatcher types every argument at each call: for the compiled
     loop's bundles (about a hundred arrays in named tuples) that costs ~50 us a call, more than
     the interval's arithmetic (measured: 75 us through the dispatcher, 22 us through the entry
-    point, which unboxes the arguments by the types it was compiled for). The loop builds its
-    bundles of the same types at every call (C-ordered float arrays; the kernel rules of
-    ARCHITECTURE.md), so the one compilation is the one that fits."""
+    point, which unboxes the arguments by the types it was compiled for, checking only the
+    arrays' item sizes). So the loop calls it only with bundle objects the dispatcher has
+    typed: the first call on each new set of bundles goes through the dispatcher, the entry
+    point serves the later calls on the same objects (their arrays written in place)."""
     signatures = getattr(kernel, "signatures", ())
     if len(signatures) != 1:
         return kernel
