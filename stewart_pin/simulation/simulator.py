@@ -81,6 +81,7 @@ runs once (a second :meth:`Simulator.run` is refused: it would start from the fi
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time as wallclock
 from collections.abc import Callable
@@ -298,6 +299,14 @@ class Simulator:
             has nothing to do through its one-check path (:meth:`.Supervisor.quiet_sample`).
             False: one sample at a time through the general composition (the reference the
             tests compare the fast path against; the results are the same, bit for bit).
+        blas_threads: The threads the BLAS and OpenMP pools (NumPy's OpenBLAS, MKL) may use
+            while :meth:`run` runs (``threadpoolctl``; restored after): 1 by default. The
+            loop's matrix products are small (a ship block's harmonics, 5x5 filter matrices),
+            where a second BLAS thread only adds its hand-over: on a 2-core machine with other
+            work, a head-sea run took 1.6x longer with OpenBLAS's 2 threads than with 1
+            (``benchmarks/bench_simulation.py``); and a campaign runs one process per core
+            already. The results do not depend on it (each product's sums keep their order).
+            None: the pools as they are.
     """
 
     def __init__(
@@ -308,9 +317,17 @@ class Simulator:
         faults: Any | None = None,
         lock_legs: bool = False,
         block_ahead: bool = True,
+        blas_threads: int | None = 1,
     ) -> None:
         self.spec = spec
         self.block_ahead = bool(block_ahead)
+        if blas_threads is not None and (
+            isinstance(blas_threads, bool) or not isinstance(blas_threads, int) or blas_threads < 1
+        ):
+            raise SimulationError(
+                f"blas_threads must be a whole number >= 1, or None, got {blas_threads!r}"
+            )
+        self.blas_threads = blas_threads
         self.lock_legs = lock_legs
         self.controller = controller
         self._used = False  # run() once per Simulator (a second run would start from the end)
@@ -487,7 +504,7 @@ class Simulator:
         self._used = True  # (a run refused before this point, e.g. a bad checkpoint: not used)
         self.stale_lock = writer.lock.stale if writer is not None else None
         try:
-            with DeferredInterrupts() as interrupts:
+            with DeferredInterrupts() as interrupts, _blas_limited(self.blas_threads):
                 result = self._loop(
                     writer, progress, keep_series, resume, n_steps, start_step, state, events,
                     wall_before, interrupts,
@@ -1467,6 +1484,15 @@ class Simulator:
             time_now,
             {"translation": translation.tolist()},
         )
+
+
+def _blas_limited(threads: int | None):
+    """A context limiting the BLAS/OpenMP pools to ``threads`` (None: a no-op context)."""
+    if threads is None:
+        return contextlib.nullcontext()
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=threads)
 
 
 def _entry_point(kernel: Any) -> Any:
