@@ -15,12 +15,13 @@ from __future__ import annotations
 import abc
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from ..states import ShipState
 
-__all__ = ["EstimatedReading", "ShipMotionEstimator"]
+__all__ = ["EstimatedReading", "ShipMotionEstimator", "ShipSamples"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,35 @@ class EstimatedReading:
     nan: bool = False
 
 
+class ShipSamples(NamedTuple):
+    """A block of ship-state readings as arrays (C-ordered), one row per sample: what a
+    healthy sensor delivered at a block's controller samples, or an estimator's estimates of
+    them (:meth:`ShipMotionEstimator.readings_block`).
+
+    Attributes:
+        rotations: (m, 3, 3) ship-to-world rotations.
+        positions: (m, 3) ship origins in the world [m].
+        twists: (m, 6) body twists (linear, angular; ship axes) [m/s, rad/s].
+        accelerations: (m, 6) body accelerations [m/s^2, rad/s^2].
+        stamps: (m,) the stamps [s] (as :attr:`EstimatedReading.stamp`).
+        nan: (m,) bool: the sample is non-finite (an estimator's output: the raw sample went
+            on flagged, as :attr:`EstimatedReading.nan`).
+    """
+
+    rotations: np.ndarray
+    positions: np.ndarray
+    twists: np.ndarray
+    accelerations: np.ndarray
+    stamps: np.ndarray
+    nan: np.ndarray
+
+    def state(self, i: int) -> ShipState:
+        """Sample ``i`` as a ship state (unchecked: a flagged sample may hold NaN)."""
+        return ShipState.from_arrays_checked(
+            self.rotations[i], self.positions[i], self.twists[i], self.accelerations[i]
+        )
+
+
 class ShipMotionEstimator(abc.ABC):
     """The estimator interface (see the module docstring)."""
 
@@ -50,6 +80,30 @@ class ShipMotionEstimator(abc.ABC):
     @abc.abstractmethod
     def reading(self, t: float, reading) -> EstimatedReading:
         """The estimate at controller time ``t`` [s] from the sensor's ``reading``."""
+
+    def readings_block(self, times: np.ndarray, readings: ShipSamples) -> ShipSamples:
+        """The estimates at controller times ``times`` (m,) [s] of the sensor's healthy
+        readings ``readings`` (fresh ones; a flagged one has ``nan``), in order: what
+        :meth:`reading` returns one at a time, as arrays, the estimator's state after the
+        last one the same. This default calls :meth:`reading` per sample; an estimator may
+        compute the block at once (the Kalman filter compiles it)."""
+        out = ShipSamples(
+            np.array(readings.rotations, dtype=float, order="C"),
+            np.array(readings.positions, dtype=float), np.array(readings.twists, dtype=float),
+            np.array(readings.accelerations, dtype=float),
+            np.array(readings.stamps, dtype=float), np.array(readings.nan, dtype=bool),
+        )  # fmt: skip
+        for i, t in enumerate(np.asarray(times, dtype=float).tolist()):
+            given = EstimatedReading(
+                readings.state(i), float(readings.stamps[i]), True, bool(readings.nan[i])
+            )
+            estimate = self.reading(t, given)
+            if estimate.ship is not None:
+                rotation, position, twist, acceleration = estimate.ship.arrays()
+                out.rotations[i], out.positions[i] = rotation, position
+                out.twists[i], out.accelerations[i] = twist, acceleration
+            out.stamps[i], out.nan[i] = estimate.stamp, estimate.nan
+        return out
 
     @abc.abstractmethod
     def reset(self) -> None:

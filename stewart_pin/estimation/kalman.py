@@ -108,7 +108,8 @@ from ..params import Params, array_field, option, quantity
 from ..ship.motion import state_from_coordinates
 from ..ship.sensor import MotionSensorParams
 from ..states import ShipState
-from .base import EstimatedReading, ShipMotionEstimator
+from . import _kalman_kernels as kernels
+from .base import EstimatedReading, ShipMotionEstimator, ShipSamples
 
 __all__ = ["WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
 
@@ -465,15 +466,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         ``_ADAPT_PRIOR`` s; the wave model's intensity scaled to it within
         ``[adapt_floor^2, 1]`` of the design's."""
         weight = dt if dt > 0.0 else 1.0 / max(self.sensor.sample_rate, 1.0)
-        key = int(round(weight * 1e9))
-        cached = self._match_models.get(key)
-        if cached is None:
-            lp_a, lp_b = self._match
-            phi = expm(lp_a * key * 1e-9)
-            cached = (phi, np.linalg.solve(lp_a, (phi - np.eye(2)) @ lp_b))  # (held input)
-            if len(self._match_models) < 4096:
-                self._match_models[key] = cached
-        phi, gamma = cached
+        phi, gamma = self._match_model(int(round(weight * 1e9)))
         level = self._level
         level[3:] = phi @ level[3:] + np.outer(gamma, acceleration)
         y = level[3]
@@ -487,6 +480,18 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         scale = np.clip(variance / self._acc_design, self.params.adapt_floor**2, 1.0)
         group = self._groups["translation"]
         group.intensity[:2, 0] = group.design[:2, 0] * scale[:2]  # (surge and sway only)
+
+    def _match_model(self, key: int) -> tuple[np.ndarray, np.ndarray]:
+        """The matching low-pass moved over ``key`` ns with its input held: ``Phi`` (2, 2)
+        and the input's column (2,) (cached per ns)."""
+        cached = self._match_models.get(key)
+        if cached is None:
+            lp_a, lp_b = self._match
+            phi = expm(lp_a * key * 1e-9)
+            cached = (phi, np.linalg.solve(lp_a, (phi - np.eye(2)) @ lp_b))  # (held input)
+            if len(self._match_models) < 4096:
+                self._match_models[key] = cached
+        return cached
 
     def coordinates(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The coordinates ``(q, q', q'')`` (3, 6) at time ``t`` [s] and their covariance
@@ -558,6 +563,177 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         else:
             q = self._output.step(t, *self._target(t))
         return EstimatedReading(state_from_coordinates(q[0], q[1], q[2]), stamp, fresh)
+
+    # ------------------------------------------------------------------ a block at once
+    def readings_block(self, times: np.ndarray, readings: ShipSamples) -> ShipSamples:
+        """:meth:`reading` at each of ``times`` (m,) [s] for the healthy readings
+        ``readings``, compiled (:func:`~._kalman_kernels.estimate_block`, the same steps in
+        plain loops: the estimates and the state after the block agree with the per-sample
+        path to rounding, see the tests). A flagged (``nan``) or non-finite reading goes on
+        unchanged with ``nan`` set and never enters the state."""
+        times = np.ascontiguousarray(times, dtype=float)
+        m = times.shape[0]
+        arrays = kernels.ReadingArrays(
+            times, np.ascontiguousarray(readings.rotations, dtype=float),
+            np.ascontiguousarray(readings.positions, dtype=float),
+            np.ascontiguousarray(readings.twists, dtype=float),
+            np.ascontiguousarray(readings.accelerations, dtype=float),
+            np.ascontiguousarray(readings.stamps, dtype=float),
+            np.ascontiguousarray(readings.nan, dtype=np.bool_),
+            np.empty((m, 3, 3)), np.empty((m, 3)), np.empty((m, 6)), np.empty((m, 6)),
+            np.empty(m, dtype=np.bool_),
+        )  # fmt: skip
+        block = self._block_tables()
+        state = self._kernel_state()
+        spare = kernels.FilterState(*(
+            kernels.GroupState(*(a.copy() for a in v)) if isinstance(v, tuple) else v.copy()
+            for v in state
+        ))  # fmt: skip
+        start = 0
+        while True:
+            status, start, table, key = kernels.estimate_block(
+                block.constants, block.translation, block.rotation, state, spare, arrays, start
+            )
+            if status == kernels.BlockStatus.DONE:
+                break
+            block.add(self, int(table), int(key))
+        self._set_kernel_state(state)
+        rejected = arrays.out_nan
+        out = ShipSamples(
+            arrays.out_rotations, arrays.out_positions, arrays.out_twists,
+            arrays.out_accelerations, arrays.stamps.copy(), rejected,
+        )  # fmt: skip
+        if rejected.any():  # (the raw sample goes on, flagged)
+            for given, estimated in zip(arrays[1:5], out[:4], strict=True):
+                estimated[rejected] = given[rejected]
+        return out
+
+    def _block_tables(self) -> _KernelTables:
+        tables = getattr(self, "_kernel_tables", None)
+        if tables is None:
+            tables = self._kernel_tables = _KernelTables(self)
+        return tables
+
+    def _kernel_state(self) -> kernels.FilterState:
+        """The state as the kernel's arrays (copies)."""
+
+        def group(g: _Group) -> kernels.GroupState:
+            return kernels.GroupState(
+                np.array(g.x, dtype=float, order="C"), np.array(g.p, dtype=float, order="C"),
+                np.array(g.intensity, dtype=float, order="C"),
+            )  # fmt: skip
+
+        output = self._output
+        return kernels.FilterState(
+            group(self._groups["translation"]), group(self._groups["rotation"]),
+            np.array([self._tau, self._stamp, self._hold_from, self._last_time]),
+            np.array(self._values, dtype=float), np.array([self._rejected], dtype=np.int64),
+            np.array(self._level, dtype=float, order="C"),
+            np.array(output.state, dtype=float, order="C"),
+            np.array(output.target, dtype=float, order="C"),
+            np.array(output.jerk, dtype=float), np.array([output.time], dtype=float),
+        )  # fmt: skip
+
+    def _set_kernel_state(self, state: kernels.FilterState) -> None:
+        for name, group in (("translation", state.translation), ("rotation", state.rotation)):
+            g = self._groups[name]
+            g.x, g.p, g.intensity = group.x, group.p, group.intensity
+        self._tau, self._stamp, self._hold_from, self._last_time = state.clock.tolist()
+        self._values = state.values
+        self._rejected = int(state.rejected[0])
+        self._level = state.level
+        output = self._output
+        output.state, output.target, output.jerk = (
+            state.output, state.output_target, state.output_jerk
+        )  # fmt: skip
+        output.time = float(state.output_time[0])
+
+
+class _KernelTables:
+    """The compiled block's fixed model (per group: the measurement channels, the design
+    intensities) and its tables of ``Phi(dt)``, unit process noises and matching low-pass,
+    filled on demand from the NumPy caches (:meth:`_Group._unit_model`,
+    :meth:`_Group.transition`, :meth:`WaveKalmanEstimator._match_model`: the same matrices)."""
+
+    _CAPACITY = 8  # entries at first (doubled when full; a run uses about 6 per table)
+
+    def __init__(self, estimator: WaveKalmanEstimator) -> None:
+        params, output = estimator.params, estimator._output
+        self._tables: dict[int, tuple] = {}
+        self._models = {}
+        for index, name, offset in ((0, "translation", 0), (1, "rotation", 3)):
+            g = estimator._groups[name]
+            channels = estimator.channels[name]
+            n, sources = g.a.shape[0], g.g.shape[1]
+            self._tables[2 * index] = self._empty(n, sources)
+            self._tables[2 * index + 1] = self._empty(n, 1)
+            self._models[name] = (
+                g.k, np.array(g.a[g.k + 2], dtype=float),
+                np.array([h for h, _, _ in channels], dtype=float).reshape(-1, n),
+                np.array([k for _, k, _ in channels], dtype=np.int64),
+                np.array([v for _, _, v in channels], dtype=float),
+                np.array(g.design, dtype=float, order="C"), offset,
+            )  # fmt: skip
+        capacity = self._CAPACITY
+        self._match = kernels.MatchTable(
+            np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros((capacity, 2, 2)), np.zeros((capacity, 2)),
+        )  # fmt: skip
+        self._constants = (
+            float(estimator.sensor.latency), bool(params.predict),
+            float(params.output_bandwidth), float(output.w), np.array(output.gains, dtype=float),
+            float(params.adapt_time), float(params.adapt_floor), float(_ADAPT_PRIOR),
+            float(estimator.sensor.sample_rate),
+            np.broadcast_to(np.asarray(estimator._r_acc, dtype=float), (3,)).copy(),
+            np.broadcast_to(np.asarray(estimator._acc_design, dtype=float), (3,)).copy(),
+        )  # fmt: skip
+        self._bundle()
+
+    @classmethod
+    def _empty(cls, n: int, sources: int) -> kernels.ModelTable:
+        capacity = cls._CAPACITY
+        return kernels.ModelTable(
+            np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros((capacity, n, n)), np.zeros((capacity, sources, n, n)),
+        )  # fmt: skip
+
+    def _bundle(self) -> None:
+        t, r = self._models["translation"], self._models["rotation"]
+        self.translation = kernels.GroupModel(*t, self._tables[0], self._tables[1])
+        self.rotation = kernels.GroupModel(*r, self._tables[2], self._tables[3])
+        self.constants = kernels.FilterConstants(*self._constants, self._match)
+
+    @staticmethod
+    def _append(table, key: int, *values: np.ndarray):
+        """``table`` with ``key -> values`` added (a table twice the size when full)."""
+        count = int(table.count[0])
+        if count == table.keys.shape[0]:
+            table = type(table)(
+                np.concatenate([table.keys, np.zeros_like(table.keys)]), table.count,
+                *(np.concatenate([a, np.zeros_like(a)]) for a in table[2:]),
+            )  # fmt: skip
+        table.keys[count] = key
+        for array, value in zip(table[2:], values, strict=True):
+            array[count] = value
+        table.count[0] = count + 1
+        return table
+
+    def add(self, estimator: WaveKalmanEstimator, table: int, key: int) -> None:
+        """Add the entry of ``key`` [ns] to table ``table`` (a :class:`~._kalman_kernels.Table`)."""
+        dt = key * 1e-9
+        if table == kernels.Table.MATCH:
+            self._match = self._append(self._match, key, *estimator._match_model(key))
+        else:
+            group = estimator._groups["translation" if table < 2 else "rotation"]
+            if table % 2 == 0:
+                phi, units = group._unit_model(dt)
+                self._tables[table] = self._append(self._tables[table], key, phi, units)
+            else:
+                phi = group.transition(dt)
+                self._tables[table] = self._append(
+                    self._tables[table], key, phi, np.zeros((1, 1, 1))
+                )
+        self._bundle()
 
 
 def _wave_model(wb: float, zeta: float, wh: float, wl: float | None):
