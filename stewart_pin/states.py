@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -33,6 +33,7 @@ from .errors import NonFiniteError
 
 __all__ = [
     "ShipState",
+    "ShipSamples",
     "PlatformState",
     "rotation_from_rpy",
     "rpy_from_rotation",
@@ -134,6 +135,35 @@ class ShipState:
         v, w = self.twist_ship_in_ship.linear, self.twist_ship_in_ship.angular
         a = self.acceleration_ship_in_ship.linear
         return self.pose_ship_in_world.rotation @ (a + np.cross(w, v))
+
+
+class ShipSamples(NamedTuple):
+    """A block of ship-state readings as arrays (C-ordered), one row per sample: what a
+    healthy sensor delivered at a block's controller samples, or an estimator's estimates of
+    them (:meth:`~stewart_pin.estimation.base.ShipMotionEstimator.readings_block`).
+
+    Attributes:
+        rotations: (m, 3, 3) ship-to-world rotations.
+        positions: (m, 3) ship origins in the world [m].
+        twists: (m, 6) body twists (linear, angular; ship axes) [m/s, rad/s].
+        accelerations: (m, 6) body accelerations [m/s^2, rad/s^2].
+        stamps: (m,) the stamps [s] (as an estimated reading's).
+        nan: (m,) bool: the sample is non-finite (an estimator's output: the raw sample went
+            on flagged, as an estimated reading's).
+    """
+
+    rotations: np.ndarray
+    positions: np.ndarray
+    twists: np.ndarray
+    accelerations: np.ndarray
+    stamps: np.ndarray
+    nan: np.ndarray
+
+    def state(self, i: int) -> ShipState:
+        """Sample ``i`` as a ship state (unchecked: a flagged sample may hold NaN)."""
+        return ShipState.from_arrays_checked(
+            self.rotations[i], self.positions[i], self.twists[i], self.accelerations[i]
+        )
 
 
 @dataclass(frozen=True)

@@ -15,11 +15,10 @@ from __future__ import annotations
 import abc
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
-from ..states import ShipState
+from ..states import ShipSamples, ShipState
 
 __all__ = ["EstimatedReading", "ShipMotionEstimator", "ShipSamples"]
 
@@ -41,35 +40,6 @@ class EstimatedReading:
     stamp: float
     fresh: bool = True
     nan: bool = False
-
-
-class ShipSamples(NamedTuple):
-    """A block of ship-state readings as arrays (C-ordered), one row per sample: what a
-    healthy sensor delivered at a block's controller samples, or an estimator's estimates of
-    them (:meth:`ShipMotionEstimator.readings_block`).
-
-    Attributes:
-        rotations: (m, 3, 3) ship-to-world rotations.
-        positions: (m, 3) ship origins in the world [m].
-        twists: (m, 6) body twists (linear, angular; ship axes) [m/s, rad/s].
-        accelerations: (m, 6) body accelerations [m/s^2, rad/s^2].
-        stamps: (m,) the stamps [s] (as :attr:`EstimatedReading.stamp`).
-        nan: (m,) bool: the sample is non-finite (an estimator's output: the raw sample went
-            on flagged, as :attr:`EstimatedReading.nan`).
-    """
-
-    rotations: np.ndarray
-    positions: np.ndarray
-    twists: np.ndarray
-    accelerations: np.ndarray
-    stamps: np.ndarray
-    nan: np.ndarray
-
-    def state(self, i: int) -> ShipState:
-        """Sample ``i`` as a ship state (unchecked: a flagged sample may hold NaN)."""
-        return ShipState.from_arrays_checked(
-            self.rotations[i], self.positions[i], self.twists[i], self.accelerations[i]
-        )
 
 
 class ShipMotionEstimator(abc.ABC):

@@ -71,7 +71,7 @@ from scipy.linalg import expm
 
 from ..errors import ParameterError, SensorSpecError
 from ..params import Params, array_field, option, quantity
-from ..states import ShipState, rotation_from_rpy
+from ..states import ShipSamples, ShipState, rotation_from_rpy
 from .motion import ShipMotion
 from .sensor_presets import SENSOR_PRESETS
 
@@ -336,6 +336,45 @@ class MotionSensor:
         times = np.asarray(times, dtype=float)
         if self.is_perfect:
             return [source.state(float(t)) for t in times], times.copy()
+        shown, keys, instants, index_of = self._shown(times)
+        if self.params.has_dynamics:
+            distinct = [ShipState(pin.SE3(r, p), pin.Motion(v), pin.Motion(a))
+                        for r, p, v, a in self._unit_outputs(keys, source)]  # fmt: skip
+        else:
+            true = source.sample(np.array(instants) - self.params.latency)
+            distinct = [self._noisy(true, i, keys[i]) for i in range(len(keys))]
+        states = [distinct[index_of[key]] for _, key in shown]
+        return states, np.array([t_k for t_k, _ in shown])
+
+    def measure_block_arrays(self, times: np.ndarray, source: ShipMotion) -> ShipSamples:
+        """:meth:`measure_block` as arrays (the same values; ``nan`` flags a sample with a
+        non-finite entry, where :meth:`measure_block` raises): the rows of instants showing
+        the same sample are copies of its output."""
+        times = np.asarray(times, dtype=float)
+        if self.is_perfect:
+            true = source.sample(times)
+            rows = (true.rotation, true.position, true.twist, true.acceleration)
+            stamps = times.copy()
+        else:
+            shown, keys, instants, index_of = self._shown(times)
+            if self.params.has_dynamics:
+                distinct = self._unit_outputs(keys, source)
+            else:
+                true = source.sample(np.array(instants) - self.params.latency)
+                distinct = [self._noisy(true, i, keys[i]).arrays() for i in range(len(keys))]
+            which = [index_of[key] for _, key in shown]
+            rows = tuple(np.array([d[field] for d in distinct])[which] for field in range(4))
+            stamps = np.array([t_k for t_k, _ in shown])
+        rotations, positions, twists, accelerations = (np.ascontiguousarray(r) for r in rows)
+        finite = (
+            np.isfinite(rotations).all(axis=(1, 2)) & np.isfinite(positions).all(axis=1)
+            & np.isfinite(twists).all(axis=1) & np.isfinite(accelerations).all(axis=1)
+        )  # fmt: skip
+        return ShipSamples(rotations, positions, twists, accelerations, stamps, ~finite)
+
+    def _shown(self, times: np.ndarray):
+        """The samples ``times`` show: ``(instant, key)`` per time, the distinct keys in
+        order, their instants, and the index of each key among them."""
         shown = [self.sample_instant(t) for t in times.tolist()]
         index_of: dict[int, int] = {}
         instants: list[float] = []
@@ -343,14 +382,7 @@ class MotionSensor:
             if key not in index_of:
                 index_of[key] = len(instants)
                 instants.append(t_k)
-        keys = list(index_of)
-        if self.params.has_dynamics:
-            distinct = self._unit_outputs(keys, source)
-        else:
-            true = source.sample(np.array(instants) - self.params.latency)
-            distinct = [self._noisy(true, i, keys[i]) for i in range(len(keys))]
-        states = [distinct[index_of[key]] for _, key in shown]
-        return states, np.array([t_k for t_k, _ in shown])
+        return shown, list(index_of), instants, index_of
 
     # ------------------------------------------------------------------ explicit form
     def _noisy(self, true, i: int, key: int) -> ShipState:
@@ -389,14 +421,15 @@ class MotionSensor:
         self._drift = np.zeros((3, 3))  # angle, rate, acceleration drifts
         self._last_rate = np.zeros(3)
         self._last_input = np.zeros(3)
-        self._kept: OrderedDict[int, ShipState] = OrderedDict()
+        # (rotation, position, twist, acceleration) of the outputs kept, per sample
+        self._kept: OrderedDict[int, tuple[np.ndarray, ...]] = OrderedDict()
         self._filter = (
             _HeaveFilter(p.heave_filter_period, 1.0 / p.sample_rate)
             if p.heave_filter_period > 0.0 and p.sample_rate > 0.0
             else None
         )
 
-    def _unit_outputs(self, keys: list[int], source: ShipMotion) -> list[ShipState]:
+    def _unit_outputs(self, keys: list[int], source: ShipMotion) -> list[tuple[np.ndarray, ...]]:
         """The unit's outputs at samples ``keys`` (in time order): the samples ahead are
         computed in runs of up to 2048 from one call of the true motion."""
         out = []
@@ -407,7 +440,7 @@ class MotionSensor:
             out.append(self._unit_output(key, source))
         return out
 
-    def _unit_output(self, key: int, source: ShipMotion) -> ShipState:
+    def _unit_output(self, key: int, source: ShipMotion) -> tuple[np.ndarray, ...]:
         kept = self._kept.get(key)
         if kept is not None:
             return kept
@@ -429,8 +462,9 @@ class MotionSensor:
                 if len(self._kept) > _KEEP:
                     self._kept.popitem(last=False)
 
-    def _advance(self, true, i: int, k: int) -> ShipState:
-        """The unit's output at its sample ``k`` (the next one), from true sample ``i``."""
+    def _advance(self, true, i: int, k: int) -> tuple[np.ndarray, ...]:
+        """The unit's output at its sample ``k`` (the next one), from true sample ``i``:
+        ``(rotation, position, twist, acceleration)``."""
         p = self.params
         dt = 1.0 / p.sample_rate
         draws = np.random.default_rng([p.seed, k, 1]).standard_normal(27)
@@ -489,18 +523,14 @@ class MotionSensor:
             )
         self._last_rate = w
         self._last = k
-        return ShipState(
-            pose_ship_in_world=pin.SE3(rotation_meas, position),
-            twist_ship_in_ship=pin.Motion(v, w),
-            acceleration_ship_in_ship=pin.Motion(a, wd),
-        )
+        return (np.ascontiguousarray(rotation_meas), position, np.concatenate([v, w]),
+                np.concatenate([a, wd]))  # fmt: skip
 
     def get_state(self) -> dict[str, np.ndarray]:
         """The unit's internal state as named arrays (empty for a sensor without one)."""
         if not self.params.has_dynamics or self._first is None:
             return {}
-        last = self._kept[self._last]
-        pose = last.pose_ship_in_world
+        rotation, position, twist, acceleration = self._kept[self._last]
         return {
             "samples": np.array([self._first, self._last], dtype=np.int64),
             "heave": self._heave.copy(),
@@ -508,12 +538,7 @@ class MotionSensor:
             "last_rate": self._last_rate.copy(),
             "last_input": self._last_input.copy(),
             "last_output": np.concatenate(
-                [
-                    pose.rotation.reshape(-1),
-                    pose.translation,
-                    last.twist_ship_in_ship.vector,
-                    last.acceleration_ship_in_ship.vector,
-                ]
+                [rotation.reshape(-1), position, twist, acceleration]
             ),  # fmt: skip
         }
 
@@ -536,8 +561,8 @@ class MotionSensor:
         self._last_rate = np.array(state["last_rate"], dtype=float)
         self._last_input = np.array(state["last_input"], dtype=float)
         out = np.asarray(state["last_output"], dtype=float)
-        self._kept[self._last] = ShipState(
-            pin.SE3(out[:9].reshape(3, 3), out[9:12]), pin.Motion(out[12:18]), pin.Motion(out[18:])
+        self._kept[self._last] = (
+            out[:9].reshape(3, 3).copy(), out[9:12].copy(), out[12:18].copy(), out[18:].copy()
         )
 
     # ------------------------------------------------------------------ spec

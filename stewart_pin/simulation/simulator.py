@@ -93,14 +93,14 @@ from ..errors import (
     SimulationError,
     StewartPinError,
 )
-from ..estimation import estimator_from_spec
+from ..estimation import EstimatedReading, estimator_from_spec
 from ..hydraulics import HydraulicPlant
 from ..model import StewartModel
 from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
 from ..small_linalg import quaternions_xyzw
-from ..states import ShipState
+from ..states import ShipSamples, ShipState
 from ._step import (
     MECH_SIZE,
     MECH_VALID,
@@ -335,6 +335,8 @@ class Simulator:
         self._sensor_state: ShipState | None = None
         self._references = None  # the references of the block's readings, ahead (or None)
         self._readings = None  # the block's (estimated) readings per sample, ahead (or None)
+        # the same as arrays: (rotations, positions, twists, accelerations, stamps, valid)
+        self._measured_block = None
         # the mechanism terms: evaluated every _mechanism_steps steps (see plant_step)
         self._mechanism_steps = int(spec.mechanism_steps)
         self._mechanism_interval = self._mechanism_steps * spec.step
@@ -609,17 +611,21 @@ class Simulator:
         # an imperfect sensor's readings of the block, measured at once (up to a bad sample;
         # a reading that cannot be built leaves it to the sample's own call); with faults:
         # only ahead, and only when none acts on the sensor
-        self._sensor_block = self._readings = None
+        self._sensor_block = self._readings = self._measured_block = None
         if not self._perfect and (
             faults is None or (self.block_ahead and not faults.acts_on_sensor)
         ):
             ahead = times_array if bad_sample < 0 else times_array[:bad_sample]
-            try:
-                self._sensor_block = self.sensor.measure_block(ahead, self.motion)
-            except NonFiniteError:
-                self._sensor_block = None
-            if self.block_ahead and self._sensor_block is not None:
-                self._readings_ahead(block, times, ship)
+            if self.block_ahead:  # (the same outputs as arrays; a non-finite one: as below)
+                samples = self.sensor.measure_block_arrays(ahead, self.motion)
+                if not samples.nan.any():
+                    self._sensor_block = (_SampleStates(samples), samples.stamps)
+                    self._readings_ahead(block, times_array, ship, samples)
+            else:
+                try:
+                    self._sensor_block = self.sensor.measure_block(ahead, self.motion)
+                except NonFiniteError:
+                    self._sensor_block = None
         return ship, bad_sample, times, ship_qs
 
     def _block(self, block: int, count: int, state: LoopState, events: list, sink) -> LoopState:
@@ -986,33 +992,41 @@ class Simulator:
             self._sensor_key = key
         return self._sensor_state, stamp
 
-    def _readings_ahead(self, block: int, times: list[float], ship) -> None:
-        """The readings of the block's controller samples (the sensor's, through the
-        estimator when there is one) and their references, a block ahead: the sensor, the
-        estimator and the reference do not depend on the plant, so the estimator sees the same
-        readings at the same times as one sample at a time, and its state at the next block's
-        start (where checkpoints are written) is the same."""
-        states, stamps = self._sensor_block
+    def _readings_ahead(self, block: int, times: np.ndarray, ship, samples) -> None:
+        """The readings of the block's controller samples (the sensor's ``samples``, through
+        the estimator's :meth:`~stewart_pin.estimation.ShipMotionEstimator.readings_block`
+        when there is one) and their references, a block ahead: the sensor, the estimator
+        and the reference do not depend on the plant, so the estimator sees the same readings
+        at the same times as one sample at a time, and its state at the next block's start
+        (where checkpoints are written) is the same. Kept: ``self._measured_block``, the
+        arrays ``(rotations, positions, twists, accelerations, stamps, valid)`` of the
+        block's steps (the measured ship state where ``valid``: a controller sample with a
+        finite reading; elsewhere the true one, stamp NaN), ``self._readings`` the readings
+        per step (built when read) and ``self._references``."""
         estimator, faults = self.estimator, self.faults
+        n = len(times)
+        controller = np.arange((-block) % self.substeps, len(samples.stamps), self.substeps)
+        if faults is not None:  # (no sensor fault: the healthy reading, remembered)
+            states = self._sensor_block[0]
+            for j in controller.tolist():
+                state, stamp = states[j], float(samples.stamps[j])
+                faults.sensor(float(times[j]), lambda t, s=state, k=stamp: (s, k))
+        given = ShipSamples(*(array[controller] for array in samples))
+        estimated = (
+            estimator.readings_block(times[controller], given) if estimator is not None
+            else given
+        )  # fmt: skip
         rotations, positions = ship.rotation.copy(), ship.position.copy()
         twists, accelerations = ship.twist.copy(), ship.acceleration.copy()
-        readings: list[Any] = [None] * len(times)
-        for j in range((-block) % self.substeps, len(states), self.substeps):
-            state, stamp = states[j], float(stamps[j])
-            if faults is not None:  # (no sensor fault: the healthy reading, remembered)
-                reading = faults.sensor(times[j], lambda t, s=state, k=stamp: (s, k))
-            else:
-                reading = SensorReading(state, stamp)
-            if estimator is not None:
-                reading = estimator.reading(times[j], reading)
-            readings[j] = reading
-            state = reading.ship
-            if state is not None:  # (a non-finite one: its reference is never used)
-                pose = state.pose_ship_in_world
-                rotations[j], positions[j] = pose.rotation, pose.translation
-                twists[j] = state.twist_ship_in_ship.vector
-                accelerations[j] = state.acceleration_ship_in_ship.vector
-        self._readings = readings
+        stamps, valid = np.full(n, np.nan), np.zeros(n, dtype=bool)
+        good = ~estimated.nan
+        rows = controller[good]
+        rotations[rows], positions[rows] = estimated.rotations[good], estimated.positions[good]
+        twists[rows] = estimated.twists[good]
+        accelerations[rows] = estimated.accelerations[good]
+        stamps[controller], valid[rows] = estimated.stamps, True
+        self._measured_block = (rotations, positions, twists, accelerations, stamps, valid)
+        self._readings = _BlockReadings(controller, estimated, estimator is not None, n)
         self._references = self.reference.block(rotations, positions, twists, accelerations)
 
     def _control(
@@ -1218,6 +1232,51 @@ class Simulator:
             time_now,
             {"translation": translation.tolist()},
         )
+
+
+class _SampleStates:
+    """The ship states of a block of sensor samples (:class:`~stewart_pin.states.ShipSamples`,
+    finite), built when read: ``states[j]``."""
+
+    def __init__(self, samples: ShipSamples) -> None:
+        self._samples = samples
+
+    def __getitem__(self, j: int) -> ShipState:
+        return self._samples.state(j)
+
+    def __len__(self) -> int:
+        return len(self._samples.stamps)
+
+
+class _BlockReadings:
+    """The readings of a block's steps (None but at the controller samples ``controller``),
+    from the estimated (or raw) ``samples`` of those samples; each built once, when read."""
+
+    def __init__(
+        self, controller: np.ndarray, samples: ShipSamples, estimated: bool, n: int
+    ) -> None:
+        self._row = np.full(n, -1, dtype=np.int64)
+        self._row[controller] = np.arange(len(controller))
+        self._samples, self._estimated = samples, estimated
+        self._built: dict[int, Any] = {}
+
+    def __len__(self) -> int:
+        return len(self._row)
+
+    def __getitem__(self, j: int):
+        reading = self._built.get(j)
+        if reading is None:
+            i = int(self._row[j])
+            if i < 0:
+                return None
+            samples = self._samples
+            ship, stamp = samples.state(i), float(samples.stamps[i])
+            reading = (
+                EstimatedReading(ship, stamp, True, bool(samples.nan[i])) if self._estimated
+                else SensorReading(ship, stamp)
+            )  # fmt: skip
+            self._built[j] = reading
+        return reading
 
 
 def _can_checkpoint(controller: Any) -> bool:
