@@ -72,6 +72,7 @@ from scipy.linalg import expm
 from ..errors import ParameterError, SensorSpecError
 from ..params import Params, array_field, option, quantity
 from ..states import ShipSamples, ShipState, rotation_from_rpy
+from ._sensor_kernels import TrueSamples, UnitConstants, UnitOutputs, UnitState, unit_block
 from .motion import ShipMotion
 from .sensor_presets import SENSOR_PRESETS
 
@@ -278,7 +279,12 @@ class MotionSensor:
     (``MotionSensor(latency=0.005, angle_noise=1e-4)``); every field is also an attribute.
     """
 
-    def __init__(self, params: MotionSensorParams | None = None, **values: Any) -> None:
+    def __init__(
+        self, params: MotionSensorParams | None = None, *, compiled: bool = True, **values: Any
+    ) -> None:
+        # compiled=False: the unit's samples one at a time in NumPy (the reference the compiled
+        # runs of samples are tested against)
+        self._compiled = bool(compiled)
         if params is None:
             try:
                 params = MotionSensorParams(**values)
@@ -457,10 +463,55 @@ class MotionSensor:
             keys = list(range(self._last + 1, min(key, self._last + 2048) + 1))
             rate = self.params.sample_rate
             true = source.sample(np.array(keys, dtype=float) / rate - self.params.latency)
-            for i, k in enumerate(keys):
-                self._kept[k] = self._advance(true, i, k)
+            if self._compiled:
+                outputs = self._advance_block(true, keys)
+            else:
+                outputs = [self._advance(true, i, k) for i, k in enumerate(keys)]
+            for k, output in zip(keys, outputs, strict=True):
+                self._kept[k] = output
                 if len(self._kept) > _KEEP:
                     self._kept.popitem(last=False)
+
+    def _advance_block(self, true, keys: list[int]) -> list[tuple[np.ndarray, ...]]:
+        """:meth:`_advance` for each of ``keys`` in order (the next samples), compiled
+        (:func:`~._sensor_kernels.unit_block`; the same draws)."""
+        p = self.params
+        draws = np.empty((len(keys), 27))
+        for i, k in enumerate(keys):
+            draws[i] = np.random.default_rng([p.seed, k, 1]).standard_normal(27)
+        r = len(keys)
+        out = UnitOutputs(np.empty((r, 3, 3)), np.empty((r, 3)), np.empty((r, 6)),
+                          np.empty((r, 6)))  # fmt: skip
+        state = UnitState(self._heave.copy(), self._drift.copy(), self._last_rate.copy(),
+                          self._last_input.copy())  # fmt: skip
+        samples = TrueSamples(*(np.ascontiguousarray(a, dtype=float) for a in (
+            true.rotation, true.rpy, true.position, true.twist, true.acceleration
+        )))  # fmt: skip
+        first = 0 if keys[0] == self._first else -1  # (the power-up starts a run)
+        unit_block(self._unit_constants(), state, samples, draws, first, out)
+        self._heave, self._drift, self._last_rate, self._last_input = state
+        self._last = keys[-1]
+        return list(zip(out.rotations, out.positions, out.twists, out.accelerations, strict=True))
+
+    def _unit_constants(self) -> UnitConstants:
+        constants = getattr(self, "_constants", None)
+        if constants is None:
+            p = self.params
+            dt = 1.0 / p.sample_rate
+            f = self._filter
+            constants = self._constants = UnitConstants(
+                np.array([getattr(p, n) for n in _BIASES], dtype=float),
+                np.array([getattr(p, n) for n in _NOISES], dtype=float),
+                np.array([getattr(p, n) for n in _RESOLUTIONS], dtype=float),
+                np.array([getattr(p, n) for n in _INSTABILITIES], dtype=float),
+                math.exp(-dt / p.bias_correlation_time), dt, f is not None,
+                p.angular_acceleration == "differenced",
+                np.ascontiguousarray(f.phi) if f else np.zeros((3, 3)),
+                np.ascontiguousarray(f.g0) if f else np.zeros(3),
+                np.ascontiguousarray(f.g1) if f else np.zeros(3),
+                float(f.wc) if f else 0.0,
+            )  # fmt: skip
+        return constants
 
     def _advance(self, true, i: int, k: int) -> tuple[np.ndarray, ...]:
         """The unit's output at its sample ``k`` (the next one), from true sample ``i``:

@@ -279,8 +279,14 @@ _MRU_HIGH = {"preset": "mru-high-grade", "seed": 3}
 def test_the_block_ahead_readings_equal_the_sample_by_sample_path(case, sensor, faults, expected):
     """With a real sensor (the MRU, its estimator) the readings, estimates and references
     computed a block ahead, and the supervisor's one-check path, give the series and events of
-    the general composition one sample at a time, bit for bit (the same arithmetic, in the
-    same order: only when it is done differs)."""
+    the general composition one sample at a time. The block's estimates come from the
+    compiled Kalman filter (``readings_block``), the general path's from its NumPy
+    ``reading``: the same steps in another summation order, estimates equal to about 1e-15
+    relative (tests/estimation/test_kalman_block.py); through the closed loop 2.5 s later
+    (the adaptive robust law, a stuck valve) they differed by at most 1.3e-9 of each series'
+    largest value (5 pm of residual, 6e-9 mA). Bound: 1e-7 of each column's largest value,
+    events equal; the loop-closure residual (rounding itself, 1e-15 m) to 1e-12 m. With a
+    sensor fault both runs take the general path: bit for bit."""
     spec = _short("roll-sine", "adaptive-robust", duration=2.5, sensor=sensor, faults=faults)
     if case == "beyond the stroke":
         spec = spec.replace(ship_motion={"type": "sine", "dof": "roll", "amplitude": 0.3,
@@ -290,7 +296,13 @@ def test_the_block_ahead_readings_equal_the_sample_by_sample_path(case, sensor, 
     ]
     fast, full = runs
     for name, values in full.series.items():
-        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+        if case == "sensor fault":
+            np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+        elif name == "loop_residual":
+            np.testing.assert_allclose(fast.series[name], values, rtol=0, atol=1e-12)
+        else:
+            scale = np.abs(values).max(axis=0)
+            assert np.all(np.abs(fast.series[name] - values) <= 1e-7 * scale), name
     assert fast.events == full.events
     kinds = {event["kind"] for event in full.events}
     assert (expected in kinds) if expected else not kinds, kinds
