@@ -119,6 +119,21 @@ _ADAPT_PRIOR = 0.1  # the weight [s] of the design's level in the sea-adaptive l
 _MATCH_BAND = 1.0  # the matching low-pass's corner, in band frequencies
 
 
+_CACHES: dict[tuple, dict] = {}
+
+
+def _shared_cache(kind: str, *matrices: np.ndarray) -> dict:
+    """The process's cache of one model's discretisations (``kind``, per ns of ``dt``):
+    shared by every estimator of the same matrices, so that a campaign's runs (and a
+    benchmark's) compute each ``expm`` once. (Measured on the loaded 2-core machine: 15-60 ms
+    an ``expm`` of these 5-20-state matrices, OpenBLAS's threads waking; 18 per run.) The
+    entries are read only."""
+    key = (kind, *((m.shape, m.tobytes()) for m in matrices))
+    if len(_CACHES) >= 64 and key not in _CACHES:
+        _CACHES.clear()
+    return _CACHES.setdefault(key, {})
+
+
 def _row(n: int, *indices: int) -> np.ndarray:
     """A measurement row of ``n`` states: the sum of the states at ``indices``."""
     row = np.zeros(n)
@@ -352,7 +367,9 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._acc_design = jerk_t * unit_band
         density = r_acc / max(s.sample_rate, 1.0)  # (the white noise as a density [SI^2 s])
         self._r_acc = density * solve_continuous_lyapunov(lp_a, -np.outer(lp_b, lp_b))[0, 0]
-        self._match_models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._match_models: dict[int, tuple[np.ndarray, np.ndarray]] = _shared_cache(
+            "match", *self._match
+        )
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -845,8 +862,8 @@ class _Group:
         n = a.shape[0]
         qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
         self.stationary = np.stack([solve_continuous_lyapunov(a, -qc[d]) for d in range(3)])
-        self._models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._transitions: dict[int, np.ndarray] = {}
+        self._models: dict[int, tuple[np.ndarray, np.ndarray]] = _shared_cache("model", a, g)
+        self._transitions: dict[int, np.ndarray] = _shared_cache("transition", a)
         self.initial = self.stationary
         self.x, self.p = np.zeros((3, n)), self.stationary.copy()
 
