@@ -1,0 +1,175 @@
+"""The Kalman filter's compiled block (``readings_block``) against its NumPy ``reading`` one
+sample at a time: the estimates, the flags and the state after the block.
+
+The bound: the kernel runs the NumPy code's steps with the products summed in another order
+(plain loops against BLAS, the rate matrix inverted in closed form against LAPACK's solve),
+so each operation differs by an ulp or so (1e-16 relative) and the filter's recursion is
+stable (its update contracts an error). Over 3000 samples the estimates and the states agreed
+to 1e-14 of each array's largest value (the covariances' 300 and the states' 10 in their own
+units included). Bound: 1e-11 of each array's largest value: a thousand times that, and a
+million times below any real difference of arithmetic (a wrong gain, a dropped term: 1e-5 and
+more).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stewart_pin.estimation import estimator_from_spec
+from stewart_pin.ship import motion_from_spec, sensor_from_spec
+from stewart_pin.simulation.faults import SensorReading
+from stewart_pin.states import ShipSamples
+
+RTOL = 1e-11
+
+SEA = {
+    "type": "irregular",
+    "spectrum": {"type": "jonswap", "hs": "2 m", "tp": "8 s", "gamma": 3.3},
+    "rao": {"type": "closed-form", "length": "82.8 m", "beam": "18 m", "draft": "6 m",
+            "block_coefficient": 0.65, "gm": "2.1 m", "roll_period": "10 s"},
+    "heading": "150 deg",
+    "seed": 7,
+    "ramp": "5 s",
+}  # fmt: skip
+HARMONIC = {"type": "scenario", "name": "roll-sine"}
+# white noise on every channel, 100 Hz, 5 ms latency (the explicit-noise form)
+EXPLICIT = {
+    "sample_rate": 100.0, "latency": 0.005, "seed": 2, "angle_noise": 2e-4,
+    "angular_rate_noise": 1e-3, "position_noise": 0.01, "velocity_noise": 0.01,
+    "acceleration_noise": 0.02, "angular_acceleration_noise": 0.02,
+}  # fmt: skip
+
+
+def _readings(motion_spec, sensor_spec, duration=3.0):
+    motion, sensor = motion_from_spec(motion_spec), sensor_from_spec(sensor_spec)
+    times = np.arange(0.0, duration, 1e-3)
+    return sensor, times, sensor.measure_block_arrays(times, motion)
+
+
+def _with_faults(samples: ShipSamples) -> ShipSamples:
+    """A NaN rotation (the estimator's own check), a sample the sensor flags, and a frozen
+    stretch (the same values under new stamps) inside the blocks."""
+    rotations, positions = samples.rotations.copy(), samples.positions.copy()
+    twists, accelerations = samples.twists.copy(), samples.accelerations.copy()
+    nan = samples.nan.copy()
+    rotations[samples.stamps == samples.stamps[1203], 0, 0] = np.nan  # (every instant of it)
+    nan[1650] = True
+    for rows in (rotations, positions, twists, accelerations):
+        rows[2100:2300] = rows[2100]
+    return ShipSamples(rotations, positions, twists, accelerations, samples.stamps, nan)
+
+
+def _per_sample(estimator, times, samples):
+    out = []
+    for i, t in enumerate(times.tolist()):
+        given = SensorReading(samples.state(i), float(samples.stamps[i]), nan=bool(samples.nan[i]))
+        out.append(estimator.reading(t, given))
+    arrays = [np.array([r.ship.arrays()[k] for r in out]) for k in range(4)]
+    return arrays, np.array([r.nan for r in out]), np.array([r.stamp for r in out])
+
+
+def _close(actual, expected, what):
+    """Equal NaN patterns (unset times, a stage never started), the rest within RTOL of the
+    array's largest entry."""
+    actual, expected = np.asarray(actual, float), np.asarray(expected, float)
+    assert np.array_equal(np.isnan(actual), np.isnan(expected)), what
+    known = ~np.isnan(expected)
+    scale = np.abs(expected[known]).max(initial=0.0)
+    difference = np.abs(actual[known] - expected[known]).max(initial=0.0)
+    assert difference <= RTOL * scale, (what, difference, scale)
+
+
+@pytest.mark.parametrize(
+    "motion, sensor, estimator",
+    [
+        (HARMONIC, {"preset": "mru-high-grade", "seed": 3}, {}),
+        (SEA, {"preset": "mru-standard", "seed": 5}, {}),
+        (SEA, EXPLICIT, {}),
+        (HARMONIC, EXPLICIT, {"output_bandwidth": "0 Hz"}),
+        (SEA, {"preset": "mru-high-grade", "seed": 3}, {"predict": False, "adapt_time": "0 s"}),
+    ],
+    ids=["harmonic high-grade", "irregular standard", "irregular explicit",
+         "no output stage", "no prediction or adaptation"],
+)  # fmt: skip
+def test_the_compiled_block_gives_the_per_sample_estimates_and_state(motion, sensor, estimator):
+    """Blocks of 700, 1300 and 1000 controller samples (1 kHz) of a sensor's readings, with a
+    non-finite sample, a flagged one and a frozen stretch inside: the same estimates, flags
+    (the raw sample passed on where rejected) and state after each block."""
+    sensor_model, times, samples = _readings(motion, sensor)
+    samples = _with_faults(samples)
+    reference = estimator_from_spec(estimator, sensor_model.params)
+    compiled = estimator_from_spec(estimator, sensor_model.params)
+    start = 0
+    for end in (700, 2000, 3000):
+        block = slice(start, end)
+        part = ShipSamples(*(array[block] for array in samples))
+        expected, expected_nan, expected_stamps = _per_sample(reference, times[block], part)
+        estimated = compiled.readings_block(times[block], part)
+        np.testing.assert_array_equal(estimated.nan, expected_nan)
+        np.testing.assert_array_equal(estimated.stamps, expected_stamps)
+        for name, actual, wanted in zip(estimated._fields[:4], estimated[:4], expected,
+                                        strict=True):  # fmt: skip
+            _close(actual, wanted, name)
+        state, wanted_state = compiled.get_state(), reference.get_state()
+        assert set(state) == set(wanted_state)
+        for name, value in wanted_state.items():
+            _close(state[name], value, name)
+        start = end
+    assert compiled.rejected_samples == reference.rejected_samples >= 2
+    assert estimated.nan.sum() == 0 and expected_nan.sum() == 0  # (the last block: none)
+
+
+def test_a_rejected_sample_goes_on_raw_and_never_enters_the_state():
+    """A NaN sample inside a block: flagged, its raw values passed on, and the state after the
+    block the same as with the sample left out altogether (it is the only one of its stamp)."""
+    sensor, times, samples = _readings(HARMONIC, EXPLICIT, duration=1.0)
+    bad = 505  # (100 Hz: the sample shown at 0.500-0.509 s is first used at 0.505)
+    stamps = samples.stamps
+    same = np.flatnonzero(stamps == stamps[bad])
+    rotations = samples.rotations.copy()
+    rotations[same, 1, 1] = np.nan
+    with_nan = ShipSamples(rotations, *samples[1:])
+    left_out = np.ones(len(times), dtype=bool)
+    left_out[same] = False
+    a = estimator_from_spec({}, sensor.params)
+    b = estimator_from_spec({}, sensor.params)
+    out = a.readings_block(times, with_nan)
+    b.readings_block(times[left_out], ShipSamples(*(x[left_out] for x in samples)))
+    assert out.nan[same].all() and out.nan.sum() == len(same)
+    assert np.isnan(out.rotations[same, 1, 1]).all()
+    assert a.rejected_samples == len(same)
+    state_a, state_b = a.get_state(), b.get_state()
+    for name in state_a:
+        if name != "rejected":
+            np.testing.assert_array_equal(state_a[name], state_b[name], err_msg=name)
+
+
+def test_an_estimator_without_a_block_method_runs_its_readings_one_at_a_time():
+    """The base class's default ``readings_block`` (what a plugin estimator gets): the
+    per-sample ``reading`` called in order, bit for bit."""
+    from stewart_pin.estimation import ShipMotionEstimator
+
+    sensor, times, samples = _readings(HARMONIC, EXPLICIT, duration=0.5)
+    inner = estimator_from_spec({}, sensor.params)
+
+    class Plugin(ShipMotionEstimator):
+        name = "plugin"
+
+        def reading(self, t, reading):
+            return inner.reading(t, reading)
+
+        def reset(self):
+            inner.reset()
+
+        def get_state(self):
+            return inner.get_state()
+
+        def set_state(self, state):
+            inner.set_state(state)
+
+    out = Plugin().readings_block(times, samples)
+    expected, nan, _ = _per_sample(estimator_from_spec({}, sensor.params), times, samples)
+    for actual, wanted in zip(out[:4], expected, strict=True):
+        np.testing.assert_array_equal(actual, wanted)
+    np.testing.assert_array_equal(out.nan, nan)
