@@ -91,6 +91,8 @@ def test_a_run_with_a_motion_sensor_compiles_every_kernel_once():
     compiled = _compiled("adaptive-robust", "mru-high-grade")
     assert compiled["stewart_pin.ship._motion_kernels.ship_state_kernel"], "no ship state built"
     assert compiled["controllers._adaptive_robust_kernels.arc_step_projected"], "no knots"
+    assert compiled["stewart_pin.estimation._kalman_kernels.estimate_block"], "no block estimated"
+    assert compiled["stewart_pin.ship._sensor_kernels.unit_block"], "no unit samples compiled"
     copies = {
         name: signatures
         for name, signatures in compiled.items()
