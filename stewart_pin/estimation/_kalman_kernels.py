@@ -6,12 +6,14 @@ over the latency, the output stage, the ship state of its coordinates), in plain
 The kernels know nothing of the wave model: the transitions ``Phi(dt)``, the unit process
 noises and the matching low-pass's discretisation come in tables keyed by ``dt`` in whole
 nanoseconds (the keys of the NumPy caches, filled from them: the same matrices), the
-measurement rows and variances in a :class:`GroupModel` per group. A key the tables lack stops
-the kernel *before* the sample that needs it (its state restored from the sample's start):
-:func:`estimate_block` returns ``(MISSING, j, table, key)``, Python adds the entry and calls
-again from ``j``. The arithmetic is the NumPy code's in another summation order (BLAS
-products against plain loops), so the numbers agree to rounding, not bit for bit (the tests
-state the bound).
+measurement rows and variances in a :class:`GroupModel` per group. Each sample first looks up
+the entries it will need (from the clock alone); a key the tables lack stops the kernel
+*before* that sample, nothing of it done: :func:`estimate_block` returns
+``(MISSING, j, table, key)``, Python adds the entry and calls again from ``j``. The
+arithmetic is the NumPy code's in another summation order (BLAS products against plain
+loops), so the numbers agree to rounding, not bit for bit (the tests state the bound). No
+slice assignment in these kernels: each instantiates numba's shape-error formatting, seconds
+of compilation.
 """
 
 from __future__ import annotations
@@ -227,7 +229,8 @@ def _predict(model, state, entry):
             for j in range(n):
                 total += x[d, j] * phi[i, j]
             xn[i] = total
-        x[d, :] = xn
+        for i in range(n):
+            x[d, i] = xn[i]
         for i in range(n):
             for c in range(n):
                 total = 0.0
@@ -309,63 +312,39 @@ def _adapt(constants, translation, state, entry, weight, coordinates):
 
 
 @njit(cache=True)
-def _moved_into(model, state, entry, out):
-    """``out`` (3, n): the state moved by ``Phi`` of move-table entry ``entry`` (-1: not
-    moved)."""
-    x = state.x
-    n = x.shape[1]
-    if entry < 0:
-        out[:, :] = x
-        return
-    phi = model.move.phis[entry]
-    for d in range(3):
-        for i in range(n):
-            total = 0.0
-            for j in range(n):
-                total += x[d, j] * phi[i, j]
-            out[d, i] = total
-
-
-@njit(cache=True)
-def _lag(constants, state, t):
-    """The prediction interval ``t - tau`` (0: not predicting, or no sample yet)."""
-    tau = state.clock[0]
+def _lag(constants, tau, t):
+    """The prediction interval ``t - tau`` [s] (0: not predicting, or no sample yet)."""
     if constants.predict and math.isfinite(tau):
         return max(0.0, t - tau)
     return 0.0
 
 
 @njit(cache=True)
-def _move_entry(model, dt):
-    """``(entry, key)``: the move-table entry of ``dt`` and its key (entry -1: not in the
-    table, or ``dt == 0``: not moved)."""
-    if dt == 0.0:
-        return _NONE, np.int64(0)
-    key = _ns(dt)
-    return _find(model.move.keys, model.move.count, key), key
-
-
-@njit(cache=True)
-def _target_into(translation, rotation, state, dt, target, jerk, scratch_t, scratch_r):
-    """The filter's ``(q, q', q'')`` (3, 6) moved over ``dt`` and its model's jerk (6,);
-    returns ``(table, key)`` of a missing move (table -1: none missing)."""
-    for g in range(2):
-        model = translation if g == 0 else rotation
-        group = state.translation if g == 0 else state.rotation
-        scratch = scratch_t if g == 0 else scratch_r
-        entry, key = _move_entry(model, dt)
-        if entry == -1 and dt != 0.0:
-            return _MOVE[g], key
-        _moved_into(model, group, entry, scratch)
-        n = scratch.shape[1]
+def _target_into(model, group, entry, target, jerk, moved):
+    """The group's ``(q, q', q'')`` moved by move-table entry ``entry`` (-1: not moved) into
+    its columns of ``target`` (3, 6), its model's jerk into ``jerk`` (6,) (the NumPy
+    ``_target``); ``moved`` (3, n) scratch."""
+    x = group.x
+    n = x.shape[1]
+    if entry < 0:
         for d in range(3):
-            for r in range(3):
-                target[r, model.offset + d] = scratch[d, model.k + r]
-            total = 0.0
-            for j in range(n):
-                total += scratch[d, j] * model.jerk_row[j]
-            jerk[model.offset + d] = total
-    return _NONE, np.int64(0)
+            for i in range(n):
+                moved[d, i] = x[d, i]
+    else:
+        phi = model.move.phis[entry]
+        for d in range(3):
+            for i in range(n):
+                total = 0.0
+                for j in range(n):
+                    total += x[d, j] * phi[i, j]
+                moved[d, i] = total
+    for d in range(3):
+        for r in range(3):
+            target[r, model.offset + d] = moved[d, model.k + r]
+        total = 0.0
+        for j in range(n):
+            total += moved[d, j] * model.jerk_row[j]
+        jerk[model.offset + d] = total
 
 
 @njit(cache=True)
@@ -377,8 +356,9 @@ def _output_step(constants, state, t, target, jerk):
     gains = constants.output_gains
     dt = t - time
     if not (math.isfinite(time) and dt * w <= 0.5):
-        out[:, :] = target
-        feed[:] = jerk
+        for c in range(6):
+            out[0, c], out[1, c], out[2, c] = target[0, c], target[1, c], target[2, c]
+            feed[c] = jerk[c]
     elif dt > 0.0:
         lag = 1.0 - math.exp(-w * dt)
         for c in range(6):
@@ -393,46 +373,19 @@ def _output_step(constants, state, t, target, jerk):
             out[1, c] = v + dt * (a + 0.5 * dt * j)
             out[2, c] = a + dt * j
     if not dt <= 0.0:
-        previous[:3, :] = target
-        previous[3, :] = jerk
+        for c in range(6):
+            previous[0, c], previous[1, c], previous[2, c] = target[0, c], target[1, c], \
+                target[2, c]  # fmt: skip
+            previous[3, c] = jerk[c]
         state.output_time[0] = t
 
 
 @njit(cache=True)
-def _copy_state(source, target):
-    for g in range(2):
-        a = source.translation if g == 0 else source.rotation
-        b = target.translation if g == 0 else target.rotation
-        b.x[:, :] = a.x
-        b.p[:, :, :] = a.p
-        b.intensity[:, :] = a.intensity
-    target.clock[:] = source.clock
-    target.values[:] = source.values
-    target.rejected[:] = source.rejected
-    target.level[:, :] = source.level
-    target.output[:, :] = source.output
-    target.output_target[:, :] = source.output_target
-    target.output_jerk[:] = source.output_jerk
-    target.output_time[:] = source.output_time
-
-
-@njit(cache=True)
-def _write_ship(q, readings, i, centre):
-    row, _ = ship_state_kernel(q[0], q[1], q[2], centre)
-    for a in range(3):
-        for b in range(3):
-            readings.out_rotations[i, a, b] = row[3 * a + b]
-        readings.out_positions[i, a] = row[SHIP_POSITION + a]
-    for a in range(6):
-        readings.out_twists[i, a] = row[SHIP_TWIST + a]
-        readings.out_accelerations[i, a] = row[SHIP_ACCELERATION + a]
-
-
-@njit(cache=True)
 def _sample(constants, translation, rotation, state, readings, i, scratch):
-    """One controller sample ``i`` (the NumPy ``reading``); returns ``(table, key)`` of a
-    missing entry (table -1: done)."""
-    coordinates, target, jerk, scratch_t, scratch_r, centre = scratch
+    """One controller sample ``i`` (the NumPy ``reading``). First the entries it needs are
+    looked up (from the clock alone: what the sample will do to it); a missing one returns
+    ``(table, key)`` with nothing changed. Then the sample: ``(-1, 0)``."""
+    coordinates, target, jerk, moved_t, moved_r, centre = scratch
     t, stamp = readings.times[i], readings.stamps[i]
     clock = state.clock
     readings.out_nan[i] = False
@@ -440,7 +393,9 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
         state.rejected[0] += 1
         readings.out_nan[i] = True
         return _NONE, np.int64(0)
-    if stamp > clock[1] or not math.isfinite(clock[0]):
+    fresh = stamp > clock[1] or not math.isfinite(clock[0])
+    same = False
+    if fresh:
         ship_coordinates_kernel(readings.rotations[i], readings.positions[i],
                                 readings.twists[i], readings.accelerations[i],
                                 coordinates)  # fmt: skip
@@ -456,9 +411,56 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
             state.rejected[0] += 1
             readings.out_nan[i] = True
             return _NONE, np.int64(0)
+    update = fresh and not same
+    # ---- the plan: the clock after the sample, the entries it needs
+    start = not math.isfinite(clock[0])
+    tau = stamp - constants.latency if update else clock[0]
+    hold = clock[2]
+    if update:
+        hold = math.nan
+    elif fresh and not math.isfinite(hold):
+        hold = clock[3]
+    match, model_t, model_r = -1, -1, -1
+    weight = 0.0
+    if update:
+        if constants.adapt_time > 0.0:
+            dt = 0.0 if start else tau - clock[0]
+            weight = dt if dt > 0.0 else 1.0 / max(constants.sample_rate, 1.0)
+            key = _ns(weight)
+            match = _find(constants.match.keys, constants.match.count, key)
+            if match < 0:
+                return _MATCH, key
+        if not start:
+            key = _ns(tau - clock[0])
+            model_t = _find(translation.model.keys, translation.model.count, key)
+            if model_t < 0:
+                return _MODEL[0], key
+            model_r = _find(rotation.model.keys, rotation.model.count, key)
+            if model_r < 0:
+                return _MODEL[1], key
+    output = constants.output_bandwidth > 0.0
+    held = output and math.isfinite(hold)
+    moves = not (held and math.isfinite(state.output_time[0]))  # (else: the output held)
+    at = t
+    if not output and math.isfinite(hold):
+        at = hold
+    elif held:
+        at = hold
+    move_t, move_r = -1, -1
+    if moves:
+        dt = _lag(constants, tau, at)
+        if dt != 0.0:
+            key = _ns(dt)
+            move_t = _find(translation.move.keys, translation.move.count, key)
+            if move_t < 0:
+                return _MOVE[0], key
+            move_r = _find(rotation.move.keys, rotation.move.count, key)
+            if move_r < 0:
+                return _MOVE[1], key
+    # ---- the sample
+    if fresh:
         if same:
-            if not math.isfinite(clock[2]):
-                clock[2] = clock[3]
+            clock[2] = hold
             clock[1] = stamp
         else:
             clock[2] = math.nan
@@ -466,72 +468,48 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
                 for c in range(6):
                     state.values[6 * r + c] = coordinates[r, c]
             # the filter's update (the NumPy ``update``)
-            tau = stamp - constants.latency
-            start = not math.isfinite(clock[0])
-            if constants.adapt_time > 0.0:
-                dt = 0.0 if start else tau - clock[0]
-                weight = dt if dt > 0.0 else 1.0 / max(constants.sample_rate, 1.0)
-                key = _ns(weight)
-                entry = _find(constants.match.keys, constants.match.count, key)
-                if entry < 0:
-                    return _MATCH, key
-                _adapt(constants, translation, state, entry, weight, coordinates)
-            for g in range(2):
-                model = translation if g == 0 else rotation
-                group = state.translation if g == 0 else state.rotation
-                if not start:
-                    key = _ns(tau - clock[0])
-                    entry = _find(model.model.keys, model.model.count, key)
-                    if entry < 0:
-                        return _MODEL[g], key
-                    _predict(model, group, entry)
-                _update(model, group, coordinates)
+            if match >= 0:
+                _adapt(constants, translation, state, match, weight, coordinates)
+            if not start:
+                _predict(translation, state.translation, model_t)
+            _update(translation, state.translation, coordinates)
+            if not start:
+                _predict(rotation, state.rotation, model_r)
+            _update(rotation, state.rotation, coordinates)
             clock[0], clock[1] = tau, stamp
     clock[3] = t
-    if constants.output_bandwidth == 0.0:
-        at = clock[2] if math.isfinite(clock[2]) else t
-        table, key = _target_into(translation, rotation, state, _lag(constants, state, at),
-                                  target, jerk, scratch_t, scratch_r)  # fmt: skip
-        if table >= 0:
-            return table, key
-    elif math.isfinite(clock[2]):  # a frozen sensor: the output held where it is
-        if math.isfinite(state.output_time[0]):
-            target[:, :] = state.output
-        else:
-            table, key = _target_into(translation, rotation, state,
-                                      _lag(constants, state, clock[2]), target, jerk,
-                                      scratch_t, scratch_r)  # fmt: skip
-            if table >= 0:
-                return table, key
-    else:
-        table, key = _target_into(translation, rotation, state, _lag(constants, state, t),
-                                  target, jerk, scratch_t, scratch_r)  # fmt: skip
-        if table >= 0:
-            return table, key
-        _output_step(constants, state, t, target, jerk)
-        target[:, :] = state.output
-    _write_ship(target, readings, i, centre)
+    if moves:
+        _target_into(translation, state.translation, move_t, target, jerk, moved_t)
+        _target_into(rotation, state.rotation, move_r, target, jerk, moved_r)
+        if output and not held:
+            _output_step(constants, state, t, target, jerk)
+    if not moves or (output and not held):  # (the output stage's state is the output)
+        for r in range(3):
+            for c in range(6):
+                target[r, c] = state.output[r, c]
+    row, _ = ship_state_kernel(target[0], target[1], target[2], centre)
+    for a in range(3):
+        for b in range(3):
+            readings.out_rotations[i, a, b] = row[3 * a + b]
+        readings.out_positions[i, a] = row[SHIP_POSITION + a]
+    for a in range(6):
+        readings.out_twists[i, a] = row[SHIP_TWIST + a]
+        readings.out_accelerations[i, a] = row[SHIP_ACCELERATION + a]
     return _NONE, np.int64(0)
 
 
 @njit(cache=True)
-def estimate_block(constants, translation, rotation, state, spare, readings, start):
-    """The estimates of readings ``start..`` in order, the state ``state`` updated in place
-    (``spare``: a state of the same shapes, the sample's start kept in it). Returns
+def estimate_block(constants, translation, rotation, state, readings, start):
+    """The estimates of readings ``start..`` in order, ``state`` updated in place. Returns
     ``(status, sample, table, key)``: :attr:`BlockStatus.DONE`, or
     :attr:`BlockStatus.MISSING` with the sample that needs table ``table``'s ``key`` [ns]
-    (its state as before it)."""
-    coordinates = np.empty((3, 6))
-    target = np.empty((3, 6))
-    jerk = np.empty(6)
+    (the state as before that sample)."""
     scratch = (
-        coordinates, target, jerk, np.empty(state.translation.x.shape),
+        np.empty((3, 6)), np.empty((3, 6)), np.empty(6), np.empty(state.translation.x.shape),
         np.empty(state.rotation.x.shape), np.zeros(3),
     )  # fmt: skip
     for i in range(start, readings.times.shape[0]):
-        _copy_state(state, spare)
         table, key = _sample(constants, translation, rotation, state, readings, i, scratch)
         if table >= 0:
-            _copy_state(spare, state)
             return _MISSING, i, table, key
     return _DONE, readings.times.shape[0], _NONE, np.int64(0)

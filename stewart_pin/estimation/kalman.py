@@ -602,14 +602,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         )  # fmt: skip
         block = self._block_tables()
         state = self._kernel_state()
-        spare = kernels.FilterState(*(
-            kernels.GroupState(*(a.copy() for a in v)) if isinstance(v, tuple) else v.copy()
-            for v in state
-        ))  # fmt: skip
         start = 0
         while True:
             status, start, table, key = kernels.estimate_block(
-                block.constants, block.translation, block.rotation, state, spare, arrays, start
+                block.constants, block.translation, block.rotation, state, arrays, start
             )
             if status == kernels.BlockStatus.DONE:
                 break

@@ -152,7 +152,8 @@ def unit_block(constants, state, true, draws, first, out):
                         heave[row, col] = (c.phi[row, 0] * y0 + c.phi[row, 1] * y1
                                            + c.phi[row, 2] * y2) + c.g0[row] * before \
                             + c.g1[row] * change  # fmt: skip
-            state.last_input[:] = u
+            for j in range(3):
+                state.last_input[j] = u[j]
             for j in range(3):
                 position[j] = heave[1, j] + b[0, j] + nz[0] * noise[j]
             for j in range(3):
@@ -173,4 +174,5 @@ def unit_block(constants, state, true, draws, first, out):
             out.accelerations[i, j], out.accelerations[i, 3 + j] = a[j], wd
             for k in range(3):
                 out.rotations[i, j, k] = measured[j, k]
-        state.last_rate[:] = w
+        for j in range(3):
+            state.last_rate[j] = w[j]
