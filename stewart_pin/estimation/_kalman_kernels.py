@@ -37,12 +37,12 @@ __all__ = [
     "FilterConstants",
     "FilterState",
     "GroupModel",
+    "GroupState",
     "MatchTable",
     "ModelTable",
     "ReadingArrays",
     "Table",
     "estimate_block",
-    "ship_coordinates_kernel",
 ]
 
 

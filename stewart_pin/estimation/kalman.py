@@ -108,7 +108,18 @@ from ..params import Params, array_field, option, quantity
 from ..ship.motion import state_from_coordinates
 from ..ship.sensor import MotionSensorParams
 from ..states import ShipState
-from . import _kalman_kernels as kernels
+from ._kalman_kernels import (
+    BlockStatus,
+    FilterConstants,
+    FilterState,
+    GroupModel,
+    GroupState,
+    MatchTable,
+    ModelTable,
+    ReadingArrays,
+    Table,
+    estimate_block,
+)
 from .base import EstimatedReading, ShipMotionEstimator, ShipSamples
 
 __all__ = ["WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
@@ -590,7 +601,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         unchanged with ``nan`` set and never enters the state."""
         times = np.ascontiguousarray(times, dtype=float)
         m = times.shape[0]
-        arrays = kernels.ReadingArrays(
+        arrays = ReadingArrays(
             times, np.ascontiguousarray(readings.rotations, dtype=float),
             np.ascontiguousarray(readings.positions, dtype=float),
             np.ascontiguousarray(readings.twists, dtype=float),
@@ -604,10 +615,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         state = self._kernel_state()
         start = 0
         while True:
-            status, start, table, key = kernels.estimate_block(
+            status, start, table, key = estimate_block(
                 block.constants, block.translation, block.rotation, state, arrays, start
             )
-            if status == kernels.BlockStatus.DONE:
+            if status == BlockStatus.DONE:
                 break
             block.add(self, int(table), int(key))
         self._set_kernel_state(state)
@@ -627,17 +638,17 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             tables = self._kernel_tables = _KernelTables(self)
         return tables
 
-    def _kernel_state(self) -> kernels.FilterState:
+    def _kernel_state(self) -> FilterState:
         """The state as the kernel's arrays (copies)."""
 
-        def group(g: _Group) -> kernels.GroupState:
-            return kernels.GroupState(
+        def group(g: _Group) -> GroupState:
+            return GroupState(
                 np.array(g.x, dtype=float, order="C"), np.array(g.p, dtype=float, order="C"),
                 np.array(g.intensity, dtype=float, order="C"),
             )  # fmt: skip
 
         output = self._output
-        return kernels.FilterState(
+        return FilterState(
             group(self._groups["translation"]), group(self._groups["rotation"]),
             np.array([self._tau, self._stamp, self._hold_from, self._last_time]),
             np.array(self._values, dtype=float), np.array([self._rejected], dtype=np.int64),
@@ -647,7 +658,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             np.array(output.jerk, dtype=float), np.array([output.time], dtype=float),
         )  # fmt: skip
 
-    def _set_kernel_state(self, state: kernels.FilterState) -> None:
+    def _set_kernel_state(self, state: FilterState) -> None:
         for name, group in (("translation", state.translation), ("rotation", state.rotation)):
             g = self._groups[name]
             g.x, g.p, g.intensity = group.x, group.p, group.intensity
@@ -688,7 +699,7 @@ class _KernelTables:
                 np.array(g.design, dtype=float, order="C"), offset,
             )  # fmt: skip
         capacity = self._CAPACITY
-        self._match = kernels.MatchTable(
+        self._match = MatchTable(
             np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
             np.zeros((capacity, 2, 2)), np.zeros((capacity, 2)),
         )  # fmt: skip
@@ -703,18 +714,18 @@ class _KernelTables:
         self._bundle()
 
     @classmethod
-    def _empty(cls, n: int, sources: int) -> kernels.ModelTable:
+    def _empty(cls, n: int, sources: int) -> ModelTable:
         capacity = cls._CAPACITY
-        return kernels.ModelTable(
+        return ModelTable(
             np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
             np.zeros((capacity, n, n)), np.zeros((capacity, sources, n, n)),
         )  # fmt: skip
 
     def _bundle(self) -> None:
         t, r = self._models["translation"], self._models["rotation"]
-        self.translation = kernels.GroupModel(*t, self._tables[0], self._tables[1])
-        self.rotation = kernels.GroupModel(*r, self._tables[2], self._tables[3])
-        self.constants = kernels.FilterConstants(*self._constants, self._match)
+        self.translation = GroupModel(*t, self._tables[0], self._tables[1])
+        self.rotation = GroupModel(*r, self._tables[2], self._tables[3])
+        self.constants = FilterConstants(*self._constants, self._match)
 
     @staticmethod
     def _append(table, key: int, *values: np.ndarray):
@@ -734,7 +745,7 @@ class _KernelTables:
     def add(self, estimator: WaveKalmanEstimator, table: int, key: int) -> None:
         """Add the entry of ``key`` [ns] to table ``table`` (a :class:`~._kalman_kernels.Table`)."""
         dt = key * 1e-9
-        if table == kernels.Table.MATCH:
+        if table == Table.MATCH:
             self._match = self._append(self._match, key, *estimator._match_model(key))
         else:
             group = estimator._groups["translation" if table < 2 else "rotation"]

@@ -41,12 +41,15 @@ faults, the references of each block of true ship states
 (:meth:`~stewart_pin.reference.ReferenceGenerator.block`); with a real sensor (and no fault that
 acts on the sensor), its readings, the estimator's estimates of the block's controller samples
 and their references, so the estimator sees the same readings at the same times and its state
-at a block boundary, where checkpoints are written, is the same. A sample on which the
-supervisor has nothing to do goes through its one-check path (:meth:`.Supervisor.quiet_sample`,
+at a block boundary, where checkpoints are written, is the same (to rounding: below). A sample
+on which the supervisor has nothing to do goes through its one-check path
+(:meth:`.Supervisor.quiet_sample`,
 which also refuses a stale stamp). Tests run each case with ``block_ahead`` and without (one
 sample at a time through the general composition) and find the series and events equal, bit for
-bit: ideal, supervisor-reduced, sensor, sensor and supervisor-reduced, a valve fault, a sensor
-fault.
+bit on the ideal, supervisor-reduced and sensor-fault cases; with the estimator computed ahead
+(sensor, sensor and supervisor-reduced, a valve fault) its block is the compiled twin of its
+per-sample ``reading`` (the same steps in another summation order: estimates within 1e-15
+relative), and the series agree to 1e-7 of their size, the events exactly.
 
 One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
 sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
