@@ -362,21 +362,38 @@ class MotionSensor:
             rows = (true.rotation, true.position, true.twist, true.acceleration)
             stamps = times.copy()
         else:
-            shown, keys, instants, index_of = self._shown(times)
+            keys, instants, which, stamps = self._shown_arrays(times)
             if self.params.has_dynamics:
                 distinct = self._unit_outputs(keys, source)
             else:
                 true = source.sample(np.array(instants) - self.params.latency)
                 distinct = [self._noisy(true, i, keys[i]).arrays() for i in range(len(keys))]
-            which = [index_of[key] for _, key in shown]
             rows = tuple(np.array([d[field] for d in distinct])[which] for field in range(4))
-            stamps = np.array([t_k for t_k, _ in shown])
         rotations, positions, twists, accelerations = (np.ascontiguousarray(r) for r in rows)
         finite = (
             np.isfinite(rotations).all(axis=(1, 2)) & np.isfinite(positions).all(axis=1)
             & np.isfinite(twists).all(axis=1) & np.isfinite(accelerations).all(axis=1)
         )  # fmt: skip
         return ShipSamples(rotations, positions, twists, accelerations, stamps, ~finite)
+
+    def _shown_arrays(self, times: np.ndarray):
+        """:meth:`_shown` as arrays: the distinct keys in order and their instants, the index
+        among them of each time's sample, and each time's instant (the stamps). With a sample
+        rate and no negative time, vectorised: ``floor(t f + 1e-9)`` and ``k / f`` are the
+        same floating-point operations as :meth:`sample_instant`'s."""
+        rate = self.params.sample_rate
+        if rate > 0.0 and (times.size == 0 or times.min() >= 0.0):
+            ks = np.floor(times * rate + 1e-9).astype(np.int64)
+            shown_instants = ks / rate
+            unique, first, inverse = np.unique(ks, return_index=True, return_inverse=True)
+            order = np.argsort(first, kind="stable")  # (the keys in order of appearance)
+            rank = np.empty_like(order)
+            rank[order] = np.arange(len(order))
+            return (unique[order].tolist(), shown_instants[first[order]].tolist(),
+                    rank[inverse.reshape(-1)], shown_instants)  # fmt: skip
+        shown, keys, instants, index_of = self._shown(times)
+        which = np.array([index_of[key] for _, key in shown], dtype=np.int64)
+        return keys, instants, which, np.array([t_k for t_k, _ in shown])
 
     def _shown(self, times: np.ndarray):
         """The samples ``times`` show: ``(instant, key)`` per time, the distinct keys in

@@ -1251,34 +1251,30 @@ class _SampleStates:
         return len(self._samples.stamps)
 
 
-class _BlockReadings:
+class _BlockReadings(dict):
     """The readings of a block's steps (None but at the controller samples ``controller``),
-    from the estimated (or raw) ``samples`` of those samples; each built once, when read."""
+    from the estimated (or raw) ``samples`` of those samples: ``readings[j]``, each built
+    once, when first read (a dict: a reading read again is a plain lookup)."""
 
     def __init__(
         self, controller: np.ndarray, samples: ShipSamples, estimated: bool, n: int
     ) -> None:
+        super().__init__()
         self._row = np.full(n, -1, dtype=np.int64)
         self._row[controller] = np.arange(len(controller))
         self._samples, self._estimated = samples, estimated
-        self._built: dict[int, Any] = {}
 
-    def __len__(self) -> int:
-        return len(self._row)
-
-    def __getitem__(self, j: int):
-        reading = self._built.get(j)
-        if reading is None:
-            i = int(self._row[j])
-            if i < 0:
-                return None
+    def __missing__(self, j: int):
+        i = int(self._row[j])
+        reading = None
+        if i >= 0:
             samples = self._samples
             ship, stamp = samples.state(i), float(samples.stamps[i])
             reading = (
                 EstimatedReading(ship, stamp, True, bool(samples.nan[i])) if self._estimated
                 else SensorReading(ship, stamp)
             )  # fmt: skip
-            self._built[j] = reading
+        self[j] = reading
         return reading
 
 
