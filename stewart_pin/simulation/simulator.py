@@ -1003,9 +1003,10 @@ class Simulator:
         at the same times as one sample at a time, and its state at the next block's start
         (where checkpoints are written) is the same. Kept: ``self._measured_block``, the
         arrays ``(rotations, positions, twists, accelerations, stamps, valid)`` of the
-        block's steps (the measured ship state where ``valid``: a controller sample with a
-        finite reading; elsewhere the true one, stamp NaN), ``self._readings`` the readings
-        per step (built when read) and ``self._references``."""
+        block's steps (at a controller sample its reading: the estimate, ``valid``, or the
+        raw sample the estimator rejected; elsewhere the true state, stamp NaN),
+        ``self._readings`` the readings per step (built when read) and
+        ``self._references``."""
         estimator, faults = self.estimator, self.faults
         n = len(times)
         controller = np.arange((-block) % self.substeps, len(samples.stamps), self.substeps)
@@ -1022,12 +1023,11 @@ class Simulator:
         rotations, positions = ship.rotation.copy(), ship.position.copy()
         twists, accelerations = ship.twist.copy(), ship.acceleration.copy()
         stamps, valid = np.full(n, np.nan), np.zeros(n, dtype=bool)
-        good = ~estimated.nan
-        rows = controller[good]
-        rotations[rows], positions[rows] = estimated.rotations[good], estimated.positions[good]
-        twists[rows] = estimated.twists[good]
-        accelerations[rows] = estimated.accelerations[good]
-        stamps[controller], valid[rows] = estimated.stamps, True
+        # (a rejected reading's raw sample too: the supervisor may pass a finite one on, and
+        # its reference is then this one)
+        rotations[controller], positions[controller] = estimated.rotations, estimated.positions
+        twists[controller], accelerations[controller] = estimated.twists, estimated.accelerations
+        stamps[controller], valid[controller] = estimated.stamps, ~estimated.nan
         self._measured_block = (rotations, positions, twists, accelerations, stamps, valid)
         self._readings = _BlockReadings(controller, estimated, estimator is not None, n)
         self._references = self.reference.block(rotations, positions, twists, accelerations)
