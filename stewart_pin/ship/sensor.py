@@ -237,6 +237,96 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
+_MASK32, _MASK128 = 0xFFFFFFFF, (1 << 128) - 1
+_PCG_MULTIPLIER = (2549297995355413924 << 64) + 4865540595714422341  # PCG64's 128-bit LCG
+
+
+def _words(n: int) -> list[int]:
+    """A non-negative integer's 32-bit words, least significant first (SeedSequence's)."""
+    words = [n & _MASK32]
+    n >>= 32
+    while n > 0:
+        words.append(n & _MASK32)
+        n >>= 32
+    return words
+
+
+def _pcg64_states(seed: int, keys: np.ndarray, tail: int) -> list[tuple[int, int]]:
+    """The PCG64 ``(state, inc)`` that ``default_rng([seed, k, tail])`` starts from, for each
+    key ``k`` (0 <= k < 2^32), computed at once: NumPy's ``SeedSequence`` hash (its mixing of
+    the entropy words into a pool of four, then four 64-bit words drawn from the pool) in
+    vectorised uint32 arithmetic, then PCG64's seeding (two LCG steps)."""
+    u32 = np.uint32
+    entropy = [np.full(len(keys), w, dtype=u32) for w in _words(seed)]
+    entropy += [keys.astype(u32), np.full(len(keys), tail, dtype=u32)]
+    hash_const = np.full(len(keys), 0x43B0D7E5, dtype=u32)
+
+    def hashmix(value):
+        nonlocal hash_const
+        value = value ^ hash_const
+        hash_const = hash_const * u32(0x931E8875)
+        value = value * hash_const
+        return value ^ (value >> u32(16))
+
+    def mix(x, y):
+        result = u32(0xCA01F9DD) * x - u32(0x4973F715) * y
+        return result ^ (result >> u32(16))
+
+    zero = np.zeros(len(keys), dtype=u32)
+    pool = [hashmix(entropy[i] if i < len(entropy) else zero) for i in range(4)]
+    for source in range(4):
+        for target in range(4):
+            if source != target:
+                pool[target] = mix(pool[target], hashmix(pool[source]))
+    for source in range(4, len(entropy)):
+        for target in range(4):
+            pool[target] = mix(pool[target], hashmix(entropy[source]))
+    hash_b = np.full(len(keys), 0x8B51F9DD, dtype=u32)
+    words = []
+    for i in range(8):
+        value = pool[i % 4] ^ hash_b
+        hash_b = hash_b * u32(0x58F38DED)
+        value = value * hash_b
+        words.append((value ^ (value >> u32(16))).astype(np.uint64))
+    w64 = [words[2 * i] | (words[2 * i + 1] << np.uint64(32)) for i in range(4)]
+    out = []
+    for s0, s1, i0, i1 in zip(*(w.tolist() for w in w64), strict=True):
+        inc = ((((i0 << 64) | i1) << 1) | 1) & _MASK128
+        state = (inc + ((s0 << 64) | s1)) & _MASK128  # (0 * multiplier + inc, + initstate)
+        out.append(((state * _PCG_MULTIPLIER + inc) & _MASK128, inc))
+    return out
+
+
+def _keyed_draws(seed: int, keys: list[int], tail: int, count: int) -> np.ndarray:
+    """``default_rng([seed, k, tail]).standard_normal(count)`` for each of ``keys``, (n,
+    count): the generators' states computed at once (:func:`_pcg64_states`) and one
+    generator set to each in turn (10 us a key through ``default_rng``, 3-4 us so). The first
+    key's state is checked against ``default_rng``'s; a seed or key out of the vectorised
+    range (or a NumPy whose seeding differs) takes ``default_rng`` itself."""
+    draws = np.empty((len(keys), count))
+    if not keys:
+        return draws
+    array = np.asarray(keys, dtype=np.int64)
+    first = np.random.default_rng([seed, keys[0], tail])
+    fast = seed >= 0 and array.min() >= 0 and array.max() <= _MASK32
+    if fast:
+        states = _pcg64_states(seed, array, tail)
+        fast = first.bit_generator.state["state"] == {"state": states[0][0], "inc": states[0][1]}
+    if not fast:
+        for i, k in enumerate(keys):
+            draws[i] = np.random.default_rng([seed, k, tail]).standard_normal(count)
+        return draws
+    draws[0] = first.standard_normal(count)
+    generator = np.random.Generator(np.random.PCG64())
+    bit_generator = generator.bit_generator
+    for i in range(1, len(keys)):
+        state, inc = states[i]
+        bit_generator.state = {"bit_generator": "PCG64", "state": {"state": state, "inc": inc},
+                               "has_uint32": 0, "uinteger": 0}  # fmt: skip
+        draws[i] = generator.standard_normal(count)
+    return draws
+
+
 def _quantise(values: np.ndarray, quantum: float) -> np.ndarray:
     return values if quantum <= 0.0 else np.round(values / quantum) * quantum
 
@@ -493,9 +583,7 @@ class MotionSensor:
         """:meth:`_advance` for each of ``keys`` in order (the next samples), compiled
         (:func:`~._sensor_kernels.unit_block`; the same draws)."""
         p = self.params
-        draws = np.empty((len(keys), 27))
-        for i, k in enumerate(keys):
-            draws[i] = np.random.default_rng([p.seed, k, 1]).standard_normal(27)
+        draws = _keyed_draws(p.seed, keys, 1, 27)
         r = len(keys)
         out = UnitOutputs(np.empty((r, 3, 3)), np.empty((r, 3)), np.empty((r, 6)),
                           np.empty((r, 6)))  # fmt: skip

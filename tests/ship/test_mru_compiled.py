@@ -1,6 +1,7 @@
 """The motion reference unit's compiled runs of samples against its NumPy sample one at a
-time (``MotionSensor(..., compiled=False)``): the same keyed draws, the same outputs to
-rounding, the same state.
+time (``MotionSensor(..., compiled=False)``, each sample's draws from its own
+``default_rng([seed, k, 1])``): the same keyed draws (the compiled runs compute the generators'
+seeding at once), the same outputs to rounding, the same state.
 
 The bound: the kernel sums the 3x3 products in plain loops (NumPy: BLAS) and builds the
 measured rotation in closed form (NumPy: Pinocchio's ``rpyToMatrix``), an ulp or so apart per
@@ -24,6 +25,9 @@ SEA = {"type": "scenario", "name": "roll-sine"}
 UNITS = {
     "mru-high-grade": {"preset": "mru-high-grade", "seed": 3},
     "mru-standard": {"preset": "mru-standard", "seed": 5},
+    # a seed of two 32-bit words (the keyed draws' seeding computed at once must follow
+    # NumPy's SeedSequence there too)
+    "mru-basic, a 41-bit seed": {"preset": "mru-basic", "seed": 2**40 + 5},
     # every option at once: drifts, differenced angular acceleration, quanta, biases, no
     # heave filter (the position measured directly)
     "drifting, differenced, quantised": {
