@@ -137,7 +137,8 @@ def _shared_cache(kind: str, *matrices: np.ndarray) -> dict:
     """The process's cache of one model's discretisations (``kind``, per ns of ``dt``):
     shared by every estimator of the same matrices, so that a campaign's runs (and a
     benchmark's) compute each ``expm`` once. (Measured on the loaded 2-core machine: 15-60 ms
-    an ``expm`` of these 5-20-state matrices, OpenBLAS's threads waking; 18 per run.) The
+    an ``expm`` of these 5-20-state matrices inside a run, 18 a run; a 5x5 one alone took
+    1 ms with OpenBLAS's default threads and 14 us with ``OPENBLAS_NUM_THREADS=1``.) The
     entries are read only."""
     key = (kind, *((m.shape, m.tobytes()) for m in matrices))
     if len(_CACHES) >= 64 and key not in _CACHES:
