@@ -116,6 +116,10 @@ _FLOOR = 1e-14  # variance floor of a noise-free channel [SI^2]
 _GRAVITY = 9.81
 _ADAPT_PRIOR = 0.1  # the weight [s] of the design's level in the sea-adaptive level
 _MATCH_BAND = 1.0  # the matching low-pass's corner, in band frequencies
+_SEA_BAND = 5.0  # the heave learner's low-pass corner, in band frequencies (module docstring)
+_ATTACK = 0.5  # the heave learner's fast memory, in design band periods (a rising sea)
+_GATE_LAG = 0.1  # the confidence gate's lag, a fraction of gate_time
+_GATE_MARGIN = 4.0  # the gate acts once the motion is under 1/4 of the estimate's variance
 
 
 def _row(n: int, *indices: int) -> np.ndarray:
@@ -159,6 +163,16 @@ class WaveKalmanParams(Params):
     adapt_floor: float = quantity(
         0.05, unit="1", min=0.0, min_exclusive=True, max=1.0,
         doc="the least wave level the adaptation may reach, a fraction of the design RMS",
+    )  # fmt: skip
+    heave_margin: float = quantity(
+        3.0, unit="1", min=1.0,
+        doc="the heave model's level as a multiple of the heave the unit measures (the sea "
+            "learned from the vertical accelerations, module docstring; with adapt_time > 0)",
+    )  # fmt: skip
+    gate_time: float = quantity(
+        30.0, unit="s", min=0.0,
+        doc="memory of the confidence gate, which shrinks each coordinate of the output toward "
+            "its running mean when the filter's own error is comparable to the motion (0: off)",
     )  # fmt: skip
     predict: bool = option(True, doc="predict over the latency and the sample hold")
     output_bandwidth: float = quantity(
@@ -352,7 +366,31 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         density = r_acc / max(s.sample_rate, 1.0)  # (the white noise as a density [SI^2 s])
         self._r_acc = density * solve_continuous_lyapunov(lp_a, -np.outer(lp_b, lp_b))[0, 0]
         self._match_models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._sea_setup(var(s.acceleration_noise, q_acc) / max(s.sample_rate, 1.0))
         self.reset()
+
+    def _sea_setup(self, density: float) -> None:
+        """The heave learner's constants (module docstring, *Sea-adaptive heave*): its
+        low-pass at ``_SEA_BAND`` band frequencies, the vertical accelerometer's white noise
+        ``density`` [(m/s^2)^2 s] through it and through its rate, the design sea's moments
+        and the range of peak frequencies it may learn."""
+        params = self.params
+        wm = 2.0 * math.pi * _SEA_BAND * params.band_frequency
+        lp_a = np.array([[0.0, 1.0], [-wm * wm, -math.sqrt(2.0) * wm]])
+        lp_b = np.array([0.0, wm * wm])
+        noise = density * solve_continuous_lyapunov(lp_a, -np.outer(lp_b, lp_b))
+        wb = 2.0 * math.pi * params.band_frequency
+        longest = params.longest_period
+        if longest <= 0.0:  # (no low cut: the longest periods learned four band periods)
+            longest = 4.0 / params.band_frequency
+        level = float(params.design_rms_translation[2])
+        self._sea_constants = {
+            "lowpass": (lp_a, lp_b),
+            "noise": (float(noise[0, 0]), float(noise[1, 1])),
+            "design": (level * level * wb**4, level * level * wb**6, level),
+            "band": ((2.0 * math.pi / longest) ** 2, (0.5 * wm) ** 2),
+        }
+        self._sea_models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -366,6 +404,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._rejected = 0
         self._output = _OutputStage(self.params.output_bandwidth)
         self._level = np.zeros((5, 3))  # weight [s], sum y dt, sum y^2 dt, low-pass (y, y')
+        self._sea = np.zeros(14)  # low-pass (y, y'), slow and fast sums, (frequency, level)
+        self._sea[12:] = (self.params.band_frequency, self.params.design_rms_translation[2])
+        self._gate = np.zeros((4, 6))  # weight [s], sum q dt, sum q^2 dt, gain
+        self._gate[3] = 1.0
 
     @property
     def rejected_samples(self) -> int:
@@ -381,6 +423,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         out["rejected"] = np.array([self._rejected], dtype=np.int64)
         out["wave_level"] = self._level.copy()
         out["translation_intensity"] = self._groups["translation"].intensity.copy()
+        out["heave_sea"] = self._sea.copy()
+        out["gate"] = self._gate.copy()
         out.update(self._output.get_state())
         return out
 
@@ -431,6 +475,20 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         if not np.all(intensity > 0.0):
             raise EstimatorSpecError("every intensity must be > 0",
                                      "estimator.translation_intensity")  # fmt: skip
+        sea = _state_array(state, "heave_sea", (14,), finite=True)
+        if not (np.all(sea[[2, 4, 6, 7, 9, 11]] >= 0.0) and np.all(sea[12:] > 0.0)):
+            raise EstimatorSpecError(
+                "its weights and sums of squares (entries 2, 4, 6, 7, 9, 11) must be >= 0 and "
+                "its learned frequency and level (entries 12, 13) > 0",
+                "estimator.heave_sea",
+            )
+        gate = _state_array(state, "gate", (4, 6), finite=True)
+        if not (np.all(gate[[0, 2]] >= 0.0) and np.all((gate[3] >= 0.0) & (gate[3] <= 1.0))):
+            raise EstimatorSpecError(
+                "its weights (row 0) and sums of squares (row 2) must be >= 0 and its gains "
+                "(row 3) within [0, 1]",
+                "estimator.gate",
+            )
         rejected = np.asarray(state["rejected"]).reshape(-1)
         if rejected.shape != (1,) or rejected.dtype.kind not in "iu" or rejected[0] < 0:
             raise EstimatorSpecError("expected one count >= 0", "estimator.rejected")
@@ -441,6 +499,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._rejected = int(rejected[0])
         self._level = level
         self._groups["translation"].intensity = intensity
+        self._sea, self._gate = sea, gate
         self._output.set_state(output)
 
     # ------------------------------------------------------------------ the filter
@@ -450,11 +509,14 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         start = not math.isfinite(self._tau)
         if self.params.adapt_time > 0.0:
             self._adapt(0.0 if start else tau - self._tau, coordinates[2, :3])
+            self._learn_heave(0.0 if start else tau - self._tau, float(coordinates[2, 2]))
         for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             group = self._groups[name]
             if not start:
                 group.predict(tau - self._tau)
             group.update(self.channels[name], coordinates[:, dofs])
+        if self.params.gate_time > 0.0:
+            self._gate_update(0.0 if start else tau - self._tau)
         self._tau, self._stamp = tau, stamp
 
     def _adapt(self, dt: float, acceleration: np.ndarray) -> None:
@@ -487,6 +549,133 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         scale = np.clip(variance / self._acc_design, self.params.adapt_floor**2, 1.0)
         group = self._groups["translation"]
         group.intensity[:2, 0] = group.design[:2, 0] * scale[:2]  # (surge and sway only)
+
+    def _learn_heave(self, dt: float, acceleration: float) -> None:
+        """The heave sea learned from the vertical world acceleration ``acceleration``
+        [m/s^2] of a sample ``dt`` [s] after the last (module docstring, *Sea-adaptive
+        heave*): the acceleration through the learner's low-pass (``y``, ``y'``), their
+        variances about their running means over a slow (``adapt_time``) and a fast
+        (``_ATTACK`` design periods) memory, the larger taken, less the accelerometer's noise
+        through the same low-pass, starting from the design sea with a weight of
+        ``_ADAPT_PRIOR`` s; the peak frequency ``w_p^2 = var(y') / var(y)`` and the heave
+        ``var(y)^(1/2) / w_p^2``; the heave model's intensity set to ``heave_margin`` times
+        that level, within ``[adapt_floor, 1]`` of the design RMS."""
+        constants = self._sea_constants
+        sea = self._sea
+        if dt <= 0.0:  # (the first sample: the low-pass starts on it)
+            sea[:2] = (acceleration, 0.0)
+            weight = 1.0 / max(self.sensor.sample_rate, 1.0)
+        else:
+            weight = dt
+            key = int(round(dt * 1e9))
+            cached = self._sea_models.get(key)
+            if cached is None:
+                lp_a, lp_b = constants["lowpass"]
+                phi = expm(lp_a * key * 1e-9)
+                cached = (phi, np.linalg.solve(lp_a, (phi - np.eye(2)) @ lp_b))
+                if len(self._sea_models) < 4096:
+                    self._sea_models[key] = cached
+            phi, gamma = cached
+            sea[:2] = phi @ sea[:2] + gamma * acceleration
+        noise_y, noise_rate = constants["noise"]
+        design_y, design_rate, design_level = constants["design"]
+        if sea[7] <= 0.0:  # (the design sea as the fast sums' start, forgotten as they are)
+            sea[7:12] = _ADAPT_PRIOR * np.array([1.0, 0.0, design_y + noise_y, 0.0,
+                                                 design_rate + noise_rate])  # fmt: skip
+        y, rate = float(sea[0]), float(sea[1])
+        terms = np.array([1.0, y, y * y, rate, rate * rate])
+        period = 1.0 / self.params.band_frequency
+        for start, memory in ((2, self.params.adapt_time), (7, _ATTACK * period)):
+            sums = sea[start : start + 5]
+            sums *= math.exp(-weight / memory)
+            sums += weight * terms
+        moments = []
+        period = 1.0 / self.params.band_frequency
+        for start in (2, 7) if sea[2] >= min(period, 0.5 * self.params.adapt_time) else (7, 7):
+            w, total, square, total_rate, square_rate = sea[start : start + 5]
+            moments.append((
+                max(square / w - (total / w) ** 2 - noise_y, 0.0),
+                max(square_rate / w - (total_rate / w) ** 2 - noise_rate, 0.0),
+            ))  # fmt: skip
+        (var_y, var_rate), (var_fast, _) = moments  # (the slow one once it holds a period)
+        low, high = constants["band"]
+        # (a sea at the floor's level holds the design band: below it the ratio is noise's)
+        floor = (self.params.adapt_floor * design_level) ** 2 / design_level**2
+        omega2 = (var_rate + floor * design_rate) / (var_y + floor * design_y)
+        omega2 = min(max(omega2, low), high)
+        level = math.sqrt(max(var_y, var_fast)) / omega2  # (the frequency: the slow memory's)
+        sea[12:] = (math.sqrt(omega2) / (2.0 * math.pi), level)
+        lowest = self.params.adapt_floor * design_level
+        model = min(max(self.params.heave_margin * level, lowest), design_level)
+        group = self._groups["translation"]
+        group.intensity[2, 0] = group.design[2, 0] * (model / design_level) ** 2
+
+    @property
+    def sea_band(self) -> tuple[float, float]:
+        """The heave sea learned so far: its peak frequency [Hz] and RMS heave [m] (the design
+        band's centre and level until a sample arrives, or with ``adapt_time = 0``)."""
+        return float(self._sea[12]), float(self._sea[13])
+
+    def _gate_update(self, dt: float) -> None:
+        """The confidence gate's statistics after a sample ``dt`` [s] after the last (module
+        docstring, *Confidence gate*): per coordinate the running mean and variance of the
+        filter's estimate ``q`` over ``gate_time``, its own error variance ``P_qq`` against
+        it, and the gain ``1 - P_qq / var(q)`` in ``[0, 1]`` through a first-order lag of
+        ``_GATE_LAG gate_time``, judged once a design band period of samples is in."""
+        gate = self._gate
+        memory = self.params.gate_time
+        weight = dt if dt > 0.0 else 1.0 / max(self.sensor.sample_rate, 1.0)
+        q, error = np.empty(6), np.empty(6)
+        for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
+            group = self._groups[name]
+            q[dofs] = group.x[:, group.k]
+            error[dofs] = group.p[:, group.k, group.k]
+        gate[:3] *= math.exp(-weight / memory)
+        gate[0] += weight
+        gate[1] += weight * q
+        gate[2] += weight * q * q
+        w = gate[0, 0]
+        if w < min(1.0 / self.params.band_frequency, 0.5 * memory):
+            return
+        variance = np.maximum(gate[2] / w - (gate[1] / w) ** 2, _FLOOR)
+        motion = np.maximum(variance - error, 0.0)  # (the rotations: the filter's own error)
+        if self.params.adapt_time > 0.0:  # (the translations: from the accelerometers)
+            motion[:3] = self._measured_translation()
+        raw = np.minimum(_GATE_MARGIN * motion / variance, 1.0)
+        lag = 1.0 - math.exp(-weight / (_GATE_LAG * memory))
+        gate[3] += lag * (raw - gate[3])
+
+    def _measured_translation(self) -> np.ndarray:
+        """The variance [m^2] of the wave motion in x, y, z the accelerometers measure: surge
+        and sway from the sea-adaptive level (their wave-band accelerations against the design
+        model's, before its bounds), heave the learned sea's."""
+        w, total, square = self._level[:3]
+        out = np.empty(3)
+        if w[0] > 0.0:
+            band = np.maximum(square / w - (total / w) ** 2 - self._r_acc, 0.0)
+            out[:2] = (self.params.design_rms_translation**2 * band / self._acc_design)[:2]
+        else:
+            out[:2] = self.params.design_rms_translation[:2] ** 2
+        out[2] = self._sea[13] ** 2
+        return out
+
+    @property
+    def confidence(self) -> np.ndarray:
+        """The confidence gate's gain per coordinate (x, y, z, roll, pitch, yaw), in [0, 1]:
+        1 passes the estimate, 0 holds the coordinate at its running mean (compensation of
+        that coordinate effectively off). All ones with ``gate_time = 0``."""
+        return self._gate[3].copy()
+
+    def _gated(self, target: np.ndarray, jerk: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, q', q'')`` (3, 6) and the jerk (6,) shrunk by the gate toward the running
+        mean: ``m + g (q - m)``, ``g q'``, ``g q''``, ``g j``."""
+        if self.params.gate_time == 0.0 or self._gate[0, 0] <= 0.0:
+            return target, jerk
+        gain = self._gate[3]
+        mean = self._gate[1] / self._gate[0]
+        out = target * gain
+        out[0] += (1.0 - gain) * mean
+        return out, jerk * gain
 
     def coordinates(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The coordinates ``(q, q', q'')`` (3, 6) at time ``t`` [s] and their covariance
@@ -550,13 +739,16 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._last_time = t
         if self.params.output_bandwidth == 0.0:
             at = self._hold_from if math.isfinite(self._hold_from) else t
-            return EstimatedReading(self.estimate(at), stamp, fresh)
+            if self.params.gate_time == 0.0:
+                return EstimatedReading(self.estimate(at), stamp, fresh)
+            q, _ = self._gated(*self._target(at))
+            return EstimatedReading(state_from_coordinates(q[0], q[1], q[2]), stamp, fresh)
         if math.isfinite(self._hold_from):  # a frozen sensor: the output held where it is
             q = self._output.held()
             if q is None:
-                q, _ = self._target(self._hold_from)
+                q, _ = self._gated(*self._target(self._hold_from))
         else:
-            q = self._output.step(t, *self._target(t))
+            q = self._output.step(t, *self._gated(*self._target(t)))
         return EstimatedReading(state_from_coordinates(q[0], q[1], q[2]), stamp, fresh)
 
 
@@ -614,6 +806,25 @@ class _OutputStage:
         self.target = np.full((4, 6), np.nan)  # the last (x, x', x'', j_x) followed
         self.jerk = np.full(6, np.nan)  # the jerk fed forward
         self.time = math.nan
+        self.checked = False  # the first controller period checked (not state: see step)
+
+    def _check_period(self, dt: float) -> None:
+        """The first controller period ``dt`` [s]: the stage moves exactly only when
+        ``dt w_o <= 0.5`` (beyond it a step is taken as a restart and the stage sits on the
+        estimate, which would leave it silently off at every period).
+
+        Raises:
+            EstimatorSpecError: ``output_bandwidth`` too high for the controller's rate.
+        """
+        self.checked = True
+        if dt * self.w > 0.5:
+            bandwidth = self.w / (2.0 * math.pi)
+            raise EstimatorSpecError(
+                f"{bandwidth:g} Hz is too high for a controller period of {dt:g} s: the output "
+                f"stage needs output_bandwidth <= 0.5 / (2 pi period) = "
+                f"{0.5 / (2.0 * math.pi * dt):.4g} Hz (or 0: off)",
+                "estimator.output_bandwidth",
+            )
 
     def held(self) -> np.ndarray | None:
         """The output as it stands (None before the first step)."""
@@ -623,6 +834,8 @@ class _OutputStage:
         """The output at ``t`` [s]: the stage moved from its last time with the jerk of the
         last target, then given the new target (3, 6) and its jerk (6,)."""
         dt = t - self.time
+        if not self.checked and math.isfinite(self.time) and dt > 0.0:
+            self._check_period(dt)
         if not (math.isfinite(self.time) and dt * self.w <= 0.5):
             self.state = target.copy()
             self.jerk = jerk.copy()
@@ -652,6 +865,7 @@ class _OutputStage:
         }
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        self.checked = True  # (a resumed run's period was checked when it started)
         self.state = np.array(state["output"], dtype=float)
         self.target = np.array(state["output_target"], dtype=float)
         self.jerk = np.array(state["output_jerk"], dtype=float)

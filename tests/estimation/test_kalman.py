@@ -259,17 +259,20 @@ def test_the_surge_and_sway_levels_follow_the_sea_so_the_units_drift_is_not_moti
     the wave model's prior tells it from motion: at the design level (0.5 m RMS) the estimate
     follows most of the swing. Measured from the wave band's accelerations (noise alone here)
     the level falls and the drift is left out: the surge/sway error over 10-30 s at most half
-    the design level's (measured: about a fifth), while heave keeps the design level and no
-    level leaves ``[adapt_floor^2, 1]`` of the design's."""
+    the design level's (measured: about a fifth; the confidence gate off in both, this is the
+    filter's own), and no level leaves ``[adapt_floor^2, 1]`` of the design's. Heave, which
+    roll-sine does not have, falls to the floor (its learner reads the accelerometer's noise
+    alone: no sea)."""
     motion = motion_from_spec({"type": "scenario", "name": "roll-sine"})
     sensor = sensor_from_spec({"preset": "mru-standard", "seed": 1})
     times = np.arange(0.0, 30.0, 1.0 / 100.0)
     truth = _truth(motion, times)[:, 0, :2]
     keep = times >= 10.0
     errors = {}
-    for spec in ({}, {"adapt_time": 0.0}):
+    for fixed in (False, True):
+        spec = {"gate_time": 0.0, **({"adapt_time": 0.0} if fixed else {})}
         q = _outputs(spec, sensor, motion, times)
-        errors[bool(spec)] = np.sqrt(np.mean((q[keep, 0, :2] - truth[keep]) ** 2, axis=0))
+        errors[fixed] = np.sqrt(np.mean((q[keep, 0, :2] - truth[keep]) ** 2, axis=0))
     assert np.all(errors[False] < 0.5 * errors[True]), errors
     estimator = estimator_from_spec({}, sensor.params)
     fixed = estimator.get_state()["translation_intensity"]
@@ -278,5 +281,5 @@ def test_the_surge_and_sway_levels_follow_the_sea_so_the_units_drift_is_not_moti
         estimator.reading(t, SensorReading(state, stamp))
     ratio = estimator.get_state()["translation_intensity"] / fixed
     assert np.all(ratio[:2, 0] < 0.1) and np.all(ratio[:2, 0] >= 0.05**2 * (1 - 1e-12)), ratio
-    assert np.array_equal(ratio[2], np.ones_like(ratio[2])), ratio  # heave: the design level
-    assert np.array_equal(ratio[:2, 1:], np.ones_like(ratio[:2, 1:])), ratio  # (other sources)
+    assert ratio[2, 0] == pytest.approx(0.05**2, rel=1e-12), ratio  # heave: at the floor
+    assert np.array_equal(ratio[:, 1:], np.ones_like(ratio[:, 1:])), ratio  # (other sources)
