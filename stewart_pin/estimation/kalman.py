@@ -165,7 +165,7 @@ class WaveKalmanParams(Params):
         doc="the least wave level the adaptation may reach, a fraction of the design RMS",
     )  # fmt: skip
     heave_margin: float = quantity(
-        3.0, unit="1", min=1.0,
+        4.0, unit="1", min=1.0,
         doc="the heave model's level as a multiple of the heave the unit measures (the sea "
             "learned from the vertical accelerations, module docstring; with adapt_time > 0)",
     )  # fmt: skip
@@ -579,9 +579,6 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             sea[:2] = phi @ sea[:2] + gamma * acceleration
         noise_y, noise_rate = constants["noise"]
         design_y, design_rate, design_level = constants["design"]
-        if sea[7] <= 0.0:  # (the design sea as the fast sums' start, forgotten as they are)
-            sea[7:12] = _ADAPT_PRIOR * np.array([1.0, 0.0, design_y + noise_y, 0.0,
-                                                 design_rate + noise_rate])  # fmt: skip
         y, rate = float(sea[0]), float(sea[1])
         terms = np.array([1.0, y, y * y, rate, rate * rate])
         period = 1.0 / self.params.band_frequency
@@ -590,14 +587,13 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             sums *= math.exp(-weight / memory)
             sums += weight * terms
         moments = []
-        period = 1.0 / self.params.band_frequency
-        for start in (2, 7) if sea[2] >= min(period, 0.5 * self.params.adapt_time) else (7, 7):
+        for start in (2, 7):
             w, total, square, total_rate, square_rate = sea[start : start + 5]
             moments.append((
                 max(square / w - (total / w) ** 2 - noise_y, 0.0),
                 max(square_rate / w - (total_rate / w) ** 2 - noise_rate, 0.0),
             ))  # fmt: skip
-        (var_y, var_rate), (var_fast, _) = moments  # (the slow one once it holds a period)
+        (var_y, var_rate), (var_fast, _) = moments
         low, high = constants["band"]
         # (a sea at the floor's level holds the design band: below it the ratio is noise's)
         floor = (self.params.adapt_floor * design_level) ** 2 / design_level**2
@@ -605,8 +601,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         omega2 = min(max(omega2, low), high)
         level = math.sqrt(max(var_y, var_fast)) / omega2  # (the frequency: the slow memory's)
         sea[12:] = (math.sqrt(omega2) / (2.0 * math.pi), level)
+        # the model starts on the design sea and leaves it at the fast memory's pace
+        start = design_level * math.exp(-sea[2] / (_ATTACK * period))
         lowest = self.params.adapt_floor * design_level
-        model = min(max(self.params.heave_margin * level, lowest), design_level)
+        model = min(max(self.params.heave_margin * level, start, lowest), design_level)
         group = self._groups["translation"]
         group.intensity[2, 0] = group.design[2, 0] * (model / design_level) ** 2
 

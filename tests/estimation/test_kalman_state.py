@@ -31,6 +31,10 @@ def estimator():
         # the output stage started (a finite time) with no output: NaN would reach the valves
         (lambda s: s.update(output_time=np.array([1.0])), "estimator.output"),
         (lambda s: s["wave_level"].__setitem__((0, 0), -1.0), "estimator.wave_level"),
+        (lambda s: s["heave_sea"].__setitem__(2, -1.0), "estimator.heave_sea"),
+        (lambda s: s["heave_sea"].__setitem__(12, 0.0), "estimator.heave_sea"),  # (a frequency)
+        (lambda s: s["gate"].__setitem__((3, 2), 1.5), "estimator.gate"),  # (a gain above 1)
+        (lambda s: s.update(gate=np.zeros((3, 6))), "estimator.gate"),
     ],
 )  # fmt: skip
 def test_a_bad_state_is_refused_naming_its_field_and_nothing_changes(estimator, change, field):
