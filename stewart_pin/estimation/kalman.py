@@ -53,9 +53,42 @@ variance through it, within ``[adapt_floor^2, 1]`` (0.05: a 25 mm RMS sea at the
 above the design), scales the wave model's intensity. It starts from the design's level with
 a weight of 0.1 s of readings. Measured (estimator alone, the output's RMS error after 10 s):
 roll-sine at rest, mru-standard x/y 124/96 -> 24/20 mm, high-grade 65/27 -> 16/8 mm; head sea
-(surge 45 mm RMS), x 101 -> 33 mm and 54 -> 26 mm. Heave keeps the design level: there the
-leak is second order, and adapting it cost the head sea's heave (high-grade 4.0 -> 5.9 mm,
-the sea's acceleration in the matching band under-reading its level at 8 s periods).
+(surge 45 mm RMS), x 101 -> 33 mm and 54 -> 26 mm. Heave has its own learner (next).
+
+**Sea-adaptive heave: the sea learned from the unit's vertical accelerations.** The heave an
+MRU gives is its accelerometers twice integrated, so the heave estimate is as good as the
+wave model's prior is true to the sea: where the model holds power the sea does not have,
+the accelerometer's noise (as a heave ``S_a / w^4``, large at long periods) passes. The
+fixed design sea (0.5 m RMS spread over 4-25 s) held ten times the head sea's heave (Hs
+0.5 m, 42 mm RMS): mru-standard's heave error was 21 mm. So the heave model's level follows
+the sea the unit measures. The vertical world acceleration goes through a second-order
+Butterworth low-pass at ``_SEA_BAND`` band frequencies (0.5 Hz: above the wave band's 3 s
+periods, so the band passes whole; below the model's 1 Hz poles), whose states are its
+output ``y`` and rate ``y'``; their variances about their running means are taken over
+``adapt_time`` (30 s) and over half a design period (5 s, a fast attack for a rising sea:
+the larger is used), less the accelerometer's white noise through the same filter. Through a
+linear filter a narrow-band motion's derivative has ``w_p^2`` times its variance, so the
+sea's peak frequency is ``w_p^2 = var(y') / var(y)`` (pulled to the design band for a sea
+below ``adapt_floor`` of the design's, where the ratio is the noise's; bounded to
+``[1 / longest_period, _SEA_BAND band / 2]``) and its heave RMS ``var(y)^(1/2) / w_p^2``
+(:attr:`~WaveKalmanEstimator.sea_band`). The heave model's intensity is scaled so that its
+RMS is ``heave_margin`` times that level (within ``[adapt_floor, 1]`` of the design RMS),
+starting from the design sea and leaving it at the fast memory's pace. Why a margin (4 by
+default): the narrow-band relation under-reads a spread sea (the irregular test sea: 0.55-1.3
+of its RMS; the head sea: 0.8), a model level too low costs more than one too high (the
+steady filter on the head sea's spectrum, mru-standard: 14.2 / 10.2 / 9.1 / 9.2 / 11.6 mm
+at 0.24 / 0.48 / 0.71 / 1.2 / 2.4 times the true level) and a level that lags a rising sea
+leaves a long transient; measured on the head sea (replay of the unit's readings, peak heave
+removed, high-grade / standard / basic): margin 3: 0.886 / 0.727 / 0.647, 4: 0.915 / 0.708 /
+0.694, 5: 0.918 / 0.692 / 0.716 (fixed design: 0.904 / 0.570 / 0.671); chosen after seeing
+these. The learned frequency is not put into the model's band: retuning the oscillator
+changes the transition matrix, and every retune tried (each second, or with a 20 % dead band;
+the forcing state re-expressed so the jerk stays continuous, or the integral states
+re-projected on the new model's law) left a transient of the narrow model's long memory that
+cost more than the better shape gained (head sea, high-grade: 3.8 -> 5.6-7.5 mm RMS). What the
+accelerometers allow at best, with the sea's spectrum known: ``benchmarks/bench_heave_bound.py``
+(causal: 1.3 mm for high-grade, 4.9 mm for the standard and basic units' 0.01 m/s^2, 2.7 %
+and 10 % of the head sea's heave, so 95 % is out of any real-time estimator's reach for them).
 
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
@@ -84,6 +117,31 @@ output's rate and acceleration are exactly the derivatives of its pose, so the r
 desired leg accelerations agree with its leg lengths. :meth:`~WaveKalmanEstimator.estimate`
 and :meth:`~WaveKalmanEstimator.coordinates` are the filter's own (what the consistency
 tests check).
+
+The stage moves exactly only when the controller's period ``dt`` has ``dt w_o <= 0.5`` (a
+controller of at least 25 Hz at the default 2 Hz); the first period is checked and a slower
+controller is refused with an error naming ``output_bandwidth`` and the largest value
+allowed (a longer gap later, a restart, puts the stage on the estimate as before).
+
+**Confidence gate.** An estimate can be mostly error: roll-sine has no heave at the ship
+frame, and mru-standard's heave estimate there was drift and noise, which the platform
+compensated (14.6 mm at the platform) (worse than no platform). Per coordinate the output is shrunk toward
+the estimate's running mean ``m`` by a Wiener-style gain, ``m + g (q - m)``, ``g q'``,
+``g q''`` (and the stage's jerk ``g j``), with ``g = min(1, _GATE_MARGIN s^2 / var(q))``:
+``var(q)`` the filter's estimate's variance about its mean over ``gate_time`` (30 s), and
+``s^2`` the motion's variance measured where the filter's errors do not reach it: for surge
+and sway their wave-band accelerations (the sea-adaptive level, before its bounds), for
+heave the learned sea's level, for the rotations the estimate's variance less the filter's
+own error variance ``P_qq`` (the attitude is measured directly and its covariance is
+consistent: the NEES tests). ``_GATE_MARGIN = 4``: the gate acts only once the motion is
+under a quarter of the estimate's variance (the estimate more than 87 % error); a well
+observed coordinate keeps ``g = 1`` exactly. The gain is judged once a design period (or
+half of ``gate_time``) of samples is in, through a first-order lag of ``0.1 gate_time``
+(3 s: no step reaches the reference; the output stage smooths it further), and reported per
+coordinate as :attr:`~WaveKalmanEstimator.confidence` and in ``get_state()["gate"]`` (row 3):
+a heave gain near 0 means heave compensation is effectively off. The filter's own estimate
+(:meth:`~WaveKalmanEstimator.estimate`, :meth:`~WaveKalmanEstimator.coordinates`) is not
+gated.
 
 **Prediction.** A sample stamped ``t_k`` describes the ship at ``t_k - latency``; the estimate
 at controller time ``t`` is the filter's state moved by the model over ``t - t_k + latency``
@@ -555,11 +613,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         [m/s^2] of a sample ``dt`` [s] after the last (module docstring, *Sea-adaptive
         heave*): the acceleration through the learner's low-pass (``y``, ``y'``), their
         variances about their running means over a slow (``adapt_time``) and a fast
-        (``_ATTACK`` design periods) memory, the larger taken, less the accelerometer's noise
-        through the same low-pass, starting from the design sea with a weight of
-        ``_ADAPT_PRIOR`` s; the peak frequency ``w_p^2 = var(y') / var(y)`` and the heave
-        ``var(y)^(1/2) / w_p^2``; the heave model's intensity set to ``heave_margin`` times
-        that level, within ``[adapt_floor, 1]`` of the design RMS."""
+        (``_ATTACK`` design periods) memory, less the accelerometer's noise through the same
+        low-pass; the peak frequency ``w_p^2 = var(y') / var(y)`` (the slow memory's) and the
+        heave ``var(y)^(1/2) / w_p^2`` (the larger memory's); the heave model's RMS set to
+        ``heave_margin`` times that level, within ``[adapt_floor, 1]`` of the design RMS and
+        leaving the design's at the fast memory's pace."""
         constants = self._sea_constants
         sea = self._sea
         if dt <= 0.0:  # (the first sample: the low-pass starts on it)
