@@ -56,39 +56,39 @@ roll-sine at rest, mru-standard x/y 124/96 -> 24/20 mm, high-grade 65/27 -> 16/8
 (surge 45 mm RMS), x 101 -> 33 mm and 54 -> 26 mm. Heave has its own learner (next).
 
 **Sea-adaptive heave: the sea learned from the unit's vertical accelerations.** The heave an
-MRU gives is its accelerometers twice integrated, so the heave estimate is as good as the
-wave model's prior is true to the sea: where the model holds power the sea does not have,
-the accelerometer's noise (as a heave ``S_a / w^4``, large at long periods) passes. The
-fixed design sea (0.5 m RMS spread over 4-25 s) held ten times the head sea's heave (Hs
-0.5 m, 42 mm RMS): mru-standard's heave error was 21 mm. So the heave model's level follows
-the sea the unit measures. The vertical world acceleration goes through a second-order
-Butterworth low-pass at ``_SEA_BAND`` band frequencies (0.5 Hz: above the wave band's 3 s
-periods, so the band passes whole; below the model's 1 Hz poles), whose states are its
-output ``y`` and rate ``y'``; their variances about their running means are taken over
-``adapt_time`` (30 s) and over half a design period (5 s, a fast attack for a rising sea:
-the larger is used), less the accelerometer's white noise through the same filter. Through a
-linear filter a narrow-band motion's derivative has ``w_p^2`` times its variance, so the
-sea's peak frequency is ``w_p^2 = var(y') / var(y)`` (pulled to the design band for a sea
-below ``adapt_floor`` of the design's, where the ratio is the noise's; bounded to
-``[1 / longest_period, _SEA_BAND band / 2]``) and its heave RMS ``var(y)^(1/2) / w_p^2``
-(:attr:`~WaveKalmanEstimator.sea_band`). The heave model's intensity is scaled so that its
-RMS is ``heave_margin`` times that level (within ``[adapt_floor, 1]`` of the design RMS),
-starting from the design sea and leaving it at the fast memory's pace. Why a margin (4 by
-default): the narrow-band relation under-reads a spread sea (the irregular test sea: 0.55-1.3
-of its RMS; the head sea: 0.8), a model level too low costs more than one too high (the
-steady filter on the head sea's spectrum, mru-standard: 14.2 / 10.2 / 9.1 / 9.2 / 11.6 mm
-at 0.24 / 0.48 / 0.71 / 1.2 / 2.4 times the true level) and a level that lags a rising sea
-leaves a long transient; measured on the head sea (replay of the unit's readings, peak heave
-removed, high-grade / standard / basic): margin 3: 0.886 / 0.727 / 0.647, 4: 0.915 / 0.708 /
-0.694, 5: 0.918 / 0.692 / 0.716 (fixed design: 0.904 / 0.570 / 0.671); chosen after seeing
-these. The learned frequency is not put into the model's band: retuning the oscillator
-changes the transition matrix, and every retune tried (each second, or with a 20 % dead band;
-the forcing state re-expressed so the jerk stays continuous, or the integral states
-re-projected on the new model's law) left a transient of the narrow model's long memory that
-cost more than the better shape gained (head sea, high-grade: 3.8 -> 5.6-7.5 mm RMS). What the
-accelerometers allow at best, with the sea's spectrum known: ``benchmarks/bench_heave_bound.py``
-(causal: 1.3 mm for high-grade, 4.9 mm for the standard and basic units' 0.01 m/s^2, 2.7 %
-and 10 % of the head sea's heave, so 95 % is out of any real-time estimator's reach for them).
+MRU gives is its accelerometers twice integrated, so the heave estimate is as good as the wave
+model's prior is true to the sea: where the model holds power the sea does not have, the
+accelerometer's noise (as a heave ``S_a / w^4``, large at long periods) passes. The fixed
+design sea (0.5 m RMS spread over 4-25 s) held ten times the head sea's heave (Hs 0.5 m, 42 mm
+RMS): mru-standard's heave error was 21 mm. So the heave model's level follows the sea the unit
+measures. The vertical world acceleration goes through a second-order Butterworth low-pass at
+``_SEA_BAND`` band frequencies (0.5 Hz: above the wave band's 3 s periods, so the band passes
+whole; below the model's 1 Hz poles), whose states are its output ``y`` and rate ``y'``; their
+variances about their running means are taken over ``adapt_time`` (30 s) and over half a design
+period (5 s, a fast attack for a rising sea: the larger is used), less the accelerometer's
+white noise through the same filter. Through a linear filter a narrow-band motion's derivative
+has ``w_p^2`` times its variance, so the sea's peak frequency is ``w_p^2 = var(y') / var(y)``
+(pulled to the design band by a sea in ``y`` as large as the noise there, so that no sea gives
+the design band rather than noise's ratio; bounded to ``[1 / longest_period, _SEA_BAND band /
+2]``) and its heave RMS ``var(y)^(1/2) / w_p^2`` (:attr:`~WaveKalmanEstimator.sea_band`). The
+heave model's intensity is scaled so that its RMS is ``heave_margin`` times that level (within
+``[adapt_floor, 1]`` of the design RMS), starting from the design sea and leaving it at the
+fast memory's pace. Why a margin (4 by default): the narrow-band relation under-reads a spread
+sea (the irregular test sea: 0.55-1.3 of its RMS; the head sea: 0.8), a model level too low
+costs more than one too high (the steady filter on the head sea's spectrum, mru-standard: 14.2
+/ 10.2 / 9.1 / 9.2 / 11.6 mm at 0.24 / 0.48 / 0.71 / 1.2 / 2.4 times the true level) and a
+level that lags a rising sea leaves a long transient; measured on the head sea (replay of the
+unit's readings, peak heave removed, high-grade / standard / basic): margin 3: 0.886 / 0.727 /
+0.647, 4: 0.915 / 0.708 / 0.694, 5: 0.918 / 0.692 / 0.716 (fixed design: 0.904 / 0.570 /
+0.671); chosen after seeing these. The learned frequency is not put into the model's band:
+retuning the oscillator changes the transition matrix, and every retune tried (each second, or
+with a 20 % dead band; the forcing state re-expressed so the jerk stays continuous, or the
+integral states re-projected on the new model's law) left a transient of the narrow model's
+long memory that cost more than the better shape gained (head sea, high-grade: 3.8 -> 5.6-7.5
+mm RMS). What the accelerometers allow at best, with the sea's spectrum known:
+``benchmarks/bench_heave_bound.py`` (causal: 1.3 mm for high-grade, 4.9 mm for the standard and
+basic units' 0.01 m/s^2, 2.7 % and 10 % of the head sea's heave, so 95 % is out of any
+real-time estimator's reach for them).
 
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
@@ -125,15 +125,16 @@ allowed (a longer gap later, a restart, puts the stage on the estimate as before
 
 **Confidence gate.** An estimate can be mostly error: roll-sine has no heave at the ship
 frame, and mru-standard's heave estimate there was drift and noise, which the platform
-compensated (14.6 mm at the platform) (worse than no platform). Per coordinate the output is shrunk toward
-the estimate's running mean ``m`` by a Wiener-style gain, ``m + g (q - m)``, ``g q'``,
-``g q''`` (and the stage's jerk ``g j``), with ``g = min(1, _GATE_MARGIN s^2 / var(q))``:
+compensated (14.6 mm at the platform: worse than no platform). Per coordinate the output is
+shrunk toward the estimate's running mean ``m`` by a Wiener-style gain, ``m + g (q - m)``, ``g q'``,
+``g q''`` (and the stage's jerk ``g j``), with ``g = min(1, _GATE_MARGIN s^2 / var(q))``
+(``_GATE_MARGIN = 4``):
 ``var(q)`` the filter's estimate's variance about its mean over ``gate_time`` (30 s), and
 ``s^2`` the motion's variance measured where the filter's errors do not reach it: for surge
 and sway their wave-band accelerations (the sea-adaptive level, before its bounds), for
 heave the learned sea's level, for the rotations the estimate's variance less the filter's
 own error variance ``P_qq`` (the attitude is measured directly and its covariance is
-consistent: the NEES tests). ``_GATE_MARGIN = 4``: the gate acts only once the motion is
+consistent: the NEES tests). The margin: the gate acts only once the motion is
 under a quarter of the estimate's variance (the estimate more than 87 % error); a well
 observed coordinate keeps ``g = 1`` exactly. The gain is judged once a design period (or
 half of ``gate_time``) of samples is in, through a first-order lag of ``0.1 gate_time``
@@ -653,9 +654,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             ))  # fmt: skip
         (var_y, var_rate), (var_fast, _) = moments
         low, high = constants["band"]
-        # (a sea at the floor's level holds the design band: below it the ratio is noise's)
-        floor = (self.params.adapt_floor * design_level) ** 2 / design_level**2
-        omega2 = (var_rate + floor * design_rate) / (var_y + floor * design_y)
+        # (pulled to the design band by a sea as large as the noise in y: no sea, no ratio)
+        omega2 = (var_rate + noise_y * design_rate / design_y) / (var_y + noise_y)
         omega2 = min(max(omega2, low), high)
         level = math.sqrt(max(var_y, var_fast)) / omega2  # (the frequency: the slow memory's)
         sea[12:] = (math.sqrt(omega2) / (2.0 * math.pi), level)

@@ -60,24 +60,25 @@ def _run(motion, sensor, duration, spec=None):
 
 
 def test_the_learned_band_follows_a_heave_sine_off_the_design_band():
-    """A heave sine at 0.16 Hz (6.25 s), 0.1 m, against the design band's 0.1 Hz (10 s).
+    """A heave sine at 0.07 Hz (14 s), 0.1 m, against the design band's 0.1 Hz (10 s).
     Through any linear filter a sine's derivative has exactly ``w^2`` times its variance, so
     the learner's ``var(y') / var(y)`` is the sine's ``w^2`` but for the accelerometer's noise
-    (subtracted) and the pull toward the design band below the floor's level (``adapt_floor``
-    squared of the design's moments: 2 % of this sea's, about 1 % in frequency); its level is
-    the RMS (0.0707 m) through the learner's low-pass (gain 0.994 at 0.16 Hz). Over 30-60 s
-    (past the first of the 30 s memory) the frequency within 5 % (the variances are windowed
-    over a few periods: a ripple of a few % that partly cancels in the ratio; measured
-    0.154-0.163 Hz) and the level within -10 % / +20 % (the fast memory, half a design period,
-    reads a part of a period and the larger is taken: it over-reads; measured -5 / +11 %)."""
+    (subtracted; its jerk is as large as the sine's here) and the pull toward the design band
+    by a sea the size of the noise in ``y`` (2 % of this one's); its level is the RMS
+    (0.0707 m) through the learner's low-pass (gain 1.000 at 0.07 Hz). Over 30-60 s (past the
+    first of the 30 s memory) the frequency within 10 % (the variances are windowed over two
+    periods: a ripple that partly cancels in the ratio; measured 0.065-0.076 Hz) and the
+    level within -25 % / +30 % (the frequency's ripple squared, and the fast memory over half
+    a design period reads a part of a period and the larger is taken; measured -16 / +18 %).
+    A level computed as ``var(y)^(1/2) / w`` (one power short) would read 0.44 of it."""
     motion = motion_from_spec(
-        {"type": "sine", "dof": "z", "amplitude": "0.1 m", "frequency": "0.16 Hz"}
+        {"type": "sine", "dof": "z", "amplitude": "0.1 m", "frequency": "0.07 Hz"}
     )
     times, bands, _, _ = _run(motion, _sensor(1.0), 60.0)
     late = times >= 30.0
-    assert np.all(np.abs(bands[late, 0] / 0.16 - 1.0) < 0.05), bands[late, 0]
+    assert np.all(np.abs(bands[late, 0] / 0.07 - 1.0) < 0.10), bands[late, 0]
     level = bands[late, 1] / (0.1 / math.sqrt(2.0))
-    assert np.all((level > 0.9) & (level < 1.2)), (level.min(), level.max())
+    assert np.all((level > 0.75) & (level < 1.3)), (level.min(), level.max())
 
 
 def test_the_learned_band_follows_an_irregular_sea_and_its_model_level_with_it():
