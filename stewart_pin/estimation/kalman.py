@@ -78,17 +78,17 @@ sea (the irregular test sea: 0.55-1.3 of its RMS; the head sea: 0.8), a model le
 costs more than one too high (the steady filter on the head sea's spectrum, mru-standard: 14.2
 / 10.2 / 9.1 / 9.2 / 11.6 mm at 0.24 / 0.48 / 0.71 / 1.2 / 2.4 times the true level) and a
 level that lags a rising sea leaves a long transient; measured on the head sea (replay of the
-unit's readings, peak heave removed, high-grade / standard / basic): margin 3: 0.886 / 0.727 /
-0.647, 4: 0.915 / 0.708 / 0.694, 5: 0.918 / 0.692 / 0.716 (fixed design: 0.904 / 0.570 /
-0.671); chosen after seeing these. The learned frequency is not put into the model's band:
-retuning the oscillator changes the transition matrix, and every retune tried (each second, or
-with a 20 % dead band; the forcing state re-expressed so the jerk stays continuous, or the
-integral states re-projected on the new model's law) left a transient of the narrow model's
-long memory that cost more than the better shape gained (head sea, high-grade: 3.8 -> 5.6-7.5
-mm RMS). What the accelerometers allow at best, with the sea's spectrum known:
-``benchmarks/bench_heave_bound.py`` (causal: 1.3 mm for high-grade, 4.9 mm for the standard and
-basic units' 0.01 m/s^2, 2.7 % and 10 % of the head sea's heave, so 95 % is out of any
-real-time estimator's reach for them).
+unit's readings, no controller, peak heave removed over 15-60 s, high-grade / standard /
+basic): margin 3: 0.876 / 0.732 / 0.637, 4: 0.909 / 0.713 / 0.682, 5: 0.917 / 0.697 / 0.722
+(fixed design sea: 0.904 / 0.570 / 0.671); 4 was chosen after seeing these. The learned
+frequency is not put into the model's band: retuning the oscillator changes the transition
+matrix, and every retune tried (each second, or with a 20 % dead band; the forcing state
+re-expressed so the jerk stays continuous, or the integral states re-projected on the new
+model's law) left a transient of the narrow model's long memory that cost more than the better
+shape gained (head sea, high-grade: 3.8 -> 5.6-7.5 mm RMS). What the accelerometers allow at
+best, with the sea's spectrum known: ``benchmarks/bench_heave_bound.py`` (causal: 1.3 mm for
+high-grade, 4.9 mm for the standard and basic units' 0.01 m/s^2, 2.7 % and 10 % of the head
+sea's heave, so 95 % is out of any real-time estimator's reach for them).
 
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
