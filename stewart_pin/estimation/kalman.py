@@ -535,10 +535,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             raise EstimatorSpecError("every intensity must be > 0",
                                      "estimator.translation_intensity")  # fmt: skip
         sea = _state_array(state, "heave_sea", (14,), finite=True)
-        if not (np.all(sea[[2, 4, 6, 7, 9, 11]] >= 0.0) and np.all(sea[12:] > 0.0)):
+        if not (np.all(sea[[2, 4, 6, 7, 9, 11, 13]] >= 0.0) and sea[12] > 0.0):
             raise EstimatorSpecError(
-                "its weights and sums of squares (entries 2, 4, 6, 7, 9, 11) must be >= 0 and "
-                "its learned frequency and level (entries 12, 13) > 0",
+                "its weights and sums of squares (entries 2, 4, 6, 7, 9, 11) and its learned "
+                "level (entry 13) must be >= 0 and its learned frequency (entry 12) > 0",
                 "estimator.heave_sea",
             )
         gate = _state_array(state, "gate", (4, 6), finite=True)
