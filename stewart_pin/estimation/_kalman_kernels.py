@@ -1,15 +1,19 @@
 """Compiled twin of :meth:`stewart_pin.estimation.kalman.WaveKalmanEstimator.reading` over a
 block of controller samples (numba): the same steps (the frozen and non-finite checks, the
-sea-adaptive level, the prediction and the channel-by-channel update of each group, the move
-over the latency, the output stage, the ship state of its coordinates), in plain loops.
+sea-adaptive level, the heave sea's learner, the prediction and the channel-by-channel update
+of each group, the confidence gate's statistics, the move over the latency, the gate, the
+output stage and its first period's check, the ship state of its coordinates), in plain loops.
 
 The kernels know nothing of the wave model: the transitions ``Phi(dt)``, the unit process
-noises and the matching low-pass's discretisation come in tables keyed by ``dt`` in whole
-nanoseconds (the keys of the NumPy caches, filled from them: the same matrices), the
-measurement rows and variances in a :class:`GroupModel` per group. Each sample first looks up
+noises and the two low-passes' discretisations (the level's matching one, the heave
+learner's) come in tables keyed by ``dt`` in whole nanoseconds (the keys of the NumPy caches,
+filled from them: the same matrices), the measurement rows and variances in a
+:class:`GroupModel` per group. Each sample first looks up
 the entries it will need (from the clock alone); a key the tables lack stops the kernel
 *before* that sample, nothing of it done: :func:`estimate_block` returns
-``(MISSING, j, table, key)``, Python adds the entry and calls again from ``j``. The
+``(MISSING, j, table, key)``, Python adds the entry and calls again from ``j``. A controller
+too slow for the output stage stops it the same way before the sample that would step the
+stage first (``(REFUSED, j, -1, 0)``: Python raises the per-sample path's error). The
 arithmetic is the NumPy code's in another summation order (BLAS products against plain
 loops), so the numbers agree to rounding, not bit for bit (the tests state the bound). No
 slice assignment in these kernels: each instantiates numba's shape-error formatting, seconds
@@ -36,8 +40,10 @@ __all__ = [
     "BlockStatus",
     "FilterConstants",
     "FilterState",
+    "GateConstants",
     "GroupModel",
     "GroupState",
+    "HeaveConstants",
     "MatchTable",
     "ModelTable",
     "ReadingArrays",
@@ -51,6 +57,7 @@ class BlockStatus(IntEnum):
 
     DONE = 0  # every sample estimated
     MISSING = 1  # a table lacks a key: add it and call again from the sample returned
+    REFUSED = 2  # the controller's period is too long for the output stage (at that sample)
 
 
 class Table(IntEnum):
@@ -61,14 +68,17 @@ class Table(IntEnum):
     ROTATION_MODEL = 2
     ROTATION_MOVE = 3
     MATCH = 4  # the matching low-pass of the sea-adaptive level
+    SEA = 5  # the heave learner's low-pass
 
 
 # (the kernels return plain integers: numba types an IntEnum member apart from an int)
 _NONE = np.int64(-1)
 _MODEL = (np.int64(Table.TRANSLATION_MODEL), np.int64(Table.ROTATION_MODEL))
 _MOVE = (np.int64(Table.TRANSLATION_MOVE), np.int64(Table.ROTATION_MOVE))
-_MATCH = np.int64(Table.MATCH)
+_MATCH, _SEA = np.int64(Table.MATCH), np.int64(Table.SEA)
+_REFUSE = np.int64(-2)  # (from a sample: the output stage's first period too long)
 _DONE, _MISSING = np.int64(BlockStatus.DONE), np.int64(BlockStatus.MISSING)
+_REFUSED = np.int64(BlockStatus.REFUSED)
 
 
 class ModelTable(NamedTuple):
@@ -82,7 +92,8 @@ class ModelTable(NamedTuple):
 
 
 class MatchTable(NamedTuple):
-    """The matching low-pass moved over ``dt`` with a held input, per ``dt`` in ns."""
+    """A second-order low-pass (the level's matching one, or the heave learner's) moved over
+    ``dt`` with a held input, per ``dt`` in ns."""
 
     keys: np.ndarray  # (capacity,) int64 [ns]
     count: np.ndarray  # (1,) int64
@@ -126,6 +137,36 @@ class FilterState(NamedTuple):
     output_target: np.ndarray  # (4, 6)
     output_jerk: np.ndarray  # (6,)
     output_time: np.ndarray  # (1,) [s]
+    sea: np.ndarray  # (14,): the heave learner's low-pass, sums, (frequency, level)
+    gate: np.ndarray  # (4, 6): the confidence gate's weight, sums and gain
+    output_checked: np.ndarray  # (1,) bool: the output stage's first period checked (not
+    # in get_state: the stage's flag, which a restored state sets)
+
+
+class HeaveConstants(NamedTuple):
+    """The heave sea learner's constants (the NumPy ``_sea_setup``)."""
+
+    noise_y: float  # the accelerometer's white noise through the low-pass, in y [(m/s^2)^2]
+    noise_rate: float  # and in its rate y' [(m/s^3)^2]
+    design_y: float  # the design sea's variance of y
+    design_rate: float  # and of y'
+    design_level: float  # the design heave RMS [m]
+    band_low: float  # the least peak frequency learned, squared [(rad/s)^2]
+    band_high: float  # the largest
+    margin: float  # heave_margin
+    attack: float  # the fast memory [s]
+    lowpass: MatchTable
+
+
+class GateConstants(NamedTuple):
+    """The confidence gate's constants."""
+
+    time: float  # gate_time [s] (0: off)
+    lag: float  # the gain's lag, a fraction of gate_time
+    margin: float  # the gate acts once the motion is under 1 / margin of the variance
+    judge: float  # the weight [s] of samples in before the gain is judged
+    floor: float  # the variance floor [SI^2]
+    design_rms: np.ndarray  # (3,) the design translations' RMS [m]
 
 
 class FilterConstants(NamedTuple):
@@ -143,6 +184,8 @@ class FilterConstants(NamedTuple):
     r_acc: np.ndarray  # (3,) the acceleration noise through the matching low-pass
     acc_design: np.ndarray  # (3,) the design's acceleration variance through it
     match: MatchTable
+    heave: HeaveConstants
+    gate: GateConstants
 
 
 class ReadingArrays(NamedTuple):
@@ -312,6 +355,107 @@ def _adapt(constants, translation, state, entry, weight, coordinates):
 
 
 @njit(cache=True)
+def _learn_heave(constants, translation, state, entry, dt, acceleration):
+    """The heave sea learned from the vertical world acceleration (the NumPy
+    ``_learn_heave``): its low-pass, the slow and fast sums, the learned frequency and level,
+    the heave model's intensity. ``entry``: the low-pass table's entry of ``dt`` (``dt > 0``)."""
+    heave, sea = constants.heave, state.sea
+    if dt <= 0.0:  # (the first sample: the low-pass starts on it)
+        sea[0], sea[1] = acceleration, 0.0
+        weight = 1.0 / max(constants.sample_rate, 1.0)
+    else:
+        weight = dt
+        phi, gamma = heave.lowpass.phis[entry], heave.lowpass.gammas[entry]
+        y0 = phi[0, 0] * sea[0] + phi[0, 1] * sea[1] + gamma[0] * acceleration
+        y1 = phi[1, 0] * sea[0] + phi[1, 1] * sea[1] + gamma[1] * acceleration
+        sea[0], sea[1] = y0, y1
+    y, rate = sea[0], sea[1]
+    variances = np.empty(4)  # (slow y, slow y', fast y, fast y')
+    for m in range(2):
+        start = 2 + 5 * m
+        forget = math.exp(-weight / (constants.adapt_time if m == 0 else heave.attack))
+        sea[start] = sea[start] * forget + weight * 1.0
+        sea[start + 1] = sea[start + 1] * forget + weight * y
+        sea[start + 2] = sea[start + 2] * forget + weight * (y * y)
+        sea[start + 3] = sea[start + 3] * forget + weight * rate
+        sea[start + 4] = sea[start + 4] * forget + weight * (rate * rate)
+        w = sea[start]
+        variances[2 * m] = max(
+            sea[start + 2] / w - (sea[start + 1] / w) ** 2 - heave.noise_y, 0.0
+        )
+        variances[2 * m + 1] = max(
+            sea[start + 4] / w - (sea[start + 3] / w) ** 2 - heave.noise_rate, 0.0
+        )
+    var_y, var_rate, var_fast = variances[0], variances[1], variances[2]
+    omega2 = (var_rate + heave.noise_y * heave.design_rate / heave.design_y) / (
+        var_y + heave.noise_y
+    )
+    omega2 = min(max(omega2, heave.band_low), heave.band_high)
+    level = math.sqrt(max(var_y, var_fast)) / omega2
+    sea[12], sea[13] = math.sqrt(omega2) / (2.0 * math.pi), level
+    design = heave.design_level
+    start_level = design * math.exp(-sea[2] / heave.attack)
+    lowest = constants.adapt_floor * design
+    model = min(max(heave.margin * level, start_level, lowest), design)
+    state.translation.intensity[2, 0] = translation.design[2, 0] * (model / design) ** 2
+
+
+@njit(cache=True)
+def _gate_update(constants, translation, rotation, state, dt):
+    """The confidence gate's statistics and gain after a sample ``dt`` [s] after the last
+    (the NumPy ``_gate_update`` and ``_measured_translation``)."""
+    gc, gate, level = constants.gate, state.gate, state.level
+    memory = gc.time
+    weight = dt if dt > 0.0 else 1.0 / max(constants.sample_rate, 1.0)
+    forget = math.exp(-weight / memory)
+    errors = np.empty(6)
+    for c in range(6):
+        model, group = (translation, state.translation) if c < 3 else (rotation, state.rotation)
+        d = c - model.offset
+        q = group.x[d, model.k]
+        errors[c] = group.p[d, model.k, model.k]
+        gate[0, c] = gate[0, c] * forget + weight
+        gate[1, c] = gate[1, c] * forget + weight * q
+        gate[2, c] = gate[2, c] * forget + weight * q * q
+    w = gate[0, 0]
+    if w < gc.judge:
+        return
+    lag = 1.0 - math.exp(-weight / (gc.lag * memory))
+    for c in range(6):
+        variance = max(gate[2, c] / w - (gate[1, c] / w) ** 2, gc.floor)
+        motion = max(variance - errors[c], 0.0)  # (the rotations: the filter's own error)
+        if constants.adapt_time > 0.0 and c < 3:  # (the translations: the accelerometers')
+            rms2 = gc.design_rms[c] ** 2
+            if c == 2:
+                motion = state.sea[13] ** 2
+            elif level[0, 0] > 0.0:
+                band = max(
+                    level[2, c] / level[0, c] - (level[1, c] / level[0, c]) ** 2
+                    - constants.r_acc[c], 0.0,
+                )  # fmt: skip
+                motion = rms2 * band / constants.acc_design[c]
+            else:
+                motion = rms2
+        raw = min(gc.margin * motion / variance, 1.0)
+        gate[3, c] += lag * (raw - gate[3, c])
+
+
+@njit(cache=True)
+def _gated(constants, state, target, jerk):
+    """``target`` (3, 6) and ``jerk`` (6,) shrunk by the gate toward the running mean, in
+    place (the NumPy ``_gated``): ``m + g (q - m)``, ``g q'``, ``g q''``, ``g j``."""
+    gate = state.gate
+    if constants.gate.time == 0.0 or gate[0, 0] <= 0.0:
+        return
+    for c in range(6):
+        gain = gate[3, c]
+        target[0, c] = target[0, c] * gain + (1.0 - gain) * (gate[1, c] / gate[0, c])
+        target[1, c] = target[1, c] * gain
+        target[2, c] = target[2, c] * gain
+        jerk[c] = jerk[c] * gain
+
+
+@njit(cache=True)
 def _lag(constants, tau, t):
     """The prediction interval ``t - tau`` [s] (0: not predicting, or no sample yet)."""
     if constants.predict and math.isfinite(tau):
@@ -420,16 +564,24 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
         hold = math.nan
     elif fresh and not math.isfinite(hold):
         hold = clock[3]
-    match, model_t, model_r = -1, -1, -1
-    weight = 0.0
+    match, sea, model_t, model_r = -1, -1, -1, -1
+    weight, dt_update = 0.0, 0.0
+    if update and not start:
+        dt_update = tau - clock[0]
     if update:
         if constants.adapt_time > 0.0:
-            dt = 0.0 if start else tau - clock[0]
+            dt = dt_update
             weight = dt if dt > 0.0 else 1.0 / max(constants.sample_rate, 1.0)
             key = _ns(weight)
             match = _find(constants.match.keys, constants.match.count, key)
             if match < 0:
                 return _MATCH, key
+            if dt > 0.0:
+                key = _ns(dt)
+                lowpass = constants.heave.lowpass
+                sea = _find(lowpass.keys, lowpass.count, key)
+                if sea < 0:
+                    return _SEA, key
         if not start:
             key = _ns(tau - clock[0])
             model_t = _find(translation.model.keys, translation.model.count, key)
@@ -457,6 +609,13 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
             move_r = _find(rotation.move.keys, rotation.move.count, key)
             if move_r < 0:
                 return _MOVE[1], key
+    steps = moves and output and not held  # (the output stage steps at t)
+    if steps and not state.output_checked[0]:
+        period = t - state.output_time[0]
+        if math.isfinite(state.output_time[0]) and period > 0.0:
+            if period * constants.output_w > 0.5:  # (the NumPy ``_check_period``)
+                return _REFUSE, np.int64(0)
+            state.output_checked[0] = True
     # ---- the sample
     if fresh:
         if same:
@@ -470,20 +629,24 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
             # the filter's update (the NumPy ``update``)
             if match >= 0:
                 _adapt(constants, translation, state, match, weight, coordinates)
+                _learn_heave(constants, translation, state, sea, dt_update, coordinates[2, 2])
             if not start:
                 _predict(translation, state.translation, model_t)
             _update(translation, state.translation, coordinates)
             if not start:
                 _predict(rotation, state.rotation, model_r)
             _update(rotation, state.rotation, coordinates)
+            if constants.gate.time > 0.0:
+                _gate_update(constants, translation, rotation, state, dt_update)
             clock[0], clock[1] = tau, stamp
     clock[3] = t
     if moves:
         _target_into(translation, state.translation, move_t, target, jerk, moved_t)
         _target_into(rotation, state.rotation, move_r, target, jerk, moved_r)
-        if output and not held:
+        _gated(constants, state, target, jerk)
+        if steps:
             _output_step(constants, state, t, target, jerk)
-    if not moves or (output and not held):  # (the output stage's state is the output)
+    if not moves or steps:  # (the output stage's state is the output)
         for r in range(3):
             for c in range(6):
                 target[r, c] = state.output[r, c]
@@ -510,6 +673,8 @@ def estimate_block(constants, translation, rotation, state, readings, start):
     )  # fmt: skip
     for i in range(start, readings.times.shape[0]):
         table, key = _sample(constants, translation, rotation, state, readings, i, scratch)
+        if table == _REFUSE:
+            return _REFUSED, i, _NONE, key
         if table >= 0:
             return _MISSING, i, table, key
     return _DONE, readings.times.shape[0], _NONE, np.int64(0)

@@ -171,8 +171,10 @@ from ._kalman_kernels import (
     BlockStatus,
     FilterConstants,
     FilterState,
+    GateConstants,
     GroupModel,
     GroupState,
+    HeaveConstants,
     MatchTable,
     ModelTable,
     ReadingArrays,
@@ -207,6 +209,21 @@ def _shared_cache(kind: str, *matrices: np.ndarray) -> dict:
     if len(_CACHES) >= 64 and key not in _CACHES:
         _CACHES.clear()
     return _CACHES.setdefault(key, {})
+
+
+def _held_lowpass(
+    cache: dict, lowpass: tuple[np.ndarray, np.ndarray], key: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """A second-order low-pass ``lowpass`` (``A`` (2, 2), ``b`` (2,)) moved over ``key`` ns
+    with its input held: ``Phi`` (2, 2) and the input's column (2,), cached in ``cache``."""
+    cached = cache.get(key)
+    if cached is None:
+        lp_a, lp_b = lowpass
+        phi = expm(lp_a * key * 1e-9)
+        cached = (phi, np.linalg.solve(lp_a, (phi - np.eye(2)) @ lp_b))  # (held input)
+        if len(cache) < 4096:
+            cache[key] = cached
+    return cached
 
 
 def _row(n: int, *indices: int) -> np.ndarray:
@@ -479,7 +496,9 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             "design": (level * level * wb**4, level * level * wb**6, level),
             "band": ((2.0 * math.pi / longest) ** 2, (0.5 * wm) ** 2),
         }
-        self._sea_models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._sea_models: dict[int, tuple[np.ndarray, np.ndarray]] = _shared_cache(
+            "sea", lp_a, lp_b
+        )
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -634,14 +653,12 @@ class WaveKalmanEstimator(ShipMotionEstimator):
     def _match_model(self, key: int) -> tuple[np.ndarray, np.ndarray]:
         """The matching low-pass moved over ``key`` ns with its input held: ``Phi`` (2, 2)
         and the input's column (2,) (cached per ns)."""
-        cached = self._match_models.get(key)
-        if cached is None:
-            lp_a, lp_b = self._match
-            phi = expm(lp_a * key * 1e-9)
-            cached = (phi, np.linalg.solve(lp_a, (phi - np.eye(2)) @ lp_b))  # (held input)
-            if len(self._match_models) < 4096:
-                self._match_models[key] = cached
-        return cached
+        return _held_lowpass(self._match_models, self._match, key)
+
+    def _sea_model(self, key: int) -> tuple[np.ndarray, np.ndarray]:
+        """The heave learner's low-pass moved over ``key`` ns with its input held (as
+        :meth:`_match_model`)."""
+        return _held_lowpass(self._sea_models, self._sea_constants["lowpass"], key)
 
     def _learn_heave(self, dt: float, acceleration: float) -> None:
         """The heave sea learned from the vertical world acceleration ``acceleration``
@@ -660,15 +677,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             weight = 1.0 / max(self.sensor.sample_rate, 1.0)
         else:
             weight = dt
-            key = int(round(dt * 1e9))
-            cached = self._sea_models.get(key)
-            if cached is None:
-                lp_a, lp_b = constants["lowpass"]
-                phi = expm(lp_a * key * 1e-9)
-                cached = (phi, np.linalg.solve(lp_a, (phi - np.eye(2)) @ lp_b))
-                if len(self._sea_models) < 4096:
-                    self._sea_models[key] = cached
-            phi, gamma = cached
+            phi, gamma = self._sea_model(int(round(dt * 1e9)))
             sea[:2] = phi @ sea[:2] + gamma * acceleration
         noise_y, noise_rate = constants["noise"]
         design_y, design_rate, design_level = constants["design"]
@@ -869,6 +878,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             )
             if status == BlockStatus.DONE:
                 break
+            if status == BlockStatus.REFUSED:  # (the state as before that sample)
+                self._set_kernel_state(state)
+                self._output._check_period(float(times[start]) - self._output.time)
+                raise AssertionError("the kernel refused a period the stage accepts")
             block.add(self, int(table), int(key))
         self._set_kernel_state(state)
         rejected = arrays.out_nan
@@ -905,6 +918,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             np.array(output.state, dtype=float, order="C"),
             np.array(output.target, dtype=float, order="C"),
             np.array(output.jerk, dtype=float), np.array([output.time], dtype=float),
+            np.array(self._sea, dtype=float), np.array(self._gate, dtype=float, order="C"),
+            np.array([output.checked], dtype=np.bool_),
         )  # fmt: skip
 
     def _set_kernel_state(self, state: FilterState) -> None:
@@ -920,13 +935,17 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             state.output, state.output_target, state.output_jerk
         )  # fmt: skip
         output.time = float(state.output_time[0])
+        output.checked = bool(state.output_checked[0])
+        self._sea, self._gate = state.sea, state.gate
 
 
 class _KernelTables:
     """The compiled block's fixed model (per group: the measurement channels, the design
-    intensities) and its tables of ``Phi(dt)``, unit process noises and matching low-pass,
-    filled on demand from the NumPy caches (:meth:`_Group._unit_model`,
-    :meth:`_Group.transition`, :meth:`WaveKalmanEstimator._match_model`: the same matrices)."""
+    intensities, the heave learner's and the gate's constants) and its tables of ``Phi(dt)``,
+    unit process noises and the two low-passes, filled on demand from the NumPy caches
+    (:meth:`_Group._unit_model`, :meth:`_Group.transition`,
+    :meth:`WaveKalmanEstimator._match_model`, :meth:`WaveKalmanEstimator._sea_model`: the same
+    matrices)."""
 
     _CAPACITY = 8  # entries at first (doubled when full; a run uses about 6 per table)
 
@@ -960,6 +979,26 @@ class _KernelTables:
             np.broadcast_to(np.asarray(estimator._r_acc, dtype=float), (3,)).copy(),
             np.broadcast_to(np.asarray(estimator._acc_design, dtype=float), (3,)).copy(),
         )  # fmt: skip
+        self._sea = MatchTable(
+            np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros((capacity, 2, 2)), np.zeros((capacity, 2)),
+        )  # fmt: skip
+        sea = estimator._sea_constants
+        (noise_y, noise_rate), (design_y, design_rate, level), (low, high) = (
+            sea["noise"], sea["design"], sea["band"]
+        )  # fmt: skip
+        period = 1.0 / params.band_frequency
+        self._heave = (
+            float(noise_y), float(noise_rate), float(design_y), float(design_rate),
+            float(level), float(low), float(high), float(params.heave_margin),
+            float(_ATTACK * period),
+        )  # fmt: skip
+        memory = float(params.gate_time)
+        self._gate = GateConstants(
+            memory, float(_GATE_LAG), float(_GATE_MARGIN),
+            float(min(1.0 / params.band_frequency, 0.5 * memory)), float(_FLOOR),
+            np.array(params.design_rms_translation, dtype=float),
+        )  # fmt: skip
         self._bundle()
 
     @classmethod
@@ -974,7 +1013,9 @@ class _KernelTables:
         t, r = self._models["translation"], self._models["rotation"]
         self.translation = GroupModel(*t, self._tables[0], self._tables[1])
         self.rotation = GroupModel(*r, self._tables[2], self._tables[3])
-        self.constants = FilterConstants(*self._constants, self._match)
+        self.constants = FilterConstants(
+            *self._constants, self._match, HeaveConstants(*self._heave, self._sea), self._gate
+        )
 
     @staticmethod
     def _append(table, key: int, *values: np.ndarray):
@@ -996,6 +1037,8 @@ class _KernelTables:
         dt = key * 1e-9
         if table == Table.MATCH:
             self._match = self._append(self._match, key, *estimator._match_model(key))
+        elif table == Table.SEA:
+            self._sea = self._append(self._sea, key, *estimator._sea_model(key))
         else:
             group = estimator._groups["translation" if table < 2 else "rotation"]
             if table % 2 == 0:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from stewart_pin.errors import EstimatorSpecError
 from stewart_pin.estimation import estimator_from_spec
 from stewart_pin.ship import motion_from_spec, sensor_from_spec
 from stewart_pin.simulation.faults import SensorReading
@@ -88,14 +89,20 @@ def _close(actual, expected, what):
         (SEA, EXPLICIT, {}),
         (HARMONIC, EXPLICIT, {"output_bandwidth": "0 Hz"}),
         (SEA, {"preset": "mru-high-grade", "seed": 3}, {"predict": False, "adapt_time": "0 s"}),
+        # the confidence gate judged inside the 3 s (after min(10 s, gate_time / 2) of
+        # samples): heave on roll-sine gated (gain 0.54 after 3 s), the rotations' own rule
+        (HARMONIC, {"preset": "mru-standard", "seed": 3}, {"gate_time": "4 s"}),
+        (SEA, EXPLICIT, {"adapt_time": "0 s", "gate_time": "4 s", "output_bandwidth": "0 Hz"}),
     ],
     ids=["harmonic high-grade", "irregular standard", "irregular explicit",
-         "no output stage", "no prediction or adaptation"],
+         "no output stage", "no prediction or adaptation", "gate judged",
+         "gate judged, no adaptation or output stage"],
 )  # fmt: skip
 def test_the_compiled_block_gives_the_per_sample_estimates_and_state(motion, sensor, estimator):
     """Blocks of 700, 1300 and 1000 controller samples (1 kHz) of a sensor's readings, with a
     non-finite sample, a flagged one and a frozen stretch inside: the same estimates, flags
-    (the raw sample passed on where rejected) and state after each block."""
+    (the raw sample passed on where rejected) and state after each block (the heave sea
+    learned and the confidence gate's statistics included)."""
     sensor_model, times, samples = _readings(motion, sensor)
     samples = _with_faults(samples)
     reference = estimator_from_spec(estimator, sensor_model.params)
@@ -173,3 +180,35 @@ def test_an_estimator_without_a_block_method_runs_its_readings_one_at_a_time():
     for actual, wanted in zip(out[:4], expected, strict=True):
         np.testing.assert_array_equal(actual, wanted)
     np.testing.assert_array_equal(out.nan, nan)
+
+
+def test_a_controller_too_slow_for_the_output_stage_is_refused_by_the_block_too():
+    """Read at 10 Hz (period 0.1 s, the 2 Hz stage wants at most 1/(8 pi 2 Hz) s): the block
+    raises the per-sample path's error, naming ``estimator.output_bandwidth`` and the largest
+    bandwidth allowed; at 25 Hz (period 0.04 s, 0.04 * 4 pi = 0.503 > 0.5) too, and at
+    26 Hz it passes. A block that starts after a first sample (the stage started, its period
+    still unchecked) is checked at its first sample."""
+    sensor, _, _ = _readings(HARMONIC, EXPLICIT, duration=0.01)
+    motion = motion_from_spec(HARMONIC)
+    for rate, refused in ((10.0, True), (25.0, True), (26.0, False)):
+        times = np.arange(0.0, 1.0, 1.0 / rate)
+        samples = sensor.measure_block_arrays(times, motion)
+        messages = []
+        for split in (len(times), 1):
+            estimator = estimator_from_spec({}, sensor.params)
+            first = ShipSamples(*(array[:split] for array in samples))
+            rest = ShipSamples(*(array[split:] for array in samples))
+            if not refused:
+                estimator.readings_block(times[:split], first)
+                estimator.readings_block(times[split:], rest)
+                continue
+            with pytest.raises(EstimatorSpecError) as caught:
+                estimator.readings_block(times[:split], first)
+                estimator.readings_block(times[split:], rest)
+            assert caught.value.field == "estimator.output_bandwidth"
+            messages.append(str(caught.value))
+        if refused:
+            reference = estimator_from_spec({}, sensor.params)
+            with pytest.raises(EstimatorSpecError) as caught:
+                _per_sample(reference, times, samples)
+            assert messages == [str(caught.value)] * 2, (messages, str(caught.value))
