@@ -82,33 +82,40 @@ def _close(actual, expected, what):
 
 
 @pytest.mark.parametrize(
-    "motion, sensor, estimator",
+    "motion, sensor, estimator, duration, gated",
     [
-        (HARMONIC, {"preset": "mru-high-grade", "seed": 3}, {}),
-        (SEA, {"preset": "mru-standard", "seed": 5}, {}),
-        (SEA, EXPLICIT, {}),
-        (HARMONIC, EXPLICIT, {"output_bandwidth": "0 Hz"}),
-        (SEA, {"preset": "mru-high-grade", "seed": 3}, {"predict": False, "adapt_time": "0 s"}),
-        # the confidence gate judged inside the 3 s (after min(10 s, gate_time / 2) of
-        # samples): heave on roll-sine gated (gain 0.54 after 3 s), the rotations' own rule
-        (HARMONIC, {"preset": "mru-standard", "seed": 3}, {"gate_time": "4 s"}),
-        (SEA, EXPLICIT, {"adapt_time": "0 s", "gate_time": "4 s", "output_bandwidth": "0 Hz"}),
+        (HARMONIC, {"preset": "mru-high-grade", "seed": 3}, {}, 3.0, ()),
+        (SEA, {"preset": "mru-standard", "seed": 5}, {}, 3.0, ()),
+        (SEA, EXPLICIT, {}, 3.0, ()),
+        (HARMONIC, EXPLICIT, {"output_bandwidth": "0 Hz"}, 3.0, ()),
+        (SEA, {"preset": "mru-high-grade", "seed": 3}, {"predict": False, "adapt_time": "0 s"},
+         3.0, ()),
+        # the confidence gate judged (after min(10 s, gate_time / 2) of samples) and acting
+        # (``gated``: the coordinates whose gain is below 0.9 at the end): on roll-sine heave,
+        # which the unit's learned sea judges, pitch and yaw (gains 1 / 1 / 0.04 / 1 / 0.05 /
+        # 0.004 at 8 s); without the adaptation surge and sway by the rotations' rule
+        (HARMONIC, {"preset": "mru-standard", "seed": 3}, {"gate_time": "4 s"}, 8.0, (2, 4, 5)),
+        (SEA, EXPLICIT, {"adapt_time": "0 s", "gate_time": "4 s", "output_bandwidth": "0 Hz"},
+         3.0, (0, 1)),
     ],
     ids=["harmonic high-grade", "irregular standard", "irregular explicit",
          "no output stage", "no prediction or adaptation", "gate judged",
          "gate judged, no adaptation or output stage"],
 )  # fmt: skip
-def test_the_compiled_block_gives_the_per_sample_estimates_and_state(motion, sensor, estimator):
-    """Blocks of 700, 1300 and 1000 controller samples (1 kHz) of a sensor's readings, with a
+def test_the_compiled_block_gives_the_per_sample_estimates_and_state(
+    motion, sensor, estimator, duration, gated
+):
+    """Blocks of 700, 1300 and the rest of the controller samples (1 kHz) of a sensor's
+    readings over ``duration`` [s], with a
     non-finite sample, a flagged one and a frozen stretch inside: the same estimates, flags
     (the raw sample passed on where rejected) and state after each block (the heave sea
     learned and the confidence gate's statistics included)."""
-    sensor_model, times, samples = _readings(motion, sensor)
+    sensor_model, times, samples = _readings(motion, sensor, duration)
     samples = _with_faults(samples)
     reference = estimator_from_spec(estimator, sensor_model.params)
     compiled = estimator_from_spec(estimator, sensor_model.params)
     start = 0
-    for end in (700, 2000, 3000):
+    for end in (700, 2000, len(times)):
         block = slice(start, end)
         part = ShipSamples(*(array[block] for array in samples))
         expected, expected_nan, expected_stamps = _per_sample(reference, times[block], part)
@@ -124,6 +131,7 @@ def test_the_compiled_block_gives_the_per_sample_estimates_and_state(motion, sen
             _close(state[name], value, name)
         start = end
     assert compiled.rejected_samples == reference.rejected_samples >= 2
+    assert np.all(reference.confidence[list(gated)] < 0.9), reference.confidence
     assert estimated.nan.sum() == 0 and expected_nan.sum() == 0  # (the last block: none)
 
 
