@@ -401,6 +401,15 @@ def _learn_heave(constants, translation, state, entry, dt, acceleration):
 
 
 @njit(cache=True)
+def _estimate_into(model, group, q, error):
+    """The group's estimates ``q`` and their variances ``P_qq`` into its entries of ``q`` and
+    ``error`` (6,)."""
+    for d in range(3):
+        q[model.offset + d] = group.x[d, model.k]
+        error[model.offset + d] = group.p[d, model.k, model.k]
+
+
+@njit(cache=True)
 def _gate_update(constants, translation, rotation, state, dt):
     """The confidence gate's statistics and gain after a sample ``dt`` [s] after the last
     (the NumPy ``_gate_update`` and ``_measured_translation``)."""
@@ -408,12 +417,11 @@ def _gate_update(constants, translation, rotation, state, dt):
     memory = gc.time
     weight = dt if dt > 0.0 else 1.0 / max(constants.sample_rate, 1.0)
     forget = math.exp(-weight / memory)
-    errors = np.empty(6)
+    qs, errors = np.empty(6), np.empty(6)
+    _estimate_into(translation, state.translation, qs, errors)
+    _estimate_into(rotation, state.rotation, qs, errors)
     for c in range(6):
-        model, group = (translation, state.translation) if c < 3 else (rotation, state.rotation)
-        d = c - model.offset
-        q = group.x[d, model.k]
-        errors[c] = group.p[d, model.k, model.k]
+        q = qs[c]
         gate[0, c] = gate[0, c] * forget + weight
         gate[1, c] = gate[1, c] * forget + weight * q
         gate[2, c] = gate[2, c] * forget + weight * q * q
