@@ -355,10 +355,11 @@ def _adapt(constants, translation, state, entry, weight, coordinates):
 
 
 @njit(cache=True)
-def _learn_heave(constants, translation, state, entry, dt, acceleration):
+def _learn_heave(constants, design_intensity, state, entry, dt, acceleration):
     """The heave sea learned from the vertical world acceleration (the NumPy
     ``_learn_heave``): its low-pass, the slow and fast sums, the learned frequency and level,
-    the heave model's intensity. ``entry``: the low-pass table's entry of ``dt`` (``dt > 0``)."""
+    the heave model's intensity (``design_intensity`` at the design level). ``entry``: the
+    low-pass table's entry of ``dt`` (``dt > 0``)."""
     heave, sea = constants.heave, state.sea
     if dt <= 0.0:  # (the first sample: the low-pass starts on it)
         sea[0], sea[1] = acceleration, 0.0
@@ -380,11 +381,10 @@ def _learn_heave(constants, translation, state, entry, dt, acceleration):
         sea[start + 3] = sea[start + 3] * forget + weight * rate
         sea[start + 4] = sea[start + 4] * forget + weight * (rate * rate)
         w = sea[start]
-        variances[2 * m] = max(
-            sea[start + 2] / w - (sea[start + 1] / w) ** 2 - heave.noise_y, 0.0
-        )
+        mean, mean_rate = sea[start + 1] / w, sea[start + 3] / w
+        variances[2 * m] = max(sea[start + 2] / w - mean * mean - heave.noise_y, 0.0)
         variances[2 * m + 1] = max(
-            sea[start + 4] / w - (sea[start + 3] / w) ** 2 - heave.noise_rate, 0.0
+            sea[start + 4] / w - mean_rate * mean_rate - heave.noise_rate, 0.0
         )
     var_y, var_rate, var_fast = variances[0], variances[1], variances[2]
     omega2 = (var_rate + heave.noise_y * heave.design_rate / heave.design_y) / (
@@ -397,29 +397,24 @@ def _learn_heave(constants, translation, state, entry, dt, acceleration):
     start_level = design * math.exp(-sea[2] / heave.attack)
     lowest = constants.adapt_floor * design
     model = min(max(heave.margin * level, start_level, lowest), design)
-    state.translation.intensity[2, 0] = translation.design[2, 0] * (model / design) ** 2
+    ratio = model / design
+    state.translation.intensity[2, 0] = design_intensity * (ratio * ratio)
 
 
 @njit(cache=True)
-def _estimate_into(model, group, q, error):
-    """The group's estimates ``q`` and their variances ``P_qq`` into its entries of ``q`` and
-    ``error`` (6,)."""
-    for d in range(3):
-        q[model.offset + d] = group.x[d, model.k]
-        error[model.offset + d] = group.p[d, model.k, model.k]
-
-
-@njit(cache=True)
-def _gate_update(constants, translation, rotation, state, dt):
+def _gate_update(constants, kt, kr, state, dt):
     """The confidence gate's statistics and gain after a sample ``dt`` [s] after the last
-    (the NumPy ``_gate_update`` and ``_measured_translation``)."""
+    (the NumPy ``_gate_update`` and ``_measured_translation``); ``kt``, ``kr``: the index of
+    ``q`` in the translations' and the rotations' states."""
     gc, gate, level = constants.gate, state.gate, state.level
     memory = gc.time
     weight = dt if dt > 0.0 else 1.0 / max(constants.sample_rate, 1.0)
     forget = math.exp(-weight / memory)
-    qs, errors = np.empty(6), np.empty(6)
-    _estimate_into(translation, state.translation, qs, errors)
-    _estimate_into(rotation, state.rotation, qs, errors)
+    qs, errors = np.empty(6), np.empty(6)  # (the filter's q and P_qq)
+    xt, xr = state.translation.x, state.rotation.x
+    for d in range(3):
+        qs[d], errors[d] = xt[d, kt], state.translation.p[d, kt, kt]
+        qs[3 + d], errors[3 + d] = xr[d, kr], state.rotation.p[d, kr, kr]
     for c in range(6):
         q = qs[c]
         gate[0, c] = gate[0, c] * forget + weight
@@ -430,17 +425,16 @@ def _gate_update(constants, translation, rotation, state, dt):
         return
     lag = 1.0 - math.exp(-weight / (gc.lag * memory))
     for c in range(6):
-        variance = max(gate[2, c] / w - (gate[1, c] / w) ** 2, gc.floor)
+        mean = gate[1, c] / w
+        variance = max(gate[2, c] / w - mean * mean, gc.floor)
         motion = max(variance - errors[c], 0.0)  # (the rotations: the filter's own error)
         if constants.adapt_time > 0.0 and c < 3:  # (the translations: the accelerometers')
-            rms2 = gc.design_rms[c] ** 2
+            rms2 = gc.design_rms[c] * gc.design_rms[c]
             if c == 2:
-                motion = state.sea[13] ** 2
+                motion = state.sea[13] * state.sea[13]
             elif level[0, 0] > 0.0:
-                band = max(
-                    level[2, c] / level[0, c] - (level[1, c] / level[0, c]) ** 2
-                    - constants.r_acc[c], 0.0,
-                )  # fmt: skip
+                mean = level[1, c] / level[0, c]
+                band = max(level[2, c] / level[0, c] - mean * mean - constants.r_acc[c], 0.0)
                 motion = rms2 * band / constants.acc_design[c]
             else:
                 motion = rms2
@@ -449,11 +443,11 @@ def _gate_update(constants, translation, rotation, state, dt):
 
 
 @njit(cache=True)
-def _gated(constants, state, target, jerk):
-    """``target`` (3, 6) and ``jerk`` (6,) shrunk by the gate toward the running mean, in
-    place (the NumPy ``_gated``): ``m + g (q - m)``, ``g q'``, ``g q''``, ``g j``."""
-    gate = state.gate
-    if constants.gate.time == 0.0 or gate[0, 0] <= 0.0:
+def _gated(gate_time, gate, target, jerk):
+    """``target`` (3, 6) and ``jerk`` (6,) shrunk by the gate (``gate_time`` [s], 0: off;
+    the state's ``gate`` (4, 6)) toward the running mean, in place (the NumPy ``_gated``):
+    ``m + g (q - m)``, ``g q'``, ``g q''``, ``g j``."""
+    if gate_time == 0.0 or gate[0, 0] <= 0.0:
         return
     for c in range(6):
         gain = gate[3, c]
@@ -637,7 +631,8 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
             # the filter's update (the NumPy ``update``)
             if match >= 0:
                 _adapt(constants, translation, state, match, weight, coordinates)
-                _learn_heave(constants, translation, state, sea, dt_update, coordinates[2, 2])
+                _learn_heave(constants, translation.design[2, 0], state, sea, dt_update,
+                             coordinates[2, 2])  # fmt: skip
             if not start:
                 _predict(translation, state.translation, model_t)
             _update(translation, state.translation, coordinates)
@@ -645,13 +640,13 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
                 _predict(rotation, state.rotation, model_r)
             _update(rotation, state.rotation, coordinates)
             if constants.gate.time > 0.0:
-                _gate_update(constants, translation, rotation, state, dt_update)
+                _gate_update(constants, translation.k, rotation.k, state, dt_update)
             clock[0], clock[1] = tau, stamp
     clock[3] = t
     if moves:
         _target_into(translation, state.translation, move_t, target, jerk, moved_t)
         _target_into(rotation, state.rotation, move_r, target, jerk, moved_r)
-        _gated(constants, state, target, jerk)
+        _gated(constants.gate.time, state.gate, target, jerk)
         if steps:
             _output_step(constants, state, t, target, jerk)
     if not moves or steps:  # (the output stage's state is the output)
