@@ -95,6 +95,8 @@ def test_a_run_with_a_motion_sensor_compiles_every_kernel_once():
     # (the knots ahead, the compiled loop on the estimator's readings)
     assert compiled["controllers._adaptive_robust_kernels.model_terms_knot_ahead"], "no knots"
     assert compiled["controllers._adaptive_robust_kernels.arc_interval"], "no compiled loop"
+    assert compiled["stewart_pin.estimation._kalman_kernels.estimate_block"], "no block estimated"
+    assert compiled["stewart_pin.ship._sensor_kernels.unit_block"], "no unit samples compiled"
     copies = {
         name: signatures
         for name, signatures in compiled.items()

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..states import ShipState
+from ..states import ShipSamples, ShipState
 
-__all__ = ["EstimatedReading", "ShipMotionEstimator"]
+__all__ = ["EstimatedReading", "ShipMotionEstimator", "ShipSamples"]
 
 
 @dataclass(frozen=True)
@@ -50,6 +50,30 @@ class ShipMotionEstimator(abc.ABC):
     @abc.abstractmethod
     def reading(self, t: float, reading) -> EstimatedReading:
         """The estimate at controller time ``t`` [s] from the sensor's ``reading``."""
+
+    def readings_block(self, times: np.ndarray, readings: ShipSamples) -> ShipSamples:
+        """The estimates at controller times ``times`` (m,) [s] of the sensor's healthy
+        readings ``readings`` (fresh ones; a flagged one has ``nan``), in order: what
+        :meth:`reading` returns one at a time, as arrays, the estimator's state after the
+        last one the same. This default calls :meth:`reading` per sample; an estimator may
+        compute the block at once (the Kalman filter compiles it)."""
+        out = ShipSamples(
+            np.array(readings.rotations, dtype=float, order="C"),
+            np.array(readings.positions, dtype=float), np.array(readings.twists, dtype=float),
+            np.array(readings.accelerations, dtype=float),
+            np.array(readings.stamps, dtype=float), np.array(readings.nan, dtype=bool),
+        )  # fmt: skip
+        for i, t in enumerate(np.asarray(times, dtype=float).tolist()):
+            given = EstimatedReading(
+                readings.state(i), float(readings.stamps[i]), True, bool(readings.nan[i])
+            )
+            estimate = self.reading(t, given)
+            if estimate.ship is not None:
+                rotation, position, twist, acceleration = estimate.ship.arrays()
+                out.rotations[i], out.positions[i] = rotation, position
+                out.twists[i], out.accelerations[i] = twist, acceleration
+            out.stamps[i], out.nan[i] = estimate.stamp, estimate.nan
+        return out
 
     @abc.abstractmethod
     def reset(self) -> None:

@@ -53,9 +53,42 @@ variance through it, within ``[adapt_floor^2, 1]`` (0.05: a 25 mm RMS sea at the
 above the design), scales the wave model's intensity. It starts from the design's level with
 a weight of 0.1 s of readings. Measured (estimator alone, the output's RMS error after 10 s):
 roll-sine at rest, mru-standard x/y 124/96 -> 24/20 mm, high-grade 65/27 -> 16/8 mm; head sea
-(surge 45 mm RMS), x 101 -> 33 mm and 54 -> 26 mm. Heave keeps the design level: there the
-leak is second order, and adapting it cost the head sea's heave (high-grade 4.0 -> 5.9 mm,
-the sea's acceleration in the matching band under-reading its level at 8 s periods).
+(surge 45 mm RMS), x 101 -> 33 mm and 54 -> 26 mm. Heave has its own learner (next).
+
+**Sea-adaptive heave: the sea learned from the unit's vertical accelerations.** The heave an
+MRU gives is its accelerometers twice integrated, so the heave estimate is as good as the wave
+model's prior is true to the sea: where the model holds power the sea does not have, the
+accelerometer's noise (as a heave ``S_a / w^4``, large at long periods) passes. The fixed
+design sea (0.5 m RMS spread over 4-25 s) held ten times the head sea's heave (Hs 0.5 m, 42 mm
+RMS): mru-standard's heave error was 21 mm. So the heave model's level follows the sea the unit
+measures. The vertical world acceleration goes through a second-order Butterworth low-pass at
+``_SEA_BAND`` band frequencies (0.5 Hz: above the wave band's 3 s periods, so the band passes
+whole; below the model's 1 Hz poles), whose states are its output ``y`` and rate ``y'``; their
+variances about their running means are taken over ``adapt_time`` (30 s) and over half a design
+period (5 s, a fast attack for a rising sea: the larger is used), less the accelerometer's
+white noise through the same filter. Through a linear filter a narrow-band motion's derivative
+has ``w_p^2`` times its variance, so the sea's peak frequency is ``w_p^2 = var(y') / var(y)``
+(pulled to the design band by a sea in ``y`` as large as the noise there, so that no sea gives
+the design band rather than noise's ratio; bounded to ``[1 / longest_period, _SEA_BAND band /
+2]``) and its heave RMS ``var(y)^(1/2) / w_p^2`` (:attr:`~WaveKalmanEstimator.sea_band`). The
+heave model's intensity is scaled so that its RMS is ``heave_margin`` times that level (within
+``[adapt_floor, 1]`` of the design RMS), starting from the design sea and leaving it at the
+fast memory's pace. Why a margin (4 by default): the narrow-band relation under-reads a spread
+sea (the irregular test sea: 0.55-1.3 of its RMS; the head sea: 0.8), a model level too low
+costs more than one too high (the steady filter on the head sea's spectrum, mru-standard: 14.2
+/ 10.2 / 9.1 / 9.2 / 11.6 mm at 0.24 / 0.48 / 0.71 / 1.2 / 2.4 times the true level) and a
+level that lags a rising sea leaves a long transient; measured on the head sea (replay of the
+unit's readings, no controller, peak heave removed over 15-60 s, high-grade / standard /
+basic): margin 3: 0.876 / 0.732 / 0.637, 4: 0.909 / 0.713 / 0.682, 5: 0.917 / 0.697 / 0.722
+(fixed design sea: 0.904 / 0.570 / 0.671); 4 was chosen after seeing these. The learned
+frequency is not put into the model's band: retuning the oscillator changes the transition
+matrix, and every retune tried (each second, or with a 20 % dead band; the forcing state
+re-expressed so the jerk stays continuous, or the integral states re-projected on the new
+model's law) left a transient of the narrow model's long memory that cost more than the better
+shape gained (head sea, high-grade: 3.8 -> 5.6-7.5 mm RMS). What the accelerometers allow at
+best, with the sea's spectrum known: ``benchmarks/bench_heave_bound.py`` (causal: 1.3 mm for
+high-grade, 4.9 mm for the standard and basic units' 0.01 m/s^2, 2.7 % and 10 % of the head
+sea's heave, so 95 % is out of any real-time estimator's reach for them).
 
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
@@ -85,6 +118,32 @@ desired leg accelerations agree with its leg lengths. :meth:`~WaveKalmanEstimato
 and :meth:`~WaveKalmanEstimator.coordinates` are the filter's own (what the consistency
 tests check).
 
+The stage moves exactly only when the controller's period ``dt`` has ``dt w_o <= 0.5`` (a
+controller of at least 25 Hz at the default 2 Hz); the first period is checked and a slower
+controller is refused with an error naming ``output_bandwidth`` and the largest value
+allowed (a longer gap later, a restart, puts the stage on the estimate as before).
+
+**Confidence gate.** An estimate can be mostly error: roll-sine has no heave at the ship
+frame, and mru-standard's heave estimate there was drift and noise, which the platform
+compensated (14.6 mm at the platform: worse than no platform). Per coordinate the output is
+shrunk toward the estimate's running mean ``m`` by a Wiener-style gain, ``m + g (q - m)``, ``g q'``,
+``g q''`` (and the stage's jerk ``g j``), with ``g = min(1, _GATE_MARGIN s^2 / var(q))``
+(``_GATE_MARGIN = 4``):
+``var(q)`` the filter's estimate's variance about its mean over ``gate_time`` (30 s), and
+``s^2`` the motion's variance measured where the filter's errors do not reach it: for surge
+and sway their wave-band accelerations (the sea-adaptive level, before its bounds), for
+heave the learned sea's level, for the rotations the estimate's variance less the filter's
+own error variance ``P_qq`` (the attitude is measured directly and its covariance is
+consistent: the NEES tests). The margin: the gate acts only once the motion is
+under a quarter of the estimate's variance (the estimate more than 87 % error); a well
+observed coordinate keeps ``g = 1`` exactly. The gain is judged once a design period (or
+half of ``gate_time``) of samples is in, through a first-order lag of ``0.1 gate_time``
+(3 s: no step reaches the reference; the output stage smooths it further), and reported per
+coordinate as :attr:`~WaveKalmanEstimator.confidence` and in ``get_state()["gate"]`` (row 3):
+a heave gain near 0 means heave compensation is effectively off. The filter's own estimate
+(:meth:`~WaveKalmanEstimator.estimate`, :meth:`~WaveKalmanEstimator.coordinates`) is not
+gated.
+
 **Prediction.** A sample stamped ``t_k`` describes the ship at ``t_k - latency``; the estimate
 at controller time ``t`` is the filter's state moved by the model over ``t - t_k + latency``
 (``predict = false``: not moved). A sample whose values repeat the last one exactly under a
@@ -108,7 +167,21 @@ from ..params import Params, array_field, option, quantity
 from ..ship.motion import state_from_coordinates
 from ..ship.sensor import MotionSensorParams
 from ..states import ShipState
-from .base import EstimatedReading, ShipMotionEstimator
+from ._kalman_kernels import (
+    BlockStatus,
+    FilterConstants,
+    FilterState,
+    GateConstants,
+    GroupModel,
+    GroupState,
+    HeaveConstants,
+    MatchTable,
+    ModelTable,
+    ReadingArrays,
+    Table,
+    estimate_block,
+)
+from .base import EstimatedReading, ShipMotionEstimator, ShipSamples
 
 __all__ = ["WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
 
@@ -116,6 +189,41 @@ _FLOOR = 1e-14  # variance floor of a noise-free channel [SI^2]
 _GRAVITY = 9.81
 _ADAPT_PRIOR = 0.1  # the weight [s] of the design's level in the sea-adaptive level
 _MATCH_BAND = 1.0  # the matching low-pass's corner, in band frequencies
+_SEA_BAND = 5.0  # the heave learner's low-pass corner, in band frequencies (module docstring)
+_ATTACK = 0.5  # the heave learner's fast memory, in design band periods (a rising sea)
+_GATE_LAG = 0.1  # the confidence gate's lag, a fraction of gate_time
+_GATE_MARGIN = 4.0  # the gate acts once the motion is under 1/4 of the estimate's variance
+
+
+_CACHES: dict[tuple, dict] = {}
+
+
+def _shared_cache(kind: str, *matrices: np.ndarray) -> dict:
+    """The process's cache of one model's discretisations (``kind``, per ns of ``dt``):
+    shared by every estimator of the same matrices, so that a campaign's runs (and a
+    benchmark's) compute each ``expm`` once. (Measured on the loaded 2-core machine: 15-60 ms
+    an ``expm`` of these 5-20-state matrices inside a run, 18 a run; a 5x5 one alone took
+    1 ms with OpenBLAS's default threads and 14 us with ``OPENBLAS_NUM_THREADS=1``.) The
+    entries are read only."""
+    key = (kind, *((m.shape, m.tobytes()) for m in matrices))
+    if len(_CACHES) >= 64 and key not in _CACHES:
+        _CACHES.clear()
+    return _CACHES.setdefault(key, {})
+
+
+def _held_lowpass(
+    cache: dict, lowpass: tuple[np.ndarray, np.ndarray], key: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """A second-order low-pass ``lowpass`` (``A`` (2, 2), ``b`` (2,)) moved over ``key`` ns
+    with its input held: ``Phi`` (2, 2) and the input's column (2,), cached in ``cache``."""
+    cached = cache.get(key)
+    if cached is None:
+        lp_a, lp_b = lowpass
+        phi = expm(lp_a * key * 1e-9)
+        cached = (phi, np.linalg.solve(lp_a, (phi - np.eye(2)) @ lp_b))  # (held input)
+        if len(cache) < 4096:
+            cache[key] = cached
+    return cached
 
 
 def _row(n: int, *indices: int) -> np.ndarray:
@@ -159,6 +267,16 @@ class WaveKalmanParams(Params):
     adapt_floor: float = quantity(
         0.05, unit="1", min=0.0, min_exclusive=True, max=1.0,
         doc="the least wave level the adaptation may reach, a fraction of the design RMS",
+    )  # fmt: skip
+    heave_margin: float = quantity(
+        4.0, unit="1", min=1.0,
+        doc="the heave model's level as a multiple of the heave the unit measures (the sea "
+            "learned from the vertical accelerations, module docstring; with adapt_time > 0)",
+    )  # fmt: skip
+    gate_time: float = quantity(
+        30.0, unit="s", min=0.0,
+        doc="memory of the confidence gate, which shrinks each coordinate of the output toward "
+            "its running mean when the filter's own error is comparable to the motion (0: off)",
     )  # fmt: skip
     predict: bool = option(True, doc="predict over the latency and the sample hold")
     output_bandwidth: float = quantity(
@@ -351,8 +469,36 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._acc_design = jerk_t * unit_band
         density = r_acc / max(s.sample_rate, 1.0)  # (the white noise as a density [SI^2 s])
         self._r_acc = density * solve_continuous_lyapunov(lp_a, -np.outer(lp_b, lp_b))[0, 0]
-        self._match_models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._match_models: dict[int, tuple[np.ndarray, np.ndarray]] = _shared_cache(
+            "match", *self._match
+        )
+        self._sea_setup(var(s.acceleration_noise, q_acc) / max(s.sample_rate, 1.0))
         self.reset()
+
+    def _sea_setup(self, density: float) -> None:
+        """The heave learner's constants (module docstring, *Sea-adaptive heave*): its
+        low-pass at ``_SEA_BAND`` band frequencies, the vertical accelerometer's white noise
+        ``density`` [(m/s^2)^2 s] through it and through its rate, the design sea's moments
+        and the range of peak frequencies it may learn."""
+        params = self.params
+        wm = 2.0 * math.pi * _SEA_BAND * params.band_frequency
+        lp_a = np.array([[0.0, 1.0], [-wm * wm, -math.sqrt(2.0) * wm]])
+        lp_b = np.array([0.0, wm * wm])
+        noise = density * solve_continuous_lyapunov(lp_a, -np.outer(lp_b, lp_b))
+        wb = 2.0 * math.pi * params.band_frequency
+        longest = params.longest_period
+        if longest <= 0.0:  # (no low cut: the longest periods learned four band periods)
+            longest = 4.0 / params.band_frequency
+        level = float(params.design_rms_translation[2])
+        self._sea_constants = {
+            "lowpass": (lp_a, lp_b),
+            "noise": (float(noise[0, 0]), float(noise[1, 1])),
+            "design": (level * level * wb**4, level * level * wb**6, level),
+            "band": ((2.0 * math.pi / longest) ** 2, (0.5 * wm) ** 2),
+        }
+        self._sea_models: dict[int, tuple[np.ndarray, np.ndarray]] = _shared_cache(
+            "sea", lp_a, lp_b
+        )
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -366,6 +512,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._rejected = 0
         self._output = _OutputStage(self.params.output_bandwidth)
         self._level = np.zeros((5, 3))  # weight [s], sum y dt, sum y^2 dt, low-pass (y, y')
+        self._sea = np.zeros(14)  # low-pass (y, y'), slow and fast sums, (frequency, level)
+        self._sea[12:] = (self.params.band_frequency, self.params.design_rms_translation[2])
+        self._gate = np.zeros((4, 6))  # weight [s], sum q dt, sum q^2 dt, gain
+        self._gate[3] = 1.0
 
     @property
     def rejected_samples(self) -> int:
@@ -381,6 +531,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         out["rejected"] = np.array([self._rejected], dtype=np.int64)
         out["wave_level"] = self._level.copy()
         out["translation_intensity"] = self._groups["translation"].intensity.copy()
+        out["heave_sea"] = self._sea.copy()
+        out["gate"] = self._gate.copy()
         out.update(self._output.get_state())
         return out
 
@@ -431,6 +583,20 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         if not np.all(intensity > 0.0):
             raise EstimatorSpecError("every intensity must be > 0",
                                      "estimator.translation_intensity")  # fmt: skip
+        sea = _state_array(state, "heave_sea", (14,), finite=True)
+        if not (np.all(sea[[2, 4, 6, 7, 9, 11, 13]] >= 0.0) and sea[12] > 0.0):
+            raise EstimatorSpecError(
+                "its weights and sums of squares (entries 2, 4, 6, 7, 9, 11) and its learned "
+                "level (entry 13) must be >= 0 and its learned frequency (entry 12) > 0",
+                "estimator.heave_sea",
+            )
+        gate = _state_array(state, "gate", (4, 6), finite=True)
+        if not (np.all(gate[[0, 2]] >= 0.0) and np.all((gate[3] >= 0.0) & (gate[3] <= 1.0))):
+            raise EstimatorSpecError(
+                "its weights (row 0) and sums of squares (row 2) must be >= 0 and its gains "
+                "(row 3) within [0, 1]",
+                "estimator.gate",
+            )
         rejected = np.asarray(state["rejected"]).reshape(-1)
         if rejected.shape != (1,) or rejected.dtype.kind not in "iu" or rejected[0] < 0:
             raise EstimatorSpecError("expected one count >= 0", "estimator.rejected")
@@ -441,6 +607,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._rejected = int(rejected[0])
         self._level = level
         self._groups["translation"].intensity = intensity
+        self._sea, self._gate = sea, gate
         self._output.set_state(output)
 
     # ------------------------------------------------------------------ the filter
@@ -450,11 +617,14 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         start = not math.isfinite(self._tau)
         if self.params.adapt_time > 0.0:
             self._adapt(0.0 if start else tau - self._tau, coordinates[2, :3])
+            self._learn_heave(0.0 if start else tau - self._tau, float(coordinates[2, 2]))
         for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             group = self._groups[name]
             if not start:
                 group.predict(tau - self._tau)
             group.update(self.channels[name], coordinates[:, dofs])
+        if self.params.gate_time > 0.0:
+            self._gate_update(0.0 if start else tau - self._tau)
         self._tau, self._stamp = tau, stamp
 
     def _adapt(self, dt: float, acceleration: np.ndarray) -> None:
@@ -465,15 +635,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         ``_ADAPT_PRIOR`` s; the wave model's intensity scaled to it within
         ``[adapt_floor^2, 1]`` of the design's."""
         weight = dt if dt > 0.0 else 1.0 / max(self.sensor.sample_rate, 1.0)
-        key = int(round(weight * 1e9))
-        cached = self._match_models.get(key)
-        if cached is None:
-            lp_a, lp_b = self._match
-            phi = expm(lp_a * key * 1e-9)
-            cached = (phi, np.linalg.solve(lp_a, (phi - np.eye(2)) @ lp_b))  # (held input)
-            if len(self._match_models) < 4096:
-                self._match_models[key] = cached
-        phi, gamma = cached
+        phi, gamma = self._match_model(int(round(weight * 1e9)))
         level = self._level
         level[3:] = phi @ level[3:] + np.outer(gamma, acceleration)
         y = level[3]
@@ -487,6 +649,132 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         scale = np.clip(variance / self._acc_design, self.params.adapt_floor**2, 1.0)
         group = self._groups["translation"]
         group.intensity[:2, 0] = group.design[:2, 0] * scale[:2]  # (surge and sway only)
+
+    def _match_model(self, key: int) -> tuple[np.ndarray, np.ndarray]:
+        """The matching low-pass moved over ``key`` ns with its input held: ``Phi`` (2, 2)
+        and the input's column (2,) (cached per ns)."""
+        return _held_lowpass(self._match_models, self._match, key)
+
+    def _sea_model(self, key: int) -> tuple[np.ndarray, np.ndarray]:
+        """The heave learner's low-pass moved over ``key`` ns with its input held (as
+        :meth:`_match_model`)."""
+        return _held_lowpass(self._sea_models, self._sea_constants["lowpass"], key)
+
+    def _learn_heave(self, dt: float, acceleration: float) -> None:
+        """The heave sea learned from the vertical world acceleration ``acceleration``
+        [m/s^2] of a sample ``dt`` [s] after the last (module docstring, *Sea-adaptive
+        heave*): the acceleration through the learner's low-pass (``y``, ``y'``), their
+        variances about their running means over a slow (``adapt_time``) and a fast
+        (``_ATTACK`` design periods) memory, less the accelerometer's noise through the same
+        low-pass; the peak frequency ``w_p^2 = var(y') / var(y)`` (the slow memory's) and the
+        heave ``var(y)^(1/2) / w_p^2`` (the larger memory's); the heave model's RMS set to
+        ``heave_margin`` times that level, within ``[adapt_floor, 1]`` of the design RMS and
+        leaving the design's at the fast memory's pace."""
+        constants = self._sea_constants
+        sea = self._sea
+        if dt <= 0.0:  # (the first sample: the low-pass starts on it)
+            sea[:2] = (acceleration, 0.0)
+            weight = 1.0 / max(self.sensor.sample_rate, 1.0)
+        else:
+            weight = dt
+            phi, gamma = self._sea_model(int(round(dt * 1e9)))
+            sea[:2] = phi @ sea[:2] + gamma * acceleration
+        noise_y, noise_rate = constants["noise"]
+        design_y, design_rate, design_level = constants["design"]
+        y, rate = float(sea[0]), float(sea[1])
+        terms = np.array([1.0, y, y * y, rate, rate * rate])
+        period = 1.0 / self.params.band_frequency
+        for start, memory in ((2, self.params.adapt_time), (7, _ATTACK * period)):
+            sums = sea[start : start + 5]
+            sums *= math.exp(-weight / memory)
+            sums += weight * terms
+        moments = []
+        for start in (2, 7):
+            w, total, square, total_rate, square_rate = sea[start : start + 5]
+            moments.append((
+                max(square / w - (total / w) ** 2 - noise_y, 0.0),
+                max(square_rate / w - (total_rate / w) ** 2 - noise_rate, 0.0),
+            ))  # fmt: skip
+        (var_y, var_rate), (var_fast, _) = moments
+        low, high = constants["band"]
+        # (pulled to the design band by a sea as large as the noise in y: no sea, no ratio)
+        omega2 = (var_rate + noise_y * design_rate / design_y) / (var_y + noise_y)
+        omega2 = min(max(omega2, low), high)
+        level = math.sqrt(max(var_y, var_fast)) / omega2  # (the frequency: the slow memory's)
+        sea[12:] = (math.sqrt(omega2) / (2.0 * math.pi), level)
+        # the model starts on the design sea and leaves it at the fast memory's pace
+        start = design_level * math.exp(-sea[2] / (_ATTACK * period))
+        lowest = self.params.adapt_floor * design_level
+        model = min(max(self.params.heave_margin * level, start, lowest), design_level)
+        group = self._groups["translation"]
+        group.intensity[2, 0] = group.design[2, 0] * (model / design_level) ** 2
+
+    @property
+    def sea_band(self) -> tuple[float, float]:
+        """The heave sea learned so far: its peak frequency [Hz] and RMS heave [m] (the design
+        band's centre and level until a sample arrives, or with ``adapt_time = 0``)."""
+        return float(self._sea[12]), float(self._sea[13])
+
+    def _gate_update(self, dt: float) -> None:
+        """The confidence gate's statistics after a sample ``dt`` [s] after the last (module
+        docstring, *Confidence gate*): per coordinate the running mean and variance of the
+        filter's estimate ``q`` over ``gate_time``, its own error variance ``P_qq`` against
+        it, and the gain ``1 - P_qq / var(q)`` in ``[0, 1]`` through a first-order lag of
+        ``_GATE_LAG gate_time``, judged once a design band period of samples is in."""
+        gate = self._gate
+        memory = self.params.gate_time
+        weight = dt if dt > 0.0 else 1.0 / max(self.sensor.sample_rate, 1.0)
+        q, error = np.empty(6), np.empty(6)
+        for name, dofs in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
+            group = self._groups[name]
+            q[dofs] = group.x[:, group.k]
+            error[dofs] = group.p[:, group.k, group.k]
+        gate[:3] *= math.exp(-weight / memory)
+        gate[0] += weight
+        gate[1] += weight * q
+        gate[2] += weight * q * q
+        w = gate[0, 0]
+        if w < min(1.0 / self.params.band_frequency, 0.5 * memory):
+            return
+        variance = np.maximum(gate[2] / w - (gate[1] / w) ** 2, _FLOOR)
+        motion = np.maximum(variance - error, 0.0)  # (the rotations: the filter's own error)
+        if self.params.adapt_time > 0.0:  # (the translations: from the accelerometers)
+            motion[:3] = self._measured_translation()
+        raw = np.minimum(_GATE_MARGIN * motion / variance, 1.0)
+        lag = 1.0 - math.exp(-weight / (_GATE_LAG * memory))
+        gate[3] += lag * (raw - gate[3])
+
+    def _measured_translation(self) -> np.ndarray:
+        """The variance [m^2] of the wave motion in x, y, z the accelerometers measure: surge
+        and sway from the sea-adaptive level (their wave-band accelerations against the design
+        model's, before its bounds), heave the learned sea's."""
+        w, total, square = self._level[:3]
+        out = np.empty(3)
+        if w[0] > 0.0:
+            band = np.maximum(square / w - (total / w) ** 2 - self._r_acc, 0.0)
+            out[:2] = (self.params.design_rms_translation**2 * band / self._acc_design)[:2]
+        else:
+            out[:2] = self.params.design_rms_translation[:2] ** 2
+        out[2] = self._sea[13] ** 2
+        return out
+
+    @property
+    def confidence(self) -> np.ndarray:
+        """The confidence gate's gain per coordinate (x, y, z, roll, pitch, yaw), in [0, 1]:
+        1 passes the estimate, 0 holds the coordinate at its running mean (compensation of
+        that coordinate effectively off). All ones with ``gate_time = 0``."""
+        return self._gate[3].copy()
+
+    def _gated(self, target: np.ndarray, jerk: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, q', q'')`` (3, 6) and the jerk (6,) shrunk by the gate toward the running
+        mean: ``m + g (q - m)``, ``g q'``, ``g q''``, ``g j``."""
+        if self.params.gate_time == 0.0 or self._gate[0, 0] <= 0.0:
+            return target, jerk
+        gain = self._gate[3]
+        mean = self._gate[1] / self._gate[0]
+        out = target * gain
+        out[0] += (1.0 - gain) * mean
+        return out, jerk * gain
 
     def coordinates(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The coordinates ``(q, q', q'')`` (3, 6) at time ``t`` [s] and their covariance
@@ -550,14 +838,218 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._last_time = t
         if self.params.output_bandwidth == 0.0:
             at = self._hold_from if math.isfinite(self._hold_from) else t
-            return EstimatedReading(self.estimate(at), stamp, fresh)
+            if self.params.gate_time == 0.0:
+                return EstimatedReading(self.estimate(at), stamp, fresh)
+            q, _ = self._gated(*self._target(at))
+            return EstimatedReading(state_from_coordinates(q[0], q[1], q[2]), stamp, fresh)
         if math.isfinite(self._hold_from):  # a frozen sensor: the output held where it is
             q = self._output.held()
             if q is None:
-                q, _ = self._target(self._hold_from)
+                q, _ = self._gated(*self._target(self._hold_from))
         else:
-            q = self._output.step(t, *self._target(t))
+            q = self._output.step(t, *self._gated(*self._target(t)))
         return EstimatedReading(state_from_coordinates(q[0], q[1], q[2]), stamp, fresh)
+
+    # ------------------------------------------------------------------ a block at once
+    def readings_block(self, times: np.ndarray, readings: ShipSamples) -> ShipSamples:
+        """:meth:`reading` at each of ``times`` (m,) [s] for the healthy readings
+        ``readings``, compiled (:func:`~._kalman_kernels.estimate_block`, the same steps in
+        plain loops: the estimates and the state after the block agree with the per-sample
+        path to rounding, see the tests). A flagged (``nan``) or non-finite reading goes on
+        unchanged with ``nan`` set and never enters the state."""
+        times = np.ascontiguousarray(times, dtype=float)
+        m = times.shape[0]
+        arrays = ReadingArrays(
+            times, np.ascontiguousarray(readings.rotations, dtype=float),
+            np.ascontiguousarray(readings.positions, dtype=float),
+            np.ascontiguousarray(readings.twists, dtype=float),
+            np.ascontiguousarray(readings.accelerations, dtype=float),
+            np.ascontiguousarray(readings.stamps, dtype=float),
+            np.ascontiguousarray(readings.nan, dtype=np.bool_),
+            np.empty((m, 3, 3)), np.empty((m, 3)), np.empty((m, 6)), np.empty((m, 6)),
+            np.empty(m, dtype=np.bool_),
+        )  # fmt: skip
+        block = self._block_tables()
+        state = self._kernel_state()
+        start = 0
+        while True:
+            status, start, table, key = estimate_block(
+                block.constants, block.translation, block.rotation, state, arrays, start
+            )
+            if status == BlockStatus.DONE:
+                break
+            if status == BlockStatus.REFUSED:  # (the state as before that sample)
+                self._set_kernel_state(state)
+                self._output._check_period(float(times[start]) - self._output.time)
+                raise AssertionError("the kernel refused a period the stage accepts")
+            block.add(self, int(table), int(key))
+        self._set_kernel_state(state)
+        rejected = arrays.out_nan
+        out = ShipSamples(
+            arrays.out_rotations, arrays.out_positions, arrays.out_twists,
+            arrays.out_accelerations, arrays.stamps.copy(), rejected,
+        )  # fmt: skip
+        if rejected.any():  # (the raw sample goes on, flagged)
+            for given, estimated in zip(arrays[1:5], out[:4], strict=True):
+                estimated[rejected] = given[rejected]
+        return out
+
+    def _block_tables(self) -> _KernelTables:
+        tables = getattr(self, "_kernel_tables", None)
+        if tables is None:
+            tables = self._kernel_tables = _KernelTables(self)
+        return tables
+
+    def _kernel_state(self) -> FilterState:
+        """The state as the kernel's arrays (copies)."""
+
+        def group(g: _Group) -> GroupState:
+            return GroupState(
+                np.array(g.x, dtype=float, order="C"), np.array(g.p, dtype=float, order="C"),
+                np.array(g.intensity, dtype=float, order="C"),
+            )  # fmt: skip
+
+        output = self._output
+        return FilterState(
+            group(self._groups["translation"]), group(self._groups["rotation"]),
+            np.array([self._tau, self._stamp, self._hold_from, self._last_time]),
+            np.array(self._values, dtype=float), np.array([self._rejected], dtype=np.int64),
+            np.array(self._level, dtype=float, order="C"),
+            np.array(output.state, dtype=float, order="C"),
+            np.array(output.target, dtype=float, order="C"),
+            np.array(output.jerk, dtype=float), np.array([output.time], dtype=float),
+            np.array(self._sea, dtype=float), np.array(self._gate, dtype=float, order="C"),
+            np.array([output.checked], dtype=np.bool_),
+        )  # fmt: skip
+
+    def _set_kernel_state(self, state: FilterState) -> None:
+        for name, group in (("translation", state.translation), ("rotation", state.rotation)):
+            g = self._groups[name]
+            g.x, g.p, g.intensity = group.x, group.p, group.intensity
+        self._tau, self._stamp, self._hold_from, self._last_time = state.clock.tolist()
+        self._values = state.values
+        self._rejected = int(state.rejected[0])
+        self._level = state.level
+        output = self._output
+        output.state, output.target, output.jerk = (
+            state.output, state.output_target, state.output_jerk
+        )  # fmt: skip
+        output.time = float(state.output_time[0])
+        output.checked = bool(state.output_checked[0])
+        self._sea, self._gate = state.sea, state.gate
+
+
+class _KernelTables:
+    """The compiled block's fixed model (per group: the measurement channels, the design
+    intensities, the heave learner's and the gate's constants) and its tables of ``Phi(dt)``,
+    unit process noises and the two low-passes, filled on demand from the NumPy caches
+    (:meth:`_Group._unit_model`, :meth:`_Group.transition`,
+    :meth:`WaveKalmanEstimator._match_model`, :meth:`WaveKalmanEstimator._sea_model`: the same
+    matrices)."""
+
+    _CAPACITY = 8  # entries at first (doubled when full; a run uses about 6 per table)
+
+    def __init__(self, estimator: WaveKalmanEstimator) -> None:
+        params, output = estimator.params, estimator._output
+        self._tables: dict[int, tuple] = {}
+        self._models = {}
+        for index, name, offset in ((0, "translation", 0), (1, "rotation", 3)):
+            g = estimator._groups[name]
+            channels = estimator.channels[name]
+            n, sources = g.a.shape[0], g.g.shape[1]
+            self._tables[2 * index] = self._empty(n, sources)
+            self._tables[2 * index + 1] = self._empty(n, 1)
+            self._models[name] = (
+                g.k, np.array(g.a[g.k + 2], dtype=float),
+                np.array([h for h, _, _ in channels], dtype=float).reshape(-1, n),
+                np.array([k for _, k, _ in channels], dtype=np.int64),
+                np.array([v for _, _, v in channels], dtype=float),
+                np.array(g.design, dtype=float, order="C"), offset,
+            )  # fmt: skip
+        capacity = self._CAPACITY
+        self._match = MatchTable(
+            np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros((capacity, 2, 2)), np.zeros((capacity, 2)),
+        )  # fmt: skip
+        self._constants = (
+            float(estimator.sensor.latency), bool(params.predict),
+            float(params.output_bandwidth), float(output.w), np.array(output.gains, dtype=float),
+            float(params.adapt_time), float(params.adapt_floor), float(_ADAPT_PRIOR),
+            float(estimator.sensor.sample_rate),
+            np.broadcast_to(np.asarray(estimator._r_acc, dtype=float), (3,)).copy(),
+            np.broadcast_to(np.asarray(estimator._acc_design, dtype=float), (3,)).copy(),
+        )  # fmt: skip
+        self._sea = MatchTable(
+            np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros((capacity, 2, 2)), np.zeros((capacity, 2)),
+        )  # fmt: skip
+        sea = estimator._sea_constants
+        (noise_y, noise_rate), (design_y, design_rate, level), (low, high) = (
+            sea["noise"], sea["design"], sea["band"]
+        )  # fmt: skip
+        period = 1.0 / params.band_frequency
+        self._heave = (
+            float(noise_y), float(noise_rate), float(design_y), float(design_rate),
+            float(level), float(low), float(high), float(params.heave_margin),
+            float(_ATTACK * period),
+        )  # fmt: skip
+        memory = float(params.gate_time)
+        self._gate = GateConstants(
+            memory, float(_GATE_LAG), float(_GATE_MARGIN),
+            float(min(1.0 / params.band_frequency, 0.5 * memory)), float(_FLOOR),
+            np.array(params.design_rms_translation, dtype=float),
+        )  # fmt: skip
+        self._bundle()
+
+    @classmethod
+    def _empty(cls, n: int, sources: int) -> ModelTable:
+        capacity = cls._CAPACITY
+        return ModelTable(
+            np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros((capacity, n, n)), np.zeros((capacity, sources, n, n)),
+        )  # fmt: skip
+
+    def _bundle(self) -> None:
+        t, r = self._models["translation"], self._models["rotation"]
+        self.translation = GroupModel(*t, self._tables[0], self._tables[1])
+        self.rotation = GroupModel(*r, self._tables[2], self._tables[3])
+        self.constants = FilterConstants(
+            *self._constants, self._match, HeaveConstants(*self._heave, self._sea), self._gate
+        )
+
+    @staticmethod
+    def _append(table, key: int, *values: np.ndarray):
+        """``table`` with ``key -> values`` added (a table twice the size when full)."""
+        count = int(table.count[0])
+        if count == table.keys.shape[0]:
+            table = type(table)(
+                np.concatenate([table.keys, np.zeros_like(table.keys)]), table.count,
+                *(np.concatenate([a, np.zeros_like(a)]) for a in table[2:]),
+            )  # fmt: skip
+        table.keys[count] = key
+        for array, value in zip(table[2:], values, strict=True):
+            array[count] = value
+        table.count[0] = count + 1
+        return table
+
+    def add(self, estimator: WaveKalmanEstimator, table: int, key: int) -> None:
+        """Add the entry of ``key`` [ns] to table ``table`` (a :class:`~._kalman_kernels.Table`)."""
+        dt = key * 1e-9
+        if table == Table.MATCH:
+            self._match = self._append(self._match, key, *estimator._match_model(key))
+        elif table == Table.SEA:
+            self._sea = self._append(self._sea, key, *estimator._sea_model(key))
+        else:
+            group = estimator._groups["translation" if table < 2 else "rotation"]
+            if table % 2 == 0:
+                phi, units = group._unit_model(dt)
+                self._tables[table] = self._append(self._tables[table], key, phi, units)
+            else:
+                phi = group.transition(dt)
+                self._tables[table] = self._append(
+                    self._tables[table], key, phi, np.zeros((1, 1, 1))
+                )
+        self._bundle()
 
 
 def _wave_model(wb: float, zeta: float, wh: float, wl: float | None):
@@ -614,6 +1106,25 @@ class _OutputStage:
         self.target = np.full((4, 6), np.nan)  # the last (x, x', x'', j_x) followed
         self.jerk = np.full(6, np.nan)  # the jerk fed forward
         self.time = math.nan
+        self.checked = False  # the first controller period checked (not state: see step)
+
+    def _check_period(self, dt: float) -> None:
+        """The first controller period ``dt`` [s]: the stage moves exactly only when
+        ``dt w_o <= 0.5`` (beyond it a step is taken as a restart and the stage sits on the
+        estimate, which would leave it silently off at every period).
+
+        Raises:
+            EstimatorSpecError: ``output_bandwidth`` too high for the controller's rate.
+        """
+        self.checked = True
+        if dt * self.w > 0.5:
+            bandwidth = self.w / (2.0 * math.pi)
+            raise EstimatorSpecError(
+                f"{bandwidth:g} Hz is too high for a controller period of {dt:g} s: the output "
+                f"stage needs output_bandwidth <= 0.5 / (2 pi period) = "
+                f"{0.5 / (2.0 * math.pi * dt):.4g} Hz (or 0: off)",
+                "estimator.output_bandwidth",
+            )
 
     def held(self) -> np.ndarray | None:
         """The output as it stands (None before the first step)."""
@@ -623,6 +1134,8 @@ class _OutputStage:
         """The output at ``t`` [s]: the stage moved from its last time with the jerk of the
         last target, then given the new target (3, 6) and its jerk (6,)."""
         dt = t - self.time
+        if not self.checked and math.isfinite(self.time) and dt > 0.0:
+            self._check_period(dt)
         if not (math.isfinite(self.time) and dt * self.w <= 0.5):
             self.state = target.copy()
             self.jerk = jerk.copy()
@@ -652,6 +1165,7 @@ class _OutputStage:
         }
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        self.checked = True  # (a resumed run's period was checked when it started)
         self.state = np.array(state["output"], dtype=float)
         self.target = np.array(state["output_target"], dtype=float)
         self.jerk = np.array(state["output_jerk"], dtype=float)
@@ -669,8 +1183,8 @@ class _Group:
         n = a.shape[0]
         qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
         self.stationary = np.stack([solve_continuous_lyapunov(a, -qc[d]) for d in range(3)])
-        self._models: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._transitions: dict[int, np.ndarray] = {}
+        self._models: dict[int, tuple[np.ndarray, np.ndarray]] = _shared_cache("model", a, g)
+        self._transitions: dict[int, np.ndarray] = _shared_cache("transition", a)
         self.initial = self.stationary
         self.x, self.p = np.zeros((3, n)), self.stationary.copy()
 

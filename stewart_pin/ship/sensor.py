@@ -71,7 +71,8 @@ from scipy.linalg import expm
 
 from ..errors import ParameterError, SensorSpecError
 from ..params import Params, array_field, option, quantity
-from ..states import ShipState, rotation_from_rpy
+from ..states import ShipSamples, ShipState, rotation_from_rpy
+from ._sensor_kernels import TrueSamples, UnitConstants, UnitOutputs, UnitState, unit_block
 from .motion import ShipMotion
 from .sensor_presets import SENSOR_PRESETS
 
@@ -236,6 +237,96 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
+_MASK32, _MASK128 = 0xFFFFFFFF, (1 << 128) - 1
+_PCG_MULTIPLIER = (2549297995355413924 << 64) + 4865540595714422341  # PCG64's 128-bit LCG
+
+
+def _words(n: int) -> list[int]:
+    """A non-negative integer's 32-bit words, least significant first (SeedSequence's)."""
+    words = [n & _MASK32]
+    n >>= 32
+    while n > 0:
+        words.append(n & _MASK32)
+        n >>= 32
+    return words
+
+
+def _pcg64_states(seed: int, keys: np.ndarray, tail: int) -> list[tuple[int, int]]:
+    """The PCG64 ``(state, inc)`` that ``default_rng([seed, k, tail])`` starts from, for each
+    key ``k`` (0 <= k < 2^32), computed at once: NumPy's ``SeedSequence`` hash (its mixing of
+    the entropy words into a pool of four, then four 64-bit words drawn from the pool) in
+    vectorised uint32 arithmetic, then PCG64's seeding (two LCG steps)."""
+    u32 = np.uint32
+    entropy = [np.full(len(keys), w, dtype=u32) for w in _words(seed)]
+    entropy += [keys.astype(u32), np.full(len(keys), tail, dtype=u32)]
+    hash_const = np.full(len(keys), 0x43B0D7E5, dtype=u32)
+
+    def hashmix(value):
+        nonlocal hash_const
+        value = value ^ hash_const
+        hash_const = hash_const * u32(0x931E8875)
+        value = value * hash_const
+        return value ^ (value >> u32(16))
+
+    def mix(x, y):
+        result = u32(0xCA01F9DD) * x - u32(0x4973F715) * y
+        return result ^ (result >> u32(16))
+
+    zero = np.zeros(len(keys), dtype=u32)
+    pool = [hashmix(entropy[i] if i < len(entropy) else zero) for i in range(4)]
+    for source in range(4):
+        for target in range(4):
+            if source != target:
+                pool[target] = mix(pool[target], hashmix(pool[source]))
+    for source in range(4, len(entropy)):
+        for target in range(4):
+            pool[target] = mix(pool[target], hashmix(entropy[source]))
+    hash_b = np.full(len(keys), 0x8B51F9DD, dtype=u32)
+    words = []
+    for i in range(8):
+        value = pool[i % 4] ^ hash_b
+        hash_b = hash_b * u32(0x58F38DED)
+        value = value * hash_b
+        words.append((value ^ (value >> u32(16))).astype(np.uint64))
+    w64 = [words[2 * i] | (words[2 * i + 1] << np.uint64(32)) for i in range(4)]
+    out = []
+    for s0, s1, i0, i1 in zip(*(w.tolist() for w in w64), strict=True):
+        inc = ((((i0 << 64) | i1) << 1) | 1) & _MASK128
+        state = (inc + ((s0 << 64) | s1)) & _MASK128  # (0 * multiplier + inc, + initstate)
+        out.append(((state * _PCG_MULTIPLIER + inc) & _MASK128, inc))
+    return out
+
+
+def _keyed_draws(seed: int, keys: list[int], tail: int, count: int) -> np.ndarray:
+    """``default_rng([seed, k, tail]).standard_normal(count)`` for each of ``keys``, (n,
+    count): the generators' states computed at once (:func:`_pcg64_states`) and one
+    generator set to each in turn (10 us a key through ``default_rng``, 3-4 us so). The first
+    key's state is checked against ``default_rng``'s; a seed or key out of the vectorised
+    range (or a NumPy whose seeding differs) takes ``default_rng`` itself."""
+    draws = np.empty((len(keys), count))
+    if not keys:
+        return draws
+    array = np.asarray(keys, dtype=np.int64)
+    first = np.random.default_rng([seed, keys[0], tail])
+    fast = seed >= 0 and array.min() >= 0 and array.max() <= _MASK32
+    if fast:
+        states = _pcg64_states(seed, array, tail)
+        fast = first.bit_generator.state["state"] == {"state": states[0][0], "inc": states[0][1]}
+    if not fast:
+        for i, k in enumerate(keys):
+            draws[i] = np.random.default_rng([seed, k, tail]).standard_normal(count)
+        return draws
+    draws[0] = first.standard_normal(count)
+    generator = np.random.Generator(np.random.PCG64())
+    bit_generator = generator.bit_generator
+    for i in range(1, len(keys)):
+        state, inc = states[i]
+        bit_generator.state = {"bit_generator": "PCG64", "state": {"state": state, "inc": inc},
+                               "has_uint32": 0, "uinteger": 0}  # fmt: skip
+        draws[i] = generator.standard_normal(count)
+    return draws
+
+
 def _quantise(values: np.ndarray, quantum: float) -> np.ndarray:
     return values if quantum <= 0.0 else np.round(values / quantum) * quantum
 
@@ -278,7 +369,12 @@ class MotionSensor:
     (``MotionSensor(latency=0.005, angle_noise=1e-4)``); every field is also an attribute.
     """
 
-    def __init__(self, params: MotionSensorParams | None = None, **values: Any) -> None:
+    def __init__(
+        self, params: MotionSensorParams | None = None, *, compiled: bool = True, **values: Any
+    ) -> None:
+        # compiled=False: the unit's samples one at a time in NumPy (the reference the compiled
+        # runs of samples are tested against)
+        self._compiled = bool(compiled)
         if params is None:
             try:
                 params = MotionSensorParams(**values)
@@ -336,6 +432,62 @@ class MotionSensor:
         times = np.asarray(times, dtype=float)
         if self.is_perfect:
             return [source.state(float(t)) for t in times], times.copy()
+        shown, keys, instants, index_of = self._shown(times)
+        if self.params.has_dynamics:
+            distinct = [ShipState(pin.SE3(r, p), pin.Motion(v), pin.Motion(a))
+                        for r, p, v, a in self._unit_outputs(keys, source)]  # fmt: skip
+        else:
+            true = source.sample(np.array(instants) - self.params.latency)
+            distinct = [self._noisy(true, i, keys[i]) for i in range(len(keys))]
+        states = [distinct[index_of[key]] for _, key in shown]
+        return states, np.array([t_k for t_k, _ in shown])
+
+    def measure_block_arrays(self, times: np.ndarray, source: ShipMotion) -> ShipSamples:
+        """:meth:`measure_block` as arrays (the same values; ``nan`` flags a sample with a
+        non-finite entry, where :meth:`measure_block` raises): the rows of instants showing
+        the same sample are copies of its output."""
+        times = np.asarray(times, dtype=float)
+        if self.is_perfect:
+            true = source.sample(times)
+            rows = (true.rotation, true.position, true.twist, true.acceleration)
+            stamps = times.copy()
+        else:
+            keys, instants, which, stamps = self._shown_arrays(times)
+            if self.params.has_dynamics:
+                distinct = self._unit_outputs(keys, source)
+            else:
+                true = source.sample(np.array(instants) - self.params.latency)
+                distinct = [self._noisy(true, i, keys[i]).arrays() for i in range(len(keys))]
+            rows = tuple(np.array([d[field] for d in distinct])[which] for field in range(4))
+        rotations, positions, twists, accelerations = (np.ascontiguousarray(r) for r in rows)
+        finite = (
+            np.isfinite(rotations).all(axis=(1, 2)) & np.isfinite(positions).all(axis=1)
+            & np.isfinite(twists).all(axis=1) & np.isfinite(accelerations).all(axis=1)
+        )  # fmt: skip
+        return ShipSamples(rotations, positions, twists, accelerations, stamps, ~finite)
+
+    def _shown_arrays(self, times: np.ndarray):
+        """:meth:`_shown` as arrays: the distinct keys in order and their instants, the index
+        among them of each time's sample, and each time's instant (the stamps). With a sample
+        rate and no negative time, vectorised: ``floor(t f + 1e-9)`` and ``k / f`` are the
+        same floating-point operations as :meth:`sample_instant`'s."""
+        rate = self.params.sample_rate
+        if rate > 0.0 and (times.size == 0 or times.min() >= 0.0):
+            ks = np.floor(times * rate + 1e-9).astype(np.int64)
+            shown_instants = ks / rate
+            unique, first, inverse = np.unique(ks, return_index=True, return_inverse=True)
+            order = np.argsort(first, kind="stable")  # (the keys in order of appearance)
+            rank = np.empty_like(order)
+            rank[order] = np.arange(len(order))
+            return (unique[order].tolist(), shown_instants[first[order]].tolist(),
+                    rank[inverse.reshape(-1)], shown_instants)  # fmt: skip
+        shown, keys, instants, index_of = self._shown(times)
+        which = np.array([index_of[key] for _, key in shown], dtype=np.int64)
+        return keys, instants, which, np.array([t_k for t_k, _ in shown])
+
+    def _shown(self, times: np.ndarray):
+        """The samples ``times`` show: ``(instant, key)`` per time, the distinct keys in
+        order, their instants, and the index of each key among them."""
         shown = [self.sample_instant(t) for t in times.tolist()]
         index_of: dict[int, int] = {}
         instants: list[float] = []
@@ -343,14 +495,7 @@ class MotionSensor:
             if key not in index_of:
                 index_of[key] = len(instants)
                 instants.append(t_k)
-        keys = list(index_of)
-        if self.params.has_dynamics:
-            distinct = self._unit_outputs(keys, source)
-        else:
-            true = source.sample(np.array(instants) - self.params.latency)
-            distinct = [self._noisy(true, i, keys[i]) for i in range(len(keys))]
-        states = [distinct[index_of[key]] for _, key in shown]
-        return states, np.array([t_k for t_k, _ in shown])
+        return shown, list(index_of), instants, index_of
 
     # ------------------------------------------------------------------ explicit form
     def _noisy(self, true, i: int, key: int) -> ShipState:
@@ -389,14 +534,15 @@ class MotionSensor:
         self._drift = np.zeros((3, 3))  # angle, rate, acceleration drifts
         self._last_rate = np.zeros(3)
         self._last_input = np.zeros(3)
-        self._kept: OrderedDict[int, ShipState] = OrderedDict()
+        # (rotation, position, twist, acceleration) of the outputs kept, per sample
+        self._kept: OrderedDict[int, tuple[np.ndarray, ...]] = OrderedDict()
         self._filter = (
             _HeaveFilter(p.heave_filter_period, 1.0 / p.sample_rate)
             if p.heave_filter_period > 0.0 and p.sample_rate > 0.0
             else None
         )
 
-    def _unit_outputs(self, keys: list[int], source: ShipMotion) -> list[ShipState]:
+    def _unit_outputs(self, keys: list[int], source: ShipMotion) -> list[tuple[np.ndarray, ...]]:
         """The unit's outputs at samples ``keys`` (in time order): the samples ahead are
         computed in runs of up to 2048 from one call of the true motion."""
         out = []
@@ -407,7 +553,7 @@ class MotionSensor:
             out.append(self._unit_output(key, source))
         return out
 
-    def _unit_output(self, key: int, source: ShipMotion) -> ShipState:
+    def _unit_output(self, key: int, source: ShipMotion) -> tuple[np.ndarray, ...]:
         kept = self._kept.get(key)
         if kept is not None:
             return kept
@@ -424,13 +570,57 @@ class MotionSensor:
             keys = list(range(self._last + 1, min(key, self._last + 2048) + 1))
             rate = self.params.sample_rate
             true = source.sample(np.array(keys, dtype=float) / rate - self.params.latency)
-            for i, k in enumerate(keys):
-                self._kept[k] = self._advance(true, i, k)
+            if self._compiled:
+                outputs = self._advance_block(true, keys)
+            else:
+                outputs = [self._advance(true, i, k) for i, k in enumerate(keys)]
+            for k, output in zip(keys, outputs, strict=True):
+                self._kept[k] = output
                 if len(self._kept) > _KEEP:
                     self._kept.popitem(last=False)
 
-    def _advance(self, true, i: int, k: int) -> ShipState:
-        """The unit's output at its sample ``k`` (the next one), from true sample ``i``."""
+    def _advance_block(self, true, keys: list[int]) -> list[tuple[np.ndarray, ...]]:
+        """:meth:`_advance` for each of ``keys`` in order (the next samples), compiled
+        (:func:`~._sensor_kernels.unit_block`; the same draws)."""
+        p = self.params
+        draws = _keyed_draws(p.seed, keys, 1, 27)
+        r = len(keys)
+        out = UnitOutputs(np.empty((r, 3, 3)), np.empty((r, 3)), np.empty((r, 6)),
+                          np.empty((r, 6)))  # fmt: skip
+        state = UnitState(self._heave.copy(), self._drift.copy(), self._last_rate.copy(),
+                          self._last_input.copy())  # fmt: skip
+        samples = TrueSamples(*(np.ascontiguousarray(a, dtype=float) for a in (
+            true.rotation, true.rpy, true.position, true.twist, true.acceleration
+        )))  # fmt: skip
+        first = 0 if keys[0] == self._first else -1  # (the power-up starts a run)
+        unit_block(self._unit_constants(), state, samples, draws, first, out)
+        self._heave, self._drift, self._last_rate, self._last_input = state
+        self._last = keys[-1]
+        return list(zip(out.rotations, out.positions, out.twists, out.accelerations, strict=True))
+
+    def _unit_constants(self) -> UnitConstants:
+        constants = getattr(self, "_constants", None)
+        if constants is None:
+            p = self.params
+            dt = 1.0 / p.sample_rate
+            f = self._filter
+            constants = self._constants = UnitConstants(
+                np.array([getattr(p, n) for n in _BIASES], dtype=float),
+                np.array([getattr(p, n) for n in _NOISES], dtype=float),
+                np.array([getattr(p, n) for n in _RESOLUTIONS], dtype=float),
+                np.array([getattr(p, n) for n in _INSTABILITIES], dtype=float),
+                math.exp(-dt / p.bias_correlation_time), dt, f is not None,
+                p.angular_acceleration == "differenced",
+                np.ascontiguousarray(f.phi) if f else np.zeros((3, 3)),
+                np.ascontiguousarray(f.g0) if f else np.zeros(3),
+                np.ascontiguousarray(f.g1) if f else np.zeros(3),
+                float(f.wc) if f else 0.0,
+            )  # fmt: skip
+        return constants
+
+    def _advance(self, true, i: int, k: int) -> tuple[np.ndarray, ...]:
+        """The unit's output at its sample ``k`` (the next one), from true sample ``i``:
+        ``(rotation, position, twist, acceleration)``."""
         p = self.params
         dt = 1.0 / p.sample_rate
         draws = np.random.default_rng([p.seed, k, 1]).standard_normal(27)
@@ -489,18 +679,14 @@ class MotionSensor:
             )
         self._last_rate = w
         self._last = k
-        return ShipState(
-            pose_ship_in_world=pin.SE3(rotation_meas, position),
-            twist_ship_in_ship=pin.Motion(v, w),
-            acceleration_ship_in_ship=pin.Motion(a, wd),
-        )
+        return (np.ascontiguousarray(rotation_meas), position, np.concatenate([v, w]),
+                np.concatenate([a, wd]))  # fmt: skip
 
     def get_state(self) -> dict[str, np.ndarray]:
         """The unit's internal state as named arrays (empty for a sensor without one)."""
         if not self.params.has_dynamics or self._first is None:
             return {}
-        last = self._kept[self._last]
-        pose = last.pose_ship_in_world
+        rotation, position, twist, acceleration = self._kept[self._last]
         return {
             "samples": np.array([self._first, self._last], dtype=np.int64),
             "heave": self._heave.copy(),
@@ -508,12 +694,7 @@ class MotionSensor:
             "last_rate": self._last_rate.copy(),
             "last_input": self._last_input.copy(),
             "last_output": np.concatenate(
-                [
-                    pose.rotation.reshape(-1),
-                    pose.translation,
-                    last.twist_ship_in_ship.vector,
-                    last.acceleration_ship_in_ship.vector,
-                ]
+                [rotation.reshape(-1), position, twist, acceleration]
             ),  # fmt: skip
         }
 
@@ -536,8 +717,8 @@ class MotionSensor:
         self._last_rate = np.array(state["last_rate"], dtype=float)
         self._last_input = np.array(state["last_input"], dtype=float)
         out = np.asarray(state["last_output"], dtype=float)
-        self._kept[self._last] = ShipState(
-            pin.SE3(out[:9].reshape(3, 3), out[9:12]), pin.Motion(out[12:18]), pin.Motion(out[18:])
+        self._kept[self._last] = (
+            out[:9].reshape(3, 3).copy(), out[9:12].copy(), out[12:18].copy(), out[18:].copy()
         )
 
     # ------------------------------------------------------------------ spec

@@ -41,12 +41,15 @@ faults, the references of each block of true ship states
 (:meth:`~stewart_pin.reference.ReferenceGenerator.block`); with a real sensor (and no fault that
 acts on the sensor), its readings, the estimator's estimates of the block's controller samples
 and their references, so the estimator sees the same readings at the same times and its state
-at a block boundary, where checkpoints are written, is the same. A sample on which the
-supervisor has nothing to do goes through its one-check path (:meth:`.Supervisor.quiet_sample`,
+at a block boundary, where checkpoints are written, is the same (to rounding: below). A sample
+on which the supervisor has nothing to do goes through its one-check path
+(:meth:`.Supervisor.quiet_sample`,
 which also refuses a stale stamp). Tests run each case with ``block_ahead`` and without (one
 sample at a time through the general composition) and find the series and events equal, bit for
-bit: ideal, supervisor-reduced, sensor, sensor and supervisor-reduced, a valve fault, a sensor
-fault.
+bit on the ideal, supervisor-reduced and sensor-fault cases; with the estimator computed ahead
+(sensor, sensor and supervisor-reduced, a valve fault) its block is the compiled twin of its
+per-sample ``reading`` (the same steps in another summation order: estimates within 1e-15
+relative), and the series agree to 1e-7 of their size, the events exactly.
 
 The compiled loop (README, "The compiled loop"): with a controller that offers a compiled law
 (:meth:`controllers.base.BaseController.compiled_law`), the references ahead, a supervisor and
@@ -102,14 +105,14 @@ from ..errors import (
     SimulationError,
     StewartPinError,
 )
-from ..estimation import estimator_from_spec
+from ..estimation import EstimatedReading, estimator_from_spec
 from ..hydraulics import HydraulicPlant
 from ..model import StewartModel
 from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
 from ..small_linalg import quaternions_xyzw
-from ..states import ShipState
+from ..states import ShipSamples, ShipState
 from ._step import (
     MECH_SIZE,
     MECH_VALID,
@@ -680,12 +683,16 @@ class Simulator:
             faults is None or (self.block_ahead and not faults.acts_on_sensor)
         ):
             ahead = times_array if bad_sample < 0 else times_array[:bad_sample]
-            try:
-                self._sensor_block = self.sensor.measure_block(ahead, self.motion)
-            except NonFiniteError:
-                self._sensor_block = None
-            if self.block_ahead and self._sensor_block is not None:
-                self._readings_ahead(block, times, ship)
+            if self.block_ahead:  # (the same outputs as arrays; a non-finite one: as below)
+                samples = self.sensor.measure_block_arrays(ahead, self.motion)
+                if not samples.nan.any():
+                    self._sensor_block = (_SampleStates(samples), samples.stamps)
+                    self._readings_ahead(block, times_array, ship, samples)
+            else:
+                try:
+                    self._sensor_block = self.sensor.measure_block(ahead, self.motion)
+                except NonFiniteError:
+                    self._sensor_block = None
         return ship, bad_sample, times, ship_qs
 
     def _block(self, block: int, count: int, state: LoopState, events: list, sink) -> LoopState:
@@ -1245,41 +1252,44 @@ class Simulator:
             self._sensor_key = key
         return self._sensor_state, stamp
 
-    def _readings_ahead(self, block: int, times: list[float], ship) -> None:
-        """The readings of the block's controller samples (the sensor's, through the
-        estimator when there is one) and their references, a block ahead: the sensor, the
-        estimator and the reference do not depend on the plant, so the estimator sees the same
-        readings at the same times as one sample at a time, and its state at the next block's
-        start (where checkpoints are written) is the same."""
-        states, stamps = self._sensor_block
+    def _readings_ahead(self, block: int, times: np.ndarray, ship, samples) -> None:
+        """The readings of the block's controller samples (the sensor's ``samples``, through
+        the estimator's :meth:`~stewart_pin.estimation.ShipMotionEstimator.readings_block`
+        when there is one) and their references, a block ahead: the sensor, the estimator
+        and the reference do not depend on the plant, so the estimator sees the same readings
+        at the same times as one sample at a time, and its state at the next block's start
+        (where checkpoints are written) is the same. Kept: ``self._measured_block``, the
+        arrays ``(rotations, positions, twists, accelerations, stamps, valid)`` of the
+        block's steps (at a controller sample its reading: the estimate, ``valid``, or the
+        raw sample the estimator rejected; elsewhere the true state, stamp NaN),
+        ``self._readings`` the readings per step (built when read) and
+        ``self._references``."""
         estimator, faults = self.estimator, self.faults
+        n = len(times)
+        controller = np.arange((-block) % self.substeps, len(samples.stamps), self.substeps)
+        if faults is not None:  # (no sensor fault: the healthy reading, remembered)
+            states = self._sensor_block[0]
+            for j in controller.tolist():
+                state, stamp = states[j], float(samples.stamps[j])
+                faults.sensor(float(times[j]), lambda t, s=state, k=stamp: (s, k))
+        given = ShipSamples(*(array[controller] for array in samples))
+        estimated = (
+            estimator.readings_block(times[controller], given) if estimator is not None
+            else given
+        )  # fmt: skip
         rotations, positions = ship.rotation.copy(), ship.position.copy()
         twists, accelerations = ship.twist.copy(), ship.acceleration.copy()
-        readings: list[Any] = [None] * len(times)
-        stamps_used = np.array(times)
-        valid = np.zeros(len(times), dtype=bool)
-        for j in range((-block) % self.substeps, len(states), self.substeps):
-            state, stamp = states[j], float(stamps[j])
-            if faults is not None:  # (no sensor fault: the healthy reading, remembered)
-                reading = faults.sensor(times[j], lambda t, s=state, k=stamp: (s, k))
-            else:
-                reading = SensorReading(state, stamp)
-            if estimator is not None:
-                reading = estimator.reading(times[j], reading)
-            readings[j] = reading
-            state = reading.ship
-            if state is not None:  # (a non-finite one: its reference is never used)
-                valid[j] = True
-                stamps_used[j] = reading.stamp
-                pose = state.pose_ship_in_world
-                rotations[j], positions[j] = pose.rotation, pose.translation
-                twists[j] = state.twist_ship_in_ship.vector
-                accelerations[j] = state.acceleration_ship_in_ship.vector
-        self._readings = readings
+        stamps, valid = np.full(n, np.nan), np.zeros(n, dtype=bool)
+        # (a rejected reading's raw sample too: the supervisor may pass a finite one on, and
+        # its reference is then this one)
+        rotations[controller], positions[controller] = estimated.rotations, estimated.positions
+        twists[controller], accelerations[controller] = estimated.twists, estimated.accelerations
+        stamps[controller], valid[controller] = estimated.stamps, ~estimated.nan
+        self._readings = _BlockReadings(controller, estimated, estimator is not None, n)
         self._references = self.reference.block(rotations, positions, twists, accelerations)
         # the compiled loop's view of the readings (see _compiled_law)
         self._measured_block = MeasuredShip(rotations, positions, twists, accelerations,
-                                            stamps_used, valid)  # fmt: skip
+                                            stamps, valid)  # fmt: skip
 
     def _control(
         self, time_now: float, rotation: np.ndarray, translation: np.ndarray, hyd: np.ndarray,
@@ -1509,6 +1519,47 @@ def _entry_point(kernel: Any) -> Any:
     if len(signatures) != 1:
         return kernel
     return kernel.overloads[signatures[0]].entry_point
+
+
+class _SampleStates:
+    """The ship states of a block of sensor samples (:class:`~stewart_pin.states.ShipSamples`,
+    finite), built when read: ``states[j]``."""
+
+    def __init__(self, samples: ShipSamples) -> None:
+        self._samples = samples
+
+    def __getitem__(self, j: int) -> ShipState:
+        return self._samples.state(j)
+
+    def __len__(self) -> int:
+        return len(self._samples.stamps)
+
+
+class _BlockReadings(dict):
+    """The readings of a block's steps (None but at the controller samples ``controller``),
+    from the estimated (or raw) ``samples`` of those samples: ``readings[j]``, each built
+    once, when first read (a dict: a reading read again is a plain lookup)."""
+
+    def __init__(
+        self, controller: np.ndarray, samples: ShipSamples, estimated: bool, n: int
+    ) -> None:
+        super().__init__()
+        self._row = np.full(n, -1, dtype=np.int64)
+        self._row[controller] = np.arange(len(controller))
+        self._samples, self._estimated = samples, estimated
+
+    def __missing__(self, j: int):
+        i = int(self._row[j])
+        reading = None
+        if i >= 0:
+            samples = self._samples
+            ship, stamp = samples.state(i), float(samples.stamps[i])
+            reading = (
+                EstimatedReading(ship, stamp, True, bool(samples.nan[i])) if self._estimated
+                else SensorReading(ship, stamp)
+            )  # fmt: skip
+        self[j] = reading
+        return reading
 
 
 def _can_checkpoint(controller: Any) -> bool:
