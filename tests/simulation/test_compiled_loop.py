@@ -32,12 +32,21 @@ def _spec(duration: float, **changes):
     return spec.replace(transient=min(1.5, duration / 2), output_rate=250.0, **changes)
 
 
-def _both(spec):
-    runs = []
-    for ahead in (True, False):
-        simulator = Simulator(spec, build_controller(spec), block_ahead=ahead)
-        runs.append((simulator, simulator.run()))
-    return runs
+def _general(spec, ahead: bool) -> Simulator:
+    """The reference: the general composition one step at a time, with the sensor's readings
+    and the estimator's estimates computed a block ahead (``ahead``: the same estimator block
+    the compiled loop reads; the controller then offers no compiled law, the documented
+    protocol's None) or one sample at a time (``block_ahead=False``)."""
+    controller = build_controller(spec)
+    if ahead:
+        controller.compiled_law = lambda dt: None
+    return Simulator(spec, controller, block_ahead=ahead)
+
+
+def _both(spec, ahead: bool = False):
+    fast = Simulator(spec, build_controller(spec))
+    full = _general(spec, ahead)
+    return (fast, fast.run()), (full, full.run())
 
 
 def test_the_output_row_layout_follows_the_series_table():
@@ -61,6 +70,8 @@ def test_the_output_row_layout_follows_the_series_table():
     "case, changes, expected",
     [
         ("ideal sensor", {}, None),
+        # (against the general steps on the same estimator block: the per-sample estimator
+        # of block_ahead=False sums in another order, see the bound test below)
         ("MRU and Kalman", {"sensor": _MRU}, None),
         # the supervisor reduces and changes the reference: those samples are given back
         ("supervisor reduced", {"ship_motion": _BEYOND}, "reference_beyond_stroke"),
@@ -71,7 +82,7 @@ def test_the_output_row_layout_follows_the_series_table():
 )  # fmt: skip
 def test_the_compiled_loop_equals_the_general_composition_bit_for_bit(case, changes, expected):
     duration = 2.5 if case == "supervisor reduced" else 1.2
-    (fast_sim, fast), (full_sim, full) = _both(_spec(duration, **changes))
+    (fast_sim, fast), (full_sim, full) = _both(_spec(duration, **changes), "sensor" in changes)
     for name, values in full.series.items():
         np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
     assert fast.events == full.events
@@ -99,6 +110,25 @@ def test_the_compiled_loop_equals_the_general_composition_bit_for_bit(case, chan
         assert fast_sup[name] == full_sup[name], name
     np.testing.assert_array_equal(fast_sup["_last_legs"], full_sup["_last_legs"])
     np.testing.assert_array_equal(fast_sup["_previous_values"], full_sup["_previous_values"])
+
+
+def test_with_a_sensor_the_compiled_loop_agrees_with_one_sample_at_a_time_within_rounding():
+    """Against ``block_ahead=False`` (the sensor and the estimator one sample at a time in
+    NumPy) the compiled estimator block sums in another order: its estimates differ by
+    ~1e-15 relative (tests/estimation/test_kalman_block.py), and the closed loop carries that
+    rounding, not more. Bound: 1e-7 of each series' largest value (1e-12 m on the loop-closure
+    residual), as tests/simulation/test_simulator.py states for the block path (observed:
+    1.3e-9); events equal."""
+    spec = _spec(1.2, sensor=_MRU)
+    fast_sim = Simulator(spec, build_controller(spec))
+    fast = fast_sim.run()
+    full = _general(spec, False).run()
+    assert fast_sim.compiled_steps > 1000
+    for name, values in full.series.items():
+        # (the loop-closure residual is itself rounding, ~1e-15 m: bounded absolutely, 1 pm)
+        bound = 1e-12 if name == "loop_residual" else 1e-7 * float(np.abs(values).max())
+        assert np.all(np.abs(fast.series[name] - values) <= bound), name
+    assert fast.events == full.events
 
 
 def test_a_run_resumed_from_a_checkpoint_of_the_compiled_loop_equals_the_whole_run(tmp_path):
