@@ -17,8 +17,18 @@ import numpy as np
 from numba import njit
 
 from stewart_pin._dynamics_kernels import leg_projection_into, task_projection_into
+from stewart_pin.packed import (
+    BoolArray1,
+    FloatArray1,
+    FloatArray2,
+    FloatArray3,
+    FloatArray4,
+    IntArray1,
+    unpack,
+)
 from stewart_pin.simulation._step import (
     interval_plant_step,
+    loop_views,
     measurement_arrays,
     mechanism_due,
     take_given,
@@ -600,15 +610,15 @@ def model_terms_extrapolated(knots, fraction, a_ship, matrices, vectors):
 class ArcConstants(NamedTuple):
     """What the compiled samples of the adaptive robust controller read only."""
 
-    law: np.ndarray  # the G_* gains of arc_law
-    settings: np.ndarray  # the U_* settings of arc_update
-    rates: np.ndarray  # payload adaptation rates
-    friction_rates: np.ndarray
-    com_min: np.ndarray  # [m]
-    com_max: np.ndarray
-    gravity: np.ndarray  # [m/s^2]
-    theta_nominal: np.ndarray
-    no_input: np.ndarray  # zeros: the observer's input without feedforward
+    law: FloatArray1  # the G_* gains of arc_law
+    settings: FloatArray1  # the U_* settings of arc_update
+    rates: FloatArray1  # payload adaptation rates
+    friction_rates: FloatArray1
+    com_min: FloatArray1  # [m]
+    com_max: FloatArray1
+    gravity: FloatArray1  # [m/s^2]
+    theta_nominal: FloatArray1
+    no_input: FloatArray1  # zeros: the observer's input without feedforward
     every: int  # model_terms_every
     ship_start: int
     rated: float  # [mA]
@@ -619,42 +629,43 @@ class ArcConstants(NamedTuple):
 
 
 class ArcState(NamedTuple):
-    """The controller's own arrays that its compiled samples update in place (the arrays
-    :meth:`~controllers.adaptive_robust.AdaptiveRobustController.get_state` reads)."""
+    """The controller's own arrays that its compiled samples update (the arrays
+    :meth:`~controllers.adaptive_robust.AdaptiveRobustController.get_state` reads: the
+    simulator packs them for the compiled call and copies them back before the law's sync)."""
 
-    observer_position: np.ndarray
-    observer_rate: np.ndarray
-    previous_acceleration: np.ndarray  # the last reference's leg accelerations
-    output: np.ndarray  # the held (saturated) command [mA]
-    integral: np.ndarray
-    theta_hat: np.ndarray
-    friction_hat: np.ndarray  # (6, 2)
-    disturbance_hat: np.ndarray
-    filter_state: np.ndarray  # (2, 6)
-    filter_gains: np.ndarray  # alpha, beta / dt, started
-    knots: np.ndarray  # (2, TERMS_SIZE)
-    counters: np.ndarray  # int64: knots held, samples since the last knot
-    work: np.ndarray  # the law's rows (ROW_*)
-    shown: np.ndarray
-    regressor: np.ndarray
-    matrices: np.ndarray  # the extrapolated leg-space terms
-    vectors: np.ndarray
-    u_sat: np.ndarray  # the last sample's command [mA]
-    velocity: np.ndarray  # its velocity estimate [m/s]
-    x3: np.ndarray  # its load pressures [Pa]
-    last: np.ndarray  # its V_s and projection flag
-    saved: np.ndarray  # a sample's starting state (arc_save), for a sample given back
+    observer_position: FloatArray1
+    observer_rate: FloatArray1
+    previous_acceleration: FloatArray1  # the last reference's leg accelerations
+    output: FloatArray1  # the held (saturated) command [mA]
+    integral: FloatArray1
+    theta_hat: FloatArray1
+    friction_hat: FloatArray2  # (6, 2)
+    disturbance_hat: FloatArray1
+    filter_state: FloatArray2  # (2, 6)
+    filter_gains: FloatArray1  # alpha, beta / dt, started
+    knots: FloatArray2  # (2, TERMS_SIZE)
+    counters: IntArray1  # int64: knots held, samples since the last knot
+    work: FloatArray2  # the law's rows (ROW_*)
+    shown: FloatArray1
+    regressor: FloatArray2
+    matrices: FloatArray3  # the extrapolated leg-space terms
+    vectors: FloatArray2
+    u_sat: FloatArray1  # the last sample's command [mA]
+    velocity: FloatArray1  # its velocity estimate [m/s]
+    x3: FloatArray1  # its load pressures [Pa]
+    last: FloatArray1  # its V_s and projection flag
+    saved: FloatArray1  # a sample's starting state (arc_save), for a sample given back
 
 
 class ArcBlock(NamedTuple):
     """The knots of the model terms of a block's samples, computed ahead (Pinocchio's
     passes at the desired state: :meth:`AdaptiveRobustController._command`'s)."""
 
-    knot_at: np.ndarray  # int64 per step of the block: the knot's index, -1: none
-    matrices: np.ndarray  # (knots, 5, 6, 6) the projections
-    vectors: np.ndarray  # (knots, 4, 6)
-    rows: np.ndarray  # (knots, TERMS_SIZE)
-    ok: np.ndarray  # bool: a regular leg Jacobian
+    knot_at: IntArray1  # int64 per step of the block: the knot's index, -1: none
+    matrices: FloatArray4  # (knots, 5, 6, 6) the projections
+    vectors: FloatArray3  # (knots, 4, 6)
+    rows: FloatArray2  # (knots, TERMS_SIZE)
+    ok: BoolArray1  # bool: a regular leg Jacobian
 
 
 @njit(cache=True)
@@ -782,13 +793,17 @@ def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
 
 
 @njit(cache=True)
-def arc_interval(loop, ac, st, blk, j0, stop, step0, k, evaluate, supply, dt):
+def arc_interval(packed_loop, ac, st, blk, j0, stop, step0, k, evaluate, supply, dt):
     """The compiled loop's steps ``j0 <= j < stop`` of a block (``step0``: the block's first
     step) with the adaptive robust controller (:class:`controllers.base.CompiledLaw`):
     controller samples (:func:`arc_loop_sample`), plant steps
     (:func:`~stewart_pin.simulation._step.interval_plant_step`, the mechanism evaluated at
     ``j0`` with ``evaluate``), output rows from ``k``. Returns ``(LoopStatus, next step, next
-    row)``."""
+    row)``. ``packed_loop`` is a :class:`~stewart_pin.simulation._step.PackedLoop`, the
+    others the packed :class:`ArcConstants`, :class:`ArcState`, :class:`ArcBlock`
+    (:func:`stewart_pin.packed.pack`): their views are taken here, by name."""
+    loop = loop_views(packed_loop)
+    ac, st, blk = unpack(ArcConstants, ac), unpack(ArcState, st), unpack(ArcBlock, blk)
     pc, plant = loop.plant_constants, loop.plant
     j = j0
     while j < stop:

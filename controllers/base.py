@@ -68,13 +68,18 @@ class CompiledLaw(NamedTuple):
             j0, stop, step0, row, evaluate, supply, dt) -> (status, next step, next row)``:
             the steps ``j0 <= j < stop`` of a block with this law's samples, composed from
             the loop's step kernels (:mod:`stewart_pin.simulation._step`: ``loop`` is a
-            :class:`~stewart_pin.simulation._step.LoopBundle`, the status a
-            :class:`~stewart_pin.simulation._step.LoopStatus`). A sample it cannot take
-            (the supervisor would act, a status of the law) is left untouched, and the status
+            :class:`~stewart_pin.simulation._step.PackedLoop`, whose views
+            :func:`~stewart_pin.simulation._step.loop_views` gives; the status a
+            :class:`~stewart_pin.simulation._step.LoopStatus`). ``constants``, ``state`` and
+            ``block`` come packed (:func:`stewart_pin.packed.pack`): the kernel takes their
+            views with :func:`stewart_pin.packed.unpack`. A sample it cannot take (the
+            supervisor would act, a status of the law) is left untouched, and the status
             says so: the simulator then steps the controller from Python on that sample.
-        constants: A NamedTuple of what the law reads only.
-        state: A NamedTuple of the controller's own state arrays, updated in place (so that
-            :meth:`get_state` sees them once :attr:`sync` has run).
+        constants: A NamedTuple of what the law reads only (its fields annotated with the
+            kinds of :mod:`stewart_pin.packed`, as every bundle below).
+        state: A NamedTuple of the controller's own state arrays; the simulator packs a
+            copy for the compiled calls and copies it back into these arrays before
+            :attr:`sync` (so that :meth:`get_state` sees what the compiled samples did).
         block: ``block(samples, references, measured)``: the law's inputs for one block
             computed ahead (the block's controller samples, their
             :class:`~stewart_pin.reference.ReferenceBlock` and

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -19,18 +19,30 @@ from numba import njit
 from .._dynamics_kernels import mass_bias_kernel
 from .._kinematics_kernels import leg_lengths_into, legs_into
 from ..hydraulics._kernel import hydraulic_derivative
+from ..packed import (
+    BoolArray1,
+    FloatArray1,
+    FloatArray2,
+    FloatArray3,
+    IntArray1,
+    IntArray2,
+    Packed,
+    unpack,
+)
 from ..small_linalg import rpy_into
+from ._supervisor_kernels import SupervisorQuiet
 
 __all__ = [
     "GivenBuffers",
-    "LoopBundle",
     "LoopStatus",
     "MeasuredShip",
+    "PackedLoop",
     "PlantBuffers",
     "PlantConstants",
     "ReferenceArrays",
     "ShipBlock",
     "interval_plant_step",
+    "loop_views",
     "mechanism_due",
     "take_given",
     "ROW_CURRENTS",
@@ -499,64 +511,64 @@ class LoopStatus(IntEnum):
 class PlantConstants(NamedTuple):
     """What the plant's compiled steps read and never write (one bundle per run)."""
 
-    base: np.ndarray  # (6, 3) base hinges in the ship [m]
-    top: np.ndarray  # (6, 3) platform hinges in the platform [m]
-    blocks: np.ndarray  # (n, 2) the relative joints' blocks of the tree
+    base: FloatArray2  # (6, 3) base hinges in the ship [m]
+    top: FloatArray2  # (6, 3) platform hinges in the platform [m]
+    blocks: IntArray2  # (n, 2) the relative joints' blocks of the tree
     length_min: float  # [m]
     step: float  # h [s]
     interval: float  # the mechanism interval [s]
     mechanism_steps: int
     substeps: int  # integration steps per controller sample
     output_every: int  # integration steps per output sample
-    neutral_translation: np.ndarray  # [m]
-    rotation_neutral: np.ndarray
+    neutral_translation: FloatArray1  # [m]
+    rotation_neutral: FloatArray2
     twist_bound: float
     offset_bound: float
-    rotation_wp: np.ndarray  # where the platform is to stay (world)
-    position_wp: np.ndarray  # [m]
+    rotation_wp: FloatArray2  # where the platform is to stay (world)
+    position_wp: FloatArray1  # [m]
     rated: float  # the valves' rated current [mA]
 
 
 class PlantBuffers(NamedTuple):
     """The plant's state and work arrays the compiled steps update in place."""
 
-    rotation: np.ndarray  # the platform in the ship (C-ordered)
-    translation: np.ndarray  # [m]
-    xi: np.ndarray  # twist (ship axes) [m/s, rad/s]
-    hyd: np.ndarray  # P1, P2 [Pa], spool, spool rate
-    new_rotation: np.ndarray  # the step's results, copied into the state after it
-    new_translation: np.ndarray
-    new_xi: np.ndarray
-    new_hyd: np.ndarray
-    lengths: np.ndarray  # the step's leg lengths, rates and forces (at its start)
-    rates: np.ndarray
-    force: np.ndarray
-    mechanism: np.ndarray  # the MECH_* buffer of plant_step
-    counters: np.ndarray  # int64: [steps since the mechanism's evaluation]
-    u_valve: np.ndarray  # what the valves get [mA]
-    u_sent: np.ndarray  # the controller's last command (the series' currents) [mA]
-    hyd_constants: np.ndarray  # the hydraulic plant's compiled constants
-    g_map: np.ndarray  # the tree's map of the last Pinocchio pass
-    mass: np.ndarray  # its crba and rnea (read when the step evaluates)
-    bias: np.ndarray
+    rotation: FloatArray2  # the platform in the ship (C-ordered)
+    translation: FloatArray1  # [m]
+    xi: FloatArray1  # twist (ship axes) [m/s, rad/s]
+    hyd: FloatArray1  # P1, P2 [Pa], spool, spool rate
+    new_rotation: FloatArray2  # the step's results, copied into the state after it
+    new_translation: FloatArray1
+    new_xi: FloatArray1
+    new_hyd: FloatArray1
+    lengths: FloatArray1  # the step's leg lengths, rates and forces (at its start)
+    rates: FloatArray1
+    force: FloatArray1
+    mechanism: FloatArray1  # the MECH_* buffer of plant_step
+    counters: IntArray1  # int64: [steps since the mechanism's evaluation]
+    u_valve: FloatArray1  # what the valves get [mA]
+    u_sent: FloatArray1  # the controller's last command (the series' currents) [mA]
+    hyd_constants: FloatArray1  # the hydraulic plant's compiled constants
+    g_map: FloatArray2  # the tree's map of the last Pinocchio pass
+    mass: FloatArray2  # its crba and rnea (read when the step evaluates)
+    bias: FloatArray1
 
 
 class ShipBlock(NamedTuple):
     """A block's true ship motion, per step."""
 
-    rotation: np.ndarray  # (n, 3, 3) ship to world
-    position: np.ndarray  # (n, 3) [m]
-    rpy: np.ndarray  # (n, 3) [rad]
+    rotation: FloatArray3  # (n, 3, 3) ship to world
+    position: FloatArray2  # (n, 3) [m]
+    rpy: FloatArray2  # (n, 3) [rad]
 
 
 class GivenBuffers(NamedTuple):
     """:class:`~stewart_pin.simulation.simulator.GivenReference` as arrays written in place."""
 
-    rotation_platform_to_ship: np.ndarray
-    translation_platform_in_ship: np.ndarray
-    leg_lengths: np.ndarray
-    rotation_ship_to_world: np.ndarray
-    translation_ship_in_world: np.ndarray
+    rotation_platform_to_ship: FloatArray2
+    translation_platform_in_ship: FloatArray1
+    leg_lengths: FloatArray1
+    rotation_ship_to_world: FloatArray2
+    translation_ship_in_world: FloatArray1
 
 
 @njit(cache=True)
@@ -659,37 +671,65 @@ class MeasuredShip(NamedTuple):
     """The ship states the controller's samples of a block get (the true ones with a perfect
     sensor, else the estimator's), per step of the block (rows of other steps unused)."""
 
-    rotation: np.ndarray  # (n, 3, 3) ship to world
-    position: np.ndarray  # (n, 3) [m]
-    twist: np.ndarray  # (n, 6) ship axes
-    acceleration: np.ndarray  # (n, 6)
-    stamp: np.ndarray  # (n,) the reading's time stamp [s]
-    valid: np.ndarray  # (n,) bool: a finite reading computed ahead
+    rotation: FloatArray3  # (n, 3, 3) ship to world
+    position: FloatArray2  # (n, 3) [m]
+    twist: FloatArray2  # (n, 6) ship axes
+    acceleration: FloatArray2  # (n, 6)
+    stamp: FloatArray1  # (n,) the reading's time stamp [s]
+    valid: BoolArray1  # (n,) bool: a finite reading computed ahead
 
 
 class ReferenceArrays(NamedTuple):
     """The references of a block's measured ship states
     (:class:`~stewart_pin.reference.ReferenceBlock`'s arrays)."""
 
-    rotations: np.ndarray  # (n, 3, 3) the desired platform in the ship
-    translations: np.ndarray  # (n, 3) [m]
-    twists: np.ndarray  # (n, 6)
-    accelerations: np.ndarray  # (n, 6)
-    leg_lengths: np.ndarray  # (n, 6) [m]
-    leg_rates: np.ndarray  # [m/s]
-    leg_accelerations: np.ndarray  # [m/s^2]
+    rotations: FloatArray3  # (n, 3, 3) the desired platform in the ship
+    translations: FloatArray2  # (n, 3) [m]
+    twists: FloatArray2  # (n, 6)
+    accelerations: FloatArray2  # (n, 6)
+    leg_lengths: FloatArray2  # (n, 6) [m]
+    leg_rates: FloatArray2  # [m/s]
+    leg_accelerations: FloatArray2  # [m/s^2]
 
 
 class LoopBundle(NamedTuple):
-    """Everything of the loop a law's interval kernel gets (see
-    :class:`controllers.base.CompiledLaw`)."""
+    """Everything of the loop a law's interval kernel reads and writes, as views (see
+    :class:`controllers.base.CompiledLaw`): what :func:`loop_views` makes of a
+    :class:`PackedLoop` inside the kernel."""
 
     plant_constants: PlantConstants
     plant: PlantBuffers
     ship: ShipBlock
     given: GivenBuffers
-    supervisor: Any  # a SupervisorQuiet (stewart_pin.simulation._supervisor_kernels)
+    supervisor: SupervisorQuiet
     measured: MeasuredShip
     references: ReferenceArrays
-    rows: np.ndarray  # (outputs of the block, ROW_SIZE) the output samples
+    rows: np.ndarray  # (outputs of the block, ROW_WIDTH) the output samples
     times: np.ndarray  # (n,) the block's step times [s]
+
+
+class PackedLoop(NamedTuple):
+    """:class:`LoopBundle` as a law's interval kernel gets it: each bundle packed
+    (:func:`stewart_pin.packed.pack`: four arrays, against a hundred arrays to unbox at every
+    call), the rows and the times as they are."""
+
+    plant_constants: Packed
+    plant: Packed
+    ship: Packed
+    given: Packed
+    supervisor: Packed
+    measured: Packed
+    references: Packed
+    rows: np.ndarray
+    times: np.ndarray
+
+
+@njit(cache=True)
+def loop_views(loop):
+    """The :class:`LoopBundle` of views into a :class:`PackedLoop`'s arrays (no copy)."""
+    return LoopBundle(
+        unpack(PlantConstants, loop.plant_constants), unpack(PlantBuffers, loop.plant),
+        unpack(ShipBlock, loop.ship), unpack(GivenBuffers, loop.given),
+        unpack(SupervisorQuiet, loop.supervisor), unpack(MeasuredShip, loop.measured),
+        unpack(ReferenceArrays, loop.references), loop.rows, loop.times,
+    )  # fmt: skip

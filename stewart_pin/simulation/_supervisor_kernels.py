@@ -11,8 +11,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numpy as np
 from numba import njit
+
+from ..packed import BoolArray1, FloatArray1
 
 __all__ = [
     "Q_LAST_SAMPLE",
@@ -148,20 +149,21 @@ def quiet_checks(
 
 class SupervisorQuiet(NamedTuple):
     """The supervisor's state and thresholds that its quiet samples read and update, as
-    arrays (:meth:`.Supervisor.quiet_bundle`; the arrays are the supervisor's own, so that
-    :meth:`.Supervisor.get_state` sees what the compiled loop wrote, after
-    :meth:`.Supervisor.quiet_sync` has copied back ``scalars``)."""
+    arrays (:meth:`.Supervisor.quiet_bundle`; the arrays are the supervisor's own: the
+    simulator packs them for the compiled loop (:mod:`stewart_pin.packed`) and copies them
+    back before :meth:`.Supervisor.quiet_sync` takes back ``scalars``, so that
+    :meth:`.Supervisor.get_state` sees what the compiled loop wrote)."""
 
-    previous: np.ndarray  # (24,) the last reading, packed (reading_values)
-    spare: np.ndarray  # (24,) the other buffer
-    last_legs: np.ndarray  # the last reference's leg lengths [m]
-    tracking_since: np.ndarray  # tracking timers (NaN: none runs)
-    lengths_before: np.ndarray  # the legs at the last command [m]
-    speed: np.ndarray  # the guard's work arrays (guard_check)
-    margin_low: np.ndarray
-    margin_high: np.ndarray
-    cut: np.ndarray
-    scalars: np.ndarray  # Q_* entries (the load baseline NaN: none yet)
+    previous: FloatArray1  # (24,) the last reading, packed (reading_values)
+    spare: FloatArray1  # (24,) the other buffer
+    last_legs: FloatArray1  # the last reference's leg lengths [m]
+    tracking_since: FloatArray1  # tracking timers (NaN: none runs)
+    lengths_before: FloatArray1  # the legs at the last command [m]
+    speed: FloatArray1  # the guard's work arrays (guard_check)
+    margin_low: FloatArray1
+    margin_high: FloatArray1
+    cut: BoolArray1
+    scalars: FloatArray1  # Q_* entries (the load baseline NaN: none yet)
     relief: float  # [Pa]
     cavitation: float  # [Pa]
     area_1: float  # [m^2]

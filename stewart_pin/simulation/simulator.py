@@ -104,6 +104,7 @@ from ..errors import (
 from ..estimation import estimator_from_spec
 from ..hydraulics import HydraulicPlant
 from ..model import StewartModel
+from ..packed import copy_back, pack
 from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
@@ -127,9 +128,9 @@ from ._step import (
     SPLIT_SHIP_USED,
     SPLIT_TRACKING,
     GivenBuffers,
-    LoopBundle,
     LoopStatus,
     MeasuredShip,
+    PackedLoop,
     PlantBuffers,
     PlantConstants,
     ReferenceArrays,
@@ -196,6 +197,25 @@ def _row_columns() -> dict[str, int]:
 
 
 _ROW_COLUMNS = _row_columns()
+
+
+class _CompiledSet(NamedTuple):
+    """One set of the compiled loop's bundles (:meth:`Simulator._compiled_bundles`)."""
+
+    law: Any  # the controller's CompiledLaw
+    arguments: tuple  # the law's interval kernel's (PackedLoop, constants, state, block)
+    inputs: tuple  # the block's packed read-only inputs (ship, measured, references, block)
+    plant_originals: PlantBuffers  # the arrays the plant's bundle was packed from
+    plant: PlantBuffers  # views into the packed arrays (what the compiled calls update)
+    given: GivenBuffers
+    supervisor_originals: Any  # the supervisor's SupervisorQuiet
+    supervisor: Any  # its views
+    state: Any  # the views of the law's state
+
+
+# the plant bundle's arrays that the simulator writes before a compiled call (the Pinocchio
+# pass's), not copied back
+_PLANT_INPUTS = ("hyd_constants", "g_map", "mass", "bias")
 
 
 class LoopState(NamedTuple):
@@ -764,10 +784,13 @@ class Simulator:
             return None
         return offer
 
-    def _compiled_bundles(self, block: int, ahead, buffers: list, rows: np.ndarray):
+    def _compiled_bundles(self, ahead, buffers: list, rows: np.ndarray, inputs, samples):
         """The compiled loop's bundles from the present state (``None`` when the controller
-        or the supervisor is not in a state the compiled samples start from): ``(law,
-        LoopBundle)``; the arrays are the loop's and its parts' own, updated in place."""
+        or the supervisor is not in a state the compiled samples start from): a
+        :class:`_CompiledSet`. ``inputs`` is the block's :meth:`_compiled_block_inputs`, or
+        None before the block's first set (then made for the controller ``samples`` left).
+        The bundles are packed (:func:`stewart_pin.packed.pack`): copies of the loop's and
+        its parts' arrays, which :meth:`_compiled_sync` copies back."""
         law = self.controller.compiled_law(self.controller_period)
         if law is None:
             return None
@@ -775,7 +798,6 @@ class Simulator:
         given = self._given_arrays()
         if quiet is None or given is None:
             return None
-        ship, _, _, _ = ahead
         current, spare, (lengths, rates, force), u = buffers
         nv = self.plant_model.nv
         plant = PlantBuffers(
@@ -791,30 +813,59 @@ class Simulator:
             _TWIST_BOUND, _OFFSET_BOUND, self._rotation_wp, self._position_wp, float(self._imax),
         )  # fmt: skip
         taken = GivenBuffers(*(np.array(value, dtype=float, order="C") for value in given))
+        packed_plant, plant_views = pack(plant)
+        packed_given, given_views = pack(taken)
+        packed_quiet, quiet_views = pack(quiet)
+        packed_state, state_views = pack(law.state)
+        if inputs is None:
+            inputs = self._compiled_block_inputs(
+                ahead, law.block(samples, self._references, self._measured_block)
+            )
+        ship, measured, references, block = inputs
+        loop = PackedLoop(
+            pack(constants)[0], packed_plant, ship, packed_given, packed_quiet, measured,
+            references, rows, self._times_block,
+        )  # fmt: skip
+        return _CompiledSet(
+            law, (loop, pack(law.constants)[0], packed_state, block), inputs, plant,
+            plant_views, given_views, quiet, quiet_views, state_views,
+        )  # fmt: skip
+
+    def _compiled_block_inputs(self, ahead, law_block) -> tuple:
+        """What the compiled calls of a block read only, packed once per block: the true
+        ship motion, the measured ship states, their references and the law's block
+        inputs (``law_block``)."""
+        ship = ahead[0]
         references = self._references
-        loop = LoopBundle(
-            constants, plant, ShipBlock(ship.rotation, ship.position, ship.rpy), taken, quiet,
-            self._measured_block, ReferenceArrays(
+        return (
+            pack(ShipBlock(ship.rotation, ship.position, ship.rpy))[0],
+            pack(self._measured_block)[0],
+            pack(ReferenceArrays(
                 references.rotations, references.translations, references.twists,
                 references.accelerations, references.leg_lengths, references.leg_rates,
                 references.leg_accelerations,
-            ), rows, self._times_block,
+            ))[0],
+            pack(law_block)[0],
         )  # fmt: skip
-        return law, loop
 
-    def _compiled_sync(self, law, loop, buffers: list) -> None:
+    def _compiled_sync(self, compiled: _CompiledSet, buffers: list) -> None:
         """What the compiled samples changed, back into the simulator, the controller and
-        the supervisor (before a general step, at the block's end, on an error)."""
-        plant = loop.plant
+        the supervisor (before a general step, at the block's end, on an error): the packed
+        arrays copied back into their owners' (the Pinocchio pass's inputs excepted), then
+        the counters and the last sample's figures."""
+        plant = compiled.plant
+        copy_back(plant, compiled.plant_originals, skip=_PLANT_INPUTS)
+        copy_back(compiled.supervisor, compiled.supervisor_originals)
+        copy_back(compiled.state, compiled.law.state)
         self._since_evaluation = int(plant.counters[0])
         self._u_valve = plant.u_valve.copy()
         buffers[3] = plant.u_sent.copy()
-        self._given = GivenReference(*(value.copy() for value in loop.given))
-        law.sync()
-        measured, references = loop.measured, loop.references
-        j = int(loop.supervisor.scalars[Q_LAST_SAMPLE])
+        self._given = GivenReference(*(value.copy() for value in compiled.given))
+        compiled.law.sync()
+        measured, references = self._measured_block, self._references
+        j = int(compiled.supervisor.scalars[Q_LAST_SAMPLE])
         self.supervisor.quiet_sync(
-            loop.supervisor,
+            compiled.supervisor_originals,
             lambda: ShipState.from_arrays_checked(
                 measured.rotation[j], measured.position[j], measured.twist[j],
                 measured.acceleration[j],
@@ -833,30 +884,29 @@ class Simulator:
         first = (-block) % self.output_every
         rows = np.empty((max(0, -(-(count - first) // self.output_every)), ROW_WIDTH))
         samples = np.arange((-block) % self.substeps, count, self.substeps)
-        law_block = None
-        bundles = None
+        law_inputs = None
+        compiled = None
         k = pushed = 0
         j = 0
         stop = count if bad_sample < 0 else bad_sample
         given_back = -1  # a step the compiled loop gave back (the general path takes it)
         try:
             while j < count:
-                if j < stop and bundles is None and j != given_back:
-                    bundles = self._compiled_bundles(block, ahead, buffers, rows)
+                if j < stop and compiled is None and j != given_back:
+                    compiled = self._compiled_bundles(ahead, buffers, rows, law_inputs,
+                                                      samples[samples >= j])  # fmt: skip
+                    if compiled is not None:
+                        law_inputs = compiled.inputs
                     # new bundle objects: their first call is typed by the dispatcher, which
                     # checks every argument (and compiles if a type differs); the entry point
                     # (no checks) serves only the later calls on these same objects
                     self._interval_entry = None
-                    if bundles is not None and law_block is None:
-                        law_block = bundles[0].block(samples[samples >= j], self._references,
-                                                     self._measured_block)  # fmt: skip
-                if j >= stop or bundles is None or j == given_back:
+                if j >= stop or compiled is None or j == given_back:
                     pushed = self._emit_rows(rows, pushed, k, block, ship_qs, sink)
                     self._general_step(block, j, ahead, buffers, events, sink)
                     j += 1
                     continue
-                law, loop = bundles
-                plant = loop.plant
+                law, plant = compiled.law, compiled.plant
                 evaluate = bool(
                     plant.counters[0] >= self._mechanism_steps
                     or plant.mechanism[MECH_VALID] < 0.5
@@ -868,13 +918,14 @@ class Simulator:
                     )  # fmt: skip
                     plant.mass[...] = mass
                     plant.bias[...] = bias
+                    plant.g_map[...] = self.dynamics.tree.G
                 started = j
                 interval = self._interval_entry
                 if interval is None or interval[0] is not law.interval:
                     interval = (law.interval, law.interval)
                 status, j, k = interval[1](
-                    loop, law.constants, law.state, law_block, j, stop, block, k, evaluate,
-                    self._supply, self.controller_period,
+                    *compiled.arguments, j, stop, block, k, evaluate, self._supply,
+                    self.controller_period,
                 )  # fmt: skip
                 self.compiled_steps += j - started
                 if interval[1] is law.interval:  # (compiled or loaded now: its entry point)
@@ -884,8 +935,8 @@ class Simulator:
                     callback(times[j - 1] + h)
                 if status == LoopStatus.DONE or status == LoopStatus.MECHANISM_DUE:
                     continue
-                self._compiled_sync(law, loop, buffers)
-                bundles = None
+                self._compiled_sync(compiled, buffers)
+                compiled = None
                 given_back = j
                 if status == LoopStatus.SINGULAR:
                     raise DynamicsError("singular task-space mass matrix")
@@ -893,8 +944,8 @@ class Simulator:
                     self._time_now = times[j - 1]
                     self._check(times[j - 1] + h, plant.translation, plant.xi, plant.hyd)
         finally:
-            if bundles is not None:
-                self._compiled_sync(*bundles, buffers)
+            if compiled is not None:
+                self._compiled_sync(compiled, buffers)
             self._emit_rows(rows, pushed, k, block, ship_qs, sink)
 
     def _emit_rows(self, rows: np.ndarray, start: int, stop: int, block: int, ship_qs,

@@ -1,0 +1,141 @@
+"""A bundle packed into four arrays (stewart_pin.packed) reads and writes the same named
+fields as the bundle, in Python and in a compiled kernel."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import pytest
+from numba import njit
+
+from stewart_pin.packed import (
+    ArrayKind,
+    BoolArray1,
+    FloatArray1,
+    FloatArray2,
+    FloatArray3,
+    FloatArray4,
+    IntArray1,
+    IntArray2,
+    Packed,
+    copy_back,
+    field_kinds,
+    pack,
+    unpack,
+)
+
+
+class Sample(NamedTuple):
+    """Every kind a packed bundle holds, the arrays of different sizes so that a wrong
+    offset or shape reads another field's entries."""
+
+    vector: FloatArray1
+    matrix: FloatArray2
+    stack: FloatArray3
+    blocks: FloatArray4
+    counters: IntArray1
+    table: IntArray2
+    flags: BoolArray1
+    gain: float
+    every: int
+    enabled: bool
+
+
+def _sample() -> Sample:
+    rng = np.random.default_rng(7)
+    return Sample(
+        rng.normal(size=5), rng.normal(size=(3, 4)), rng.normal(size=(2, 3, 3)),
+        rng.normal(size=(2, 2, 3, 3)), np.array([3, -1, 7]), np.arange(6).reshape(3, 2),
+        np.array([True, False, True, True]), 0.25, 9, True,
+    )  # fmt: skip
+
+
+@njit
+def _read_and_write(packed):
+    """Every field's value folded into one number, then each array's first entry changed."""
+    s = unpack(Sample, packed)
+    total = s.gain * s.every + (1.0 if s.enabled else 0.0)
+    for i in range(s.vector.shape[0]):
+        total += (i + 1) * s.vector[i]
+    for i in range(3):
+        for m in range(4):
+            total += (i + 2 * m) * s.matrix[i, m]
+    for i in range(2):
+        for m in range(3):
+            for n in range(3):
+                total += (i + m - n) * s.stack[i, m, n]
+                total += (i - m + 2 * n) * s.blocks[1, i, m, n]
+    for i in range(3):
+        total += (i + 1) * s.counters[i] + s.table[i, 0] - 2 * s.table[i, 1]
+    for i in range(4):
+        if s.flags[i]:
+            total += i + 1
+    s.vector[0] = -1.0
+    s.matrix[2, 3] = -2.0
+    s.stack[1, 2, 2] = -3.0
+    s.counters[2] = -4
+    s.flags[1] = True
+    return total
+
+
+def _folded(s: Sample) -> float:
+    i = np.arange(1, 6)
+    total = s.gain * s.every + float(s.enabled) + float(i @ s.vector)
+    total += sum((a + 2 * b) * s.matrix[a, b] for a in range(3) for b in range(4))
+    for a in range(2):
+        for b in range(3):
+            for c in range(3):
+                total += (a + b - c) * s.stack[a, b, c] + (a - b + 2 * c) * s.blocks[1, a, b, c]
+    total += sum((a + 1) * s.counters[a] + s.table[a, 0] - 2 * s.table[a, 1] for a in range(3))
+    return total + sum(a + 1 for a in range(4) if s.flags[a])
+
+
+def test_the_fields_kinds_come_from_the_annotations():
+    kinds = dict(field_kinds(Sample))
+    assert kinds["stack"] == ArrayKind("float", 3)
+    assert kinds["table"] == ArrayKind("int", 2)
+    assert kinds["flags"] == ArrayKind("bool", 1)
+    assert (kinds["gain"], kinds["every"], kinds["enabled"]) == (float, int, bool)
+
+
+def test_the_python_views_hold_the_bundles_values_in_four_arrays():
+    sample = _sample()
+    packed, views = pack(sample)
+    assert isinstance(packed, Packed)
+    assert packed.floats.size == 5 + 12 + 18 + 36 + 1  # the float arrays and the gain
+    for original, view, again in zip(sample, views, unpack(Sample, packed), strict=True):
+        np.testing.assert_array_equal(view, original)
+        np.testing.assert_array_equal(again, original)
+        if isinstance(view, np.ndarray):
+            assert view.dtype == original.dtype and view.flags.c_contiguous
+            assert not np.shares_memory(view, original)  # (a copy: copy_back takes it home)
+
+
+def test_a_kernel_reads_every_field_by_name_and_its_writes_reach_the_views_and_the_owner():
+    sample = _sample()
+    packed, views = pack(sample)
+    # (every entry weighed differently: a field read at a wrong offset changes the sum)
+    assert _read_and_write(packed) == pytest.approx(_folded(sample), rel=0, abs=1e-12)
+    assert (views.vector[0], views.matrix[2, 3], views.stack[1, 2, 2]) == (-1.0, -2.0, -3.0)
+    assert views.counters[2] == -4 and views.flags[1]
+    assert sample.vector[0] != -1.0  # the owner's arrays change only with copy_back
+    copy_back(views, sample, skip=("flags",))
+    assert (sample.vector[0], sample.matrix[2, 3], sample.stack[1, 2, 2]) == (-1.0, -2.0, -3.0)
+    assert sample.counters[2] == -4 and not sample.flags[1]
+
+
+def test_a_value_of_the_wrong_kind_is_refused_by_name():
+    sample = _sample()._replace(matrix=np.zeros(4))
+    with pytest.raises(TypeError, match="Sample.matrix: expected a 2-D float array"):
+        pack(sample)
+    with pytest.raises(TypeError, match="Sample.counters: expected a 1-D int array"):
+        pack(_sample()._replace(counters=np.zeros(3)))
+
+
+def test_a_layout_beyond_the_buffer_raises_instead_of_reading_other_memory():
+    packed, _ = pack(_sample())
+    layout = packed.layout.copy()
+    layout[1, 1] = 30  # the matrix's rows made 30: past the float buffer's end
+    with pytest.raises(IndexError, match="beyond its buffer"):
+        _read_and_write(packed._replace(layout=layout))
