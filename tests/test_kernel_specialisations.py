@@ -68,17 +68,22 @@ def _compiled(controller: str, *sensor: str) -> dict[str, list[list[str]]]:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def _copies(compiled: dict) -> dict:
+    """The kernels compiled for more signatures than the one (or the known few) they need."""
+    return {
+        name: signatures
+        for name, signatures in compiled.items()
+        if len(signatures) > _KNOWN.get(name, 1)
+    }
+
+
 def test_an_adaptive_robust_run_compiles_every_kernel_once():
     compiled = _compiled("adaptive-robust")
     assert compiled["controllers._adaptive_robust_kernels.arc_step"], "the probe ran no ARC step"
     assert compiled["stewart_pin.simulation._step.plant_step"], "the probe ran no plant step"
     # the compiled loop (one kernel per mechanism interval) and its parts, once each
     assert compiled["controllers._adaptive_robust_kernels.arc_interval"], "no compiled loop"
-    copies = {
-        name: signatures
-        for name, signatures in compiled.items()
-        if len(signatures) > _KNOWN.get(name, 1)
-    }
+    copies = _copies(compiled)
     assert not copies, f"kernels compiled more than once in one run: {copies}"
     total = sum(len(signatures) for signatures in compiled.values())
     # 56 of the library's own now (numba's helpers come on top); the bound leaves room for a
@@ -97,9 +102,5 @@ def test_a_run_with_a_motion_sensor_compiles_every_kernel_once():
     assert compiled["controllers._adaptive_robust_kernels.arc_interval"], "no compiled loop"
     assert compiled["stewart_pin.estimation._kalman_kernels.estimate_block"], "no block estimated"
     assert compiled["stewart_pin.ship._sensor_kernels.unit_block"], "no unit samples compiled"
-    copies = {
-        name: signatures
-        for name, signatures in compiled.items()
-        if len(signatures) > _KNOWN.get(name, 1)
-    }
+    copies = _copies(compiled)
     assert not copies, f"kernels compiled more than once in one run: {copies}"

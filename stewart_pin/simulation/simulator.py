@@ -982,15 +982,22 @@ class Simulator:
         writer, memory, _ = sink
         h = self.spec.step
         chunk = rows[start:stop]
-        for row in chunk:
-            step = int(round(row[ROW_TIME] / h))
-            if step % (50 * self.output_every) == 0 or self._last_loop_residual is None:
-                pose = pin.SE3(row[ROW_POSE_ROTATION:ROW_POSE_ROTATION + 9].reshape(3, 3),
-                               row[ROW_POSE_TRANSLATION:ROW_POSE_TRANSLATION + 3])  # fmt: skip
-                q = self.plant_model.tree_map_raw(pose, _ZERO6, ship_qs[step - block]).q
-                position_residual, _, _ = self.plant_model.loop_residuals(self._loop_data, q)
-                self._last_loop_residual = float(np.abs(position_residual).max())
-            row[ROW_LOOP_RESIDUAL] = self._last_loop_residual
+        steps = np.rint(chunk[:, ROW_TIME] / h).astype(np.int64)
+        due = steps % (50 * self.output_every) == 0
+        if self._last_loop_residual is None:
+            due[0] = True
+        # the residual at the rows it is due, held over the rows after each (as _sample does)
+        after = 0
+        for i in np.flatnonzero(due).tolist():
+            chunk[after:i, ROW_LOOP_RESIDUAL] = self._last_loop_residual
+            row = chunk[i]
+            pose = pin.SE3(row[ROW_POSE_ROTATION:ROW_POSE_ROTATION + 9].reshape(3, 3),
+                           row[ROW_POSE_TRANSLATION:ROW_POSE_TRANSLATION + 3])  # fmt: skip
+            q = self.plant_model.tree_map_raw(pose, _ZERO6, ship_qs[steps[i] - block]).q
+            position_residual, _, _ = self.plant_model.loop_residuals(self._loop_data, q)
+            self._last_loop_residual = float(np.abs(position_residual).max())
+            after = i
+        chunk[after:, ROW_LOOP_RESIDUAL] = self._last_loop_residual
         columns = {}
         for name, (width, _, _) in SERIES.items():
             column = _ROW_COLUMNS[name]

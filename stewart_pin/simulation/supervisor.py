@@ -347,6 +347,21 @@ class Supervisor:
             return ShipState() if self._good is None else self._good
         return ship
 
+    def _may_be_quiet(self) -> bool:
+        """What a quiet sample needs of the supervisor's own state: normal mode, no blend, the
+        sensor healthy, no reduced gain, a reading, a reference and a load filter held, no
+        pressure timer (:meth:`quiet_sample` and :meth:`quiet_bundle`)."""
+        return not (
+            self.mode != NORMAL
+            or self._blend is not None
+            or self._sensor_bad_since is not None
+            or self._alpha != 1.0
+            or self._previous_values is None
+            or self._last_pose is None
+            or self._load_filtered is None
+            or self._pressure_since is not None
+        )
+
     def quiet_sample(
         self,
         t: float,
@@ -367,16 +382,7 @@ class Supervisor:
 
         The simulator's tests check that a run is the same, bit for bit, with and without it.
         """
-        if (
-            self.mode != NORMAL
-            or self._blend is not None
-            or self._sensor_bad_since is not None
-            or self._alpha != 1.0
-            or self._previous_values is None
-            or self._last_pose is None
-            or self._load_filtered is None
-            or self._pressure_since is not None
-        ):
+        if not self._may_be_quiet():
             return False
         if stamp is not None and not t - stamp <= self.stale_time + 1e-12:
             return False  # (stale: reading() reports it)
@@ -420,14 +426,7 @@ class Supervisor:
         before); else None. The arrays are the supervisor's own: call :meth:`quiet_sync` before
         anything else reads or changes it."""
         if (
-            self.mode != NORMAL
-            or self._blend is not None
-            or self._sensor_bad_since is not None
-            or self._alpha != 1.0
-            or self._previous_values is None
-            or self._last_pose is None
-            or self._load_filtered is None
-            or self._pressure_since is not None
+            not self._may_be_quiet()
             or self._guarded
             or self._lengths_before is None
         ):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from estimation_cases import IRREGULAR_SEA
 from scipy.stats import chi2
 
 from stewart_pin.errors import EstimatorSpecError
@@ -14,15 +15,7 @@ from stewart_pin.simulation.faults import SensorReading
 LATENCY = 0.005
 RATE = 100.0
 
-SEA = {
-    "type": "irregular",
-    "spectrum": {"type": "jonswap", "hs": "2 m", "tp": "8 s", "gamma": 3.3},
-    "rao": {"type": "closed-form", "length": "82.8 m", "beam": "18 m", "draft": "6 m",
-            "block_coefficient": 0.65, "gm": "2.1 m", "roll_period": "10 s"},
-    "heading": "150 deg",
-    "seed": 7,
-    "ramp": "5 s",
-}  # fmt: skip
+SEA = IRREGULAR_SEA
 
 
 def _sensor(scale: float, seed: int = 2):

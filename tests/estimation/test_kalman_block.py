@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from estimation_cases import IRREGULAR_SEA
 
 from stewart_pin.errors import EstimatorSpecError
 from stewart_pin.estimation import estimator_from_spec
@@ -24,15 +25,7 @@ from stewart_pin.states import ShipSamples
 
 RTOL = 1e-11
 
-SEA = {
-    "type": "irregular",
-    "spectrum": {"type": "jonswap", "hs": "2 m", "tp": "8 s", "gamma": 3.3},
-    "rao": {"type": "closed-form", "length": "82.8 m", "beam": "18 m", "draft": "6 m",
-            "block_coefficient": 0.65, "gm": "2.1 m", "roll_period": "10 s"},
-    "heading": "150 deg",
-    "seed": 7,
-    "ramp": "5 s",
-}  # fmt: skip
+SEA = IRREGULAR_SEA
 HARMONIC = {"type": "scenario", "name": "roll-sine"}
 # white noise on every channel, 100 Hz, 5 ms latency (the explicit-noise form)
 EXPLICIT = {

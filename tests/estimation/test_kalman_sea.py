@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from estimation_cases import IRREGULAR_SEA
 
 from stewart_pin.errors import EstimatorSpecError
 from stewart_pin.estimation import estimator_from_spec, ship_coordinates
@@ -15,16 +16,7 @@ from stewart_pin.simulation.faults import SensorReading
 
 RATE = 100.0
 
-SEA = {
-    "type": "irregular",
-    "spectrum": {"type": "jonswap", "hs": "2 m", "tp": "8 s", "gamma": 3.3},
-    "rao": {"type": "closed-form", "length": "82.8 m", "beam": "18 m", "draft": "6 m",
-            "block_coefficient": 0.65, "gm": "2.1 m", "roll_period": "10 s"},
-    "heading": "150 deg",
-    "seed": 7,
-    "ramp": "5 s",
-}  # fmt: skip
-"""The irregular sea of test_kalman.py."""
+SEA = IRREGULAR_SEA
 
 
 def _sensor(scale: float = 1.0, seed: int = 2):
