@@ -1,0 +1,64 @@
+"""The compiled loop's edges against the general composition (``Simulator(block_ahead=False)``,
+the reference), bit for bit like tests/simulation/test_compiled_loop.py: a sample whose
+command the supervisor's end-stop guard cuts (the kernel has already run the law on it, so it
+must give the sample back with the law's state as it was before, and the general path takes
+it again), and a controller slower than the integration step (samples every other step, the
+command held in between)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stewart_pin.runner import build_controller
+from stewart_pin.simulation import Simulator, paper_run_spec
+
+# a heave sea that brings the legs within the guard's reach: the reference stays 40 mm inside
+# the stroke (stroke_margin), so the guard (15 mm by default) is widened to 60 mm to act first
+_HEAVE = {"type": "sine", "dof": "heave", "amplitude": 0.33, "frequency": 0.4}
+_WIDE_GUARD = {"guard_margin": 0.06}
+
+
+def _spec(duration: float, **changes):
+    spec = paper_run_spec("roll-sine", "adaptive-robust", duration)
+    return spec.replace(transient=min(1.5, duration / 2), output_rate=250.0, **changes)
+
+
+def _assert_same_runs(spec) -> tuple[Simulator, Simulator, list]:
+    fast_sim = Simulator(spec, build_controller(spec))
+    fast = fast_sim.run()
+    full_sim = Simulator(spec, build_controller(spec), block_ahead=False)
+    full = full_sim.run()
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    fast_state, full_state = fast_sim.controller.get_state(), full_sim.controller.get_state()
+    assert fast_state.keys() == full_state.keys()
+    for name, value in full_state.items():
+        np.testing.assert_array_equal(fast_state[name], value, err_msg=name)
+    assert full_sim.compiled_steps == 0
+    return fast_sim, full_sim, full.events
+
+
+def test_a_sample_the_end_stop_guard_cuts_is_given_back_and_retaken_bit_for_bit():
+    """The guard acts at 0.463 s (leg 1 67.8 mm from its longest length at 0.26 m/s): the
+    steps before it ran in the compiled loop, the cut sample was taken again by the general
+    path from the law's state before it (a law state advanced twice would change every later
+    command and so every series), and the events are the general path's."""
+    spec = _spec(1.0, ship_motion=_HEAVE, supervisor=_WIDE_GUARD)
+    fast_sim, _, events = _assert_same_runs(spec)
+    guards = [event for event in events if event["kind"] == "end_stop_guard"]
+    assert guards, [event["kind"] for event in events]
+    first_cut = int(round(guards[0]["time"] / spec.step))
+    # every step before the cut in the compiled loop but the run's first sample (the
+    # supervisor has no history yet: the general path takes it)
+    assert first_cut - 2 <= fast_sim.compiled_steps <= first_cut + 1
+
+
+def test_a_controller_slower_than_the_step_runs_in_the_compiled_loop_bit_for_bit():
+    """A 0.5 ms integration step under the 1 kHz controller: two plant steps per sample, the
+    command held over the second; the mechanism terms every 2 steps as by default."""
+    spec = _spec(1.2, step=0.0005)
+    fast_sim, _, events = _assert_same_runs(spec)
+    assert not events
+    steps = int(round(spec.duration / spec.step))
+    assert fast_sim.compiled_steps >= steps - 4  # (all but the first sample's steps)
