@@ -39,6 +39,8 @@ from stewart_pin.simulation._supervisor_kernels import (
     quiet_commit,
     quiet_sample_check,
 )
+from stewart_pin.simulation.faults._command_kernels import command_faults
+from stewart_pin.simulation.faults._valve_kernels import valve_faults
 from stewart_pin.small_linalg import cross, matmul, transpose_times
 
 from ._base_kernels import all_finite, load_pressures
@@ -758,10 +760,11 @@ def arc_sample(ac, st, blk, j, lengths, pressures, l_d, ld_dot, ld_ddot, rot, tr
 
 @njit(cache=True)
 def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
-    """One controller sample of the compiled loop: the measurement, the supervisor's quiet
-    checks, :func:`arc_sample`, the end-stop guard, then the supervisor's, the valves' and the
-    residual split's updates. Returns False, nothing changed, for a sample the general
-    composition must take."""
+    """One controller sample of the compiled loop: the measurement (the supply pressure
+    ``supply`` [Pa]), the supervisor's quiet checks, :func:`arc_sample`, the command faults,
+    the end-stop guard, then the supervisor's, the valves' (after the valve faults) and the
+    residual split's updates: :meth:`Simulator._control` and :meth:`Simulator._command`.
+    Returns False, nothing changed, for a sample the general composition must take."""
     pc, plant, m, r, sq = loop.plant_constants, loop.plant, loop.measured, loop.references, \
         loop.supervisor
     if not m.valid[j]:
@@ -778,15 +781,20 @@ def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
                       r.leg_accelerations[j], r.rotations[j], r.translations[j], r.twists[j],
                       r.accelerations[j], m.twist[j], m.acceleration[j], m.rotation[j], dt):
         return False  # fmt: skip
-    if guard_cuts(sq, lengths, st.u_sat, t) > 0:
+    faults = loop.faults
+    sent = faults.sent
+    command_faults(faults.command, t, st.u_sat, sent)
+    if guard_cuts(sq, lengths, sent, t) > 0:
         _copy_state(st, st.saved, True)
         return False
     quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j)
     guard_commit(sq, lengths, t)
     for i in range(6):
         st.output[i] = st.u_sat[i]
-        plant.u_valve[i] = st.u_sat[i]
-        plant.u_sent[i] = st.u_sat[i]
+        plant.u_valve[i] = sent[i]
+        plant.u_sent[i] = sent[i]
+    valve_faults(faults.valve, t, plant.u_valve, plant.hyd, faults.spool, faults.spool_rate,
+                 faults.held, faults.holding)  # fmt: skip
     take_given(loop.given, r.rotations[j], r.translations[j], r.leg_lengths[j], m.rotation[j],
                m.position[j])  # fmt: skip
     return True
@@ -798,7 +806,9 @@ def arc_interval(packed_loop, ac, st, blk, j0, stop, step0, k, evaluate, supply,
     step) with the adaptive robust controller (:class:`controllers.base.CompiledLaw`):
     controller samples (:func:`arc_loop_sample`), plant steps
     (:func:`~stewart_pin.simulation._step.interval_plant_step`, the mechanism evaluated at
-    ``j0`` with ``evaluate``), output rows from ``k``. Returns ``(LoopStatus, next step, next
+    ``j0`` with ``evaluate``; the supply pressure of each step from the loop's fault tables,
+    its first sample measuring ``supply`` [Pa], the later ones the step's before), output
+    rows from ``k``. Returns ``(LoopStatus, next step, next
     row)``. ``packed_loop`` is a :class:`~stewart_pin.simulation._step.PackedLoop`, the
     others the packed :class:`ArcConstants`, :class:`ArcState`, :class:`ArcBlock`
     (:func:`stewart_pin.packed.pack`): their views are taken here, by name."""
@@ -815,8 +825,9 @@ def arc_interval(packed_loop, ac, st, blk, j0, stop, step0, k, evaluate, supply,
             if not arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
                 return 2, j, k  # LoopStatus.GENERAL_SAMPLE
         output = step % pc.output_every == 0
+        supply = loop.faults.supply[j]  # (the next sample measures the supply of this step)
         code = interval_plant_step(pc, plant, loop.ship, loop.given, j, t, evaluate and j == j0,
-                                   output, loop.rows, k)  # fmt: skip
+                                   output, loop.rows, k, supply)  # fmt: skip
         if code == 4:
             return 4, j, k  # LoopStatus.SINGULAR
         if output:

@@ -31,6 +31,7 @@ from ..packed import (
 )
 from ..small_linalg import rpy_into
 from ._supervisor_kernels import SupervisorQuiet
+from .faults.compiled import FaultTables
 
 __all__ = [
     "GivenBuffers",
@@ -262,6 +263,9 @@ def rk4_step(
 # layout of the mechanism-terms buffer of :func:`plant_step`
 MECH_MASS_INV, MECH_BIAS, MECH_MASS_INV_RATE, MECH_BIAS_RATE, MECH_VALID = 0, 36, 42, 78, 84
 MECH_SIZE = 85
+HYD_SUPPLY = 2
+"""The supply pressure's place in the hydraulic plant's compiled constants
+(:meth:`~stewart_pin.hydraulics.HydraulicPlant.compiled_constants`)."""
 
 
 @njit(cache=True)
@@ -636,11 +640,13 @@ def mechanism_due(pc, plant):
 
 
 @njit(cache=True)
-def interval_plant_step(pc, plant, ship, given, j, time_now, evaluate, output, rows, k):
+def interval_plant_step(pc, plant, ship, given, j, time_now, evaluate, output, rows, k, supply):
     """The plant's part of one step of a compiled interval: :func:`plant_step` (the mechanism
-    terms evaluated from ``plant.mass``, ``plant.bias`` with ``evaluate``), the output row
-    ``k`` of ``rows`` when ``output`` (:func:`output_row`), the new state copied into
-    ``plant``'s state arrays. Returns the :class:`StepStatus` of the new state."""
+    terms evaluated from ``plant.mass``, ``plant.bias`` with ``evaluate``; the valves seeing
+    the supply pressure ``supply`` [Pa], as :meth:`Simulator._supply_at` sets it per step),
+    the output row ``k`` of ``rows`` when ``output`` (:func:`output_row`), the new state
+    copied into ``plant``'s state arrays. Returns the :class:`StepStatus` of the new state."""
+    plant.hyd_constants[HYD_SUPPLY] = supply
     code = plant_step(
         pc.base, pc.top, plant.rotation, plant.translation, plant.xi, plant.hyd, plant.u_valve,
         plant.g_map, plant.mass, plant.bias, pc.blocks, pc.step, pc.length_min,
@@ -706,6 +712,7 @@ class LoopBundle(NamedTuple):
     references: ReferenceArrays
     rows: np.ndarray  # (outputs of the block, ROW_WIDTH) the output samples
     times: np.ndarray  # (n,) the block's step times [s]
+    faults: FaultTables  # the run's faults as tables, the supply pressure per step
 
 
 class PackedLoop(NamedTuple):
@@ -722,6 +729,7 @@ class PackedLoop(NamedTuple):
     references: Packed
     rows: np.ndarray
     times: np.ndarray
+    faults: Packed
 
 
 @njit(cache=True)
@@ -732,4 +740,5 @@ def loop_views(loop):
         unpack(ShipBlock, loop.ship), unpack(GivenBuffers, loop.given),
         unpack(SupervisorQuiet, loop.supervisor), unpack(MeasuredShip, loop.measured),
         unpack(ReferenceArrays, loop.references), loop.rows, loop.times,
+        unpack(FaultTables, loop.faults),
     )  # fmt: skip

@@ -115,6 +115,7 @@ from ..ship import motion_from_spec, sensor_from_spec
 from ..small_linalg import quaternions_xyzw
 from ..states import ShipSamples, ShipState
 from ._step import (
+    HYD_SUPPLY,
     MECH_SIZE,
     MECH_VALID,
     ROW_LOOP_RESIDUAL,
@@ -147,7 +148,7 @@ from ._step import (
     split_row,
     state_check,
 )
-from ._supervisor_kernels import Q_LAST_SAMPLE
+from ._supervisor_kernels import Q_LAST_SAMPLE, Q_TAKEN
 from .checkpoint import (
     CHECKPOINT,
     CheckpointError,
@@ -157,6 +158,7 @@ from .checkpoint import (
     write_checkpoint,
 )
 from .faults import FaultInjector, SensorReading
+from .faults.compiled import FaultTables
 from .interrupts import DeferredInterrupts, RunInterrupted
 from .lock import DirectoryLock
 from .metrics import Metrics, compute_metrics
@@ -215,6 +217,7 @@ class _CompiledSet(NamedTuple):
     supervisor_originals: Any  # the supervisor's SupervisorQuiet
     supervisor: Any  # its views
     state: Any  # the views of the law's state
+    faults: FaultTables  # the views of the fault tables (the stuck spools' memory)
 
 
 # the plant bundle's arrays that the simulator writes before a compiled call (the Pinocchio
@@ -680,12 +683,17 @@ class Simulator:
         times = times_array.tolist()  # (Python floats: cheaper scalar arithmetic)
         ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
         faults = self.faults
-        # the references of the true ship states, ahead (a perfect sensor reads them)
+        # the references of the true ship states, ahead (a perfect sensor reads them; a
+        # sample a sensor fault acts on is not valid, and left to the general composition)
         self._references = (
             self.reference.block(ship.rotation, ship.position, ship.twist, ship.acceleration)
-            if self.block_ahead and self._perfect and faults is None
+            if self.block_ahead and self._perfect
             else None
         )
+        self._supply_block = (
+            faults.supply_block(times_array) if self._supply_changes
+            else np.full(count, float(self._hyd_constants_nominal[HYD_SUPPLY]))
+        )  # fmt: skip
         # an imperfect sensor's readings of the block, measured at once (up to a bad sample;
         # a reading that cannot be built leaves it to the sample's own call); with faults:
         # only ahead, and only when none acts on the sensor
@@ -695,6 +703,8 @@ class Simulator:
             valid = np.ones(count, dtype=bool)
             if bad_sample >= 0:
                 valid[bad_sample:] = False
+            if faults is not None and faults.acts_on_sensor:
+                valid &= [not faults.sensor_fault_at(t) for t in times]
             self._measured_block = MeasuredShip(
                 ship.rotation, ship.position, ship.twist, ship.acceleration, times_array, valid
             )
@@ -793,15 +803,17 @@ class Simulator:
         """Whether this block runs in the compiled loop: the controller offers a compiled law
         (:meth:`controllers.base.BaseController.compiled_law`; it may decline a sample, which
         then goes through :meth:`_general_step`), the references of the block's measured ship
-        states are computed ahead, and there is a supervisor, no fault and no leg lock (those
-        run one step at a time). Returns the controller's ``compiled_law`` or None."""
+        states are computed ahead, there is a supervisor and no leg lock (those run one step
+        at a time), and every command and valve fault has a compiled twin
+        (:meth:`.FaultInjector.compiled_twins`). Returns the controller's ``compiled_law`` or
+        None."""
         offer = getattr(self.controller, "compiled_law", None)
         if (
             offer is None
             or not self.block_ahead
             or self._references is None
             or self._measured_block is None
-            or self.faults is not None
+            or (self.faults is not None and not self.faults.compiled_twins())
             or self.supervisor is None
             or self.lock_legs
         ):
@@ -846,14 +858,29 @@ class Simulator:
                 ahead, law.block(samples, self._references, self._measured_block)
             )
         ship, measured, references, block = inputs
+        packed_faults, fault_views = pack(self._fault_tables())
         loop = PackedLoop(
             pack(constants)[0], packed_plant, ship, packed_given, packed_quiet, measured,
-            references, rows, self._times_block,
+            references, rows, self._times_block, packed_faults,
         )  # fmt: skip
         return _CompiledSet(
             law, (loop, pack(law.constants)[0], packed_state, block), inputs, plant,
-            plant_views, given_views, quiet, quiet_views, state_views,
+            plant_views, given_views, quiet, quiet_views, state_views, fault_views,
         )  # fmt: skip
+
+    def _fault_tables(self) -> FaultTables:
+        """The run's faults as the compiled loop reads them (:mod:`.faults.compiled`): the
+        block's supply pressure per step, the command and valve faults' tables (empty
+        without faults) and the stuck spools' memory."""
+        faults, h = self.faults, self.hydraulics
+        if faults is None:
+            command, valve = np.zeros((0, 5)), np.zeros((0, 6))
+            held, holding = np.zeros(0), np.zeros(0, dtype=bool)
+        else:
+            command, valve = faults.command_table(), faults.valve_table()
+            held, holding = faults.valve_memory()
+        return FaultTables(self._supply_block, command, valve, held, holding, np.zeros(6),
+                           h.spool.start, h.spool_rate.start)  # fmt: skip
 
     def _compiled_block_inputs(self, ahead, law_block) -> tuple:
         """What the compiled calls of a block read only, packed once per block: the true
@@ -888,6 +915,8 @@ class Simulator:
         compiled.law.sync()
         measured, references = self._measured_block, self._references
         j = int(compiled.supervisor.scalars[Q_LAST_SAMPLE])
+        if self.faults is not None:
+            self._fault_sync(compiled, j)
         self.supervisor.quiet_sync(
             compiled.supervisor_originals,
             lambda: ShipState.from_arrays_checked(
@@ -896,6 +925,41 @@ class Simulator:
             ),
             lambda: pin.SE3(references.rotations[j], references.translations[j]),
         )  # fmt: skip
+
+    def _fault_sync(self, compiled: _CompiledSet, j: int) -> None:
+        """What the compiled samples changed of the faults' state, back into the injector and
+        the simulator: the stuck spools' memory, the supply pressure of the last step taken
+        (as :meth:`_supply_at` left it), and the sensor's memory of the last reading taken
+        (``j``, -1: none) when a sensor fault may need it."""
+        faults, tables = self.faults, compiled.faults
+        faults.set_valve_memory(tables.held, tables.holding)
+        self._supply_at_pressure(float(compiled.plant.hyd_constants[HYD_SUPPLY]))
+        if j >= 0 and faults.acts_on_sensor and compiled.supervisor.scalars[Q_TAKEN] > 0.0:
+            measured = self._measured_block
+            faults.remember_reading(
+                ShipState.from_arrays_checked(measured.rotation[j], measured.position[j],
+                                              measured.twist[j], measured.acceleration[j]),
+                float(self._times_block[j]),
+            )  # fmt: skip
+
+    def _fault_edge(self, block: int, j: int) -> int:
+        """The first step from ``j`` of the block that the general composition must take for
+        the faults (the block's length: none): a load shift's (the model changes), or a
+        controller sample that logs a fault's injection or clearance (:meth:`_command`), so
+        the events come in the general composition's order."""
+        times = self._times_block
+        count = len(times)
+        if self.faults is None:
+            return count
+        edge = count
+        if math.isfinite(self._next_shift):
+            edge = max(j, int(np.searchsorted(times, self._next_shift)))
+        event = self.faults.next_event_time()
+        if math.isfinite(event):
+            at = max(j, int(np.searchsorted(times, event)))
+            at += (-(block + at)) % self.substeps  # (the first controller sample from there)
+            edge = min(edge, at)
+        return min(edge, count)
 
     def _block_compiled(self, block: int, count: int, ahead, buffers: list, events, sink):
         """The block's steps in the compiled loop: per mechanism interval the plant's
@@ -912,7 +976,8 @@ class Simulator:
         compiled = None
         k = pushed = 0
         j = 0
-        stop = count if bad_sample < 0 else bad_sample
+        last = count if bad_sample < 0 else bad_sample
+        stop = min(last, self._fault_edge(block, j))
         given_back = -1  # a step the compiled loop gave back (the general path takes it)
         try:
             while j < count:
@@ -929,6 +994,8 @@ class Simulator:
                     pushed = self._emit_rows(rows, pushed, k, block, ship_qs, sink)
                     self._general_step(block, j, ahead, buffers, events, sink)
                     j += 1
+                    if self.faults is not None:
+                        stop = min(last, self._fault_edge(block, j))
                     continue
                 law, plant = compiled.law, compiled.plant
                 evaluate = bool(
@@ -957,8 +1024,10 @@ class Simulator:
                 self._time_now = times[min(j, count - 1)]
                 if callback is not None and j > 0:
                     callback(times[j - 1] + h)
-                if status == LoopStatus.DONE or status == LoopStatus.MECHANISM_DUE:
-                    continue
+                if status == LoopStatus.MECHANISM_DUE or (
+                    status == LoopStatus.DONE and j == count
+                ):
+                    continue  # (DONE before the block's end: the general step's, after a sync)
                 self._compiled_sync(compiled, buffers)
                 compiled = None
                 given_back = j
@@ -1275,10 +1344,13 @@ class Simulator:
         self._next_shift = self._next_shift_time()
 
     def _supply_at(self, time_now: float) -> None:
-        pressure = self.faults.supply_pressure(time_now)
-        if pressure != self._hyd_constants[2]:
+        self._supply_at_pressure(self.faults.supply_pressure(time_now))
+
+    def _supply_at_pressure(self, pressure: float) -> None:
+        """The valves see the supply ``pressure`` [Pa] from this step on."""
+        if pressure != self._hyd_constants[HYD_SUPPLY]:
             constants = self._hyd_constants_nominal.copy()
-            constants[2] = pressure
+            constants[HYD_SUPPLY] = pressure
             self._hyd_constants = constants
             self._supply = float(pressure)
 
@@ -1376,6 +1448,8 @@ class Simulator:
                                              self._supply, currents)  # fmt: skip
                 return self._command(time_now, measurement, ahead, hyd, events)
         elif faults is not None:
+            if ahead is not None and faults.sensor_fault_at(time_now):
+                ahead = None  # (the reference ahead is the true state's, not this reading's)
             reading = faults.sensor(time_now, self._reading(time_now, ship, j))
         elif self._perfect:
             true_ship = self._ship_at(ship, j)

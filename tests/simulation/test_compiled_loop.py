@@ -75,7 +75,7 @@ def test_the_output_row_layout_follows_the_series_table():
         ("MRU and Kalman", {"sensor": _MRU}, None),
         # the supervisor reduces and changes the reference: those samples are given back
         ("supervisor reduced", {"ship_motion": _BEYOND}, "reference_beyond_stroke"),
-        # a fault: the general composition one step at a time in both runs
+        # a fault: its compiled twin in the compiled loop (more kinds in the test below)
         ("valve fault", {"faults": ({"type": "valve_stuck", "time": 0.5, "leg": 2},)},
          "fault_injected"),
     ],
@@ -90,9 +90,7 @@ def test_the_compiled_loop_equals_the_general_composition_bit_for_bit(case, chan
     assert (expected in kinds) if expected else not kinds, kinds
     steps = int(round(duration / fast.spec.step))
     assert full_sim.compiled_steps == 0
-    if case == "valve fault":
-        assert fast_sim.compiled_steps == 0  # (faults: not in the compiled loop yet)
-    elif case == "supervisor reduced":
+    if case == "supervisor reduced":
         assert 0 < fast_sim.compiled_steps < steps - 100  # samples given back, loop resumed
     else:
         assert fast_sim.compiled_steps >= steps - 2  # all but the first sample(s)
@@ -153,3 +151,108 @@ def test_a_run_resumed_from_a_checkpoint_of_the_compiled_loop_equals_the_whole_r
     for name, values in whole.series.items():
         np.testing.assert_array_equal(resumed.series[name], values, err_msg=name)
         np.testing.assert_array_equal(on_disk.series[name], values, err_msg=name)
+
+
+# one run per fault kind, each 1 s of roll (1000 steps): the fault acts while the supervisor
+# stays quiet (the samples it would act on are given back), so its compiled twin is what
+# runs; ``least``: the steps the compiled loop must take at least (the rest: the first
+# sample, the samples that log an event, those the supervisor acts on)
+_FAULT_CASES = {
+    "valve stuck at a current, then cleared": (
+        {"type": "valve_stuck", "time": 0.3, "duration": 0.3, "leg": 2, "current": 0.5}, 990),
+    "valve drift, clipped": ({"type": "valve_drift", "time": 0.2, "leg": 4, "rate": 2.0,
+                              "limit": 0.3}, 990),
+    "end stop": ({"type": "end_stop", "time": 0.5, "duration": 0.05, "leg": 1,
+                  "current": 1.0}, 990),
+    "pump trip": ({"type": "pump_trip", "time": 0.3, "time_constant": 20.0}, 990),
+    "pump trip, gas accumulator": ({"type": "pump_trip", "time": 0.3, "model": "gas",
+                                    "precharge_pressure": 9e6, "gas_volume": 0.05,
+                                    "demand": 2e-3}, 990),
+    # (a 2 % heavier payload, its centre 1 cm aside: the supervisor stays quiet)
+    "load shift": ({"type": "load_shift", "time": 0.5, "mass": 21400.0,
+                    "com_in_platform": [0.01, 0.0, -0.35]}, 990),
+    "sea state": ({"type": "sea_state", "time": 0.2, "scale": 1.3, "ramp": 0.5}, 990),
+    # (the sensor's faulty samples go to the general composition: the supervisor sees them)
+    "sensor dropout": ({"type": "sensor_dropout", "time": 0.3, "duration": 0.03}, 950),
+    "sensor freeze": ({"type": "sensor_freeze", "time": 0.45, "duration": 0.03}, 950),
+    "latency spike": ({"type": "latency_spike", "time": 0.7, "duration": 0.03,
+                       "latency": 0.01}, 950),
+    # (the supervisor holds the platform: the loop resumes once it is back in normal mode)
+    "sensor NaN": ({"type": "sensor_nan", "time": 0.6, "duration": 0.02}, 550),
+}
+
+
+@pytest.mark.parametrize("case", list(_FAULT_CASES))
+def test_each_fault_kind_runs_in_the_compiled_loop_as_in_the_general_composition(case):
+    """A run with a fault takes the compiled loop (the command and valve faults' compiled
+    twins, the supply per step, the motion ahead; a load shift, a faulty reading and an
+    event's sample through the general composition): every series, the events, the
+    controller's state and the faults' memory equal the general composition one sample at a
+    time bit for bit, and the compiled loop took most steps."""
+    fault, least = _FAULT_CASES[case]
+    spec = _spec(1.0, faults=(fault,))
+    (fast_sim, fast), (full_sim, full) = _both(spec)
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    kinds = [event["kind"] for event in full.events]
+    assert "fault_injected" in kinds
+    assert fast_sim.compiled_steps >= least, fast_sim.compiled_steps
+    assert full_sim.compiled_steps == 0
+    for name, value in full_sim.controller.get_state().items():
+        np.testing.assert_array_equal(fast_sim.controller.get_state()[name], value,
+                                      err_msg=name)  # fmt: skip
+    fast_faults, full_faults = fast_sim.faults.get_state(), full_sim.faults.get_state()
+    assert fast_faults["stuck"] == full_faults["stuck"]
+    assert (fast_faults["announced"], fast_faults["cleared"]) == (
+        full_faults["announced"], full_faults["cleared"])  # fmt: skip
+
+
+def test_several_faults_with_a_sensor_and_its_estimator_run_in_the_compiled_loop():
+    """A valve drift, a stuck spool, a pump trip and an end stop together, with the MRU and
+    its Kalman estimator: against the general steps on the same estimator block (see the
+    sensor case above), bit for bit."""
+    faults = (
+        {"type": "valve_drift", "time": 0.2, "leg": 4, "rate": -1.5, "limit": 0.2},
+        {"type": "valve_stuck", "time": 0.4, "duration": 0.2, "leg": 6},
+        {"type": "pump_trip", "time": 0.5, "time_constant": 30.0},
+        {"type": "end_stop", "time": 0.7, "duration": 0.03, "leg": 3, "direction": "retract",
+         "current": 0.5},
+    )  # fmt: skip
+    spec = _spec(1.0, sensor=_MRU, faults=faults)
+    (fast_sim, fast), (_, full) = _both(spec, ahead=True)
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    assert sum(event["kind"] == "fault_injected" for event in fast.events) == 4
+    assert fast_sim.compiled_steps >= 950
+
+
+def test_a_run_resumed_inside_its_faults_equals_the_whole_run(tmp_path):
+    """A checkpoint at 2 s inside a stuck spool (held where it was at 1.5 s), a drifting
+    valve and a pump trip, written from what the compiled loop left (the injector's memory of
+    the stuck spool, the supply pressure): the run stopped at 2.5 s and resumed from it gives
+    the whole run's series and events bit for bit, again in the compiled loop."""
+    faults = (
+        {"type": "valve_stuck", "time": 1.5, "duration": 1.0, "leg": 5},
+        {"type": "valve_drift", "time": 1.2, "leg": 1, "rate": 0.5, "limit": 0.4},
+        {"type": "pump_trip", "time": 1.0, "time_constant": 40.0},
+    )
+    spec = _spec(3.0, checkpoint_interval=2.0, faults=faults)
+    whole_sim = build_simulator(spec)
+    whole = whole_sim.run(tmp_path / "whole")
+    assert whole_sim.compiled_steps > 2900
+
+    def stop(t):
+        if t >= 2.5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build_simulator(spec).run(tmp_path / "cut", progress=stop)
+    simulator = build_simulator(spec)
+    resumed = simulator.resume(tmp_path / "cut", keep_series=True)
+    assert resumed.status == "complete"
+    assert simulator.compiled_steps > 950
+    for name, values in whole.series.items():
+        np.testing.assert_array_equal(resumed.series[name], values, err_msg=name)
+    assert resumed.events == whole.events

@@ -163,6 +163,15 @@ class Fault:
     def active(self, t: float) -> bool:
         return self.time <= t < self.end
 
+    def compiled_row(self) -> tuple[float, ...] | None:
+        """The fault as a row of its hook's table in the simulator's compiled loop (its
+        compiled twin beside its class: :mod:`._command_kernels`, :mod:`._valve_kernels`), or
+        None: it has none, and a run with it goes one step at a time. Only command and valve
+        faults have rows; the other hooks act outside the compiled samples (the supply per
+        step and the motion computed ahead, the sensor's faulty samples and a load shift
+        given to the general composition)."""
+        return None
+
     # ------------------------------------------------------------------ the event log
     def details(self) -> dict[str, Any]:
         """The fault's own settings for the event log (resolved defaults); by default every

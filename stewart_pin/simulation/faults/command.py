@@ -9,6 +9,7 @@ import numpy as np
 
 from ...errors import ParameterError
 from ...params.base import option, quantity
+from ._command_kernels import COMMAND_END_STOP
 from .base import CommandFault, FaultContext, LegFaultParams
 
 __all__ = ["EndStop"]
@@ -45,3 +46,7 @@ class EndStop(CommandFault):
 
     def command(self, t: float, u: np.ndarray) -> None:
         u[self.leg] = self.sign * self.current
+
+    def compiled_row(self) -> tuple[float, ...]:
+        """Its row of :func:`._command_kernels.command_faults` (twin: ``end_stop``)."""
+        return (COMMAND_END_STOP, self.time, self.end, self.leg, self.sign * self.current)

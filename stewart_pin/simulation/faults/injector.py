@@ -130,6 +130,56 @@ class FaultInjector:
             return self._supply
         return fault.supply_pressure(t, self._supply, self._return)
 
+    def supply_block(self, times: np.ndarray) -> np.ndarray:
+        """:meth:`supply_pressure` at each of ``times`` [s] (a block's steps) [Pa]."""
+        return np.array([self.supply_pressure(t) for t in times.tolist()], dtype=float)
+
+    # ------------------------------------------------------------------ the compiled loop
+    def compiled_twins(self) -> bool:
+        """Whether every command and valve fault has a compiled twin (a
+        :meth:`~.base.Fault.compiled_row`), so the run may take the compiled loop."""
+        return all(f.compiled_row() is not None
+                   for f in (*self._command_faults, *self._valve_faults))  # fmt: skip
+
+    def command_table(self) -> np.ndarray:
+        """The command faults' rows, in the order :meth:`command` applies them."""
+        rows = [f.compiled_row() for f in self._command_faults]
+        return np.array(rows, dtype=float).reshape(len(rows), 5)
+
+    def valve_table(self) -> np.ndarray:
+        """The valve faults' rows, in the order :meth:`valve` applies them."""
+        rows = [f.compiled_row() for f in self._valve_faults]
+        return np.array(rows, dtype=float).reshape(len(rows), 6)
+
+    def valve_memory(self) -> tuple[np.ndarray, np.ndarray]:
+        """The valve faults' memory as arrays ``(held [mA], holding)``, one entry each."""
+        n = len(self._valve_faults)
+        held, holding = np.zeros(n), np.zeros(n, dtype=bool)
+        for index, value in self._stuck.items():
+            held[index], holding[index] = value, True
+        return held, holding
+
+    def set_valve_memory(self, held: np.ndarray, holding: np.ndarray) -> None:
+        """Take back the memory :meth:`valve_memory` gave, as the compiled samples left it."""
+        self._stuck = {index: float(held[index]) for index in np.flatnonzero(holding).tolist()}
+
+    def sensor_fault_at(self, t: float) -> bool:
+        """Whether a sensor fault acts on the reading at controller time ``t``."""
+        return any(f.active(t) for f in self._sensor_faults)
+
+    def remember_reading(self, ship, stamp: float) -> None:
+        """What :meth:`sensor` keeps of a healthy reading (no sensor fault active), for a
+        sample the compiled loop took."""
+        self._memory.held = None
+        self._memory.remember(ship, stamp)
+
+    def next_event_time(self) -> float:
+        """The earliest injection or clearance :meth:`events` has not reported yet (inf:
+        none)."""
+        times = [f.time for i, f in enumerate(self.faults) if i not in self._announced]
+        times += [f.end for i, f in enumerate(self.faults) if i not in self._cleared]
+        return min(times, default=math.inf)
+
     @property
     def acts_on_sensor(self) -> bool:
         """Whether any fault changes the sensor's readings (else :meth:`sensor` passes the

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 from ...errors import ParameterError
 from ...params.base import quantity
+from ._valve_kernels import VALVE_DRIFT, VALVE_STUCK
 from .base import FaultContext, LegFaultParams, ValveFault, required
 
 __all__ = ["ValveDrift", "ValveStuck"]
@@ -45,6 +47,11 @@ class ValveStuck(ValveFault):
             hyd[spool_rate.start + leg] = 0.0
         u[leg] = held[key]
 
+    def compiled_row(self) -> tuple[float, ...]:
+        """Its row of :func:`._valve_kernels.valve_faults` (twin: ``valve_stuck``)."""
+        current = math.nan if self.params.current is None else self.params.current
+        return (VALVE_STUCK, self.time, self.end, self.leg, current, 0.0)
+
 
 @dataclass(frozen=True, eq=False)
 class ValveDriftParams(LegFaultParams):
@@ -78,3 +85,7 @@ class ValveDrift(ValveFault):
     def valve(self, t, u, hyd, spool, spool_rate, held, key) -> None:
         offset = self.params.rate * (t - self.time)
         u[self.leg] = u[self.leg] + max(-self.limit, min(self.limit, offset))
+
+    def compiled_row(self) -> tuple[float, ...]:
+        """Its row of :func:`._valve_kernels.valve_faults` (twin: ``valve_drift``)."""
+        return (VALVE_DRIFT, self.time, self.end, self.leg, self.params.rate, self.limit)
