@@ -942,24 +942,28 @@ class Simulator:
                 float(self._times_block[j]),
             )  # fmt: skip
 
-    def _fault_edge(self, block: int, j: int) -> int:
-        """The first step from ``j`` of the block that the general composition must take for
-        the faults (the block's length: none): a load shift's (the model changes), or a
-        controller sample that logs a fault's injection or clearance (:meth:`_command`), so
-        the events come in the general composition's order."""
+    def _fault_stop(self, block: int, j: int, last: int) -> tuple[int, int]:
+        """Where the compiled call from step ``j`` of the block stops for the faults, and the
+        controller sample whose fault events it logs: ``(stop, logged)`` (``logged`` -1:
+        none). A load shift's step goes to the general composition (the model changes); the
+        first controller sample that logs a fault's injection or clearance (:meth:`_command`)
+        ends a compiled call, which logs its events after it (no other event comes from a
+        compiled sample), so the events keep the general composition's order. ``last``: the
+        step the call must stop at anyway."""
+        faults = self.faults
+        if faults is None:
+            return last, -1
         times = self._times_block
-        count = len(times)
-        if self.faults is None:
-            return count
-        edge = count
+        stop = last
         if math.isfinite(self._next_shift):
-            edge = max(j, int(np.searchsorted(times, self._next_shift)))
-        event = self.faults.next_event_time()
+            stop = min(stop, max(j, int(np.searchsorted(times, self._next_shift))))
+        event = faults.next_event_time()
         if math.isfinite(event):
             at = max(j, int(np.searchsorted(times, event)))
             at += (-(block + at)) % self.substeps  # (the first controller sample from there)
-            edge = min(edge, at)
-        return min(edge, count)
+            if at < stop:
+                return at + 1, at
+        return stop, -1
 
     def _block_compiled(self, block: int, count: int, ahead, buffers: list, events, sink):
         """The block's steps in the compiled loop: per mechanism interval the plant's
@@ -977,7 +981,7 @@ class Simulator:
         k = pushed = 0
         j = 0
         last = count if bad_sample < 0 else bad_sample
-        stop = min(last, self._fault_edge(block, j))
+        stop, logged = self._fault_stop(block, j, last)
         given_back = -1  # a step the compiled loop gave back (the general path takes it)
         try:
             while j < count:
@@ -995,7 +999,7 @@ class Simulator:
                     self._general_step(block, j, ahead, buffers, events, sink)
                     j += 1
                     if self.faults is not None:
-                        stop = min(last, self._fault_edge(block, j))
+                        stop, logged = self._fault_stop(block, j, last)
                     continue
                 law, plant = compiled.law, compiled.plant
                 evaluate = bool(
@@ -1015,8 +1019,8 @@ class Simulator:
                 if interval is None or interval[0] is not law.interval:
                     interval = (law.interval, law.interval)
                 status, j, k = interval[1](
-                    *compiled.arguments, j, stop, block, k, evaluate, self._supply,
-                    self.controller_period,
+                    *compiled.arguments, j, stop, block, k, evaluate,
+                    float(plant.hyd_constants[HYD_SUPPLY]), self.controller_period,
                 )  # fmt: skip
                 self.compiled_steps += j - started
                 if interval[1] is law.interval:  # (compiled or loaded now: its entry point)
@@ -1024,6 +1028,10 @@ class Simulator:
                 self._time_now = times[min(j, count - 1)]
                 if callback is not None and j > 0:
                     callback(times[j - 1] + h)
+                if status == LoopStatus.DONE and logged >= 0 and j == logged + 1:
+                    events.extend(self.faults.events(times[logged]))
+                    stop, logged = self._fault_stop(block, j, last)
+                    continue
                 if status == LoopStatus.MECHANISM_DUE or (
                     status == LoopStatus.DONE and j == count
                 ):

@@ -165,6 +165,10 @@ _FAULT_CASES = {
     "end stop": ({"type": "end_stop", "time": 0.5, "duration": 0.05, "leg": 1,
                   "current": 1.0}, 990),
     "pump trip": ({"type": "pump_trip", "time": 0.3, "time_constant": 20.0}, 990),
+    # (the supply falls below the supervisor's low-supply limit at 0.502 s, the first sample
+    # of a compiled call, which must measure the last step's supply, not its set's first)
+    "pump trip, the supervisor acting": ({"type": "pump_trip", "time": 0.3,
+                                          "time_constant": 0.9}, 300),
     "pump trip, gas accumulator": ({"type": "pump_trip", "time": 0.3, "model": "gas",
                                     "precharge_pressure": 9e6, "gas_volume": 0.05,
                                     "demand": 2e-3}, 990),
