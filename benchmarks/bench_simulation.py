@@ -20,9 +20,13 @@ Cases (issue 18):
 * ``roll-sine``: the paper's roll sine, the adaptive robust controller, a perfect sensor;
 * ``head-sea``: the MSS supply vessel in a JONSWAP head sea (Hs 0.5 m, Tp 8 s), a 200 Hz MRU
   with noise (``preset = "mru-high-grade"``: 0.01 deg, 2 ms latency), the Kalman estimator
-  (the default with an imperfect sensor), the adaptive robust controller.
+  (the default with an imperfect sensor), the adaptive robust controller;
+* ``faults`` (on demand: ``--cases faults``): roll-sine with a valve drifting on leg 2 from
+  1 s and a pump trip at 2 s (a 60 s decay: the supervisor stays in normal mode), the
+  realistic run the compiled loop is to take as fast as the ideal one.
 
-Targets (issue 18): at most 1500 calls per simulated second on roll-sine, 1800 on head-sea.
+Targets (issue 18): at most 1500 calls per simulated second on roll-sine, 1800 on head-sea
+(and on ``faults`` roll-sine's).
 """
 
 from __future__ import annotations
@@ -45,7 +49,13 @@ from _timing import batch_us  # noqa: E402
 from stewart_pin.runner import build_simulator  # noqa: E402
 from stewart_pin.simulation import paper_run_spec  # noqa: E402
 
-TARGETS = {"roll-sine": 1500.0, "head-sea": 1800.0}
+TARGETS = {"roll-sine": 1500.0, "head-sea": 1800.0, "faults": 1500.0}
+DEFAULT_CASES = ("roll-sine", "head-sea")
+FAULTS = (
+    {"type": "valve_drift", "time": 1.0, "leg": 2, "rate": 0.05, "limit": 0.2},
+    {"type": "pump_trip", "time": 2.0, "time_constant": 60.0},
+)
+"""The ``faults`` case's faults."""
 
 
 def case_spec(case: str, duration: float):
@@ -54,6 +64,8 @@ def case_spec(case: str, duration: float):
     spec = spec.replace(name=case, transient=min(spec.transient, duration / 2))
     if case == "head-sea":
         spec = spec.replace(ship_motion=HEAD_SEA, sensor={"preset": "mru-high-grade"})
+    if case == "faults":
+        spec = spec.replace(faults=FAULTS)
     return spec
 
 
@@ -127,7 +139,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
     parser.add_argument("--repeat", type=int, default=3, help="timed runs per case")
-    parser.add_argument("--cases", nargs="+", default=list(TARGETS), choices=list(TARGETS))
+    parser.add_argument("--cases", nargs="+", default=list(DEFAULT_CASES), choices=list(TARGETS))
     args = parser.parse_args()
     cd_start = constraint_dynamics_us(build_simulator(case_spec("roll-sine", args.duration)))
     print(f"pin.constraintDynamics at the process start: {cd_start:.1f} us")
