@@ -764,6 +764,8 @@ def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
     ``supply`` [Pa]), the supervisor's quiet checks, :func:`arc_sample`, the command faults,
     the end-stop guard, then the supervisor's, the valves' (after the valve faults) and the
     residual split's updates: :meth:`Simulator._control` and :meth:`Simulator._command`.
+    Without a supervisor (``supervised`` False) its checks are skipped (its bundle is a
+    stand-in whose updates nothing reads but the last sample's index).
     Returns False, nothing changed, for a sample the general composition must take."""
     pc, plant, m, r, sq = loop.plant_constants, loop.plant, loop.measured, loop.references, \
         loop.supervisor
@@ -771,12 +773,14 @@ def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
         return False
     lengths, pressures, _ = measurement_arrays(pc.base, pc.top, plant.rotation,
                                                plant.translation, plant.hyd)  # fmt: skip
-    quiet, filtered, baseline = quiet_sample_check(
-        sq, t, m.rotation[j], m.position[j], m.twist[j], m.acceleration[j], m.stamp[j],
-        pressures, lengths, r.leg_lengths[j], dt, supply,
-    )  # fmt: skip
-    if not quiet:
-        return False
+    filtered = baseline = 0.0
+    if pc.supervised:
+        quiet, filtered, baseline = quiet_sample_check(
+            sq, t, m.rotation[j], m.position[j], m.twist[j], m.acceleration[j], m.stamp[j],
+            pressures, lengths, r.leg_lengths[j], dt, supply,
+        )  # fmt: skip
+        if not quiet:
+            return False
     if not arc_sample(ac, st, blk, j, lengths, pressures, r.leg_lengths[j], r.leg_rates[j],
                       r.leg_accelerations[j], r.rotations[j], r.translations[j], r.twists[j],
                       r.accelerations[j], m.twist[j], m.acceleration[j], m.rotation[j], dt):
@@ -784,7 +788,7 @@ def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
     faults = loop.faults
     sent = faults.sent
     command_faults(faults.command, t, st.u_sat, sent)
-    if guard_cuts(sq, lengths, sent, t) > 0:
+    if pc.supervised and guard_cuts(sq, lengths, sent, t) > 0:
         _copy_state(st, st.saved, True)
         return False
     quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j)

@@ -531,6 +531,7 @@ class PlantConstants(NamedTuple):
     rotation_wp: FloatArray2  # where the platform is to stay (world)
     position_wp: FloatArray1  # [m]
     rated: float  # the valves' rated current [mA]
+    supervised: bool  # a supervisor watches the samples (False: its checks are skipped)
 
 
 class PlantBuffers(NamedTuple):

@@ -148,7 +148,7 @@ from ._step import (
     split_row,
     state_check,
 )
-from ._supervisor_kernels import Q_LAST_SAMPLE, Q_TAKEN
+from ._supervisor_kernels import Q_LAST_SAMPLE, Q_SIZE, Q_TAKEN, SupervisorQuiet
 from .checkpoint import (
     CHECKPOINT,
     CheckpointError,
@@ -803,8 +803,8 @@ class Simulator:
         """Whether this block runs in the compiled loop: the controller offers a compiled law
         (:meth:`controllers.base.BaseController.compiled_law`; it may decline a sample, which
         then goes through :meth:`_general_step`), the references of the block's measured ship
-        states are computed ahead, there is a supervisor and no leg lock (those run one step
-        at a time), and every command and valve fault has a compiled twin
+        states are computed ahead, no leg lock (that runs one step at a time), and every
+        command and valve fault has a compiled twin
         (:meth:`.FaultInjector.compiled_twins`). Returns the controller's ``compiled_law`` or
         None."""
         offer = getattr(self.controller, "compiled_law", None)
@@ -814,7 +814,6 @@ class Simulator:
             or self._references is None
             or self._measured_block is None
             or (self.faults is not None and not self.faults.compiled_twins())
-            or self.supervisor is None
             or self.lock_legs
         ):
             return None
@@ -830,7 +829,10 @@ class Simulator:
         law = self.controller.compiled_law(self.controller_period)
         if law is None:
             return None
-        quiet = self.supervisor.quiet_bundle()
+        quiet = (
+            self.supervisor.quiet_bundle() if self.supervisor is not None
+            else _unsupervised_quiet()
+        )  # fmt: skip
         given = self._given_arrays()
         if quiet is None or given is None:
             return None
@@ -847,6 +849,7 @@ class Simulator:
             float(self.spec.step), float(self._mechanism_interval), self._mechanism_steps,
             self.substeps, self.output_every, self._neutral_translation, self._rotation_neutral,
             _TWIST_BOUND, _OFFSET_BOUND, self._rotation_wp, self._position_wp, float(self._imax),
+            self.supervisor is not None,
         )  # fmt: skip
         taken = GivenBuffers(*(np.array(value, dtype=float, order="C") for value in given))
         packed_plant, plant_views = pack(plant)
@@ -917,6 +920,8 @@ class Simulator:
         j = int(compiled.supervisor.scalars[Q_LAST_SAMPLE])
         if self.faults is not None:
             self._fault_sync(compiled, j)
+        if self.supervisor is None:
+            return
         self.supervisor.quiet_sync(
             compiled.supervisor_originals,
             lambda: ShipState.from_arrays_checked(
@@ -1634,6 +1639,18 @@ class Simulator:
             time_now,
             {"translation": translation.tolist()},
         )
+
+
+def _unsupervised_quiet() -> SupervisorQuiet:
+    """The compiled loop's stand-in for the supervisor's bundle in a run without one (the
+    kernels skip its checks; what they write in it is dropped, but the last sample's index)."""
+    six = np.zeros(6)
+    scalars = np.zeros(Q_SIZE)
+    scalars[Q_LAST_SAMPLE] = -1.0
+    return SupervisorQuiet(
+        np.zeros(24), np.zeros(24), six, np.full(6, math.nan), six.copy(), six.copy(),
+        six.copy(), six.copy(), np.zeros(6, dtype=bool), scalars, *(0.0,) * 14,
+    )  # fmt: skip
 
 
 def _blas_limited(threads: int | None):

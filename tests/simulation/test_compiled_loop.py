@@ -260,3 +260,24 @@ def test_a_run_resumed_inside_its_faults_equals_the_whole_run(tmp_path):
     for name, values in whole.series.items():
         np.testing.assert_array_equal(resumed.series[name], values, err_msg=name)
     assert resumed.events == whole.events
+
+
+def test_a_run_without_a_supervisor_takes_the_compiled_loop_with_its_checks_skipped():
+    """``[supervisor] enabled = false``: the compiled samples skip the supervisor's checks and
+    its guard (the general composition has none to make); with a valve drift and a sensor
+    dropout (whose stale readings the controller then gets, through the general
+    composition), bit for bit against it."""
+    faults = (
+        {"type": "valve_drift", "time": 0.2, "leg": 3, "rate": 1.0, "limit": 0.2},
+        {"type": "sensor_dropout", "time": 0.5, "duration": 0.02},
+    )
+    spec = _spec(1.0, supervisor={"enabled": False}, faults=faults)
+    (fast_sim, fast), (full_sim, full) = _both(spec)
+    assert fast_sim.supervisor is None and full_sim.supervisor is None
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    assert fast_sim.compiled_steps >= 960
+    for name, value in full_sim.controller.get_state().items():
+        np.testing.assert_array_equal(fast_sim.controller.get_state()[name], value,
+                                      err_msg=name)  # fmt: skip
