@@ -22,6 +22,7 @@ from stewart_pin.simulation._step import (
     ROW_SIZE,
     ROW_TIME,
 )
+from stewart_pin.simulation.faults import FAULTS, CommandFault, LegFaultParams, register_fault
 
 _MRU = {"preset": "mru-high-grade", "seed": 3}
 _BEYOND = {"type": "sine", "dof": "roll", "amplitude": 0.3, "frequency": 0.25}
@@ -281,3 +282,28 @@ def test_a_run_without_a_supervisor_takes_the_compiled_loop_with_its_checks_skip
     for name, value in full_sim.controller.get_state().items():
         np.testing.assert_array_equal(fast_sim.controller.get_state()[name], value,
                                       err_msg=name)  # fmt: skip
+
+
+class _CommandBias(CommandFault):
+    """A plugin's command fault with no compiled twin (no ``compiled_row``)."""
+
+    type_name = "test_command_bias"
+    Params = LegFaultParams
+
+    def command(self, t, u):
+        u[self.leg] += 0.1
+
+
+def test_a_fault_without_a_compiled_twin_keeps_the_run_one_step_at_a_time():
+    """A fault type that offers no compiled twin (a plugin's) makes the run decline the
+    compiled loop: every step goes through the general composition, with the same results."""
+    register_fault(_CommandBias)
+    try:
+        spec = _spec(0.6, faults=({"type": "test_command_bias", "time": 0.2, "leg": 1},))
+        (fast_sim, fast), (_, full) = _both(spec)
+    finally:
+        FAULTS.unregister("test_command_bias")
+    assert fast_sim.compiled_steps == 0
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
