@@ -52,12 +52,19 @@ per-sample ``reading`` (the same steps in another summation order: estimates wit
 relative), and the series agree to 1e-7 of their size, the events exactly.
 
 The compiled loop (README, "The compiled loop"): with a controller that offers a compiled law
-(:meth:`controllers.base.BaseController.compiled_law`), the references ahead, a supervisor and
-no fault, the steps between two of the plant's Pinocchio passes run in one compiled call
-(:meth:`_block_compiled`: the measurement, the supervisor's quiet checks, the law, the guard,
-the RK4 step, the output rows); a sample it gives back goes through :meth:`_general_step`, the
-one-step-at-a-time composition. ``tests/simulation/test_compiled_loop.py`` checks it against
-``block_ahead=False`` bit for bit.
+(:meth:`controllers.base.BaseController.compiled_law`) and the references ahead, the steps
+between two of the plant's Pinocchio passes run in one compiled call (:meth:`_block_compiled`:
+the measurement, the supervisor's quiet checks, the law, the command faults, the guard, the
+valve faults, the RK4 step with the step's supply pressure, the output rows); a sample it
+gives back goes through :meth:`_general_step`, the one-step-at-a-time composition. With faults
+(:mod:`.faults.compiled`): the command and valve faults run as their compiled twins from small
+tables, a pump trip's supply pressure is computed per step ahead; a sample a sensor fault acts
+on, a load shift's step (the model is rebuilt) go through the general composition; a
+controller sample that logs a fault's injection or clearance ends a compiled call, whose
+events are logged after it (so they keep their order). Without a supervisor the compiled
+samples skip its checks. Not in it: the legs locked, a fault type without a compiled twin
+(a plugin's), a sensor fault with an imperfect sensor (its readings are not computed ahead).
+``tests/simulation/test_compiled_loop.py`` checks it against ``block_ahead=False`` bit for bit.
 
 One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
 sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
