@@ -68,6 +68,7 @@ __all__ = [
     "MECH_BIAS_RATE",
     "MECH_MASS_INV",
     "MECH_MASS_INV_RATE",
+    "HYD_SUPPLY",
     "MECH_SIZE",
     "MECH_VALID",
     "SAMPLE_CURRENTS",
