@@ -52,12 +52,19 @@ per-sample ``reading`` (the same steps in another summation order: estimates wit
 relative), and the series agree to 1e-7 of their size, the events exactly.
 
 The compiled loop (README, "The compiled loop"): with a controller that offers a compiled law
-(:meth:`controllers.base.BaseController.compiled_law`), the references ahead, a supervisor and
-no fault, the steps between two of the plant's Pinocchio passes run in one compiled call
-(:meth:`_block_compiled`: the measurement, the supervisor's quiet checks, the law, the guard,
-the RK4 step, the output rows); a sample it gives back goes through :meth:`_general_step`, the
-one-step-at-a-time composition. ``tests/simulation/test_compiled_loop.py`` checks it against
-``block_ahead=False`` bit for bit.
+(:meth:`controllers.base.BaseController.compiled_law`) and the references ahead, the steps
+between two of the plant's Pinocchio passes run in one compiled call (:meth:`_block_compiled`:
+the measurement, the supervisor's quiet checks, the law, the command faults, the guard, the
+valve faults, the RK4 step with the step's supply pressure, the output rows); a sample it
+gives back goes through :meth:`_general_step`, the one-step-at-a-time composition. With faults
+(:mod:`.faults.compiled`): the command and valve faults run as their compiled twins from small
+tables, a pump trip's supply pressure is computed per step ahead; a sample a sensor fault acts
+on, a load shift's step (the model is rebuilt) go through the general composition; a
+controller sample that logs a fault's injection or clearance ends a compiled call, whose
+events are logged after it (so they keep their order). Without a supervisor the compiled
+samples skip its checks. Not in it: the legs locked, a fault type without a compiled twin
+(a plugin's), a sensor fault with an imperfect sensor (its readings are not computed ahead).
+``tests/simulation/test_compiled_loop.py`` checks it against ``block_ahead=False`` bit for bit.
 
 One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
 sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
@@ -115,6 +122,7 @@ from ..ship import motion_from_spec, sensor_from_spec
 from ..small_linalg import quaternions_xyzw
 from ..states import ShipSamples, ShipState
 from ._step import (
+    HYD_SUPPLY,
     MECH_SIZE,
     MECH_VALID,
     ROW_LOOP_RESIDUAL,
@@ -147,7 +155,7 @@ from ._step import (
     split_row,
     state_check,
 )
-from ._supervisor_kernels import Q_LAST_SAMPLE
+from ._supervisor_kernels import Q_LAST_SAMPLE, Q_SIZE, Q_TAKEN, SupervisorQuiet
 from .checkpoint import (
     CHECKPOINT,
     CheckpointError,
@@ -157,6 +165,7 @@ from .checkpoint import (
     write_checkpoint,
 )
 from .faults import FaultInjector, SensorReading
+from .faults.compiled import FaultTables
 from .interrupts import DeferredInterrupts, RunInterrupted
 from .lock import DirectoryLock
 from .metrics import Metrics, compute_metrics
@@ -215,6 +224,7 @@ class _CompiledSet(NamedTuple):
     supervisor_originals: Any  # the supervisor's SupervisorQuiet
     supervisor: Any  # its views
     state: Any  # the views of the law's state
+    faults: FaultTables  # the views of the fault tables (the stuck spools' memory)
 
 
 # the plant bundle's arrays that the simulator writes before a compiled call (the Pinocchio
@@ -680,12 +690,17 @@ class Simulator:
         times = times_array.tolist()  # (Python floats: cheaper scalar arithmetic)
         ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
         faults = self.faults
-        # the references of the true ship states, ahead (a perfect sensor reads them)
+        # the references of the true ship states, ahead (a perfect sensor reads them; a
+        # sample a sensor fault acts on is not valid, and left to the general composition)
         self._references = (
             self.reference.block(ship.rotation, ship.position, ship.twist, ship.acceleration)
-            if self.block_ahead and self._perfect and faults is None
+            if self.block_ahead and self._perfect
             else None
         )
+        self._supply_block = (
+            faults.supply_block(times_array) if self._supply_changes
+            else np.full(count, float(self._hyd_constants_nominal[HYD_SUPPLY]))
+        )  # fmt: skip
         # an imperfect sensor's readings of the block, measured at once (up to a bad sample;
         # a reading that cannot be built leaves it to the sample's own call); with faults:
         # only ahead, and only when none acts on the sensor
@@ -695,6 +710,8 @@ class Simulator:
             valid = np.ones(count, dtype=bool)
             if bad_sample >= 0:
                 valid[bad_sample:] = False
+            if faults is not None and faults.acts_on_sensor:
+                valid &= [not faults.sensor_fault_at(t) for t in times]
             self._measured_block = MeasuredShip(
                 ship.rotation, ship.position, ship.twist, ship.acceleration, times_array, valid
             )
@@ -793,16 +810,17 @@ class Simulator:
         """Whether this block runs in the compiled loop: the controller offers a compiled law
         (:meth:`controllers.base.BaseController.compiled_law`; it may decline a sample, which
         then goes through :meth:`_general_step`), the references of the block's measured ship
-        states are computed ahead, and there is a supervisor, no fault and no leg lock (those
-        run one step at a time). Returns the controller's ``compiled_law`` or None."""
+        states are computed ahead, no leg lock (that runs one step at a time), and every
+        command and valve fault has a compiled twin
+        (:meth:`.FaultInjector.compiled_twins`). Returns the controller's ``compiled_law`` or
+        None."""
         offer = getattr(self.controller, "compiled_law", None)
         if (
             offer is None
             or not self.block_ahead
             or self._references is None
             or self._measured_block is None
-            or self.faults is not None
-            or self.supervisor is None
+            or (self.faults is not None and not self.faults.compiled_twins())
             or self.lock_legs
         ):
             return None
@@ -818,7 +836,10 @@ class Simulator:
         law = self.controller.compiled_law(self.controller_period)
         if law is None:
             return None
-        quiet = self.supervisor.quiet_bundle()
+        quiet = (
+            self.supervisor.quiet_bundle() if self.supervisor is not None
+            else _unsupervised_quiet()
+        )  # fmt: skip
         given = self._given_arrays()
         if quiet is None or given is None:
             return None
@@ -835,6 +856,7 @@ class Simulator:
             float(self.spec.step), float(self._mechanism_interval), self._mechanism_steps,
             self.substeps, self.output_every, self._neutral_translation, self._rotation_neutral,
             _TWIST_BOUND, _OFFSET_BOUND, self._rotation_wp, self._position_wp, float(self._imax),
+            self.supervisor is not None,
         )  # fmt: skip
         taken = GivenBuffers(*(np.array(value, dtype=float, order="C") for value in given))
         packed_plant, plant_views = pack(plant)
@@ -846,14 +868,29 @@ class Simulator:
                 ahead, law.block(samples, self._references, self._measured_block)
             )
         ship, measured, references, block = inputs
+        packed_faults, fault_views = pack(self._fault_tables())
         loop = PackedLoop(
             pack(constants)[0], packed_plant, ship, packed_given, packed_quiet, measured,
-            references, rows, self._times_block,
+            references, rows, self._times_block, packed_faults,
         )  # fmt: skip
         return _CompiledSet(
             law, (loop, pack(law.constants)[0], packed_state, block), inputs, plant,
-            plant_views, given_views, quiet, quiet_views, state_views,
+            plant_views, given_views, quiet, quiet_views, state_views, fault_views,
         )  # fmt: skip
+
+    def _fault_tables(self) -> FaultTables:
+        """The run's faults as the compiled loop reads them (:mod:`.faults.compiled`): the
+        block's supply pressure per step, the command and valve faults' tables (empty
+        without faults) and the stuck spools' memory."""
+        faults, h = self.faults, self.hydraulics
+        if faults is None:
+            command, valve = np.zeros((0, 5)), np.zeros((0, 6))
+            held, holding = np.zeros(0), np.zeros(0, dtype=bool)
+        else:
+            command, valve = faults.command_table(), faults.valve_table()
+            held, holding = faults.valve_memory()
+        return FaultTables(self._supply_block, command, valve, held, holding, np.zeros(6),
+                           h.spool.start, h.spool_rate.start)  # fmt: skip
 
     def _compiled_block_inputs(self, ahead, law_block) -> tuple:
         """What the compiled calls of a block read only, packed once per block: the true
@@ -888,6 +925,10 @@ class Simulator:
         compiled.law.sync()
         measured, references = self._measured_block, self._references
         j = int(compiled.supervisor.scalars[Q_LAST_SAMPLE])
+        if self.faults is not None:
+            self._fault_sync(compiled, j)
+        if self.supervisor is None:
+            return
         self.supervisor.quiet_sync(
             compiled.supervisor_originals,
             lambda: ShipState.from_arrays_checked(
@@ -896,6 +937,45 @@ class Simulator:
             ),
             lambda: pin.SE3(references.rotations[j], references.translations[j]),
         )  # fmt: skip
+
+    def _fault_sync(self, compiled: _CompiledSet, j: int) -> None:
+        """What the compiled samples changed of the faults' state, back into the injector and
+        the simulator: the stuck spools' memory, the supply pressure of the last step taken
+        (as :meth:`_supply_at` left it), and the sensor's memory of the last reading taken
+        (``j``, -1: none) when a sensor fault may need it."""
+        faults, tables = self.faults, compiled.faults
+        faults.set_valve_memory(tables.held, tables.holding)
+        self._supply_at_pressure(float(compiled.plant.hyd_constants[HYD_SUPPLY]))
+        if j >= 0 and faults.acts_on_sensor and compiled.supervisor.scalars[Q_TAKEN] > 0.0:
+            measured = self._measured_block
+            faults.remember_reading(
+                ShipState.from_arrays_checked(measured.rotation[j], measured.position[j],
+                                              measured.twist[j], measured.acceleration[j]),
+                float(self._times_block[j]),
+            )  # fmt: skip
+
+    def _fault_stop(self, block: int, j: int, last: int) -> tuple[int, int]:
+        """Where the compiled call from step ``j`` of the block stops for the faults, and the
+        controller sample whose fault events it logs: ``(stop, logged)`` (``logged`` -1:
+        none). A load shift's step goes to the general composition (the model changes); the
+        first controller sample that logs a fault's injection or clearance (:meth:`_command`)
+        ends a compiled call, which logs its events after it (no other event comes from a
+        compiled sample), so the events keep the general composition's order. ``last``: the
+        step the call must stop at anyway."""
+        faults = self.faults
+        if faults is None:
+            return last, -1
+        times = self._times_block
+        stop = last
+        if math.isfinite(self._next_shift):
+            stop = min(stop, max(j, int(np.searchsorted(times, self._next_shift))))
+        event = faults.next_event_time()
+        if math.isfinite(event):
+            at = max(j, int(np.searchsorted(times, event)))
+            at += (-(block + at)) % self.substeps  # (the first controller sample from there)
+            if at < stop:
+                return at + 1, at
+        return stop, -1
 
     def _block_compiled(self, block: int, count: int, ahead, buffers: list, events, sink):
         """The block's steps in the compiled loop: per mechanism interval the plant's
@@ -912,7 +992,8 @@ class Simulator:
         compiled = None
         k = pushed = 0
         j = 0
-        stop = count if bad_sample < 0 else bad_sample
+        last = count if bad_sample < 0 else bad_sample
+        stop, logged = self._fault_stop(block, j, last)
         given_back = -1  # a step the compiled loop gave back (the general path takes it)
         try:
             while j < count:
@@ -929,6 +1010,8 @@ class Simulator:
                     pushed = self._emit_rows(rows, pushed, k, block, ship_qs, sink)
                     self._general_step(block, j, ahead, buffers, events, sink)
                     j += 1
+                    if self.faults is not None:
+                        stop, logged = self._fault_stop(block, j, last)
                     continue
                 law, plant = compiled.law, compiled.plant
                 evaluate = bool(
@@ -948,8 +1031,8 @@ class Simulator:
                 if interval is None or interval[0] is not law.interval:
                     interval = (law.interval, law.interval)
                 status, j, k = interval[1](
-                    *compiled.arguments, j, stop, block, k, evaluate, self._supply,
-                    self.controller_period,
+                    *compiled.arguments, j, stop, block, k, evaluate,
+                    float(plant.hyd_constants[HYD_SUPPLY]), self.controller_period,
                 )  # fmt: skip
                 self.compiled_steps += j - started
                 if interval[1] is law.interval:  # (compiled or loaded now: its entry point)
@@ -957,8 +1040,14 @@ class Simulator:
                 self._time_now = times[min(j, count - 1)]
                 if callback is not None and j > 0:
                     callback(times[j - 1] + h)
-                if status == LoopStatus.DONE or status == LoopStatus.MECHANISM_DUE:
+                if status == LoopStatus.DONE and logged >= 0 and j == logged + 1:
+                    events.extend(self.faults.events(times[logged]))
+                    stop, logged = self._fault_stop(block, j, last)
                     continue
+                if status == LoopStatus.MECHANISM_DUE or (
+                    status == LoopStatus.DONE and j == count
+                ):
+                    continue  # (DONE before the block's end: the general step's, after a sync)
                 self._compiled_sync(compiled, buffers)
                 compiled = None
                 given_back = j
@@ -1275,10 +1364,13 @@ class Simulator:
         self._next_shift = self._next_shift_time()
 
     def _supply_at(self, time_now: float) -> None:
-        pressure = self.faults.supply_pressure(time_now)
-        if pressure != self._hyd_constants[2]:
+        self._supply_at_pressure(self.faults.supply_pressure(time_now))
+
+    def _supply_at_pressure(self, pressure: float) -> None:
+        """The valves see the supply ``pressure`` [Pa] from this step on."""
+        if pressure != self._hyd_constants[HYD_SUPPLY]:
             constants = self._hyd_constants_nominal.copy()
-            constants[2] = pressure
+            constants[HYD_SUPPLY] = pressure
             self._hyd_constants = constants
             self._supply = float(pressure)
 
@@ -1376,6 +1468,8 @@ class Simulator:
                                              self._supply, currents)  # fmt: skip
                 return self._command(time_now, measurement, ahead, hyd, events)
         elif faults is not None:
+            if ahead is not None and faults.sensor_fault_at(time_now):
+                ahead = None  # (the reference ahead is the true state's, not this reading's)
             reading = faults.sensor(time_now, self._reading(time_now, ship, j))
         elif self._perfect:
             true_ship = self._ship_at(ship, j)
@@ -1552,6 +1646,18 @@ class Simulator:
             time_now,
             {"translation": translation.tolist()},
         )
+
+
+def _unsupervised_quiet() -> SupervisorQuiet:
+    """The compiled loop's stand-in for the supervisor's bundle in a run without one (the
+    kernels skip its checks; what they write in it is dropped, but the last sample's index)."""
+    six = np.zeros(6)
+    scalars = np.zeros(Q_SIZE)
+    scalars[Q_LAST_SAMPLE] = -1.0
+    return SupervisorQuiet(
+        np.zeros(24), np.zeros(24), six, np.full(6, math.nan), six.copy(), six.copy(),
+        six.copy(), six.copy(), np.zeros(6, dtype=bool), scalars, *(0.0,) * 14,
+    )  # fmt: skip
 
 
 def _blas_limited(threads: int | None):
