@@ -696,7 +696,7 @@ def _copy_state(st, saved, back):
         k += 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def arc_sample(ac, st, blk, j, lengths, pressures, l_d, ld_dot, ld_ddot, rot, trans, xi,
                xi_dot, ship_twist, ship_acc, rot_ws, dt):  # fmt: skip
     """One sample of :meth:`BaseController.step` and
@@ -756,7 +756,7 @@ def arc_sample(ac, st, blk, j, lengths, pressures, l_d, ld_dot, ld_ddot, rot, tr
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
     """One controller sample of the compiled loop: the measurement, the supervisor's quiet
     checks, :func:`arc_sample`, the end-stop guard, then the supervisor's, the valves' and the

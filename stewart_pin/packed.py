@@ -19,9 +19,9 @@ import typing
 from typing import Annotated, Any, NamedTuple
 
 import numpy as np
-from numba import carray
-from numba.core import types
-from numba.extending import intrinsic, overload
+from numba.core import cgutils, types
+from numba.extending import lower_builtin, type_callable
+from numba.np.arrayobj import load_item, populate_array
 
 __all__ = [
     "ArrayKind",
@@ -167,56 +167,109 @@ def unpack(cls: type, packed: Packed) -> Any:
     return cls(*values)
 
 
-@intrinsic
-def _address(typingctx, buffer, offset):
-    """A pointer to entry ``offset`` of a 1-D buffer (for :func:`numba.carray`)."""
-    signature = types.CPointer(buffer.dtype)(buffer, types.intp)
-
-    def codegen(context, builder, sig, args):
-        array = context.make_array(sig.args[0])(context, builder, args[0])
-        return builder.gep(array.data, [args[1]])
-
-    return signature, codegen
+_ITEM_TYPES = {"float": types.float64, "int": types.int64, "bool": types.boolean}
+_LAYOUT_ERROR = "a packed bundle's layout does not fit its class or reaches beyond its buffers"
 
 
-def _field_source(k: int, kind: Any) -> tuple[str, str]:
-    """The compiled :func:`unpack`'s bounds check (or ``""``) and expression of field ``k``.
-
-    An array field's view is a C-ordered array on the buffer's memory made with
-    :func:`numba.carray`: it holds no reference of its own (a sliced view costs two atomic
-    reference counts, and a reshaped one a helper call: together more than unboxing the array
-    was), which is sound while the packed arrays outlive the call, as a kernel's arguments do.
-    """
-    offset = f"at[{k}, {_OFFSET}]"
-    source = {"float": "f", "int": "i", "bool": "b"}[_items(kind)]
-    if not isinstance(kind, ArrayKind):
-        return "", f"{source}[{offset}]"
-    dims = [f"at[{k}, {_SHAPE + d}]" for d in range(kind.ndim)]
-    size = " * ".join(dims)
-    check = (
-        f"    if {offset} < 0 or {offset} + {size} > {source}.shape[0]:\n"
-        f"        raise IndexError(\"a packed bundle's layout reaches beyond its buffer\")\n"
-    )
-    return check, f"carray(_address({source}, {offset}), ({', '.join(dims)},))"
-
-
-@overload(unpack)
-def _unpack_compiled(cls, packed):
-    """The compiled :func:`unpack`: its code written for the class's fields."""
-    if not isinstance(cls, types.NamedTupleClass):
+def _compiled_bundle_type(cls: Any, packed: Any) -> Any:
+    """The numba type of ``unpack(cls, packed)`` in a kernel (the NamedTuple of C-ordered
+    arrays and scalars), or None when ``cls`` is not a bundle class or ``packed`` not a
+    :class:`Packed` of 1-D C-ordered buffers and a 2-D C-ordered int64 layout."""
+    if not isinstance(cls, types.NamedTupleClass) or not isinstance(packed, types.BaseTuple):
+        return None
+    wanted = [(_ITEM_TYPES[items], 1) for items in _BUFFER] + [(types.int64, 2)]
+    if len(packed.types) != len(wanted) or not all(
+        isinstance(t, types.Array) and t.layout == "C" and (t.dtype, t.ndim) == w
+        for t, w in zip(packed.types, wanted, strict=True)
+    ):
         return None
     target = cls.instance_class
-    parts = [_field_source(k, kind) for k, (_, kind) in enumerate(field_kinds(target))]
-    values = ",\n        ".join(value for _, value in parts)
-    source = (
-        "def unpack_impl(cls, packed):\n"
-        "    f, i, b, at = packed.floats, packed.ints, packed.bools, packed.layout\n"
-        + "".join(check for check, _ in parts)
-        + f"    return target(\n        {values},\n    )\n"
+    fields = [
+        types.Array(_ITEM_TYPES[kind.items], kind.ndim, "C")
+        if isinstance(kind, ArrayKind)
+        else _ITEM_TYPES[_items(kind)]
+        for _, kind in field_kinds(target)
+    ]
+    return types.NamedTuple(fields, target)
+
+
+@type_callable(unpack)
+def _type_unpack(context):
+    """The compiled :func:`unpack`'s typing (:func:`_compiled_bundle_type`)."""
+
+    def typer(cls, packed):
+        return _compiled_bundle_type(cls, packed)
+
+    return typer
+
+
+@lower_builtin(unpack, types.NamedTupleClass, types.BaseTuple)
+def _lower_unpack(context, builder, sig, args):
+    """The compiled :func:`unpack`, written straight into the calling kernel (no function of
+    its own to compile per bundle class: the generated-code version cost about 1 s of compile
+    per class): one check that the layout has a row per field and that every field lies
+    inside its buffer (else IndexError), then per field its value, an array field as a
+    C-ordered view made as :func:`numba.carray` makes one (the data pointer into the buffer,
+    the shape from the layout, C strides, no reference of its own: a sliced view costs two
+    atomic reference counts, and a reshaped one a helper call, together more than unboxing the
+    array was; sound while the packed arrays outlive the call, as a kernel's arguments do)."""
+    bundle_type = sig.return_type
+    packed_type = sig.args[1]
+    arrays = [
+        context.make_array(t)(context, builder, builder.extract_value(args[1], n))
+        for n, t in enumerate(packed_type.types)
+    ]
+    buffers, table = arrays[:3], arrays[3]
+    lengths = [builder.extract_value(a.shape, 0) for a in buffers]
+    kinds = [kind for _, kind in field_kinds(bundle_type.instance_class)]
+    intp = context.get_value_type(types.intp)
+    zero = intp(0)
+    bad = builder.or_(
+        builder.icmp_signed("!=", builder.extract_value(table.shape, 0), intp(len(kinds))),
+        builder.icmp_signed("!=", builder.extract_value(table.shape, 1), intp(_LAYOUT_WIDTH)),
     )
-    scope: dict[str, Any] = {"target": target, "carray": carray, "_address": _address}
-    exec(compile(source, f"<unpack {target.__name__}>", "exec"), scope)
-    return scope["unpack_impl"]
+    with cgutils.if_unlikely(builder, bad):
+        context.call_conv.return_user_exc(builder, IndexError, (_LAYOUT_ERROR,))
+    fields = []
+    for k, kind in enumerate(kinds):
+        buffer = _BUFFER[_items(kind)]
+        ndim = kind.ndim if isinstance(kind, ArrayKind) else 0
+        row = [
+            builder.load(builder.gep(table.data, [intp(k * _LAYOUT_WIDTH + column)]))
+            for column in range(_SHAPE + ndim)
+        ]
+        offset, shape = row[_OFFSET], row[_SHAPE:]
+        size = intp(1)
+        for extent in shape:
+            bad = builder.or_(bad, builder.icmp_signed("<", extent, zero))
+            size = builder.mul(size, extent)
+        bad = builder.or_(bad, builder.icmp_signed("<", offset, zero))
+        end = builder.add(offset, size)
+        bad = builder.or_(bad, builder.icmp_signed(">", end, lengths[buffer]))
+        fields.append((buffer, offset, shape))
+    with cgutils.if_unlikely(builder, bad):
+        context.call_conv.return_user_exc(builder, IndexError, (_LAYOUT_ERROR,))
+    values = []
+    for (buffer, offset, shape), field_type in zip(fields, bundle_type.types, strict=True):
+        source = buffers[buffer]
+        pointer = builder.gep(source.data, [offset])
+        if not isinstance(field_type, types.Array):
+            values.append(load_item(context, builder, packed_type.types[buffer], pointer))
+            continue
+        itemsize = context.get_abi_sizeof(context.get_data_type(field_type.dtype))
+        strides = []
+        stride = intp(itemsize)
+        for extent in reversed(shape):
+            strides.append(stride)
+            stride = builder.mul(stride, extent)
+        strides.reverse()
+        view = context.make_array(field_type)(context, builder)
+        populate_array(
+            view, data=pointer, shape=shape, strides=strides, itemsize=intp(itemsize),
+            meminfo=None,
+        )  # fmt: skip
+        values.append(view._getvalue())
+    return context.make_tuple(builder, bundle_type, values)
 
 
 def copy_back(views: Any, originals: Any, skip: tuple[str, ...] = ()) -> None:

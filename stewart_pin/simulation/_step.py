@@ -571,7 +571,7 @@ class GivenBuffers(NamedTuple):
     translation_ship_in_world: FloatArray1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def take_given(given, rotation, translation, legs, rotation_ship, translation_ship):
     """Copy a sample's reference and the ship state it was built from into ``given``."""
     for i in range(3):
@@ -584,7 +584,7 @@ def take_given(given, rotation, translation, legs, rotation_ship, translation_sh
         given.leg_lengths[i] = legs[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def output_row(pc, plant, ship, given, j, time_now, rows, k):
     """Row ``k`` of ``rows``: the output sample of step ``j`` (the state at its start, still in
     ``plant``'s state arrays; the step's leg lengths, rates and forces), as
@@ -629,13 +629,13 @@ def output_row(pc, plant, ship, given, j, time_now, rows, k):
         row[ROW_SHIP_MEASURED + i] = split[SPLIT_SHIP_USED + i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mechanism_due(pc, plant):
     """Whether the next step needs the plant's Pinocchio pass (as :meth:`Simulator._rk4`)."""
     return plant.counters[0] >= pc.mechanism_steps or plant.mechanism[MECH_VALID] < 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def interval_plant_step(pc, plant, ship, given, j, time_now, evaluate, output, rows, k):
     """The plant's part of one step of a compiled interval: :func:`plant_step` (the mechanism
     terms evaluated from ``plant.mass``, ``plant.bias`` with ``evaluate``), the output row
@@ -724,7 +724,7 @@ class PackedLoop(NamedTuple):
     times: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def loop_views(loop):
     """The :class:`LoopBundle` of views into a :class:`PackedLoop`'s arrays (no copy)."""
     return LoopBundle(

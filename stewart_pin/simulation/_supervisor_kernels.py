@@ -180,7 +180,7 @@ class SupervisorQuiet(NamedTuple):
     guard_time: float  # [s]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pressures,
                        lengths, reference_legs, dt, supply):  # fmt: skip
     """:meth:`.Supervisor.quiet_sample`'s checks after its state's (which the caller made
@@ -208,7 +208,7 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
     return True, filtered, baseline
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quiet_commit(sq, filtered, baseline, reference_legs, t, sample):
     """What :meth:`.Supervisor.quiet_sample` updates on a quiet sample (the two reading
     buffers swapped by value; ``sample``: its index in the block, for the sync)."""
@@ -225,7 +225,7 @@ def quiet_commit(sq, filtered, baseline, reference_legs, t, sample):
     sq.scalars[Q_LAST_SAMPLE] = sample
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def guard_cuts(sq, lengths, u, t):
     """How many legs :meth:`.Supervisor.command`'s end-stop guard would cut (nothing of the
     supervisor's state updated; the caller made sure no leg is guarded)."""
@@ -236,7 +236,7 @@ def guard_cuts(sq, lengths, u, t):
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def guard_commit(sq, lengths, t):
     """What :meth:`.Supervisor.command` updates when it cuts nothing."""
     for i in range(lengths.shape[0]):
