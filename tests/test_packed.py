@@ -139,3 +139,70 @@ def test_a_layout_beyond_the_buffer_raises_instead_of_reading_other_memory():
     layout[1, 1] = 30  # the matrix's rows made 30: past the float buffer's end
     with pytest.raises(IndexError, match="beyond its buffer"):
         _read_and_write(packed._replace(layout=layout))
+
+
+class _Smaller(NamedTuple):
+    """Another bundle class: a packed one of these is not a packed :class:`Sample`."""
+
+    vector: FloatArray1
+    gain: float
+
+
+def test_another_bundles_packed_arrays_are_refused_by_a_kernel():
+    packed, _ = pack(_Smaller(np.zeros(100), 1.0))  # (room enough for Sample's float fields)
+    with pytest.raises(IndexError, match="does not fit its class"):
+        _read_and_write(packed)
+
+
+def test_a_negative_offset_in_the_layout_raises():
+    packed, _ = pack(_sample())
+    layout = packed.layout.copy()
+    layout[0, 0] = -1
+    with pytest.raises(IndexError, match="beyond its buffer"):
+        _read_and_write(packed._replace(layout=layout))
+
+
+def test_unpacking_in_a_kernel_compiles_no_function_of_its_own():
+    """The compiled unpack is written into the calling kernel: a generated function per
+    bundle class cost about 1 s of compilation each (ten classes in the compiled loop)."""
+    from numba.core import event
+
+    class Fresh(NamedTuple):  # (a class no kernel of this process has unpacked yet)
+        vector: FloatArray1
+        gain: float
+
+    @njit
+    def first_entry(packed):
+        return unpack(Fresh, packed).vector[0]
+
+    packed, views = pack(Fresh(np.array([2.5, 1.0]), 3.0))
+    compiled = []
+
+    class Names(event.Listener):
+        def on_start(self, ev):
+            dispatcher = (ev.data or {}).get("dispatcher")
+            compiled.append(getattr(getattr(dispatcher, "py_func", None), "__name__", ""))
+
+        def on_end(self, ev):
+            pass
+
+    with event.install_listener("numba:compile", Names()):
+        assert first_entry(packed) == views.vector[0]
+    assert "first_entry" in compiled
+    assert not [name for name in compiled if "unpack" in name], compiled
+
+
+@njit
+def _strides(packed):
+    s = unpack(Sample, packed)
+    return s.vector.strides, s.matrix.strides, s.stack.strides, s.blocks.strides, s.table.strides
+
+
+def test_a_kernels_views_have_the_strides_of_c_ordered_arrays():
+    """(numba indexes a C-ordered array from its shape; its strides are what it hands on,
+    to NumPy or back to Python.)"""
+    packed, views = pack(_sample())
+    assert _strides(packed) == (
+        views.vector.strides, views.matrix.strides, views.stack.strides, views.blocks.strides,
+        views.table.strides,
+    )  # fmt: skip
