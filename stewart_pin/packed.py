@@ -33,6 +33,7 @@ __all__ = [
     "IntArray1",
     "IntArray2",
     "Packed",
+    "ReadOnlyFloatArray2",
     "copy_back",
     "field_kinds",
     "pack",
@@ -42,16 +43,21 @@ __all__ = [
 
 class ArrayKind(NamedTuple):
     """What an array field of a packed bundle holds: ``"float"``, ``"int"`` or ``"bool"``
-    items, in ``ndim`` dimensions."""
+    items, in ``ndim`` dimensions; ``readonly``: a kernel's view of it is typed read-only (as
+    a frozen parameter's array is: a kernel compiles once per argument type, and read-only is
+    a type of its own, so a constant the Python path passes from the parameters shares the
+    compiled loop's code only when both are read-only)."""
 
     items: str
     ndim: int
+    readonly: bool = False
 
 
 FloatArray1 = Annotated[np.ndarray, ArrayKind("float", 1)]
 FloatArray2 = Annotated[np.ndarray, ArrayKind("float", 2)]
 FloatArray3 = Annotated[np.ndarray, ArrayKind("float", 3)]
 FloatArray4 = Annotated[np.ndarray, ArrayKind("float", 4)]
+ReadOnlyFloatArray2 = Annotated[np.ndarray, ArrayKind("float", 2, readonly=True)]
 IntArray1 = Annotated[np.ndarray, ArrayKind("int", 1)]
 IntArray2 = Annotated[np.ndarray, ArrayKind("int", 2)]
 BoolArray1 = Annotated[np.ndarray, ArrayKind("bool", 1)]
@@ -185,7 +191,7 @@ def _compiled_bundle_type(cls: Any, packed: Any) -> Any:
         return None
     target = cls.instance_class
     fields = [
-        types.Array(_ITEM_TYPES[kind.items], kind.ndim, "C")
+        types.Array(_ITEM_TYPES[kind.items], kind.ndim, "C", readonly=kind.readonly)
         if isinstance(kind, ArrayKind)
         else _ITEM_TYPES[_items(kind)]
         for _, kind in field_kinds(target)

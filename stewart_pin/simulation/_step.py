@@ -27,6 +27,7 @@ from ..packed import (
     IntArray1,
     IntArray2,
     Packed,
+    ReadOnlyFloatArray2,
     unpack,
 )
 from ..small_linalg import rpy_into
@@ -511,8 +512,10 @@ class LoopStatus(IntEnum):
 class PlantConstants(NamedTuple):
     """What the plant's compiled steps read and never write (one bundle per run)."""
 
-    base: FloatArray2  # (6, 3) base hinges in the ship [m]
-    top: FloatArray2  # (6, 3) platform hinges in the platform [m]
+    # (read-only in a kernel: the parameters' frozen arrays that the Python path passes to
+    # the same kernels, plant_step, sample_row, measurement_arrays, and the tree map to legs_into)
+    base: ReadOnlyFloatArray2  # (6, 3) base hinges in the ship [m]
+    top: ReadOnlyFloatArray2  # (6, 3) platform hinges in the platform [m]
     blocks: IntArray2  # (n, 2) the relative joints' blocks of the tree
     length_min: float  # [m]
     step: float  # h [s]

@@ -393,12 +393,11 @@ class Simulator:
         out_ratio = 1.0 / (spec.output_rate * spec.step)
         self.output_every = max(1, int(round(out_ratio)))
         geometry = params.geometry
-        # (owned, writable copies of the frozen parameters' arrays: a kernel compiles once per
-        # argument type, and read-only is a type of its own; the compiled loop's packed views
-        # are writable, so the general path's calls share their compiled code)
-        self._geometry = geometry  # (its frozen arrays: the start's legs, as kinematics')
-        self._base = np.array(geometry.base_hinges_in_ship, dtype=float, order="C")
-        self._top = np.array(geometry.platform_hinges_in_platform, dtype=float, order="C")
+        # (the parameters' frozen arrays: read-only is a numba type of its own, and the
+        # compiled loop's views of them are typed read-only too, PlantConstants, so that both
+        # paths share one compiled plant_step, sample_row and measurement_arrays)
+        self._base = geometry.base_hinges_in_ship
+        self._top = geometry.platform_hinges_in_platform
         self._length_min = params.legs.length_min
         self._length_max = params.legs.length_max
         self.pose_platform_in_world = self.reference.pose_platform_in_world
@@ -586,9 +585,8 @@ class Simulator:
         self._u_valve = u
         ship0 = self.motion.state(0.0)
         _, lengths0, *_ = legs_kernel(
-            self._geometry.base_hinges_in_ship, self._geometry.platform_hinges_in_platform,
-            pose.rotation, pose.translation, _ZERO6,
-        )  # fmt: skip
+            self._base, self._top, pose.rotation, pose.translation, _ZERO6
+        )
         pressures0 = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
         # the controller starts from what it measures (a bumpless start: the loop was holding)
         self.controller.reset(
