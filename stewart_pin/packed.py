@@ -180,12 +180,12 @@ _LAYOUT_ERROR = "a packed bundle's layout does not fit its class or reaches beyo
 def _compiled_bundle_type(cls: Any, packed: Any) -> Any:
     """The numba type of ``unpack(cls, packed)`` in a kernel (the NamedTuple of C-ordered
     arrays and scalars), or None when ``cls`` is not a bundle class or ``packed`` not a
-    :class:`Packed` of 1-D C-ordered buffers and a 2-D C-ordered int64 layout."""
+    :class:`Packed` of writable 1-D C-ordered buffers and a 2-D C-ordered int64 layout."""
     if not isinstance(cls, types.NamedTupleClass) or not isinstance(packed, types.BaseTuple):
         return None
     wanted = [(_ITEM_TYPES[items], 1) for items in _BUFFER] + [(types.int64, 2)]
     if len(packed.types) != len(wanted) or not all(
-        isinstance(t, types.Array) and t.layout == "C" and (t.dtype, t.ndim) == w
+        isinstance(t, types.Array) and t.layout == "C" and t.mutable and (t.dtype, t.ndim) == w
         for t, w in zip(packed.types, wanted, strict=True)
     ):
         return None

@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 from numba import njit
+from numba.core.errors import TypingError
 
 from stewart_pin.packed import (
     ArrayKind,
@@ -19,6 +20,7 @@ from stewart_pin.packed import (
     IntArray1,
     IntArray2,
     Packed,
+    ReadOnlyFloatArray2,
     copy_back,
     field_kinds,
     pack,
@@ -206,3 +208,38 @@ def test_a_kernels_views_have_the_strides_of_c_ordered_arrays():
         views.vector.strides, views.matrix.strides, views.stack.strides, views.blocks.strides,
         views.table.strides,
     )  # fmt: skip
+
+
+class _Hinges(NamedTuple):
+    """A constant (read-only in a kernel, as the parameters' frozen arrays) beside a buffer."""
+
+    base: ReadOnlyFloatArray2
+    lengths: FloatArray1
+
+
+@njit
+def _sum_into(packed):
+    h = unpack(_Hinges, packed)
+    for i in range(h.base.shape[0]):
+        h.lengths[i] = h.base[i, 0] + h.base[i, 1] + h.base[i, 2]
+
+
+@njit
+def _write_constant(packed):
+    unpack(_Hinges, packed).base[0, 0] = 1.0
+
+
+def test_a_read_only_field_is_read_in_a_kernel_and_cannot_be_written():
+    packed, views = pack(_Hinges(np.arange(18.0).reshape(6, 3), np.zeros(6)))
+    _sum_into(packed)
+    np.testing.assert_array_equal(views.lengths, np.arange(18.0).reshape(6, 3).sum(axis=1))
+    with pytest.raises(TypingError):
+        _write_constant(packed)
+
+
+def test_read_only_buffers_are_refused_by_a_kernel():
+    packed, _ = pack(_sample())
+    floats = packed.floats.copy()
+    floats.flags.writeable = False  # (the views would let a kernel write into them)
+    with pytest.raises(TypingError):
+        _read_and_write(packed._replace(floats=floats))
