@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 from numba import njit
+from numba.core.errors import TypingError
 
 from stewart_pin.packed import (
     ArrayKind,
@@ -19,6 +20,7 @@ from stewart_pin.packed import (
     IntArray1,
     IntArray2,
     Packed,
+    ReadOnlyFloatArray2,
     copy_back,
     field_kinds,
     pack,
@@ -139,3 +141,105 @@ def test_a_layout_beyond_the_buffer_raises_instead_of_reading_other_memory():
     layout[1, 1] = 30  # the matrix's rows made 30: past the float buffer's end
     with pytest.raises(IndexError, match="beyond its buffer"):
         _read_and_write(packed._replace(layout=layout))
+
+
+class _Smaller(NamedTuple):
+    """Another bundle class: a packed one of these is not a packed :class:`Sample`."""
+
+    vector: FloatArray1
+    gain: float
+
+
+def test_another_bundles_packed_arrays_are_refused_by_a_kernel():
+    packed, _ = pack(_Smaller(np.zeros(100), 1.0))  # (room enough for Sample's float fields)
+    with pytest.raises(IndexError, match="does not fit its class"):
+        _read_and_write(packed)
+
+
+def test_a_negative_offset_in_the_layout_raises():
+    packed, _ = pack(_sample())
+    layout = packed.layout.copy()
+    layout[0, 0] = -1
+    with pytest.raises(IndexError, match="beyond its buffer"):
+        _read_and_write(packed._replace(layout=layout))
+
+
+def test_unpacking_in_a_kernel_compiles_no_function_of_its_own():
+    """The compiled unpack is written into the calling kernel: a generated function per
+    bundle class cost about 1 s of compilation each (ten classes in the compiled loop)."""
+    from numba.core import event
+
+    class Fresh(NamedTuple):  # (a class no kernel of this process has unpacked yet)
+        vector: FloatArray1
+        gain: float
+
+    @njit
+    def first_entry(packed):
+        return unpack(Fresh, packed).vector[0]
+
+    packed, views = pack(Fresh(np.array([2.5, 1.0]), 3.0))
+    compiled = []
+
+    class Names(event.Listener):
+        def on_start(self, ev):
+            dispatcher = (ev.data or {}).get("dispatcher")
+            compiled.append(getattr(getattr(dispatcher, "py_func", None), "__name__", ""))
+
+        def on_end(self, ev):
+            pass
+
+    with event.install_listener("numba:compile", Names()):
+        assert first_entry(packed) == views.vector[0]
+    assert "first_entry" in compiled
+    assert not [name for name in compiled if "unpack" in name], compiled
+
+
+@njit
+def _strides(packed):
+    s = unpack(Sample, packed)
+    return s.vector.strides, s.matrix.strides, s.stack.strides, s.blocks.strides, s.table.strides
+
+
+def test_a_kernels_views_have_the_strides_of_c_ordered_arrays():
+    """(numba indexes a C-ordered array from its shape; its strides are what it hands on,
+    to NumPy or back to Python.)"""
+    packed, views = pack(_sample())
+    assert _strides(packed) == (
+        views.vector.strides, views.matrix.strides, views.stack.strides, views.blocks.strides,
+        views.table.strides,
+    )  # fmt: skip
+
+
+class _Hinges(NamedTuple):
+    """A constant (read-only in a kernel, as the parameters' frozen arrays) beside a buffer."""
+
+    base: ReadOnlyFloatArray2
+    lengths: FloatArray1
+
+
+@njit
+def _sum_into(packed):
+    h = unpack(_Hinges, packed)
+    for i in range(h.base.shape[0]):
+        h.lengths[i] = h.base[i, 0] + h.base[i, 1] + h.base[i, 2]
+
+
+@njit
+def _write_constant(packed):
+    unpack(_Hinges, packed).base[0, 0] = 1.0
+
+
+def test_a_read_only_field_is_read_in_a_kernel_and_cannot_be_written():
+    packed, views = pack(_Hinges(np.arange(18.0).reshape(6, 3), np.zeros(6)))
+    _sum_into(packed)
+    np.testing.assert_array_equal(views.lengths, np.arange(18.0).reshape(6, 3).sum(axis=1))
+    with pytest.raises(TypingError):
+        _write_constant(packed)
+
+
+def test_read_only_buffers_are_refused_by_a_kernel():
+    packed, _ = pack(_sample())
+    floats = packed.floats.copy()
+    floats.flags.writeable = False  # (the views would let a kernel write into them)
+    with pytest.raises(TypingError):
+        _read_and_write(packed._replace(floats=floats))

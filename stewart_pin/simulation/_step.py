@@ -27,6 +27,7 @@ from ..packed import (
     IntArray1,
     IntArray2,
     Packed,
+    ReadOnlyFloatArray2,
     unpack,
 )
 from ..small_linalg import rpy_into
@@ -516,8 +517,10 @@ class LoopStatus(IntEnum):
 class PlantConstants(NamedTuple):
     """What the plant's compiled steps read and never write (one bundle per run)."""
 
-    base: FloatArray2  # (6, 3) base hinges in the ship [m]
-    top: FloatArray2  # (6, 3) platform hinges in the platform [m]
+    # (read-only in a kernel: the parameters' frozen arrays that the Python path passes to
+    # the same kernels, plant_step, sample_row, measurement_arrays, and the tree map to legs_into)
+    base: ReadOnlyFloatArray2  # (6, 3) base hinges in the ship [m]
+    top: ReadOnlyFloatArray2  # (6, 3) platform hinges in the platform [m]
     blocks: IntArray2  # (n, 2) the relative joints' blocks of the tree
     length_min: float  # [m]
     step: float  # h [s]
@@ -577,7 +580,7 @@ class GivenBuffers(NamedTuple):
     translation_ship_in_world: FloatArray1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def take_given(given, rotation, translation, legs, rotation_ship, translation_ship):
     """Copy a sample's reference and the ship state it was built from into ``given``."""
     for i in range(3):
@@ -590,7 +593,7 @@ def take_given(given, rotation, translation, legs, rotation_ship, translation_sh
         given.leg_lengths[i] = legs[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def output_row(pc, plant, ship, given, j, time_now, rows, k):
     """Row ``k`` of ``rows``: the output sample of step ``j`` (the state at its start, still in
     ``plant``'s state arrays; the step's leg lengths, rates and forces), as
@@ -635,13 +638,13 @@ def output_row(pc, plant, ship, given, j, time_now, rows, k):
         row[ROW_SHIP_MEASURED + i] = split[SPLIT_SHIP_USED + i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mechanism_due(pc, plant):
     """Whether the next step needs the plant's Pinocchio pass (as :meth:`Simulator._rk4`)."""
     return plant.counters[0] >= pc.mechanism_steps or plant.mechanism[MECH_VALID] < 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def interval_plant_step(pc, plant, ship, given, j, time_now, evaluate, output, rows, k, supply):
     """The plant's part of one step of a compiled interval: :func:`plant_step` (the mechanism
     terms evaluated from ``plant.mass``, ``plant.bias`` with ``evaluate``; the valves seeing
@@ -734,7 +737,7 @@ class PackedLoop(NamedTuple):
     faults: Packed
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def loop_views(loop):
     """The :class:`LoopBundle` of views into a :class:`PackedLoop`'s arrays (no copy)."""
     return LoopBundle(

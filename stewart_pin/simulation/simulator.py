@@ -403,6 +403,9 @@ class Simulator:
         out_ratio = 1.0 / (spec.output_rate * spec.step)
         self.output_every = max(1, int(round(out_ratio)))
         geometry = params.geometry
+        # (the parameters' frozen arrays: read-only is a numba type of its own, and the
+        # compiled loop's views of them are typed read-only too, PlantConstants, so that both
+        # paths share one compiled plant_step, sample_row and measurement_arrays)
         self._base = geometry.base_hinges_in_ship
         self._top = geometry.platform_hinges_in_platform
         self._length_min = params.legs.length_min
