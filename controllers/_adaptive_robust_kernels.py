@@ -671,30 +671,43 @@ class ArcBlock(NamedTuple):
 
 
 @njit(cache=True)
-def _copy_state(st, saved, back):
-    """``saved`` <- the sample's starting state (``back`` False), or the reverse."""
+def _save_state(st, saved):
+    """``saved`` <- the sample's starting state (undone by :func:`_restore_state`).
+
+    (Two kernels, not one with a direction flag: a flag passed as a constant makes numba
+    compile a copy per value.)"""
     k = 0
     for a in (st.observer_position, st.observer_rate, st.previous_acceleration, st.integral,
               st.disturbance_hat, st.filter_gains, st.theta_hat):  # fmt: skip
         for i in range(a.shape[0]):
-            if back:
-                a[i] = saved[k]
-            else:
-                saved[k] = a[i]
+            saved[k] = a[i]
             k += 1
     for a in (st.friction_hat, st.filter_state, st.knots):
         for i in range(a.shape[0]):
             for m in range(a.shape[1]):
-                if back:
-                    a[i, m] = saved[k]
-                else:
-                    saved[k] = a[i, m]
+                saved[k] = a[i, m]
                 k += 1
     for i in range(2):
-        if back:
-            st.counters[i] = int(saved[k])
-        else:
-            saved[k] = float(st.counters[i])
+        saved[k] = float(st.counters[i])
+        k += 1
+
+
+@njit(cache=True)
+def _restore_state(st, saved):
+    """The sample's starting state back from ``saved`` (:func:`_save_state`'s order)."""
+    k = 0
+    for a in (st.observer_position, st.observer_rate, st.previous_acceleration, st.integral,
+              st.disturbance_hat, st.filter_gains, st.theta_hat):  # fmt: skip
+        for i in range(a.shape[0]):
+            a[i] = saved[k]
+            k += 1
+    for a in (st.friction_hat, st.filter_state, st.knots):
+        for i in range(a.shape[0]):
+            for m in range(a.shape[1]):
+                a[i, m] = saved[k]
+                k += 1
+    for i in range(2):
+        st.counters[i] = int(saved[k])
         k += 1
 
 
@@ -704,12 +717,12 @@ def arc_sample(ac, st, blk, j, lengths, pressures, l_d, ld_dot, ld_ddot, rot, tr
     """One sample of :meth:`BaseController.step` and
     :meth:`AdaptiveRobustController._command` on arrays: the input check, the observer, the
     model terms (the block's knot computed ahead, or extrapolated), :func:`arc_step_projected`;
-    the command into ``st.u_sat``. Returns False (the state as it was, :func:`arc_restore`)
+    the command into ``st.u_sat``. Returns False (the state as it was, :func:`_restore_state`)
     when the sample must go through the Python path (a non-finite input or command, a
     singular knot): it reports those."""
     if not all_finite(lengths, pressures, l_d, ld_dot, ld_ddot):
         return False
-    _copy_state(st, st.saved, False)
+    _save_state(st, st.saved)
     x3 = load_pressures(pressures, ac.area_ratio)
     previous = st.previous_acceleration
     tracker_update_into(
@@ -732,7 +745,7 @@ def arc_sample(ac, st, blk, j, lengths, pressures, l_d, ld_dot, ld_ddot, rot, tr
     else:
         knot = blk.knot_at[j]
         if knot < 0 or not blk.ok[knot]:
-            _copy_state(st, st.saved, True)
+            _restore_state(st, st.saved)
             return False
         matrices, vectors = blk.matrices[knot], blk.vectors[knot]
     status, v_s, active = arc_step_projected(
@@ -743,7 +756,7 @@ def arc_sample(ac, st, blk, j, lengths, pressures, l_d, ld_dot, ld_ddot, rot, tr
         ac.friction_rates, ac.com_min, ac.com_max, ac.settings,
     )  # fmt: skip
     if status != 0:
-        _copy_state(st, st.saved, True)
+        _restore_state(st, st.saved)
         return False
     if knot < 0:
         st.counters[1] = since + 1
@@ -789,7 +802,7 @@ def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
     sent = faults.sent
     command_faults(faults.command, t, st.u_sat, sent)
     if pc.supervised and guard_cuts(sq, lengths, sent, t) > 0:
-        _copy_state(st, st.saved, True)
+        _restore_state(st, st.saved)
         return False
     quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j)
     guard_commit(sq, lengths, t)
