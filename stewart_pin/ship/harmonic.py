@@ -87,6 +87,11 @@ class HarmonicParams(MotionParams):
                 )
 
 
+# a grid of fewer instants x components than this is summed directly (the basis's product
+# and its bookkeeping cost more than the few cosines it saves)
+_GRID_MIN_PRODUCTS = 4096
+
+
 class HarmonicMotion(ShipMotion):
     """Six coordinates as sums of cosines (analytic derivatives)."""
 
@@ -130,6 +135,42 @@ class HarmonicMotion(ShipMotion):
         s1 = sin_wt @ (ac * w).T + cos_wt @ (as_ * w).T  # sum A w sin(wt + phi)
         c2 = cos_wt @ (ac * w**2).T - sin_wt @ (as_ * w**2).T
         return c, -s1, -c2
+
+    def _coordinates_steps(self, first: int, count: int, step: float, times: np.ndarray):
+        """:meth:`_coordinates` on the grid ``t_j = t0 + tau_j``, ``t0 = first step``,
+        ``tau_j = j step``, from a basis of the grid's offsets: each component is
+        ``A cos(w tau_j + phi')`` with the phase ``phi' = phi + w t0`` of the grid's start, so
+        ``cos(w tau)`` and ``sin(w tau)`` (count, m) are computed once per grid shape and
+        kept, and a grid costs 6 m cosines and sines and one (count, 2m) x (2m, 18) product
+        instead of 2 count m of them (the loop's 2000-step block of a 200-component sea: about
+        a tenth of the time). It differs from :meth:`_coordinates` by rounding only: both
+        round the phase ``w t + phi`` to a few ulps of ``|w t|`` (tested against it)."""
+        m = self.omegas.shape[0]
+        if count * m < _GRID_MIN_PRODUCTS:  # (a small grid: the direct sum costs less)
+            return self._coordinates(times)
+        basis = self._grid_basis(count, step)
+        w = self.omegas
+        phase = self.phases + w * (first * step)  # (6, m) phases at the grid's start
+        ac, as_ = self.amplitudes * np.cos(phase), self.amplitudes * np.sin(phase)
+        # the basis [C, S] = [cos(w tau), sin(w tau)] times the weights: q = C ac - S as,
+        # q' = -(C as + S ac) w, q'' = -(C ac - S as) w^2
+        weights = np.empty((2 * m, 18))
+        weights[:m, 0:6], weights[m:, 0:6] = ac.T, -as_.T
+        weights[:m, 6:12], weights[m:, 6:12] = -(as_ * w).T, -(ac * w).T
+        weights[:m, 12:18], weights[m:, 12:18] = -(ac * w**2).T, (as_ * w**2).T
+        out = basis @ weights
+        return out[:, 0:6], out[:, 6:12], out[:, 12:18]
+
+    def _grid_basis(self, count: int, step: float) -> np.ndarray:
+        """``[cos(w tau), sin(w tau)]`` (count, 2m) of the offsets ``tau_j = j step`` (the
+        last grid's, kept)."""
+        kept = self.__dict__.get("_basis")
+        if kept is not None and kept[0] == (count, step):
+            return kept[1]
+        arg = (np.arange(count) * step)[:, None] * self.omegas[None, :]
+        basis = np.concatenate([np.cos(arg), np.sin(arg)], axis=1)
+        self._basis = ((count, step), basis)
+        return basis
 
     @classmethod
     def from_params(cls, params: HarmonicParams) -> HarmonicMotion:

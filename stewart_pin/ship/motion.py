@@ -373,7 +373,42 @@ class ShipMotion(abc.ABC):
             raise ShipMotionError(f"times must be a scalar or a 1-D array, got shape {t.shape}")
         if not np.all(np.isfinite(t)):
             raise ShipMotionError("times hold a non-finite value")
-        q, qd, qdd = self._coordinates(t)
+        return self._ramped(t, *self._coordinates(t))
+
+    def coordinates_steps(
+        self, first: int, count: int, step: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`coordinates` at the ``count`` instants ``(first + j) step`` [s] (a loop's
+        block of steps, ``j = 0 .. count - 1``). A source may evaluate such a grid faster
+        than arbitrary times (:class:`~stewart_pin.ship.harmonic.HarmonicMotion`), to within
+        rounding of :meth:`coordinates`; the others are :meth:`coordinates` itself."""
+        t = self.step_times(first, count, step)
+        return self._ramped(t, *self._coordinates_steps(first, count, float(step), t))
+
+    @staticmethod
+    def step_times(first: int, count: int, step: float) -> np.ndarray:
+        """The instants ``(first + j) step`` [s], ``j < count``, of :meth:`coordinates_steps`.
+        Raises ShipMotionError for a negative count or a non-finite or non-positive step."""
+        step = float(step)
+        if not (math.isfinite(step) and step > 0.0) or int(count) < 0:
+            raise ShipMotionError(
+                f"a grid of instants needs a finite step > 0 s and a count >= 0, got step "
+                f"{step!r} s and count {count!r}"
+            )
+        t = (int(first) + np.arange(int(count))) * step
+        if not np.all(np.isfinite(t)):
+            raise ShipMotionError("times hold a non-finite value")
+        return t
+
+    def _coordinates_steps(
+        self, first: int, count: int, step: float, times: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_coordinates` at ``times``, the grid ``(first + j) step`` of
+        :meth:`coordinates_steps` (a source that evaluates the grid faster overrides this)."""
+        return self._coordinates(times)
+
+    def _ramped(self, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray):
+        """The coordinates ``q, q', q''`` at ``t`` times the start ramp (when there is one)."""
         if self.ramp > 0.0:
             r, rd, rdd = (a[:, None] for a in smooth_ramp(t, self.ramp))
             q, qd, qdd = r * q, rd * q + r * qd, rdd * q + 2.0 * rd * qd + r * qdd
@@ -383,6 +418,13 @@ class ShipMotion(abc.ABC):
         """The motion at many times at once (vectorised; for plots and batch work)."""
         t = np.atleast_1d(np.asarray(times, dtype=float))
         q, qd, qdd = self.coordinates(t)
+        return coordinates_to_samples(t, q, qd, qdd, self.centre)
+
+    def sample_steps(self, first: int, count: int, step: float) -> MotionSamples:
+        """:meth:`sample` at the instants ``(first + j) step`` [s], ``j < count`` (see
+        :meth:`coordinates_steps`: to within rounding of :meth:`sample` of those times)."""
+        t = self.step_times(first, count, step)
+        q, qd, qdd = self._ramped(t, *self._coordinates_steps(first, count, float(step), t))
         return coordinates_to_samples(t, q, qd, qdd, self.centre)
 
     def state(self, t: float) -> ShipState:

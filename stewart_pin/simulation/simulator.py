@@ -674,8 +674,8 @@ class Simulator:
         configurations, and what is exogenous to the plant computed ahead (the references of a
         perfect sensor, or the readings of a real one; see ``block_ahead``)."""
         h = self.spec.step
-        times_array = (block + np.arange(count)) * h
-        ship = self.motion.sample(times_array)
+        ship = self.motion.sample_steps(block, count, h)  # (a harmonic sea: from its basis)
+        times_array = ship.time
         bad_sample = _first_non_finite(ship)  # (the states are then built unchecked)
         times = times_array.tolist()  # (Python floats: cheaper scalar arithmetic)
         ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
