@@ -7,15 +7,19 @@ map with finite differences of Pinocchio's kinematics).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from ._kinematics_kernels import legs_into
+from .packed import FloatArray1, FloatArray2, FloatArray3, IntArray2, Packed, unpack
 from .small_linalg import cross, inv3, matmul_into, quaternion_xyzw
 
 __all__ = [
+    "TreeMapBundle",
     "tree_map_into",
+    "tree_map_packed",
 ]
 
 
@@ -190,3 +194,47 @@ def tree_map_into(
             if not math.isfinite(q_ship[i]):
                 status = 3
     return status
+
+
+class TreeMapBundle(NamedTuple):
+    """What :func:`tree_map_packed` reads (the model's constants) and writes (the buffers of
+    :class:`stewart_pin.model.TreeBuffers`), packed in one :class:`~stewart_pin.packed.Packed`:
+    the fields of :func:`tree_map_into` but its per-call inputs."""
+
+    base: FloatArray2  # (6, 3) base hinges in the ship [m]
+    top: FloatArray2  # (6, 3) platform hinges in the platform [m]
+    rotations_leg_base_to_ship: FloatArray3  # (6, 3, 3)
+    neutral_lengths: FloatArray1  # (6,) [m]
+    leg_q: IntArray2  # (6, 3) the legs' rows of q
+    leg_v: IntArray2  # (6, 3) the legs' rows of v
+    pq: int  # the platform's first row of q
+    pv: int  # ... of v
+    ship_v0: int  # the ship's first row of v
+    q: FloatArray1
+    g_map: FloatArray2
+    g_dot: FloatArray2
+    vectors: FloatArray2
+    lengths: FloatArray1
+    units: FloatArray2
+    arms: FloatArray2
+    jac: FloatArray2
+    jac_dot: FloatArray2
+    v_rel: FloatArray1
+    drift: FloatArray1
+    v_full: FloatArray1
+    a_full: FloatArray1
+    a_ship_only: FloatArray1
+
+
+@njit(cache=True)
+def tree_map_packed(packed: Packed, rotation, translation, xi, q_ship, v_ship, a_ship):
+    """:func:`tree_map_into` on a packed :class:`TreeMapBundle`: the same arithmetic, called
+    with ten arrays instead of twenty-nine (each argument costs its unboxing; the hot paths
+    call this once per mechanism interval and controller knot). Returns its status."""
+    b = unpack(TreeMapBundle, packed)
+    return tree_map_into(
+        b.base, b.top, b.rotations_leg_base_to_ship, b.neutral_lengths, rotation, translation,
+        xi, q_ship, b.leg_q, b.leg_v, b.pq, b.pv, b.q, b.g_map, b.g_dot, b.vectors, b.lengths,
+        b.units, b.arms, b.jac, b.jac_dot, b.v_rel, b.drift, v_ship, a_ship, b.ship_v0,
+        b.v_full, b.a_full, b.a_ship_only,
+    )  # fmt: skip

@@ -20,9 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._model_kernels import tree_map_into
+from ._model_kernels import TreeMapBundle, tree_map_into, tree_map_packed
 from .errors import NonFiniteError, UnreachablePoseError
 from .kinematics import LegKinematics
+from .packed import pack
 from .params import PayloadParams, PlatformParams
 from .states import PlatformState, ShipState
 from .urdf import generate_urdf, leg_base_rotations
@@ -84,9 +85,14 @@ class TreeBuffers:
         v_rel, drift, v_full, a_full, a_ship_only: (nv,).
         vectors, units, arms: (6, 3) leg vectors, unit vectors, platform hinge arms (ship axes).
         lengths: (6,) leg lengths [m]. jacobian, jacobian_dot: (6, 6).
+        packed: with a model's ``constants`` (:meth:`StewartModel.create_tree_buffers`), the
+            :class:`~stewart_pin._model_kernels.TreeMapBundle` these arrays are views of (the
+            fill's one compiled call then takes ten arrays, not twenty-nine); else None.
     """
 
-    def __init__(self, nq: int, nv: int) -> None:
+    def __init__(self, nq: int, nv: int, constants: tuple | None = None) -> None:
+        """Zeroed buffers; ``constants`` are the model's leading fields of a
+        :class:`~stewart_pin._model_kernels.TreeMapBundle` (base ... ship_v0), or None."""
         self.q = np.zeros(nq)
         self.G = np.zeros((nv, 6))  # noqa: N815
         self.G_dot = np.zeros((nv, 6))  # noqa: N815
@@ -101,6 +107,16 @@ class TreeBuffers:
         self.arms = np.zeros((6, 3))
         self.jacobian = np.zeros((6, 6))
         self.jacobian_dot = np.zeros((6, 6))
+        self.packed = None
+        if constants is not None:
+            self.packed, views = pack(TreeMapBundle(
+                *constants, self.q, self.G, self.G_dot, self.vectors, self.lengths, self.units,
+                self.arms, self.jacobian, self.jacobian_dot, self.v_rel, self.drift,
+                self.v_full, self.a_full, self.a_ship_only,
+            ))  # fmt: skip
+            (self.q, self.G, self.G_dot, self.vectors, self.lengths, self.units, self.arms,
+             self.jacobian, self.jacobian_dot, self.v_rel, self.drift, self.v_full, self.a_full,
+             self.a_ship_only) = views[len(constants):]  # fmt: skip
 
     def tree_map(self, xi: np.ndarray, translation: np.ndarray, copy: bool = True) -> TreeMap:
         """The filled buffers as a :class:`TreeMap` of the twist ``xi`` at a pose of
@@ -273,18 +289,27 @@ class StewartModel:
     ) -> TreeMap:
         """:meth:`tree_map` with the twist as an array and the ship as its free-flyer q."""
         xi = np.asarray(xi, dtype=float)
+        scratch = self.__dict__.get("_scratch_tree")
+        if scratch is None:  # (the model's own buffers, filled and copied out per call)
+            scratch = self._scratch_tree = self.create_tree_buffers()
         b = self.fill_tree(
-            self.create_tree_buffers(),
+            scratch,
             pose_platform_in_ship.rotation,
             pose_platform_in_ship.translation,
             xi,
             np.asarray(q_ship, dtype=float),
         )
-        return b.tree_map(xi, pose_platform_in_ship.translation, copy=False)  # (fresh buffers)
+        return b.tree_map(xi, pose_platform_in_ship.translation)  # (copies)
 
     def create_tree_buffers(self) -> TreeBuffers:
-        """Buffers for :meth:`fill_tree`."""
-        return TreeBuffers(self.model.nq, self.model.nv)
+        """Buffers for :meth:`fill_tree` (packed with this model's constants)."""
+        geometry = self.params.geometry
+        constants = (
+            geometry.base_hinges_in_ship, geometry.platform_hinges_in_platform,
+            self.rotations_leg_base_to_ship, self.neutral_leg_lengths, self.leg_q_indices,
+            self.leg_v_indices, self.platform_q.start, self.platform_v.start, self.ship_v.start,
+        )  # fmt: skip
+        return TreeBuffers(self.model.nq, self.model.nv, constants)
 
     def fill_tree(
         self,
@@ -305,15 +330,23 @@ class StewartModel:
         Raises:
             NonFiniteError, UnreachablePoseError: as :meth:`tree_map`.
         """
+        # (C-ordered: the loop's buffers are; Pinocchio's rotations are F-ordered, and one
+        # layout compiles the kernel once)
+        rotation_platform_to_ship = np.ascontiguousarray(rotation_platform_to_ship)
+        if buffers.packed is not None:  # (buffers of this model's: one call on ten arrays)
+            status = tree_map_packed(buffers.packed, rotation_platform_to_ship,
+                                     translation_platform_in_ship, xi, q_ship, v_ship, a_ship)
+            if status:
+                _raise_for_status(status, _homogeneous(rotation_platform_to_ship,
+                                  translation_platform_in_ship), xi, q_ship)  # fmt: skip
+            return buffers
         geometry = self.params.geometry
         status = tree_map_into(
             geometry.base_hinges_in_ship,
             geometry.platform_hinges_in_platform,
             self.rotations_leg_base_to_ship,
             self.neutral_leg_lengths,
-            # (C-ordered: the loop's buffers are; Pinocchio's rotations are F-ordered, and one
-            # layout compiles the kernel once)
-            np.ascontiguousarray(rotation_platform_to_ship),
+            rotation_platform_to_ship,
             translation_platform_in_ship,
             xi,
             q_ship,
@@ -340,10 +373,8 @@ class StewartModel:
             buffers.a_ship_only,
         )
         if status:
-            homogeneous = np.eye(4)
-            homogeneous[:3, :3] = rotation_platform_to_ship
-            homogeneous[:3, 3] = translation_platform_in_ship
-            _raise_for_status(status, homogeneous, xi, q_ship)
+            _raise_for_status(status, _homogeneous(rotation_platform_to_ship,
+                              translation_platform_in_ship), xi, q_ship)  # fmt: skip
         return buffers
 
     def tree_state(self, platform: PlatformState, ship: ShipState | None = None) -> TreeState:
@@ -433,6 +464,14 @@ class StewartModel:
                 ]
             )
         return position, velocity, acceleration
+
+
+def _homogeneous(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """The 4x4 homogeneous matrix of a pose (for an error message)."""
+    homogeneous = np.eye(4)
+    homogeneous[:3, :3] = rotation
+    homogeneous[:3, 3] = translation
+    return homogeneous
 
 
 def _raise_for_status(status: int, homogeneous: np.ndarray, xi, q_ship: np.ndarray) -> None:

@@ -914,6 +914,8 @@ class Simulator:
         j = 0
         stop = count if bad_sample < 0 else bad_sample
         given_back = -1  # a step the compiled loop gave back (the general path takes it)
+        twists, accelerations = ship.twist, ship.acceleration
+        done, due = int(LoopStatus.DONE), int(LoopStatus.MECHANISM_DUE)
         try:
             while j < count:
                 if j < stop and compiled is None and j != given_back:
@@ -921,43 +923,44 @@ class Simulator:
                                                       samples[samples >= j])  # fmt: skip
                     if compiled is not None:
                         law_inputs = compiled.inputs
-                    # new bundle objects: their first call is typed by the dispatcher, which
-                    # checks every argument (and compiles if a type differs); the entry point
-                    # (no checks) serves only the later calls on these same objects
-                    self._interval_entry = None
+                        # what each interval reads, looked up once per set of bundles (a
+                        # general step before a set may have changed the simulator's parts)
+                        law, plant, arguments = compiled.law, compiled.plant, compiled.arguments
+                        counters, mechanism = plant.counters, plant.mechanism
+                        mass_and_bias, tree = self.dynamics.tree_mass_and_bias, self.dynamics.tree
+                        mechanism_steps = self._mechanism_steps
+                        # new bundle objects: their first call is typed by the dispatcher,
+                        # which checks every argument (and compiles if a type differs); the
+                        # entry point (no checks) serves only the later calls on these same
+                        # objects
+                        interval = law.interval
+                        self._interval_entry = None
                 if j >= stop or compiled is None or j == given_back:
                     pushed = self._emit_rows(rows, pushed, k, block, ship_qs, sink)
                     self._general_step(block, j, ahead, buffers, events, sink)
                     j += 1
                     continue
-                law, plant = compiled.law, compiled.plant
-                evaluate = bool(
-                    plant.counters[0] >= self._mechanism_steps
-                    or plant.mechanism[MECH_VALID] < 0.5
-                )
+                evaluate = bool(counters[0] >= mechanism_steps or mechanism[MECH_VALID] < 0.5)
                 if evaluate:
-                    mass, bias = self.dynamics.tree_mass_and_bias(
-                        plant.rotation, plant.translation, plant.xi, ship_qs[j], ship.twist[j],
-                        ship.acceleration[j],
+                    mass, bias = mass_and_bias(
+                        plant.rotation, plant.translation, plant.xi, ship_qs[j], twists[j],
+                        accelerations[j],
                     )  # fmt: skip
                     plant.mass[...] = mass
                     plant.bias[...] = bias
-                    plant.g_map[...] = self.dynamics.tree.G
+                    plant.g_map[...] = tree.G
                 started = j
-                interval = self._interval_entry
-                if interval is None or interval[0] is not law.interval:
-                    interval = (law.interval, law.interval)
-                status, j, k = interval[1](
-                    *compiled.arguments, j, stop, block, k, evaluate, self._supply,
-                    self.controller_period,
+                status, j, k = interval(
+                    *arguments, j, stop, block, k, evaluate, self._supply, self.controller_period,
                 )  # fmt: skip
                 self.compiled_steps += j - started
-                if interval[1] is law.interval:  # (compiled or loaded now: its entry point)
+                if self._interval_entry is None:  # (compiled or loaded now: its entry point)
                     self._interval_entry = (law.interval, _entry_point(law.interval))
-                self._time_now = times[min(j, count - 1)]
+                    interval = self._interval_entry[1]
+                self._time_now = times[j] if j < count else times[-1]
                 if callback is not None and j > 0:
                     callback(times[j - 1] + h)
-                if status == LoopStatus.DONE or status == LoopStatus.MECHANISM_DUE:
+                if status == done or status == due:
                     continue
                 self._compiled_sync(compiled, buffers)
                 compiled = None
