@@ -603,7 +603,7 @@ class Simulator:
         spec = self.spec
         h = spec.step
         chunk = _BLOCK
-        memory: dict[str, list] = {name: [] for name in SERIES}
+        memory: dict[str, _KeptSeries] = {name: _KeptSeries() for name in SERIES}
         bar = None
         if progress is True:
             from tqdm import tqdm
@@ -914,8 +914,6 @@ class Simulator:
         j = 0
         stop = count if bad_sample < 0 else bad_sample
         given_back = -1  # a step the compiled loop gave back (the general path takes it)
-        twists, accelerations = ship.twist, ship.acceleration
-        done, due = int(LoopStatus.DONE), int(LoopStatus.MECHANISM_DUE)
         try:
             while j < count:
                 if j < stop and compiled is None and j != given_back:
@@ -923,44 +921,43 @@ class Simulator:
                                                       samples[samples >= j])  # fmt: skip
                     if compiled is not None:
                         law_inputs = compiled.inputs
-                        # what each interval reads, looked up once per set of bundles (a
-                        # general step before a set may have changed the simulator's parts)
-                        law, plant, arguments = compiled.law, compiled.plant, compiled.arguments
-                        counters, mechanism = plant.counters, plant.mechanism
-                        mass_and_bias, tree = self.dynamics.tree_mass_and_bias, self.dynamics.tree
-                        mechanism_steps = self._mechanism_steps
-                        # new bundle objects: their first call is typed by the dispatcher,
-                        # which checks every argument (and compiles if a type differs); the
-                        # entry point (no checks) serves only the later calls on these same
-                        # objects
-                        interval = law.interval
-                        self._interval_entry = None
+                    # new bundle objects: their first call is typed by the dispatcher, which
+                    # checks every argument (and compiles if a type differs); the entry point
+                    # (no checks) serves only the later calls on these same objects
+                    self._interval_entry = None
                 if j >= stop or compiled is None or j == given_back:
                     pushed = self._emit_rows(rows, pushed, k, block, ship_qs, sink)
                     self._general_step(block, j, ahead, buffers, events, sink)
                     j += 1
                     continue
-                evaluate = bool(counters[0] >= mechanism_steps or mechanism[MECH_VALID] < 0.5)
+                law, plant = compiled.law, compiled.plant
+                evaluate = bool(
+                    plant.counters[0] >= self._mechanism_steps
+                    or plant.mechanism[MECH_VALID] < 0.5
+                )
                 if evaluate:
-                    mass, bias = mass_and_bias(
-                        plant.rotation, plant.translation, plant.xi, ship_qs[j], twists[j],
-                        accelerations[j],
+                    mass, bias = self.dynamics.tree_mass_and_bias(
+                        plant.rotation, plant.translation, plant.xi, ship_qs[j], ship.twist[j],
+                        ship.acceleration[j],
                     )  # fmt: skip
                     plant.mass[...] = mass
                     plant.bias[...] = bias
-                    plant.g_map[...] = tree.G
+                    plant.g_map[...] = self.dynamics.tree.G
                 started = j
-                status, j, k = interval(
-                    *arguments, j, stop, block, k, evaluate, self._supply, self.controller_period,
+                interval = self._interval_entry
+                if interval is None or interval[0] is not law.interval:
+                    interval = (law.interval, law.interval)
+                status, j, k = interval[1](
+                    *compiled.arguments, j, stop, block, k, evaluate, self._supply,
+                    self.controller_period,
                 )  # fmt: skip
                 self.compiled_steps += j - started
-                if self._interval_entry is None:  # (compiled or loaded now: its entry point)
+                if interval[1] is law.interval:  # (compiled or loaded now: its entry point)
                     self._interval_entry = (law.interval, _entry_point(law.interval))
-                    interval = self._interval_entry[1]
-                self._time_now = times[j] if j < count else times[-1]
+                self._time_now = times[min(j, count - 1)]
                 if callback is not None and j > 0:
                     callback(times[j - 1] + h)
-                if status == done or status == due:
+                if status == LoopStatus.DONE or status == LoopStatus.MECHANISM_DUE:
                     continue
                 self._compiled_sync(compiled, buffers)
                 compiled = None
@@ -1009,7 +1006,7 @@ class Simulator:
             writer.append_rows(columns, stop - start)
         if memory is not None:
             for name, values in columns.items():
-                memory[name].extend(values.tolist() if values.ndim == 1 else values)
+                memory[name].extend_rows(values)
         return stop
 
     def _finish(
@@ -1581,6 +1578,52 @@ def _entry_point(kernel: Any) -> Any:
     if len(signatures) != 1:
         return kernel
     return kernel.overloads[signatures[0]].entry_point
+
+
+class _KeptSeries:
+    """One output series kept in memory: values appended one at a time (a general step's
+    sample) and blocks of rows (the compiled loop's), joined once at the run's end. A block's
+    rows are copied as one array, not kept as a view per row (a thousand rows of fourteen
+    series cost 1-2 ms of views a block, on a loop of about 60 ms a block)."""
+
+    __slots__ = ("_count", "_parts", "_values")
+
+    def __init__(self) -> None:
+        self._parts: list[np.ndarray] = []  # joined blocks, in order
+        self._values: list = []  # the values appended since the last block
+        self._count = 0
+
+    def append(self, value) -> None:
+        """One sample's value (a float, or a row of the series' width; kept as given)."""
+        self._values.append(value)
+        self._count += 1
+
+    def extend_rows(self, rows: np.ndarray) -> None:
+        """A block of samples (first axis: the samples), copied."""
+        self._join_values()
+        self._parts.append(np.array(rows, dtype=float))
+        self._count += rows.shape[0]
+
+    def _join_values(self) -> None:
+        if self._values:
+            self._parts.append(np.asarray(self._values, dtype=float))
+            self._values = []
+
+    def __len__(self) -> int:
+        return self._count
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        """The samples as one float array (shape (n,) or (n, width); (0,) when empty)."""
+        self._join_values()
+        if not self._parts:
+            return np.zeros(0, dtype=dtype or float)
+        if len(self._parts) > 1:
+            self._parts = [np.concatenate(self._parts)]
+        joined = self._parts[0]
+        return joined if dtype is None else joined.astype(dtype, copy=False)
+
+    def __getitem__(self, index):
+        return np.asarray(self)[index]
 
 
 class _SampleStates:

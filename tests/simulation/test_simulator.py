@@ -207,6 +207,11 @@ class _MotionTurningNaN:
         block.twist[np.asarray(times) >= self.t_bad] = np.nan
         return block
 
+    def sample_steps(self, first, count, step):  # (the loop's blocks: ShipMotion's grid)
+        block = self.motion.sample_steps(first, count, step)
+        block.twist[block.time >= self.t_bad] = np.nan
+        return block
+
 
 @pytest.mark.parametrize("sensor", [{}, {"sample_rate": 200.0, "position_noise": 1e-3}])
 def test_a_non_finite_ship_motion_stops_the_run_at_that_sample(tmp_path, sensor):
