@@ -206,6 +206,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from stewart_pin.compiled_entry import entry_point
 from stewart_pin.dynamics import StewartDynamics, payload_parameters
 from stewart_pin.errors import ControllerError, SingularityError
 from stewart_pin.hydraulics.design_model import DesignModel
@@ -918,23 +919,33 @@ class AdaptiveRobustController(BaseController):
         matrices, vectors = np.zeros((n, 5, 6, 6)), np.zeros((n, 4, 6))
         rows, ok = np.zeros((n, K.TERMS_SIZE)), np.zeros(n, dtype=bool)
         dynamics = self.dynamics
-        tree = dynamics.tree
+        tree, tree_terms, blocks = dynamics.tree, dynamics.tree_terms, dynamics.blocks
+        valid, ship_start = measured.valid, self._ship_start
+        rotations_ship, positions_ship = measured.rotation, measured.position
+        twists_ship, accelerations_ship = measured.twist, measured.acceleration
+        rotations, translations = references.rotations, references.translations
+        twists = references.twists
+        # the first knot through the dispatcher (it types the arguments), the others through
+        # its entry point: every knot's arguments are of the same types (the same buffers,
+        # rows of the same arrays)
+        knot = K.model_terms_knot_ahead
         for k, j in enumerate(knot_samples):
             knot_at[j] = k
-            if not measured.valid[j]:
+            if not valid[j]:
                 continue
-            rotation_ship, position_ship = measured.rotation[j], measured.position[j]
-            acceleration_ship = measured.acceleration[j]
-            mass, coriolis, gravity, with_ship = dynamics.tree_terms(
-                references.rotations[j], references.translations[j], references.twists[j],
-                pin.SE3ToXYZQUAT(pin.SE3(rotation_ship, position_ship)), measured.twist[j],
-                acceleration_ship, False,
+            acceleration_ship = accelerations_ship[j]
+            mass, coriolis, gravity, with_ship = tree_terms(
+                rotations[j], translations[j], twists[j],
+                pin.SE3ToXYZQUAT(pin.SE3(rotations_ship[j], positions_ship[j])),
+                twists_ship[j], acceleration_ship, False,
             )  # fmt: skip
-            ok[k] = K.model_terms_knot_ahead(
+            ok[k] = knot(
                 tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel,
-                tree.jacobian, tree.jacobian_dot, dynamics.blocks, self._ship_start,
-                acceleration_ship, matrices[k], vectors[k], rows[k],
+                tree.jacobian, tree.jacobian_dot, blocks, ship_start, acceleration_ship,
+                matrices[k], vectors[k], rows[k],
             )  # fmt: skip
+            if knot is K.model_terms_knot_ahead:
+                knot = entry_point(knot)
         return K.ArcBlock(knot_at, matrices, vectors, rows, ok)
 
     def _sync_compiled(self, state: K.ArcState) -> None:

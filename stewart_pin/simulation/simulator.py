@@ -96,6 +96,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._kinematics_kernels import legs_kernel
+from ..compiled_entry import entry_point as _entry_point
 from ..dynamics import StewartDynamics
 from ..errors import (
     DynamicsError,
@@ -1561,23 +1562,6 @@ def _blas_limited(threads: int | None):
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=threads)
-
-
-def _entry_point(kernel: Any) -> Any:
-    """The compiled entry point of a kernel compiled for one signature, else the kernel.
-
-    The compiler's dispatcher types every argument at each call: for the compiled
-    loop's bundles as named tuples (about a hundred arrays) that cost ~50 us a call, more than
-    the interval's arithmetic (measured: 75 us through the dispatcher, 22 us through the entry
-    point, which unboxes the arguments by the types it was compiled for, checking only the
-    arrays' item sizes; the bundles are now packed, :mod:`stewart_pin.packed`, about 30 arrays).
-    So the loop calls it only with bundle objects the dispatcher has typed: the first call on
-    each new set of bundles goes through the dispatcher, the entry point serves the later
-    calls on the same objects (their arrays written in place)."""
-    signatures = getattr(kernel, "signatures", ())
-    if len(signatures) != 1:
-        return kernel
-    return kernel.overloads[signatures[0]].entry_point
 
 
 class _KeptSeries:
