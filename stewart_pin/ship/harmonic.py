@@ -14,6 +14,7 @@ all analytic. ``SineMotion`` is the user-facing form for a few sines,
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -163,12 +164,26 @@ class HarmonicMotion(ShipMotion):
 
     def _grid_basis(self, count: int, step: float) -> np.ndarray:
         """``[cos(w tau), sin(w tau)]`` (count, 2m) of the offsets ``tau_j = j step`` (the
-        last grid's, kept)."""
+        last grid's, kept). Built from two small tables, ``j = a n + b`` with ``n`` about
+        ``sqrt(count)``: ``cos(w (a n + b) step) = cos(w a n step) cos(w b step) - sin sin``
+        (and the sine's), so (count / n + n) m cosines and sines instead of count m (measured:
+        4.4 ms against 9-12 ms for a 2000-step block of 200 components); the products add a
+        rounding of a few eps to each entry, within the grid's tested bound."""
         kept = self.__dict__.get("_basis")
         if kept is not None and kept[0] == (count, step):
             return kept[1]
-        arg = (np.arange(count) * step)[:, None] * self.omegas[None, :]
-        basis = np.concatenate([np.cos(arg), np.sin(arg)], axis=1)
+        w = self.omegas
+        m = w.shape[0]
+        inner = max(1, math.isqrt(count))
+        outer = -(-count // inner)
+        arg_inner = (np.arange(inner) * step)[:, None] * w[None, :]  # (inner, m)
+        arg_outer = (np.arange(outer) * (inner * step))[:, None] * w[None, :]  # (outer, m)
+        c_in, s_in = np.cos(arg_inner)[None], np.sin(arg_inner)[None]
+        c_out, s_out = np.cos(arg_outer)[:, None], np.sin(arg_outer)[:, None]
+        basis = np.empty((outer, inner, 2 * m))
+        np.subtract(c_out * c_in, s_out * s_in, out=basis[:, :, :m])
+        np.add(s_out * c_in, c_out * s_in, out=basis[:, :, m:])
+        basis = basis.reshape(outer * inner, 2 * m)[:count]
         self._basis = ((count, step), basis)
         return basis
 
