@@ -18,7 +18,7 @@ from stewart_helpers import random_platform_state, random_pose, random_ship_stat
 
 from stewart_pin.dynamics import StewartDynamics, payload_parameters
 from stewart_pin.errors import NonFiniteError
-from stewart_pin.model import StewartModel
+from stewart_pin.model import StewartModel, TreeBuffers
 from stewart_pin.params import PayloadParams, PlatformParams
 from stewart_pin.properties import (
     check_properties,
@@ -53,6 +53,29 @@ def test_compiled_tree_map_equals_numpy_reference(paper_model):
         np.testing.assert_allclose(fast.G_dot, g_dot, atol=1e-13)
         # quaternions may differ in sign only; compare the configurations as placements
         np.testing.assert_allclose(fast.q[:25], q[:25], atol=1e-14)
+
+
+def test_a_models_packed_tree_buffers_fill_as_bare_buffers_do(paper_model):
+    """The model's buffers (packed with its constants: one compiled call on ten arrays) and
+    bare ones (the twenty-nine-argument call) run the same arithmetic: equal bit for bit,
+    refill after refill, the ship's rows included."""
+    rng = np.random.default_rng(13)
+    packed = paper_model.create_tree_buffers()
+    names = ("q", "G", "G_dot", "v_rel", "drift", "v_full", "a_full", "a_ship_only", "vectors",
+             "lengths", "units", "arms", "jacobian", "jacobian_dot")  # fmt: skip
+    for _ in range(5):
+        state, ship = random_platform_state(rng), random_ship_state(rng)
+        bare = TreeBuffers(paper_model.model.nq, paper_model.model.nv)
+        args = (
+            state.pose_platform_in_ship.rotation, state.pose_platform_in_ship.translation,
+            state.twist.vector, pin.SE3ToXYZQUAT(ship.pose_ship_in_world),
+            ship.twist_ship_in_ship.vector, ship.acceleration_ship_in_ship.vector,
+        )  # fmt: skip
+        assert paper_model.fill_tree(packed, *args) is packed
+        paper_model.fill_tree(bare, *args)
+        assert packed.packed is not None and bare.packed is None
+        for name in names:
+            np.testing.assert_array_equal(getattr(packed, name), getattr(bare, name), name)
 
 
 def test_g_dot_against_finite_differences(paper_model):
