@@ -14,7 +14,6 @@ from .small_linalg import cross
 
 __all__ = [
     "reference_block_kernel",
-    "reference_into",
     "reference_kernel",
 ]
 
