@@ -88,8 +88,9 @@ class HarmonicParams(MotionParams):
                 )
 
 
-# a grid of fewer instants x components than this is summed directly (the basis's product
-# and its bookkeeping cost more than the few cosines it saves)
+# a grid of fewer instants x components than this (one or two sines over a 2000-step block)
+# is summed directly: there the basis saves nothing measurable (about 0.1 ms a block either
+# way), and the direct sum keeps such runs (the paper's roll sine) bit for bit as they were
 _GRID_MIN_PRODUCTS = 4096
 
 
