@@ -143,7 +143,7 @@ class HarmonicMotion(ShipMotion):
         ``tau_j = j step``, from a basis of the grid's offsets: each component is
         ``A cos(w tau_j + phi')`` with the phase ``phi' = phi + w t0`` of the grid's start, so
         ``cos(w tau)`` and ``sin(w tau)`` (count, m) are computed once per grid shape and
-        kept, and a grid costs 6 m cosines and sines and one (count, 2m) x (2m, 18) product
+        kept, and a grid costs 6 m cosines and sines and two (count, m) x (m, 18) products
         instead of 2 count m of them (the loop's 2000-step block of a 200-component sea: about
         a tenth of the time). It differs from :meth:`_coordinates` by rounding only: both
         round the phase ``w t + phi`` to a few ulps of ``|w t|`` (tested against it)."""
@@ -160,7 +160,9 @@ class HarmonicMotion(ShipMotion):
         weights[:m, 0:6], weights[m:, 0:6] = ac.T, -as_.T
         weights[:m, 6:12], weights[m:, 6:12] = -(as_ * w).T, -(ac * w).T
         weights[:m, 12:18], weights[m:, 12:18] = -(ac * w**2).T, (as_ * w**2).T
-        out = basis @ weights
+        # (two products of depth m, not one of depth 2m: OpenBLAS's threads split the deeper
+        # product's sums differently, and a run's results must not depend on the BLAS pool)
+        out = basis[:, :m] @ weights[:m] + basis[:, m:] @ weights[m:]
         return out[:, 0:6], out[:, 6:12], out[:, 12:18]
 
     def _grid_basis(self, count: int, step: float) -> np.ndarray:
