@@ -14,6 +14,7 @@ all analytic. ``SineMotion`` is the user-facing form for a few sines,
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -87,6 +88,12 @@ class HarmonicParams(MotionParams):
                 )
 
 
+# a grid of fewer instants x components than this (one or two sines over a 2000-step block)
+# is summed directly: there the basis saves nothing measurable (about 0.1 ms a block either
+# way), and the direct sum keeps such runs (the paper's roll sine) bit for bit as they were
+_GRID_MIN_PRODUCTS = 4096
+
+
 class HarmonicMotion(ShipMotion):
     """Six coordinates as sums of cosines (analytic derivatives)."""
 
@@ -130,6 +137,58 @@ class HarmonicMotion(ShipMotion):
         s1 = sin_wt @ (ac * w).T + cos_wt @ (as_ * w).T  # sum A w sin(wt + phi)
         c2 = cos_wt @ (ac * w**2).T - sin_wt @ (as_ * w**2).T
         return c, -s1, -c2
+
+    def _coordinates_steps(self, first: int, count: int, step: float, times: np.ndarray):
+        """:meth:`_coordinates` on the grid ``t_j = t0 + tau_j``, ``t0 = first step``,
+        ``tau_j = j step``, from a basis of the grid's offsets: each component is
+        ``A cos(w tau_j + phi')`` with the phase ``phi' = phi + w t0`` of the grid's start, so
+        ``cos(w tau)`` and ``sin(w tau)`` (count, m) are computed once per grid shape and
+        kept, and a grid costs 6 m cosines and sines and two (count, m) x (m, 18) products
+        instead of 2 count m of them (the loop's 2000-step block of a 200-component sea: about
+        a tenth of the time). It differs from :meth:`_coordinates` by rounding only: both
+        round the phase ``w t + phi`` to a few ulps of ``|w t|`` (tested against it)."""
+        m = self.omegas.shape[0]
+        if count * m < _GRID_MIN_PRODUCTS:  # (a small grid: the direct sum costs less)
+            return self._coordinates(times)
+        basis = self._grid_basis(count, step)
+        w = self.omegas
+        phase = self.phases + w * (first * step)  # (6, m) phases at the grid's start
+        ac, as_ = self.amplitudes * np.cos(phase), self.amplitudes * np.sin(phase)
+        # the basis [C, S] = [cos(w tau), sin(w tau)] times the weights: q = C ac - S as,
+        # q' = -(C as + S ac) w, q'' = -(C ac - S as) w^2
+        weights = np.empty((2 * m, 18))
+        weights[:m, 0:6], weights[m:, 0:6] = ac.T, -as_.T
+        weights[:m, 6:12], weights[m:, 6:12] = -(as_ * w).T, -(ac * w).T
+        weights[:m, 12:18], weights[m:, 12:18] = -(ac * w**2).T, (as_ * w**2).T
+        # (two products of depth m, not one of depth 2m: OpenBLAS's threads split the deeper
+        # product's sums differently, and a run's results must not depend on the BLAS pool)
+        out = basis[:, :m] @ weights[:m] + basis[:, m:] @ weights[m:]
+        return out[:, 0:6], out[:, 6:12], out[:, 12:18]
+
+    def _grid_basis(self, count: int, step: float) -> np.ndarray:
+        """``[cos(w tau), sin(w tau)]`` (count, 2m) of the offsets ``tau_j = j step`` (the
+        last grid's, kept). Built from two small tables, ``j = a n + b`` with ``n`` about
+        ``sqrt(count)``: ``cos(w (a n + b) step) = cos(w a n step) cos(w b step) - sin sin``
+        (and the sine's), so (count / n + n) m cosines and sines instead of count m (measured:
+        4.4 ms against 9-12 ms for a 2000-step block of 200 components); the products add a
+        rounding of a few eps to each entry, within the grid's tested bound."""
+        kept = self.__dict__.get("_basis")
+        if kept is not None and kept[0] == (count, step):
+            return kept[1]
+        w = self.omegas
+        m = w.shape[0]
+        inner = max(1, math.isqrt(count))
+        outer = -(-count // inner)
+        arg_inner = (np.arange(inner) * step)[:, None] * w[None, :]  # (inner, m)
+        arg_outer = (np.arange(outer) * (inner * step))[:, None] * w[None, :]  # (outer, m)
+        c_in, s_in = np.cos(arg_inner)[None], np.sin(arg_inner)[None]
+        c_out, s_out = np.cos(arg_outer)[:, None], np.sin(arg_outer)[:, None]
+        basis = np.empty((outer, inner, 2 * m))
+        np.subtract(c_out * c_in, s_out * s_in, out=basis[:, :, :m])
+        np.add(s_out * c_in, c_out * s_in, out=basis[:, :, m:])
+        basis = basis.reshape(outer * inner, 2 * m)[:count]
+        self._basis = ((count, step), basis)
+        return basis
 
     @classmethod
     def from_params(cls, params: HarmonicParams) -> HarmonicMotion:

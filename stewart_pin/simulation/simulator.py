@@ -103,6 +103,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._kinematics_kernels import legs_kernel
+from ..compiled_entry import entry_point as _entry_point
 from ..dynamics import StewartDynamics
 from ..errors import (
     DynamicsError,
@@ -616,7 +617,7 @@ class Simulator:
         spec = self.spec
         h = spec.step
         chunk = _BLOCK
-        memory: dict[str, list] = {name: [] for name in SERIES}
+        memory: dict[str, _KeptSeries] = {name: _KeptSeries() for name in SERIES}
         bar = None
         if progress is True:
             from tqdm import tqdm
@@ -687,8 +688,8 @@ class Simulator:
         configurations, and what is exogenous to the plant computed ahead (the references of a
         perfect sensor, or the readings of a real one; see ``block_ahead``)."""
         h = self.spec.step
-        times_array = (block + np.arange(count)) * h
-        ship = self.motion.sample(times_array)
+        ship = self.motion.sample_steps(block, count, h)  # (a harmonic sea: from its basis)
+        times_array = ship.time
         bad_sample = _first_non_finite(ship)  # (the states are then built unchecked)
         times = times_array.tolist()  # (Python floats: cheaper scalar arithmetic)
         ship_qs = np.concatenate([ship.position, _quaternions(ship.rotation)], axis=1)
@@ -1098,7 +1099,7 @@ class Simulator:
             writer.append_rows(columns, stop - start)
         if memory is not None:
             for name, values in columns.items():
-                memory[name].extend(values.tolist() if values.ndim == 1 else values)
+                memory[name].extend_rows(values)
         return stop
 
     def _finish(
@@ -1672,21 +1673,50 @@ def _blas_limited(threads: int | None):
     return threadpool_limits(limits=threads)
 
 
-def _entry_point(kernel: Any) -> Any:
-    """The compiled entry point of a kernel compiled for one signature, else the kernel.
+class _KeptSeries:
+    """One output series kept in memory: values appended one at a time (a general step's
+    sample) and blocks of rows (the compiled loop's), joined once at the run's end. A block's
+    rows are copied as one array, not kept as a view per row (a thousand rows of fourteen
+    series cost 1-2 ms of views a block, on a loop of about 60 ms a block)."""
 
-    The compiler's dispatcher types every argument at each call: for the compiled
-    loop's bundles as named tuples (about a hundred arrays) that cost ~50 us a call, more than
-    the interval's arithmetic (measured: 75 us through the dispatcher, 22 us through the entry
-    point, which unboxes the arguments by the types it was compiled for, checking only the
-    arrays' item sizes; the bundles are now packed, :mod:`stewart_pin.packed`, about 30 arrays).
-    So the loop calls it only with bundle objects the dispatcher has typed: the first call on
-    each new set of bundles goes through the dispatcher, the entry point serves the later
-    calls on the same objects (their arrays written in place)."""
-    signatures = getattr(kernel, "signatures", ())
-    if len(signatures) != 1:
-        return kernel
-    return kernel.overloads[signatures[0]].entry_point
+    __slots__ = ("_count", "_parts", "_values")
+
+    def __init__(self) -> None:
+        self._parts: list[np.ndarray] = []  # joined blocks, in order
+        self._values: list = []  # the values appended since the last block
+        self._count = 0
+
+    def append(self, value) -> None:
+        """One sample's value (a float, or a row of the series' width; kept as given)."""
+        self._values.append(value)
+        self._count += 1
+
+    def extend_rows(self, rows: np.ndarray) -> None:
+        """A block of samples (first axis: the samples), copied."""
+        self._join_values()
+        self._parts.append(np.array(rows, dtype=float))
+        self._count += rows.shape[0]
+
+    def _join_values(self) -> None:
+        if self._values:
+            self._parts.append(np.asarray(self._values, dtype=float))
+            self._values = []
+
+    def __len__(self) -> int:
+        return self._count
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        """The samples as one float array (shape (n,) or (n, width); (0,) when empty)."""
+        self._join_values()
+        if not self._parts:
+            return np.zeros(0, dtype=dtype or float)
+        if len(self._parts) > 1:
+            self._parts = [np.concatenate(self._parts)]
+        joined = self._parts[0]
+        return joined if dtype is None else joined.astype(dtype, copy=False)
+
+    def __getitem__(self, index):
+        return np.asarray(self)[index]
 
 
 class _SampleStates:
