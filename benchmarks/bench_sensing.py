@@ -8,13 +8,19 @@ four scenarios and the MSS supply vessel in a head sea; the issue-16 targets che
 
 Writes the table (markdown) to ``--out`` (default ``benchmarks/sensing_results.md``) and the
 raw figures to the same name with ``.json``, row by row (a stopped run keeps what it did).
+With ``--merge`` the rows run replace the rows of the same case (scenario, controller, sensor,
+estimator) in the files already there and the others stay: the table's header then lists each
+command with the rows it gave (each row keeps the command that ran it; a row from before the
+rows carried their command is counted as "an earlier run").
 
 Columns: residual RMS after the transient (Z mm, Rx and Ry deg); the tracking part of the leg
 errors (largest amplitude over the six legs: legs against the reference they were given); the
 sensing part of the residual (RMS, Z mm and Rx deg); the estimator's own roll error (RMS,
 deg); the largest valve current (% of rated); the valve currents' high-frequency RMS (minus a
 0.2 s moving average, mA: what chatters); the compensation ratio in heave and pitch
-(``1 - residual / ship motion``, amplitudes).
+(``1 - residual / ship motion``, amplitudes); the estimator's confidence gate's heave and
+pitch gains at the end of the run (``WaveKalmanEstimator.confidence``, 1: the estimate passed
+whole, 0: that coordinate's compensation held at its mean; all six in the JSON).
 """
 
 from __future__ import annotations
@@ -90,8 +96,10 @@ def run_case(scenario, controller, preset, estimator, scale):
     sensor = {} if preset == "perfect" else {"preset": preset, "seed": 1}
     spec = spec.replace(sensor=sensor, estimator={} if estimator else {"name": "none"})
     start = time.perf_counter()
-    result = build_simulator(spec).run()
+    simulator = build_simulator(spec)
+    result = simulator.run()
     wall = time.perf_counter() - start
+    gate = getattr(simulator.estimator, "confidence", None)
     m, s = result.metrics, result.series
     window = m.window_start
     keep = s["time"] >= window
@@ -110,6 +118,7 @@ def run_case(scenario, controller, preset, estimator, scale):
         "carried_rms": dict(zip(("X", "Y", "Z", "Rx", "Ry", "Rz"), carried.tolist(), strict=True)),
         "valve_max": max(m.valve_usage),
         "hf_current_rms_mA": _high_frequency_rms(s["time"], s["currents"], window),
+        "confidence_end": None if gate is None else np.asarray(gate, dtype=float).tolist(),
     }  # fmt: skip
     if preset != "perfect":
         row["roll_accuracy_deg"] = math.degrees(
@@ -130,12 +139,57 @@ def _estimator_label(row) -> str:
     return "on" if row["estimator"] else "off"
 
 
+def _gate(row) -> str:
+    gains = row.get("confidence_end")
+    if gains is None:
+        return "-"
+    return f"{gains[2]:.2f} / {gains[4]:.2f}"
+
+
+_EARLIER = "an earlier run"
+
+
+def _key(row) -> tuple:
+    return row["scenario"], row["controller"], row["sensor"], bool(row["estimator"])
+
+
+def _order(row) -> tuple:
+    """Scenario, controller, then perfect first and each preset with the estimator before
+    without: the full run's order."""
+    scenario, controller, sensor, estimator = _key(row)
+    return (
+        SCENARIOS.index(scenario) if scenario in SCENARIOS else len(SCENARIOS),
+        CONTROLLERS.index(controller) if controller in CONTROLLERS else len(CONTROLLERS),
+        sensor != "perfect", sensor, not estimator,
+    )  # fmt: skip
+
+
+def merged(old_rows, new_rows) -> list:
+    """``old_rows`` with each of ``new_rows`` in place of the old row of its case (or added),
+    in the full run's order."""
+    rows = {_key(r): r for r in old_rows}
+    rows.update((_key(r), r) for r in new_rows)
+    return sorted(rows.values(), key=_order)
+
+
+def header(rows) -> str:
+    """Each command that gave rows, with how many (in the order first met)."""
+    counts: dict[str, int] = {}
+    for r in rows:
+        command = r.get("command", _EARLIER)
+        counts[command] = counts.get(command, 0) + 1
+    if len(counts) == 1:
+        return f"Command: `{next(iter(counts))}`"
+    parts = [f"{n} rows from " + (c if c == _EARLIER else f"`{c}`") for c, n in counts.items()]
+    return "Rows from several runs: " + "; ".join(parts)
+
+
 def table(rows) -> str:
     lines = [
         "| scenario | controller | sensor | estimator | Z [mm] | Rx [deg] | Ry [deg] | legs, "
         "tracking [mm] | sensing Z [mm] | sensing Rx [deg] | estimator Rx [deg] | valves [%] | "
-        "HF current [mA] | ratio Z | ratio Ry |",
-        "| --- " * 15 + "|",
+        "HF current [mA] | ratio Z | ratio Ry | gate Z / Ry |",
+        "| --- " * 16 + "|",
     ]
     for r in rows:
         sens, est, res, ratio = r["sensing_rms"], r["estimate_error_rms"], r["residual_rms"], r[
@@ -145,7 +199,8 @@ def table(rows) -> str:
             f"{_estimator_label(r)} | {_fmt(res['Z'])} | {_fmt(res['Rx'])} | "
             f"{_fmt(res['Ry'])} | {_fmt(r['tracking_leg_amp_mm'])} | {_fmt(sens.get('Z'))} | "
             f"{_fmt(sens.get('Rx'))} | {_fmt(est.get('Rx'))} | {100 * r['valve_max']:.0f} | "
-            f"{_fmt(r['hf_current_rms_mA'])} | {_fmt(ratio['Z'])} | {_fmt(ratio['Ry'])} |"
+            f"{_fmt(r['hf_current_rms_mA'])} | {_fmt(ratio['Z'])} | {_fmt(ratio['Ry'])} | "
+            f"{_gate(r)} |"
         )
     return "\n".join(lines)
 
@@ -202,7 +257,13 @@ def main(argv=None) -> int:
                              "head sea 60 s)")  # fmt: skip
     parser.add_argument("--no-raw", action="store_true", help="skip the presets without estimator")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "sensing_results.md")
+    parser.add_argument(
+        "--merge", action="store_true", help="replace the same cases' rows in --out's files"
+    )
     args = parser.parse_args(argv)
+    old = []
+    if args.merge and args.out.with_suffix(".json").exists():
+        old = json.loads(args.out.with_suffix(".json").read_text())
     rows = []
     cases = [("perfect", True)]
     for preset in args.presets:
@@ -214,6 +275,7 @@ def main(argv=None) -> int:
         for controller in args.controllers:
             for preset, estimator in cases:
                 row = run_case(scenario, controller, preset, estimator, args.duration_scale)
+                row["command"] = command
                 rows.append(row)
                 print(
                     f"{scenario} {controller} {preset} est={'on' if row['estimator'] else 'off'}: "
@@ -221,9 +283,10 @@ def main(argv=None) -> int:
                     f" mm, valves {100 * row['valve_max']:.0f} % ({row['wall_s']:.1f} s)",
                     flush=True,
                 )
-                text = f"Command: `{command}`\n\n{table(rows)}\n\nTargets:\n{targets(rows)}\n"
+                every = merged(old, rows) if args.merge else rows
+                text = f"{header(every)}\n\n{table(every)}\n\nTargets:\n{targets(every)}\n"
                 atomic_write_text(args.out, text)
-                atomic_write_text(args.out.with_suffix(".json"), json.dumps(rows, indent=1))
+                atomic_write_text(args.out.with_suffix(".json"), json.dumps(every, indent=1))
     print(table(rows))
     print("\nTargets:\n" + targets(rows))
     return 0
