@@ -13,7 +13,15 @@ import numpy as np
 from numba import njit
 
 from ._kinematics_kernels import legs_into
-from .packed import FloatArray1, FloatArray2, FloatArray3, IntArray2, Packed, unpack
+from .packed import (
+    FloatArray1,
+    FloatArray2,
+    FloatArray3,
+    IntArray2,
+    Packed,
+    ReadOnlyFloatArray2,
+    unpack,
+)
 from .small_linalg import cross, inv3, matmul_into, quaternion_xyzw
 
 __all__ = [
@@ -201,8 +209,9 @@ class TreeMapBundle(NamedTuple):
     :class:`stewart_pin.model.TreeBuffers`), packed in one :class:`~stewart_pin.packed.Packed`:
     the fields of :func:`tree_map_into` but its per-call inputs."""
 
-    base: FloatArray2  # (6, 3) base hinges in the ship [m]
-    top: FloatArray2  # (6, 3) platform hinges in the platform [m]
+    # (read-only in the kernel, as the plant's PlantConstants: one compiled legs_into)
+    base: ReadOnlyFloatArray2  # (6, 3) base hinges in the ship [m]
+    top: ReadOnlyFloatArray2  # (6, 3) platform hinges in the platform [m]
     rotations_leg_base_to_ship: FloatArray3  # (6, 3, 3)
     neutral_lengths: FloatArray1  # (6,) [m]
     leg_q: IntArray2  # (6, 3) the legs' rows of q

@@ -9,9 +9,12 @@ compiling). The rule new kernels follow (README, "Compiled kernels"): a kernel c
 kernels gets C-ordered arrays (``np.ascontiguousarray`` at the entry kernel, once) and no
 constant arguments.
 
-The probe runs in a fresh interpreter (other tests call kernels with other types on purpose):
-``runner.warm_up`` of the run, then the signatures every kernel of the library was compiled or
-loaded for (loaded from numba's cache, so this costs a few seconds once the kernels are cached).
+The probe runs in a fresh interpreter (other tests call kernels with other types on purpose) on
+an empty numba cache: a kernel loaded from the cache does not show the callees compiled inside
+it, so only a cold compile shows their copies (on a warm cache the probe saw 23 kernels where a
+cold one sees 73, and a constant flag's second copy went unseen). One probe serves both tests:
+``runner.warm_up`` of the ideal run, the signatures every kernel of the library was compiled
+for, then the same after a run with a motion sensor (about a minute of compiling, once).
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 _PROBE = """
@@ -30,18 +35,22 @@ from numba.core.registry import CPUDispatcher
 from stewart_pin import runner
 from stewart_pin.simulation import paper_run_spec
 
+def signatures():
+    found = {}
+    for name, module in list(sys.modules.items()):
+        if not name.startswith(("stewart_pin", "controllers")):
+            continue
+        for attr, value in vars(module).items():
+            if isinstance(value, CPUDispatcher) and value.py_func.__module__ == name:
+                found[name + "." + attr] = [[str(t) for t in s] for s in value.signatures]
+    return found
+
 spec = paper_run_spec("roll-sine", sys.argv[1], 10.0)
-if len(sys.argv) > 2:  # a motion sensor (the MRU model and the Kalman estimator)
-    spec = spec.replace(sensor={"preset": sys.argv[2]})
 runner.warm_up(spec)
-copies = {}
-for name, module in list(sys.modules.items()):
-    if not name.startswith(("stewart_pin", "controllers")):
-        continue
-    for attr, value in vars(module).items():
-        if isinstance(value, CPUDispatcher) and value.py_func.__module__ == name:
-            copies[name + "." + attr] = [[str(t) for t in s] for s in value.signatures]
-print(json.dumps(copies))
+ideal = signatures()
+# a motion sensor (the MRU model and the Kalman estimator)
+runner.warm_up(spec.replace(sensor={"preset": sys.argv[2]}))
+print(json.dumps({"ideal": ideal, "sensor": signatures()}))
 """
 
 # Entry kernels that Python calls with two layouts (their callees still compile once) and the
@@ -53,17 +62,22 @@ _KNOWN = {
 }
 
 
-def _compiled(controller: str, *sensor: str) -> dict[str, list[list[str]]]:
+@pytest.fixture(scope="module")
+def compiled(tmp_path_factory) -> dict[str, dict[str, list[list[str]]]]:
+    """The probe's signatures (``"ideal"``, then ``"sensor"``: after the second run too), on
+    an empty numba cache of its own."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
+    env["NUMBA_CACHE_DIR"] = str(tmp_path_factory.mktemp("numba-cache"))
+    env.pop("STEWART_PIN_NUMBA_CACHE_DIR", None)
     out = subprocess.run(
-        [sys.executable, "-c", _PROBE, controller, *sensor],
+        [sys.executable, "-c", _PROBE, "adaptive-robust", "mru-high-grade"],
         capture_output=True,
         text=True,
         check=True,
         cwd=ROOT,
         env=env,
-        timeout=600,
+        timeout=900,
     )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -77,8 +91,8 @@ def _copies(compiled: dict) -> dict:
     }
 
 
-def test_an_adaptive_robust_run_compiles_every_kernel_once():
-    compiled = _compiled("adaptive-robust")
+def test_an_adaptive_robust_run_compiles_every_kernel_once(compiled):
+    compiled = compiled["ideal"]
     assert compiled["controllers._adaptive_robust_kernels.arc_step"], "the probe ran no ARC step"
     assert compiled["stewart_pin.simulation._step.plant_step"], "the probe ran no plant step"
     # the compiled loop (one kernel per mechanism interval) and its parts, once each
@@ -86,16 +100,17 @@ def test_an_adaptive_robust_run_compiles_every_kernel_once():
     copies = _copies(compiled)
     assert not copies, f"kernels compiled more than once in one run: {copies}"
     total = sum(len(signatures) for signatures in compiled.values())
-    # 56 of the library's own now (numba's helpers come on top); the bound leaves room for a
-    # few new kernels, so that a change that adds many (each costs 0.1-2 s of the first run)
-    # is seen and stated (README, "Compiled kernels")
-    assert total <= 70, f"{total} kernel compilations in one run"
+    # 73 of the library's own now, on an empty cache (numba's helpers come on top; the
+    # compiled loop's one-site helpers are inlined and compile nothing of their own); the bound
+    # leaves room for a few new kernels, so that a change that adds many (each costs 0.1-2 s
+    # of the first run) is seen and stated (README, "Compiled kernels")
+    assert total <= 80, f"{total} kernel compilations in one run"
 
 
-def test_a_run_with_a_motion_sensor_compiles_every_kernel_once():
+def test_a_run_with_a_motion_sensor_compiles_every_kernel_once(compiled):
     """The realistic path: the MRU unit, the Kalman estimator and the ship states they build
     (a read-only array where others pass a writable one is another type too)."""
-    compiled = _compiled("adaptive-robust", "mru-high-grade")
+    compiled = compiled["sensor"]
     assert compiled["stewart_pin.ship._motion_kernels.ship_state_kernel"], "no ship state built"
     # (the knots ahead, the compiled loop on the estimator's readings)
     assert compiled["controllers._adaptive_robust_kernels.model_terms_knot_ahead"], "no knots"
