@@ -24,9 +24,12 @@ from stewart_pin.packed import (
     FloatArray3,
     FloatArray4,
     IntArray1,
+    layout_rows,
     unpack,
 )
 from stewart_pin.simulation._step import (
+    LAW_BLOCK_ROW,
+    LAW_CALL_ROW,
     interval_plant_step,
     loop_views,
     measurement_arrays,
@@ -817,20 +820,27 @@ def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
     return True
 
 
+_ARC_STATE_ROW = LAW_CALL_ROW + layout_rows(ArcConstants)
+
+
 @njit(cache=True)
-def arc_interval(packed_loop, ac, st, blk, j0, stop, step0, k, evaluate, supply, dt):
+def arc_interval(block, call, j0, stop, step0, k, evaluate, supply, dt):
     """The compiled loop's steps ``j0 <= j < stop`` of a block (``step0``: the block's first
     step) with the adaptive robust controller (:class:`controllers.base.CompiledLaw`):
     controller samples (:func:`arc_loop_sample`), plant steps
     (:func:`~stewart_pin.simulation._step.interval_plant_step`, the mechanism evaluated at
     ``j0`` with ``evaluate``; the supply pressure of each step from the loop's fault tables,
     its first sample measuring ``supply`` [Pa], the later ones the step's before), output
-    rows from ``k``. Returns ``(LoopStatus, next step, next
-    row)``. ``packed_loop`` is a :class:`~stewart_pin.simulation._step.PackedLoop`, the
-    others the packed :class:`ArcConstants`, :class:`ArcState`, :class:`ArcBlock`
-    (:func:`stewart_pin.packed.pack`): their views are taken here, by name."""
-    loop = loop_views(packed_loop)
-    ac, st, blk = unpack(ArcConstants, ac), unpack(ArcState, st), unpack(ArcBlock, blk)
+    rows from ``k``. Returns ``(LoopStatus, next step, next row)``. ``block`` is the block's
+    packed set (:data:`~stewart_pin.simulation._step.LOOP_BLOCK_BUNDLES`, then an
+    :class:`ArcBlock`), ``call`` the call's
+    (:data:`~stewart_pin.simulation._step.LOOP_CALL_BUNDLES`, then :class:`ArcConstants`
+    and :class:`ArcState`; :func:`stewart_pin.packed.pack` of a tuple): their views are taken
+    here, by name."""
+    loop = loop_views(block, call)
+    ac = unpack(ArcConstants, call, LAW_CALL_ROW)
+    st = unpack(ArcState, call, _ARC_STATE_ROW)
+    blk = unpack(ArcBlock, block, LAW_BLOCK_ROW)
     pc, plant = loop.plant_constants, loop.plant
     j = j0
     while j < stop:

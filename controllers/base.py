@@ -64,15 +64,20 @@ class CompiledLaw(NamedTuple):
     the controller is stepped from Python at every sample, in the same loop.
 
     Attributes:
-        interval: The law's interval kernel (compiled), ``interval(loop, constants, state, block,
-            j0, stop, step0, row, evaluate, supply, dt) -> (status, next step, next row)``:
-            the steps ``j0 <= j < stop`` of a block with this law's samples, composed from
-            the loop's step kernels (:mod:`stewart_pin.simulation._step`: ``loop`` is a
-            :class:`~stewart_pin.simulation._step.PackedLoop`, whose views
-            :func:`~stewart_pin.simulation._step.loop_views` gives; the status a
-            :class:`~stewart_pin.simulation._step.LoopStatus`). ``constants``, ``state`` and
-            ``block`` come packed (:func:`stewart_pin.packed.pack`): the kernel takes their
-            views with :func:`stewart_pin.packed.unpack`. A sample it cannot take (the
+        interval: The law's interval kernel (compiled), ``interval(block, call, j0, stop,
+            step0, row, evaluate, supply, dt) -> (status, next step, next row)``: the steps
+            ``j0 <= j < stop`` of a block with this law's samples, composed from the loop's
+            step kernels (:mod:`stewart_pin.simulation._step`; the status a
+            :class:`~stewart_pin.simulation._step.LoopStatus`). ``block`` and ``call`` are
+            packed sets (:func:`stewart_pin.packed.pack` of a tuple of bundles: four arrays
+            each to unbox a call): ``block`` the block's
+            (:data:`~stewart_pin.simulation._step.LOOP_BLOCK_BUNDLES`, then this law's
+            :attr:`block`), ``call`` the call's
+            (:data:`~stewart_pin.simulation._step.LOOP_CALL_BUNDLES`, then :attr:`constants`
+            and :attr:`state`); :func:`~stewart_pin.simulation._step.loop_views` gives the
+            loop's views, and the kernel takes its own from their first rows
+            (:data:`~stewart_pin.simulation._step.LAW_BLOCK_ROW`, ``LAW_CALL_ROW``)
+            with :func:`stewart_pin.packed.unpack`, by name. A sample it cannot take (the
             supervisor would act, a status of the law) is left untouched, and the status
             says so: the simulator then steps the controller from Python on that sample.
         constants: A NamedTuple of what the law reads only (its fields annotated with the

@@ -11,11 +11,19 @@ named fields (``st.theta_hat``), never positions. The views are C-ordered arrays
 numba types the kernels get elsewhere (float64, int64, bool), so no kernel compiles a second
 copy. :func:`copy_back` writes what a kernel changed back into the arrays a bundle was packed from
 (their owners' own: the controller's ``theta_hat``, the supervisor's, the simulator's state).
+
+A compiled call's bundles go packed as one set (:func:`pack` of a tuple of bundles: their
+layouts one after the other in the same four arrays; a kernel unpacks each from its first row,
+``unpack(Class, packed, row)``, :func:`layout_rows` apart), since even four arrays a bundle
+were 42 arrays for the compiled loop's interval (2.0 us a call through the entry point, against
+0.4 us for its two sets). Every layout row carries its field's tag (a hash of its class's and
+its own name), so a bundle unpacked from a wrong row raises IndexError.
 """
 
 from __future__ import annotations
 
 import typing
+import zlib
 from typing import Annotated, Any, NamedTuple
 
 import numpy as np
@@ -36,6 +44,7 @@ __all__ = [
     "ReadOnlyFloatArray2",
     "copy_back",
     "field_kinds",
+    "layout_rows",
     "pack",
     "unpack",
 ]
@@ -62,9 +71,9 @@ IntArray1 = Annotated[np.ndarray, ArrayKind("int", 1)]
 IntArray2 = Annotated[np.ndarray, ArrayKind("int", 2)]
 BoolArray1 = Annotated[np.ndarray, ArrayKind("bool", 1)]
 
-# the columns of Packed.layout
-_OFFSET, _SHAPE, _LAYOUT_WIDTH = 0, 1, 5
-_MAX_NDIM = _LAYOUT_WIDTH - _SHAPE
+# the columns of Packed.layout: the offset, the shape (0-padded), the field's tag
+_OFFSET, _SHAPE, _TAG, _LAYOUT_WIDTH = 0, 1, 5, 6
+_MAX_NDIM = _TAG - _SHAPE
 
 
 class Packed(NamedTuple):
@@ -73,7 +82,7 @@ class Packed(NamedTuple):
     floats: np.ndarray  # float64: the float arrays' entries (C order) and the float scalars
     ints: np.ndarray  # int64: the int arrays' entries and the int scalars
     bools: np.ndarray  # bool: the bool arrays' entries and the bool scalars
-    layout: np.ndarray  # int64 (fields, 5): per field its offset, then its shape (0-padded)
+    layout: np.ndarray  # int64 (fields, 6): per field its offset, its shape (0-padded), its tag
 
 
 _KINDS: dict[type, tuple[tuple[str, Any], ...]] = {}
@@ -102,6 +111,19 @@ def field_kinds(cls: type) -> tuple[tuple[str, Any], ...]:
     return kinds
 
 
+def _field_tag(cls: type, name: str) -> int:
+    """The tag of field ``name`` of the bundle class ``cls`` in a layout (a CRC-32 of the
+    class's and the field's names): a kernel checks every field's, so a bundle unpacked from
+    another class's rows (a wrong first row in a packed set) raises instead of reading them."""
+    return zlib.crc32(f"{cls.__module__}.{cls.__qualname__}.{name}".encode())
+
+
+def layout_rows(cls: type) -> int:
+    """How many rows of a layout a bundle of class ``cls`` takes (one a field): in a packed
+    set (:func:`pack` of a tuple of bundles) the next bundle's first row is this much further."""
+    return len(field_kinds(cls))
+
+
 def _items(kind: Any) -> str:
     """Which buffer of :class:`Packed` holds a field of this kind."""
     if isinstance(kind, ArrayKind):
@@ -109,63 +131,90 @@ def _items(kind: Any) -> str:
     return {float: "float", int: "int", bool: "bool"}[kind]
 
 
+_LAYOUT_ERROR = "a packed bundle's layout does not fit its class or reaches beyond its buffers"
 _BUFFER = {"float": 0, "int": 1, "bool": 2}  # the buffers' places in Packed
 _DTYPE = {"float": np.float64, "int": np.int64, "bool": np.bool_}
 
 
 def pack(bundle: Any) -> tuple[Packed, Any]:
     """``(packed, views)``: the bundle's values copied into a :class:`Packed`, and a bundle of
-    the same class whose arrays are views into it (scalars as they were). Raises TypeError
-    when a value does not match its field's kind."""
-    cls = type(bundle)
-    kinds = field_kinds(cls)
-    sizes = []
+    the same class whose arrays are views into it (scalars as they were). ``bundle`` may also
+    be a plain tuple of bundles (a packed set: the arrays a compiled call gets, unboxed as
+    four): then their layouts follow each other (the k-th bundle's first row is the sum of
+    :func:`layout_rows` of those before it, where a kernel unpacks it,
+    ``unpack(Class, packed, row)``) and ``views`` is the tuple of their views. Raises
+    TypeError when a value does not match its field's kind."""
+    single = hasattr(type(bundle), "_fields")
+    bundles = (bundle,) if single else tuple(bundle)
+    fields = []  # (class, name, kind, value, size) of every field of every bundle
     counts = dict.fromkeys(_BUFFER, 0)
-    for (name, kind), value in zip(kinds, bundle, strict=True):
-        if isinstance(kind, ArrayKind):
-            array = np.asarray(value)
-            if array.ndim != kind.ndim or array.dtype.kind not in {
-                "float": "f", "int": "iu", "bool": "b"
-            }[kind.items]:  # fmt: skip
-                raise TypeError(
-                    f"{cls.__name__}.{name}: expected a {kind.ndim}-D {kind.items} array, got "
-                    f"{array.ndim}-D {array.dtype}"
-                )
-            size = array.size
-        else:
-            size = 1
-        sizes.append(size)
-        counts[_items(kind)] += size
+    for part in bundles:
+        cls = type(part)
+        if not hasattr(cls, "_fields"):
+            raise TypeError(f"a packed set holds bundles (NamedTuples), not {cls.__name__}")
+        for (name, kind), value in zip(field_kinds(cls), part, strict=True):
+            if isinstance(kind, ArrayKind):
+                value = np.asarray(value)
+                if value.ndim != kind.ndim or value.dtype.kind not in {
+                    "float": "f", "int": "iu", "bool": "b"
+                }[kind.items]:  # fmt: skip
+                    raise TypeError(
+                        f"{cls.__name__}.{name}: expected a {kind.ndim}-D {kind.items} array, "
+                        f"got {value.ndim}-D {value.dtype}"
+                    )
+                size = value.size
+            else:
+                size = 1
+            fields.append((cls, name, kind, value, size))
+            counts[_items(kind)] += size
     buffers = {items: np.empty(n, dtype=_DTYPE[items]) for items, n in counts.items()}
-    layout = np.zeros((len(kinds), _LAYOUT_WIDTH), dtype=np.int64)
-    views = []
+    layout = np.zeros((len(fields), _LAYOUT_WIDTH), dtype=np.int64)
+    values = []
     at = dict.fromkeys(_BUFFER, 0)
-    for k, ((_, kind), value, size) in enumerate(zip(kinds, bundle, sizes, strict=True)):
+    for k, (cls, name, kind, value, size) in enumerate(fields):
         items = _items(kind)
         target, offset = buffers[items], at[items]
         layout[k, _OFFSET] = offset
+        layout[k, _TAG] = _field_tag(cls, name)
         if isinstance(kind, ArrayKind):
-            array = np.asarray(value)
-            layout[k, _SHAPE:_SHAPE + array.ndim] = array.shape
-            view = target[offset:offset + size].reshape(array.shape)
-            view[...] = array
-            views.append(view)
+            layout[k, _SHAPE:_SHAPE + value.ndim] = value.shape
+            view = target[offset:offset + size].reshape(value.shape)
+            view[...] = value
+            values.append(view)
         else:
             target[offset] = value
-            views.append(value)
+            values.append(value)
         at[items] += size
     packed = Packed(buffers["float"], buffers["int"], buffers["bool"], layout)
-    return packed, cls(*views)
+    views, row = [], 0
+    for part in bundles:
+        n = layout_rows(type(part))
+        views.append(type(part)(*values[row:row + n]))
+        row += n
+    return packed, views[0] if single else tuple(views)
 
 
-def unpack(cls: type, packed: Packed) -> Any:
+def unpack(cls: type, packed: Packed, row: int | None = None) -> Any:
     """The bundle of class ``cls`` whose arrays are views into ``packed`` (as :func:`pack`
-    gave); in a kernel, the same from the compiled arrays (no copy)."""
+    gave); in a kernel, the same from the compiled arrays (no copy). ``row``: its first row
+    in the layout of a packed set (without it the layout must be this class's alone). Raises
+    IndexError when the layout's rows are not this class's fields or reach beyond the
+    buffers."""
+    kinds = field_kinds(cls)
+    rows = packed.layout.shape[0]
+    first = 0 if row is None else int(row)
+    if (rows != len(kinds) if row is None else not 0 <= first <= rows - len(kinds)) or (
+        packed.layout.shape[1] != _LAYOUT_WIDTH
+    ):
+        raise IndexError(_LAYOUT_ERROR)
     values = []
-    for k, (_, kind) in enumerate(field_kinds(cls)):
-        offset = int(packed.layout[k, _OFFSET])
+    for k, (name, kind) in enumerate(kinds):
+        entry = packed.layout[first + k]
+        if int(entry[_TAG]) != _field_tag(cls, name):
+            raise IndexError(_LAYOUT_ERROR)
+        offset = int(entry[_OFFSET])
         if isinstance(kind, ArrayKind):
-            shape = tuple(int(d) for d in packed.layout[k, _SHAPE:_SHAPE + kind.ndim])
+            shape = tuple(int(d) for d in entry[_SHAPE:_SHAPE + kind.ndim])
             target = packed[_BUFFER[kind.items]]
             values.append(target[offset:offset + int(np.prod(shape))].reshape(shape))
         else:
@@ -174,7 +223,6 @@ def unpack(cls: type, packed: Packed) -> Any:
 
 
 _ITEM_TYPES = {"float": types.float64, "int": types.int64, "bool": types.boolean}
-_LAYOUT_ERROR = "a packed bundle's layout does not fit its class or reaches beyond its buffers"
 
 
 def _compiled_bundle_type(cls: Any, packed: Any) -> Any:
@@ -203,18 +251,22 @@ def _compiled_bundle_type(cls: Any, packed: Any) -> Any:
 def _type_unpack(context):
     """The compiled :func:`unpack`'s typing (:func:`_compiled_bundle_type`)."""
 
-    def typer(cls, packed):
+    def typer(cls, packed, row=None):
+        if row is not None and not isinstance(row, types.Integer):
+            return None
         return _compiled_bundle_type(cls, packed)
 
     return typer
 
 
+@lower_builtin(unpack, types.NamedTupleClass, types.BaseTuple, types.Integer)
 @lower_builtin(unpack, types.NamedTupleClass, types.BaseTuple)
 def _lower_unpack(context, builder, sig, args):
     """The compiled :func:`unpack`, written straight into the calling kernel (no function of
     its own to compile per bundle class: the generated-code version cost about 1 s of compile
-    per class): one check that the layout has a row per field and that every field lies
-    inside its buffer (else IndexError), then per field its value, an array field as a
+    per class): one check that the layout has a row per field (from the first row given, in
+    a packed set), that every row's tag is its field's (:func:`_field_tag`) and that every
+    field lies inside its buffer (else IndexError), then per field its value, an array field as a
     C-ordered view made as :func:`numba.carray` makes one (the data pointer into the buffer,
     the shape from the layout, C strides, no reference of its own: a sliced view costs two
     atomic reference counts, and a reshaped one a helper call, together more than unboxing the
@@ -227,23 +279,39 @@ def _lower_unpack(context, builder, sig, args):
     ]
     buffers, table = arrays[:3], arrays[3]
     lengths = [builder.extract_value(a.shape, 0) for a in buffers]
-    kinds = [kind for _, kind in field_kinds(bundle_type.instance_class)]
+    named = field_kinds(bundle_type.instance_class)
+    kinds = [kind for _, kind in named]
     intp = context.get_value_type(types.intp)
     zero = intp(0)
+    rows = builder.extract_value(table.shape, 0)
+    if len(args) == 3:  # (a bundle of a packed set, from its first row)
+        first = context.cast(builder, args[2], sig.args[2], types.intp)
+        outside = builder.or_(
+            builder.icmp_signed("<", first, zero),
+            builder.icmp_signed(">", builder.add(first, intp(len(kinds))), rows),
+        )
+    else:
+        first = zero
+        outside = builder.icmp_signed("!=", rows, intp(len(kinds)))
     bad = builder.or_(
-        builder.icmp_signed("!=", builder.extract_value(table.shape, 0), intp(len(kinds))),
+        outside,
         builder.icmp_signed("!=", builder.extract_value(table.shape, 1), intp(_LAYOUT_WIDTH)),
     )
     with cgutils.if_unlikely(builder, bad):
         context.call_conv.return_user_exc(builder, IndexError, (_LAYOUT_ERROR,))
+    base = builder.mul(first, intp(_LAYOUT_WIDTH))
     fields = []
     for k, kind in enumerate(kinds):
         buffer = _BUFFER[_items(kind)]
         ndim = kind.ndim if isinstance(kind, ArrayKind) else 0
-        row = [
-            builder.load(builder.gep(table.data, [intp(k * _LAYOUT_WIDTH + column)]))
-            for column in range(_SHAPE + ndim)
-        ]
+
+        def entry(column, k=k):
+            at = builder.add(base, intp(k * _LAYOUT_WIDTH + column))
+            return builder.load(builder.gep(table.data, [at]))
+
+        row = [entry(column) for column in range(_SHAPE + ndim)]
+        tag = _field_tag(bundle_type.instance_class, named[k][0])
+        bad = builder.or_(bad, builder.icmp_signed("!=", entry(_TAG), intp(tag)))
         offset, shape = row[_OFFSET], row[_SHAPE:]
         size = intp(1)
         for extent in shape:

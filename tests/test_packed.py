@@ -23,6 +23,7 @@ from stewart_pin.packed import (
     ReadOnlyFloatArray2,
     copy_back,
     field_kinds,
+    layout_rows,
     pack,
     unpack,
 )
@@ -243,3 +244,89 @@ def test_read_only_buffers_are_refused_by_a_kernel():
     floats.flags.writeable = False  # (the views would let a kernel write into them)
     with pytest.raises(TypingError):
         _read_and_write(packed._replace(floats=floats))
+
+
+# ------------------------------------------------------------------ packed sets
+_SET_HINGES = np.arange(18.0).reshape(6, 3)
+
+
+def _set() -> tuple:
+    """A packed set's bundles: a :class:`Sample`, a :class:`_Hinges` and another sample."""
+    other = _sample()._replace(vector=np.linspace(-2.0, 3.0, 7), gain=-1.5, every=4)
+    return _sample(), _Hinges(_SET_HINGES.copy(), np.zeros(6)), other
+
+
+_HINGES_ROW = layout_rows(Sample)
+_OTHER_ROW = _HINGES_ROW + layout_rows(_Hinges)
+
+
+@njit
+def _read_the_set(packed):
+    """Each bundle of the set from its first row: the first sample's fold (its first entries
+    changed), the hinges' sums written, the second sample's fold."""
+    first = _read_and_write_at(packed, 0)
+    h = unpack(_Hinges, packed, _HINGES_ROW)
+    for i in range(h.base.shape[0]):
+        h.lengths[i] = h.base[i, 0] + h.base[i, 1] + h.base[i, 2]
+    return first, _read_and_write_at(packed, _OTHER_ROW)
+
+
+@njit
+def _read_and_write_at(packed, row):
+    s = unpack(Sample, packed, row)
+    total = s.gain * s.every + (1.0 if s.enabled else 0.0)
+    for i in range(s.vector.shape[0]):
+        total += (i + 1) * s.vector[i]
+    s.vector[0] = -10.0 - row
+    return total
+
+
+def _vector_fold(sample: Sample) -> float:
+    return sample.gain * sample.every + float(sample.enabled) + float(
+        np.dot(np.arange(1, sample.vector.size + 1), sample.vector)
+    )
+
+
+def test_a_packed_set_holds_its_bundles_in_four_arrays_read_from_each_ones_first_row():
+    """A compiled call's bundles packed as one set (four arrays to unbox, not four a bundle):
+    each is read by name from its first row, and the writes reach each one's own views."""
+    bundles = _set()
+    packed, views = pack(bundles)
+    assert isinstance(packed, Packed) and len(views) == 3
+    assert packed.layout.shape[0] == 2 * layout_rows(Sample) + layout_rows(_Hinges)
+    assert packed.floats.size == 2 * (5 + 12 + 18 + 36 + 1) + 2 + 18 + 6  # (the second: 7)
+    first, second = _read_the_set(packed)
+    assert first == pytest.approx(_vector_fold(bundles[0]), rel=0, abs=1e-12)
+    assert second == pytest.approx(_vector_fold(bundles[2]), rel=0, abs=1e-12)
+    assert views[0].vector[0] == -10.0 and views[2].vector[0] == -10.0 - _OTHER_ROW
+    np.testing.assert_array_equal(views[1].lengths, _SET_HINGES.sum(axis=1))
+    for bundle, view, row in zip(bundles, views, (0, _HINGES_ROW, _OTHER_ROW), strict=True):
+        again = unpack(type(bundle), packed, row)
+        for mine, theirs in zip(view, again, strict=True):
+            np.testing.assert_array_equal(mine, theirs)
+    copy_back(views[1], bundles[1])
+    np.testing.assert_array_equal(bundles[1].lengths, _SET_HINGES.sum(axis=1))
+
+
+@pytest.mark.parametrize("row", [1, _HINGES_ROW, _OTHER_ROW - 1, -1, _OTHER_ROW + 1])
+def test_a_bundle_unpacked_from_a_wrong_first_row_of_a_set_raises(row):
+    """Every layout row carries its field's tag (its class and name): a wrong first row (one
+    off, another bundle's, past either end) raises instead of reading other fields' numbers,
+    in a kernel and in Python."""
+    packed, _ = pack(_set())
+    with pytest.raises(IndexError, match="does not fit its class"):
+        _read_and_write_at(packed, row)
+    with pytest.raises(IndexError, match="does not fit its class"):
+        unpack(Sample, packed, row)
+
+
+def test_a_set_is_not_a_bundle_of_its_first_class():
+    """Without a first row the layout must be the class's alone: a set's is longer."""
+    packed, _ = pack(_set())
+    with pytest.raises(IndexError, match="does not fit its class"):
+        _read_and_write(packed)
+
+
+def test_a_packed_set_holds_bundles_only():
+    with pytest.raises(TypeError, match="holds bundles"):
+        pack((_sample(), np.zeros(3)))

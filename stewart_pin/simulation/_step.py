@@ -28,6 +28,8 @@ from ..packed import (
     IntArray2,
     Packed,
     ReadOnlyFloatArray2,
+    layout_rows,
+    pack,
     unpack,
 )
 from ..small_linalg import rpy_into
@@ -38,13 +40,16 @@ __all__ = [
     "GivenBuffers",
     "LoopStatus",
     "MeasuredShip",
-    "PackedLoop",
+    "BlockSteps",
+    "LAW_BLOCK_ROW",
+    "LAW_CALL_ROW",
     "PlantBuffers",
     "PlantConstants",
     "ReferenceArrays",
     "ShipBlock",
     "interval_plant_step",
     "loop_views",
+    "pack_loop_set",
     "mechanism_due",
     "take_given",
     "ROW_CURRENTS",
@@ -705,8 +710,8 @@ class ReferenceArrays(NamedTuple):
 
 class LoopBundle(NamedTuple):
     """Everything of the loop a law's interval kernel reads and writes, as views (see
-    :class:`controllers.base.CompiledLaw`): what :func:`loop_views` makes of a
-    :class:`PackedLoop` inside the kernel."""
+    :class:`controllers.base.CompiledLaw`): what :func:`loop_views` makes of a block's and a
+    call's packed sets inside the kernel."""
 
     plant_constants: PlantConstants
     plant: PlantBuffers
@@ -720,30 +725,64 @@ class LoopBundle(NamedTuple):
     faults: FaultTables  # the run's faults as tables, the supply pressure per step
 
 
-class PackedLoop(NamedTuple):
-    """:class:`LoopBundle` as a law's interval kernel gets it: each bundle packed
-    (:func:`stewart_pin.packed.pack`: four arrays, against a hundred arrays to unbox at every
-    call), the rows and the times as they are."""
+class BlockSteps(NamedTuple):
+    """A block's step times and the compiled loop's output rows (written by the kernels)."""
 
-    plant_constants: Packed
-    plant: Packed
-    ship: Packed
-    given: Packed
-    supervisor: Packed
-    measured: Packed
-    references: Packed
-    rows: np.ndarray
-    times: np.ndarray
-    faults: Packed
+    times: FloatArray1  # (n,) the block's step times [s]
+    rows: FloatArray2  # (outputs of the block, ROW_WIDTH) the output samples
+
+
+LOOP_CALL_BUNDLES = (PlantConstants, PlantBuffers, GivenBuffers, SupervisorQuiet, FaultTables)
+"""The loop's bundles of a compiled call's packed set, in their order: a law's interval
+kernel gets ``pack((*these, law constants, law state))`` (:func:`stewart_pin.packed.pack` of
+a tuple: one :class:`~stewart_pin.packed.Packed`, four arrays to unbox a call instead of forty),
+the law's bundles from row :data:`LAW_CALL_ROW` of its layout."""
+
+LOOP_BLOCK_BUNDLES = (ShipBlock, MeasuredShip, ReferenceArrays, BlockSteps)
+"""The loop's bundles of a block's packed set (the inputs read only, computed ahead, and the
+output rows), in their order: ``pack((*these, law block))``, the law's block inputs from row
+:data:`LAW_BLOCK_ROW`."""
+
+
+def _first_rows(classes: tuple) -> tuple[int, ...]:
+    """The first layout row of each of ``classes`` packed as a set, and the row after them."""
+    rows = [0]
+    for cls in classes:
+        rows.append(rows[-1] + layout_rows(cls))
+    return tuple(rows)
+
+
+(_PLANT_CONSTANTS_ROW, _PLANT_ROW, _GIVEN_ROW, _SUPERVISOR_ROW, _FAULTS_ROW,
+ LAW_CALL_ROW) = _first_rows(LOOP_CALL_BUNDLES)  # fmt: skip
+_SHIP_ROW, _MEASURED_ROW, _REFERENCES_ROW, _STEPS_ROW, LAW_BLOCK_ROW = _first_rows(
+    LOOP_BLOCK_BUNDLES
+)
+
+
+def pack_loop_set(loop: tuple, law: tuple) -> tuple[Packed, tuple]:
+    """``(packed, views)``: a compiled call's or a block's set
+    (:func:`stewart_pin.packed.pack` of ``(*loop, *law)``): ``loop`` the loop's bundles, of
+    the classes of :data:`LOOP_CALL_BUNDLES` or :data:`LOOP_BLOCK_BUNDLES` in their order
+    (where :func:`loop_views` reads them), ``law`` the law's. Raises TypeError for another
+    set of classes."""
+    classes = tuple(type(bundle) for bundle in loop)
+    if classes not in (LOOP_CALL_BUNDLES, LOOP_BLOCK_BUNDLES):
+        raise TypeError(
+            f"the loop's bundles of a packed set are {[c.__name__ for c in LOOP_CALL_BUNDLES]}"
+            f" or {[c.__name__ for c in LOOP_BLOCK_BUNDLES]}, not {[c.__name__ for c in classes]}"
+        )
+    return pack((*loop, *law))
 
 
 @njit(cache=True, inline="always")
-def loop_views(loop):
-    """The :class:`LoopBundle` of views into a :class:`PackedLoop`'s arrays (no copy)."""
+def loop_views(block, call):
+    """The :class:`LoopBundle` of views into a block's and a call's packed sets
+    (:data:`LOOP_BLOCK_BUNDLES`, :data:`LOOP_CALL_BUNDLES`; no copy)."""
+    steps = unpack(BlockSteps, block, _STEPS_ROW)
     return LoopBundle(
-        unpack(PlantConstants, loop.plant_constants), unpack(PlantBuffers, loop.plant),
-        unpack(ShipBlock, loop.ship), unpack(GivenBuffers, loop.given),
-        unpack(SupervisorQuiet, loop.supervisor), unpack(MeasuredShip, loop.measured),
-        unpack(ReferenceArrays, loop.references), loop.rows, loop.times,
-        unpack(FaultTables, loop.faults),
+        unpack(PlantConstants, call, _PLANT_CONSTANTS_ROW), unpack(PlantBuffers, call, _PLANT_ROW),
+        unpack(ShipBlock, block, _SHIP_ROW), unpack(GivenBuffers, call, _GIVEN_ROW),
+        unpack(SupervisorQuiet, call, _SUPERVISOR_ROW), unpack(MeasuredShip, block, _MEASURED_ROW),
+        unpack(ReferenceArrays, block, _REFERENCES_ROW), steps.rows, steps.times,
+        unpack(FaultTables, call, _FAULTS_ROW),
     )  # fmt: skip

@@ -116,7 +116,7 @@ from ..errors import (
 from ..estimation import EstimatedReading, estimator_from_spec
 from ..hydraulics import HydraulicPlant
 from ..model import StewartModel
-from ..packed import copy_back, pack
+from ..packed import copy_back
 from ..params import PayloadParams
 from ..reference import Measurement, Reference, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
@@ -140,10 +140,10 @@ from ._step import (
     SPLIT_SENSING,
     SPLIT_SHIP_USED,
     SPLIT_TRACKING,
+    BlockSteps,
     GivenBuffers,
     LoopStatus,
     MeasuredShip,
-    PackedLoop,
     PlantBuffers,
     PlantConstants,
     ReferenceArrays,
@@ -151,6 +151,7 @@ from ._step import (
     StepStatus,
     finite_vector,
     measurement_arrays,
+    pack_loop_set,
     plant_step,
     sample_row,
     split_row,
@@ -217,8 +218,8 @@ class _CompiledSet(NamedTuple):
     """One set of the compiled loop's bundles (:meth:`Simulator._compiled_bundles`)."""
 
     law: Any  # the controller's CompiledLaw
-    arguments: tuple  # the law's interval kernel's (PackedLoop, constants, state, block)
-    inputs: tuple  # the block's packed read-only inputs (ship, measured, references, block)
+    arguments: tuple  # the law's interval kernel's packed sets (the block's, the call's)
+    inputs: tuple  # the block's packed set and its view of the output rows
     plant_originals: PlantBuffers  # the arrays the plant's bundle was packed from
     plant: PlantBuffers  # views into the packed arrays (what the compiled calls update)
     given: GivenBuffers
@@ -863,23 +864,17 @@ class Simulator:
             self.supervisor is not None,
         )  # fmt: skip
         taken = GivenBuffers(*(np.array(value, dtype=float, order="C") for value in given))
-        packed_plant, plant_views = pack(plant)
-        packed_given, given_views = pack(taken)
-        packed_quiet, quiet_views = pack(quiet)
-        packed_state, state_views = pack(law.state)
-        if inputs is None:
+        call, views = pack_loop_set(
+            (constants, plant, taken, quiet, self._fault_tables()), (law.constants, law.state)
+        )
+        if inputs is None:  # (after the copies: the law's block may use the model's buffers)
             inputs = self._compiled_block_inputs(
-                ahead, law.block(samples, self._references, self._measured_block)
+                ahead, law.block(samples, self._references, self._measured_block), rows
             )
-        ship, measured, references, block = inputs
-        packed_faults, fault_views = pack(self._fault_tables())
-        loop = PackedLoop(
-            pack(constants)[0], packed_plant, ship, packed_given, packed_quiet, measured,
-            references, rows, self._times_block, packed_faults,
-        )  # fmt: skip
+        _, plant_views, given_views, quiet_views, fault_views, _, state_views = views
         return _CompiledSet(
-            law, (loop, pack(law.constants)[0], packed_state, block), inputs, plant,
-            plant_views, given_views, quiet, quiet_views, state_views, fault_views,
+            law, (inputs[0], call), inputs, plant, plant_views, given_views, quiet, quiet_views,
+            state_views, fault_views,
         )  # fmt: skip
 
     def _fault_tables(self) -> FaultTables:
@@ -896,22 +891,25 @@ class Simulator:
         return FaultTables(self._supply_block, command, valve, held, holding, np.zeros(6),
                            h.spool.start, h.spool_rate.start)  # fmt: skip
 
-    def _compiled_block_inputs(self, ahead, law_block) -> tuple:
-        """What the compiled calls of a block read only, packed once per block: the true
-        ship motion, the measured ship states, their references and the law's block
-        inputs (``law_block``)."""
+    def _compiled_block_inputs(self, ahead, law_block, rows: np.ndarray) -> tuple:
+        """What the compiled calls of a block read only, packed once per block in one set
+        (:data:`._step.LOOP_BLOCK_BUNDLES`): the true ship motion, the measured ship states,
+        their references, the step times and the output ``rows`` (written by the calls),
+        then the law's block inputs (``law_block``). Returns ``(packed, rows)``: the set and
+        its view of the rows (where the calls write theirs)."""
         ship = ahead[0]
         references = self._references
-        return (
-            pack(ShipBlock(ship.rotation, ship.position, ship.rpy))[0],
-            pack(self._measured_block)[0],
-            pack(ReferenceArrays(
+        packed, views = pack_loop_set((
+            ShipBlock(ship.rotation, ship.position, ship.rpy),
+            self._measured_block,
+            ReferenceArrays(
                 references.rotations, references.translations, references.twists,
                 references.accelerations, references.leg_lengths, references.leg_rates,
                 references.leg_accelerations,
-            ))[0],
-            pack(law_block)[0],
-        )  # fmt: skip
+            ),
+            BlockSteps(self._times_block, rows),
+        ), (law_block,))  # fmt: skip
+        return packed, views[3].rows
 
     def _compiled_sync(self, compiled: _CompiledSet, buffers: list) -> None:
         """What the compiled samples changed, back into the simulator, the controller and
@@ -1004,8 +1002,9 @@ class Simulator:
                 if j < stop and compiled is None and j != given_back:
                     compiled = self._compiled_bundles(ahead, buffers, rows, law_inputs,
                                                       samples[samples >= j])  # fmt: skip
-                    if compiled is not None:
+                    if compiled is not None and law_inputs is None:
                         law_inputs = compiled.inputs
+                        rows = law_inputs[1]  # (where the compiled calls write their rows)
                     # new bundle objects: their first call is typed by the dispatcher, which
                     # checks every argument (and compiles if a type differs); the entry point
                     # (no checks) serves only the later calls on these same objects
