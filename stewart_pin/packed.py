@@ -16,8 +16,9 @@ A compiled call's bundles go packed as one set (:func:`pack` of a tuple of bundl
 layouts one after the other in the same four arrays; a kernel unpacks each from its first row,
 ``unpack(Class, packed, row)``, :func:`layout_rows` apart), since even four arrays a bundle
 were 46 arrays for the compiled loop's interval: measured, 2.4 us a call through the entry point
-(a kernel doing nothing on the run's own arguments), 0.6 us for its two sets (8 arrays). Every layout row carries its field's tag (a hash of its class's and
-its own name), so a bundle unpacked from a wrong row raises IndexError.
+(a kernel doing nothing on the run's own arguments), 0.6 us for its two sets (8 arrays). Every
+layout row carries its field's tag (a hash of its class's and its own name), so a bundle
+unpacked from a wrong row raises IndexError.
 """
 
 from __future__ import annotations
