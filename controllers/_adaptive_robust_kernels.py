@@ -32,6 +32,7 @@ from stewart_pin.simulation._step import (
     LAW_CALL_ROW,
     interval_plant_step,
     loop_views,
+    mapped_mechanism_due,
     measurement_arrays,
     mechanism_due,
     take_given,
@@ -824,14 +825,16 @@ _ARC_STATE_ROW = LAW_CALL_ROW + layout_rows(ArcConstants)
 
 
 @njit(cache=True)
-def arc_interval(block, call, j0, stop, step0, k, evaluate, supply, dt):
+def arc_interval(block, call, tree, j0, stop, step0, k, evaluate, supply, dt):
     """The compiled loop's steps ``j0 <= j < stop`` of a block (``step0``: the block's first
     step) with the adaptive robust controller (:class:`controllers.base.CompiledLaw`):
     controller samples (:func:`arc_loop_sample`), plant steps
     (:func:`~stewart_pin.simulation._step.interval_plant_step`, the mechanism evaluated at
     ``j0`` with ``evaluate``; the supply pressure of each step from the loop's fault tables,
     its first sample measuring ``supply`` [Pa], the later ones the step's before), output
-    rows from ``k``. Returns ``(LoopStatus, next step, next row)``. ``block`` is the block's
+    rows from ``k``; at a stop for the plant's Pinocchio pass, the pass's tree map into
+    ``tree`` (:func:`~stewart_pin.simulation._step.mapped_mechanism_due`). Returns
+    ``(LoopStatus, next step, next row)``. ``block`` is the block's
     packed set (:data:`~stewart_pin.simulation._step.LOOP_BLOCK_BUNDLES`, then an
     :class:`ArcBlock`), ``call`` the call's
     (:data:`~stewart_pin.simulation._step.LOOP_CALL_BUNDLES`, then :class:`ArcConstants`
@@ -845,7 +848,7 @@ def arc_interval(block, call, j0, stop, step0, k, evaluate, supply, dt):
     j = j0
     while j < stop:
         if j > j0 and mechanism_due(pc, plant):
-            return 1, j, k  # LoopStatus.MECHANISM_DUE
+            return mapped_mechanism_due(tree, plant, loop.ship, j), j, k
         step = step0 + j
         t = loop.times[j]
         if step % pc.substeps == 0:

@@ -64,13 +64,15 @@ class CompiledLaw(NamedTuple):
     the controller is stepped from Python at every sample, in the same loop.
 
     Attributes:
-        interval: The law's interval kernel (compiled), ``interval(block, call, j0, stop,
-            step0, row, evaluate, supply, dt) -> (status, next step, next row)``: the steps
-            ``j0 <= j < stop`` of a block with this law's samples, composed from the loop's
-            step kernels (:mod:`stewart_pin.simulation._step`; the status a
-            :class:`~stewart_pin.simulation._step.LoopStatus`). ``block`` and ``call`` are
-            packed sets (:func:`stewart_pin.packed.pack` of a tuple of bundles: four arrays
-            each to unbox a call): ``block`` the block's
+        interval: The law's interval kernel (compiled), ``interval(block, call, tree, j0,
+            stop, step0, row, evaluate, supply, dt) -> (status, next step, next row)``: the
+            steps ``j0 <= j < stop`` of a block with this law's samples, composed from the
+            loop's step kernels (:mod:`stewart_pin.simulation._step`; the status a
+            :class:`~stewart_pin.simulation._step.LoopStatus`; at a stop for the plant's
+            Pinocchio pass, the pass's tree map written into ``tree``, the dynamics' packed
+            tree buffers, by :func:`~stewart_pin.simulation._step.mapped_mechanism_due`).
+            ``block`` and ``call`` are packed sets (:func:`stewart_pin.packed.pack` of a
+            tuple of bundles: four arrays each to unbox a call): ``block`` the block's
             (:data:`~stewart_pin.simulation._step.LOOP_BLOCK_BUNDLES`, then this law's
             :attr:`block`), ``call`` the call's
             (:data:`~stewart_pin.simulation._step.LOOP_CALL_BUNDLES`, then :attr:`constants`

@@ -497,11 +497,17 @@ class StewartDynamics:
         """The Pinocchio passes of :meth:`mass_and_bias_raw`: the tree map into :attr:`tree`,
         then ``(crba(q), rnea(q, v, a_ship + G_dot xi))`` on the whole tree (what
         :func:`~stewart_pin._dynamics_kernels.mass_bias_kernel` projects)."""
-        model, data = self.model, self.data
-        b = self.stewart.fill_tree(
+        self.stewart.fill_tree(
             self.tree, rotation_platform_to_ship, translation_platform_in_ship, xi, q_ship,
             v_ship, a_ship,
         )  # fmt: skip
+        return self.tree_mass_and_bias_mapped()
+
+    def tree_mass_and_bias_mapped(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`tree_mass_and_bias`'s Pinocchio passes on :attr:`tree` as it is filled (by
+        :meth:`~stewart_pin.model.StewartModel.fill_tree`, or by the compiled loop's interval
+        kernel at its stop for the pass): ``(crba(q), rnea(q, v_full, a_full))``."""
+        model, data, b = self.model, self.data, self.tree
         bias = pin.rnea(model, data, b.q, b.v_full, b.a_full)
         mass = pin.crba(model, data, b.q)
         return mass, bias

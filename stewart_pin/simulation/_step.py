@@ -18,6 +18,7 @@ from numba import njit
 
 from .._dynamics_kernels import mass_bias_kernel
 from .._kinematics_kernels import leg_lengths_into, legs_into
+from .._model_kernels import TreeMapBundle, tree_map_into
 from ..hydraulics._kernel import hydraulic_derivative
 from ..packed import (
     BoolArray1,
@@ -49,6 +50,7 @@ __all__ = [
     "ShipBlock",
     "interval_plant_step",
     "loop_views",
+    "mapped_mechanism_due",
     "pack_loop_set",
     "mechanism_due",
     "take_given",
@@ -517,6 +519,9 @@ class LoopStatus(IntEnum):
     """The step just taken left a state that :func:`state_check` refuses."""
     SINGULAR = 4
     """The next step's task-space mass matrix is singular (nothing of it done)."""
+    MECHANISM_MAPPED = 5
+    """As :attr:`MECHANISM_DUE`, the pass's tree map written already into the dynamics' tree
+    buffers (:func:`mapped_mechanism_due`): the pass is Pinocchio's RNEA and CRBA only."""
 
 
 class PlantConstants(NamedTuple):
@@ -573,6 +578,9 @@ class ShipBlock(NamedTuple):
     rotation: FloatArray3  # (n, 3, 3) ship to world
     position: FloatArray2  # (n, 3) [m]
     rpy: FloatArray2  # (n, 3) [rad]
+    q: FloatArray2  # (n, 7) the ship joint's free-flyer configuration (position, quaternion)
+    twist: FloatArray2  # (n, 6) its body twist [m/s, rad/s]
+    acceleration: FloatArray2  # (n, 6) its body acceleration [m/s^2, rad/s^2]
 
 
 class GivenBuffers(NamedTuple):
@@ -647,6 +655,25 @@ def output_row(pc, plant, ship, given, j, time_now, rows, k):
 def mechanism_due(pc, plant):
     """Whether the next step needs the plant's Pinocchio pass (as :meth:`Simulator._rk4`)."""
     return plant.counters[0] >= pc.mechanism_steps or plant.mechanism[MECH_VALID] < 0.5
+
+
+@njit(cache=True, inline="always")
+def mapped_mechanism_due(tree, plant, ship, j):
+    """The :class:`LoopStatus` of a compiled interval that stops at step ``j`` for the
+    plant's Pinocchio pass: the pass's tree map at the plant's state and the true ship's at
+    ``j`` written into ``tree`` (the dynamics' packed
+    :class:`~stewart_pin._model_kernels.TreeMapBundle`: what
+    :meth:`~stewart_pin.model.StewartModel.fill_tree` writes, the same compiled arithmetic)
+    and MECHANISM_MAPPED, or MECHANISM_DUE when the map refuses the state (the pass then maps
+    it again in Python, which raises the map's own error)."""
+    b = unpack(TreeMapBundle, tree)
+    status = tree_map_into(
+        b.base, b.top, b.rotations_leg_base_to_ship, b.neutral_lengths, plant.rotation,
+        plant.translation, plant.xi, ship.q[j], b.leg_q, b.leg_v, b.pq, b.pv, b.q, b.g_map,
+        b.g_dot, b.vectors, b.lengths, b.units, b.arms, b.jac, b.jac_dot, b.v_rel, b.drift,
+        ship.twist[j], ship.acceleration[j], b.ship_v0, b.v_full, b.a_full, b.a_ship_only,
+    )  # fmt: skip
+    return 5 if status == 0 else 1  # LoopStatus.MECHANISM_MAPPED, MECHANISM_DUE
 
 
 @njit(cache=True, inline="always")

@@ -218,7 +218,7 @@ class _CompiledSet(NamedTuple):
     """One set of the compiled loop's bundles (:meth:`Simulator._compiled_bundles`)."""
 
     law: Any  # the controller's CompiledLaw
-    arguments: tuple  # the law's interval kernel's packed sets (the block's, the call's)
+    arguments: tuple  # the interval kernel's packed sets (the block's, the call's), the tree
     inputs: tuple  # the block's packed set and its view of the output rows
     plant_originals: PlantBuffers  # the arrays the plant's bundle was packed from
     plant: PlantBuffers  # views into the packed arrays (what the compiled calls update)
@@ -873,8 +873,8 @@ class Simulator:
             )
         _, plant_views, given_views, quiet_views, fault_views, _, state_views = views
         return _CompiledSet(
-            law, (inputs[0], call), inputs, plant, plant_views, given_views, quiet, quiet_views,
-            state_views, fault_views,
+            law, (inputs[0], call, self.dynamics.tree.packed), inputs, plant, plant_views,
+            given_views, quiet, quiet_views, state_views, fault_views,
         )  # fmt: skip
 
     def _fault_tables(self) -> FaultTables:
@@ -900,7 +900,8 @@ class Simulator:
         ship = ahead[0]
         references = self._references
         packed, views = pack_loop_set((
-            ShipBlock(ship.rotation, ship.position, ship.rpy),
+            ShipBlock(ship.rotation, ship.position, ship.rpy, ahead[3], ship.twist,
+                      ship.acceleration),
             self._measured_block,
             ReferenceArrays(
                 references.rotations, references.translations, references.twists,
@@ -997,6 +998,7 @@ class Simulator:
         last = count if bad_sample < 0 else bad_sample
         stop, logged = self._fault_stop(block, j, last)
         given_back = -1  # a step the compiled loop gave back (the general path takes it)
+        mapped = False  # the last call stopped for the pass with its tree map written
         try:
             while j < count:
                 if j < stop and compiled is None and j != given_back:
@@ -1010,6 +1012,7 @@ class Simulator:
                     # (no checks) serves only the later calls on these same objects
                     self._interval_entry = None
                 if j >= stop or compiled is None or j == given_back:
+                    mapped = False
                     pushed = self._emit_rows(rows, pushed, k, block, ship_qs, sink)
                     self._general_step(block, j, ahead, buffers, events, sink)
                     j += 1
@@ -1021,11 +1024,15 @@ class Simulator:
                     plant.counters[0] >= self._mechanism_steps
                     or plant.mechanism[MECH_VALID] < 0.5
                 )
-                if evaluate:
+                if evaluate and mapped:  # (the interval kernel mapped the tree at its stop)
+                    mass, bias = self.dynamics.tree_mass_and_bias_mapped()
+                elif evaluate:
                     mass, bias = self.dynamics.tree_mass_and_bias(
                         plant.rotation, plant.translation, plant.xi, ship_qs[j], ship.twist[j],
                         ship.acceleration[j],
                     )  # fmt: skip
+                mapped = False
+                if evaluate:
                     plant.mass[...] = mass
                     plant.bias[...] = bias
                     plant.g_map[...] = self.dynamics.tree.G
@@ -1046,6 +1053,9 @@ class Simulator:
                 if status == LoopStatus.DONE and logged >= 0 and j == logged + 1:
                     events.extend(self.faults.events(times[logged]))
                     stop, logged = self._fault_stop(block, j, last)
+                    continue
+                if status == LoopStatus.MECHANISM_MAPPED:
+                    mapped = True  # (the next iteration is this set's pass and call: j < stop)
                     continue
                 if status == LoopStatus.MECHANISM_DUE or (
                     status == LoopStatus.DONE and j == count
