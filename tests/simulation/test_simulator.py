@@ -213,11 +213,12 @@ class _MotionTurningNaN:
         return block
 
 
+@pytest.mark.parametrize("controller", ["pid", "adaptive-robust"])  # (the compiled loop's too)
 @pytest.mark.parametrize("sensor", [{}, {"sample_rate": 200.0, "position_noise": 1e-3}])
-def test_a_non_finite_ship_motion_stops_the_run_at_that_sample(tmp_path, sensor):
+def test_a_non_finite_ship_motion_stops_the_run_at_that_sample(tmp_path, sensor, controller):
     from stewart_pin.simulation import load_results
 
-    spec = _short("roll-sine", "pid", duration=1.0, sensor=sensor)
+    spec = _short("roll-sine", controller, duration=1.0, sensor=sensor)
     sim = Simulator(spec, build_controller(spec))
     sim.motion = _MotionTurningNaN(sim.motion, 0.5)
     with pytest.raises(SimulationDivergedError, match="non-finite value"):
