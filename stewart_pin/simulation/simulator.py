@@ -36,9 +36,10 @@ the integration error, and their digits below 0.1 um are not meaningful.
 
 The controller runs at its own rate with a zero-order hold; it sees only what a real one sees
 (:class:`~stewart_pin.reference.Measurement`). What is exogenous to the plant is computed a
-block ahead (``Simulator(..., block_ahead=True)``, the default): with a perfect sensor and no
-faults, the references of each block of true ship states
-(:meth:`~stewart_pin.reference.ReferenceGenerator.block`); with a real sensor (and no fault that
+block ahead (``Simulator(..., block_ahead=True)``, the default): with a perfect sensor, the
+references of each block of true ship states
+(:meth:`~stewart_pin.reference.ReferenceGenerator.block`; a sample a sensor fault acts on is
+marked not valid and left to its own call); with a real sensor (and no fault that
 acts on the sensor), its readings, the estimator's estimates of the block's controller samples
 and their references, so the estimator sees the same readings at the same times and its state
 at a block boundary, where checkpoints are written, is the same (to rounding: below). A sample
