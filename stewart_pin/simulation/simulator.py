@@ -1014,6 +1014,11 @@ class Simulator:
                     self._interval_entry = None
                 if j >= stop or compiled is None or j == given_back:
                     mapped = False
+                    if compiled is not None:  # (a fault's step after a logged one: the set's
+                        # state back into the simulator first, so the general step goes on
+                        # from it; a load shift there replaces the dynamics the set holds)
+                        self._compiled_sync(compiled, buffers)
+                        compiled = None
                     pushed = self._emit_rows(rows, pushed, k, block, ship_qs, sink)
                     self._general_step(block, j, ahead, buffers, events, sink)
                     j += 1
@@ -1062,6 +1067,13 @@ class Simulator:
                     status == LoopStatus.DONE and j == count
                 ):
                     continue  # (DONE before the block's end: the general step's, after a sync)
+                failed = status == LoopStatus.SINGULAR or status == LoopStatus.STATE_CHECK
+                if failed and started <= logged and (
+                    logged <= j if status == LoopStatus.SINGULAR else logged < j
+                ):
+                    # the fault's sample was taken before its step failed: its events, which
+                    # the general composition logs before the step
+                    events.extend(self.faults.events(times[logged]))
                 self._compiled_sync(compiled, buffers)
                 compiled = None
                 given_back = j

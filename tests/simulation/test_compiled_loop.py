@@ -22,7 +22,13 @@ from stewart_pin.simulation._step import (
     ROW_SIZE,
     ROW_TIME,
 )
-from stewart_pin.simulation.faults import FAULTS, CommandFault, LegFaultParams, register_fault
+from stewart_pin.simulation.faults import (
+    FAULTS,
+    CommandFault,
+    LegFaultParams,
+    ValveDrift,
+    register_fault,
+)
 
 _MRU = {"preset": "mru-high-grade", "seed": 3}
 _BEYOND = {"type": "sine", "dof": "roll", "amplitude": 0.3, "frequency": 0.25}
@@ -213,6 +219,29 @@ def test_each_fault_kind_runs_in_the_compiled_loop_as_in_the_general_composition
         full_faults["announced"], full_faults["cleared"])  # fmt: skip
 
 
+def test_a_load_shift_on_the_step_after_a_faults_sample_starts_from_the_compiled_state():
+    """A spool sticks at 0.4 s (its sample logs the event and ends a compiled call) and the
+    payload shifts half a step later (the next step, through the general composition, which
+    rebuilds the dynamics): that step goes on from the state the compiled call left, and the
+    loop then from the new dynamics. Bit for bit against the general composition, the stuck
+    spool's memory too (it lasts to the run's end, so the memory is not empty)."""
+    h = 1e-3
+    faults = (
+        {"type": "valve_stuck", "time": 400 * h, "leg": 2, "current": 0.5},
+        {"type": "load_shift", "time": 400.5 * h, "mass": 21400.0,
+         "com_in_platform": [0.01, 0.0, -0.35]},
+    )  # fmt: skip
+    spec = _spec(0.8, faults=faults)
+    assert spec.step == h
+    (fast_sim, fast), (full_sim, full) = _both(spec)
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    assert fast_sim.compiled_steps >= 790
+    fast_faults, full_faults = fast_sim.faults.get_state(), full_sim.faults.get_state()
+    assert full_faults["stuck"] and fast_faults["stuck"] == full_faults["stuck"]
+
+
 def test_several_faults_with_a_sensor_and_its_estimator_run_in_the_compiled_loop():
     """A valve drift, a stuck spool, a pump trip and an end stop together, with the MRU and
     its Kalman estimator: against the general steps on the same estimator block (see the
@@ -307,3 +336,28 @@ def test_a_fault_without_a_compiled_twin_keeps_the_run_one_step_at_a_time():
     for name, values in full.series.items():
         np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
     assert fast.events == full.events
+
+
+class _SlowerDrift(ValveDrift):
+    """A plugin's subclass of a fault with a compiled twin that acts otherwise (half the
+    drift): the parent's twin does not mirror it."""
+
+    type_name = "test_slower_drift"
+
+    def valve(self, t, u, hyd, spool, spool_rate, held, key) -> None:
+        u[self.leg] += 0.5 * max(-self.limit, min(self.limit, self.params.rate * (t - self.time)))
+
+
+def test_a_subclass_that_acts_otherwise_does_not_inherit_its_parents_compiled_twin():
+    """Its ``compiled_row`` is None (the run goes one step at a time), so the compiled loop
+    never runs the parent's twin in its place: the same results as the general composition."""
+    register_fault(_SlowerDrift)
+    try:
+        spec = _spec(0.6, faults=({"type": "test_slower_drift", "time": 0.2, "leg": 1,
+                                   "rate": 2.0, "limit": 0.3},))  # fmt: skip
+        (fast_sim, fast), (_, full) = _both(spec)
+    finally:
+        FAULTS.unregister("test_slower_drift")
+    assert fast_sim.compiled_steps == 0
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)

@@ -47,6 +47,9 @@ class EndStop(CommandFault):
     def command(self, t: float, u: np.ndarray) -> None:
         u[self.leg] = self.sign * self.current
 
-    def compiled_row(self) -> tuple[float, ...]:
-        """Its row of :func:`._command_kernels.command_faults` (twin: ``end_stop``)."""
+    def compiled_row(self) -> tuple[float, ...] | None:
+        """Its row of :func:`._command_kernels.command_faults` (twin: ``end_stop``); None for a
+        subclass whose :meth:`command` is its own (the twin does not mirror it)."""
+        if type(self).command is not EndStop.command:
+            return None
         return (COMMAND_END_STOP, self.time, self.end, self.leg, self.sign * self.current)

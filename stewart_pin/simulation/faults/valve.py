@@ -47,8 +47,11 @@ class ValveStuck(ValveFault):
             hyd[spool_rate.start + leg] = 0.0
         u[leg] = held[key]
 
-    def compiled_row(self) -> tuple[float, ...]:
-        """Its row of :func:`._valve_kernels.valve_faults` (twin: ``valve_stuck``)."""
+    def compiled_row(self) -> tuple[float, ...] | None:
+        """Its row of :func:`._valve_kernels.valve_faults` (twin: ``valve_stuck``); None for a
+        subclass whose :meth:`valve` is its own (the twin does not mirror it)."""
+        if type(self).valve is not ValveStuck.valve:
+            return None
         current = math.nan if self.params.current is None else self.params.current
         return (VALVE_STUCK, self.time, self.end, self.leg, current, 0.0)
 
@@ -86,6 +89,9 @@ class ValveDrift(ValveFault):
         offset = self.params.rate * (t - self.time)
         u[self.leg] = u[self.leg] + max(-self.limit, min(self.limit, offset))
 
-    def compiled_row(self) -> tuple[float, ...]:
-        """Its row of :func:`._valve_kernels.valve_faults` (twin: ``valve_drift``)."""
+    def compiled_row(self) -> tuple[float, ...] | None:
+        """Its row of :func:`._valve_kernels.valve_faults` (twin: ``valve_drift``); None for a
+        subclass whose :meth:`valve` is its own (the twin does not mirror it)."""
+        if type(self).valve is not ValveDrift.valve:
+            return None
         return (VALVE_DRIFT, self.time, self.end, self.leg, self.params.rate, self.limit)
