@@ -1735,7 +1735,9 @@ class _KeptSeries:
         if len(self._parts) > 1:
             self._parts = [np.concatenate(self._parts)]
         joined = self._parts[0]
-        return joined if dtype is None else joined.astype(dtype, copy=False)
+        if dtype is not None:
+            return joined.astype(dtype, copy=bool(copy))
+        return joined.copy() if copy else joined
 
     def __getitem__(self, index):
         return np.asarray(self)[index]

@@ -49,7 +49,7 @@ def test_a_seas_grid_is_the_direct_sum_to_within_the_rounding_of_its_phases(firs
 
 def test_the_grid_samples_are_the_samples_of_its_instants_with_the_ramp():
     motion = _sea(ramp=10.0)
-    first, count, step = 3000, 2000, 1e-3  # (the ramp ends inside the grid)
+    first, count, step = 9000, 2000, 1e-3  # (the ramp ends inside the grid, at 10 s)
     times = (first + np.arange(count)) * step
     direct, grid = motion.sample(times), motion.sample_steps(first, count, step)
     np.testing.assert_array_equal(grid.time, times)
@@ -68,7 +68,9 @@ def test_the_grid_samples_are_the_samples_of_its_instants_with_the_ramp():
 
 def test_two_grids_of_other_shapes_in_turn_each_use_their_own_offsets():
     motion = _sea()
-    for first, count, step in ((0, 2000, 1e-3), (500, 700, 2e-3), (0, 2000, 1e-3)):
+    # (the same count with another step, and back: the kept basis is keyed by both)
+    for first, count, step in ((0, 2000, 1e-3), (500, 700, 2e-3), (0, 2000, 5e-4),
+                               (0, 2000, 1e-3)):  # fmt: skip
         times = (first + np.arange(count)) * step
         direct = motion.coordinates(times)
         grid = motion.coordinates_steps(first, count, step)
