@@ -1030,7 +1030,9 @@ class Simulator:
                     plant.counters[0] >= self._mechanism_steps
                     or plant.mechanism[MECH_VALID] < 0.5
                 )
-                if evaluate and mapped:  # (the interval kernel mapped the tree at its stop)
+                # (the interval kernel mapped the tree at its stop, into this set's tree: the
+                # dynamics' own, unless a general step since has replaced them)
+                if evaluate and mapped and compiled.arguments[2] is self.dynamics.tree.packed:
                     mass, bias = self.dynamics.tree_mass_and_bias_mapped()
                 elif evaluate:
                     mass, bias = self.dynamics.tree_mass_and_bias(

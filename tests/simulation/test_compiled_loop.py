@@ -56,6 +56,20 @@ def _both(spec, ahead: bool = False):
     return (fast, fast.run()), (full, full.run())
 
 
+def _stopped_and_resumed(spec, directory, at: float):
+    """A run of ``spec`` into ``directory`` stopped (as by Ctrl-C) once it reaches ``at`` [s],
+    then resumed from its last checkpoint: ``(simulator, resumed result)``."""
+
+    def stop(t):
+        if t >= at:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build_simulator(spec).run(directory, progress=stop)
+    simulator = build_simulator(spec)
+    return simulator, simulator.resume(directory, keep_series=True)
+
+
 def test_the_output_row_layout_follows_the_series_table():
     """The compiled loop writes an output sample as one row of floats: the series in the
     order and widths of SERIES (a scalar one column)."""
@@ -144,14 +158,7 @@ def test_a_run_resumed_from_a_checkpoint_of_the_compiled_loop_equals_the_whole_r
     spec = _spec(3.0, checkpoint_interval=2.0)
     whole = build_simulator(spec).run(tmp_path / "whole")
 
-    def stop(t):
-        if t >= 2.5:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        build_simulator(spec).run(tmp_path / "cut", progress=stop)
-    simulator = build_simulator(spec)
-    resumed = simulator.resume(tmp_path / "cut", keep_series=True)
+    simulator, resumed = _stopped_and_resumed(spec, tmp_path / "cut", 2.5)
     assert resumed.status == "complete"
     assert simulator.compiled_steps > 900  # (the resumed second ran in the compiled loop)
     on_disk = load_results(tmp_path / "cut")
@@ -277,14 +284,7 @@ def test_a_run_resumed_inside_its_faults_equals_the_whole_run(tmp_path):
     whole = whole_sim.run(tmp_path / "whole")
     assert whole_sim.compiled_steps > 2900
 
-    def stop(t):
-        if t >= 2.5:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        build_simulator(spec).run(tmp_path / "cut", progress=stop)
-    simulator = build_simulator(spec)
-    resumed = simulator.resume(tmp_path / "cut", keep_series=True)
+    simulator, resumed = _stopped_and_resumed(spec, tmp_path / "cut", 2.5)
     assert resumed.status == "complete"
     assert simulator.compiled_steps > 950
     for name, values in whole.series.items():
