@@ -24,6 +24,12 @@ Cases (issue 18):
 * ``faults`` (on demand: ``--cases faults``): roll-sine with a valve drifting on leg 2 from
   1 s and a pump trip at 2 s (a 60 s decay: the supervisor stays in normal mode), the
   realistic run the compiled loop is to take as fast as the ideal one.
+* ``sensor-faults`` (on demand): the head sea with an industrial MRU (``preset =
+  "mru-standard"``: 0.02 deg, 5 ms latency) and the Kalman estimator, its reading lost for
+  0.5 s at 3 s (a dropout) and stuck for 0.2 s at 6 s (a freeze): the realistic fault study.
+  The supervisor holds the platform from the dropout's 50th ms (a stale reading) and from the
+  freeze's 100th (a frozen one) until the sensor has been healthy for 1 s: those 3.4 s of a
+  10 s run go one step at a time (the supervisor acts), the rest in the compiled loop.
 
 Targets (issue 18): at most 1500 calls per simulated second on roll-sine, 1800 on head-sea
 (and on ``faults`` roll-sine's).
@@ -49,13 +55,18 @@ from _timing import batch_us  # noqa: E402
 from stewart_pin.runner import build_simulator  # noqa: E402
 from stewart_pin.simulation import paper_run_spec  # noqa: E402
 
-TARGETS = {"roll-sine": 1500.0, "head-sea": 1800.0, "faults": 1500.0}
+TARGETS = {"roll-sine": 1500.0, "head-sea": 1800.0, "faults": 1500.0, "sensor-faults": 1800.0}
 DEFAULT_CASES = ("roll-sine", "head-sea")
 FAULTS = (
     {"type": "valve_drift", "time": 1.0, "leg": 2, "rate": 0.05, "limit": 0.2},
     {"type": "pump_trip", "time": 2.0, "time_constant": 60.0},
 )
 """The ``faults`` case's faults."""
+SENSOR_FAULTS = (
+    {"type": "sensor_dropout", "time": 3.0, "duration": 0.5},
+    {"type": "sensor_freeze", "time": 6.0, "duration": 0.2},
+)
+"""The ``sensor-faults`` case's faults."""
 
 
 def case_spec(case: str, duration: float):
@@ -66,6 +77,9 @@ def case_spec(case: str, duration: float):
         spec = spec.replace(ship_motion=HEAD_SEA, sensor={"preset": "mru-high-grade"})
     if case == "faults":
         spec = spec.replace(faults=FAULTS)
+    if case == "sensor-faults":
+        spec = spec.replace(ship_motion=HEAD_SEA, sensor={"preset": "mru-standard"},
+                            faults=SENSOR_FAULTS)  # fmt: skip
     return spec
 
 

@@ -51,12 +51,16 @@ class ShipMotionEstimator(abc.ABC):
     def reading(self, t: float, reading) -> EstimatedReading:
         """The estimate at controller time ``t`` [s] from the sensor's ``reading``."""
 
-    def readings_block(self, times: np.ndarray, readings: ShipSamples) -> ShipSamples:
-        """The estimates at controller times ``times`` (m,) [s] of the sensor's healthy
-        readings ``readings`` (fresh ones; a flagged one has ``nan``), in order: what
-        :meth:`reading` returns one at a time, as arrays, the estimator's state after the
-        last one the same. This default calls :meth:`reading` per sample; an estimator may
-        compute the block at once (the Kalman filter compiles it)."""
+    def readings_block(
+        self, times: np.ndarray, readings: ShipSamples, fresh: np.ndarray | None = None
+    ) -> ShipSamples:
+        """The estimates at controller times ``times`` (m,) [s] of the sensor's readings
+        ``readings`` (a flagged one has ``nan``; with sensor faults, a dropout's held reading,
+        a freeze's, an older sample's, each with its stamp) and their ``fresh`` flags (m,)
+        (a new message arrived; None: all), in order: what :meth:`reading` returns one at a
+        time, as arrays (each output reading's ``fresh`` is its input's), the estimator's
+        state after the last one the same. This default calls :meth:`reading` per sample; an
+        estimator may compute the block at once (the Kalman filter compiles it)."""
         out = ShipSamples(
             np.array(readings.rotations, dtype=float, order="C"),
             np.array(readings.positions, dtype=float), np.array(readings.twists, dtype=float),
@@ -65,8 +69,9 @@ class ShipMotionEstimator(abc.ABC):
         )  # fmt: skip
         for i, t in enumerate(np.asarray(times, dtype=float).tolist()):
             given = EstimatedReading(
-                readings.state(i), float(readings.stamps[i]), True, bool(readings.nan[i])
-            )
+                readings.state(i), float(readings.stamps[i]),
+                True if fresh is None else bool(fresh[i]), bool(readings.nan[i]),
+            )  # fmt: skip
             estimate = self.reading(t, given)
             if estimate.ship is not None:
                 rotation, position, twist, acceleration = estimate.ship.arrays()

@@ -851,12 +851,16 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         return EstimatedReading(state_from_coordinates(q[0], q[1], q[2]), stamp, fresh)
 
     # ------------------------------------------------------------------ a block at once
-    def readings_block(self, times: np.ndarray, readings: ShipSamples) -> ShipSamples:
-        """:meth:`reading` at each of ``times`` (m,) [s] for the healthy readings
-        ``readings``, compiled (:func:`~._kalman_kernels.estimate_block`, the same steps in
-        plain loops: the estimates and the state after the block agree with the per-sample
-        path to rounding, see the tests). A flagged (``nan``) or non-finite reading goes on
-        unchanged with ``nan`` set and never enters the state."""
+    def readings_block(
+        self, times: np.ndarray, readings: ShipSamples, fresh: np.ndarray | None = None
+    ) -> ShipSamples:
+        """:meth:`reading` at each of ``times`` (m,) [s] for the readings ``readings``,
+        compiled (:func:`~._kalman_kernels.estimate_block`, the same steps in plain loops:
+        the estimates and the state after the block agree with the per-sample path to
+        rounding, see the tests). A flagged (``nan``) or non-finite reading goes on
+        unchanged with ``nan`` set and never enters the state. ``fresh`` (a new message
+        arrived) changes nothing here: the filter takes a sample as new by its stamp (a
+        dropout's held reading repeats the last stamp; a freeze's repeats the values)."""
         times = np.ascontiguousarray(times, dtype=float)
         m = times.shape[0]
         arrays = ReadingArrays(

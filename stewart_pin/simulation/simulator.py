@@ -709,7 +709,7 @@ class Simulator:
         )  # fmt: skip
         # an imperfect sensor's readings of the block, measured at once (up to a bad sample;
         # a reading that cannot be built leaves it to the sample's own call); with faults:
-        # only ahead, and only when none acts on the sensor
+        # only ahead (the sensor faults applied there, see _readings_ahead)
         self._times_block = times_array
         self._measured_block = None
         if self._references is not None:  # (the true states read on time, up to a bad one)
@@ -722,9 +722,7 @@ class Simulator:
                 ship.rotation, ship.position, ship.twist, ship.acceleration, times_array, valid
             )
         self._sensor_block = self._readings = None
-        if not self._perfect and (
-            faults is None or (self.block_ahead and not faults.acts_on_sensor)
-        ):
+        if not self._perfect and (faults is None or self.block_ahead):
             ahead = times_array if bad_sample < 0 else times_array[:bad_sample]
             if self.block_ahead:  # (the same outputs as arrays; a non-finite one: as below)
                 samples = self.sensor.measure_block_arrays(ahead, self.motion)
@@ -950,7 +948,10 @@ class Simulator:
         faults, tables = self.faults, compiled.faults
         faults.set_valve_memory(tables.held, tables.holding)
         self._supply_at_pressure(float(compiled.plant.hyd_constants[HYD_SUPPLY]))
-        if j >= 0 and faults.acts_on_sensor and compiled.supervisor.scalars[Q_TAKEN] > 0.0:
+        if (
+            j >= 0 and faults.acts_on_sensor and self._readings is None
+            and compiled.supervisor.scalars[Q_TAKEN] > 0.0
+        ):  # (the readings ahead went through the faults already: their memory is the block's)
             measured = self._measured_block
             faults.remember_reading(
                 ShipState.from_arrays_checked(measured.rotation[j], measured.position[j],
@@ -1432,29 +1433,34 @@ class Simulator:
 
     def _readings_ahead(self, block: int, times: np.ndarray, ship, samples) -> None:
         """The readings of the block's controller samples (the sensor's ``samples``, through
-        the estimator's :meth:`~stewart_pin.estimation.ShipMotionEstimator.readings_block`
-        when there is one) and their references, a block ahead: the sensor, the estimator
-        and the reference do not depend on the plant, so the estimator sees the same readings
-        at the same times as one sample at a time, and its state at the next block's start
-        (where checkpoints are written) is the same. Kept: ``self._measured_block``, the
-        arrays ``(rotations, positions, twists, accelerations, stamps, valid)`` of the
-        block's steps (at a controller sample its reading: the estimate, ``valid``, or the
-        raw sample the estimator rejected; elsewhere the true state, stamp NaN),
-        ``self._readings`` the readings per step (built when read) and
-        ``self._references``."""
-        estimator, faults = self.estimator, self.faults
+        the sensor faults (:meth:`_faulty_readings`) and the estimator's
+        :meth:`~stewart_pin.estimation.ShipMotionEstimator.readings_block` when there is one)
+        and their references, a block ahead: the sensor, its faults, the estimator and the
+        reference do not depend on the plant, so the estimator sees the same readings, flags
+        and stamps at the same times as one sample at a time, and its state and the faults'
+        memory at the next block's start (where checkpoints are written) are the same. Kept:
+        ``self._measured_block``, the arrays ``(rotations, positions, twists, accelerations,
+        stamps, valid)`` of the block's steps (at a controller sample its reading: the
+        estimate, ``valid``, or the raw sample the estimator rejected, or a sample a sensor
+        fault acts on: not valid, left to the general composition, which takes this reading;
+        elsewhere the true state, stamp NaN), ``self._readings`` the readings per step (built
+        when read) and ``self._references``."""
+        estimator = self.estimator
         n = len(times)
         controller = np.arange((-block) % self.substeps, len(samples.stamps), self.substeps)
-        if faults is not None:  # (no sensor fault: the healthy reading, remembered)
-            states = self._sensor_block[0]
-            for j in controller.tolist():
-                state, stamp = states[j], float(samples.stamps[j])
-                faults.sensor(float(times[j]), lambda t, s=state, k=stamp: (s, k))
         given = ShipSamples(*(array[controller] for array in samples))
-        estimated = (
-            estimator.readings_block(times[controller], given) if estimator is not None
-            else given
-        )  # fmt: skip
+        fresh = faulty = None
+        if self.faults is not None:
+            faulted = self._faulty_readings(times, controller, given)
+            if faulted is None:  # (a reading the arrays cannot hold: one sample at a time)
+                return
+            given, fresh, faulty = faulted
+        if estimator is None:
+            estimated = given
+        elif fresh is None or fresh.all():  # (the two-argument form an estimator may have)
+            estimated = estimator.readings_block(times[controller], given)
+        else:
+            estimated = estimator.readings_block(times[controller], given, fresh)
         rotations, positions = ship.rotation.copy(), ship.position.copy()
         twists, accelerations = ship.twist.copy(), ship.acceleration.copy()
         stamps, valid = np.full(n, np.nan), np.zeros(n, dtype=bool)
@@ -1463,11 +1469,58 @@ class Simulator:
         rotations[controller], positions[controller] = estimated.rotations, estimated.positions
         twists[controller], accelerations[controller] = estimated.twists, estimated.accelerations
         stamps[controller], valid[controller] = estimated.stamps, ~estimated.nan
-        self._readings = _BlockReadings(controller, estimated, estimator is not None, n)
+        if faulty is not None:
+            valid[controller[faulty]] = False
+        self._readings = _BlockReadings(controller, estimated, estimator is not None, n, fresh,
+                                        faulty)  # fmt: skip
         self._references = self.reference.block(rotations, positions, twists, accelerations)
         # the compiled loop's view of the readings (see _compiled_law)
         self._measured_block = MeasuredShip(rotations, positions, twists, accelerations,
                                             stamps, valid)  # fmt: skip
+
+    def _faulty_readings(self, times: np.ndarray, controller: np.ndarray, healthy: ShipSamples):
+        """The block's controller samples ``controller`` (their ``healthy`` readings, from the
+        block's sensor samples) through the faults' :meth:`.FaultInjector.sensor`, in order,
+        as the general composition calls it one sample at a time: the healthy reading is
+        passed through and remembered; a sensor fault's reading (a dropout's held one, a
+        freeze's, NaN, an older sample) is written over the sample's row, its stamp and its
+        ``nan`` flag (the fault's: the estimator judges the values itself, as one sample at a
+        time). ``measure(t)`` of a fault is the sensor at ``t``: the block's sample
+        at the sample's own time, else the sensor's output (:meth:`_sensor_output`, as the
+        general composition's). Returns ``(readings, fresh, faulty)`` (the two (m,) flags: a
+        new message arrived, a sensor fault acted), or None, the faults' state as before, when
+        a fault's reading is not a ship state (then each sample calls the faults itself)."""
+        faults = self.faults
+        states = self._sensor_block[0]
+        m = len(controller)
+        fresh, faulty = np.ones(m, dtype=bool), np.zeros(m, dtype=bool)
+        if not faults.acts_on_sensor:  # (the healthy readings, remembered)
+            for i, j in enumerate(controller.tolist()):
+                state, stamp = states[j], float(healthy.stamps[i])
+                faults.sensor(float(times[j]), lambda t, s=state, k=stamp: (s, k))
+            return healthy, fresh, faulty
+        before = faults.get_state()
+        readings = ShipSamples(*(np.array(array) for array in healthy))
+        for i, j in enumerate(controller.tolist()):
+            t, state, stamp = float(times[j]), states[j], float(healthy.stamps[i])
+            if not faults.sensor_fault_at(t):
+                faults.sensor(t, lambda _, s=state, k=stamp: (s, k))
+                continue
+
+            def measure(at: float, t=t, s=state, k=stamp):
+                return (s, k) if at == t else self._sensor_output(at)
+
+            reading = faults.sensor(t, measure)
+            ship = reading.ship
+            if not isinstance(ship, ShipState):
+                faults.set_state(before)
+                return None
+            faulty[i], fresh[i] = True, bool(reading.fresh)
+            rotation, position, twist, acceleration = ship.arrays()
+            readings.rotations[i], readings.positions[i] = rotation, position
+            readings.twists[i], readings.accelerations[i] = twist, acceleration
+            readings.stamps[i], readings.nan[i] = reading.stamp, bool(reading.nan)
+        return readings, fresh, faulty
 
     def _control(
         self, time_now: float, rotation: np.ndarray, translation: np.ndarray, hyd: np.ndarray,
@@ -1486,11 +1539,16 @@ class Simulator:
         readings = self._readings
         if readings is not None and readings[j] is not None:
             # the block's reading (estimated) and its reference, computed ahead
+            # (a sample a sensor fault acts on: the supervisor's full checks, as with a
+            # perfect sensor)
             reading, estimator = readings[j], None
             measured = reading.ship
-            if supervisor is not None and measured is not None and supervisor.quiet_sample(
-                time_now, measured, lengths, pressures, self._supply, ahead,
-                self.controller_period, stamp=reading.stamp,
+            if (
+                supervisor is not None and measured is not None and not readings.faulty(j)
+                and supervisor.quiet_sample(
+                    time_now, measured, lengths, pressures, self._supply, ahead,
+                    self.controller_period, stamp=reading.stamp,
+                )
             ):  # fmt: skip
                 measurement = Measurement.of(time_now, lengths, pressures, measured,
                                              self._supply, currents)  # fmt: skip
@@ -1761,27 +1819,36 @@ class _SampleStates:
 
 class _BlockReadings(dict):
     """The readings of a block's steps (None but at the controller samples ``controller``),
-    from the estimated (or raw) ``samples`` of those samples: ``readings[j]``, each built
-    once, when first read (a dict: a reading read again is a plain lookup)."""
+    from the estimated (or raw) ``samples`` of those samples and their (m,) flags ``fresh``
+    (a new message arrived) and ``faulty`` (a sensor fault acted; None: none did):
+    ``readings[j]``, each built once, when first read (a dict: a reading read again is a
+    plain lookup); :meth:`faulty` says whether a sensor fault acted on step ``j``'s."""
 
     def __init__(
-        self, controller: np.ndarray, samples: ShipSamples, estimated: bool, n: int
-    ) -> None:
+        self, controller: np.ndarray, samples: ShipSamples, estimated: bool, n: int,
+        fresh: np.ndarray | None = None, faulty: np.ndarray | None = None,
+    ) -> None:  # fmt: skip
         super().__init__()
         self._row = np.full(n, -1, dtype=np.int64)
         self._row[controller] = np.arange(len(controller))
         self._samples, self._estimated = samples, estimated
+        self._fresh = fresh
+        self._faulty = faulty if faulty is not None and faulty.any() else None
+
+    def faulty(self, j: int) -> bool:
+        """Whether a sensor fault acted on the reading of step ``j``."""
+        return self._faulty is not None and self._row[j] >= 0 and self._faulty[self._row[j]]
 
     def __missing__(self, j: int):
         i = int(self._row[j])
         reading = None
         if i >= 0:
             samples = self._samples
-            ship, stamp = samples.state(i), float(samples.stamps[i])
-            reading = (
-                EstimatedReading(ship, stamp, True, bool(samples.nan[i])) if self._estimated
-                else SensorReading(ship, stamp)
-            )  # fmt: skip
+            ship, stamp, nan = samples.state(i), float(samples.stamps[i]), bool(samples.nan[i])
+            fresh = True if self._fresh is None else bool(self._fresh[i])
+            reading = (EstimatedReading if self._estimated else SensorReading)(
+                ship, stamp, fresh, nan
+            )
         self[j] = reading
         return reading
 
