@@ -837,15 +837,15 @@ class Simulator:
         None before the block's first set (then made for the controller ``samples`` left).
         The bundles are packed (:func:`stewart_pin.packed.pack`): copies of the loop's and
         its parts' arrays, which :meth:`_compiled_sync` copies back."""
-        law = self.controller.compiled_law(self.controller_period)
-        if law is None:
-            return None
         quiet = (
             self.supervisor.quiet_bundle() if self.supervisor is not None
             else _unsupervised_quiet()
         )  # fmt: skip
         given = self._given_arrays()
-        if quiet is None or given is None:
+        if quiet is None or given is None:  # (before the law's: a supervisor that acts
+            return None  # refuses every step of its hold or blend)
+        law = self.controller.compiled_law(self.controller_period)
+        if law is None:
             return None
         current, spare, (lengths, rates, force), u = buffers
         nv = self.plant_model.nv
@@ -1480,32 +1480,37 @@ class Simulator:
 
     def _faulty_readings(self, times: np.ndarray, controller: np.ndarray, healthy: ShipSamples):
         """The block's controller samples ``controller`` (their ``healthy`` readings, from the
-        block's sensor samples) through the faults' :meth:`.FaultInjector.sensor`, in order,
-        as the general composition calls it one sample at a time: the healthy reading is
-        passed through and remembered; a sensor fault's reading (a dropout's held one, a
-        freeze's, NaN, an older sample) is written over the sample's row, its stamp and its
-        ``nan`` flag (the fault's: the estimator judges the values itself, as one sample at a
-        time). ``measure(t)`` of a fault is the sensor at ``t``: the block's sample
-        at the sample's own time, else the sensor's output (:meth:`_sensor_output`, as the
-        general composition's). Returns ``(readings, fresh, faulty)`` (the two (m,) flags: a
-        new message arrived, a sensor fault acted), or None, the faults' state as before, when
-        a fault's reading is not a ship state (then each sample calls the faults itself)."""
+        block's sensor samples) through the faults, in order, as the general composition
+        calls :meth:`.FaultInjector.sensor` one sample at a time: a sensor fault's reading (a
+        dropout's held one, a freeze's, NaN, an older sample) is written over the sample's
+        row, with its stamp and its ``nan`` flag (the fault's: the estimator judges the
+        values itself, as one sample at a time); a healthy reading passes unchanged, and the
+        last of each run of them is remembered (:meth:`.FaultInjector.remember_reading`: what
+        the injector keeps of a healthy reading, each overwriting the one before), before the
+        next fault's sample and at the block's end. ``measure(t)`` of a fault is the sensor
+        at ``t``: the block's sample at the sample's own time, else the sensor's output
+        (:meth:`_sensor_output`, as the general composition's). Returns ``(readings, fresh,
+        faulty)`` (the two (m,) flags: a new message arrived, a sensor fault acted), or None,
+        the faults' state as before, when a fault's reading is not a ship state (then each
+        sample calls the faults itself)."""
         faults = self.faults
         states = self._sensor_block[0]
         m = len(controller)
         fresh, faulty = np.ones(m, dtype=bool), np.zeros(m, dtype=bool)
-        if not faults.acts_on_sensor:  # (the healthy readings, remembered)
-            for i, j in enumerate(controller.tolist()):
-                state, stamp = states[j], float(healthy.stamps[i])
-                faults.sensor(float(times[j]), lambda t, s=state, k=stamp: (s, k))
+        if faults.acts_on_sensor:
+            faulty[:] = [faults.sensor_fault_at(t) for t in times[controller].tolist()]
+        if not faulty.any():
+            if m:
+                faults.remember_reading(states[int(controller[-1])], float(healthy.stamps[-1]))
             return healthy, fresh, faulty
         before = faults.get_state()
         readings = ShipSamples(*(np.array(array) for array in healthy))
-        for i, j in enumerate(controller.tolist()):
+        for i in np.flatnonzero(faulty).tolist():
+            j = int(controller[i])
             t, state, stamp = float(times[j]), states[j], float(healthy.stamps[i])
-            if not faults.sensor_fault_at(t):
-                faults.sensor(t, lambda _, s=state, k=stamp: (s, k))
-                continue
+            if i > 0 and not faulty[i - 1]:  # (the healthy reading before, remembered)
+                faults.remember_reading(states[int(controller[i - 1])],
+                                        float(healthy.stamps[i - 1]))  # fmt: skip
 
             def measure(at: float, t=t, s=state, k=stamp):
                 return (s, k) if at == t else self._sensor_output(at)
@@ -1515,11 +1520,13 @@ class Simulator:
             if not isinstance(ship, ShipState):
                 faults.set_state(before)
                 return None
-            faulty[i], fresh[i] = True, bool(reading.fresh)
+            fresh[i] = bool(reading.fresh)
             rotation, position, twist, acceleration = ship.arrays()
             readings.rotations[i], readings.positions[i] = rotation, position
             readings.twists[i], readings.accelerations[i] = twist, acceleration
             readings.stamps[i], readings.nan[i] = reading.stamp, bool(reading.nan)
+        if not faulty[-1]:
+            faults.remember_reading(states[int(controller[-1])], float(healthy.stamps[-1]))
         return readings, fresh, faulty
 
     def _control(

@@ -1,0 +1,190 @@
+"""Sensor faults with a real sensor (an MRU and its Kalman estimator) in the compiled loop: the
+block's readings go through the faults a block ahead (a dropout's held reading, a freeze's, NaN,
+an older sample), the estimator's block sees them with their stamps and flags, and the samples
+a fault acts on go to the general composition with their estimate computed ahead.
+
+Two references (as ``test_compiled_loop.py``): the general composition one step at a time on
+the same readings and estimator block (``block_ahead=True``, the controller offering no compiled
+law): the same arithmetic, so bit for bit; and one sample at a time through the general
+composition (``block_ahead=False``: the faults, the sensor and the NumPy estimator per sample),
+where the compiled estimator block sums in another order (estimates within about 1e-15
+relative, tests/estimation/test_kalman_block.py): the series within 1e-7 of each one's
+largest value (the bound the sensor tests state; observed here up to 2e-11), the events, the
+faults' memory and the estimator's rejected-sample count exactly, its state within 1e-12
+relative (observed up to 9e-14: the rounding of a second of filtering, no more)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stewart_pin.runner import build_controller, build_simulator
+from stewart_pin.simulation import Simulator, load_results, paper_run_spec
+
+_MRU = {"preset": "mru-standard", "seed": 3}
+
+
+def _spec(duration: float, faults, **changes):
+    spec = paper_run_spec("roll-sine", "adaptive-robust", duration)
+    return spec.replace(transient=min(1.5, duration / 2), output_rate=250.0, sensor=_MRU,
+                        faults=tuple(faults), **changes)  # fmt: skip
+
+
+def _run(spec, ahead: bool = True, compiled: bool = True):
+    controller = build_controller(spec)
+    if not compiled:  # (the documented protocol's None: no compiled law)
+        controller.compiled_law = lambda dt: None
+    simulator = Simulator(spec, controller, block_ahead=ahead)
+    return simulator, simulator.run()
+
+
+def _assert_same_memory(fast_faults, full_faults) -> None:
+    """The faults' memory of readings (the last delivered, the held one) bit for bit, and the
+    events reported."""
+    for name in ("last_reading", "held_reading"):
+        fast, full = fast_faults[name], full_faults[name]
+        assert (fast is None) == (full is None), name
+        if full is not None:
+            (fast_arrays, fast_stamp), (full_arrays, full_stamp) = fast, full
+            assert fast_stamp == full_stamp, name
+            for a, b in zip(fast_arrays, full_arrays, strict=True):
+                np.testing.assert_array_equal(a, b, err_msg=name)
+    assert (fast_faults["announced"], fast_faults["cleared"]) == (
+        full_faults["announced"], full_faults["cleared"])  # fmt: skip
+
+
+def _assert_within_rounding(fast, full) -> None:
+    for name, values in full.series.items():
+        # (the loop-closure residual is itself rounding, ~1e-15 m: bounded absolutely, 1 pm)
+        bound = 1e-12 if name == "loop_residual" else 1e-7 * float(np.abs(values).max())
+        assert np.all(np.abs(fast.series[name] - values) <= bound), name
+    assert fast.events == full.events
+
+
+# one run per kind, 1 s of roll (1000 steps at the 1 kHz controller): ``least``, the steps the
+# compiled loop must take at least (a fault's samples, the first one and those the supervisor
+# acts on go through the general composition; before this path: none at all)
+_CASES = {
+    # 30 ms without a message: the estimate runs on from the last one, the stamp goes stale
+    # (not yet beyond the supervisor's 50 ms)
+    "a dropout": ({"type": "sensor_dropout", "time": 0.3, "duration": 0.03}, 950, ()),
+    # the same reading freshly stamped: the estimator holds its output (not yet frozen for
+    # the supervisor's 100 ms)
+    "a freeze": ({"type": "sensor_freeze", "time": 0.45, "duration": 0.03}, 950, ()),
+    # NaN: the estimator rejects each sample, the supervisor holds until healthy for 1 s
+    "NaN readings": ({"type": "sensor_nan", "time": 0.6, "duration": 0.02}, 550,
+                     ("sensor_fault", "mode_change")),
+    # the ship 10 ms ago, stamped so: older than the estimator's last sample, not used
+    "a latency spike": ({"type": "latency_spike", "time": 0.7, "duration": 0.03,
+                         "latency": 0.01}, 950, ()),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", list(_CASES))
+def test_each_sensor_fault_with_an_mru_runs_in_the_compiled_loop_as_in_the_general_composition(
+    case,
+):
+    fault, least, supervisor_events = _CASES[case]
+    spec = _spec(1.0, (fault,))
+    fast_sim, fast = _run(spec)
+    full_sim, full = _run(spec, compiled=False)
+    one_sim, one = _run(spec, ahead=False)
+    assert fast_sim.compiled_steps >= least, fast_sim.compiled_steps
+    assert full_sim.compiled_steps == one_sim.compiled_steps == 0
+    # on the same readings and estimator block: bit for bit
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    kinds = [event["kind"] for event in one.events]
+    assert kinds[0] == "fault_injected" and "fault_cleared" in kinds
+    assert set(kinds) - {"fault_injected", "fault_cleared"} == set(supervisor_events), kinds
+    # one sample at a time: within the estimator block's rounding
+    _assert_within_rounding(fast, one)
+    for name, value in full_sim.controller.get_state().items():
+        np.testing.assert_array_equal(fast_sim.controller.get_state()[name], value,
+                                      err_msg=name)  # fmt: skip
+    _assert_same_memory(fast_sim.faults.get_state(), full_sim.faults.get_state())
+    _assert_same_memory(fast_sim.faults.get_state(), one_sim.faults.get_state())
+    assert fast_sim.estimator.rejected_samples == one_sim.estimator.rejected_samples
+    if case == "NaN readings":
+        assert fast_sim.estimator.rejected_samples == 20  # (20 ms at 1 kHz)
+    fast_state, one_state = fast_sim.estimator.get_state(), one_sim.estimator.get_state()
+    assert fast_state.keys() == one_state.keys()
+    for name, value in one_state.items():
+        value = np.asarray(value, dtype=float)
+        scale = float(np.nanmax(np.abs(value))) if np.isfinite(value).any() else 0.0
+        np.testing.assert_allclose(np.asarray(fast_state[name], dtype=float), value,
+                                   rtol=0, atol=1e-12 * scale, err_msg=name)  # fmt: skip
+
+
+def test_several_sensor_faults_with_an_mru_and_an_acting_supervisor_run_in_the_compiled_loop():
+    """A drifting valve, a freeze, a pump trip and a latency spike (the supervisor stays
+    quiet: those samples go to the general composition, the others run compiled), then a
+    dropout long enough to go stale (the supervisor holds the platform, and every step from
+    there goes through the general composition): the supervisor's events and the faults' in
+    the general composition's order, the series bit for bit on the same estimator block and
+    within rounding of one sample at a time."""
+    faults = (
+        {"type": "valve_drift", "time": 0.1, "leg": 4, "rate": -1.5, "limit": 0.2},
+        {"type": "sensor_freeze", "time": 0.3, "duration": 0.05},
+        {"type": "pump_trip", "time": 0.4, "time_constant": 30.0},
+        {"type": "latency_spike", "time": 0.5, "duration": 0.04, "latency": 0.02},
+        {"type": "sensor_dropout", "time": 0.8, "duration": 0.1},
+    )  # fmt: skip
+    spec = _spec(1.2, faults)
+    fast_sim, fast = _run(spec)
+    _, full = _run(spec, compiled=False)
+    one_sim, one = _run(spec, ahead=False)
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    _assert_within_rounding(fast, one)
+    kinds = [event["kind"] for event in one.events]
+    # (the valve drift and the pump trip last to the run's end)
+    assert kinds.count("fault_injected") == 5 and kinds.count("fault_cleared") == 3, kinds
+    assert kinds[kinds.index("sensor_fault") - 1] == "fault_injected"  # (the dropout's)
+    assert one.events[kinds.index("sensor_fault")]["time"] > 0.84  # (stale after 50 ms)
+    assert "mode_change" in kinds, kinds
+    # of the 841 steps before the dropout goes stale, all but the faults' 131 samples and a
+    # few the supervisor takes (observed: 687 compiled; none before this path)
+    assert fast_sim.compiled_steps >= 650, fast_sim.compiled_steps
+    _assert_same_memory(fast_sim.faults.get_state(), one_sim.faults.get_state())
+    assert fast_sim.estimator.rejected_samples == one_sim.estimator.rejected_samples
+
+
+def _stopped_and_resumed(spec, directory, at: float):
+    def stop(t):
+        if t >= at:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build_simulator(spec).run(directory, progress=stop)
+    simulator = build_simulator(spec)
+    return simulator, simulator.resume(directory, keep_series=True)
+
+
+def test_a_run_resumed_from_a_checkpoint_inside_a_sensor_fault_equals_the_whole_run(tmp_path):
+    """The checkpoint at 2 s falls inside a 40 ms dropout (the reading held since 1.98 s, in
+    the faults' memory): the run stopped at 2.5 s and resumed from it gives the whole run's
+    series and events bit for bit, the resumed second in the compiled loop; a freeze after
+    the checkpoint holds the reading the resumed run remembered."""
+    faults = (
+        {"type": "sensor_dropout", "time": 1.98, "duration": 0.04},
+        {"type": "sensor_freeze", "time": 2.6, "duration": 0.03},
+    )
+    spec = _spec(3.0, faults, checkpoint_interval=2.0)
+    whole_sim = build_simulator(spec)
+    whole = whole_sim.run(tmp_path / "whole")
+    assert whole_sim.compiled_steps > 2900
+
+    simulator, resumed = _stopped_and_resumed(spec, tmp_path / "cut", 2.5)
+    assert resumed.status == "complete"
+    # (the resumed second in the compiled loop but the faults' 50 samples: the dropout's last
+    # 20 ms, the freeze)
+    assert simulator.compiled_steps >= 940, simulator.compiled_steps
+    on_disk = load_results(tmp_path / "cut")
+    for name, values in whole.series.items():
+        np.testing.assert_array_equal(resumed.series[name], values, err_msg=name)
+        np.testing.assert_array_equal(on_disk.series[name], values, err_msg=name)
+    assert resumed.events == whole.events
+    _assert_same_memory(simulator.faults.get_state(), whole_sim.faults.get_state())
