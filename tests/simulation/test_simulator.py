@@ -277,9 +277,10 @@ _MRU_HIGH = {"preset": "mru-high-grade", "seed": 3}
         # a fault that leaves the sensor alone: the readings still computed ahead
         ("valve fault", _MRU_HIGH, ({"type": "valve_stuck", "time": 1.0, "leg": 2},),
          "fault_injected"),
-        # a sensor fault: the readings one sample at a time (the general path) in both runs
+        # a sensor fault: the readings through the fault ahead (the held reading and its
+        # stamp into the estimator's block; the supervisor goes to hold on the stale one)
         ("sensor fault", _MRU_HIGH, ({"type": "sensor_dropout", "time": 1.0, "duration": 0.2},),
-         "fault_injected"),
+         "sensor_fault"),
     ],
 )  # fmt: skip
 def test_the_block_ahead_readings_equal_the_sample_by_sample_path(case, sensor, faults, expected):
@@ -291,8 +292,9 @@ def test_the_block_ahead_readings_equal_the_sample_by_sample_path(case, sensor, 
     relative (tests/estimation/test_kalman_block.py); through the closed loop 2.5 s later
     (the adaptive robust law, a stuck valve) they differed by at most 1.3e-9 of each series'
     largest value (5 pm of residual, 6e-9 mA). Bound: 1e-7 of each column's largest value,
-    events equal; the loop-closure residual (rounding itself, 1e-15 m) to 1e-12 m. With a
-    sensor fault both runs take the general path: bit for bit."""
+    events equal; the loop-closure residual (rounding itself, 1e-15 m) to 1e-12 m; the same
+    with a sensor fault (its readings through the fault ahead, the estimator's block given
+    them)."""
     spec = _short("roll-sine", "adaptive-robust", duration=2.5, sensor=sensor, faults=faults)
     if case == "beyond the stroke":
         spec = spec.replace(ship_motion={"type": "sine", "dof": "roll", "amplitude": 0.3,
@@ -302,9 +304,7 @@ def test_the_block_ahead_readings_equal_the_sample_by_sample_path(case, sensor, 
     ]
     fast, full = runs
     for name, values in full.series.items():
-        if case == "sensor fault":
-            np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
-        elif name == "loop_residual":
+        if name == "loop_residual":
             np.testing.assert_allclose(fast.series[name], values, rtol=0, atol=1e-12)
         else:
             scale = np.abs(values).max(axis=0)
