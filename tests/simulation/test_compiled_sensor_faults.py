@@ -165,23 +165,27 @@ def _stopped_and_resumed(spec, directory, at: float):
 
 def test_a_run_resumed_from_a_checkpoint_inside_a_sensor_fault_equals_the_whole_run(tmp_path):
     """The checkpoint at 2 s falls inside a 40 ms dropout (the reading held since 1.98 s, in
-    the faults' memory): the run stopped at 2.5 s and resumed from it gives the whole run's
-    series and events bit for bit, the resumed second in the compiled loop; a freeze after
-    the checkpoint holds the reading the resumed run remembered."""
+    the faults' memory), and a latency spike after it reads the sensor 30 ms back, before
+    the checkpoint (the resumed sensor unit recomputes those samples from its power-up): the
+    run stopped at 2.5 s and resumed from it gives the whole run's series and events bit for
+    bit, the resumed second in the compiled loop; a freeze later holds the reading the
+    resumed run remembered."""
     faults = (
         {"type": "sensor_dropout", "time": 1.98, "duration": 0.04},
+        {"type": "latency_spike", "time": 2.02, "duration": 0.03, "latency": 0.03},
         {"type": "sensor_freeze", "time": 2.6, "duration": 0.03},
     )
     spec = _spec(3.0, faults, checkpoint_interval=2.0)
     whole_sim = build_simulator(spec)
     whole = whole_sim.run(tmp_path / "whole")
-    assert whole_sim.compiled_steps > 2900
+    assert whole_sim.compiled_steps > 2850
 
     simulator, resumed = _stopped_and_resumed(spec, tmp_path / "cut", 2.5)
     assert resumed.status == "complete"
-    # (the resumed second in the compiled loop but the faults' 50 samples: the dropout's last
-    # 20 ms, the freeze)
-    assert simulator.compiled_steps >= 940, simulator.compiled_steps
+    # (the resumed second in the compiled loop but the faults' 80 samples: the dropout's last
+    # 20 ms, the latency spike, the freeze)
+    assert simulator.compiled_steps >= 910, simulator.compiled_steps
+    assert [event["kind"] for event in whole.events].count("fault_cleared") == 3
     on_disk = load_results(tmp_path / "cut")
     for name, values in whole.series.items():
         np.testing.assert_array_equal(resumed.series[name], values, err_msg=name)
