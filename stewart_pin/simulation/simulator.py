@@ -1001,9 +1001,15 @@ class Simulator:
         stop, logged = self._fault_stop(block, j, last)
         given_back = -1  # a step the compiled loop gave back (the general path takes it)
         mapped = False  # the last call stopped for the pass with its tree map written
+        valid = self._measured_block.valid
         try:
             while j < count:
-                if j < stop and compiled is None and j != given_back:
+                # (no set is built for a step whose controller sample the compiled loop would
+                # give back: one not valid ahead, a sensor fault's or a rejected reading's)
+                if (
+                    j < stop and compiled is None and j != given_back
+                    and not self._invalid_sample_from(block, j, count, valid)
+                ):  # fmt: skip
                     compiled = self._compiled_bundles(ahead, buffers, rows, law_inputs,
                                                       samples[samples >= j])  # fmt: skip
                     if compiled is not None and law_inputs is None:
@@ -1089,6 +1095,15 @@ class Simulator:
             if compiled is not None:
                 self._compiled_sync(compiled, buffers)
             self._emit_rows(rows, pushed, k, block, ship_qs, sink)
+
+    def _invalid_sample_from(self, block: int, j: int, count: int, valid: np.ndarray) -> bool:
+        """Whether the first controller sample from step ``j`` of the block (``count``
+        steps) is one the compiled loop gives back untouched (not ``valid`` in the block's
+        measured states): the steps up to it go through the general composition at once (a
+        set built for them would be given back at that sample: every bundle packed and a
+        kernel called for nothing, per faulty sample)."""
+        sample = j + (-(block + j)) % self.substeps
+        return sample < count and not valid[sample]
 
     def _emit_rows(self, rows: np.ndarray, start: int, stop: int, block: int, ship_qs,
                    sink) -> int:  # fmt: skip
