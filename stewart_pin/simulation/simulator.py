@@ -39,18 +39,22 @@ The controller runs at its own rate with a zero-order hold; it sees only what a 
 block ahead (``Simulator(..., block_ahead=True)``, the default): with a perfect sensor, the
 references of each block of true ship states
 (:meth:`~stewart_pin.reference.ReferenceGenerator.block`; a sample a sensor fault acts on is
-marked not valid and left to its own call); with a real sensor (and no fault that
-acts on the sensor), its readings, the estimator's estimates of the block's controller samples
-and their references, so the estimator sees the same readings at the same times and its state
-at a block boundary, where checkpoints are written, is the same (to rounding: below). A sample
+marked not valid and left to its own call); with a real sensor, its readings (through the
+sensor faults, in order, as one sample at a time: :meth:`_faulty_readings`), the estimator's
+estimates of the block's controller samples and their references, so the estimator sees the
+same readings, stamps and flags at the same times and its state and the faults' memory at a
+block boundary, where checkpoints are written, are the same (to rounding: below); a sample a
+sensor fault acts on is marked not valid and goes through the general composition with its
+estimate computed ahead (the supervisor's full checks, not its one-check path). A sample
 on which the supervisor has nothing to do goes through its one-check path
 (:meth:`.Supervisor.quiet_sample`,
 which also refuses a stale stamp). Tests run each case with ``block_ahead`` and without (one
 sample at a time through the general composition) and find the series and events equal, bit for
-bit on the ideal, supervisor-reduced and sensor-fault cases; with the estimator computed ahead
-(sensor, sensor and supervisor-reduced, a valve fault) its block is the compiled twin of its
-per-sample ``reading`` (the same steps in another summation order: estimates within 1e-15
-relative), and the series agree to 1e-7 of their size, the events exactly.
+bit on the ideal, supervisor-reduced and perfect-sensor-fault cases; with the estimator computed
+ahead (sensor, sensor and supervisor-reduced, a valve fault, each sensor fault) its block is
+the compiled twin of its per-sample ``reading`` (the same steps in another summation order:
+estimates within 1e-15 relative), and the series agree to 1e-7 of their size, the events
+exactly.
 
 The compiled loop (README, "The compiled loop"): with a controller that offers a compiled law
 (:meth:`controllers.base.BaseController.compiled_law`) and the references ahead, the steps
@@ -59,13 +63,16 @@ the measurement, the supervisor's quiet checks, the law, the command faults, the
 valve faults, the RK4 step with the step's supply pressure, the output rows); a sample it
 gives back goes through :meth:`_general_step`, the one-step-at-a-time composition. With faults
 (:mod:`.faults.compiled`): the command and valve faults run as their compiled twins from small
-tables, a pump trip's supply pressure is computed per step ahead; a sample a sensor fault acts
-on, a load shift's step (the model is rebuilt) go through the general composition; a
-controller sample that logs a fault's injection or clearance ends a compiled call, whose
-events are logged after it (so they keep their order). Without a supervisor the compiled
-samples skip its checks. Not in it: the legs locked, a fault type without a compiled twin
-(a plugin's), a sensor fault with an imperfect sensor (its readings are not computed ahead).
-``tests/simulation/test_compiled_loop.py`` checks it against ``block_ahead=False`` bit for bit.
+tables, a pump trip's supply pressure is computed per step ahead, a sensor fault's readings
+with the block's (above); a sample a sensor fault acts on, a load shift's step (the model is
+rebuilt) go through the general composition (no compiled set is built for a step whose
+sample is not valid ahead: :meth:`_invalid_sample_from`); a controller sample that logs a
+fault's injection or clearance ends a compiled call, whose events are logged after it (so
+they keep their order). Without a supervisor the compiled samples skip its checks. Not in it:
+the legs locked, a fault type without a compiled twin (a plugin's), a plugin sensor fault
+whose reading is not a ship state (the block's readings are then not computed ahead), the
+steps while the supervisor acts. ``tests/simulation/test_compiled_loop.py`` and
+``test_compiled_sensor_faults.py`` check it against ``block_ahead=False``.
 
 One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
 sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
