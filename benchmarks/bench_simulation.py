@@ -27,9 +27,11 @@ Cases (issue 18):
 * ``sensor-faults`` (on demand): the head sea with an industrial MRU (``preset =
   "mru-standard"``: 0.02 deg, 5 ms latency) and the Kalman estimator, its reading lost for
   0.5 s at 3 s (a dropout) and stuck for 0.2 s at 6 s (a freeze): the realistic fault study.
-  The supervisor holds the platform from the dropout's 50th ms (a stale reading) and from the
-  freeze's 100th (a frozen one) until the sensor has been healthy for 1 s: those 3.4 s of a
-  10 s run go one step at a time (the supervisor acts), the rest in the compiled loop.
+  The supervisor holds the platform from the dropout's 41st ms (a stale reading: the held
+  stamp is older than the time by the unit's latency and sample hold too) and from the
+  freeze's 100th (a frozen one) until the sensor has been healthy for 1 s, then blends back to
+  the moving reference: those 5.0 s of a 10 s run go one step at a time (the supervisor
+  acts), the rest, the faults' other samples aside, in the compiled loop.
 
 Targets (issue 18): at most 1500 calls per simulated second on roll-sine, 1800 on head-sea
 (and on ``faults`` roll-sine's).
