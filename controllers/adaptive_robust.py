@@ -208,7 +208,12 @@ import pinocchio as pin
 
 from stewart_pin.compiled_entry import entry_point
 from stewart_pin.dynamics import StewartDynamics, payload_parameters
-from stewart_pin.errors import ControllerError, SingularityError
+from stewart_pin.errors import (
+    ControllerError,
+    NonFiniteError,
+    SingularityError,
+    UnreachablePoseError,
+)
 from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.model import StewartModel
 from stewart_pin.params import PlatformParams
@@ -934,11 +939,17 @@ class AdaptiveRobustController(BaseController):
             if not valid[j]:
                 continue
             acceleration_ship = accelerations_ship[j]
-            mass, coriolis, gravity, with_ship = tree_terms(
-                rotations[j], translations[j], twists[j],
-                pin.SE3ToXYZQUAT(pin.SE3(rotations_ship[j], positions_ship[j])),
-                twists_ship[j], acceleration_ship, False,
-            )  # fmt: skip
+            try:
+                mass, coriolis, gravity, with_ship = tree_terms(
+                    rotations[j], translations[j], twists[j],
+                    pin.SE3ToXYZQUAT(pin.SE3(rotations_ship[j], positions_ship[j])),
+                    twists_ship[j], acceleration_ship, False,
+                )  # fmt: skip
+            except (UnreachablePoseError, NonFiniteError):
+                # (a desired state later in the block the tree map refuses: that knot is not
+                # ok, its sample is given back, and its own step raises the map's error at
+                # its time, as one sample at a time)
+                continue
             ok[k] = knot(
                 tree.G, tree.G_dot, mass, coriolis, gravity, with_ship, tree.v_rel,
                 tree.jacobian, tree.jacobian_dot, blocks, ship_start, acceleration_ship,
