@@ -8,9 +8,11 @@ command held in between)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from stewart_pin.errors import SimulationDivergedError
 from stewart_pin.runner import build_controller
-from stewart_pin.simulation import Simulator, paper_run_spec
+from stewart_pin.simulation import Simulator, load_results, paper_run_spec
 
 # a heave sea that brings the legs within the guard's reach: the reference stays 40 mm inside
 # the stroke (stroke_margin), so the guard (15 mm by default) is widened to 60 mm to act first
@@ -62,3 +64,63 @@ def test_a_controller_slower_than_the_step_runs_in_the_compiled_loop_bit_for_bit
     assert not events
     steps = int(round(spec.duration / spec.step))
     assert fast_sim.compiled_steps >= steps - 4  # (all but the first sample's steps)
+
+
+def test_a_faults_event_is_kept_when_the_step_right_after_its_sample_diverges(tmp_path):
+    """A heave sea scaled up 15-fold over 1.5 s (``force = true``: beyond the plausibility
+    limit; no supervisor to park the platform) makes the platform's twist run away: the step
+    from 1.200 s leaves it above the 20 m/s bound. A valve drift (too slow to change anything:
+    5e-13 mA at its first sample) is injected at 1.1995 s, so its first sample is that step's:
+    the compiled call takes the sample, then the step fails its state check, and the fault's
+    injection (logged after a compiled call) must still be in the log, as the general
+    composition logs it before the step. Both runs stop at the same time with the same
+    partial series and events on disk; the compiled loop took every step up to there."""
+    faults = (
+        {"type": "sea_state", "time": 0.3, "scale": 15.0, "ramp": 1.5},
+        {"type": "valve_drift", "time": 1.1995, "leg": 1, "rate": 1e-9},
+    )
+    spec = _spec(2.0, ship_motion={"type": "sine", "dof": "heave", "amplitude": 0.3,
+                                   "frequency": 0.4},
+                 supervisor={"enabled": False}, faults=faults, force=True)  # fmt: skip
+    runs = []
+    for ahead in (True, False):
+        simulator = Simulator(spec, build_controller(spec), block_ahead=ahead)
+        with pytest.raises(SimulationDivergedError, match="twist") as diverged:
+            simulator.run(tmp_path / str(ahead))
+        runs.append((simulator, diverged.value, load_results(tmp_path / str(ahead))))
+    (fast_sim, fast_error, fast), (_, full_error, full) = runs
+    assert fast_error.time == full_error.time == pytest.approx(1.201)
+    assert fast_sim.compiled_steps >= 1195, fast_sim.compiled_steps
+    assert fast.status["status"] == full.status["status"] == "partial"
+    assert fast.events == full.events
+    injected = [event for event in full.events if event["kind"] == "fault_injected"]
+    assert [event["fault"] for event in injected] == ["sea_state", "valve_drift"]
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+
+
+def test_a_desired_state_beyond_the_joints_range_stops_the_run_at_its_own_sample(tmp_path):
+    """A roll sea scaled up 15-fold over 1.5 s (no supervisor) asks at 1.77 s for a platform
+    pose whose legs' universal joints are past their range: the adaptive robust law's model
+    terms at that desired state cannot be computed. The compiled loop computes them a block
+    ahead, for the block's knot samples; a refused one leaves its sample to the general
+    composition, which raises there, as one sample at a time does (before: the block's
+    preparation raised, and the run stopped at its start, 0 s). The same time, message,
+    partial series and events; the compiled loop took every step before it."""
+    faults = ({"type": "sea_state", "time": 0.3, "scale": 15.0, "ramp": 1.5},)
+    spec = _spec(2.0, ship_motion={"type": "sine", "dof": "roll", "amplitude": 0.1,
+                                   "frequency": 0.4},
+                 supervisor={"enabled": False}, faults=faults, force=True)  # fmt: skip
+    runs = []
+    for ahead in (True, False):
+        simulator = Simulator(spec, build_controller(spec), block_ahead=ahead)
+        with pytest.raises(SimulationDivergedError, match="universal joint") as stopped:
+            simulator.run(tmp_path / str(ahead))
+        runs.append((simulator, stopped.value, load_results(tmp_path / str(ahead))))
+    (fast_sim, fast_error, fast), (_, full_error, full) = runs
+    assert str(fast_error) == str(full_error)
+    assert fast_error.time == full_error.time == pytest.approx(1.77)
+    assert fast_sim.compiled_steps >= 1765, fast_sim.compiled_steps
+    assert fast.events == full.events
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
