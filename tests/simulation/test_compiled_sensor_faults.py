@@ -192,3 +192,25 @@ def test_a_run_resumed_from_a_checkpoint_inside_a_sensor_fault_equals_the_whole_
         np.testing.assert_array_equal(on_disk.series[name], values, err_msg=name)
     assert resumed.events == whole.events
     _assert_same_memory(simulator.faults.get_state(), whole_sim.faults.get_state())
+
+
+@pytest.mark.parametrize("fault", [
+    {"type": "sensor_dropout", "time": 0.3, "duration": 0.03},
+    {"type": "sensor_nan", "time": 0.3, "duration": 0.02},
+    {"type": "latency_spike", "time": 0.3, "duration": 0.03, "latency": 0.01},
+], ids=["dropout", "NaN", "latency spike"])  # fmt: skip
+def test_without_an_estimator_the_faulty_readings_ahead_equal_one_sample_at_a_time(fault):
+    """``[estimator] name = "none"``: the raw readings, through the faults ahead, go to the
+    supervisor and the controller as one sample at a time gives them (no estimator block to
+    sum in another order): every series and event bit for bit. (Such a run takes few steps
+    in the compiled loop: a 200 Hz reading repeats over five 1 kHz samples, which the
+    supervisor's quiet check refuses as unchanged, with or without faults.)"""
+    spec = _spec(0.6, (fault,), estimator={"name": "none"})
+    fast_sim, fast = _run(spec)
+    one_sim, one = _run(spec, ahead=False)
+    assert fast_sim.estimator is None
+    for name, values in one.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == one.events
+    assert one.events[0]["kind"] == "fault_injected"
+    _assert_same_memory(fast_sim.faults.get_state(), one_sim.faults.get_state())
