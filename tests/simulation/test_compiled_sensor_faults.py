@@ -18,6 +18,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from stewart_pin.estimation import (
+    ESTIMATORS,
+    ShipMotionEstimator,
+    WaveKalmanEstimator,
+    WaveKalmanParams,
+    register_estimator,
+)
 from stewart_pin.runner import build_controller, build_simulator
 from stewart_pin.simulation import Simulator, load_results, paper_run_spec
 
@@ -214,3 +221,61 @@ def test_without_an_estimator_the_faulty_readings_ahead_equal_one_sample_at_a_ti
     assert fast.events == one.events
     assert one.events[0]["kind"] == "fault_injected"
     _assert_same_memory(fast_sim.faults.get_state(), one_sim.faults.get_state())
+
+
+class _RecordingKalman(WaveKalmanEstimator):
+    """The library's filter, one sample at a time also in a block (the base class's
+    ``readings_block``: a plugin estimator without a compiled block), recording every reading
+    it is given: its time, stamp, flags and ship state."""
+
+    readings_block = ShipMotionEstimator.readings_block
+
+    def __init__(self, params, sensor) -> None:
+        super().__init__(params, sensor)
+        self.seen: list = []
+
+    def reading(self, t, reading):
+        ship = None if reading.ship is None else np.concatenate(
+            [np.ravel(array) for array in reading.ship.arrays()])  # fmt: skip
+        self.seen.append((t, reading.stamp, reading.fresh, reading.nan, ship))
+        return super().reading(t, reading)
+
+
+@pytest.fixture
+def recording_kalman():
+    register_estimator("recording-kalman", WaveKalmanParams, _RecordingKalman)
+    yield
+    ESTIMATORS.unregister("recording-kalman")
+
+
+def test_an_estimator_is_given_the_faulty_readings_flags_and_stamps_of_one_sample_at_a_time(
+    recording_kalman,
+):
+    """A plugin estimator without a compiled block (the base class's, which calls its
+    ``reading`` per sample): through the block ahead it is given, at the same times and in
+    the same order, the readings one sample at a time gives it (a dropout's held reading with
+    its old stamp and ``fresh`` False, a freeze's with new stamps, NaN flagged, the older
+    samples of a latency spike), so the whole run is the same bit for bit, and the compiled
+    loop took it."""
+    faults = (
+        {"type": "sensor_dropout", "time": 0.2, "duration": 0.03},
+        {"type": "sensor_freeze", "time": 0.35, "duration": 0.03},
+        {"type": "latency_spike", "time": 0.5, "duration": 0.03, "latency": 0.01},
+        {"type": "sensor_nan", "time": 0.7, "duration": 0.01},
+    )
+    spec = _spec(1.0, faults, estimator={"name": "recording-kalman"})
+    fast_sim, fast = _run(spec)
+    one_sim, one = _run(spec, ahead=False)
+    # (of the 700 steps before the NaN, after which the supervisor holds, all but the
+    # faults' 90 samples and a few the supervisor takes: observed 597)
+    assert fast_sim.compiled_steps >= 570, fast_sim.compiled_steps
+    for name, values in one.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == one.events
+    seen, expected = fast_sim.estimator.seen, one_sim.estimator.seen
+    assert len(seen) == len(expected) == 1000
+    for got, wanted in zip(seen, expected, strict=True):
+        assert got[:4] == wanted[:4], (got[:4], wanted[:4])
+        np.testing.assert_array_equal(got[4], wanted[4])
+    flags = {(fresh, nan) for _, _, fresh, nan, _ in expected}
+    assert flags == {(True, False), (False, False), (True, True)}  # (dropout: not fresh)
