@@ -27,24 +27,15 @@ from stewart_pin.packed import (
     layout_rows,
     unpack,
 )
+from stewart_pin.simulation._loop_sample import sample_command, sample_inputs
 from stewart_pin.simulation._step import (
     LAW_BLOCK_ROW,
     LAW_CALL_ROW,
     interval_plant_step,
     loop_views,
     mapped_mechanism_due,
-    measurement_arrays,
     mechanism_due,
-    take_given,
 )
-from stewart_pin.simulation._supervisor_kernels import (
-    guard_commit,
-    guard_cuts,
-    quiet_commit,
-    quiet_sample_check,
-)
-from stewart_pin.simulation.faults._command_kernels import command_faults
-from stewart_pin.simulation.faults._valve_kernels import valve_faults
 from stewart_pin.small_linalg import cross, matmul, transpose_times
 
 from ._base_kernels import all_finite, load_pressures
@@ -777,47 +768,23 @@ def arc_sample(ac, st, blk, j, lengths, pressures, l_d, ld_dot, ld_ddot, rot, tr
 
 @njit(cache=True, inline="always")
 def arc_loop_sample(loop, ac, st, blk, j, t, dt, supply):
-    """One controller sample of the compiled loop: the measurement (the supply pressure
-    ``supply`` [Pa]), the supervisor's quiet checks, :func:`arc_sample`, the command faults,
-    the end-stop guard, then the supervisor's, the valves' (after the valve faults) and the
-    residual split's updates: :meth:`Simulator._control` and :meth:`Simulator._command`.
-    Without a supervisor (``supervised`` False) its checks are skipped (its bundle is a
-    stand-in whose updates nothing reads but the last sample's index).
-    Returns False, nothing changed, for a sample the general composition must take."""
-    pc, plant, m, r, sq = loop.plant_constants, loop.plant, loop.measured, loop.references, \
-        loop.supervisor
-    if not m.valid[j]:
+    """One controller sample of the compiled loop with this law: the measurement and the
+    supervisor's quiet checks (:func:`~stewart_pin.simulation._loop_sample.sample_inputs`),
+    :func:`arc_sample`, then the command faults, the end-stop guard and the updates
+    (:func:`~stewart_pin.simulation._loop_sample.sample_command`): :meth:`Simulator._control`
+    and :meth:`Simulator._command`. Returns False, nothing changed, for a sample the general
+    composition must take."""
+    taken, lengths, pressures, filtered, baseline = sample_inputs(loop, j, t, dt, supply)
+    if not taken:
         return False
-    lengths, pressures, _ = measurement_arrays(pc.base, pc.top, plant.rotation,
-                                               plant.translation, plant.hyd)  # fmt: skip
-    filtered = baseline = 0.0
-    if pc.supervised:
-        quiet, filtered, baseline = quiet_sample_check(
-            sq, t, m.rotation[j], m.position[j], m.twist[j], m.acceleration[j], m.stamp[j],
-            pressures, lengths, r.leg_lengths[j], dt, supply,
-        )  # fmt: skip
-        if not quiet:
-            return False
+    m, r = loop.measured, loop.references
     if not arc_sample(ac, st, blk, j, lengths, pressures, r.leg_lengths[j], r.leg_rates[j],
                       r.leg_accelerations[j], r.rotations[j], r.translations[j], r.twists[j],
                       r.accelerations[j], m.twist[j], m.acceleration[j], m.rotation[j], dt):
         return False  # fmt: skip
-    faults = loop.faults
-    sent = faults.sent
-    command_faults(faults.command, t, st.u_sat, sent)
-    if pc.supervised and guard_cuts(sq, lengths, sent, t) > 0:
+    if not sample_command(loop, j, t, st.u_sat, st.output, lengths, filtered, baseline):
         _restore_state(st, st.saved)
         return False
-    quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j)
-    guard_commit(sq, lengths, t)
-    for i in range(6):
-        st.output[i] = st.u_sat[i]
-        plant.u_valve[i] = sent[i]
-        plant.u_sent[i] = sent[i]
-    valve_faults(faults.valve, t, plant.u_valve, plant.hyd, faults.spool, faults.spool_rate,
-                 faults.held, faults.holding)  # fmt: skip
-    take_given(loop.given, r.rotations[j], r.translations[j], r.leg_lengths[j], m.rotation[j],
-               m.position[j])  # fmt: skip
     return True
 
 

@@ -62,8 +62,9 @@ from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.params.base import Params, option, quantity
 from stewart_pin.reference import Measurement, Reference
 
-from .base import DEFAULT_RATE, BaseController
-from .filters import VelocityObserverParams
+from . import _pid_kernels as K
+from .base import DEFAULT_RATE, BaseController, CompiledLaw
+from .filters import VelocityObserverParams, tracker_gains
 from .state import StateField, optional_field
 
 if TYPE_CHECKING:
@@ -248,6 +249,85 @@ class PIDController(BaseController):
         if self.feedforward:
             self._signals["feedforward_pressure"] = p_ff.copy()
         return u_fb + u_ff
+
+    # ------------------------------------------------------------------ compiled loop
+    def compiled_law(self, dt: float) -> CompiledLaw | None:
+        """The law for the simulator's compiled loop (:class:`~controllers.base.CompiledLaw`:
+        :func:`~controllers._pid_kernels.pid_interval`, the same arithmetic as
+        :meth:`_control`), from the second sample on (the observer started, and with the
+        filtered feedforward its load pressure); None before. A subclass that changes the law
+        (:meth:`_control`, :meth:`_command`, :meth:`_velocity`, :meth:`flow_factor` or
+        :meth:`feedforward_current`) is stepped from Python unless it offers its own."""
+        if any(
+            getattr(type(self), name) is not getattr(PIDController, name)
+            for name in ("_control", "_command", "_velocity", "flow_factor",
+                         "feedforward_current", "_after_saturation")
+        ):  # fmt: skip
+            return None
+        g = self.gains
+        filtered = self.feedforward and g.feedforward_pressure == "filtered"
+        if filtered and self.feedforward_pressure is None:
+            return None
+        observer = self._compiled_observer()
+        if observer is None:
+            return None
+        d = self.design
+        alpha, beta = tracker_gains(self.observer_params.bandwidth,
+                                    self.observer_params.damping, dt)  # fmt: skip
+        constants = K.PidConstants(
+            np.zeros(6), float(g.kp), float(g.ki), float(g.kd), float(self._integral_limit),
+            float(g.feedforward_scale * d.piston_area), float(d.flow_coefficient),
+            float(d.supply_pressure), float(d.return_pressure / d.supply_pressure), self._n,
+            float(d.min_flow_factor),
+            float(-math.expm1(-dt / g.feedforward_pressure_time_constant)),
+            self.rated_current, alpha, beta / dt, self.feedforward, filtered,
+            bool(self.observer_params.reference_feedforward),
+        )  # fmt: skip
+        # (owned, C-ordered arrays: the compiled samples write them in place)
+        self.integral = np.array(self.integral, dtype=float)
+        if filtered:
+            self.feedforward_pressure = np.array(self.feedforward_pressure, dtype=float)
+            pressure = self.feedforward_pressure
+        else:
+            pressure = np.zeros(6)  # (read by no sample of this law)
+        position, rate, previous = observer
+        state = K.PidState(
+            position, rate, previous, self._u, self.integral, pressure,
+            np.zeros((K.ROWS, 6)), np.full(1, np.nan), np.zeros(K.SAVED_SIZE),
+        )  # fmt: skip
+        return CompiledLaw(K.pid_interval, constants, state, _no_block,
+                           lambda: self._sync_compiled(state))  # fmt: skip
+
+    def _sync_compiled(self, state: K.PidState) -> None:
+        """:class:`~controllers.base.CompiledLaw`'s sync: the last compiled sample's signals
+        (those :meth:`_control` and :meth:`~controllers.base.BaseController.step` keep)."""
+        if state.last[0] != state.last[0]:  # (NaN: no compiled sample since the last sync)
+            return
+        w = state.work
+        signals = {
+            "e": w[K.ROW_E].copy(),
+            "e_dot": w[K.ROW_E_DOT].copy(),
+            "integral": self.integral.copy(),
+            "u_feedback": w[K.ROW_U_FEEDBACK].copy(),
+            "u_feedforward": w[K.ROW_U_FEEDFORWARD].copy(),
+            "load_pressure": w[K.ROW_LOAD_PRESSURE].copy(),
+        }
+        if self.feedforward:
+            signals["feedforward_pressure"] = (
+                state.feedforward_pressure.copy()
+                if self.gains.feedforward_pressure == "filtered"
+                else w[K.ROW_LOAD_PRESSURE].copy()
+            )
+        signals["u"] = w[K.ROW_U_SAT].copy()
+        signals["u_unsaturated"] = w[K.ROW_U].copy()
+        signals["velocity_estimate"] = w[K.ROW_VELOCITY].copy()
+        self._signals = signals
+        state.last[0] = np.nan
+
+
+def _no_block(samples: np.ndarray, references: Any, measured: Any) -> K.PidBlock:
+    """The PID law's block inputs (:attr:`~controllers.base.CompiledLaw.block`): none."""
+    return K.PidBlock()
 
 
 def build_pid(spec: PIDSpec, context: ControllerContext) -> PIDController:
