@@ -23,10 +23,13 @@ Cases (issue 18):
   (the default with an imperfect sensor), the adaptive robust controller;
 * ``faults`` (on demand: ``--cases faults``): roll-sine with a valve drifting on leg 2 from
   1 s and a pump trip at 2 s (a 60 s decay: the supervisor stays in normal mode), the
-  realistic run the compiled loop is to take as fast as the ideal one.
+  realistic run the compiled loop is to take as fast as the ideal one;
+* ``pid`` and ``pid-ff`` (on demand): roll-sine with the paper's baselines (their compiled law,
+  :mod:`controllers._pid_kernels`), which a campaign comparing controllers runs beside the
+  adaptive robust one.
 
 Targets (issue 18): at most 1500 calls per simulated second on roll-sine, 1800 on head-sea
-(and on ``faults`` roll-sine's).
+(and on ``faults``, ``pid`` and ``pid-ff`` roll-sine's).
 """
 
 from __future__ import annotations
@@ -49,7 +52,8 @@ from _timing import batch_us  # noqa: E402
 from stewart_pin.runner import build_simulator  # noqa: E402
 from stewart_pin.simulation import paper_run_spec  # noqa: E402
 
-TARGETS = {"roll-sine": 1500.0, "head-sea": 1800.0, "faults": 1500.0}
+TARGETS = {"roll-sine": 1500.0, "head-sea": 1800.0, "faults": 1500.0, "pid": 1500.0,
+           "pid-ff": 1500.0}
 DEFAULT_CASES = ("roll-sine", "head-sea")
 FAULTS = (
     {"type": "valve_drift", "time": 1.0, "leg": 2, "rate": 0.05, "limit": 0.2},
@@ -60,7 +64,8 @@ FAULTS = (
 
 def case_spec(case: str, duration: float):
     """The RunSpec of one of the benchmark's cases."""
-    spec = paper_run_spec("roll-sine", "adaptive-robust", duration)
+    controller = case if case in ("pid", "pid-ff") else "adaptive-robust"
+    spec = paper_run_spec("roll-sine", controller, duration)
     spec = spec.replace(name=case, transient=min(spec.transient, duration / 2))
     if case == "head-sea":
         spec = spec.replace(ship_motion=HEAD_SEA, sensor={"preset": "mru-high-grade"})
@@ -145,8 +150,9 @@ def main() -> None:
     print(f"pin.constraintDynamics at the process start: {cd_start:.1f} us")
     for case in args.cases:
         r = measure(case, args.duration, args.repeat, cd_start)
+        controller = case_spec(case, args.duration).controller["name"]
         print(
-            f"{case:<10} {args.duration:g} s simulated, adaptive robust: a simulated second "
+            f"{case:<10} {args.duration:g} s simulated, {controller}: a simulated second "
             f"costs {r['best']:.0f} pin.constraintDynamics calls (best of {r['runs']}; median "
             f"{r['median']:.0f}; one call {r['cd_us']:.1f} us, median); "
             f"{r['factor_best']:.1f}x real time (median {r['factor_median']:.1f}x) = "
