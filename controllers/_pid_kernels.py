@@ -53,7 +53,6 @@ __all__ = [
     "SAVED_SIZE",
     "flow_factor",
     "pid_interval",
-    "pid_sample",
 ]
 
 # the rows of PidState.work: the last compiled sample's signals (controllers.pid's names)

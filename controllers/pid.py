@@ -62,7 +62,22 @@ from stewart_pin.hydraulics.design_model import DesignModel
 from stewart_pin.params.base import Params, option, quantity
 from stewart_pin.reference import Measurement, Reference
 
-from . import _pid_kernels as K
+from ._pid_kernels import (
+    ROW_E,
+    ROW_E_DOT,
+    ROW_LOAD_PRESSURE,
+    ROW_U,
+    ROW_U_FEEDBACK,
+    ROW_U_FEEDFORWARD,
+    ROW_U_SAT,
+    ROW_VELOCITY,
+    ROWS,
+    SAVED_SIZE,
+    PidBlock,
+    PidConstants,
+    PidState,
+    pid_interval,
+)
 from .base import DEFAULT_RATE, BaseController, CompiledLaw
 from .filters import VelocityObserverParams, tracker_gains
 from .state import StateField, optional_field
@@ -274,7 +289,7 @@ class PIDController(BaseController):
         d = self.design
         alpha, beta = tracker_gains(self.observer_params.bandwidth,
                                     self.observer_params.damping, dt)  # fmt: skip
-        constants = K.PidConstants(
+        constants = PidConstants(
             np.zeros(6), float(g.kp), float(g.ki), float(g.kd), float(self._integral_limit),
             float(g.feedforward_scale * d.piston_area), float(d.flow_coefficient),
             float(d.supply_pressure), float(d.return_pressure / d.supply_pressure), self._n,
@@ -291,43 +306,43 @@ class PIDController(BaseController):
         else:
             pressure = np.zeros(6)  # (read by no sample of this law)
         position, rate, previous = observer
-        state = K.PidState(
+        state = PidState(
             position, rate, previous, self._u, self.integral, pressure,
-            np.zeros((K.ROWS, 6)), np.full(1, np.nan), np.zeros(K.SAVED_SIZE),
+            np.zeros((ROWS, 6)), np.full(1, np.nan), np.zeros(SAVED_SIZE),
         )  # fmt: skip
-        return CompiledLaw(K.pid_interval, constants, state, _no_block,
+        return CompiledLaw(pid_interval, constants, state, _no_block,
                            lambda: self._sync_compiled(state))  # fmt: skip
 
-    def _sync_compiled(self, state: K.PidState) -> None:
+    def _sync_compiled(self, state: PidState) -> None:
         """:class:`~controllers.base.CompiledLaw`'s sync: the last compiled sample's signals
         (those :meth:`_control` and :meth:`~controllers.base.BaseController.step` keep)."""
         if state.last[0] != state.last[0]:  # (NaN: no compiled sample since the last sync)
             return
         w = state.work
         signals = {
-            "e": w[K.ROW_E].copy(),
-            "e_dot": w[K.ROW_E_DOT].copy(),
+            "e": w[ROW_E].copy(),
+            "e_dot": w[ROW_E_DOT].copy(),
             "integral": self.integral.copy(),
-            "u_feedback": w[K.ROW_U_FEEDBACK].copy(),
-            "u_feedforward": w[K.ROW_U_FEEDFORWARD].copy(),
-            "load_pressure": w[K.ROW_LOAD_PRESSURE].copy(),
+            "u_feedback": w[ROW_U_FEEDBACK].copy(),
+            "u_feedforward": w[ROW_U_FEEDFORWARD].copy(),
+            "load_pressure": w[ROW_LOAD_PRESSURE].copy(),
         }
         if self.feedforward:
             signals["feedforward_pressure"] = (
                 state.feedforward_pressure.copy()
                 if self.gains.feedforward_pressure == "filtered"
-                else w[K.ROW_LOAD_PRESSURE].copy()
+                else w[ROW_LOAD_PRESSURE].copy()
             )
-        signals["u"] = w[K.ROW_U_SAT].copy()
-        signals["u_unsaturated"] = w[K.ROW_U].copy()
-        signals["velocity_estimate"] = w[K.ROW_VELOCITY].copy()
+        signals["u"] = w[ROW_U_SAT].copy()
+        signals["u_unsaturated"] = w[ROW_U].copy()
+        signals["velocity_estimate"] = w[ROW_VELOCITY].copy()
         self._signals = signals
         state.last[0] = np.nan
 
 
-def _no_block(samples: np.ndarray, references: Any, measured: Any) -> K.PidBlock:
+def _no_block(samples: np.ndarray, references: Any, measured: Any) -> PidBlock:
     """The PID law's block inputs (:attr:`~controllers.base.CompiledLaw.block`): none."""
-    return K.PidBlock()
+    return PidBlock()
 
 
 def build_pid(spec: PIDSpec, context: ControllerContext) -> PIDController:
