@@ -42,6 +42,7 @@ def _nonnegative_float(text: str) -> float:
 def build_parser() -> argparse.ArgumentParser:
     from controllers import CONTROLLERS
 
+    from .ship import SENSOR_PRESETS
     from .simulation.spec import PAPER_CONTROLLERS, PAPER_SCENARIOS
 
     controller_names = CONTROLLERS.names()
@@ -157,13 +158,24 @@ def build_parser() -> argparse.ArgumentParser:
         "compile",
         help="compile the kernels ahead (once after installing: the first run is then warm)",
         description="Compile the numba kernels that runs of the paper scenarios use with "
-        "each controller, into numba's cache (see stewart_pin.kernel_cache); a run does the "
-        "same for its own kernels first and reports it apart from its real-time factor.",
+        "each controller and each kind of sensor, into numba's cache (see "
+        "stewart_pin.kernel_cache); a run does the same for its own kernels first and reports "
+        "it apart from its real-time factor. The kernels depend on the controller and on "
+        "whether the sensor is perfect (every MRU preset uses the same ones), not on the "
+        "parameters' values.",
     )
     compile_.add_argument(
         "--controllers", nargs="+", choices=controller_names, default=list(controller_names)
     )
     compile_.add_argument("--scenarios", nargs="+", choices=PAPER_SCENARIOS, default=["roll-sine"])
+    compile_.add_argument(
+        "--sensors",
+        nargs="+",
+        choices=("perfect", *SENSOR_PRESETS),
+        default=["perfect", "mru-standard"],
+        help="'perfect' (the paper's ideal sensors) or an MRU preset (with the Kalman "
+        "estimator); default: perfect and mru-standard",
+    )
 
     status = sub.add_parser(
         "status",
@@ -682,12 +694,21 @@ def _cmd_compile(args) -> int:
 
     where = kernel_cache_directory()
     print(f"numba cache: {where if where is not None else 'numba default (beside the sources)'}")
+    variants = [
+        (scenario, controller, sensor)
+        for scenario in args.scenarios
+        for controller in args.controllers
+        for sensor in args.sensors
+    ]
     total = 0.0
-    for scenario in args.scenarios:
-        for controller in args.controllers:
-            seconds = runner.warm_up(paper_run_spec(scenario, controller))
-            total += seconds
-            print(f"{scenario}, {controller}: {seconds:.1f} s")
+    for k, (scenario, controller, sensor) in enumerate(variants, 1):
+        spec = paper_run_spec(scenario, controller)
+        if sensor != "perfect":
+            spec = spec.replace(sensor={"preset": sensor})
+        seconds = runner.warm_up(spec)
+        total += seconds
+        print(f"{scenario}, {controller}, {sensor}: {seconds:.1f} s [{k}/{len(variants)}]",
+              flush=True)  # fmt: skip
     print(f"compiled kernels in {total:.1f} s")
     return 0
 

@@ -29,12 +29,26 @@ def test_simulate_json_prints_json_only(tmp_path, capsys):
     assert "residual_amplitude" in json.loads(capsys.readouterr().out)
 
 
-def test_compile_warms_each_controller_and_says_where_the_cache_is(capsys):
+def test_compile_warms_each_controller_and_sensor_and_says_where_the_cache_is(capsys):
     assert main(["compile", "--controllers", "pid", "pid-ff"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("numba cache: ")
-    assert [line.split(":")[0] for line in lines[1:3]] == ["roll-sine, pid", "roll-sine, pid-ff"]
+    assert [line.split(":")[0] for line in lines[1:5]] == [
+        "roll-sine, pid, perfect", "roll-sine, pid, mru-standard",
+        "roll-sine, pid-ff, perfect", "roll-sine, pid-ff, mru-standard",
+    ]  # fmt: skip
+    assert lines[4].endswith("[4/4]")
     assert lines[-1].startswith("compiled kernels in ")
+
+
+def test_compile_takes_the_sensors_asked_for_and_refuses_an_unknown_one(capsys):
+    assert main(["compile", "--controllers", "pid", "--sensors", "mru-basic"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split(":")[0] for line in lines[1:-1]] == ["roll-sine, pid, mru-basic"]
+    with pytest.raises(SystemExit) as exit_info:
+        main(["compile", "--sensors", "mru-imaginary"])
+    assert exit_info.value.code == 2
+    assert "mru-imaginary" in capsys.readouterr().err
 
 
 _AFTER_WARM_UP = """
