@@ -65,7 +65,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..kinematics import forward_kinematics, legs_and_jacobians
+from ..errors import NonFiniteError
+from ..kinematics import forward_kinematics, leg_lengths_into, legs_and_jacobians
 from ..params.base import Params, option, quantity
 from ..reference import Measurement, Reference
 from ..states import PlatformState, ShipState
@@ -570,10 +571,22 @@ class Supervisor:
         legs = self._legs(pose) if lengths is None else np.asarray(lengths, dtype=float)
         if within(legs, self._lo_ref, self._hi_ref):
             return 1.0
+        if not np.isfinite(pose.homogeneous).all():
+            raise NonFiniteError(f"platform pose holds a non-finite value:\n{pose.homogeneous}")
+        # bisection on the fraction: the poses of _interpolate (its log3 taken once), their leg
+        # lengths only (the same compiled IK as _legs, without the Jacobians)
+        neutral = self.neutral
+        rotation_neutral, translation_neutral = neutral.rotation, neutral.translation
+        dt = pose.translation - translation_neutral
+        phi = pin.log3(pose.rotation @ rotation_neutral.T)
+        base = self.geometry.base_hinges_in_ship
+        top = self.geometry.platform_hinges_in_platform
+        legs = np.empty(6)
         lo, hi = 0.0, 1.0
         for _ in range(30):
             mid = 0.5 * (lo + hi)
-            legs = self._legs(_interpolate(self.neutral, pose, mid)[0])
+            rotation = pin.exp3(mid * phi) @ rotation_neutral
+            leg_lengths_into(base, top, rotation, translation_neutral + mid * dt, legs)
             if within(legs, self._lo_ref, self._hi_ref):
                 lo = mid
             else:
