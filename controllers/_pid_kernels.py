@@ -133,6 +133,9 @@ def _save(st):
 
 @njit(cache=True, inline="always")
 def _restore(st):
+    """The sample's starting state back (:func:`_save`), and no signals to publish: the
+    general composition steps the controller on this sample, which sets them."""
+    st.last[0] = math.nan
     k = 0
     for a in (st.observer_position, st.observer_rate, st.previous_acceleration, st.integral,
               st.feedforward_pressure):  # fmt: skip

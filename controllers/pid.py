@@ -270,14 +270,15 @@ class PIDController(BaseController):
         """The law for the simulator's compiled loop (:class:`~controllers.base.CompiledLaw`:
         :func:`~controllers._pid_kernels.pid_interval`, the same arithmetic as
         :meth:`_control`), from the second sample on (the observer started, and with the
-        filtered feedforward its load pressure); None before. A subclass that changes the law
-        (:meth:`_control`, :meth:`_command`, :meth:`_velocity`, :meth:`flow_factor` or
-        :meth:`feedforward_current`) is stepped from Python unless it offers its own."""
+        filtered feedforward its load pressure); None before. A subclass or an instance that
+        changes a method of the law (:data:`_LAW_METHODS`: :meth:`step`, :meth:`_control`,
+        :meth:`_command`, :meth:`_velocity`, :meth:`flow_factor`, :meth:`feedforward_current`,
+        :meth:`_filtered_pressure`, :meth:`_after_saturation`) is stepped from Python unless
+        it offers its own ``compiled_law``."""
         if any(
-            getattr(type(self), name) is not getattr(PIDController, name)
-            for name in ("_control", "_command", "_velocity", "flow_factor",
-                         "feedforward_current", "_after_saturation")
-        ):  # fmt: skip
+            name in vars(self) or getattr(type(self), name) is not getattr(PIDController, name)
+            for name in _LAW_METHODS
+        ):
             return None
         g = self.gains
         filtered = self.feedforward and g.feedforward_pressure == "filtered"
@@ -287,8 +288,8 @@ class PIDController(BaseController):
         if observer is None:
             return None
         d = self.design
-        alpha, beta = tracker_gains(self.observer_params.bandwidth,
-                                    self.observer_params.damping, dt)  # fmt: skip
+        tracker = self._observer  # (the gains of the Python path's observer)
+        alpha, beta = tracker_gains(tracker.bandwidth, tracker.damping, dt)
         constants = PidConstants(
             np.zeros(6), float(g.kp), float(g.ki), float(g.kd), float(self._integral_limit),
             float(g.feedforward_scale * d.piston_area), float(d.flow_coefficient),
@@ -338,6 +339,13 @@ class PIDController(BaseController):
         signals["velocity_estimate"] = w[ROW_VELOCITY].copy()
         self._signals = signals
         state.last[0] = np.nan
+
+
+_LAW_METHODS = (
+    "step", "_control", "_command", "_velocity", "flow_factor", "feedforward_current",
+    "_filtered_pressure", "_after_saturation",
+)  # fmt: skip
+"""The methods whose arithmetic :func:`~controllers._pid_kernels.pid_sample` copies."""
 
 
 def _no_block(samples: np.ndarray, references: Any, measured: Any) -> PidBlock:

@@ -81,6 +81,84 @@ def test_the_pid_family_in_the_compiled_loop_equals_the_general_composition_bit_
         assert fast_sim.compiled_steps >= steps - 20, fast_sim.compiled_steps
 
 
+_HEAVE = {"type": "sine", "dof": "heave", "amplitude": 0.33, "frequency": 0.4}
+
+
+def _with(spec, gains=None, observer=None):
+    controller = dict(spec.controller)
+    if gains:
+        controller["gains"] = {**controller.get("gains", {}), **gains}
+    if observer:
+        controller["observer"] = {**controller.get("observer", {}), **observer}
+    return spec.replace(controller=controller)
+
+
+def _integral_at_limit(sim, result):
+    gains = sim.controller.gains
+    limit = gains.anti_windup_current / gains.ki
+    return np.isclose(np.abs(sim.controller.get_state()["integral"]), limit, rtol=0, atol=0).any()
+
+
+def _saturated(sim, result):
+    return np.abs(result.series["currents"]).max() == sim.controller.rated_current
+
+
+def _guard_cut(sim, result):
+    return any(event["kind"] == "end_stop_guard" for event in result.events)
+
+
+def _always(sim, result):
+    return True
+
+
+# (spec changes, controller gains, observer settings, a check that the branch was taken, the
+# least number of compiled steps of 1000)
+_BRANCHES = {
+    # |z| held at the anti-windup limit (the clamp's min/max)
+    "integral at its anti-windup limit": ({}, {"anti_windup_current": 0.02}, None,
+                                          _integral_at_limit, 900),
+    # no integral term: its limit is infinite
+    "no integral term": ({}, {"ki": 0.0}, None, _always, 900),
+    # the command at the rated current (the supervisor's tracking timer hands samples back)
+    "saturated command": ({}, {"kp": 400.0, "kd": 5.0}, None, _saturated, 300),
+    # the end-stop guard cuts a compiled sample: its state restored, the sample given back
+    "guard cut": ({"ship_motion": _HEAVE, "supervisor": {"guard_margin": 0.06}}, None, None,
+                  _guard_cut, 400),
+    "observer without reference feedforward": ({}, None, {"reference_feedforward": False},
+                                               _always, 900),
+    "no supervisor, a valve drift and a sensor dropout": (
+        {"supervisor": {"enabled": False},
+         "faults": ({"type": "valve_drift", "time": 0.2, "leg": 3, "rate": 1.0, "limit": 0.2},
+                    {"type": "sensor_dropout", "time": 0.5, "duration": 0.02})},
+        None, None, _always, 950),
+    "sensor freeze and NaN": (
+        {"faults": ({"type": "sensor_freeze", "time": 0.3, "duration": 0.03},
+                    {"type": "sensor_nan", "time": 0.6, "duration": 0.02})},
+        None, None, _always, 500),
+    # two plant steps per controller sample
+    "0.5 ms step": ({"step": 0.0005}, None, None, _always, 1900),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("controller", ["pid", "pid-ff"])
+@pytest.mark.parametrize("case", list(_BRANCHES))
+def test_each_branch_of_the_pid_sample_runs_compiled_as_in_the_general_composition(
+    controller, case
+):
+    """Each branch of :func:`~controllers._pid_kernels.pid_sample` and of the loop around it,
+    with a check that the run took it and a floor on the compiled steps (1 s of roll)."""
+    changes, gains, observer, taken, least = _BRANCHES[case]
+    spec = _with(_spec(controller, 1.0, **changes), gains, observer)
+    fast_sim = Simulator(spec, build_controller(spec))
+    fast = fast_sim.run()
+    full_sim = _reference(spec, False)
+    full = full_sim.run()
+    _assert_same(fast_sim, fast, full_sim, full)
+    assert list(fast_sim.controller.signals()) == list(full_sim.controller.signals())
+    assert taken(full_sim, full), case
+    assert fast_sim.compiled_steps >= least, fast_sim.compiled_steps
+
+
 def test_the_feedforward_on_the_measured_load_pressure_runs_compiled_bit_for_bit():
     """``feedforward_pressure = "measured"``: the feedforward's f(p_L) at the sample's own
     load pressure (no low-pass state), the other branch of the kernel."""
@@ -118,24 +196,49 @@ def test_a_pid_run_resumed_from_a_checkpoint_of_the_compiled_loop_equals_the_who
         np.testing.assert_array_equal(on_disk.series[name], values, err_msg=name)
 
 
-def test_a_pid_subclass_with_its_own_law_is_stepped_from_python():
-    """A subclass that changes the law (here the feedback) offers no compiled law, so the
-    compiled kernel never runs in its place: its own law is what acts."""
+class _Doubled(PIDController):
+    def _control(self, measurement, reference, dt, lengths, velocity, load_pressure):
+        return 2.0 * super()._control(measurement, reference, dt, lengths, velocity, load_pressure)
 
-    class Doubled(PIDController):
-        def _control(self, measurement, reference, dt, lengths, velocity, load_pressure):
-            return 2.0 * super()._control(
-                measurement, reference, dt, lengths, velocity, load_pressure
-            )
 
-    spec = _spec("pid", 0.4)
-    plain = build_controller(spec)
-    doubled = Doubled(plain.gains, design=plain.design, observer=plain.observer_params)
-    simulator = Simulator(spec, doubled)
+class _Halved(PIDController):
+    def step(self, measurement, reference, dt):
+        return 0.5 * super().step(measurement, reference, dt)
+
+
+class _Faster(PIDController):
+    def _filtered_pressure(self, load_pressure, dt):
+        return super()._filtered_pressure(load_pressure, 10.0 * dt)
+
+
+def _instance_override(controller):
+    law = controller._control
+    controller._control = lambda *args: 2.0 * law(*args)
+    return controller
+
+
+@pytest.mark.parametrize(
+    "name, make",
+    [
+        ("a subclass's _control", lambda plain: _Doubled(
+            plain.gains, feedforward=True, design=plain.design, observer=plain.observer_params)),
+        ("a subclass's step", lambda plain: _Halved(
+            plain.gains, feedforward=True, design=plain.design, observer=plain.observer_params)),
+        ("a subclass's load-pressure filter", lambda plain: _Faster(
+            plain.gains, feedforward=True, design=plain.design, observer=plain.observer_params)),
+        ("an instance's _control", _instance_override),
+    ],
+)  # fmt: skip
+def test_a_pid_that_changes_its_law_is_stepped_from_python(name, make):
+    """A subclass or an instance that changes a method of the law offers no compiled law, so
+    the compiled kernel never runs in its place: its own law is what acts."""
+    spec = _spec("pid-ff", 0.4)
+    changed = make(build_controller(spec))
+    simulator = Simulator(spec, changed)
     result = simulator.run()
-    assert simulator.compiled_steps == 0
+    assert simulator.compiled_steps == 0, name
     reference = Simulator(spec, build_controller(spec)).run()
-    assert not np.array_equal(result.series["currents"], reference.series["currents"])
+    assert not np.array_equal(result.series["currents"], reference.series["currents"]), name
 
 
 def test_the_compiled_flow_factor_is_the_controllers_on_both_branches_and_at_the_floor():
