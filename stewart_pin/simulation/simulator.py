@@ -100,6 +100,7 @@ runs once (a second :meth:`Simulator.run` is refused: it would start from the fi
 from __future__ import annotations
 
 import contextlib
+import inspect
 import math
 import time as wallclock
 from collections.abc import Callable
@@ -1473,13 +1474,20 @@ class Simulator:
         given = ShipSamples(*(array[controller] for array in samples))
         fresh = faulty = None
         if self.faults is not None:
+            if not self.faults.sensor_faults_read_ahead() or (
+                estimator is not None and self.faults.acts_on_sensor
+                and not _takes_fresh(estimator)
+            ):  # fmt: skip
+                # (a plugin's sensor fault, or a plugin estimator's block without the flags
+                # a fault's readings need: the block's readings one sample at a time)
+                return
             faulted = self._faulty_readings(times, controller, given)
             if faulted is None:  # (a reading the arrays cannot hold: one sample at a time)
                 return
             given, fresh, faulty = faulted
         if estimator is None:
             estimated = given
-        elif fresh is None or fresh.all():  # (the two-argument form an estimator may have)
+        elif fresh is None or fresh.all():  # (the two-argument form a plugin may have)
             estimated = estimator.readings_block(times[controller], given)
         else:
             estimated = estimator.readings_block(times[controller], given, fresh)
@@ -1886,6 +1894,21 @@ def _can_checkpoint(controller: Any) -> bool:
     return callable(getattr(controller, "get_state", None)) and callable(
         getattr(controller, "set_state", None)
     )
+
+
+def _takes_fresh(estimator) -> bool:
+    """Whether ``estimator.readings_block`` takes the readings' ``fresh`` flags (the third
+    argument of :meth:`~stewart_pin.estimation.ShipMotionEstimator.readings_block`; a plugin
+    may override it in the two-argument form of before)."""
+    try:
+        parameters = inspect.signature(estimator.readings_block).parameters.values()
+    except (TypeError, ValueError):  # (no signature to read: assume the old form)
+        return False
+    kinds = [parameter.kind for parameter in parameters]
+    return inspect.Parameter.VAR_POSITIONAL in kinds or "fresh" in {
+        parameter.name for parameter in parameters
+    } or sum(kind in (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+             for kind in kinds) >= 3  # fmt: skip
 
 
 def _first_non_finite(ship) -> int:

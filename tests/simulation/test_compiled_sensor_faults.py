@@ -27,6 +27,9 @@ from stewart_pin.estimation import (
 )
 from stewart_pin.runner import build_controller, build_simulator
 from stewart_pin.simulation import Simulator, load_results, paper_run_spec
+from stewart_pin.simulation.faults import FAULTS, register_fault
+from stewart_pin.simulation.faults.base import SensorFault
+from stewart_pin.simulation.faults.sensor import SensorReading
 
 _MRU = {"preset": "mru-standard", "seed": 3}
 
@@ -173,7 +176,8 @@ def _stopped_and_resumed(spec, directory, at: float):
 def test_a_run_resumed_from_a_checkpoint_inside_a_sensor_fault_equals_the_whole_run(tmp_path):
     """The checkpoint at 2 s falls inside a 40 ms dropout (the reading held since 1.98 s, in
     the faults' memory), and a latency spike after it reads the sensor 30 ms back, before
-    the checkpoint (the resumed sensor unit recomputes those samples from its power-up): the
+    the checkpoint (the unit's last sample, which the checkpoint keeps; further back the
+    resumed unit would recompute from its power-up, but the supervisor then holds): the
     run stopped at 2.5 s and resumed from it gives the whole run's series and events bit for
     bit, the resumed second in the compiled loop; a freeze later holds the reading the
     resumed run remembered."""
@@ -279,3 +283,120 @@ def test_an_estimator_is_given_the_faulty_readings_flags_and_stamps_of_one_sampl
         np.testing.assert_array_equal(got[4], wanted[4])
     flags = {(fresh, nan) for _, _, fresh, nan, _ in expected}
     assert flags == {(True, False), (False, False), (True, True)}  # (dropout: not fresh)
+
+
+class _TwoArgumentEstimator(WaveKalmanEstimator):
+    """A plugin estimator whose block is the two-argument form of before (no ``fresh``)."""
+
+    def readings_block(self, times, readings):
+        return ShipMotionEstimator.readings_block(self, times, readings)
+
+
+def test_a_plugin_estimator_without_the_fresh_flags_reads_a_dropout_one_sample_at_a_time():
+    """A plugin overriding ``readings_block(times, readings)`` cannot be given a dropout's
+    flags: the run's readings go one sample at a time (its ``reading``), no TypeError, and the
+    result is the general composition's."""
+    register_estimator("two-argument", WaveKalmanParams, _TwoArgumentEstimator)
+    try:
+        spec = _spec(0.6, [{"type": "sensor_dropout", "time": 0.3, "duration": 0.03}],
+                     estimator={"name": "two-argument"})  # fmt: skip
+        fast_sim, fast = _run(spec)
+        full_sim, full = _run(spec, ahead=False)
+    finally:
+        ESTIMATORS.unregister("two-argument")
+    assert fast.status == full.status == "complete"
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    assert fast_sim.compiled_steps == 0
+
+
+class _CountedSilence(SensorFault):
+    """A plugin's sensor fault with state of its own (it counts its readings) and no message
+    at all (no ship state: the supervisor's "no reading"): it must be asked once per faulty
+    sample, as one sample at a time asks it."""
+
+    type_name = "counted_silence"
+    calls = 0
+
+    def reading(self, t, measure, memory):
+        type(self).calls += 1
+        _, stamp = measure(t)
+        return SensorReading(None, stamp, fresh=False)
+
+
+def test_a_plugin_sensor_fault_is_asked_once_per_faulty_sample():
+    """A sensor fault that is not the library's own does not say it ``reads_ahead``: the
+    run's readings go one sample at a time, so a stateful plugin sees each faulty sample
+    once (30 samples of a 30 ms fault at 1 kHz), as without the block."""
+    register_fault(_CountedSilence)
+    try:
+        spec = _spec(0.6, [{"type": "counted_silence", "time": 0.3, "duration": 0.03}])
+        _CountedSilence.calls = 0
+        _, fast = _run(spec)
+        fast_calls = _CountedSilence.calls
+        _CountedSilence.calls = 0
+        _, full = _run(spec, ahead=False)
+        full_calls = _CountedSilence.calls
+    finally:
+        FAULTS.unregister("counted_silence")
+    assert fast_calls == full_calls == 30
+    for name, values in full.series.items():
+        bound = 1e-12 if name == "loop_residual" else 1e-7 * float(np.abs(values).max())
+        assert np.all(np.abs(fast.series[name] - values) <= bound), name
+    assert fast.events == full.events
+
+
+class _RecordingKalman(WaveKalmanEstimator):
+    """The Kalman filter on the base class's block (its per-sample ``reading`` in order, so a
+    run ahead and one sample at a time do the same arithmetic), recording what it is given."""
+
+    readings_block = ShipMotionEstimator.readings_block
+
+    def __init__(self, params, sensor):
+        super().__init__(params, sensor)
+        self.seen = []
+
+    def reading(self, t, reading):
+        ship = None if reading.ship is None else np.concatenate(
+            [np.ravel(a) for a in reading.ship.arrays()])  # fmt: skip
+        self.seen.append((t, reading.stamp, reading.fresh, reading.nan, ship))
+        return super().reading(t, reading)
+
+
+def test_sensor_faults_across_a_block_boundary_ahead_equal_one_sample_at_a_time():
+    """Faults across the 1 s block boundary of a 0.5 ms step (a controller sample every
+    other step): a dropout ending after it, a freeze right after that (holding the dropout's
+    reading), a latency spike reading the block before, NaN, a dropout overlapping a freeze,
+    and a load shift and a valve drift in the same blocks. On the base class's estimator block
+    the same arithmetic runs either way: the series, the events, every estimator input (time,
+    stamp, flags, values) and the faults' memory bit for bit."""
+    boundary = 1.0
+    faults = (
+        {"type": "sensor_dropout", "time": 0.5, "duration": 0.02},
+        {"type": "sensor_freeze", "time": 0.51, "duration": 0.02},
+        {"type": "valve_drift", "time": 0.3, "leg": 2, "rate": 0.05, "limit": 0.2},
+        {"type": "sensor_dropout", "time": boundary - 0.015, "duration": 0.02},
+        {"type": "sensor_freeze", "time": boundary + 0.005, "duration": 0.015},
+        {"type": "latency_spike", "time": boundary + 0.02, "duration": 0.03, "latency": 0.04},
+        {"type": "sensor_nan", "time": boundary + 0.06, "duration": 0.004},
+        {"type": "load_shift", "time": boundary + 0.01, "mass": 900.0},
+    )
+    register_estimator("recording", WaveKalmanParams, _RecordingKalman)
+    try:
+        spec = _spec(boundary + 0.3, faults, step=0.0005, estimator={"name": "recording"})
+        spec = spec.replace(transient=0.2)
+        fast_sim, fast = _run(spec)
+        full_sim, full = _run(spec, ahead=False)
+    finally:
+        ESTIMATORS.unregister("recording")
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    seen_fast, seen_full = fast_sim.estimator.seen, full_sim.estimator.seen
+    assert len(seen_fast) == len(seen_full) == 1300
+    for a, b in zip(seen_fast, seen_full, strict=True):
+        assert a[:4] == b[:4]
+        np.testing.assert_array_equal(a[4], b[4])
+    _assert_same_memory(fast_sim.faults.get_state(), full_sim.faults.get_state())
+    assert fast_sim.compiled_steps >= 1900, fast_sim.compiled_steps

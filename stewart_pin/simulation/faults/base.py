@@ -213,6 +213,15 @@ class SensorFault(Fault, abc.ABC):
         """The reading at controller time ``t``; ``measure(t)`` is the healthy sensor (it
         returns ``(ship_state, stamp)``), ``memory`` the last and the held readings."""
 
+    def reads_ahead(self) -> bool:
+        """Whether the simulator may apply the fault to a block's readings a block ahead (its
+        :meth:`reading` a function of ``t``, ``measure`` and ``memory`` only, with no state of
+        its own, and its reading a ship state): then a run with it and an imperfect sensor
+        takes the compiled loop. By default False (a plugin's fault: its run's readings go one
+        sample at a time); the library's sensor faults say True for their own
+        :meth:`reading` (not for a subclass that overrides it)."""
+        return False
+
 
 class CommandFault(Fault, abc.ABC):
     """Overrides the command the control computer sends (the supervisor sees it)."""

@@ -167,6 +167,11 @@ class FaultInjector:
         """Whether a sensor fault acts on the reading at controller time ``t``."""
         return any(f.active(t) for f in self._sensor_faults)
 
+    def sensor_faults_read_ahead(self) -> bool:
+        """Whether every sensor fault may be applied a block ahead
+        (:meth:`~.base.SensorFault.reads_ahead`)."""
+        return all(f.reads_ahead() for f in self._sensor_faults)
+
     def remember_reading(self, ship, stamp: float) -> None:
         """What :meth:`sensor` keeps of a healthy reading (no sensor fault active), for a
         sample the compiled loop took."""

@@ -104,6 +104,9 @@ class SensorDropout(_HoldingFault):
         held = self.held(t, measure, memory)
         return SensorReading(ship_from_arrays(held[0]), held[1], fresh=False)
 
+    def reads_ahead(self) -> bool:
+        return type(self).reading is SensorDropout.reading
+
 
 class SensorFreeze(_HoldingFault):
     """The sensor keeps sending, freshly stamped, the same reading (stuck)."""
@@ -115,6 +118,9 @@ class SensorFreeze(_HoldingFault):
         _, stamp = measure(t)
         return SensorReading(ship_from_arrays(held[0]), stamp)
 
+    def reads_ahead(self) -> bool:
+        return type(self).reading is SensorFreeze.reading
+
 
 class SensorNan(SensorFault):
     """The sensor sends NaN readings."""
@@ -124,6 +130,9 @@ class SensorNan(SensorFault):
     def reading(self, t: float, measure: Measure, memory: SensorMemory) -> SensorReading:
         _, stamp = measure(t)
         return SensorReading(nan_ship(), stamp, nan=True)
+
+    def reads_ahead(self) -> bool:
+        return type(self).reading is SensorNan.reading
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,3 +156,6 @@ class LatencySpike(SensorFault):
         ship, stamp = measure(max(0.0, t - self.params.latency))
         memory.remember(ship, stamp)
         return SensorReading(ship, stamp)
+
+    def reads_ahead(self) -> bool:
+        return type(self).reading is LatencySpike.reading
