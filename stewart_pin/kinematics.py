@@ -98,10 +98,12 @@ class LegKinematics:
 def _legs(
     geometry, rotation_platform_to_ship: np.ndarray, translation: np.ndarray
 ) -> LegKinematics:
+    # (C-ordered, as every caller of legs_kernel passes it: Pinocchio's rotations are
+    # F-ordered, another array type, which would compile the kernel a second time)
     vectors, lengths, units, arms, _, _ = legs_kernel(
         geometry.base_hinges_in_ship,
         geometry.platform_hinges_in_platform,
-        np.asarray(rotation_platform_to_ship, dtype=float),
+        np.ascontiguousarray(rotation_platform_to_ship, dtype=float),
         np.asarray(translation, dtype=float),
         _ZERO_TWIST,
     )
@@ -122,7 +124,7 @@ def legs_and_jacobians(geometry, pose_platform_in_ship: pin.SE3, twist: np.ndarr
     vectors, lengths, units, arms, jac, jac_dot = legs_kernel(
         geometry.base_hinges_in_ship,
         geometry.platform_hinges_in_platform,
-        pose_platform_in_ship.rotation,
+        np.ascontiguousarray(pose_platform_in_ship.rotation),  # (see _legs)
         translation,
         xi,
     )

@@ -29,7 +29,8 @@ from typing import Annotated, Any, NamedTuple
 
 import numpy as np
 from numba.core import cgutils, types
-from numba.extending import lower_builtin, type_callable
+from numba.core.datamodel import models
+from numba.extending import lower_builtin, register_model, type_callable
 from numba.np.arrayobj import load_item, populate_array
 
 __all__ = [
@@ -42,6 +43,7 @@ __all__ = [
     "IntArray1",
     "IntArray2",
     "Packed",
+    "PackedViews",
     "ReadOnlyFloatArray2",
     "copy_back",
     "field_kinds",
@@ -226,6 +228,41 @@ def unpack(cls: type, packed: Packed, row: int | None = None) -> Any:
 _ITEM_TYPES = {"float": types.float64, "int": types.int64, "bool": types.boolean}
 
 
+class PackedViews(types.NamedTuple):
+    """The numba type of :func:`unpack`'s bundle in a kernel: the NamedTuple of its views,
+    typed as a NamedTuple of the same fields (every NamedTuple operation applies), of a type
+    of its own that holds no reference (its data model, :class:`_PackedViewsModel`, lists no
+    member for numba's reference counting).
+
+    Its views hold no reference either (:func:`_lower_unpack` makes them with no meminfo), so
+    counting the bundle's references did nothing at run time; but numba writes an
+    ``NRT_incref``/``NRT_decref`` per array of a tuple (after extracting every member of each
+    array) wherever a kernel copies or drops the tuple, and the compiled loop's interval
+    copies its bundles (about a hundred arrays) at each inlined call: measured, 54 000 of the
+    79 000 lines of that kernel's LLVM IR, about half of its compile time. A field read from
+    the bundle is an array of the usual type (``st.theta_hat`` is counted as any array is,
+    which costs nothing for a view without a meminfo), so the kernels it is passed to compile
+    for the types they get elsewhere; only a kernel taking a whole bundle (``_save_state(st,
+    ...)``) is typed on this type."""
+
+    def __init__(self, fields, cls):
+        super().__init__(fields, cls)
+        self.name = f"PackedViews[{self.name}]"
+
+
+@register_model(PackedViews)
+class _PackedViewsModel(models.StructModel):
+    """A NamedTuple's layout (one member a field, as numba's ``TupleModel``), with nothing for
+    numba's reference counting to traverse: see :class:`PackedViews`."""
+
+    def __init__(self, dmm, fe_type):
+        members = [(f"f{k}", t) for k, t in enumerate(fe_type)]
+        super().__init__(dmm, fe_type, members)
+
+    def traverse(self, builder):
+        return []
+
+
 def _compiled_bundle_type(cls: Any, packed: Any) -> Any:
     """The numba type of ``unpack(cls, packed)`` in a kernel (the NamedTuple of C-ordered
     arrays and scalars), or None when ``cls`` is not a bundle class or ``packed`` not a
@@ -245,7 +282,7 @@ def _compiled_bundle_type(cls: Any, packed: Any) -> Any:
         else _ITEM_TYPES[_items(kind)]
         for _, kind in field_kinds(target)
     ]
-    return types.NamedTuple(fields, target)
+    return PackedViews(fields, target)
 
 
 @type_callable(unpack)

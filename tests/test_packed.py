@@ -20,6 +20,7 @@ from stewart_pin.packed import (
     IntArray1,
     IntArray2,
     Packed,
+    PackedViews,
     ReadOnlyFloatArray2,
     copy_back,
     field_kinds,
@@ -193,6 +194,52 @@ def test_unpacking_in_a_kernel_compiles_no_function_of_its_own():
         assert first_entry(packed) == views.vector[0]
     assert "first_entry" in compiled
     assert not [name for name in compiled if "unpack" in name], compiled
+
+
+@njit
+def _gain_of(bundle):
+    return bundle.gain
+
+
+@njit
+def _copied(packed):
+    """The bundle copied under three names and passed whole to another kernel (numba counts
+    the references of a tuple's arrays at every copy and drop of it)."""
+    s = unpack(Sample, packed)
+    t = s
+    u = t
+    u.vector[0] += 1.0
+    return _gain_of(u) + t.matrix[0, 0] + s.counters[0]
+
+
+def _meminfos(numba_type) -> int:
+    """How many references numba's reference counting finds in a value of ``numba_type``:
+    what ``NRTContext.get_meminfos`` collects (it writes an ``NRT_incref``/``NRT_decref`` for
+    each, at every copy and drop), from the same data models."""
+    from numba.core.datamodel import default_manager
+
+    model = default_manager[numba_type]
+    own = 1 if model.has_nrt_meminfo() else 0
+    return own + sum(_meminfos(member) for member, _ in model.traverse(None))
+
+
+def test_a_bundle_unpacked_in_a_kernel_holds_no_reference_for_numba_to_count():
+    """Its views have no meminfo (they live as long as the packed arrays a kernel gets), so
+    counting the bundle's references did nothing at run time; writing that counting was
+    54 000 of the 79 000 lines of the compiled loop's LLVM IR (about a hundred arrays in
+    bundles copied at each inlined call), about half of its compilation."""
+    from numba.core import types
+
+    packed, views = pack(_sample())
+    before = views.vector[0]
+    assert _copied(packed) == views.gain + views.matrix[0, 0] + views.counters[0]
+    assert views.vector[0] == before + 1.0  # (the write reached the packed arrays)
+    (bundle_type,) = _gain_of.signatures[0]
+    assert isinstance(bundle_type, PackedViews) and bundle_type.fields == Sample._fields
+    assert _meminfos(bundle_type) == 0
+    # the same arrays in a plain NamedTuple: one reference per array field
+    plain = types.NamedTuple(bundle_type.types, Sample)
+    assert _meminfos(plain) == sum(isinstance(t, types.Array) for t in bundle_type.types) == 7
 
 
 @njit

@@ -385,10 +385,13 @@ def _compose(rot_a, pos_a, rot_b, pos_b, rot_out, pos_out):
             rot_out[i, j] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pose_error_into(rot_d, pos_d, rot, pos, out, offset):
     """``out[offset:offset + 6]``: ``pos - pos_d`` (world axes) and the roll, pitch, yaw of
-    ``R_d^T R``."""
+    ``R_d^T R``.
+
+    (Written into its callers, :func:`sample_row` and :func:`split_row`: they pass constant
+    offsets, ``SAMPLE_*`` and ``SPLIT_*``, and numba compiled a kernel of its own for each.)"""
     rel = np.empty((3, 3))
     for i in range(3):
         out[offset + i] = pos[i] - pos_d[i]

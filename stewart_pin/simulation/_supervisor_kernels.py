@@ -38,12 +38,14 @@ __all__ = [
 
 
 @njit(cache=True)
-def reading_values(values, previous, has_previous, rotation, translation, twist, acceleration):
+def reading_values(values, previous, rotation, translation, twist, acceleration):
     """Pack a reading into ``values`` (translation, rotation row-major, twist, acceleration:
     24 entries) and compare it with ``previous``.
 
-    Returns 1 if a value is not finite, 2 if finite and bit-identical to ``previous`` (when
-    ``has_previous``), else 0.
+    Returns 1 if a value is not finite, 2 if finite and bit-identical to ``previous``, else 0.
+    With no previous reading, ``previous`` is NaN (never identical to a finite value). (No
+    flag for it: a constant ``True`` from :func:`quiet_checks` where Python passes a variable
+    compiled a second copy.)
     """
     for i in range(3):
         values[i] = translation[i]
@@ -52,7 +54,7 @@ def reading_values(values, previous, has_previous, rotation, translation, twist,
     for i in range(6):
         values[12 + i] = twist[i]
         values[18 + i] = acceleration[i]
-    same = has_previous
+    same = True
     for i in range(24):
         if not math.isfinite(values[i]):
             return 1
@@ -133,7 +135,7 @@ def quiet_checks(
     at a pressure bound (:func:`pressure_check`), no tracking error nor timer
     (:func:`tracking_check`), the reference inside the stroke margin (:func:`within`).
     ``values`` receives the packed reading. Returns ``(quiet, load)``."""
-    if reading_values(values, previous, True, rotation, translation, twist, acceleration) != 0:
+    if reading_values(values, previous, rotation, translation, twist, acceleration) != 0:
         return False, 0.0
     at_limit, load = pressure_check(pressures, relief, cavitation, area_1, area_2)
     if at_limit or tracking_check(lengths, last_legs, tracking_limit, tracking_since):

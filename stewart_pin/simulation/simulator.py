@@ -597,8 +597,8 @@ class Simulator:
         u = np.zeros(6)
         self._u_valve = u
         ship0 = self.motion.state(0.0)
-        _, lengths0, *_ = legs_kernel(
-            self._base, self._top, pose.rotation, pose.translation, _ZERO6
+        _, lengths0, *_ = legs_kernel(  # (C-ordered, as every caller passes it: one compile)
+            self._base, self._top, np.ascontiguousarray(pose.rotation), pose.translation, _ZERO6
         )
         pressures0 = np.stack([hyd[self.hydraulics.P1], hyd[self.hydraulics.P2]], axis=1)
         # the controller starts from what it measures (a bumpless start: the loop was holding)

@@ -222,6 +222,7 @@ class Supervisor:
         self._good: ShipState | None = None  # last good reading
         self._previous_values: np.ndarray | None = None  # the last reading, packed
         self._spare_values = np.empty(24)
+        self._no_reading = np.full(24, np.nan)  # reading_values' previous when there is none
         self._unchanged_since: float | None = None
         self._moved = False
         self._sensor_bad_since: float | None = None
@@ -296,9 +297,8 @@ class Supervisor:
             values = self._spare_values
             code = reading_values(
                 values,
-                values if previous is None else previous,
-                previous is not None,
-                pose.rotation,
+                self._no_reading if previous is None else previous,
+                np.ascontiguousarray(pose.rotation),  # (C-ordered, as the compiled loop's)
                 pose.translation,
                 ship.twist_ship_in_ship.vector,
                 ship.acceleration_ship_in_ship.vector,
