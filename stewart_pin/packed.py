@@ -30,7 +30,8 @@ from typing import Annotated, Any, NamedTuple
 import numpy as np
 from numba.core import cgutils, types
 from numba.core.datamodel import models
-from numba.extending import lower_builtin, register_model, type_callable
+from numba.core.imputils import impl_ret_new_ref
+from numba.extending import lower_builtin, lower_getattr_generic, register_model, type_callable
 from numba.np.arrayobj import load_item, populate_array
 
 __all__ = [
@@ -239,11 +240,10 @@ class PackedViews(types.NamedTuple):
     ``NRT_incref``/``NRT_decref`` per array of a tuple (after extracting every member of each
     array) wherever a kernel copies or drops the tuple, and the compiled loop's interval
     copies its bundles (about a hundred arrays) at each inlined call: measured, 54 000 of the
-    79 000 lines of that kernel's LLVM IR, about half of its compile time. A field read from
-    the bundle is an array of the usual type (``st.theta_hat`` is counted as any array is,
-    which costs nothing for a view without a meminfo), so the kernels it is passed to compile
-    for the types they get elsewhere; only a kernel taking a whole bundle (``_save_state(st,
-    ...)``) is typed on this type."""
+    79 000 lines of that kernel's LLVM IR. A field read from the bundle is an array of the
+    usual type, so the kernels it is passed to compile for the types they get elsewhere (only
+    a kernel taking a whole bundle, ``_save_state(st, ...)``, is typed on this type); reading
+    it counts no reference either (:func:`_packed_views_getattr`)."""
 
     def __init__(self, fields, cls):
         super().__init__(fields, cls)
@@ -261,6 +261,16 @@ class _PackedViewsModel(models.StructModel):
 
     def traverse(self, builder):
         return []
+
+
+@lower_getattr_generic(PackedViews)
+def _packed_views_getattr(context, builder, typ, value, attr):
+    """A field of a :class:`PackedViews` bundle (preferred by numba over the NamedTuples'
+    own, which counts one more reference to the field's array): the view is handed on as a
+    new reference, so no ``NRT_incref`` is written for it; numba's later ``NRT_decref`` of a
+    view without a meminfo does nothing."""
+    index = typ.fields.index(attr)
+    return impl_ret_new_ref(context, builder, typ[index], builder.extract_value(value, index))
 
 
 def _compiled_bundle_type(cls: Any, packed: Any) -> Any:

@@ -53,13 +53,11 @@ runner.warm_up(spec.replace(sensor={"preset": sys.argv[2]}))
 print(json.dumps({"ideal": ideal, "sensor": signatures()}))
 """
 
-# Entry kernels that Python calls with two layouts (their callees still compile once) and the
-# small kernels that get a constant from a compiled caller; each costs a few tenths of a second.
-_KNOWN = {
-    "stewart_pin._kinematics_kernels.legs_kernel": 2,  # F rotations (Pinocchio) and C ones
-    "stewart_pin.simulation._supervisor_kernels.reading_values": 2,  # True from quiet_checks
-    "stewart_pin.simulation._step._pose_error_into": 2,  # two SAMPLE_* offsets
-}
+# Kernels allowed a second signature, with the reason (none now: legs_kernel got F- and
+# C-ordered rotations, reading_values a constant True from quiet_checks, _pose_error_into two
+# constant offsets; their callers pass C-ordered rotations, a NaN previous reading and the
+# offsets inside the callers, as the README's rules say).
+_KNOWN: dict[str, int] = {}
 
 
 @pytest.fixture(scope="module")
