@@ -62,8 +62,11 @@ def _child(scenario: str, controller: str, out: Path) -> None:
 
     def opened(kind: str, name: str, detail: str = "") -> None:
         # the kernel whose compile this interval belongs to (the nearest compile open)
-        kernel = name if kind == "compile" else next(
-            (e["name"] for e in reversed(stack) if e["kind"] == "compile"), "")
+        kernel = (
+            name
+            if kind == "compile"
+            else next((e["name"] for e in reversed(stack) if e["kind"] == "compile"), "")
+        )
         stack.append({"kind": kind, "name": name, "detail": detail, "kernel": kernel,
                       "wall0": time.perf_counter(), "cpu0": time.process_time(),
                       "child_wall": 0.0, "child_cpu": 0.0})  # fmt: skip
@@ -91,9 +94,7 @@ def _child(scenario: str, controller: str, out: Path) -> None:
             if self.kind == "compile":
                 dispatcher = data.get("dispatcher")
                 function = getattr(dispatcher, "py_func", None)
-                name = (
-                    f"{function.__module__}.{function.__qualname__}" if function else "?"
-                )
+                name = f"{function.__module__}.{function.__qualname__}" if function else "?"
                 opened("compile", name, str(data.get("args", "")))
             else:
                 opened("pass", str(data.get("name", "?")).split(" [")[0], data.get("qualname", ""))
@@ -114,8 +115,11 @@ def _child(scenario: str, controller: str, out: Path) -> None:
         setattr(owner, attribute, wrapper)
 
     for attribute, label in _LLVM_STAGES.items():
-        owner = codegen.JITCodeLibrary if attribute == "_finalize_specific" else (
-            codegen.CPUCodeLibrary)
+        owner = (
+            codegen.JITCodeLibrary
+            if attribute == "_finalize_specific"
+            else (codegen.CPUCodeLibrary)
+        )
         timed(owner, attribute, label, "llvm")
     timed(caching.Cache, "save_overload", "cache write", "cache")
 
@@ -175,25 +179,27 @@ def report(record: dict, top: int) -> None:
     compiles = [e for e in intervals if e["kind"] == "compile"]
     print(
         f"process: {process['wall']:.1f} s wall, {process['cpu']:.1f} s CPU "
-        f"(load average {process['load']:.2f} before, 2 cores)"
+        f"(load average {process['load']:.2f} before, {os.cpu_count()} cores)"
     )
     for name, (wall, cpu) in stages.items():
         print(f"  {name}: {wall:.1f} s wall, {cpu:.1f} s CPU")
     at_import = [e for e in compiles if e["at_import"]]
     import_cpu = sum(e["cpu"] for e in at_import if e["depth"] == 0)
-    print(f"compilations: {len(compiles)} ({len(at_import)} at import, {import_cpu:.1f} s CPU)")
-    top_level = [e for e in intervals if e["depth"] == 0]
+    library = [e for e in compiles if e["name"].startswith(("stewart_pin.", "controllers."))]
     print(
-        f"  inside numba's compiles: {sum(e['wall'] for e in top_level if e['kind'] == 'compile'):.1f}"
-        f" s wall, {sum(e['cpu'] for e in top_level if e['kind'] == 'compile'):.1f} s CPU"
+        f"compilations: {len(compiles)}, {len(library)} of the library's kernels (the others "
+        f"numba's own helpers); {len(at_import)} at import, {import_cpu:.1f} s CPU"
+    )
+    top_level = [e for e in intervals if e["depth"] == 0 and e["kind"] == "compile"]
+    print(
+        f"  inside numba's compiles: {sum(e['wall'] for e in top_level):.1f} s wall, "
+        f"{sum(e['cpu'] for e in top_level):.1f} s CPU"
     )
 
     signatures = defaultdict(list)
     for e in compiles:
         signatures[e["name"]].append(e)
-    doubles = {
-        n: es for n, es in signatures.items() if len(es) > 1 and not n.startswith("numba.")
-    }
+    doubles = {n: es for n, es in signatures.items() if len(es) > 1 and not n.startswith("numba.")}
     if doubles:
         print("kernels compiled for more than one signature:")
         for name, es in sorted(doubles.items()):
