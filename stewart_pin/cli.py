@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import signal
 import sys
 from pathlib import Path
@@ -175,6 +176,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=["perfect", "mru-standard"],
         help="'perfect' (the paper's ideal sensors) or an MRU preset (with the Kalman "
         "estimator); default: perfect and mru-standard",
+    )
+    compile_.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="variants compiled at once, each in a worker process (default: the machine's "
+        "cores, at most 2; 1: one after the other in this process)",
     )
 
     status = sub.add_parser(
@@ -690,26 +698,29 @@ def _resumable_from(directory: Path) -> float:
 def _cmd_compile(args) -> int:
     from . import runner
     from .kernel_cache import kernel_cache_directory
-    from .simulation import paper_run_spec
 
     where = kernel_cache_directory()
     print(f"numba cache: {where if where is not None else 'numba default (beside the sources)'}")
     variants = [
         (scenario, controller, sensor)
+        for sensor in args.sensors
         for scenario in args.scenarios
         for controller in args.controllers
-        for sensor in args.sensors
     ]
-    total = 0.0
-    for k, (scenario, controller, sensor) in enumerate(variants, 1):
-        spec = paper_run_spec(scenario, controller)
-        if sensor != "perfect":
-            spec = spec.replace(sensor={"preset": sensor})
-        seconds = runner.warm_up(spec)
-        total += seconds
-        print(f"{scenario}, {controller}, {sensor}: {seconds:.1f} s [{k}/{len(variants)}]",
-              flush=True)  # fmt: skip
-    print(f"compiled kernels in {total:.1f} s")
+    jobs = args.jobs if args.jobs is not None else min(2, os.cpu_count() or 1)
+    if jobs < 1:
+        raise ParameterError(f"--jobs must be at least 1, got {jobs}")
+    finished = []
+
+    def done(variant, seconds):
+        finished.append(variant)
+        scenario, controller, sensor = variant
+        print(f"{scenario}, {controller}, {sensor}: {seconds:.1f} s "
+              f"[{len(finished)}/{len(variants)}]", flush=True)  # fmt: skip
+
+    wall = runner.compile_ahead(variants, min(jobs, len(variants)), done)
+    print(f"compiled kernels in {wall:.1f} s ({min(jobs, len(variants))} process"
+          f"{'es' if min(jobs, len(variants)) > 1 else ''})")  # fmt: skip
     return 0
 
 

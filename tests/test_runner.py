@@ -30,19 +30,36 @@ def test_simulate_json_prints_json_only(tmp_path, capsys):
 
 
 def test_compile_warms_each_controller_and_sensor_and_says_where_the_cache_is(capsys):
-    assert main(["compile", "--controllers", "pid", "pid-ff"]) == 0
+    assert main(["compile", "--controllers", "pid", "pid-ff", "--jobs", "1"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("numba cache: ")
     assert [line.split(":")[0] for line in lines[1:5]] == [
-        "roll-sine, pid, perfect", "roll-sine, pid, mru-standard",
-        "roll-sine, pid-ff, perfect", "roll-sine, pid-ff, mru-standard",
+        "roll-sine, pid, perfect", "roll-sine, pid-ff, perfect",
+        "roll-sine, pid, mru-standard", "roll-sine, pid-ff, mru-standard",
     ]  # fmt: skip
     assert lines[4].endswith("[4/4]")
-    assert lines[-1].startswith("compiled kernels in ")
+    assert lines[-1].startswith("compiled kernels in ") and lines[-1].endswith("(1 process)")
+
+
+def test_compile_in_two_worker_processes_warms_every_variant_once(capsys):
+    """``--jobs 2``: the variants in spawned workers, the perfect sensor's wave before the
+    MRU's (each wave's lines in the order its variants finish)."""
+    assert main(["compile", "--controllers", "pid", "pid-ff", "--jobs", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    names = [line.split(":")[0] for line in lines[1:5]]
+    assert set(names[:2]) == {"roll-sine, pid, perfect", "roll-sine, pid-ff, perfect"}
+    assert set(names[2:]) == {"roll-sine, pid, mru-standard", "roll-sine, pid-ff, mru-standard"}
+    assert [line.rsplit(" ", 1)[1] for line in lines[1:5]] == ["[1/4]", "[2/4]", "[3/4]", "[4/4]"]
+    assert lines[-1].endswith("(2 processes)")
+
+
+def test_compile_refuses_no_jobs(capsys):
+    assert main(["compile", "--controllers", "pid", "--jobs", "0"]) == 2
+    assert "--jobs" in capsys.readouterr().err
 
 
 def test_compile_takes_the_sensors_asked_for_and_refuses_an_unknown_one(capsys):
-    assert main(["compile", "--controllers", "pid", "--sensors", "mru-basic"]) == 0
+    assert main(["compile", "--controllers", "pid", "--sensors", "mru-basic", "--jobs", "1"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert [line.split(":")[0] for line in lines[1:-1]] == ["roll-sine, pid, mru-basic"]
     with pytest.raises(SystemExit) as exit_info:
