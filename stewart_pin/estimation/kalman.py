@@ -164,6 +164,7 @@ from scipy.linalg import expm, solve_continuous_lyapunov
 
 from ..errors import EstimatorSpecError, ParameterError
 from ..params import Params, array_field, option, quantity
+from ..params.base import integer
 from ..ship.motion import state_from_coordinates
 from ..ship.sensor import MotionSensorParams
 from ..states import ShipState
@@ -193,6 +194,7 @@ _SEA_BAND = 5.0  # the heave learner's low-pass corner, in band frequencies (mod
 _ATTACK = 0.5  # the heave learner's fast memory, in design band periods (a rising sea)
 _GATE_LAG = 0.1  # the confidence gate's lag, a fraction of gate_time
 _GATE_MARGIN = 4.0  # the gate acts once the motion is under 1/4 of the estimate's variance
+_BANK_WIDTH = 0.5  # the heave bank's sea weights: their width in centre spacings
 
 
 _CACHES: dict[tuple, dict] = {}
@@ -273,6 +275,24 @@ class WaveKalmanParams(Params):
         doc="the heave model's level as a multiple of the heave the unit measures (the sea "
             "learned from the vertical accelerations, module docstring; with adapt_time > 0)",
     )  # fmt: skip
+    heave_bank: int = integer(
+        11, min=0, max=16,
+        doc="heave models in a multiple-model bank over the wave band (module docstring; "
+            "0: the single band model; with adapt_time > 0)",
+    )  # fmt: skip
+    bank_damping: float = quantity(
+        0.1, unit="1", min=0.0, min_exclusive=True,
+        doc="damping ratio of each bank model's resonance",
+    )  # fmt: skip
+    shortest_period: float = quantity(
+        4.0, unit="s", min=0.0, min_exclusive=True,
+        doc="the bank's highest centre is at 1 / shortest_period (its lowest at "
+            "1 / longest_period)",
+    )  # fmt: skip
+    bank_floor: float = quantity(
+        0.001, unit="1", min=0.0, max=1.0,
+        doc="the least weight of a bank model in the mixture",
+    )  # fmt: skip
     gate_time: float = quantity(
         30.0, unit="s", min=0.0,
         doc="memory of the confidence gate, which shrinks each coordinate of the output toward "
@@ -312,6 +332,13 @@ class WaveKalmanParams(Params):
                 f"(1 / band_frequency = {1.0 / self.band_frequency:.4g} s): a low cut inside "
                 f"the band removes the motion the filter estimates; got {self.longest_period}",
                 "longest_period",
+            )
+        if self.heave_bank > 1 and self.shortest_period * self.band_frequency >= 1.0:
+            raise ParameterError(
+                f"must be shorter than the wave band's period (1 / band_frequency = "
+                f"{1.0 / self.band_frequency:.4g} s) for a heave bank over the band; got "
+                f"{self.shortest_period}",
+                "shortest_period",
             )
         if not isinstance(self.predict, bool):
             raise ParameterError(f"expected true or false, got {self.predict!r}", "predict")
@@ -391,37 +418,65 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             1e-9,
         )
         filtered = s.heave_filter_period > 0.0
-        b = mt
-        n = mt + 4 if filtered else mt + 1
-        a_t = np.zeros((n, n))
-        a_t[:mt, :mt] = motion_t
-        a_t[b, b] = -1.0 / s.bias_correlation_time
-        g_t = np.zeros((n, 3 if filtered else 2))
-        g_t[:mt, 0] = jerk_t_input[:, 0]
-        g_t[b, 1] = 1.0
-        noises = [None, 2.0 * sigma_b**2 / s.bias_correlation_time]
         r_acc = var(
             s.acceleration_noise, q_acc, _GRAVITY * s.angle_noise
         )  # (gravity leaks through the white attitude noise too)
-        accel = _row(n, k + 2, b)
-        if filtered:
-            wc = 2.0 * math.pi / s.heave_filter_period
-            y = b + 1  # the unit's filter state [y, y', y'']
-            a_t[y, y + 1] = a_t[y + 1, y + 2] = 1.0
-            a_t[y + 2, k + 2] = a_t[y + 2, b] = 1.0
-            a_t[y + 2, y], a_t[y + 2, y + 1], a_t[y + 2, y + 2] = -(wc**3), -2 * wc * wc, -2 * wc
-            g_t[y + 2, 2] = 1.0
-            noises.append(r_acc / s.sample_rate)  # the unit's accelerometer noise, a density
-            channels_t = [
-                (_row(n, y + 1), 0, var(s.position_noise, q_pos)),
-                (_row(n, y + 2), 1, var(s.velocity_noise)),
-            ]
-        else:
-            channels_t = [
-                (_row(n, k), 0, var(s.position_noise, q_pos)),
-                (_row(n, k + 1), 1, var(s.velocity_noise)),
-            ]
-        channels_t.append((accel, 2, r_acc))
+
+        def translation_group(motion_t: np.ndarray, jerk_t_input: np.ndarray, rows=slice(3)):
+            """The translations' group on the wave model ``motion_t`` (its noise's input
+            column ``jerk_t_input``) at the design RMS, of the coordinates ``rows`` (x, y, z),
+            its measurement channels and its design jerk intensities (3,)."""
+            b = mt
+            n = mt + 4 if filtered else mt + 1
+            a_t = np.zeros((n, n))
+            a_t[:mt, :mt] = motion_t
+            a_t[b, b] = -1.0 / s.bias_correlation_time
+            g_t = np.zeros((n, 3 if filtered else 2))
+            g_t[:mt, 0] = jerk_t_input[:, 0]
+            g_t[b, 1] = 1.0
+            noises = [None, 2.0 * sigma_b**2 / s.bias_correlation_time]
+            accel = _row(n, k + 2, b)
+            if filtered:
+                wc = 2.0 * math.pi / s.heave_filter_period
+                y = b + 1  # the unit's filter state [y, y', y'']
+                a_t[y, y + 1] = a_t[y + 1, y + 2] = 1.0
+                a_t[y + 2, k + 2] = a_t[y + 2, b] = 1.0
+                a_t[y + 2, y], a_t[y + 2, y + 1], a_t[y + 2, y + 2] = (
+                    -(wc**3), -2 * wc * wc, -2 * wc
+                )  # fmt: skip
+                g_t[y + 2, 2] = 1.0
+                noises.append(r_acc / s.sample_rate)  # the unit's accelerometer noise, a density
+                channels_t = [
+                    (_row(n, y + 1), 0, var(s.position_noise, q_pos)),
+                    (_row(n, y + 2), 1, var(s.velocity_noise)),
+                ]
+            else:
+                channels_t = [
+                    (_row(n, k), 0, var(s.position_noise, q_pos)),
+                    (_row(n, k + 1), 1, var(s.velocity_noise)),
+                ]
+            channels_t.append((accel, 2, r_acc))
+            unit_t = solve_continuous_lyapunov(motion_t, -jerk_t_input @ jerk_t_input.T)[k, k]
+            jerk_t = params.design_rms_translation**2 / unit_t
+            noises[0] = jerk_t
+            intensity_t = np.stack([np.broadcast_to(v, (3,)) for v in noises], axis=1)
+            group = _Group(a_t, g_t, intensity_t[rows], k)
+            if filtered:
+                # the unit powers up with its filter settled on the motion (its heave and rate
+                # the true ones, y the steady state of its slow input error: see the sensor):
+                # at the first sample the filter states are those functions of the motion's
+                # states, not independent of them as in the stationary law
+                settle = np.zeros((n, b + 1))
+                settle[: b + 1, : b + 1] = np.eye(b + 1)
+                settle[y, b] = 1.0 / wc**3
+                settle[y + 1, k] = settle[y + 2, k + 1] = 1.0
+                start = settle @ group.stationary[:, : b + 1, : b + 1] @ settle.T
+                spread = np.zeros(n)
+                spread[y + 1 :] = (var(s.position_noise, q_pos), var(s.velocity_noise))
+                group.set_initial(start + np.diag(spread))
+            return group, channels_t, jerk_t
+
+        translation, channels_t, jerk_t = translation_group(motion_t, jerk_t_input)
         channels_r = [
             (_row(m, 1), 0, var(s.angle_noise, s.angle_bias_instability, q_ang)),
             (_row(m, 2), 1, var(s.angular_rate_noise, s.angular_rate_bias_instability, q_rate)),
@@ -429,26 +484,22 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         if s.angular_acceleration == "measured":
             channels_r.append((_row(m, 3), 2, var(s.angular_acceleration_noise)))
         self.channels = {"translation": channels_t, "rotation": channels_r}
-        unit_t = solve_continuous_lyapunov(motion_t, -jerk_t_input @ jerk_t_input.T)[k, k]
         unit_r = solve_continuous_lyapunov(motion, -jerk @ jerk.T)[1, 1]
-        jerk_t = params.design_rms_translation**2 / unit_t
         jerk_r = params.design_rms_rotation**2 / unit_r
-        noises[0] = jerk_t
-        intensity_t = np.stack([np.broadcast_to(v, (3,)) for v in noises], axis=1)
-        translation = _Group(a_t, g_t, intensity_t, k)
-        if filtered:
-            # the unit powers up with its filter settled on the motion (its heave and rate
-            # the true ones, y the steady state of its slow input error: see the sensor):
-            # at the first sample the filter states are those functions of the motion's
-            # states, not independent of them as in the stationary law
-            settle = np.zeros((n, b + 1))
-            settle[: b + 1, : b + 1] = np.eye(b + 1)
-            settle[y, b] = 1.0 / wc**3
-            settle[y + 1, k] = settle[y + 2, k + 1] = 1.0
-            start = settle @ translation.stationary[:, : b + 1, : b + 1] @ settle.T
-            spread = np.zeros(n)
-            spread[y + 1 :] = (var(s.position_noise, q_pos), var(s.velocity_noise))
-            translation.set_initial(start + np.diag(spread))
+        self._bank = None
+        if params.heave_bank > 0 and params.adapt_time > 0.0:
+            low = 1.0 / params.longest_period if params.longest_period > 0.0 else (
+                0.25 * params.band_frequency
+            )  # fmt: skip
+            centres = np.geomspace(low, 1.0 / params.shortest_period, params.heave_bank)
+            members = [
+                translation_group(
+                    *_wave_model(2.0 * math.pi * f, params.bank_damping, wh, wl)[:2],
+                    rows=slice(2, 3),
+                )[0]
+                for f in centres
+            ]
+            self._bank = _HeaveBank(members, centres, params.adapt_time, params.bank_floor)
         self._groups = {
             "translation": translation,
             "rotation": _Group(motion, jerk, jerk_r[:, None], 1),
@@ -504,6 +555,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
     def reset(self) -> None:
         for group in self._groups.values():
             group.reset()
+        if self._bank is not None:
+            self._bank.reset()
         self._tau = math.nan  # the instant the state describes (a sample's t_k - latency)
         self._stamp = math.nan  # the stamp of the last sample used
         self._values = np.full(18, np.nan)  # the last sample's coordinates
@@ -533,6 +586,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         out["translation_intensity"] = self._groups["translation"].intensity.copy()
         out["heave_sea"] = self._sea.copy()
         out["gate"] = self._gate.copy()
+        if self._bank is not None:
+            out["heave_bank_state"] = np.stack([g.x[0] for g in self._bank.members])
+            out["heave_bank_covariance"] = np.stack([g.p[0] for g in self._bank.members])
+            out["heave_bank_peak"] = np.concatenate([self._bank.unit, self._bank.weights])
         out.update(self._output.get_state())
         return out
 
@@ -600,6 +657,21 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         rejected = np.asarray(state["rejected"]).reshape(-1)
         if rejected.shape != (1,) or rejected.dtype.kind not in "iu" or rejected[0] < 0:
             raise EstimatorSpecError("expected one count >= 0", "estimator.rejected")
+        bank = None
+        if self._bank is not None:
+            count, n = len(self._bank.members), self._bank.members[0].x.shape[1]
+            bank = (
+                _state_array(state, "heave_bank_state", (count, n), finite=True),
+                _state_array(state, "heave_bank_covariance", (count, n, n), finite=True),
+                _state_array(state, "heave_bank_peak", (7 + count,), finite=True),
+            )  # fmt: skip
+            weights = bank[2][7:]
+            if not (np.all(bank[2][4:7] >= 0.0) and np.all(weights > 0.0)
+                    and abs(weights.sum() - 1.0) < 1e-9):  # fmt: skip
+                raise EstimatorSpecError(
+                    "its sums (entries 4-6) must be >= 0 and its weights (from entry 7) > 0 "
+                    "summing to 1", "estimator.heave_bank_peak",
+                )  # fmt: skip
         for name, (x, p) in new.items():
             self._groups[name].x, self._groups[name].p = x, p
         self._tau, self._stamp, self._hold_from, self._last_time = (float(v) for v in times)
@@ -608,6 +680,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._level = level
         self._groups["translation"].intensity = intensity
         self._sea, self._gate = sea, gate
+        if bank is not None:
+            for i, member in enumerate(self._bank.members):
+                member.x, member.p = bank[0][i : i + 1].copy(), bank[1][i : i + 1].copy()
+            self._bank.unit, self._bank.weights = bank[2][:7].copy(), bank[2][7:].copy()
         self._output.set_state(output)
 
     # ------------------------------------------------------------------ the filter
@@ -623,6 +699,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             if not start:
                 group.predict(tau - self._tau)
             group.update(self.channels[name], coordinates[:, dofs])
+        if self._bank is not None:  # (after the learner: its level scales the models)
+            heave = self._groups["translation"]
+            scale = heave.intensity[2, 0] / heave.design[2, 0]
+            self._bank.step(0.0 if start else tau - self._tau, scale,
+                            self.channels["translation"], coordinates[:, 2:3])  # fmt: skip
         if self.params.gate_time > 0.0:
             self._gate_update(0.0 if start else tau - self._tau)
         self._tau, self._stamp = tau, stamp
@@ -729,6 +810,9 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             group = self._groups[name]
             q[dofs] = group.x[:, group.k]
             error[dofs] = group.p[:, group.k, group.k]
+        if self._bank is not None:
+            mean, spread, _ = self._bank.mixture(0.0, covariance=True)
+            q[2], error[2] = mean[0], spread[0, 0]
         gate[:3] *= math.exp(-weight / memory)
         gate[0] += weight
         gate[1] += weight * q
@@ -786,6 +870,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             k = self._groups[name].k
             out[:, dofs] = x[:, k : k + 3].T
             covariance[dofs] = p[:, k : k + 3, k : k + 3]
+        if self._bank is not None:
+            out[:, 2], covariance[2], _ = self._bank.mixture(dt, covariance=True)
         return out, covariance
 
     def estimate(self, t: float) -> ShipState:
@@ -794,8 +880,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         xt, _ = self._groups["translation"].moved(dt)
         xr, _ = self._groups["rotation"].moved(dt)
         k = self._groups["translation"].k
+        zs = xt[:, k : k + 3].T.copy()  # (3, 3): q, q', q'' of x, y, z
+        if self._bank is not None:
+            zs[:, 2] = self._bank.mixture(dt)[0]
         return state_from_coordinates(
-            (*xt[:, k], *xr[:, 1]), (*xt[:, k + 1], *xr[:, 2]), (*xt[:, k + 2], *xr[:, 3])
+            (*zs[0], *xr[:, 1]), (*zs[1], *xr[:, 2]), (*zs[2], *xr[:, 3])
         )
 
     def _target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -808,6 +897,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             x, _ = group.moved(dt)
             target[:, dofs] = x[:, group.k : group.k + 3].T
             jerk[dofs] = x @ group.a[group.k + 2]
+        if self._bank is not None:
+            target[:, 2], _, jerk[2] = self._bank.mixture(dt)
         return target, jerk
 
     def reading(self, t: float, reading) -> EstimatedReading:
@@ -857,6 +948,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         plain loops: the estimates and the state after the block agree with the per-sample
         path to rounding, see the tests). A flagged (``nan``) or non-finite reading goes on
         unchanged with ``nan`` set and never enters the state."""
+        if self._bank is not None:  # (the heave bank has no compiled twin: one by one)
+            return super().readings_block(times, readings)
         times = np.ascontiguousarray(times, dtype=float)
         m = times.shape[0]
         arrays = ReadingArrays(
@@ -1172,21 +1265,120 @@ class _OutputStage:
         self.time = float(np.asarray(state["output_time"]).reshape(-1)[0])
 
 
+class _HeaveBank:
+    """The multiple-model heave estimate (module docstring, *Heave bank*): heave filters
+    ``members`` (:class:`_Group` of the z coordinate alone, their wave models centred at
+    ``centres`` [Hz], geometric) run side by side on the same readings; the estimate is their
+    mixture, weighted by a Gaussian in log frequency (``_BANK_WIDTH`` centre spacings wide)
+    about the sea's peak measured from the unit's own heave and heave rate over ``memory``
+    [s]; each weight kept above ``floor`` (then all renormalised)."""
+
+    def __init__(self, members: list, centres: np.ndarray, memory: float, floor: float) -> None:
+        self.members, self.centres = members, np.asarray(centres, dtype=float)
+        self.memory, self.floor = float(memory), float(floor)
+        count = len(members)
+        spacing = math.log(self.centres[-1] / self.centres[0]) / (count - 1) if count > 1 else 1.0
+        self.width = _BANK_WIDTH * spacing
+        self.middle = float(self.centres[count // 2])  # (the peak before it is measured)
+        w = self.low_cut = 2.0 * math.pi * float(self.centres[0])
+        self.highpass = (np.array([[0.0, 1.0], [-w * w, -math.sqrt(2.0) * w]]),
+                         np.array([0.0, 1.0]))  # fmt: skip
+        self._highpass_models: dict = _shared_cache("bank-highpass", *self.highpass)
+        self.k = members[0].k
+        self.reset()
+
+    def reset(self) -> None:
+        for member in self.members:
+            member.reset()
+        # the high-pass's states (heave, rate), then the sums: weight [s], heave^2, rate^2
+        self.unit = np.zeros(7)
+        self.weights = self._weights(self.middle)
+
+    def highpass_model(self, key: int) -> tuple[np.ndarray, np.ndarray]:
+        """The unit-peak high-pass moved over ``key`` ns with its input held."""
+        return _held_lowpass(self._highpass_models, self.highpass, key)
+
+    def peak(self) -> float:
+        """The sea's peak [Hz] measured so far (the middle centre until a band period of
+        samples is in), within the centres."""
+        weight, heave, rate = self.unit[4:]
+        if weight < 1.0 / self.middle or not heave > 0.0:
+            return self.middle
+        peak = math.sqrt(rate / heave) / (2.0 * math.pi)
+        return min(max(peak, float(self.centres[0])), float(self.centres[-1]))
+
+    def _weights(self, peak: float) -> np.ndarray:
+        weights = np.exp(-0.5 * (np.log(self.centres / peak) / self.width) ** 2)
+        weights = np.maximum(weights / weights.sum(), self.floor)
+        return weights / weights.sum()
+
+    def _measure(self, dt: float, z: np.ndarray) -> None:
+        """The unit's heave and heave rate ``z[0], z[1]`` through a second-order Butterworth
+        high-pass at the lowest centre, their squares summed with forgetting at ``memory``."""
+        unit, w = self.unit, self.low_cut
+        if dt <= 0.0:  # (the high-pass starts settled on the first sample: output 0)
+            unit[:] = 0.0
+            unit[0], unit[2] = z[0, 0] / (w * w), z[1, 0] / (w * w)
+            return
+        phi, gamma = self.highpass_model(int(round(dt * 1e9)))
+        out = np.empty(2)
+        for c in range(2):
+            u = float(z[c, 0])
+            s = phi @ unit[2 * c : 2 * c + 2] + gamma * u
+            unit[2 * c : 2 * c + 2] = s
+            out[c] = u - w * w * s[0] - math.sqrt(2.0) * w * s[1]
+        forget = math.exp(-dt / self.memory)
+        unit[4:] = forget * unit[4:] + dt * np.array([1.0, out[0] ** 2, out[1] ** 2])
+
+    def step(self, dt: float, scale: float, channels, z: np.ndarray) -> None:
+        """One sample ``dt`` [s] after the last (0: the first), the heave models' intensity
+        at ``scale`` times their design's (the learned sea's level), the translations'
+        ``channels`` and the sample's ``z`` (3, 1) (``q, q', q''`` of heave)."""
+        for member in self.members:
+            member.intensity[0, 0] = member.design[0, 0] * scale
+            if dt > 0.0:
+                member.predict(dt)
+            member.update(channels, z)
+        self._measure(dt, z)
+        self.weights = self._weights(self.peak())
+
+    def mixture(self, dt: float, covariance: bool = False):
+        """The mixture's ``(p, p', p'')`` (3,) moved by each model over ``dt`` [s], its
+        covariance (3, 3) (the weighted covariances plus the spread of the means; None
+        unless ``covariance``) and its model's jerk."""
+        k, w = self.k, self.weights
+        means, spreads, jerk = np.empty((len(w), 3)), np.empty((len(w), 3, 3)), 0.0
+        for i, member in enumerate(self.members):
+            x, p = member.moved(dt, covariance=covariance)
+            means[i] = x[0, k : k + 3]
+            jerk += w[i] * float(x[0] @ member.a[k + 2])
+            if covariance:
+                spreads[i] = p[0, k : k + 3, k : k + 3]
+        mean = w @ means
+        if not covariance:
+            return mean, None, jerk
+        deviation = means - mean
+        spread = np.einsum("i,ijk->jk", w, spreads)
+        spread += np.einsum("i,ij,ik->jk", w, deviation, deviation)
+        return mean, spread, jerk
+
+
 class _Group:
-    """Three independent linear filters of one state model (the three translations or the
-    three rotations): ``s' = A s + G w``, ``w`` white of intensities ``intensity`` (3, k)."""
+    """Independent linear filters of one state model (the three translations or the
+    three rotations, or one coordinate): ``s' = A s + G w``, ``w`` white of intensities
+    ``intensity`` (rows, k)."""
 
     def __init__(self, a: np.ndarray, g: np.ndarray, intensity: np.ndarray, k: int) -> None:
         self.a, self.g, self.k = a, g, k  # (k: the index of q)
         self.design = np.array(intensity, dtype=float)
         self.intensity = self.design.copy()
-        n = a.shape[0]
-        qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
-        self.stationary = np.stack([solve_continuous_lyapunov(a, -qc[d]) for d in range(3)])
+        n, rows = a.shape[0], intensity.shape[0]
+        qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (rows, n, n)
+        self.stationary = np.stack([solve_continuous_lyapunov(a, -qc[d]) for d in range(rows)])
         self._models: dict[int, tuple[np.ndarray, np.ndarray]] = _shared_cache("model", a, g)
         self._transitions: dict[int, np.ndarray] = _shared_cache("transition", a)
         self.initial = self.stationary
-        self.x, self.p = np.zeros((3, n)), self.stationary.copy()
+        self.x, self.p = np.zeros((rows, n)), self.stationary.copy()
 
     def set_initial(self, covariance: np.ndarray) -> None:
         """The covariance (n, n) or (3, n, n) the state starts from (default: stationary)."""
@@ -1251,11 +1443,11 @@ class _Group:
         return self.x @ phi.T, np.einsum("ij,djk,lk->dil", phi, self.p, phi) + q
 
     def update(self, channels, z: np.ndarray) -> None:
-        """Scalar updates, channel by channel: ``(row h, row of z, variance)``, ``z`` (3, 3)
-        the sample's ``q, q', q''`` of the three coordinates, ``h`` the measurement row."""
+        """Scalar updates, channel by channel: ``(row h, row of z, variance)``, ``z`` (3, rows)
+        the sample's ``q, q', q''`` of the group's coordinates, ``h`` the measurement row."""
         x, p = self.x, self.p
         for h, k, variance in channels:
-            ph = p @ h  # (3, n)
+            ph = p @ h  # (rows, n)
             gain = ph / (ph @ h + variance)[:, None]
             x = x + gain * (z[k] - x @ h)[:, None]
             p = p - gain[:, :, None] * ph[:, None, :]
