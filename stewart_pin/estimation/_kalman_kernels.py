@@ -37,6 +37,9 @@ from ..ship._motion_kernels import (
 )
 
 __all__ = [
+    "BankModel",
+    "BankState",
+    "BankTable",
     "BlockStatus",
     "FilterConstants",
     "FilterState",
@@ -69,6 +72,9 @@ class Table(IntEnum):
     ROTATION_MOVE = 3
     MATCH = 4  # the matching low-pass of the sea-adaptive level
     SEA = 5  # the heave learner's low-pass
+    BANK_MODEL = 6  # Phi and the unit process noises of each heave bank model
+    BANK_MOVE = 7  # Phi alone of each heave bank model
+    BANK_HIGHPASS = 8  # the heave bank's high-pass of the unit's heave and rate
 
 
 # (the kernels return plain integers: numba types an IntEnum member apart from an int)
@@ -76,6 +82,8 @@ _NONE = np.int64(-1)
 _MODEL = (np.int64(Table.TRANSLATION_MODEL), np.int64(Table.ROTATION_MODEL))
 _MOVE = (np.int64(Table.TRANSLATION_MOVE), np.int64(Table.ROTATION_MOVE))
 _MATCH, _SEA = np.int64(Table.MATCH), np.int64(Table.SEA)
+_BANK_MODEL, _BANK_MOVE = np.int64(Table.BANK_MODEL), np.int64(Table.BANK_MOVE)
+_BANK_HIGHPASS = np.int64(Table.BANK_HIGHPASS)
 _REFUSE = np.int64(-2)  # (from a sample: the output stage's first period too long)
 _DONE, _MISSING = np.int64(BlockStatus.DONE), np.int64(BlockStatus.MISSING)
 _REFUSED = np.int64(BlockStatus.REFUSED)
@@ -99,6 +107,46 @@ class MatchTable(NamedTuple):
     count: np.ndarray  # (1,) int64
     phis: np.ndarray  # (capacity, 2, 2)
     gammas: np.ndarray  # (capacity, 2)
+
+
+class BankTable(NamedTuple):
+    """``Phi(dt)`` of each heave bank model (and for a model table their unit process
+    noises) per ``dt`` in ns."""
+
+    keys: np.ndarray  # (capacity,) int64 [ns]
+    count: np.ndarray  # (1,) int64
+    phis: np.ndarray  # (capacity, models, n, n)
+    units: np.ndarray  # (capacity, models, sources, n, n) (a move table: (capacity, 1, 1, 1, 1))
+
+
+class BankModel(NamedTuple):
+    """The heave bank's fixed model (the NumPy ``_HeaveBank``; ``count`` 0: no bank). Its
+    models measure what the translations' z measures (their rows, the same layout)."""
+
+    count: int  # models
+    design: np.ndarray  # (models, sources) the design intensities
+    jerk_rows: np.ndarray  # (models, n): each model's jerk row (A[k + 2])
+    centres: np.ndarray  # (models,) [Hz]
+    width: float  # the weights' width in log frequency
+    floor: float  # the least weight
+    middle: float  # [Hz] the peak before it is measured
+    low_cut: float  # [rad/s] the unit-peak high-pass's corner
+    memory: float  # [s] the unit-peak sums' forgetting
+    model: BankTable
+    move: BankTable
+    highpass: MatchTable
+
+
+class BankState(NamedTuple):
+    """The heave bank's state: ``x`` (models, n), ``p`` (models, n, n), ``intensity``
+    (models, sources), ``unit`` (7,): the high-pass's states and the sums, ``weights``
+    (models,)."""
+
+    x: np.ndarray
+    p: np.ndarray
+    intensity: np.ndarray
+    unit: np.ndarray
+    weights: np.ndarray
 
 
 class GroupModel(NamedTuple):
@@ -141,6 +189,7 @@ class FilterState(NamedTuple):
     gate: np.ndarray  # (4, 6): the confidence gate's weight, sums and gain
     output_checked: np.ndarray  # (1,) bool: the output stage's first period checked (not
     # in get_state: the stage's flag, which a restored state sets)
+    bank: BankState
 
 
 class HeaveConstants(NamedTuple):
@@ -186,6 +235,7 @@ class FilterConstants(NamedTuple):
     match: MatchTable
     heave: HeaveConstants
     gate: GateConstants
+    bank: BankModel
 
 
 class ReadingArrays(NamedTuple):
@@ -402,6 +452,160 @@ def _learn_heave(constants, design_intensity, state, entry, dt, acceleration):
 
 
 @njit(cache=True)
+def _bank_step(bank, translation, state, entry, highpass, dt, scale, coordinates):
+    """The heave bank's sample (the NumPy ``_HeaveBank.step``): each model predicted over
+    ``dt`` (model-table ``entry``; ``dt <= 0``: the first sample, not moved) at ``scale``
+    times its design intensity and updated on the translations' z channels, the unit-peak
+    high-pass (``highpass`` its table's entry) and sums, the weights."""
+    b = state.bank
+    x, p, intensity = b.x, b.p, b.intensity
+    n = x.shape[1]
+    tmp = np.empty((n, n))
+    xn = np.empty(n)
+    ph = np.empty(n)
+    for m in range(bank.count):
+        intensity[m, 0] = bank.design[m, 0] * scale
+        if dt > 0.0:
+            phi, units = bank.model.phis[entry, m], bank.model.units[entry, m]
+            for i in range(n):
+                total = 0.0
+                for j in range(n):
+                    total += x[m, j] * phi[i, j]
+                xn[i] = total
+            for i in range(n):
+                x[m, i] = xn[i]
+            for i in range(n):
+                for c in range(n):
+                    total = 0.0
+                    for j in range(n):
+                        total += phi[i, j] * p[m, j, c]
+                    tmp[i, c] = total
+            for i in range(n):
+                for c in range(n):
+                    total = 0.0
+                    for j in range(n):
+                        total += tmp[i, j] * phi[c, j]
+                    q = 0.0
+                    for s in range(intensity.shape[1]):
+                        q += intensity[m, s] * units[s, i, c]
+                    p[m, i, c] = total + q
+        for c in range(translation.rows.shape[0]):
+            h = translation.rows[c]
+            for i in range(n):
+                total = 0.0
+                for j in range(n):
+                    total += p[m, i, j] * h[j]
+                ph[i] = total
+            total, predicted = 0.0, 0.0
+            for i in range(n):
+                total += ph[i] * h[i]
+                predicted += x[m, i] * h[i]
+            denominator = total + translation.variances[c]
+            innovation = coordinates[translation.rows_of_z[c], 2] - predicted
+            for i in range(n):
+                gain = ph[i] / denominator
+                x[m, i] += gain * innovation
+                for j in range(n):
+                    p[m, i, j] -= gain * ph[j]
+        for i in range(n):
+            for j in range(i + 1, n):
+                mean = 0.5 * (p[m, i, j] + p[m, j, i])
+                p[m, i, j] = mean
+                p[m, j, i] = mean
+    # the unit's heave and rate through the high-pass, their squares summed
+    unit, w = b.unit, bank.low_cut
+    if dt <= 0.0:
+        for i in range(7):
+            unit[i] = 0.0
+        unit[0], unit[2] = coordinates[0, 2] / (w * w), coordinates[1, 2] / (w * w)
+    else:
+        phi, gamma = bank.highpass.phis[highpass], bank.highpass.gammas[highpass]
+        out0, out1 = 0.0, 0.0
+        for c in range(2):
+            u = coordinates[c, 2]
+            s0 = phi[0, 0] * unit[2 * c] + phi[0, 1] * unit[2 * c + 1] + gamma[0] * u
+            s1 = phi[1, 0] * unit[2 * c] + phi[1, 1] * unit[2 * c + 1] + gamma[1] * u
+            unit[2 * c], unit[2 * c + 1] = s0, s1
+            out = u - w * w * s0 - math.sqrt(2.0) * w * s1
+            if c == 0:
+                out0 = out
+            else:
+                out1 = out
+        forget = math.exp(-dt / bank.memory)
+        unit[4] = forget * unit[4] + dt * 1.0
+        unit[5] = forget * unit[5] + dt * (out0 * out0)
+        unit[6] = forget * unit[6] + dt * (out1 * out1)
+    _bank_weights(bank, b)
+
+
+@njit(cache=True)
+def _bank_weights(bank, b):
+    """The weights about the measured peak (the NumPy ``_HeaveBank.peak`` and
+    ``_weights``)."""
+    unit, weights = b.unit, b.weights
+    peak = bank.middle
+    if not (unit[4] < 1.0 / bank.middle or not unit[5] > 0.0):
+        peak = math.sqrt(unit[6] / unit[5]) / (2.0 * math.pi)
+        peak = min(max(peak, bank.centres[0]), bank.centres[bank.count - 1])
+    total = 0.0
+    for m in range(bank.count):
+        z = math.log(bank.centres[m] / peak) / bank.width
+        weights[m] = math.exp(-0.5 * z * z)
+        total += weights[m]
+    floored = 0.0
+    for m in range(bank.count):
+        weights[m] = max(weights[m] / total, bank.floor)
+        floored += weights[m]
+    for m in range(bank.count):
+        weights[m] = weights[m] / floored
+
+
+@njit(cache=True)
+def _bank_mixture(bank, b, k):
+    """The mixture's heave ``q`` and variance ``P_qq`` (the NumPy ``_HeaveBank.mixture`` at
+    ``dt = 0``: the weighted variances plus the spread of the means)."""
+    mean = 0.0
+    for m in range(bank.count):
+        mean += b.weights[m] * b.x[m, k]
+    spread = 0.0
+    for m in range(bank.count):
+        spread += b.weights[m] * b.p[m, k, k]
+    for m in range(bank.count):
+        d = b.x[m, k] - mean
+        spread += b.weights[m] * (d * d)
+    return mean, spread
+
+
+@njit(cache=True)
+def _bank_target(bank, b, k, entry, target, jerk):
+    """The mixture's ``(q, q', q'')`` moved by each model (move-table ``entry``, -1: not
+    moved) into column 2 (z) of ``target`` (3, 6), its models' jerk into ``jerk[2]``."""
+    n = b.x.shape[1]
+    moved = np.empty(n)
+    for r in range(3):
+        target[r, 2] = 0.0
+    total_jerk = 0.0
+    for m in range(bank.count):
+        if entry < 0:
+            for i in range(n):
+                moved[i] = b.x[m, i]
+        else:
+            phi = bank.move.phis[entry, m]
+            for i in range(n):
+                total = 0.0
+                for j in range(n):
+                    total += b.x[m, j] * phi[i, j]
+                moved[i] = total
+        for r in range(3):
+            target[r, 2] += b.weights[m] * moved[k + r]
+        total = 0.0
+        for j in range(n):
+            total += moved[j] * bank.jerk_rows[m, j]
+        total_jerk += b.weights[m] * total
+    jerk[2] = total_jerk
+
+
+@njit(cache=True)
 def _gate_update(constants, kt, kr, state, dt):
     """The confidence gate's statistics and gain after a sample ``dt`` [s] after the last
     (the NumPy ``_gate_update`` and ``_measured_translation``); ``kt``, ``kr``: the index of
@@ -415,6 +619,8 @@ def _gate_update(constants, kt, kr, state, dt):
     for d in range(3):
         qs[d], errors[d] = xt[d, kt], state.translation.p[d, kt, kt]
         qs[3 + d], errors[3 + d] = xr[d, kr], state.rotation.p[d, kr, kr]
+    if constants.bank.count > 0:
+        qs[2], errors[2] = _bank_mixture(constants.bank, state.bank, kt)
     for c in range(6):
         q = qs[c]
         gate[0, c] = gate[0, c] * forget + weight
@@ -566,7 +772,7 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
         hold = math.nan
     elif fresh and not math.isfinite(hold):
         hold = clock[3]
-    match, sea, model_t, model_r = -1, -1, -1, -1
+    match, sea, model_t, model_r, model_b, highpass = -1, -1, -1, -1, -1, -1
     weight, dt_update = 0.0, 0.0
     if update and not start:
         dt_update = tau - clock[0]
@@ -592,6 +798,14 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
             model_r = _find(rotation.model.keys, rotation.model.count, key)
             if model_r < 0:
                 return _MODEL[1], key
+            if constants.bank.count > 0:
+                bank = constants.bank
+                model_b = _find(bank.model.keys, bank.model.count, key)
+                if model_b < 0:
+                    return _BANK_MODEL, key
+                highpass = _find(bank.highpass.keys, bank.highpass.count, key)
+                if highpass < 0:
+                    return _BANK_HIGHPASS, key
     output = constants.output_bandwidth > 0.0
     held = output and math.isfinite(hold)
     moves = not (held and math.isfinite(state.output_time[0]))  # (else: the output held)
@@ -600,7 +814,7 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
         at = hold
     elif held:
         at = hold
-    move_t, move_r = -1, -1
+    move_t, move_r, move_b = -1, -1, -1
     if moves:
         dt = _lag(constants, tau, at)
         if dt != 0.0:
@@ -611,6 +825,10 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
             move_r = _find(rotation.move.keys, rotation.move.count, key)
             if move_r < 0:
                 return _MOVE[1], key
+            if constants.bank.count > 0:
+                move_b = _find(constants.bank.move.keys, constants.bank.move.count, key)
+                if move_b < 0:
+                    return _BANK_MOVE, key
     steps = moves and output and not held  # (the output stage steps at t)
     if steps and not state.output_checked[0]:
         period = t - state.output_time[0]
@@ -639,6 +857,10 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
             if not start:
                 _predict(rotation, state.rotation, model_r)
             _update(rotation, state.rotation, coordinates)
+            if constants.bank.count > 0:  # (after the learner: its level scales the models)
+                scale = state.translation.intensity[2, 0] / translation.design[2, 0]
+                _bank_step(constants.bank, translation, state, model_b, highpass, dt_update,
+                           scale, coordinates)  # fmt: skip
             if constants.gate.time > 0.0:
                 _gate_update(constants, translation.k, rotation.k, state, dt_update)
             clock[0], clock[1] = tau, stamp
@@ -646,6 +868,8 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
     if moves:
         _target_into(translation, state.translation, move_t, target, jerk, moved_t)
         _target_into(rotation, state.rotation, move_r, target, jerk, moved_r)
+        if constants.bank.count > 0:
+            _bank_target(constants.bank, state.bank, translation.k, move_b, target, jerk)
         _gated(constants.gate.time, state.gate, target, jerk)
         if steps:
             _output_step(constants, state, t, target, jerk)

@@ -169,6 +169,9 @@ from ..ship.motion import state_from_coordinates
 from ..ship.sensor import MotionSensorParams
 from ..states import ShipState
 from ._kalman_kernels import (
+    BankModel,
+    BankState,
+    BankTable,
     BlockStatus,
     FilterConstants,
     FilterState,
@@ -948,8 +951,6 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         plain loops: the estimates and the state after the block agree with the per-sample
         path to rounding, see the tests). A flagged (``nan``) or non-finite reading goes on
         unchanged with ``nan`` set and never enters the state."""
-        if self._bank is not None:  # (the heave bank has no compiled twin: one by one)
-            return super().readings_block(times, readings)
         times = np.ascontiguousarray(times, dtype=float)
         m = times.shape[0]
         arrays = ReadingArrays(
@@ -1012,7 +1013,21 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             np.array(output.target, dtype=float, order="C"),
             np.array(output.jerk, dtype=float), np.array([output.time], dtype=float),
             np.array(self._sea, dtype=float), np.array(self._gate, dtype=float, order="C"),
-            np.array([output.checked], dtype=np.bool_),
+            np.array([output.checked], dtype=np.bool_), self._bank_kernel_state(),
+        )  # fmt: skip
+
+    def _bank_kernel_state(self) -> BankState:
+        """The heave bank's state as the kernel's arrays (copies; no models: empty)."""
+        bank = self._bank
+        if bank is None:
+            n, sources = self._groups["translation"].a.shape[0], 1
+            return BankState(np.zeros((0, n)), np.zeros((0, n, n)), np.zeros((0, sources)),
+                             np.zeros(7), np.zeros(0))  # fmt: skip
+        return BankState(
+            np.ascontiguousarray(np.concatenate([g.x for g in bank.members])),
+            np.ascontiguousarray(np.concatenate([g.p for g in bank.members])),
+            np.ascontiguousarray(np.concatenate([g.intensity for g in bank.members])),
+            bank.unit.copy(), bank.weights.copy(),
         )  # fmt: skip
 
     def _set_kernel_state(self, state: FilterState) -> None:
@@ -1030,6 +1045,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         output.time = float(state.output_time[0])
         output.checked = bool(state.output_checked[0])
         self._sea, self._gate = state.sea, state.gate
+        if self._bank is not None:
+            for i, member in enumerate(self._bank.members):
+                member.x, member.p = state.bank.x[i : i + 1], state.bank.p[i : i + 1]
+                member.intensity = state.bank.intensity[i : i + 1]
+            self._bank.unit, self._bank.weights = state.bank.unit, state.bank.weights
 
 
 class _KernelTables:
@@ -1092,7 +1112,40 @@ class _KernelTables:
             float(min(1.0 / params.band_frequency, 0.5 * memory)), float(_FLOOR),
             np.array(params.design_rms_translation, dtype=float),
         )  # fmt: skip
+        self._bank_fixed = self._bank_model(estimator)
+        self._bank_tables = [
+            self._bank_empty(estimator, True), self._bank_empty(estimator, False),
+            MatchTable(np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+                       np.zeros((capacity, 2, 2)), np.zeros((capacity, 2))),
+        ]  # fmt: skip
         self._bundle()
+
+    @staticmethod
+    def _bank_model(estimator: WaveKalmanEstimator) -> tuple:
+        """The heave bank's fixed arrays and scalars (no bank: none of each)."""
+        bank = estimator._bank
+        n = estimator._groups["translation"].a.shape[0]
+        if bank is None:
+            return (0, np.zeros((0, 1)), np.zeros((0, n)), np.ones(1), 1.0, 0.0, 1.0, 1.0, 1.0)
+        k = bank.k
+        return (
+            len(bank.members), np.concatenate([g.design for g in bank.members]),
+            np.stack([np.array(g.a[k + 2], dtype=float) for g in bank.members]),
+            bank.centres.copy(), float(bank.width), float(bank.floor), float(bank.middle),
+            float(bank.low_cut), float(bank.memory),
+        )  # fmt: skip
+
+    @classmethod
+    def _bank_empty(cls, estimator: WaveKalmanEstimator, model: bool) -> BankTable:
+        bank, capacity = estimator._bank, cls._CAPACITY
+        n = estimator._groups["translation"].a.shape[0]
+        count = 0 if bank is None else len(bank.members)
+        sources = estimator._groups["translation"].g.shape[1]
+        units = (capacity, count, sources, n, n) if model else (capacity, 1, 1, 1, 1)
+        return BankTable(
+            np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros((capacity, count, n, n)), np.zeros(units),
+        )  # fmt: skip
 
     @classmethod
     def _empty(cls, n: int, sources: int) -> ModelTable:
@@ -1107,7 +1160,8 @@ class _KernelTables:
         self.translation = GroupModel(*t, self._tables[0], self._tables[1])
         self.rotation = GroupModel(*r, self._tables[2], self._tables[3])
         self.constants = FilterConstants(
-            *self._constants, self._match, HeaveConstants(*self._heave, self._sea), self._gate
+            *self._constants, self._match, HeaveConstants(*self._heave, self._sea), self._gate,
+            BankModel(*self._bank_fixed, *self._bank_tables),
         )
 
     @staticmethod
@@ -1132,6 +1186,21 @@ class _KernelTables:
             self._match = self._append(self._match, key, *estimator._match_model(key))
         elif table == Table.SEA:
             self._sea = self._append(self._sea, key, *estimator._sea_model(key))
+        elif table == Table.BANK_MODEL:
+            models = [g._unit_model(dt) for g in estimator._bank.members]
+            self._bank_tables[0] = self._append(
+                self._bank_tables[0], key, np.stack([phi for phi, _ in models]),
+                np.stack([units for _, units in models]),
+            )  # fmt: skip
+        elif table == Table.BANK_MOVE:
+            phis = np.stack([g.transition(dt) for g in estimator._bank.members])
+            self._bank_tables[1] = self._append(
+                self._bank_tables[1], key, phis, np.zeros((1, 1, 1, 1))
+            )
+        elif table == Table.BANK_HIGHPASS:
+            self._bank_tables[2] = self._append(
+                self._bank_tables[2], key, *estimator._bank.highpass_model(key)
+            )
         else:
             group = estimator._groups["translation" if table < 2 else "rotation"]
             if table % 2 == 0:
