@@ -132,6 +132,8 @@ class BankModel(NamedTuple):
     middle: float  # [Hz] the peak before it is measured
     low_cut: float  # [rad/s] the unit-peak high-pass's corner
     memory: float  # [s] the unit-peak sums' forgetting
+    noise_heave: float  # [m^2] the heave channel's white noise variance
+    noise_rate: float  # [(m/s)^2] the heave rate channel's
     model: BankTable
     move: BankTable
     highpass: MatchTable
@@ -544,9 +546,12 @@ def _bank_weights(bank, b):
     ``_weights``)."""
     unit, weights = b.unit, b.weights
     peak = bank.middle
-    if not (unit[4] < 1.0 / bank.middle or not unit[5] > 0.0):
-        peak = math.sqrt(unit[6] / unit[5]) / (2.0 * math.pi)
-        peak = min(max(peak, bank.centres[0]), bank.centres[bank.count - 1])
+    if not unit[4] < 1.0 / bank.middle:
+        heave = unit[5] / unit[4] - bank.noise_heave  # (less the channels' white noise)
+        rate = max(unit[6] / unit[4] - bank.noise_rate, 0.0)
+        if heave > 0.0:
+            peak = math.sqrt(rate / heave) / (2.0 * math.pi)
+            peak = min(max(peak, bank.centres[0]), bank.centres[bank.count - 1])
     total = 0.0
     for m in range(bank.count):
         z = math.log(bank.centres[m] / peak) / bank.width

@@ -157,6 +157,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -187,7 +188,7 @@ from ._kalman_kernels import (
 )
 from .base import EstimatedReading, ShipMotionEstimator, ShipSamples
 
-__all__ = ["WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
+__all__ = ["HeaveModels", "WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
 
 _FLOOR = 1e-14  # variance floor of a noise-free channel [SI^2]
 _GRAVITY = 9.81
@@ -347,6 +348,15 @@ class WaveKalmanParams(Params):
             raise ParameterError(f"expected true or false, got {self.predict!r}", "predict")
 
 
+class HeaveModels(NamedTuple):
+    """The heave bank's models (:attr:`WaveKalmanEstimator.heave_models`)."""
+
+    centres: np.ndarray  # (models,) [Hz]
+    weights: np.ndarray  # (models,) summing to 1
+    heave: np.ndarray  # (models,) each model's heave estimate [m]
+    variance: np.ndarray  # (models,) its variance [m^2]
+
+
 def ship_coordinates(ship: ShipState) -> np.ndarray:
     """(3, 6): the coordinates ``q``, ``q'``, ``q''`` (x, y, z, roll, pitch, yaw) of a ship
     state (the inverse of :func:`~stewart_pin.ship.motion.state_from_coordinates`, centre 0)."""
@@ -502,7 +512,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
                 )[0]
                 for f in centres
             ]
-            self._bank = _HeaveBank(members, centres, params.adapt_time, params.bank_floor)
+            self._bank = _HeaveBank(
+                members, centres, params.adapt_time, params.bank_floor,
+                (channels_t[0][2], channels_t[1][2]),
+            )  # fmt: skip
         self._groups = {
             "translation": translation,
             "rotation": _Group(motion, jerk, jerk_r[:, None], 1),
@@ -792,6 +805,21 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         model = min(max(self.params.heave_margin * level, start, lowest), design_level)
         group = self._groups["translation"]
         group.intensity[2, 0] = group.design[2, 0] * (model / design_level) ** 2
+
+    @property
+    def heave_models(self) -> HeaveModels | None:
+        """The heave bank (module docstring, *Heave bank*) as it stands: its models' centres
+        [Hz], weights, heave estimates [m] and variances [m^2] at the last sample's instant
+        (None without a bank)."""
+        bank = self._bank
+        if bank is None:
+            return None
+        k = bank.k
+        return HeaveModels(
+            bank.centres.copy(), bank.weights.copy(),
+            np.array([g.x[0, k] for g in bank.members]),
+            np.array([g.p[0, k, k] for g in bank.members]),
+        )  # fmt: skip
 
     @property
     def sea_band(self) -> tuple[float, float]:
@@ -1126,13 +1154,14 @@ class _KernelTables:
         bank = estimator._bank
         n = estimator._groups["translation"].a.shape[0]
         if bank is None:
-            return (0, np.zeros((0, 1)), np.zeros((0, n)), np.ones(1), 1.0, 0.0, 1.0, 1.0, 1.0)
+            return (0, np.zeros((0, 1)), np.zeros((0, n)), np.ones(1), 1.0, 0.0, 1.0, 1.0, 1.0,
+                    0.0, 0.0)  # fmt: skip
         k = bank.k
         return (
             len(bank.members), np.concatenate([g.design for g in bank.members]),
             np.stack([np.array(g.a[k + 2], dtype=float) for g in bank.members]),
             bank.centres.copy(), float(bank.width), float(bank.floor), float(bank.middle),
-            float(bank.low_cut), float(bank.memory),
+            float(bank.low_cut), float(bank.memory), float(bank.noise[0]), float(bank.noise[1]),
         )  # fmt: skip
 
     @classmethod
@@ -1342,8 +1371,12 @@ class _HeaveBank:
     about the sea's peak measured from the unit's own heave and heave rate over ``memory``
     [s]; each weight kept above ``floor`` (then all renormalised)."""
 
-    def __init__(self, members: list, centres: np.ndarray, memory: float, floor: float) -> None:
+    def __init__(
+        self, members: list, centres: np.ndarray, memory: float, floor: float,
+        noise: tuple[float, float],
+    ) -> None:  # fmt: skip
         self.members, self.centres = members, np.asarray(centres, dtype=float)
+        self.noise = noise  # (the heave and rate channels' white noise variances [SI^2])
         self.memory, self.floor = float(memory), float(floor)
         count = len(members)
         spacing = math.log(self.centres[-1] / self.centres[0]) / (count - 1) if count > 1 else 1.0
@@ -1371,7 +1404,11 @@ class _HeaveBank:
         """The sea's peak [Hz] measured so far (the middle centre until a band period of
         samples is in), within the centres."""
         weight, heave, rate = self.unit[4:]
-        if weight < 1.0 / self.middle or not heave > 0.0:
+        if weight < 1.0 / self.middle:
+            return self.middle
+        heave = heave / weight - self.noise[0]  # (less the channels' stated white noise)
+        rate = max(rate / weight - self.noise[1], 0.0)
+        if not heave > 0.0:
             return self.middle
         peak = math.sqrt(rate / heave) / (2.0 * math.pi)
         return min(max(peak, float(self.centres[0])), float(self.centres[-1]))

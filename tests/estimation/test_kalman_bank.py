@@ -1,0 +1,76 @@
+"""The heave bank: fixed heave models over the wave band, weighted about the sea's peak that
+the unit's own heave and heave rate show, their mixture the heave estimate."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stewart_pin.errors import EstimatorSpecError
+from stewart_pin.estimation import estimator_from_spec, ship_coordinates
+from stewart_pin.ship import motion_from_spec, sensor_from_spec
+from stewart_pin.simulation.faults import SensorReading
+
+
+def _heave_run(frequency: float, spec: dict, duration: float = 40.0):
+    """A heave sine of 0.1 m at ``frequency`` [Hz] through the high-grade MRU (its heave
+    from its accelerometers through its 100 s high-pass) and the estimator ``spec``: the
+    estimator after the run and the output's heave error RMS [m] over the last 20 s."""
+    motion = motion_from_spec(
+        {"type": "sine", "dof": "z", "amplitude": "0.1 m", "frequency": f"{frequency} Hz"}
+    )
+    sensor = sensor_from_spec({"preset": "mru-high-grade", "seed": 4})
+    times = np.arange(0.0, duration, 1.0 / sensor.params.sample_rate)
+    states, stamps = sensor.measure_block(times, motion)
+    estimator = estimator_from_spec(spec, sensor.params)
+    heave = np.array([
+        ship_coordinates(estimator.reading(t, SensorReading(state, stamp)).ship)[0, 2]
+        for t, state, stamp in zip(times, states, stamps, strict=True)
+    ])  # fmt: skip
+    late = times >= duration - 20.0
+    error = heave[late] - motion.sample(times[late]).coordinates[:, 2]
+    return estimator, float(np.sqrt(np.mean(error**2)))
+
+
+@pytest.mark.parametrize("frequency", [0.07, 0.2])
+def test_on_a_heave_sine_the_bank_weighs_the_nearest_model_and_beats_the_broad_model(frequency):
+    """A sine's rate has exactly ``w^2`` times its variance through the bank's high-pass, so
+    the measured peak is the sine's frequency (the unit's heave is the sine through its
+    100 s high-pass: gain 1.000 here) and the largest weight goes to the centre nearest it in
+    log frequency (centres 0.04-0.25 Hz, ratio 1.2: the nearest gets most of a Gaussian
+    0.5 spacings wide, more than half at any frequency between centres; measured 0.76 on
+    0.069 Hz for the 0.07 Hz sine, 0.78 on 0.208 Hz for 0.2 Hz). The narrow models there hold
+    the sine's band, which the single broad model (0.1 Hz, damping 0.7) spreads over 4-25 s:
+    the heave error falls (measured 0.07 Hz: 3.39 against 6.67 mm RMS; 0.2 Hz: 1.84 against
+    5.51 mm); held to less than 0.7 of the broad model's."""
+    bank, bank_error = _heave_run(frequency, {})
+    _, broad_error = _heave_run(frequency, {"heave_bank": 0})
+    models = bank.heave_models
+    nearest = int(np.argmin(np.abs(np.log(models.centres / frequency))))
+    assert int(np.argmax(models.weights)) == nearest, (models.centres, models.weights)
+    assert models.weights[nearest] > 0.5
+    assert bank_error < 0.7 * broad_error, (bank_error, broad_error)
+
+
+def test_the_mixture_is_the_weighted_mean_and_its_variance_adds_the_spread_of_the_means():
+    """What :meth:`coordinates` gives for heave at the last sample's instant (no prediction)
+    is the weighted mean of the models' heave, and its variance the weighted variances plus
+    the weighted spread of the models' means about it (a mixture's variance; without the
+    spread the mixture is overconfident wherever the models disagree). To rounding (1e-12 of
+    the values)."""
+    bank, _ = _heave_run(0.1, {"predict": False}, duration=15.0)
+    models = bank.heave_models
+    assert models.weights.sum() == pytest.approx(1.0, rel=1e-12)
+    mean = float(models.weights @ models.heave)
+    spread = float(models.weights @ (models.variance + (models.heave - mean) ** 2))
+    assert float(models.weights @ (models.heave - mean) ** 2) > 0.0  # (the models differ)
+    coordinates, covariance = bank.coordinates(0.0)  # (predict off: the filter's own instant)
+    assert coordinates[0, 2] == pytest.approx(mean, rel=1e-12, abs=1e-15)
+    assert covariance[2, 0, 0] == pytest.approx(spread, rel=1e-12)
+
+
+def test_a_bank_over_no_band_is_refused_naming_the_field():
+    """The bank's highest centre ``1 / shortest_period`` must lie above the band's centre."""
+    sensor = sensor_from_spec({"preset": "mru-high-grade"})
+    with pytest.raises(EstimatorSpecError, match="shortest_period"):
+        estimator_from_spec({"shortest_period": "12 s"}, sensor.params)
