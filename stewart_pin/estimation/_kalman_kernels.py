@@ -1,12 +1,14 @@
 """Compiled twin of :meth:`stewart_pin.estimation.kalman.WaveKalmanEstimator.reading` over a
 block of controller samples (numba): the same steps (the frozen and non-finite checks, the
 sea-adaptive level, the heave sea's learner, the prediction and the channel-by-channel update
-of each group, the confidence gate's statistics, the move over the latency, the gate, the
-output stage and its first period's check, the ship state of its coordinates), in plain loops.
+of each group and of each heave bank model, the bank's peak and weights, the confidence
+gate's statistics, the move over the latency, the bank's mixture, the gate, the output stage
+and its first period's check, the ship state of its coordinates), in plain loops.
 
 The kernels know nothing of the wave model: the transitions ``Phi(dt)``, the unit process
-noises and the two low-passes' discretisations (the level's matching one, the heave
-learner's) come in tables keyed by ``dt`` in whole nanoseconds (the keys of the NumPy caches,
+noises (per group, and per bank model in a :class:`BankTable`) and the three low-passes'
+discretisations (the level's matching one, the heave learner's, the bank's high-pass) come
+in tables keyed by ``dt`` in whole nanoseconds (the keys of the NumPy caches,
 filled from them: the same matrices), the measurement rows and variances in a
 :class:`GroupModel` per group. Each sample first looks up
 the entries it will need (from the clock alone); a key the tables lack stops the kernel

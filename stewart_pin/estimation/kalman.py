@@ -88,7 +88,49 @@ model's law) left a transient of the narrow model's long memory that cost more t
 shape gained (head sea, high-grade: 3.8 -> 5.6-7.5 mm RMS). What the accelerometers allow at
 best, with the sea's spectrum known: ``benchmarks/bench_heave_bound.py`` (causal: 1.3 mm for
 high-grade, 4.9 mm for the standard and basic units' 0.01 m/s^2, 2.7 % and 10 % of the head
-sea's heave, so 95 % is out of any real-time estimator's reach for them).
+sea's heave, so 95 % is out of any real-time estimator's reach for them). (With the heave
+bank, next, the margin was kept at 4: at 1 the bank's best model on the head sea was 4.3 mm
+against 2.0.)
+
+**Heave bank: fixed models over the band, weighted by the sea's peak.** The single broad
+band (0.1 Hz, damping 0.7) is what costs heave most: on the head sea a model fixed at the
+sea's own peak does twice as well (estimator alone, high-grade: 0.125 Hz, damping 0.15, 2.0 mm
+against 4.1 mm RMS), and retuning one model online loses to its transients (above). So heave
+(only) is estimated by ``heave_bank`` (11) fixed models running side by side on every sample
+(no retune, so no transient): each the translations' model of z (the same states, the unit's
+filter and the slow error ``b``, the same channels, the same learned level), its oscillator
+at its own centre with damping ``bank_damping`` (0.1), the centres geometric from
+``1 / longest_period`` to ``1 / shortest_period`` (0.04-0.25 Hz, the 4-25 s of ship motion;
+ratio 1.2). Their weights are a Gaussian in log frequency, half a centre spacing wide, about
+the sea's peak measured from the unit's own heave ``h`` and heave rate ``h'``: both through a
+second-order Butterworth high-pass at the lowest centre, their mean squares over
+``adapt_time`` (less the channels' stated white noise), ``f_p = (var h' / var h)^(1/2) /
+(2 pi)``, a spread sea's mean frequency ``(m2 / m0)^(1/2)`` (the head sea: 0.123 Hz over
+1200 s, its spectral peak 0.120; over 30 s windows 0.11-0.13). Until a middle-centre period
+of samples is in, the weights sit on the middle centre (0.1 Hz, the design band); each is kept
+above ``bank_floor`` (0.001: at 0.01 the floor's 8 % on the far models cost 0.3 mm). The
+estimate is the mixture: ``(q, q', q'')`` the weighted means of the models' own (each moved
+over the latency by its own transition), the jerk the weighted jerks, the covariance the
+weighted covariances plus the spread of the means (:meth:`~WaveKalmanEstimator.coordinates`;
+the NEES tests hold), and the confidence gate judges the mixture's heave.
+:attr:`~WaveKalmanEstimator.heave_models` shows the models, their weights and estimates.
+
+Why these weights. The classic multiple-model weights, each model's innovation likelihood
+(summed with forgetting), put all the weight on the lowest model (0.04 Hz, the worst one: 8.9
+mm; also with ``heave_margin`` 1): at the sample rate the innovations judge the models where
+the sea has nothing, above the band, where each model's acceleration is flat up to its 1 Hz
+poles at a level growing with its centre cubed, and the model with the least there wins
+(through the learner's low-pass every model's acceleration moments give 0.45-0.56 Hz, against
+the sea's 0.14). The heave learner's peak (the accelerations' ``(m6 / m4)^(1/2)``) leans high
+on a spread sea (0.142 Hz on the head sea): weighted there the bank gave 2.6-2.7 mm but
+87.9-90.6 % of the peak heave removed; the unit's ``h, h'`` give the lower moment directly.
+Damping 0.15 / 0.1 (these weights, floor 0.001): 2.29 / 2.07 mm, 95.0 / 95.3 %. Measured
+(estimator alone, ``benchmarks/bench_heave_replay.py``, high-grade / standard / basic): heave
+error 4.14 / 12.83 / 12.45 -> 2.07 / 9.78 / 8.98 mm RMS, peak heave removed 90.7 / 71.2 / 68.4
+-> 95.3 / 75.0 / 76.5 %; the wave band's error 3.68 -> 1.81 mm (high-grade), the slow error
+below 0.06 Hz 1.87 -> 0.98 mm. On other seas of the same spectrum (high-grade, sea seeds 2 and
+3) 4.49 -> 2.72 and 4.97 -> 2.83 mm, 86.9 -> 92.6 and 81.6 -> 90.1 %: better everywhere, but 95
+% is the benchmark sea's, not every sea's. ``heave_bank = 0``: the single band model as before.
 
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white

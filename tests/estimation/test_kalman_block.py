@@ -90,10 +90,17 @@ def _close(actual, expected, what):
         (HARMONIC, {"preset": "mru-standard", "seed": 3}, {"gate_time": "4 s"}, 8.0, (2, 4, 5)),
         (SEA, EXPLICIT, {"adapt_time": "0 s", "gate_time": "4 s", "output_bandwidth": "0 Hz"},
          3.0, (0, 1)),
+        # the heave bank's weights off the middle centre (its peak measured once a middle
+        # period of samples is in, by 12.2 s with the 30 s memory) and a bank of other size
+        # and damping
+        (SEA, {"preset": "mru-high-grade", "seed": 3}, {}, 14.0, ()),
+        (SEA, {"preset": "mru-basic", "seed": 3}, {"heave_bank": 4, "bank_damping": 0.3},
+         14.0, ()),
     ],
     ids=["harmonic high-grade", "irregular standard", "irregular explicit",
          "no output stage", "no prediction or adaptation", "gate judged",
-         "gate judged, no adaptation or output stage"],
+         "gate judged, no adaptation or output stage", "heave bank weighed",
+         "heave bank of 4"],
 )  # fmt: skip
 def test_the_compiled_block_gives_the_per_sample_estimates_and_state(
     motion, sensor, estimator, duration, gated
