@@ -18,6 +18,7 @@ the gate, with the same prediction over the latency), the filter's own predicted
 (its covariance's RMS over the window: against the measured error, how consistent the filter
 is about heave) and the unit's own heave output's error (what the estimator starts from).
 The band split is a periodogram of the window (resolution ``1 / (duration - settle)``).
+With the heave bank (the default) a third line gives its models' weights at the end.
 """
 
 from __future__ import annotations
@@ -85,6 +86,7 @@ def replay(preset: str, estimator_spec: dict, duration: float, settle: float) ->
         "filter_mm": rms(own[keep] - truth[keep]),
         "filter_sd_mm": float(np.sqrt(np.mean(own_sd[keep])) * 1e3),
         "unit_mm": rms(unit[keep] - truth[keep]),
+        "bank": estimator.heave_models,
     }  # fmt: skip
 
 
@@ -113,6 +115,11 @@ def main(argv=None) -> int:
             f"unit's heave {r['unit_mm']:.2f} mm",
             flush=True,
         )
+        if r["bank"] is not None:
+            weights = ", ".join(f"{f:.3f} Hz {w:.2f}" for f, w in
+                                zip(r["bank"].centres, r["bank"].weights, strict=True)
+                                if w >= 0.05)  # fmt: skip
+            print(f"  heave bank's weights at the end (those >= 0.05): {weights}", flush=True)
     return 0
 
 
