@@ -322,7 +322,7 @@ class WaveKalmanParams(Params):
             "learned from the vertical accelerations, module docstring; with adapt_time > 0)",
     )  # fmt: skip
     heave_bank: int = integer(
-        11, min=0, max=16,
+        15, min=0, max=16,
         doc="heave models in a multiple-model bank over the wave band (module docstring; "
             "0: the single band model; with adapt_time > 0)",
     )  # fmt: skip
@@ -331,7 +331,7 @@ class WaveKalmanParams(Params):
         doc="damping ratio of each bank model's resonance",
     )  # fmt: skip
     shortest_period: float = quantity(
-        4.0, unit="s", min=0.0, min_exclusive=True,
+        2.0, unit="s", min=0.0, min_exclusive=True,
         doc="the bank's highest centre is at 1 / shortest_period (its lowest at "
             "1 / longest_period)",
     )  # fmt: skip
