@@ -92,28 +92,29 @@ sea's heave, so 95 % is out of any real-time estimator's reach for them). (With 
 bank, next, the margin was kept at 4: at 1 the bank's best model on the head sea was 4.3 mm
 against 2.0.)
 
-**Heave bank: fixed models over the band, weighted by the sea's peak.** The single broad
-band (0.1 Hz, damping 0.7) is what costs heave most: on the head sea a model fixed at the
-sea's own peak does twice as well (estimator alone, high-grade: 0.125 Hz, damping 0.15, 2.0 mm
-against 4.1 mm RMS), and retuning one model online loses to its transients (above). So heave
-(only) is estimated by ``heave_bank`` (11) fixed models running side by side on every sample
-(no retune, so no transient): each the translations' model of z (the same states, the unit's
-filter and the slow error ``b``, the same channels, the same learned level), its oscillator
-at its own centre with damping ``bank_damping`` (0.1), the centres geometric from
-``1 / longest_period`` to ``1 / shortest_period`` (0.04-0.25 Hz, the 4-25 s of ship motion;
-ratio 1.2). Their weights are a Gaussian in log frequency, half a centre spacing wide, about
-the sea's peak measured from the unit's own heave ``h`` and heave rate ``h'``: both through a
-second-order Butterworth high-pass at the lowest centre, their mean squares over
-``adapt_time`` (less the channels' stated white noise), ``f_p = (var h' / var h)^(1/2) /
-(2 pi)``, a spread sea's mean frequency ``(m2 / m0)^(1/2)`` (the head sea: 0.123 Hz over
-1200 s, its spectral peak 0.120; over 30 s windows 0.11-0.13). Until a middle-centre period
-of samples is in, the weights sit on the middle centre (0.1 Hz, the design band); each is kept
-above ``bank_floor`` (0.001: at 0.01 the floor's 8 % on the far models cost 0.3 mm). The
-estimate is the mixture: ``(q, q', q'')`` the weighted means of the models' own (each moved
-over the latency by its own transition), the jerk the weighted jerks, the covariance the
-weighted covariances plus the spread of the means (:meth:`~WaveKalmanEstimator.coordinates`;
-the NEES tests hold), and the confidence gate judges the mixture's heave.
-:attr:`~WaveKalmanEstimator.heave_models` shows the models, their weights and estimates.
+**Heave bank: fixed models over the band, weighted by the sea's peak.** The single broad band
+(0.1 Hz, damping 0.7) is what costs heave most: on the head sea a model fixed at the sea's own
+peak does twice as well (estimator alone, high-grade: 0.125 Hz, damping 0.15, 2.0 mm against
+4.1 mm RMS), and retuning one model online loses to its transients (above). So heave (only) is
+estimated by ``heave_bank`` (15) fixed models running side by side on every sample (no retune,
+so no transient): each the translations' model of z (the same states, the unit's filter and the
+slow error ``b``, the same channels, the same learned level), its oscillator at its own centre
+with damping ``bank_damping`` (0.1), the centres geometric from ``1 / longest_period`` to ``1 /
+shortest_period`` (0.04-0.5 Hz: the 4-25 s of ship motion in waves and the paper's 2 s heave
+sine; ratio 1.2; with the top at 0.25 Hz that sine's heave error was 2.11 mm against the single
+model's 0.99, now 0.72). Their weights are a Gaussian in log frequency, half a centre spacing
+wide, about the sea's peak measured from the unit's own heave ``h`` and heave rate ``h'``: both
+through a second-order Butterworth high-pass at the lowest centre, their mean squares over
+``adapt_time`` (less the channels' stated white noise), ``f_p = (var h' / var h)^(1/2) / (2
+pi)``, a spread sea's mean frequency ``(m2 / m0)^(1/2)`` (the head sea: 0.123 Hz over 1200 s,
+its spectral peak 0.120; over 30 s windows 0.11-0.13). Until a middle-centre period of samples
+is in (8 s), the weights sit on the middle centre (0.14 Hz); each is kept above ``bank_floor``
+(0.001: at 0.01 the floor's 8 % on the far models cost 0.3 mm). The estimate is the mixture:
+``(q, q', q'')`` the weighted means of the models' own (each moved over the latency by its own
+transition), the jerk the weighted jerks, the covariance the weighted covariances plus the
+spread of the means (:meth:`~WaveKalmanEstimator.coordinates`; the NEES tests hold), and the
+confidence gate judges the mixture's heave. :attr:`~WaveKalmanEstimator.heave_models` shows the
+models, their weights and estimates.
 
 Why these weights. The classic multiple-model weights, each model's innovation likelihood
 (summed with forgetting), put all the weight on the lowest model (0.04 Hz, the worst one: 8.9
@@ -124,13 +125,19 @@ poles at a level growing with its centre cubed, and the model with the least the
 the sea's 0.14). The heave learner's peak (the accelerations' ``(m6 / m4)^(1/2)``) leans high
 on a spread sea (0.142 Hz on the head sea): weighted there the bank gave 2.6-2.7 mm but
 87.9-90.6 % of the peak heave removed; the unit's ``h, h'`` give the lower moment directly.
-Damping 0.15 / 0.1 (these weights, floor 0.001): 2.29 / 2.07 mm, 95.0 / 95.3 %. Measured
-(estimator alone, ``benchmarks/bench_heave_replay.py``, high-grade / standard / basic): heave
-error 4.14 / 12.83 / 12.45 -> 2.07 / 9.78 / 8.98 mm RMS, peak heave removed 90.7 / 71.2 / 68.4
--> 95.3 / 75.0 / 76.5 %; the wave band's error 3.68 -> 1.81 mm (high-grade), the slow error
-below 0.06 Hz 1.87 -> 0.98 mm. On other seas of the same spectrum (high-grade, sea seeds 2 and
-3) 4.49 -> 2.72 and 4.97 -> 2.83 mm, 86.9 -> 92.6 and 81.6 -> 90.1 %: better everywhere, but 95
-% is the benchmark sea's, not every sea's. ``heave_bank = 0``: the single band model as before.
+Damping 0.15 / 0.1 (these weights, floor 0.001, 11 models to 0.25 Hz): 2.29 / 2.07 mm, 95.0 /
+95.3 %. Measured (estimator alone, ``benchmarks/bench_heave_replay.py``, high-grade / standard
+/ basic): heave error 4.14 / 12.83 / 12.45 -> 2.06 / 9.77 / 8.98 mm RMS, peak heave removed
+90.7 / 71.2 / 68.4 -> 95.3 / 75.1 / 76.6 %; the wave band's error 3.68 -> 1.80 mm (high-grade),
+the slow error below 0.06 Hz 1.87 -> 0.97 mm; the closed loop (adaptive robust) 95.2 / 75.0 /
+76.6 %. On other seas of the same spectrum (high-grade, sea seeds 2 and 3, the 11-model bank)
+4.49 -> 2.72 and 4.97 -> 2.83 mm, 86.9 -> 92.6 and 81.6 -> 90.1 %: better everywhere, but 95 %
+is the benchmark sea's, not every sea's. Where it loses: the paper's heave spectrum (0.16-0.4
+Hz, a broad band, 20 s: high-grade 0.33 -> 0.51 mm, standard 5.36 -> 5.85 mm, estimator
+alone), and heave on roll-sine, which has none at the ship frame (high-grade 0.60 -> 0.73 mm:
+the unit's heave is then its own slow error and the weights go to the low models). The cost:
+the block path's CPU time about 2-2.5x the single model's. ``heave_bank = 0``: the single band
+model as before.
 
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
