@@ -134,7 +134,7 @@ the slow error below 0.06 Hz 1.87 -> 0.97 mm; the closed loop (adaptive robust) 
 4.49 -> 2.72 and 4.97 -> 2.83 mm, 86.9 -> 92.6 and 81.6 -> 90.1 %: better everywhere, but 95 %
 is the benchmark sea's, not every sea's. Where it loses: the paper's heave spectrum (0.16-0.4
 Hz, a broad band, 20 s: high-grade 0.33 -> 0.51 mm, standard 5.36 -> 5.85 mm, estimator
-alone), and heave on roll-sine, which has none at the ship frame (high-grade 0.60 -> 0.73 mm:
+alone), and heave on roll-sine, which has none at the ship frame (high-grade 0.60 -> 0.72 mm:
 the unit's heave is then its own slow error and the weights go to the low models). The cost:
 the block path's CPU time about 2-2.5x the single model's. ``heave_bank = 0``: the single band
 model as before.
