@@ -88,7 +88,56 @@ model's law) left a transient of the narrow model's long memory that cost more t
 shape gained (head sea, high-grade: 3.8 -> 5.6-7.5 mm RMS). What the accelerometers allow at
 best, with the sea's spectrum known: ``benchmarks/bench_heave_bound.py`` (causal: 1.3 mm for
 high-grade, 4.9 mm for the standard and basic units' 0.01 m/s^2, 2.7 % and 10 % of the head
-sea's heave, so 95 % is out of any real-time estimator's reach for them).
+sea's heave, so 95 % is out of any real-time estimator's reach for them). (With the heave
+bank, next, the margin was kept at 4: at 1 the bank's best model on the head sea was 4.3 mm
+against 2.0.)
+
+**Heave bank: fixed models over the band, weighted by the sea's peak.** The single broad band
+(0.1 Hz, damping 0.7) is what costs heave most: on the head sea a model fixed at the sea's own
+peak does twice as well (estimator alone, high-grade: 0.125 Hz, damping 0.15, 2.0 mm against
+4.1 mm RMS), and retuning one model online loses to its transients (above). So heave (only) is
+estimated by ``heave_bank`` (15) fixed models running side by side on every sample (no retune,
+so no transient): each the translations' model of z (the same states, the unit's filter and the
+slow error ``b``, the same channels, the same learned level), its oscillator at its own centre
+with damping ``bank_damping`` (0.1), the centres geometric from ``1 / longest_period`` to ``1 /
+shortest_period`` (0.04-0.5 Hz: the 4-25 s of ship motion in waves and the paper's 2 s heave
+sine; ratio 1.2; with the top at 0.25 Hz that sine's heave error was 2.11 mm against the single
+model's 0.99, now 0.72). Their weights are a Gaussian in log frequency, half a centre spacing
+wide, about the sea's peak measured from the unit's own heave ``h`` and heave rate ``h'``: both
+through a second-order Butterworth high-pass at the lowest centre, their mean squares over
+``adapt_time`` (less the channels' stated white noise), ``f_p = (var h' / var h)^(1/2) / (2
+pi)``, a spread sea's mean frequency ``(m2 / m0)^(1/2)`` (the head sea: 0.123 Hz over 1200 s,
+its spectral peak 0.120; over 30 s windows 0.11-0.13). Until a middle-centre period of samples
+is in (8 s), the weights sit on the middle centre (0.14 Hz); each is kept above ``bank_floor``
+(0.001: at 0.01 the floor's 8 % on the far models cost 0.3 mm). The estimate is the mixture:
+``(q, q', q'')`` the weighted means of the models' own (each moved over the latency by its own
+transition), the jerk the weighted jerks, the covariance the weighted covariances plus the
+spread of the means (:meth:`~WaveKalmanEstimator.coordinates`; the NEES tests hold), and the
+confidence gate judges the mixture's heave. :attr:`~WaveKalmanEstimator.heave_models` shows the
+models, their weights and estimates.
+
+Why these weights. The classic multiple-model weights, each model's innovation likelihood
+(summed with forgetting), put all the weight on the lowest model (0.04 Hz, the worst one: 8.9
+mm; also with ``heave_margin`` 1): at the sample rate the innovations judge the models where
+the sea has nothing, above the band, where each model's acceleration is flat up to its 1 Hz
+poles at a level growing with its centre cubed, and the model with the least there wins
+(through the learner's low-pass every model's acceleration moments give 0.45-0.56 Hz, against
+the sea's 0.14). The heave learner's peak (the accelerations' ``(m6 / m4)^(1/2)``) leans high
+on a spread sea (0.142 Hz on the head sea): weighted there the bank gave 2.6-2.7 mm but
+87.9-90.6 % of the peak heave removed; the unit's ``h, h'`` give the lower moment directly.
+Damping 0.15 / 0.1 (these weights, floor 0.001, 11 models to 0.25 Hz): 2.29 / 2.07 mm, 95.0 /
+95.3 %. Measured (estimator alone, ``benchmarks/bench_heave_replay.py``, high-grade / standard
+/ basic): heave error 4.14 / 12.83 / 12.45 -> 2.06 / 9.77 / 8.98 mm RMS, peak heave removed
+90.7 / 71.2 / 68.4 -> 95.3 / 75.1 / 76.6 %; the wave band's error 3.68 -> 1.80 mm (high-grade),
+the slow error below 0.06 Hz 1.87 -> 0.97 mm; the closed loop (adaptive robust) 95.2 / 75.0 /
+76.6 %. On other seas of the same spectrum (high-grade, sea seeds 2 and 3, the 11-model bank)
+4.49 -> 2.72 and 4.97 -> 2.83 mm, 86.9 -> 92.6 and 81.6 -> 90.1 %: better everywhere, but 95 %
+is the benchmark sea's, not every sea's. Where it loses: the paper's heave spectrum (0.16-0.4
+Hz, a broad band, 20 s: high-grade 0.33 -> 0.51 mm, standard 5.36 -> 5.85 mm, estimator
+alone), and heave on roll-sine, which has none at the ship frame (high-grade 0.60 -> 0.72 mm:
+the unit's heave is then its own slow error and the weights go to the low models). The cost:
+the block path's CPU time about 2-2.5x the single model's. ``heave_bank = 0``: the single band
+model as before.
 
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
@@ -157,6 +206,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -164,10 +214,14 @@ from scipy.linalg import expm, solve_continuous_lyapunov
 
 from ..errors import EstimatorSpecError, ParameterError
 from ..params import Params, array_field, option, quantity
+from ..params.base import integer
 from ..ship.motion import state_from_coordinates
 from ..ship.sensor import MotionSensorParams
 from ..states import ShipState
 from ._kalman_kernels import (
+    BankModel,
+    BankState,
+    BankTable,
     BlockStatus,
     FilterConstants,
     FilterState,
@@ -183,7 +237,7 @@ from ._kalman_kernels import (
 )
 from .base import EstimatedReading, ShipMotionEstimator, ShipSamples
 
-__all__ = ["WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
+__all__ = ["HeaveModels", "WaveKalmanParams", "WaveKalmanEstimator", "ship_coordinates"]
 
 _FLOOR = 1e-14  # variance floor of a noise-free channel [SI^2]
 _GRAVITY = 9.81
@@ -193,6 +247,7 @@ _SEA_BAND = 5.0  # the heave learner's low-pass corner, in band frequencies (mod
 _ATTACK = 0.5  # the heave learner's fast memory, in design band periods (a rising sea)
 _GATE_LAG = 0.1  # the confidence gate's lag, a fraction of gate_time
 _GATE_MARGIN = 4.0  # the gate acts once the motion is under 1/4 of the estimate's variance
+_BANK_WIDTH = 0.5  # the heave bank's sea weights: their width in centre spacings
 
 
 _CACHES: dict[tuple, dict] = {}
@@ -273,6 +328,24 @@ class WaveKalmanParams(Params):
         doc="the heave model's level as a multiple of the heave the unit measures (the sea "
             "learned from the vertical accelerations, module docstring; with adapt_time > 0)",
     )  # fmt: skip
+    heave_bank: int = integer(
+        15, min=0, max=16,
+        doc="heave models in a multiple-model bank over the wave band (module docstring; "
+            "0: the single band model; with adapt_time > 0)",
+    )  # fmt: skip
+    bank_damping: float = quantity(
+        0.1, unit="1", min=0.0, min_exclusive=True,
+        doc="damping ratio of each bank model's resonance",
+    )  # fmt: skip
+    shortest_period: float = quantity(
+        2.0, unit="s", min=0.0, min_exclusive=True,
+        doc="the bank's highest centre is at 1 / shortest_period (its lowest at "
+            "1 / longest_period)",
+    )  # fmt: skip
+    bank_floor: float = quantity(
+        0.001, unit="1", min=0.0, max=1.0,
+        doc="the least weight of a bank model in the mixture",
+    )  # fmt: skip
     gate_time: float = quantity(
         30.0, unit="s", min=0.0,
         doc="memory of the confidence gate, which shrinks each coordinate of the output toward "
@@ -313,8 +386,24 @@ class WaveKalmanParams(Params):
                 f"the band removes the motion the filter estimates; got {self.longest_period}",
                 "longest_period",
             )
+        if self.heave_bank > 1 and self.shortest_period * self.band_frequency >= 1.0:
+            raise ParameterError(
+                f"must be shorter than the wave band's period (1 / band_frequency = "
+                f"{1.0 / self.band_frequency:.4g} s) for a heave bank over the band; got "
+                f"{self.shortest_period}",
+                "shortest_period",
+            )
         if not isinstance(self.predict, bool):
             raise ParameterError(f"expected true or false, got {self.predict!r}", "predict")
+
+
+class HeaveModels(NamedTuple):
+    """The heave bank's models (:attr:`WaveKalmanEstimator.heave_models`)."""
+
+    centres: np.ndarray  # (models,) [Hz]
+    weights: np.ndarray  # (models,) summing to 1
+    heave: np.ndarray  # (models,) each model's heave estimate [m]
+    variance: np.ndarray  # (models,) its variance [m^2]
 
 
 def ship_coordinates(ship: ShipState) -> np.ndarray:
@@ -391,37 +480,65 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             1e-9,
         )
         filtered = s.heave_filter_period > 0.0
-        b = mt
-        n = mt + 4 if filtered else mt + 1
-        a_t = np.zeros((n, n))
-        a_t[:mt, :mt] = motion_t
-        a_t[b, b] = -1.0 / s.bias_correlation_time
-        g_t = np.zeros((n, 3 if filtered else 2))
-        g_t[:mt, 0] = jerk_t_input[:, 0]
-        g_t[b, 1] = 1.0
-        noises = [None, 2.0 * sigma_b**2 / s.bias_correlation_time]
         r_acc = var(
             s.acceleration_noise, q_acc, _GRAVITY * s.angle_noise
         )  # (gravity leaks through the white attitude noise too)
-        accel = _row(n, k + 2, b)
-        if filtered:
-            wc = 2.0 * math.pi / s.heave_filter_period
-            y = b + 1  # the unit's filter state [y, y', y'']
-            a_t[y, y + 1] = a_t[y + 1, y + 2] = 1.0
-            a_t[y + 2, k + 2] = a_t[y + 2, b] = 1.0
-            a_t[y + 2, y], a_t[y + 2, y + 1], a_t[y + 2, y + 2] = -(wc**3), -2 * wc * wc, -2 * wc
-            g_t[y + 2, 2] = 1.0
-            noises.append(r_acc / s.sample_rate)  # the unit's accelerometer noise, a density
-            channels_t = [
-                (_row(n, y + 1), 0, var(s.position_noise, q_pos)),
-                (_row(n, y + 2), 1, var(s.velocity_noise)),
-            ]
-        else:
-            channels_t = [
-                (_row(n, k), 0, var(s.position_noise, q_pos)),
-                (_row(n, k + 1), 1, var(s.velocity_noise)),
-            ]
-        channels_t.append((accel, 2, r_acc))
+
+        def translation_group(motion_t: np.ndarray, jerk_t_input: np.ndarray, rows=slice(3)):
+            """The translations' group on the wave model ``motion_t`` (its noise's input
+            column ``jerk_t_input``) at the design RMS, of the coordinates ``rows`` (x, y, z),
+            its measurement channels and its design jerk intensities (3,)."""
+            b = mt
+            n = mt + 4 if filtered else mt + 1
+            a_t = np.zeros((n, n))
+            a_t[:mt, :mt] = motion_t
+            a_t[b, b] = -1.0 / s.bias_correlation_time
+            g_t = np.zeros((n, 3 if filtered else 2))
+            g_t[:mt, 0] = jerk_t_input[:, 0]
+            g_t[b, 1] = 1.0
+            noises = [None, 2.0 * sigma_b**2 / s.bias_correlation_time]
+            accel = _row(n, k + 2, b)
+            if filtered:
+                wc = 2.0 * math.pi / s.heave_filter_period
+                y = b + 1  # the unit's filter state [y, y', y'']
+                a_t[y, y + 1] = a_t[y + 1, y + 2] = 1.0
+                a_t[y + 2, k + 2] = a_t[y + 2, b] = 1.0
+                a_t[y + 2, y], a_t[y + 2, y + 1], a_t[y + 2, y + 2] = (
+                    -(wc**3), -2 * wc * wc, -2 * wc
+                )  # fmt: skip
+                g_t[y + 2, 2] = 1.0
+                noises.append(r_acc / s.sample_rate)  # the unit's accelerometer noise, a density
+                channels_t = [
+                    (_row(n, y + 1), 0, var(s.position_noise, q_pos)),
+                    (_row(n, y + 2), 1, var(s.velocity_noise)),
+                ]
+            else:
+                channels_t = [
+                    (_row(n, k), 0, var(s.position_noise, q_pos)),
+                    (_row(n, k + 1), 1, var(s.velocity_noise)),
+                ]
+            channels_t.append((accel, 2, r_acc))
+            unit_t = solve_continuous_lyapunov(motion_t, -jerk_t_input @ jerk_t_input.T)[k, k]
+            jerk_t = params.design_rms_translation**2 / unit_t
+            noises[0] = jerk_t
+            intensity_t = np.stack([np.broadcast_to(v, (3,)) for v in noises], axis=1)
+            group = _Group(a_t, g_t, intensity_t[rows], k)
+            if filtered:
+                # the unit powers up with its filter settled on the motion (its heave and rate
+                # the true ones, y the steady state of its slow input error: see the sensor):
+                # at the first sample the filter states are those functions of the motion's
+                # states, not independent of them as in the stationary law
+                settle = np.zeros((n, b + 1))
+                settle[: b + 1, : b + 1] = np.eye(b + 1)
+                settle[y, b] = 1.0 / wc**3
+                settle[y + 1, k] = settle[y + 2, k + 1] = 1.0
+                start = settle @ group.stationary[:, : b + 1, : b + 1] @ settle.T
+                spread = np.zeros(n)
+                spread[y + 1 :] = (var(s.position_noise, q_pos), var(s.velocity_noise))
+                group.set_initial(start + np.diag(spread))
+            return group, channels_t, jerk_t
+
+        translation, channels_t, jerk_t = translation_group(motion_t, jerk_t_input)
         channels_r = [
             (_row(m, 1), 0, var(s.angle_noise, s.angle_bias_instability, q_ang)),
             (_row(m, 2), 1, var(s.angular_rate_noise, s.angular_rate_bias_instability, q_rate)),
@@ -429,26 +546,25 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         if s.angular_acceleration == "measured":
             channels_r.append((_row(m, 3), 2, var(s.angular_acceleration_noise)))
         self.channels = {"translation": channels_t, "rotation": channels_r}
-        unit_t = solve_continuous_lyapunov(motion_t, -jerk_t_input @ jerk_t_input.T)[k, k]
         unit_r = solve_continuous_lyapunov(motion, -jerk @ jerk.T)[1, 1]
-        jerk_t = params.design_rms_translation**2 / unit_t
         jerk_r = params.design_rms_rotation**2 / unit_r
-        noises[0] = jerk_t
-        intensity_t = np.stack([np.broadcast_to(v, (3,)) for v in noises], axis=1)
-        translation = _Group(a_t, g_t, intensity_t, k)
-        if filtered:
-            # the unit powers up with its filter settled on the motion (its heave and rate
-            # the true ones, y the steady state of its slow input error: see the sensor):
-            # at the first sample the filter states are those functions of the motion's
-            # states, not independent of them as in the stationary law
-            settle = np.zeros((n, b + 1))
-            settle[: b + 1, : b + 1] = np.eye(b + 1)
-            settle[y, b] = 1.0 / wc**3
-            settle[y + 1, k] = settle[y + 2, k + 1] = 1.0
-            start = settle @ translation.stationary[:, : b + 1, : b + 1] @ settle.T
-            spread = np.zeros(n)
-            spread[y + 1 :] = (var(s.position_noise, q_pos), var(s.velocity_noise))
-            translation.set_initial(start + np.diag(spread))
+        self._bank = None
+        if params.heave_bank > 0 and params.adapt_time > 0.0:
+            low = 1.0 / params.longest_period if params.longest_period > 0.0 else (
+                0.25 * params.band_frequency
+            )  # fmt: skip
+            centres = np.geomspace(low, 1.0 / params.shortest_period, params.heave_bank)
+            members = [
+                translation_group(
+                    *_wave_model(2.0 * math.pi * f, params.bank_damping, wh, wl)[:2],
+                    rows=slice(2, 3),
+                )[0]
+                for f in centres
+            ]
+            self._bank = _HeaveBank(
+                members, centres, params.adapt_time, params.bank_floor,
+                (channels_t[0][2], channels_t[1][2]),
+            )  # fmt: skip
         self._groups = {
             "translation": translation,
             "rotation": _Group(motion, jerk, jerk_r[:, None], 1),
@@ -504,6 +620,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
     def reset(self) -> None:
         for group in self._groups.values():
             group.reset()
+        if self._bank is not None:
+            self._bank.reset()
         self._tau = math.nan  # the instant the state describes (a sample's t_k - latency)
         self._stamp = math.nan  # the stamp of the last sample used
         self._values = np.full(18, np.nan)  # the last sample's coordinates
@@ -533,6 +651,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         out["translation_intensity"] = self._groups["translation"].intensity.copy()
         out["heave_sea"] = self._sea.copy()
         out["gate"] = self._gate.copy()
+        if self._bank is not None:
+            out["heave_bank_state"] = np.stack([g.x[0] for g in self._bank.members])
+            out["heave_bank_covariance"] = np.stack([g.p[0] for g in self._bank.members])
+            out["heave_bank_peak"] = np.concatenate([self._bank.unit, self._bank.weights])
         out.update(self._output.get_state())
         return out
 
@@ -600,6 +722,21 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         rejected = np.asarray(state["rejected"]).reshape(-1)
         if rejected.shape != (1,) or rejected.dtype.kind not in "iu" or rejected[0] < 0:
             raise EstimatorSpecError("expected one count >= 0", "estimator.rejected")
+        bank = None
+        if self._bank is not None:
+            count, n = len(self._bank.members), self._bank.members[0].x.shape[1]
+            bank = (
+                _state_array(state, "heave_bank_state", (count, n), finite=True),
+                _state_array(state, "heave_bank_covariance", (count, n, n), finite=True),
+                _state_array(state, "heave_bank_peak", (7 + count,), finite=True),
+            )  # fmt: skip
+            weights = bank[2][7:]
+            if not (np.all(bank[2][4:7] >= 0.0) and np.all(weights > 0.0)
+                    and abs(weights.sum() - 1.0) < 1e-9):  # fmt: skip
+                raise EstimatorSpecError(
+                    "its sums (entries 4-6) must be >= 0 and its weights (from entry 7) > 0 "
+                    "summing to 1", "estimator.heave_bank_peak",
+                )  # fmt: skip
         for name, (x, p) in new.items():
             self._groups[name].x, self._groups[name].p = x, p
         self._tau, self._stamp, self._hold_from, self._last_time = (float(v) for v in times)
@@ -608,6 +745,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         self._level = level
         self._groups["translation"].intensity = intensity
         self._sea, self._gate = sea, gate
+        if bank is not None:
+            for i, member in enumerate(self._bank.members):
+                member.x, member.p = bank[0][i : i + 1].copy(), bank[1][i : i + 1].copy()
+            self._bank.unit, self._bank.weights = bank[2][:7].copy(), bank[2][7:].copy()
         self._output.set_state(output)
 
     # ------------------------------------------------------------------ the filter
@@ -623,6 +764,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             if not start:
                 group.predict(tau - self._tau)
             group.update(self.channels[name], coordinates[:, dofs])
+        if self._bank is not None:  # (after the learner: its level scales the models)
+            heave = self._groups["translation"]
+            scale = heave.intensity[2, 0] / heave.design[2, 0]
+            self._bank.step(0.0 if start else tau - self._tau, scale,
+                            self.channels["translation"], coordinates[:, 2:3])  # fmt: skip
         if self.params.gate_time > 0.0:
             self._gate_update(0.0 if start else tau - self._tau)
         self._tau, self._stamp = tau, stamp
@@ -710,6 +856,21 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         group.intensity[2, 0] = group.design[2, 0] * (model / design_level) ** 2
 
     @property
+    def heave_models(self) -> HeaveModels | None:
+        """The heave bank (module docstring, *Heave bank*) as it stands: its models' centres
+        [Hz], weights, heave estimates [m] and variances [m^2] at the last sample's instant
+        (None without a bank)."""
+        bank = self._bank
+        if bank is None:
+            return None
+        k = bank.k
+        return HeaveModels(
+            bank.centres.copy(), bank.weights.copy(),
+            np.array([g.x[0, k] for g in bank.members]),
+            np.array([g.p[0, k, k] for g in bank.members]),
+        )  # fmt: skip
+
+    @property
     def sea_band(self) -> tuple[float, float]:
         """The heave sea learned so far: its peak frequency [Hz] and RMS heave [m] (the design
         band's centre and level until a sample arrives, or with ``adapt_time = 0``)."""
@@ -729,6 +890,9 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             group = self._groups[name]
             q[dofs] = group.x[:, group.k]
             error[dofs] = group.p[:, group.k, group.k]
+        if self._bank is not None:
+            mean, spread, _ = self._bank.mixture(0.0, covariance=True)
+            q[2], error[2] = mean[0], spread[0, 0]
         gate[:3] *= math.exp(-weight / memory)
         gate[0] += weight
         gate[1] += weight * q
@@ -786,6 +950,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             k = self._groups[name].k
             out[:, dofs] = x[:, k : k + 3].T
             covariance[dofs] = p[:, k : k + 3, k : k + 3]
+        if self._bank is not None:
+            out[:, 2], covariance[2], _ = self._bank.mixture(dt, covariance=True)
         return out, covariance
 
     def estimate(self, t: float) -> ShipState:
@@ -794,8 +960,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         xt, _ = self._groups["translation"].moved(dt)
         xr, _ = self._groups["rotation"].moved(dt)
         k = self._groups["translation"].k
+        zs = xt[:, k : k + 3].T.copy()  # (3, 3): q, q', q'' of x, y, z
+        if self._bank is not None:
+            zs[:, 2] = self._bank.mixture(dt)[0]
         return state_from_coordinates(
-            (*xt[:, k], *xr[:, 1]), (*xt[:, k + 1], *xr[:, 2]), (*xt[:, k + 2], *xr[:, 3])
+            (*zs[0], *xr[:, 1]), (*zs[1], *xr[:, 2]), (*zs[2], *xr[:, 3])
         )
 
     def _target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -808,6 +977,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             x, _ = group.moved(dt)
             target[:, dofs] = x[:, group.k : group.k + 3].T
             jerk[dofs] = x @ group.a[group.k + 2]
+        if self._bank is not None:
+            target[:, 2], _, jerk[2] = self._bank.mixture(dt)
         return target, jerk
 
     def reading(self, t: float, reading) -> EstimatedReading:
@@ -923,7 +1094,21 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             np.array(output.target, dtype=float, order="C"),
             np.array(output.jerk, dtype=float), np.array([output.time], dtype=float),
             np.array(self._sea, dtype=float), np.array(self._gate, dtype=float, order="C"),
-            np.array([output.checked], dtype=np.bool_),
+            np.array([output.checked], dtype=np.bool_), self._bank_kernel_state(),
+        )  # fmt: skip
+
+    def _bank_kernel_state(self) -> BankState:
+        """The heave bank's state as the kernel's arrays (copies; no models: empty)."""
+        bank = self._bank
+        if bank is None:
+            n, sources = self._groups["translation"].a.shape[0], 1
+            return BankState(np.zeros((0, n)), np.zeros((0, n, n)), np.zeros((0, sources)),
+                             np.zeros(7), np.zeros(0))  # fmt: skip
+        return BankState(
+            np.ascontiguousarray(np.concatenate([g.x for g in bank.members])),
+            np.ascontiguousarray(np.concatenate([g.p for g in bank.members])),
+            np.ascontiguousarray(np.concatenate([g.intensity for g in bank.members])),
+            bank.unit.copy(), bank.weights.copy(),
         )  # fmt: skip
 
     def _set_kernel_state(self, state: FilterState) -> None:
@@ -941,6 +1126,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         output.time = float(state.output_time[0])
         output.checked = bool(state.output_checked[0])
         self._sea, self._gate = state.sea, state.gate
+        if self._bank is not None:
+            for i, member in enumerate(self._bank.members):
+                member.x, member.p = state.bank.x[i : i + 1], state.bank.p[i : i + 1]
+                member.intensity = state.bank.intensity[i : i + 1]
+            self._bank.unit, self._bank.weights = state.bank.unit, state.bank.weights
 
 
 class _KernelTables:
@@ -1003,7 +1193,41 @@ class _KernelTables:
             float(min(1.0 / params.band_frequency, 0.5 * memory)), float(_FLOOR),
             np.array(params.design_rms_translation, dtype=float),
         )  # fmt: skip
+        self._bank_fixed = self._bank_model(estimator)
+        self._bank_tables = [
+            self._bank_empty(estimator, True), self._bank_empty(estimator, False),
+            MatchTable(np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+                       np.zeros((capacity, 2, 2)), np.zeros((capacity, 2))),
+        ]  # fmt: skip
         self._bundle()
+
+    @staticmethod
+    def _bank_model(estimator: WaveKalmanEstimator) -> tuple:
+        """The heave bank's fixed arrays and scalars (no bank: none of each)."""
+        bank = estimator._bank
+        n = estimator._groups["translation"].a.shape[0]
+        if bank is None:
+            return (0, np.zeros((0, 1)), np.zeros((0, n)), np.ones(1), 1.0, 0.0, 1.0, 1.0, 1.0,
+                    0.0, 0.0)  # fmt: skip
+        k = bank.k
+        return (
+            len(bank.members), np.concatenate([g.design for g in bank.members]),
+            np.stack([np.array(g.a[k + 2], dtype=float) for g in bank.members]),
+            bank.centres.copy(), float(bank.width), float(bank.floor), float(bank.middle),
+            float(bank.low_cut), float(bank.memory), float(bank.noise[0]), float(bank.noise[1]),
+        )  # fmt: skip
+
+    @classmethod
+    def _bank_empty(cls, estimator: WaveKalmanEstimator, model: bool) -> BankTable:
+        bank, capacity = estimator._bank, cls._CAPACITY
+        n = estimator._groups["translation"].a.shape[0]
+        count = 0 if bank is None else len(bank.members)
+        sources = estimator._groups["translation"].g.shape[1]
+        units = (capacity, count, sources, n, n) if model else (capacity, 1, 1, 1, 1)
+        return BankTable(
+            np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros((capacity, count, n, n)), np.zeros(units),
+        )  # fmt: skip
 
     @classmethod
     def _empty(cls, n: int, sources: int) -> ModelTable:
@@ -1018,7 +1242,8 @@ class _KernelTables:
         self.translation = GroupModel(*t, self._tables[0], self._tables[1])
         self.rotation = GroupModel(*r, self._tables[2], self._tables[3])
         self.constants = FilterConstants(
-            *self._constants, self._match, HeaveConstants(*self._heave, self._sea), self._gate
+            *self._constants, self._match, HeaveConstants(*self._heave, self._sea), self._gate,
+            BankModel(*self._bank_fixed, *self._bank_tables),
         )
 
     @staticmethod
@@ -1043,6 +1268,21 @@ class _KernelTables:
             self._match = self._append(self._match, key, *estimator._match_model(key))
         elif table == Table.SEA:
             self._sea = self._append(self._sea, key, *estimator._sea_model(key))
+        elif table == Table.BANK_MODEL:
+            models = [g._unit_model(dt) for g in estimator._bank.members]
+            self._bank_tables[0] = self._append(
+                self._bank_tables[0], key, np.stack([phi for phi, _ in models]),
+                np.stack([units for _, units in models]),
+            )  # fmt: skip
+        elif table == Table.BANK_MOVE:
+            phis = np.stack([g.transition(dt) for g in estimator._bank.members])
+            self._bank_tables[1] = self._append(
+                self._bank_tables[1], key, phis, np.zeros((1, 1, 1, 1))
+            )
+        elif table == Table.BANK_HIGHPASS:
+            self._bank_tables[2] = self._append(
+                self._bank_tables[2], key, *estimator._bank.highpass_model(key)
+            )
         else:
             group = estimator._groups["translation" if table < 2 else "rotation"]
             if table % 2 == 0:
@@ -1176,21 +1416,128 @@ class _OutputStage:
         self.time = float(np.asarray(state["output_time"]).reshape(-1)[0])
 
 
+class _HeaveBank:
+    """The multiple-model heave estimate (module docstring, *Heave bank*): heave filters
+    ``members`` (:class:`_Group` of the z coordinate alone, their wave models centred at
+    ``centres`` [Hz], geometric) run side by side on the same readings; the estimate is their
+    mixture, weighted by a Gaussian in log frequency (``_BANK_WIDTH`` centre spacings wide)
+    about the sea's peak measured from the unit's own heave and heave rate over ``memory``
+    [s]; each weight kept above ``floor`` (then all renormalised)."""
+
+    def __init__(
+        self, members: list, centres: np.ndarray, memory: float, floor: float,
+        noise: tuple[float, float],
+    ) -> None:  # fmt: skip
+        self.members, self.centres = members, np.asarray(centres, dtype=float)
+        self.noise = noise  # (the heave and rate channels' white noise variances [SI^2])
+        self.memory, self.floor = float(memory), float(floor)
+        count = len(members)
+        spacing = math.log(self.centres[-1] / self.centres[0]) / (count - 1) if count > 1 else 1.0
+        self.width = _BANK_WIDTH * spacing
+        self.middle = float(self.centres[count // 2])  # (the peak before it is measured)
+        w = self.low_cut = 2.0 * math.pi * float(self.centres[0])
+        self.highpass = (np.array([[0.0, 1.0], [-w * w, -math.sqrt(2.0) * w]]),
+                         np.array([0.0, 1.0]))  # fmt: skip
+        self._highpass_models: dict = _shared_cache("bank-highpass", *self.highpass)
+        self.k = members[0].k
+        self.reset()
+
+    def reset(self) -> None:
+        for member in self.members:
+            member.reset()
+        # the high-pass's states (heave, rate), then the sums: weight [s], heave^2, rate^2
+        self.unit = np.zeros(7)
+        self.weights = self._weights(self.middle)
+
+    def highpass_model(self, key: int) -> tuple[np.ndarray, np.ndarray]:
+        """The unit-peak high-pass moved over ``key`` ns with its input held."""
+        return _held_lowpass(self._highpass_models, self.highpass, key)
+
+    def peak(self) -> float:
+        """The sea's peak [Hz] measured so far (the middle centre until a band period of
+        samples is in), within the centres."""
+        weight, heave, rate = self.unit[4:]
+        if weight < 1.0 / self.middle:
+            return self.middle
+        heave = heave / weight - self.noise[0]  # (less the channels' stated white noise)
+        rate = max(rate / weight - self.noise[1], 0.0)
+        if not heave > 0.0:
+            return self.middle
+        peak = math.sqrt(rate / heave) / (2.0 * math.pi)
+        return min(max(peak, float(self.centres[0])), float(self.centres[-1]))
+
+    def _weights(self, peak: float) -> np.ndarray:
+        weights = np.exp(-0.5 * (np.log(self.centres / peak) / self.width) ** 2)
+        weights = np.maximum(weights / weights.sum(), self.floor)
+        return weights / weights.sum()
+
+    def _measure(self, dt: float, z: np.ndarray) -> None:
+        """The unit's heave and heave rate ``z[0], z[1]`` through a second-order Butterworth
+        high-pass at the lowest centre, their squares summed with forgetting at ``memory``."""
+        unit, w = self.unit, self.low_cut
+        if dt <= 0.0:  # (the high-pass starts settled on the first sample: output 0)
+            unit[:] = 0.0
+            unit[0], unit[2] = z[0, 0] / (w * w), z[1, 0] / (w * w)
+            return
+        phi, gamma = self.highpass_model(int(round(dt * 1e9)))
+        out = np.empty(2)
+        for c in range(2):
+            u = float(z[c, 0])
+            s = phi @ unit[2 * c : 2 * c + 2] + gamma * u
+            unit[2 * c : 2 * c + 2] = s
+            out[c] = u - w * w * s[0] - math.sqrt(2.0) * w * s[1]
+        forget = math.exp(-dt / self.memory)
+        unit[4:] = forget * unit[4:] + dt * np.array([1.0, out[0] ** 2, out[1] ** 2])
+
+    def step(self, dt: float, scale: float, channels, z: np.ndarray) -> None:
+        """One sample ``dt`` [s] after the last (0: the first), the heave models' intensity
+        at ``scale`` times their design's (the learned sea's level), the translations'
+        ``channels`` and the sample's ``z`` (3, 1) (``q, q', q''`` of heave)."""
+        for member in self.members:
+            member.intensity[0, 0] = member.design[0, 0] * scale
+            if dt > 0.0:
+                member.predict(dt)
+            member.update(channels, z)
+        self._measure(dt, z)
+        self.weights = self._weights(self.peak())
+
+    def mixture(self, dt: float, covariance: bool = False):
+        """The mixture's ``(p, p', p'')`` (3,) moved by each model over ``dt`` [s], its
+        covariance (3, 3) (the weighted covariances plus the spread of the means; None
+        unless ``covariance``) and its model's jerk."""
+        k, w = self.k, self.weights
+        means, spreads, jerk = np.empty((len(w), 3)), np.empty((len(w), 3, 3)), 0.0
+        for i, member in enumerate(self.members):
+            x, p = member.moved(dt, covariance=covariance)
+            means[i] = x[0, k : k + 3]
+            jerk += w[i] * float(x[0] @ member.a[k + 2])
+            if covariance:
+                spreads[i] = p[0, k : k + 3, k : k + 3]
+        mean = w @ means
+        if not covariance:
+            return mean, None, jerk
+        deviation = means - mean
+        spread = np.einsum("i,ijk->jk", w, spreads)
+        spread += np.einsum("i,ij,ik->jk", w, deviation, deviation)
+        return mean, spread, jerk
+
+
 class _Group:
-    """Three independent linear filters of one state model (the three translations or the
-    three rotations): ``s' = A s + G w``, ``w`` white of intensities ``intensity`` (3, k)."""
+    """Independent linear filters of one state model (the three translations or the
+    three rotations, or one coordinate): ``s' = A s + G w``, ``w`` white of intensities
+    ``intensity`` (rows, k)."""
 
     def __init__(self, a: np.ndarray, g: np.ndarray, intensity: np.ndarray, k: int) -> None:
         self.a, self.g, self.k = a, g, k  # (k: the index of q)
         self.design = np.array(intensity, dtype=float)
         self.intensity = self.design.copy()
-        n = a.shape[0]
-        qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (3, n, n)
-        self.stationary = np.stack([solve_continuous_lyapunov(a, -qc[d]) for d in range(3)])
+        n, rows = a.shape[0], intensity.shape[0]
+        qc = np.einsum("ik,dk,jk->dij", g, intensity, g)  # (rows, n, n)
+        self.stationary = np.stack([solve_continuous_lyapunov(a, -qc[d]) for d in range(rows)])
         self._models: dict[int, tuple[np.ndarray, np.ndarray]] = _shared_cache("model", a, g)
         self._transitions: dict[int, np.ndarray] = _shared_cache("transition", a)
         self.initial = self.stationary
-        self.x, self.p = np.zeros((3, n)), self.stationary.copy()
+        self.x, self.p = np.zeros((rows, n)), self.stationary.copy()
 
     def set_initial(self, covariance: np.ndarray) -> None:
         """The covariance (n, n) or (3, n, n) the state starts from (default: stationary)."""
@@ -1255,11 +1602,11 @@ class _Group:
         return self.x @ phi.T, np.einsum("ij,djk,lk->dil", phi, self.p, phi) + q
 
     def update(self, channels, z: np.ndarray) -> None:
-        """Scalar updates, channel by channel: ``(row h, row of z, variance)``, ``z`` (3, 3)
-        the sample's ``q, q', q''`` of the three coordinates, ``h`` the measurement row."""
+        """Scalar updates, channel by channel: ``(row h, row of z, variance)``, ``z`` (3, rows)
+        the sample's ``q, q', q''`` of the group's coordinates, ``h`` the measurement row."""
         x, p = self.x, self.p
         for h, k, variance in channels:
-            ph = p @ h  # (3, n)
+            ph = p @ h  # (rows, n)
             gain = ph / (ph @ h + variance)[:, None]
             x = x + gain * (z[k] - x @ h)[:, None]
             p = p - gain[:, :, None] * ph[:, None, :]
