@@ -108,8 +108,10 @@ through a second-order Butterworth high-pass at the lowest centre, their mean sq
 ``adapt_time`` (less the channels' stated white noise), ``f_p = (var h' / var h)^(1/2) / (2
 pi)``, a spread sea's mean frequency ``(m2 / m0)^(1/2)`` (the head sea: 0.123 Hz over 1200 s,
 its spectral peak 0.120; over 30 s windows 0.11-0.13). Until a middle-centre period of samples
-is in (8 s), the weights sit on the middle centre (0.14 Hz); each is kept above ``bank_floor``
-(0.001: at 0.01 the floor's 8 % on the far models cost 0.3 mm). The estimate is the mixture:
+is in (8 s), the weights sit on the middle centre (0.14 Hz); each is floored at ``bank_floor``
+before the weights are normalised again (so a floored weight ends a little below it; 0.001: at
+0.01 the floor put 8 % on the far models of an 11-model bank, 11-12 % of a 15-model one, and
+cost 0.3 mm). The estimate is the mixture:
 ``(q, q', q'')`` the weighted means of the models' own (each moved over the latency by its own
 transition), the jerk the weighted jerks, the covariance the weighted covariances plus the
 spread of the means (:meth:`~WaveKalmanEstimator.coordinates`; the NEES tests hold), and the
@@ -261,7 +263,7 @@ def _shared_cache(kind: str, *matrices: np.ndarray) -> dict:
     1 ms with OpenBLAS's default threads and 14 us with ``OPENBLAS_NUM_THREADS=1``.) The
     entries are read only."""
     key = (kind, *((m.shape, m.tobytes()) for m in matrices))
-    if len(_CACHES) >= 64 and key not in _CACHES:
+    if len(_CACHES) >= 256 and key not in _CACHES:  # (a heave bank's estimator holds ~37)
         _CACHES.clear()
     return _CACHES.setdefault(key, {})
 
@@ -344,7 +346,8 @@ class WaveKalmanParams(Params):
     )  # fmt: skip
     bank_floor: float = quantity(
         0.001, unit="1", min=0.0, max=1.0,
-        doc="the least weight of a bank model in the mixture",
+        doc="the floor of a bank model's weight in the mixture (before the weights are "
+            "normalised again)",
     )  # fmt: skip
     gate_time: float = quantity(
         30.0, unit="s", min=0.0,
@@ -385,6 +388,12 @@ class WaveKalmanParams(Params):
                 f"(1 / band_frequency = {1.0 / self.band_frequency:.4g} s): a low cut inside "
                 f"the band removes the motion the filter estimates; got {self.longest_period}",
                 "longest_period",
+            )
+        if self.heave_bank == 1:
+            raise ParameterError(
+                "must be 0 (the single band model) or at least 2 (a bank over the band: one "
+                "model would sit at the longest period, 1 / longest_period)",
+                "heave_bank",
             )
         if self.heave_bank > 1 and self.shortest_period * self.band_frequency >= 1.0:
             raise ParameterError(
@@ -668,10 +677,18 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         """
         expected = set(self.get_state())
         if set(state) != expected:
+            missing, unknown = sorted(expected - set(state)), sorted(set(state) - expected)
+            hint = ""
+            if {name for name in missing if name.startswith("heave_bank")} == set(missing) \
+                    and missing and not unknown:  # fmt: skip
+                hint = (
+                    " (a state of an estimator without the heave bank: an older version's, "
+                    "or heave_bank = 0; set [estimator] heave_bank = 0 to restore it, the "
+                    "single heave model it ran)"
+                )
             raise EstimatorSpecError(
-                f"state names differ: missing {sorted(expected - set(state))}, unknown "
-                f"{sorted(set(state) - expected)}", "estimator"
-            )  # fmt: skip
+                f"state names differ: missing {missing}, unknown {unknown}{hint}", "estimator"
+            )
         new = {}
         for name, group in self._groups.items():
             x = _state_array(state, f"{name}_state", group.x.shape, finite=True)
@@ -730,6 +747,10 @@ class WaveKalmanEstimator(ShipMotionEstimator):
                 _state_array(state, "heave_bank_covariance", (count, n, n), finite=True),
                 _state_array(state, "heave_bank_peak", (7 + count,), finite=True),
             )  # fmt: skip
+            p = bank[1]
+            asymmetry = np.abs(p - np.swapaxes(p, -1, -2)).max(initial=0.0)
+            if asymmetry > 1e-9 * np.abs(p).max(initial=0.0):  # (rounding: far below)
+                raise EstimatorSpecError("not symmetric", "estimator.heave_bank_covariance")
             weights = bank[2][7:]
             if not (np.all(bank[2][4:7] >= 0.0) and np.all(weights > 0.0)
                     and abs(weights.sum() - 1.0) < 1e-9):  # fmt: skip
@@ -1454,7 +1475,7 @@ class _HeaveBank:
         return _held_lowpass(self._highpass_models, self.highpass, key)
 
     def peak(self) -> float:
-        """The sea's peak [Hz] measured so far (the middle centre until a band period of
+        """The sea's peak [Hz] measured so far (the middle centre until a middle-centre period of
         samples is in), within the centres."""
         weight, heave, rate = self.unit[4:]
         if weight < 1.0 / self.middle:

@@ -38,8 +38,9 @@ def test_on_a_heave_sine_the_bank_weighs_the_nearest_model_and_beats_the_broad_m
     the measured peak is the sine's frequency (the unit's heave is the sine through its
     100 s high-pass: gain 1.000 here) and the largest weight goes to the centre nearest it in
     log frequency (centres 0.04-0.5 Hz, ratio 1.2: the nearest gets most of a Gaussian
-    0.5 spacings wide, more than half at any frequency between centres; measured 0.74 on
-    0.069 Hz for the 0.07 Hz sine, 0.77 on 0.203 Hz for 0.2 Hz). The narrow models there hold
+    0.5 spacings wide when the frequency is near a centre, as both sines are: midway between
+    two centres they would share it, 0.49 each; measured 0.74 on 0.069 Hz for the 0.07 Hz
+    sine, 0.77 on 0.203 Hz for 0.2 Hz). The narrow models there hold
     the sine's band, which the single broad model (0.1 Hz, damping 0.7) spreads over 4-25 s:
     the heave error falls (measured 0.07 Hz: 3.42 against 6.67 mm RMS; 0.2 Hz: 1.84 against
     5.51 mm); held to less than 0.7 of the broad model's."""

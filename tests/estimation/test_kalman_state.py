@@ -35,6 +35,18 @@ def estimator():
         (lambda s: s["heave_sea"].__setitem__(12, 0.0), "estimator.heave_sea"),  # (a frequency)
         (lambda s: s["gate"].__setitem__((3, 2), 1.5), "estimator.gate"),  # (a gain above 1)
         (lambda s: s.update(gate=np.zeros((3, 6))), "estimator.gate"),
+        # the heave bank's fields
+        (lambda s: s.update(heave_bank_state=s["heave_bank_state"][:-1]),
+         "estimator.heave_bank_state"),
+        (lambda s: s["heave_bank_state"].__setitem__((0, 0), np.inf),
+         "estimator.heave_bank_state"),
+        (lambda s: s.update(heave_bank_covariance=s["heave_bank_covariance"]
+                            + np.triu(np.ones_like(s["heave_bank_covariance"][0]), 1)),
+         "estimator.heave_bank_covariance"),
+        (lambda s: s["heave_bank_peak"].__setitem__(5, -1.0), "estimator.heave_bank_peak"),
+        (lambda s: s["heave_bank_peak"].__setitem__(7, 0.0), "estimator.heave_bank_peak"),
+        (lambda s: s["heave_bank_peak"].__setitem__(8, s["heave_bank_peak"][8] + 0.1),
+         "estimator.heave_bank_peak"),  # (weights not summing to 1)
     ],
 )  # fmt: skip
 def test_a_bad_state_is_refused_naming_its_field_and_nothing_changes(estimator, change, field):
@@ -66,3 +78,25 @@ def test_a_sample_stamped_before_the_last_one_never_moves_the_filter_backward(es
     for name in ("translation_covariance", "rotation_covariance"):
         p = after[name].reshape(-1, *after[name].shape[-2:])
         assert min(np.linalg.eigvalsh(m).min() for m in p) > 0.0
+
+
+def test_a_state_without_the_heave_bank_is_refused_saying_how_to_restore_it(estimator):
+    """A state of an estimator without the bank (an older version's checkpoint) is refused,
+    the message saying that ``heave_bank = 0`` restores it; with that setting it is taken."""
+    single = estimator_from_spec({"heave_bank": 0},
+                                 sensor_params_from_spec({"preset": "mru-standard"}))  # fmt: skip
+    old = single.get_state()
+    with pytest.raises(EstimatorSpecError, match="heave_bank = 0") as info:
+        estimator.set_state(old)
+    assert info.value.field == "estimator"
+    again = estimator_from_spec({"heave_bank": 0},
+                                sensor_params_from_spec({"preset": "mru-standard"}))  # fmt: skip
+    again.set_state(old)
+
+
+def test_a_bank_of_one_model_is_refused_naming_the_field():
+    from stewart_pin.errors import ParameterError
+
+    with pytest.raises(ParameterError) as info:
+        estimator_from_spec({"heave_bank": 1}, sensor_params_from_spec({"preset": "mru-standard"}))
+    assert "heave_bank" in str(info.value.field) or "heave_bank" in str(info.value)
