@@ -312,73 +312,96 @@ def _ns(dt):
     return np.int64(np.rint(dt * 1e9))
 
 
+@njit(cache=True, inline="always")
+def _predict_row(phi, units, x, p, intensity, k, xn, tmp):
+    """Filter ``k`` of a stack (a group's coordinate, a bank's model): ``x[k] <- Phi x[k]``,
+    ``P[k] <- Phi P[k] Phi^T + Q`` with ``Q = sum_s intensity[k, s] units_s`` (``xn``, ``tmp``:
+    scratch)."""
+    n = x.shape[1]
+    for i in range(n):
+        total = 0.0
+        for j in range(n):
+            total += x[k, j] * phi[i, j]
+        xn[i] = total
+    for i in range(n):
+        x[k, i] = xn[i]
+    for i in range(n):
+        for c in range(n):
+            total = 0.0
+            for j in range(n):
+                total += phi[i, j] * p[k, j, c]
+            tmp[i, c] = total
+    for i in range(n):
+        for c in range(n):
+            total = 0.0
+            for j in range(n):
+                total += tmp[i, j] * phi[c, j]
+            q = 0.0
+            for s in range(intensity.shape[1]):
+                q += intensity[k, s] * units[s, i, c]
+            p[k, i, c] = total + q
+
+
+@njit(cache=True, inline="always")
+def _update_row(h, variance, measured, x, p, k, ph):
+    """One scalar channel's update of filter ``k`` of a stack: its row ``h``, its noise
+    ``variance``, its ``measured`` value (``ph``: scratch)."""
+    n = x.shape[1]
+    for i in range(n):
+        total = 0.0
+        for j in range(n):
+            total += p[k, i, j] * h[j]
+        ph[i] = total
+    total, predicted = 0.0, 0.0
+    for i in range(n):
+        total += ph[i] * h[i]
+        predicted += x[k, i] * h[i]
+    denominator = total + variance
+    innovation = measured - predicted
+    for i in range(n):
+        gain = ph[i] / denominator
+        x[k, i] += gain * innovation
+        for j in range(n):
+            p[k, i, j] -= gain * ph[j]
+
+
+@njit(cache=True, inline="always")
+def _symmetrise_row(p, k):
+    """``P[k]`` <- its symmetric part (after the updates' rounding)."""
+    n = p.shape[1]
+    for i in range(n):
+        for j in range(i + 1, n):
+            mean = 0.5 * (p[k, i, j] + p[k, j, i])
+            p[k, i, j] = mean
+            p[k, j, i] = mean
+        p[k, i, i] = 0.5 * (p[k, i, i] + p[k, i, i])
+
+
 @njit(cache=True)
 def _predict(model, state, entry):
-    """``x <- Phi x``, ``P <- Phi P Phi^T + Q`` with ``Q = sum_k intensity_k units_k``."""
+    """``x <- Phi x``, ``P <- Phi P Phi^T + Q`` with ``Q = sum_k intensity_k units_k``, for each
+    of the group's three coordinates (:func:`_predict_row`)."""
     phi, units = model.model.phis[entry], model.model.units[entry]
     x, p, intensity = state.x, state.p, state.intensity
     n = x.shape[1]
     xn = np.empty(n)
     tmp = np.empty((n, n))
     for d in range(3):
-        for i in range(n):
-            total = 0.0
-            for j in range(n):
-                total += x[d, j] * phi[i, j]
-            xn[i] = total
-        for i in range(n):
-            x[d, i] = xn[i]
-        for i in range(n):
-            for c in range(n):
-                total = 0.0
-                for j in range(n):
-                    total += phi[i, j] * p[d, j, c]
-                tmp[i, c] = total
-        for i in range(n):
-            for c in range(n):
-                total = 0.0
-                for j in range(n):
-                    total += tmp[i, j] * phi[c, j]
-                q = 0.0
-                for s in range(intensity.shape[1]):
-                    q += intensity[d, s] * units[s, i, c]
-                p[d, i, c] = total + q
+        _predict_row(phi, units, x, p, intensity, d, xn, tmp)
 
 
 @njit(cache=True)
 def _update(model, state, coordinates):
-    """Scalar updates channel by channel (the NumPy ``_Group.update``), then ``P``
-    symmetrised."""
+    """Scalar updates channel by channel (the NumPy ``_Group.update``; :func:`_update_row`),
+    then ``P`` symmetrised."""
     x, p = state.x, state.p
-    n = x.shape[1]
-    ph = np.empty(n)
+    ph = np.empty(x.shape[1])
     for c in range(model.rows.shape[0]):
-        h = model.rows[c]
-        row = model.rows_of_z[c]
+        h, row = model.rows[c], model.rows_of_z[c]
         for d in range(3):
-            for i in range(n):
-                total = 0.0
-                for j in range(n):
-                    total += p[d, i, j] * h[j]
-                ph[i] = total
-            total, predicted = 0.0, 0.0
-            for i in range(n):
-                total += ph[i] * h[i]
-                predicted += x[d, i] * h[i]
-            denominator = total + model.variances[c]
-            innovation = coordinates[row, model.offset + d] - predicted
-            for i in range(n):
-                gain = ph[i] / denominator
-                x[d, i] += gain * innovation
-                for j in range(n):
-                    p[d, i, j] -= gain * ph[j]
+            _update_row(h, model.variances[c], coordinates[row, model.offset + d], x, p, d, ph)
     for d in range(3):
-        for i in range(n):
-            for j in range(i + 1, n):
-                mean = 0.5 * (p[d, i, j] + p[d, j, i])
-                p[d, i, j] = mean
-                p[d, j, i] = mean
-            p[d, i, i] = 0.5 * (p[d, i, i] + p[d, i, i])
+        _symmetrise_row(p, d)
 
 
 @njit(cache=True)
@@ -470,52 +493,12 @@ def _bank_step(bank, translation, state, entry, highpass, dt, scale, coordinates
     for m in range(bank.count):
         intensity[m, 0] = bank.design[m, 0] * scale
         if dt > 0.0:
-            phi, units = bank.model.phis[entry, m], bank.model.units[entry, m]
-            for i in range(n):
-                total = 0.0
-                for j in range(n):
-                    total += x[m, j] * phi[i, j]
-                xn[i] = total
-            for i in range(n):
-                x[m, i] = xn[i]
-            for i in range(n):
-                for c in range(n):
-                    total = 0.0
-                    for j in range(n):
-                        total += phi[i, j] * p[m, j, c]
-                    tmp[i, c] = total
-            for i in range(n):
-                for c in range(n):
-                    total = 0.0
-                    for j in range(n):
-                        total += tmp[i, j] * phi[c, j]
-                    q = 0.0
-                    for s in range(intensity.shape[1]):
-                        q += intensity[m, s] * units[s, i, c]
-                    p[m, i, c] = total + q
+            _predict_row(bank.model.phis[entry, m], bank.model.units[entry, m], x, p,
+                         intensity, m, xn, tmp)  # fmt: skip
         for c in range(translation.rows.shape[0]):
-            h = translation.rows[c]
-            for i in range(n):
-                total = 0.0
-                for j in range(n):
-                    total += p[m, i, j] * h[j]
-                ph[i] = total
-            total, predicted = 0.0, 0.0
-            for i in range(n):
-                total += ph[i] * h[i]
-                predicted += x[m, i] * h[i]
-            denominator = total + translation.variances[c]
-            innovation = coordinates[translation.rows_of_z[c], 2] - predicted
-            for i in range(n):
-                gain = ph[i] / denominator
-                x[m, i] += gain * innovation
-                for j in range(n):
-                    p[m, i, j] -= gain * ph[j]
-        for i in range(n):
-            for j in range(i + 1, n):
-                mean = 0.5 * (p[m, i, j] + p[m, j, i])
-                p[m, i, j] = mean
-                p[m, j, i] = mean
+            _update_row(translation.rows[c], translation.variances[c],
+                        coordinates[translation.rows_of_z[c], 2], x, p, m, ph)  # fmt: skip
+        _symmetrise_row(p, m)
     # the unit's heave and rate through the high-pass, their squares summed
     unit, w = b.unit, bank.low_cut
     if dt <= 0.0:
