@@ -31,3 +31,20 @@ def random_platform_state(rng: np.random.Generator) -> PlatformState:
 def random_ship_state(rng: np.random.Generator) -> ShipState:
     pose = pin.SE3(rotation_from_rpy(*rng.uniform(-0.2, 0.2, 3)), rng.uniform(-2.0, 2.0, 3))
     return ShipState(pose, pin.Motion(rng.uniform(-0.5, 0.5, 6)), pin.Motion(rng.uniform(-1, 1, 6)))
+
+
+def stopped_and_resumed(spec, directory, at: float):
+    """A run of ``spec`` into ``directory`` stopped (as by Ctrl-C) once it reaches ``at`` [s],
+    then resumed from its last checkpoint: ``(simulator, resumed result)``."""
+    import pytest
+
+    from stewart_pin.runner import build_simulator
+
+    def stop(t):
+        if t >= at:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build_simulator(spec).run(directory, progress=stop)
+    simulator = build_simulator(spec)
+    return simulator, simulator.resume(directory, keep_series=True)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stewart_helpers import stopped_and_resumed
 
 from stewart_pin.runner import build_controller, build_simulator
 from stewart_pin.simulation import SERIES, Simulator, load_results, paper_run_spec
@@ -54,20 +55,6 @@ def _both(spec, ahead: bool = False):
     fast = Simulator(spec, build_controller(spec))
     full = _general(spec, ahead)
     return (fast, fast.run()), (full, full.run())
-
-
-def _stopped_and_resumed(spec, directory, at: float):
-    """A run of ``spec`` into ``directory`` stopped (as by Ctrl-C) once it reaches ``at`` [s],
-    then resumed from its last checkpoint: ``(simulator, resumed result)``."""
-
-    def stop(t):
-        if t >= at:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        build_simulator(spec).run(directory, progress=stop)
-    simulator = build_simulator(spec)
-    return simulator, simulator.resume(directory, keep_series=True)
 
 
 def test_the_output_row_layout_follows_the_series_table():
@@ -158,7 +145,7 @@ def test_a_run_resumed_from_a_checkpoint_of_the_compiled_loop_equals_the_whole_r
     spec = _spec(3.0, checkpoint_interval=2.0)
     whole = build_simulator(spec).run(tmp_path / "whole")
 
-    simulator, resumed = _stopped_and_resumed(spec, tmp_path / "cut", 2.5)
+    simulator, resumed = stopped_and_resumed(spec, tmp_path / "cut", 2.5)
     assert resumed.status == "complete"
     assert simulator.compiled_steps > 900  # (the resumed second ran in the compiled loop)
     on_disk = load_results(tmp_path / "cut")
@@ -284,7 +271,7 @@ def test_a_run_resumed_inside_its_faults_equals_the_whole_run(tmp_path):
     whole = whole_sim.run(tmp_path / "whole")
     assert whole_sim.compiled_steps > 2900
 
-    simulator, resumed = _stopped_and_resumed(spec, tmp_path / "cut", 2.5)
+    simulator, resumed = stopped_and_resumed(spec, tmp_path / "cut", 2.5)
     assert resumed.status == "complete"
     assert simulator.compiled_steps > 950
     for name, values in whole.series.items():

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stewart_helpers import stopped_and_resumed
 
 from controllers import PIDController
 from controllers._pid_kernels import flow_factor
@@ -180,14 +181,7 @@ def test_a_pid_run_resumed_from_a_checkpoint_of_the_compiled_loop_equals_the_who
     spec = _spec("pid-ff", 3.0, checkpoint_interval=2.0)
     whole = build_simulator(spec).run(tmp_path / "whole")
 
-    def stop(t):
-        if t >= 2.5:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        build_simulator(spec).run(tmp_path / "cut", progress=stop)
-    simulator = build_simulator(spec)
-    resumed = simulator.resume(tmp_path / "cut", keep_series=True)
+    simulator, resumed = stopped_and_resumed(spec, tmp_path / "cut", 2.5)
     assert resumed.status == "complete"
     assert simulator.compiled_steps > 900  # (the resumed second ran in the compiled loop)
     on_disk = load_results(tmp_path / "cut")

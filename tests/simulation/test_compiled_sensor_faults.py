@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stewart_helpers import stopped_and_resumed
 
 from stewart_pin.estimation import (
     ESTIMATORS,
@@ -162,17 +163,6 @@ def test_several_sensor_faults_with_an_mru_and_an_acting_supervisor_run_in_the_c
     assert fast_sim.estimator.rejected_samples == one_sim.estimator.rejected_samples
 
 
-def _stopped_and_resumed(spec, directory, at: float):
-    def stop(t):
-        if t >= at:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        build_simulator(spec).run(directory, progress=stop)
-    simulator = build_simulator(spec)
-    return simulator, simulator.resume(directory, keep_series=True)
-
-
 def test_a_run_resumed_from_a_checkpoint_inside_a_sensor_fault_equals_the_whole_run(tmp_path):
     """The checkpoint at 2 s falls inside a 40 ms dropout (the reading held since 1.98 s, in
     the faults' memory), and a latency spike after it reads the sensor 30 ms back, before
@@ -191,7 +181,7 @@ def test_a_run_resumed_from_a_checkpoint_inside_a_sensor_fault_equals_the_whole_
     whole = whole_sim.run(tmp_path / "whole")
     assert whole_sim.compiled_steps > 2850
 
-    simulator, resumed = _stopped_and_resumed(spec, tmp_path / "cut", 2.5)
+    simulator, resumed = stopped_and_resumed(spec, tmp_path / "cut", 2.5)
     assert resumed.status == "complete"
     # (the resumed second in the compiled loop but the faults' 80 samples: the dropout's last
     # 20 ms, the latency spike, the freeze)
