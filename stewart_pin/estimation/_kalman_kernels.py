@@ -35,13 +35,14 @@ from ..ship._motion_kernels import (
     SHIP_ACCELERATION,
     SHIP_POSITION,
     SHIP_TWIST,
-    ship_state_kernel,
+    ship_state_into,
 )
 
 __all__ = [
     "BankModel",
     "BankState",
     "BankTable",
+    "BlockScratch",
     "BlockStatus",
     "FilterConstants",
     "FilterState",
@@ -260,6 +261,28 @@ class ReadingArrays(NamedTuple):
     out_nan: np.ndarray  # (m,) bool: rejected (the raw sample goes on, flagged)
 
 
+class BlockScratch(NamedTuple):
+    """The block's working arrays, written and read within one sample (none carries a value
+    from one sample to the next): the estimator's own, allocated once, so that no sample
+    allocates. ``n``: the larger of the two groups' state sizes; ``n_t``, ``n_r``: the
+    translations' and the rotations'."""
+
+    coordinates: np.ndarray  # (3, 6): the sample's q, q', q''
+    target: np.ndarray  # (3, 6): the moved (q, q', q'') before the gate and the output stage
+    jerk: np.ndarray  # (6,): the models' jerk [SI/s^3]
+    moved_translation: np.ndarray  # (3, n_t): the translations' state moved over the lag
+    moved_rotation: np.ndarray  # (3, n_r)
+    moved_bank: np.ndarray  # (n_t,): one heave bank model's state moved over the lag
+    centre: np.ndarray  # (3,) zeros: the estimate is of the ship frame's origin [m]
+    ship: np.ndarray  # (SHIP_SIZE,): the estimated ship state's row
+    vector: np.ndarray  # (n,): Phi x in a prediction
+    matrix: np.ndarray  # (n, n): Phi P in a prediction
+    ph: np.ndarray  # (n,): P h in an update
+    variances: np.ndarray  # (4,): the heave learner's slow and fast variances
+    qs: np.ndarray  # (6,): the gate's q of each coordinate
+    errors: np.ndarray  # (6,): and the filter's P_qq
+
+
 @njit(cache=True)
 def ship_coordinates_kernel(rotation, position, twist, acceleration, out):
     """Into ``out`` (3, 6): the coordinates ``q, q', q''`` of a ship state, the formulas of
@@ -378,24 +401,21 @@ def _symmetrise_row(p, k):
 
 
 @njit(cache=True)
-def _predict(model, state, entry):
+def _predict(model, state, entry, xn, tmp):
     """``x <- Phi x``, ``P <- Phi P Phi^T + Q`` with ``Q = sum_k intensity_k units_k``, for each
-    of the group's three coordinates (:func:`_predict_row`)."""
+    of the group's three coordinates (:func:`_predict_row`; ``xn`` (n,), ``tmp`` (n, n) at
+    least: scratch)."""
     phi, units = model.model.phis[entry], model.model.units[entry]
     x, p, intensity = state.x, state.p, state.intensity
-    n = x.shape[1]
-    xn = np.empty(n)
-    tmp = np.empty((n, n))
     for d in range(3):
         _predict_row(phi, units, x, p, intensity, d, xn, tmp)
 
 
 @njit(cache=True)
-def _update(model, state, coordinates):
-    """Scalar updates channel by channel (the NumPy ``_Group.update``; :func:`_update_row`),
-    then ``P`` symmetrised."""
+def _update(model, state, coordinates, ph):
+    """Scalar updates channel by channel (the NumPy ``_Group.update``; :func:`_update_row`;
+    ``ph`` (n,) at least: scratch), then ``P`` symmetrised."""
     x, p = state.x, state.p
-    ph = np.empty(x.shape[1])
     for c in range(model.rows.shape[0]):
         h, row = model.rows[c], model.rows_of_z[c]
         for d in range(3):
@@ -432,11 +452,11 @@ def _adapt(constants, translation, state, entry, weight, coordinates):
 
 
 @njit(cache=True)
-def _learn_heave(constants, design_intensity, state, entry, dt, acceleration):
+def _learn_heave(constants, design_intensity, state, entry, dt, acceleration, variances):
     """The heave sea learned from the vertical world acceleration (the NumPy
     ``_learn_heave``): its low-pass, the slow and fast sums, the learned frequency and level,
     the heave model's intensity (``design_intensity`` at the design level). ``entry``: the
-    low-pass table's entry of ``dt`` (``dt > 0``)."""
+    low-pass table's entry of ``dt`` (``dt > 0``); ``variances`` (4,): scratch."""
     heave, sea = constants.heave, state.sea
     if dt <= 0.0:  # (the first sample: the low-pass starts on it)
         sea[0], sea[1] = acceleration, 0.0
@@ -448,7 +468,7 @@ def _learn_heave(constants, design_intensity, state, entry, dt, acceleration):
         y1 = phi[1, 0] * sea[0] + phi[1, 1] * sea[1] + gamma[1] * acceleration
         sea[0], sea[1] = y0, y1
     y, rate = sea[0], sea[1]
-    variances = np.empty(4)  # (slow y, slow y', fast y, fast y')
+    # variances: slow y, slow y', fast y, fast y'
     for m in range(2):
         start = 2 + 5 * m
         forget = math.exp(-weight / (constants.adapt_time if m == 0 else heave.attack))
@@ -479,17 +499,14 @@ def _learn_heave(constants, design_intensity, state, entry, dt, acceleration):
 
 
 @njit(cache=True)
-def _bank_step(bank, translation, state, entry, highpass, dt, scale, coordinates):
+def _bank_step(bank, translation, state, entry, highpass, dt, scale, coordinates, xn, tmp, ph):
     """The heave bank's sample (the NumPy ``_HeaveBank.step``): each model predicted over
     ``dt`` (model-table ``entry``; ``dt <= 0``: the first sample, not moved) at ``scale``
     times its design intensity and updated on the translations' z channels, the unit-peak
-    high-pass (``highpass`` its table's entry) and sums, the weights."""
+    high-pass (``highpass`` its table's entry) and sums, the weights (``xn``, ``tmp``,
+    ``ph``: scratch, as :func:`_predict`'s and :func:`_update`'s)."""
     b = state.bank
     x, p, intensity = b.x, b.p, b.intensity
-    n = x.shape[1]
-    tmp = np.empty((n, n))
-    xn = np.empty(n)
-    ph = np.empty(n)
     for m in range(bank.count):
         intensity[m, 0] = bank.design[m, 0] * scale
         if dt > 0.0:
@@ -567,11 +584,11 @@ def _bank_mixture(bank, b, k):
 
 
 @njit(cache=True)
-def _bank_target(bank, b, k, entry, target, jerk):
+def _bank_target(bank, b, k, entry, target, jerk, moved):
     """The mixture's ``(q, q', q'')`` moved by each model (move-table ``entry``, -1: not
-    moved) into column 2 (z) of ``target`` (3, 6), its models' jerk into ``jerk[2]``."""
+    moved) into column 2 (z) of ``target`` (3, 6), its models' jerk into ``jerk[2]``
+    (``moved`` (n,): scratch)."""
     n = b.x.shape[1]
-    moved = np.empty(n)
     for r in range(3):
         target[r, 2] = 0.0
     total_jerk = 0.0
@@ -596,15 +613,15 @@ def _bank_target(bank, b, k, entry, target, jerk):
 
 
 @njit(cache=True)
-def _gate_update(constants, kt, kr, state, dt):
+def _gate_update(constants, kt, kr, state, dt, qs, errors):
     """The confidence gate's statistics and gain after a sample ``dt`` [s] after the last
     (the NumPy ``_gate_update`` and ``_measured_translation``); ``kt``, ``kr``: the index of
-    ``q`` in the translations' and the rotations' states."""
+    ``q`` in the translations' and the rotations' states; ``qs``, ``errors`` (6,): scratch
+    (the filter's q and P_qq)."""
     gc, gate, level = constants.gate, state.gate, state.level
     memory = gc.time
     weight = dt if dt > 0.0 else 1.0 / max(constants.sample_rate, 1.0)
     forget = math.exp(-weight / memory)
-    qs, errors = np.empty(6), np.empty(6)  # (the filter's q and P_qq)
     xt, xr = state.translation.x, state.rotation.x
     for d in range(3):
         qs[d], errors[d] = xt[d, kt], state.translation.p[d, kt, kt]
@@ -727,7 +744,8 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
     """One controller sample ``i`` (the NumPy ``reading``). First the entries it needs are
     looked up (from the clock alone: what the sample will do to it); a missing one returns
     ``(table, key)`` with nothing changed. Then the sample: ``(-1, 0)``."""
-    coordinates, target, jerk, moved_t, moved_r, centre = scratch
+    coordinates, target, jerk = scratch.coordinates, scratch.target, scratch.jerk
+    xn, tmp, ph = scratch.vector, scratch.matrix, scratch.ph
     t, stamp = readings.times[i], readings.stamps[i]
     clock = state.clock
     readings.out_nan[i] = False
@@ -840,26 +858,29 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
             if match >= 0:
                 _adapt(constants, translation, state, match, weight, coordinates)
                 _learn_heave(constants, translation.design[2, 0], state, sea, dt_update,
-                             coordinates[2, 2])  # fmt: skip
+                             coordinates[2, 2], scratch.variances)  # fmt: skip
             if not start:
-                _predict(translation, state.translation, model_t)
-            _update(translation, state.translation, coordinates)
+                _predict(translation, state.translation, model_t, xn, tmp)
+            _update(translation, state.translation, coordinates, ph)
             if not start:
-                _predict(rotation, state.rotation, model_r)
-            _update(rotation, state.rotation, coordinates)
+                _predict(rotation, state.rotation, model_r, xn, tmp)
+            _update(rotation, state.rotation, coordinates, ph)
             if constants.bank.count > 0:  # (after the learner: its level scales the models)
                 scale = state.translation.intensity[2, 0] / translation.design[2, 0]
                 _bank_step(constants.bank, translation, state, model_b, highpass, dt_update,
-                           scale, coordinates)  # fmt: skip
+                           scale, coordinates, xn, tmp, ph)  # fmt: skip
             if constants.gate.time > 0.0:
-                _gate_update(constants, translation.k, rotation.k, state, dt_update)
+                _gate_update(constants, translation.k, rotation.k, state, dt_update, scratch.qs,
+                             scratch.errors)  # fmt: skip
             clock[0], clock[1] = tau, stamp
     clock[3] = t
     if moves:
-        _target_into(translation, state.translation, move_t, target, jerk, moved_t)
-        _target_into(rotation, state.rotation, move_r, target, jerk, moved_r)
+        _target_into(translation, state.translation, move_t, target, jerk,
+                     scratch.moved_translation)  # fmt: skip
+        _target_into(rotation, state.rotation, move_r, target, jerk, scratch.moved_rotation)
         if constants.bank.count > 0:
-            _bank_target(constants.bank, state.bank, translation.k, move_b, target, jerk)
+            _bank_target(constants.bank, state.bank, translation.k, move_b, target, jerk,
+                         scratch.moved_bank)  # fmt: skip
         _gated(constants.gate.time, state.gate, target, jerk)
         if steps:
             _output_step(constants, state, t, target, jerk)
@@ -867,7 +888,8 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
         for r in range(3):
             for c in range(6):
                 target[r, c] = state.output[r, c]
-    row, _ = ship_state_kernel(target[0], target[1], target[2], centre)
+    row = scratch.ship
+    ship_state_into(target[0], target[1], target[2], scratch.centre, row)
     for a in range(3):
         for b in range(3):
             readings.out_rotations[i, a, b] = row[3 * a + b]
@@ -879,15 +901,12 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
 
 
 @njit(cache=True)
-def estimate_block(constants, translation, rotation, state, readings, start):
-    """The estimates of readings ``start..`` in order, ``state`` updated in place. Returns
+def estimate_block(constants, translation, rotation, state, readings, start, scratch):
+    """The estimates of readings ``start..`` in order, ``state`` updated in place
+    (``scratch``: a :class:`BlockScratch`, the estimator's own). Returns
     ``(status, sample, table, key)``: :attr:`BlockStatus.DONE`, or
     :attr:`BlockStatus.MISSING` with the sample that needs table ``table``'s ``key`` [ns]
     (the state as before that sample)."""
-    scratch = (
-        np.empty((3, 6)), np.empty((3, 6)), np.empty(6), np.empty(state.translation.x.shape),
-        np.empty(state.rotation.x.shape), np.zeros(3),
-    )  # fmt: skip
     for i in range(start, readings.times.shape[0]):
         table, key = _sample(constants, translation, rotation, state, readings, i, scratch)
         if table == _REFUSE:

@@ -217,6 +217,7 @@ from scipy.linalg import expm, solve_continuous_lyapunov
 from ..errors import EstimatorSpecError, ParameterError
 from ..params import Params, array_field, option, quantity
 from ..params.base import integer
+from ..ship._motion_kernels import SHIP_SIZE
 from ..ship.motion import state_from_coordinates
 from ..ship.sensor import MotionSensorParams
 from ..states import ShipState
@@ -224,6 +225,7 @@ from ._kalman_kernels import (
     BankModel,
     BankState,
     BankTable,
+    BlockScratch,
     BlockStatus,
     FilterConstants,
     FilterState,
@@ -1070,8 +1072,9 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         start = 0
         while True:
             status, start, table, key = estimate_block(
-                block.constants, block.translation, block.rotation, state, arrays, start
-            )
+                block.constants, block.translation, block.rotation, state, arrays, start,
+                block.scratch,
+            )  # fmt: skip
             if status == BlockStatus.DONE:
                 break
             if status == BlockStatus.REFUSED:  # (the state as before that sample)
@@ -1215,6 +1218,15 @@ class _KernelTables:
             np.array(params.design_rms_translation, dtype=float),
         )  # fmt: skip
         self._bank_fixed = self._bank_model(estimator)
+        n_t, n_r = (estimator._groups[name].a.shape[0] for name in ("translation", "rotation"))
+        n = max(n_t, n_r)
+        self.scratch = BlockScratch(
+            coordinates=np.empty((3, 6)), target=np.empty((3, 6)), jerk=np.empty(6),
+            moved_translation=np.empty((3, n_t)), moved_rotation=np.empty((3, n_r)),
+            moved_bank=np.empty(n_t), centre=np.zeros(3), ship=np.empty(SHIP_SIZE),
+            vector=np.empty(n), matrix=np.empty((n, n)), ph=np.empty(n), variances=np.empty(4),
+            qs=np.empty(6), errors=np.empty(6),
+        )  # fmt: skip
         self._bank_tables = [
             self._bank_empty(estimator, True), self._bank_empty(estimator, False),
             MatchTable(np.zeros(capacity, dtype=np.int64), np.zeros(1, dtype=np.int64),
