@@ -96,19 +96,20 @@ against 2.0.)
 (0.1 Hz, damping 0.7) is what costs heave most: on the head sea a model fixed at the sea's own
 peak does twice as well (estimator alone, high-grade: 0.125 Hz, damping 0.15, 2.0 mm against
 4.1 mm RMS), and retuning one model online loses to its transients (above). So heave (only) is
-estimated by ``heave_bank`` (15) fixed models running side by side on every sample (no retune,
+estimated by ``heave_bank`` (8) fixed models running side by side on every sample (no retune,
 so no transient): each the translations' model of z (the same states, the unit's filter and the
 slow error ``b``, the same channels, the same learned level), its oscillator at its own centre
 with damping ``bank_damping`` (0.1), the centres geometric from ``1 / longest_period`` to ``1 /
 shortest_period`` (0.04-0.5 Hz: the 4-25 s of ship motion in waves and the paper's 2 s heave
-sine; ratio 1.2; with the top at 0.25 Hz that sine's heave error was 2.11 mm against the single
-model's 0.99, now 0.72). Their weights are a Gaussian in log frequency, half a centre spacing
-wide, about the sea's peak measured from the unit's own heave ``h`` and heave rate ``h'``: both
-through a second-order Butterworth high-pass at the lowest centre, their mean squares over
-``adapt_time`` (less the channels' stated white noise), ``f_p = (var h' / var h)^(1/2) / (2
+sine; ratio 1.43; with the top at 0.25 Hz that sine's heave error was 2.11 mm against the single
+model's 0.99, 0.72 with the 15 models of ratio 1.2 the bank first had). Their weights are a
+Gaussian in log frequency, half a centre spacing wide, about the sea's peak measured from the
+unit's own heave ``h`` and heave rate ``h'``: both through a second-order Butterworth high-pass
+at the lowest centre, their mean squares over ``adapt_time`` (less the channels' stated white
+noise), ``f_p = (var h' / var h)^(1/2) / (2
 pi)``, a spread sea's mean frequency ``(m2 / m0)^(1/2)`` (the head sea: 0.123 Hz over 1200 s,
 its spectral peak 0.120; over 30 s windows 0.11-0.13). Until a middle-centre period of samples
-is in (8 s), the weights sit on the middle centre (0.14 Hz); each is floored at ``bank_floor``
+is in (5.9 s), the weights sit on the middle centre (0.17 Hz); each is floored at ``bank_floor``
 before the weights are normalised again (so a floored weight ends a little below it; 0.001: at
 0.01 the floor put 8 % on the far models of an 11-model bank, 11-12 % of a 15-model one, and
 cost 0.3 mm). The estimate is the mixture:
@@ -138,8 +139,12 @@ is the benchmark sea's, not every sea's. Where it loses: the paper's heave spect
 Hz, a broad band, 20 s: high-grade 0.33 -> 0.51 mm, standard 5.36 -> 5.85 mm, estimator
 alone), and heave on roll-sine, which has none at the ship frame (high-grade 0.60 -> 0.72 mm:
 the unit's heave is then its own slow error and the weights go to the low models). The cost:
-the block path's CPU time about 2-2.5x the single model's. ``heave_bank = 0``: the single band
-model as before.
+the block path's CPU time about 2-2.5x the single model's with the 15 models the bank first had
+(head sea, high-grade: 10.3 against 4.3 us a controller sample). Eight models (the default since
+issue 18's seventh session) give the same accuracy at about half the bank's cost (estimator
+alone, high-grade / standard / basic: 2.06 / 9.71 / 8.98 mm RMS, 95.1 / 75.4 / 77.0 % of the
+peak heave removed, against the 15 models' 2.06 / 9.77 / 8.98 mm, 95.3 / 75.1 / 76.6 %; the
+figures above are the 15 models'). ``heave_bank = 0``: the single band model as before.
 
 **Measurements and their noise.** From the sensor's stated figures only
 (:class:`~stewart_pin.ship.sensor.MotionSensorParams`): each channel's variance is its white
@@ -333,7 +338,7 @@ class WaveKalmanParams(Params):
             "learned from the vertical accelerations, module docstring; with adapt_time > 0)",
     )  # fmt: skip
     heave_bank: int = integer(
-        15, min=0, max=16,
+        8, min=0, max=16,
         doc="heave models in a multiple-model bank over the wave band (module docstring; "
             "0: the single band model; with adapt_time > 0)",
     )  # fmt: skip

@@ -32,18 +32,20 @@ def _heave_run(frequency: float, spec: dict, duration: float = 40.0):
     return estimator, float(np.sqrt(np.mean(error**2)))
 
 
-@pytest.mark.parametrize("frequency", [0.07, 0.2])
+@pytest.mark.parametrize("frequency", [0.082, 0.24])
 def test_on_a_heave_sine_the_bank_weighs_the_nearest_model_and_beats_the_broad_model(frequency):
     """A sine's rate has exactly ``w^2`` times its variance through the bank's high-pass, so
     the measured peak is the sine's frequency (the unit's heave is the sine through its
     100 s high-pass: gain 1.000 here) and the largest weight goes to the centre nearest it in
-    log frequency (centres 0.04-0.5 Hz, ratio 1.2: the nearest gets most of a Gaussian
-    0.5 spacings wide when the frequency is near a centre, as both sines are: midway between
-    two centres they would share it, 0.49 each; measured 0.74 on 0.069 Hz for the 0.07 Hz
-    sine, 0.77 on 0.203 Hz for 0.2 Hz). The narrow models there hold
-    the sine's band, which the single broad model (0.1 Hz, damping 0.7) spreads over 4-25 s:
-    the heave error falls (measured 0.07 Hz: 3.42 against 6.67 mm RMS; 0.2 Hz: 1.84 against
-    5.51 mm); held to less than 0.7 of the broad model's."""
+    log frequency (the default 8 centres over 0.04-0.5 Hz, ratio 1.43: the nearest gets most
+    of a Gaussian 0.5 spacings wide when the frequency is near a centre, as both sines are,
+    0.082 and 0.243 Hz; midway between two centres they share it: 0.57 on 0.082 Hz for a
+    0.07 Hz sine, and a 0.2 Hz sine, 0.2 % below the midway 0.203 Hz, went to the upper
+    centre, 0.53 on 0.243 Hz; measured here 0.78 on the nearest for both sines, 0.74 and
+    0.77 for the 0.07 and 0.2 Hz sines of the 15-model bank the tests had before). The narrow
+    models there hold the sine's band, which the single broad model (0.1 Hz, damping 0.7)
+    spreads over 4-25 s: the heave error falls (measured 0.082 Hz: 3.76 against 6.42 mm RMS;
+    0.24 Hz: 1.57 against 4.97 mm); held to less than 0.7 of the broad model's."""
     bank, bank_error = _heave_run(frequency, {})
     _, broad_error = _heave_run(frequency, {"heave_bank": 0})
     models = bank.heave_models

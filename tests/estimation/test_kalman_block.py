@@ -91,8 +91,9 @@ def _close(actual, expected, what):
         (SEA, EXPLICIT, {"adapt_time": "0 s", "gate_time": "4 s", "output_bandwidth": "0 Hz"},
          3.0, (0, 1)),
         # the heave bank's weights off the middle centre (its peak measured once a middle
-        # period of samples is in: 7.1 s of weight, by 8.1 s with the 30 s memory; 4.7 s by
-        # 5.1 s for the bank of 4) and a bank of other size and damping
+        # period of samples is in: 5.9 s of weight, by 6.6 s with the 30 s memory, for the
+        # default 8 models; 4.7 s by 5.1 s for the bank of 4) and a bank of other size and
+        # damping
         (SEA, {"preset": "mru-high-grade", "seed": 3}, {}, 14.0, ()),
         (SEA, {"preset": "mru-basic", "seed": 3}, {"heave_bank": 4, "bank_damping": 0.3},
          14.0, ()),
