@@ -141,7 +141,8 @@ alone), and heave on roll-sine, which has none at the ship frame (high-grade 0.6
 the unit's heave is then its own slow error and the weights go to the low models). The cost:
 the block path's CPU time about 2-2.5x the single model's with the 15 models the bank first had
 (head sea, high-grade: 10.3 against 4.3 us a controller sample). Eight models (the default since
-issue 18's seventh session) give the same accuracy at about half the bank's cost (estimator
+issue 18's seventh session) give the same accuracy at about half the bank's cost (7.5 against
+10.0 us a controller sample, CPU time, the single model's 4.3, in one process; estimator
 alone, high-grade / standard / basic: 2.06 / 9.71 / 8.98 mm RMS, 95.1 / 75.4 / 77.0 % of the
 peak heave removed, against the 15 models' 2.06 / 9.77 / 8.98 mm, 95.3 / 75.1 / 76.6 %; the
 figures above are the 15 models'). ``heave_bank = 0``: the single band model as before.
