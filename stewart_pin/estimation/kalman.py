@@ -664,6 +664,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             out["heave_bank_state"] = np.stack([g.x[0] for g in self._bank.members])
             out["heave_bank_covariance"] = np.stack([g.p[0] for g in self._bank.members])
             out["heave_bank_peak"] = np.concatenate([self._bank.unit, self._bank.weights])
+            out["heave_bank_intensity"] = np.concatenate([g.intensity for g in self._bank.members])
         out.update(self._output.get_state())
         return out
 
@@ -672,10 +673,19 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         states and symmetric covariances; times and the last sample may be NaN: not set yet)
         before any is set.
 
+        A state saved before the heave bank's noise intensities were (``heave_bank_intensity``
+        missing, every other name there) is taken with them derived from the saved
+        ``translation_intensity``: each model's forcing at its design intensity times the
+        heave level's ratio to its design, the bias and unit-noise sources at their design
+        values: exactly what the bank's last sample had set (the intensities follow the
+        learned level and nothing else), so the restored estimator continues bit for bit.
+
         Raises:
             EstimatorSpecError: the first bad field, named.
         """
         expected = set(self.get_state())
+        if self._bank is not None and set(state) == expected - {"heave_bank_intensity"}:
+            state = {**state, "heave_bank_intensity": self._bank_intensity(state)}
         if set(state) != expected:
             missing, unknown = sorted(expected - set(state)), sorted(set(state) - expected)
             hint = ""
@@ -758,6 +768,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
                     "its sums (entries 4-6) must be >= 0 and its weights (from entry 7) > 0 "
                     "summing to 1", "estimator.heave_bank_peak",
                 )  # fmt: skip
+            sources = self._bank.members[0].intensity.shape[1]
+            bank_intensity = _state_array(state, "heave_bank_intensity", (count, sources), True)
+            if not np.all(bank_intensity > 0.0):
+                raise EstimatorSpecError("every intensity must be > 0",
+                                         "estimator.heave_bank_intensity")  # fmt: skip
         for name, (x, p) in new.items():
             self._groups[name].x, self._groups[name].p = x, p
         self._tau, self._stamp, self._hold_from, self._last_time = (float(v) for v in times)
@@ -769,8 +784,23 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         if bank is not None:
             for i, member in enumerate(self._bank.members):
                 member.x, member.p = bank[0][i : i + 1].copy(), bank[1][i : i + 1].copy()
+                member.intensity = bank_intensity[i : i + 1].copy()
             self._bank.unit, self._bank.weights = bank[2][:7].copy(), bank[2][7:].copy()
         self._output.set_state(output)
+
+    def _bank_intensity(self, state: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The heave bank's intensities (models, sources) an older state (without them)
+        implies (:meth:`set_state`): :meth:`_HeaveBank.step`'s, at the heave level of its
+        ``translation_intensity`` (the design's where that field is malformed: it is then
+        refused by its own check)."""
+        heave = self._groups["translation"]
+        saved = np.asarray(state.get("translation_intensity"))
+        scale = 1.0
+        if saved.shape == heave.intensity.shape and saved.dtype.kind == "f":
+            scale = float(saved[2, 0]) / heave.design[2, 0]
+        out = np.concatenate([g.design for g in self._bank.members])
+        out[:, 0] = out[:, 0] * scale
+        return out
 
     # ------------------------------------------------------------------ the filter
     def update(self, stamp: float, coordinates: np.ndarray) -> None:
