@@ -54,6 +54,21 @@ def _with_faults(samples: ShipSamples) -> ShipSamples:
     return ShipSamples(rotations, positions, twists, accelerations, samples.stamps, nan)
 
 
+def _late_faults(samples: ShipSamples, start: int) -> ShipSamples:
+    """From sample ``start`` on: a dropout (30 ms of the last reading held, its stamp with it:
+    no new message), a NaN rotation (every instant of one stamp), a sample the sensor flags
+    and a frozen stretch (200 ms of the same values under new stamps), 0.4 s apart."""
+    arrays = [array.copy() for array in samples]
+    rotations, nan, stamps = arrays[0], arrays[5], arrays[4]
+    for rows in arrays[:5]:
+        rows[start : start + 30] = rows[start - 1]
+    rotations[stamps == stamps[start + 403], 0, 0] = np.nan
+    nan[start + 850] = True
+    for rows in arrays[:4]:
+        rows[start + 1300 : start + 1500] = rows[start + 1300]
+    return ShipSamples(*arrays)
+
+
 def _per_sample(estimator, times, samples):
     out = []
     for i, t in enumerate(times.tolist()):
@@ -133,6 +148,55 @@ def test_the_compiled_block_gives_the_per_sample_estimates_and_state(
     assert compiled.rejected_samples == reference.rejected_samples >= 2
     assert np.all(reference.confidence[list(gated)] < 0.9), reference.confidence
     assert estimated.nan.sum() == 0 and expected_nan.sum() == 0  # (the last block: none)
+
+
+@pytest.mark.parametrize(
+    "sensor, estimator",
+    [
+        ({"preset": "mru-high-grade", "seed": 3}, {}),
+        ({"preset": "mru-basic", "seed": 3}, {"heave_bank": 4, "bank_damping": 0.3}),
+    ],
+    ids=["bank of 15, high-grade", "bank of 4, basic"],
+)  # fmt: skip
+def test_after_the_bank_has_weighed_the_sea_its_faults_run_compiled_as_per_sample(sensor,
+                                                                                 estimator):
+    """The irregular sea (Tp 8 s) for 12.5 s: a first block to 9 s, past the bank's first
+    weighing (a middle-centre period of samples in: 7.1 s of weight by about 8.1 s for 15
+    models, 4.7 s by 5.1 s for 4), where the weights have left the middle centre (asserted: at
+    least 0.2 of the weight moved, the weights' total variation from the middle-centred ones;
+    measured 0.74 and 0.61, the largest weight on 0.118 and 0.093 Hz against the middle
+    0.141 and 0.215); then blocks with a dropout (the held reading, no new stamp), a
+    NaN sample, a flagged one and a frozen stretch inside, across block boundaries. Each
+    block's estimates, flags and state (the bank's models, weights, peak sums and
+    intensities) as the per-sample path's, within the module's bound (1e-11 of each array's
+    largest value: not bit for bit, the kernel sums in another order)."""
+    sensor_model, times, samples = _readings(SEA, sensor, 12.5)
+    samples = _late_faults(samples, 9200)
+    reference = estimator_from_spec(estimator, sensor_model.params)
+    compiled = estimator_from_spec(estimator, sensor_model.params)
+    fresh = estimator_from_spec(estimator, sensor_model.params)
+    start = 0
+    for end in (9000, 10300, 11000, len(times)):
+        block = slice(start, end)
+        part = ShipSamples(*(array[block] for array in samples))
+        expected, expected_nan, expected_stamps = _per_sample(reference, times[block], part)
+        estimated = compiled.readings_block(times[block], part)
+        np.testing.assert_array_equal(estimated.nan, expected_nan)
+        np.testing.assert_array_equal(estimated.stamps, expected_stamps)
+        for name, actual, wanted in zip(estimated._fields[:4], estimated[:4], expected,
+                                        strict=True):  # fmt: skip
+            _close(actual, wanted, name)
+        state, wanted_state = compiled.get_state(), reference.get_state()
+        assert set(state) == set(wanted_state)
+        for name, value in wanted_state.items():
+            _close(state[name], value, name)
+        if start == 0:  # (the weights moved off the middle centre before any fault)
+            moved = compiled.heave_models.weights
+            middle = fresh.heave_models.weights
+            assert 0.5 * np.abs(moved - middle).sum() > 0.2, (moved, middle)
+        start = end
+    assert compiled.rejected_samples == reference.rejected_samples >= 2
+    assert not np.array_equal(compiled.heave_models.weights, moved)  # (weighed on, through)
 
 
 def test_a_rejected_sample_goes_on_raw_and_never_enters_the_state():
