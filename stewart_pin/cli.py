@@ -575,6 +575,13 @@ def _split_table(sensing: dict) -> str:
         ("  estimator's error (ship, per DOF)", "estimate_error_rms"),
     ):
         lines.append(f"{label:<40}" + " ".join(f"{sensing[key][d]:9.4g}" for d in dofs))
+    if "estimator_confidence_mean" in sensing:
+        for label, key in (
+            ("  confidence gate, mean (1: passes)", "estimator_confidence_mean"),
+            ("  confidence gate, least", "estimator_confidence_min"),
+            ("  confidence gate, time below 0.99", "estimator_confidence_below_fraction"),
+        ):
+            lines.append(f"{label:<40}" + " ".join(f"{sensing[key][d]:9.4g}" for d in dofs))
     tracking = ", ".join(f"{e:.3g}" for e in sensing["leg_error_tracking_amplitude_mm"])
     sensing_legs = ", ".join(f"{e:.3g}" for e in sensing["leg_error_sensing_amplitude_mm"])
     lines.append(f"leg errors [mm], tracking part: {tracking}; sensing part: {sensing_legs}")

@@ -258,6 +258,7 @@ class ReadingArrays(NamedTuple):
     out_twists: np.ndarray  # (m, 6)
     out_accelerations: np.ndarray  # (m, 6)
     out_nan: np.ndarray  # (m,) bool: rejected (the raw sample goes on, flagged)
+    out_confidence: np.ndarray  # (m, 6) the confidence gate's gains after the sample
 
 
 @njit(cache=True)
@@ -880,7 +881,8 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
 
 @njit(cache=True)
 def estimate_block(constants, translation, rotation, state, readings, start):
-    """The estimates of readings ``start..`` in order, ``state`` updated in place. Returns
+    """The estimates of readings ``start..`` in order (and the confidence gate's gains after
+    each), ``state`` updated in place. Returns
     ``(status, sample, table, key)``: :attr:`BlockStatus.DONE`, or
     :attr:`BlockStatus.MISSING` with the sample that needs table ``table``'s ``key`` [ns]
     (the state as before that sample)."""
@@ -894,4 +896,6 @@ def estimate_block(constants, translation, rotation, state, readings, start):
             return _REFUSED, i, _NONE, key
         if table >= 0:
             return _MISSING, i, table, key
+        for c in range(6):
+            readings.out_confidence[i, c] = state.gate[3, c]
     return _DONE, readings.times.shape[0], _NONE, np.int64(0)

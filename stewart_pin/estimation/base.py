@@ -46,6 +46,16 @@ class ShipMotionEstimator(abc.ABC):
     """The estimator interface (see the module docstring)."""
 
     name: str = ""
+    block_confidence: np.ndarray | None = None
+    """The confidence gains (m, 6) after each sample of the last :meth:`readings_block` (None:
+    the estimator reports no :attr:`confidence`)."""
+
+    @property
+    def confidence(self) -> np.ndarray | None:
+        """The gain (6,) per coordinate (x, y, z, roll, pitch, yaw) by which the estimator
+        shrinks its output when it is not confident of it, 1 passing it whole (None: the
+        estimator has no such gate; the run's metrics then report none)."""
+        return None
 
     @abc.abstractmethod
     def reading(self, t: float, reading) -> EstimatedReading:
@@ -59,7 +69,8 @@ class ShipMotionEstimator(abc.ABC):
         a freeze's, an older sample's, each with its stamp) and their ``fresh`` flags (m,)
         (a new message arrived; None: all), in order: what :meth:`reading` returns one at a
         time, as arrays (each output reading's ``fresh`` is its input's), the estimator's
-        state after the last one the same. This default calls :meth:`reading` per sample; an
+        state after the last one the same, and :attr:`block_confidence` the
+        :attr:`confidence` after each. This default calls :meth:`reading` per sample; an
         estimator may compute the block at once (the Kalman filter compiles it)."""
         out = ShipSamples(
             np.array(readings.rotations, dtype=float, order="C"),
@@ -67,6 +78,7 @@ class ShipMotionEstimator(abc.ABC):
             np.array(readings.accelerations, dtype=float),
             np.array(readings.stamps, dtype=float), np.array(readings.nan, dtype=bool),
         )  # fmt: skip
+        gains = None
         for i, t in enumerate(np.asarray(times, dtype=float).tolist()):
             given = EstimatedReading(
                 readings.state(i), float(readings.stamps[i]),
@@ -78,6 +90,12 @@ class ShipMotionEstimator(abc.ABC):
                 out.rotations[i], out.positions[i] = rotation, position
                 out.twists[i], out.accelerations[i] = twist, acceleration
             out.stamps[i], out.nan[i] = estimate.stamp, estimate.nan
+            confidence = self.confidence
+            if confidence is not None:
+                if gains is None:
+                    gains = np.ones((len(times), 6))
+                gains[i] = confidence
+        self.block_confidence = gains
         return out
 
     @abc.abstractmethod

@@ -1082,7 +1082,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         rounding, see the tests). A flagged (``nan``) or non-finite reading goes on
         unchanged with ``nan`` set and never enters the state. ``fresh`` (a new message
         arrived) changes nothing here: the filter takes a sample as new by its stamp (a
-        dropout's held reading repeats the last stamp; a freeze's repeats the values)."""
+        dropout's held reading repeats the last stamp; a freeze's repeats the values). The
+        confidence gate's gains after each sample (m, 6): :attr:`block_confidence`."""
         times = np.ascontiguousarray(times, dtype=float)
         m = times.shape[0]
         arrays = ReadingArrays(
@@ -1093,7 +1094,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             np.ascontiguousarray(readings.stamps, dtype=float),
             np.ascontiguousarray(readings.nan, dtype=np.bool_),
             np.empty((m, 3, 3)), np.empty((m, 3)), np.empty((m, 6)), np.empty((m, 6)),
-            np.empty(m, dtype=np.bool_),
+            np.empty(m, dtype=np.bool_), np.empty((m, 6)),
         )  # fmt: skip
         block = self._block_tables()
         state = self._kernel_state()
@@ -1110,6 +1111,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
                 raise AssertionError("the kernel refused a period the stage accepts")
             block.add(self, int(table), int(key))
         self._set_kernel_state(state)
+        self.block_confidence = arrays.out_confidence
         rejected = arrays.out_nan
         out = ShipSamples(
             arrays.out_rotations, arrays.out_positions, arrays.out_twists,

@@ -54,6 +54,7 @@ __all__ = [
     "pack_loop_set",
     "mechanism_due",
     "take_given",
+    "ROW_CONFIDENCE",
     "ROW_CURRENTS",
     "ROW_LEGS_REFERENCE",
     "ROW_LOOP_RESIDUAL",
@@ -502,10 +503,11 @@ def finite_vector(values):
 # ``tests/simulation/test_compiled_loop.py`` checks the layout against SERIES.
 (ROW_TIME, ROW_SHIP_POSE, ROW_RESIDUAL, ROW_SHIP_AT_PLATFORM, ROW_POSE_IN_SHIP, ROW_LEG_LENGTHS,
  ROW_LEGS_DESIRED, ROW_LEG_RATES, ROW_CURRENTS, ROW_PRESSURES, ROW_FORCES, ROW_LOOP_RESIDUAL,
- ROW_MODE, ROW_SENSING, ROW_TRACKING, ROW_LEGS_REFERENCE, ROW_SHIP_MEASURED, ROW_SIZE) = (
-    0, 1, 7, 13, 19, 25, 31, 37, 43, 49, 61, 67, 68, 69, 75, 81, 87, 93)  # fmt: skip
+ ROW_MODE, ROW_SENSING, ROW_TRACKING, ROW_LEGS_REFERENCE, ROW_SHIP_MEASURED, ROW_CONFIDENCE,
+ ROW_SIZE) = (
+    0, 1, 7, 13, 19, 25, 31, 37, 43, 49, 61, 67, 68, 69, 75, 81, 87, 93, 99)  # fmt: skip
 # beyond the series: the platform pose at the sample (for the loop residual's Pinocchio pass)
-ROW_POSE_ROTATION, ROW_POSE_TRANSLATION, ROW_WIDTH = 93, 102, 105
+ROW_POSE_ROTATION, ROW_POSE_TRANSLATION, ROW_WIDTH = 99, 108, 111
 
 
 class LoopStatus(IntEnum):
@@ -614,7 +616,8 @@ def output_row(pc, plant, ship, given, j, time_now, rows, k):
     """Row ``k`` of ``rows``: the output sample of step ``j`` (the state at its start, still in
     ``plant``'s state arrays; the step's leg lengths, rates and forces), as
     :meth:`Simulator._sample` builds it (:func:`sample_row`, :func:`split_row`); the loop
-    residual is left NaN (a Pinocchio pass, done by the caller) and the mode 0 (normal)."""
+    residual is left NaN (a Pinocchio pass, done by the caller), the mode 0 (normal) and the
+    estimator's confidence 1 (the caller writes an estimator's)."""
     row = rows[k]
     row[ROW_TIME] = time_now
     for i in range(3):
@@ -639,6 +642,8 @@ def output_row(pc, plant, ship, given, j, time_now, rows, k):
         row[ROW_PRESSURES + i] = figures[SAMPLE_PRESSURES + i]
     row[ROW_LOOP_RESIDUAL] = math.nan
     row[ROW_MODE] = 0.0
+    for i in range(6):  # (the estimator's gate: filled by the caller when there is one)
+        row[ROW_CONFIDENCE + i] = 1.0
     for i in range(3):
         row[ROW_POSE_TRANSLATION + i] = plant.translation[i]
         for m in range(3):

@@ -13,14 +13,16 @@ checkpoint holds everything the loop carries from one step to the next:
 * what the residual split needs of the last controller sample (``given``: the platform pose
   and leg lengths of the reference the controller got, the ship pose it was built from; None
   before the first sample), so that the split series resume bit for bit also when a block
-  does not end on a controller sample;
+  does not end on a controller sample; and the estimator's confidence gains at that sample
+  (``estimator_confidence``, six in [0, 1]; ones without an estimator's gate), for the series
+  of that name (format 5: format 4 had neither the field nor the series);
 * the controller's state as named arrays (its ``get_state()``; ``set_state()`` restores it);
 * the supervisor's and the fault injector's ``get_state()``, serialised generically;
 * the payload in effect, the events so far, the run spec (TOML) and the wall time spent.
 
 **Format** (version :data:`FORMAT`): a NumPy ``.npz`` archive (a zip of ``.npy`` arrays)
 whose member ``manifest`` is UTF-8 JSON (``{"format": "stewart-pin checkpoint", "version":
-4, "state": ...}``) and whose other members are the arrays the manifest points to. Values are
+5, "state": ...}``) and whose other members are the arrays the manifest points to. Values are
 encoded as JSON (``null``, booleans, numbers, strings) or as one-key objects: ``{"array":
 name}`` (an array member), ``{"scalar": name}`` (a NumPy scalar), ``{"list": [...]}``,
 ``{"tuple": [...]}``, ``{"set": [...]}``, ``{"dict": [[key, value], ...]}``, and three value
@@ -79,7 +81,7 @@ __all__ = [
 
 CHECKPOINT = "checkpoint.npz"
 LEGACY_CHECKPOINT = "checkpoint.pkl"
-FORMAT = 4
+FORMAT = 5
 _MAGIC = "stewart-pin checkpoint"
 _MAX_MEMBER = 1 << 30
 """Largest uncompressed archive member accepted [bytes] (a checkpoint is kilobytes)."""
@@ -380,8 +382,9 @@ class CheckpointLayout:
 
 _FIELDS = (
     "spec", "step", "samples", "rotation", "translation", "xi", "hyd", "u", "u_valve",
-    "mechanism", "since_evaluation", "last_loop_residual", "given", "controller", "supervisor",
-    "faults", "sensor_unit", "estimator", "payload", "events", "wall_time",
+    "mechanism", "since_evaluation", "last_loop_residual", "given", "estimator_confidence",
+    "controller", "supervisor", "faults", "sensor_unit", "estimator", "payload", "events",
+    "wall_time",
 )  # fmt: skip
 
 _GIVEN = {
@@ -569,6 +572,9 @@ def validate_checkpoint(
     if residual is not None and not _number(residual, "last_loop_residual") >= 0.0:
         raise CheckpointError("checkpoint field last_loop_residual: negative")
     _check_given(state["given"])
+    gains = _float_array(state["estimator_confidence"], (6,), "estimator_confidence")
+    if not np.all((gains >= 0.0) & (gains <= 1.0)):
+        raise CheckpointError("checkpoint field estimator_confidence: a gain outside [0, 1]")
     if not _number(state["wall_time"], "wall_time") >= 0.0:
         raise CheckpointError("checkpoint field wall_time: negative")
     _check_controller(state["controller"], controller)

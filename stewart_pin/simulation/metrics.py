@@ -13,9 +13,16 @@ taken over the same window. Figures over the whole run (transient included) are 
 With an imperfect motion sensor the residual has two parts (``sensing`` in ``metrics.json``):
 the *tracking* part, the platform against the reference it was given, and the *sensing*
 part, that reference against the one a perfect sensor would give (what no controller can
-remove); the same split of the leg errors; and the estimator's own error per DOF (the ship
-pose the reference was built from against the true one). A perfect sensor's sensing part is
-zero.
+remove); the same split of the leg errors; the estimator's own error per DOF (the ship
+pose the reference was built from against the true one); and its confidence gate per DOF
+(the gain by which the estimator shrinks each coordinate of its output when the filter is
+not confident, :attr:`~stewart_pin.estimation.WaveKalmanEstimator.confidence`; series
+``estimator_confidence``): its mean and least value over the window, and the fraction of the
+window's samples it spent below :data:`CONFIDENCE_LEVEL` (0.99: the gate acting;
+``estimator_confidence_mean``, ``_min``, ``_below_fraction``). A perfect sensor's sensing
+part is zero; the gate is reported for a run whose estimator has one (``gate``, the
+simulator's to say: the series holds gains of 1 where there is none, a perfect sensor's, whose
+metrics are as before).
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ import numpy as np
 from ..errors import ResultsError
 
 __all__ = [
+    "CONFIDENCE_LEVEL",
     "DOF_NAMES",
     "DOF_UNITS",
     "Metrics",
@@ -38,6 +46,10 @@ __all__ = [
 
 DOF_NAMES = ("X", "Y", "Z", "Rx", "Ry", "Rz")
 DOF_UNITS = ("mm", "mm", "mm", "deg", "deg", "deg")
+CONFIDENCE_LEVEL = 0.99
+"""A confidence gain below this is the gate acting (``_below_fraction``)."""
+_CONFIDENCE_KEYS = ("estimator_confidence_mean", "estimator_confidence_min",
+                    "estimator_confidence_below_fraction")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -124,13 +136,16 @@ class MetricsAccumulator:
 
     ``window_start`` [s] begins the window after the start-up transient (all samples when no
     sample reaches it), ``rated_current`` [mA] scales the valve usage and ``stroke`` (lmin,
-    lmax) [m] the stroke usage (0 at mid-stroke, 1 at either end).
+    lmax) [m] the stroke usage (0 at mid-stroke, 1 at either end); ``gate``: the run's
+    estimator has a confidence gate (its ``estimator_confidence`` series reported).
     """
 
     def __init__(
-        self, window_start: float, rated_current: float, stroke: tuple[float, float]
-    ) -> None:
+        self, window_start: float, rated_current: float, stroke: tuple[float, float],
+        gate: bool = False,
+    ) -> None:  # fmt: skip
         self.window_start = float(window_start)
+        self.gate = bool(gate)
         self.rated_current = rated_current
         lo, hi = stroke
         self._centre, self._half = 0.5 * (lo + hi), 0.5 * (hi - lo)
@@ -142,6 +157,10 @@ class MetricsAccumulator:
         self._count = 0
         self._split = {
             key: {name: {"n": 0, "amp": np.zeros(6), "sq": np.zeros(6)} for name in _SPLIT}
+            for key in ("window", "all")
+        }
+        self._confidence = {
+            key: {"n": 0, "sum": np.zeros(6), "min": np.full(6, np.inf), "below": np.zeros(6)}
             for key in ("window", "all")
         }
 
@@ -191,6 +210,16 @@ class MetricsAccumulator:
                         part["n"] += chosen.shape[0]
                         part["amp"] = np.maximum(part["amp"], _peak(chosen))
                         part["sq"] += np.sum(chosen**2, axis=0)
+        gains = block.get("estimator_confidence") if self.gate else None
+        if gains is not None:
+            gains = np.asarray(gains, dtype=float)
+            for key, mask in (("window", window), ("all", slice(None))):
+                part, chosen = self._confidence[key], gains[mask]
+                if chosen.shape[0]:
+                    part["n"] += chosen.shape[0]
+                    part["sum"] += chosen.sum(axis=0)
+                    part["min"] = np.minimum(part["min"], chosen.min(axis=0))
+                    part["below"] += np.count_nonzero(chosen < CONFIDENCE_LEVEL, axis=0)
 
     def result(self) -> Metrics:
         """The figures of every sample added so far."""
@@ -225,12 +254,27 @@ class MetricsAccumulator:
 
     def _sensing(self) -> dict[str, Any] | None:
         """The residual's split (see :func:`_split_parts`); None for a series without it."""
-        split = self._split["window"] if self._parts["window"]["n"] else self._split["all"]
+        key = "window" if self._parts["window"]["n"] else "all"
+        split = self._split[key]
         if not split["residual_tracking"]["n"]:
             return None
-        return sensing_block(
+        out = sensing_block(
             {name: (part["amp"], np.sqrt(part["sq"] / part["n"])) for name, part in split.items()}
         )
+        gate = self._confidence[key]
+        if gate["n"]:
+            out.update(confidence_block(gate["sum"] / gate["n"], gate["min"],
+                                        gate["below"] / gate["n"]))  # fmt: skip
+        return out
+
+
+def confidence_block(mean, least, below) -> dict[str, dict[str, float]]:
+    """The confidence gate's entries of the ``sensing`` block, per DOF: its mean, its least
+    value and the fraction of samples below :data:`CONFIDENCE_LEVEL`."""
+    return {
+        key: dict(zip(DOF_NAMES, np.asarray(values, dtype=float).tolist(), strict=True))
+        for key, values in zip(_CONFIDENCE_KEYS, (mean, least, below), strict=True)
+    }
 
 
 def sensing_block(parts: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any]:
@@ -248,13 +292,16 @@ def sensing_block(parts: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, 
 
 
 def metrics_template() -> Metrics:
-    """A :class:`Metrics` of zeros with every field, the ``sensing`` block included: the names
+    """A :class:`Metrics` of zeros with every field, the ``sensing`` block (the confidence
+    gate's entries too) included: the names
     and groups ``metrics.json`` can hold (for tables with fixed columns)."""
     dof = dict.fromkeys(DOF_NAMES, 0.0)
     legs = [0.0] * 6
     zeros = (np.zeros(6), np.zeros(6))
+    sensing = sensing_block(dict.fromkeys(_SPLIT, zeros))
+    sensing.update(confidence_block(np.zeros(6), np.zeros(6), np.zeros(6)))
     return Metrics(0.0, dof, dof, dof, dof, dof, legs, legs, legs, legs, 0.0, 0.0, 0.0,
-                   sensing=sensing_block(dict.fromkeys(_SPLIT, zeros)))  # fmt: skip
+                   sensing=sensing)  # fmt: skip
 
 
 _SPLIT_SERIES = ("residual_sensing", "residual_tracking", "leg_lengths_reference", "ship_measured")
@@ -290,9 +337,10 @@ def compute_metrics(
     window_start: float,
     rated_current: float,
     stroke: tuple[float, float],
+    gate: bool = False,
 ) -> Metrics:
     """Metrics of an in-memory series (see :mod:`stewart_pin.simulation.results` for the
     names): the whole series fed to one :class:`MetricsAccumulator` as a single block."""
-    accumulator = MetricsAccumulator(window_start, rated_current, stroke)
+    accumulator = MetricsAccumulator(window_start, rated_current, stroke, gate)
     accumulator.add(series)
     return accumulator.result()

@@ -92,6 +92,7 @@ SERIES: dict[str, tuple[int, str, str]] = {
     "residual_tracking": (6, "m, rad", "tracking part: the platform vs its given reference"),
     "leg_lengths_reference": (6, "m", "the leg lengths of the reference the controller got"),
     "ship_measured": (6, "m, rad", "the ship pose that reference was built from (estimate)"),
+    "estimator_confidence": (6, "1", "the estimator's confidence gate gain per DOF (1: none)"),
 }
 
 _STATUS = "status.json"
@@ -399,11 +400,14 @@ class ResultsWriter:
             raise write_error(self._partial, error) from None
 
     def metrics(
-        self, window_start: float, rated_current: float, stroke, block: int = 100_000
-    ) -> Metrics:
-        """The metrics of everything written so far, read back ``block`` samples at a time."""
+        self, window_start: float, rated_current: float, stroke, block: int = 100_000,
+        gate: bool = False,
+    ) -> Metrics:  # fmt: skip
+        """The metrics of everything written so far, read back ``block`` samples at a time
+        (``gate``: report the estimator's confidence gate, see
+        :class:`~.metrics.MetricsAccumulator`)."""
         self.flush()
-        return _metrics_of(self._datasets, window_start, rated_current, stroke, block)
+        return _metrics_of(self._datasets, window_start, rated_current, stroke, block, gate)
 
     def read_series(self) -> dict[str, np.ndarray]:
         """Everything written so far (flushes first)."""
@@ -767,21 +771,24 @@ def check_series_for_resume(
 
 
 def metrics_from_file(
-    path: str | Path, window_start: float, rated_current: float, stroke, block: int = 100_000
-) -> Metrics:
-    """The metrics of a series file, read back ``block`` samples at a time."""
+    path: str | Path, window_start: float, rated_current: float, stroke, block: int = 100_000,
+    gate: bool = False,
+) -> Metrics:  # fmt: skip
+    """The metrics of a series file, read back ``block`` samples at a time (``gate``: report
+    the estimator's confidence gate)."""
     try:
         with h5py.File(path, "r") as handle:
-            return _metrics_of(handle, window_start, rated_current, stroke, block)
+            return _metrics_of(handle, window_start, rated_current, stroke, block, gate)
     except ResultsError:
         raise
     except Exception as error:  # noqa: BLE001 - a corrupt file: h5py raises many kinds
         raise ResultsError(f"{path} is unreadable or corrupt: {_one_line(error)}") from None
 
 
-def _metrics_of(datasets, window_start, rated_current, stroke, block) -> Metrics:
-    accumulator = MetricsAccumulator(window_start, rated_current, stroke)
+def _metrics_of(datasets, window_start, rated_current, stroke, block, gate=False) -> Metrics:
+    accumulator = MetricsAccumulator(window_start, rated_current, stroke, gate)
     n = datasets["time"].shape[0]
     for start in range(0, n, block):
-        accumulator.add({name: datasets[name][start : start + block] for name in SERIES})
+        accumulator.add({name: datasets[name][start : start + block] for name in SERIES
+                         if name in datasets})  # fmt: skip
     return accumulator.result()

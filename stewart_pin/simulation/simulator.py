@@ -434,6 +434,10 @@ class Simulator:
         self._references = None  # the references of the block's readings, ahead (or None)
         self._readings = None  # the block's (estimated) readings per sample, ahead (or None)
         self._measured_block: MeasuredShip | None = None  # their ship states, as arrays
+        # the estimator's confidence gate (the ``estimator_confidence`` series): its gains at
+        # the last controller sample, and per step of the block when computed ahead (or None)
+        self._confidence_now = np.ones(6)
+        self._confidence_steps: np.ndarray | None = None
         self._times_block = np.zeros(0)  # the block's step times [s]
         # the mechanism terms: evaluated every _mechanism_steps steps (see plant_step)
         self._mechanism_steps = int(spec.mechanism_steps)
@@ -768,6 +772,9 @@ class Simulator:
         else:
             for j in range(count):
                 self._general_step(block, j, ahead, buffers, events, sink)
+        if self._confidence_steps is not None:  # (the gains in effect at the block's end)
+            self._confidence_now = self._confidence_steps[count - 1].copy()
+            self._confidence_steps = None
         rotation, translation, xi, hyd = buffers[0]
         return LoopState(pin.SE3(rotation, translation), xi, hyd, buffers[3])
 
@@ -1139,6 +1146,11 @@ class Simulator:
             self._last_loop_residual = float(np.abs(position_residual).max())
             after = i
         chunk[after:, ROW_LOOP_RESIDUAL] = self._last_loop_residual
+        confidence = _ROW_COLUMNS["estimator_confidence"]
+        if self._confidence_steps is not None:
+            chunk[:, confidence : confidence + 6] = self._confidence_steps[steps - block]
+        else:
+            chunk[:, confidence : confidence + 6] = self._confidence_now
         columns = {}
         for name, (width, _, _) in SERIES.items():
             column = _ROW_COLUMNS[name]
@@ -1190,7 +1202,7 @@ class Simulator:
             window = min(spec.transient, 0.5 * end_time)
         if writer is not None:
             try:
-                metrics = writer.metrics(window, rated, stroke)
+                metrics = writer.metrics(window, rated, stroke, gate=self._has_gate())
                 if resume and keep_series:
                     series = writer.read_series()
                 elif keep_series:
@@ -1213,7 +1225,7 @@ class Simulator:
                 raise
         else:
             series = {name: np.asarray(values, dtype=float) for name, values in memory.items()}
-            metrics = compute_metrics(series, window, rated, stroke)
+            metrics = compute_metrics(series, window, rated, stroke, self._has_gate())
         if error is not None:
             raise error
         return SimulationResult(
@@ -1228,6 +1240,10 @@ class Simulator:
             end_time,
             self.stale_lock,
         )
+
+    def _has_gate(self) -> bool:
+        """Whether the run's estimator reports a confidence gate (its metrics then do)."""
+        return getattr(self.estimator, "confidence", None) is not None
 
     def resume(
         self,
@@ -1328,6 +1344,7 @@ class Simulator:
                 "since_evaluation": int(self._since_evaluation),
                 "last_loop_residual": self._last_loop_residual,
                 "given": self._given_state(),
+                "estimator_confidence": self._confidence_now.copy(),
                 "controller": self.controller.get_state(),
                 "supervisor": self.supervisor.get_state() if self.supervisor else None,
                 "faults": self.faults.get_state() if self.faults else None,
@@ -1369,6 +1386,8 @@ class Simulator:
             self._last_loop_residual = checkpoint["last_loop_residual"]
             given = checkpoint["given"]
             self._given = None if given is None else GivenReference(**given)
+            self._confidence_now = np.array(checkpoint["estimator_confidence"], dtype=float)
+            self._confidence_steps = None
             self.controller.set_state(checkpoint["controller"])
             if (checkpoint["supervisor"] is None) != (self.supervisor is None):
                 raise ResultsError("the checkpoint's supervisor does not match the spec's")
@@ -1491,6 +1510,10 @@ class Simulator:
             estimated = estimator.readings_block(times[controller], given)
         else:
             estimated = estimator.readings_block(times[controller], given, fresh)
+        gains = None if estimator is None else getattr(estimator, "block_confidence", None)
+        if gains is not None:  # (per step: the last controller sample's, at or before it)
+            last = np.searchsorted(controller, np.arange(n), side="right")
+            self._confidence_steps = np.vstack([self._confidence_now[None], gains])[last]
         rotations, positions = ship.rotation.copy(), ship.position.copy()
         twists, accelerations = ship.twist.copy(), ship.acceleration.copy()
         stamps, valid = np.full(n, np.nan), np.zeros(n, dtype=bool)
@@ -1616,6 +1639,9 @@ class Simulator:
             # the estimate replaces the raw reading (a non-finite sample goes on flagged,
             # for the supervisor, and never into the estimator's state)
             reading = estimator.reading(time_now, reading)
+            confidence = getattr(estimator, "confidence", None)
+            if confidence is not None:
+                self._confidence_now = np.array(confidence, dtype=float)
         if supervisor is not None:
             measured_ship = supervisor.reading(time_now, reading)
         else:
@@ -1702,6 +1728,10 @@ class Simulator:
             "residual_tracking": tracking,
             "leg_lengths_reference": legs_given,
             "ship_measured": ship_used,
+            "estimator_confidence": (
+                self._confidence_now if self._confidence_steps is None
+                else self._confidence_steps[j]
+            ).copy(),
         }
 
     def _split(self, ship, j, rotation, translation, row):

@@ -7,6 +7,7 @@ figure by order one.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -108,3 +109,57 @@ def test_blocks_of_any_size_give_the_figures_of_the_whole_series(block):
             assert blocks[key][name] == pytest.approx(whole[key][name], rel=1e-12, abs=0.0)
     for key in ("leg_error_rms_mm", "valve_usage", "stroke_usage"):
         np.testing.assert_allclose(blocks[key], whole[key], rtol=1e-12, atol=0.0)
+
+
+def _with_split(series: dict[str, np.ndarray], sensing: float, confidence=None):
+    """``series`` with the residual split (its sensing part ``sensing`` [m] in X throughout,
+    the tracking part the rest) and the estimator's confidence gains (n, 6) when given."""
+    n = series["time"].size
+    out = dict(series)
+    out["residual_sensing"] = np.zeros((n, 6))
+    out["residual_sensing"][:, 0] = sensing
+    out["residual_tracking"] = series["residual"] - out["residual_sensing"]
+    out["leg_lengths_reference"] = series["leg_lengths_desired"].copy()
+    out["ship_pose"] = np.zeros((n, 6))
+    out["ship_measured"] = np.zeros((n, 6))
+    if confidence is not None:
+        out["estimator_confidence"] = confidence
+    return out
+
+
+def test_the_confidence_gate_is_reported_per_dof_over_the_window():
+    """Gains known in closed form: heave (Z) 1 in the transient (outside the window) and
+    alternating 0.2 / 1.0 in the window: mean 0.6, least 0.2, below 0.99 half the time; pitch
+    (Ry) 0.995 throughout (0.99 is the level: never below); the others exactly 1 (a gate that
+    passes: mean 1, least 1, never below). Exact arithmetic on a few values: rounding only."""
+    series = hand_made_series()
+    n = series["time"].size
+    gains = np.ones((n, 6))
+    window = series["time"] >= WINDOW
+    gains[window, 2] = np.where(np.arange(window.sum()) % 2 == 0, 0.2, 1.0)
+    gains[:, 4] = 0.995
+    gains[~window, 4] = 0.1  # (in the transient: not counted)
+    sensing = compute_metrics(_with_split(series, 1e-3, gains), WINDOW, RATED,
+                              (LMIN, LMAX), gate=True).sensing  # fmt: skip
+    rel = dict(rel=1e-12, abs=1e-15)
+    assert sensing["estimator_confidence_mean"]["Z"] == pytest.approx(0.6, **rel)
+    assert sensing["estimator_confidence_min"]["Z"] == 0.2
+    assert sensing["estimator_confidence_below_fraction"]["Z"] == 0.5
+    assert sensing["estimator_confidence_mean"]["Ry"] == pytest.approx(0.995, **rel)
+    assert sensing["estimator_confidence_below_fraction"]["Ry"] == 0.0
+    for dof in ("X", "Y", "Rx", "Rz"):
+        assert sensing["estimator_confidence_mean"][dof] == 1.0
+        assert sensing["estimator_confidence_min"][dof] == 1.0
+        assert sensing["estimator_confidence_below_fraction"][dof] == 0.0
+
+
+def test_a_run_without_a_gate_reports_none_and_its_sensing_block_is_unchanged():
+    """A run without an estimator's gate (a perfect sensor: ``gate`` false, the series' gains
+    of 1 notwithstanding) reports none: the ``sensing`` block has exactly the keys it had
+    before the gate was reported, with the same values as the series without the gains."""
+    series = hand_made_series()
+    ones = np.ones((series["time"].size, 6))
+    with_gains = compute_metrics(_with_split(series, 1e-12, ones), WINDOW, RATED, (LMIN, LMAX))
+    without = compute_metrics(_with_split(series, 1e-12), WINDOW, RATED, (LMIN, LMAX))
+    assert json.dumps(with_gains.to_dict()) == json.dumps(without.to_dict())  # (NaN too)
+    assert not any(key.startswith("estimator_confidence") for key in with_gains.sensing)

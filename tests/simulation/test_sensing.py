@@ -75,6 +75,9 @@ def test_the_residual_splits_into_tracking_and_sensing_parts():
 def test_a_perfect_sensor_bypasses_the_estimator():
     simulator, result = _run("pid", {}, duration=1.0)
     assert simulator.estimator is None
+    # no gate: its series all ones, and nothing of it in the metrics
+    assert np.all(result.series["estimator_confidence"] == 1.0)
+    assert not any(key.startswith("estimator_confidence") for key in result.metrics.sensing)
     # the reference is the truth's: the sensing part is rounding (1e-12 m, rad is far below)
     np.testing.assert_allclose(result.series["residual_sensing"], 0.0, atol=1e-12)
     np.testing.assert_allclose(
@@ -132,3 +135,38 @@ def test_a_resumed_run_with_an_mru_and_the_estimator_equals_the_uninterrupted_on
     a, b = load_results(tmp_path / "whole"), load_results(tmp_path / "cut")
     for name in a.series:
         np.testing.assert_array_equal(a.series[name], b.series[name], err_msg=name)
+
+
+def test_the_confidence_gate_is_reported_per_dof_where_it_acts_and_where_it_does_not():
+    """Roll-sine has no heave, pitch or yaw at the ship frame: through mru-standard their
+    estimates are mostly the unit's drift and noise, and with a 4 s gate memory (judged after
+    2 s of samples) the gate shrinks them (at 8 s, estimator alone: gains 0.04 / 0.05 / 0.004,
+    tests/estimation/test_kalman_block.py); roll, surge and sway are well observed and keep a
+    gain of exactly 1 (the gate's margin). Over the window (2.5-6 s): heave's least gain below
+    0.5 and its gain below 0.99 most of the window (more than half); roll's mean and least
+    exactly 1, never below. The metrics are the series' own figures (the mean of the window's
+    samples, to rounding), the series the estimator's gains (its last sample's, exactly, at the
+    run's last controller sample), and the printed table shows them. A run whose gate never
+    judges (the default 30 s memory: judged after 10 s) reports exactly 1 everywhere."""
+    from stewart_pin.cli import _split_table
+
+    simulator, result = _run("pid", MRU, {"gate_time": "4 s"}, duration=6.0)
+    sensing, series = result.metrics.sensing, result.series
+    assert sensing["estimator_confidence_min"]["Z"] < 0.5, sensing
+    assert sensing["estimator_confidence_below_fraction"]["Z"] > 0.5, sensing
+    for dof in ("Rx", "X"):
+        assert sensing["estimator_confidence_mean"][dof] == 1.0
+        assert sensing["estimator_confidence_min"][dof] == 1.0
+        assert sensing["estimator_confidence_below_fraction"][dof] == 0.0
+    window = series["time"] >= 2.5
+    means = series["estimator_confidence"][window].mean(axis=0)
+    for k, dof in enumerate(("X", "Y", "Z", "Rx", "Ry", "Rz")):
+        assert sensing["estimator_confidence_mean"][dof] == pytest.approx(means[k], rel=1e-12)
+    np.testing.assert_array_equal(series["estimator_confidence"][-1],
+                                  simulator.estimator.confidence)  # fmt: skip
+    table = _split_table(sensing)
+    assert "confidence gate, mean" in table and "time below 0.99" in table
+    _, passing = _run("pid", MRU, duration=3.0)
+    for key in ("mean", "min"):
+        assert set(passing.metrics.sensing[f"estimator_confidence_{key}"].values()) == {1.0}
+    assert set(passing.metrics.sensing["estimator_confidence_below_fraction"].values()) == {0.0}
