@@ -118,6 +118,21 @@ spread of the means (:meth:`~WaveKalmanEstimator.coordinates`; the NEES tests ho
 confidence gate judges the mixture's heave. :attr:`~WaveKalmanEstimator.heave_models` shows the
 models, their weights and estimates.
 
+The heave covariance is conservative with an MRU's high-passed heave: on the head sea (15-60
+s, the filter's own estimate, high-grade / standard / basic) its sigma is 17.7 / 24.7 / 33.1
+mm against an error of 2.0 / 9.3 / 8.5 mm RMS (mean NEES 0.013 / 0.14 / 0.07, against 1).
+Not the mixture: the spread of the means is 1.3 mm of it (high-grade), the models' own
+covariances 17.7 (the best model's 17.6 mm against its 1.8 mm error). The models are sized
+for more than the sea holds: the slow error ``b`` keeps in z the size of the gravity leak
+(``g`` times the attitude's bias instability, 1.2e-3 against the accelerometers' 5e-5 m/s^2,
+high-grade), which the unit's heave and acceleration cannot tell from slow ship motion, and
+``heave_margin`` sets the model at 4 times the learned sea. Measured, (sigma, error) [mm]:
+as it is (17.7, 2.0); margin 1 (9.1, 4.1); no ``b`` (the model's bias instabilities at 1e-9,
+the readings as they are) (4.5, 5.7); both (3.0, 3.1). Either consistent covariance comes
+with a worse estimate (the gains follow the covariance), so both allowances stay; a
+covariance to report beside the gains' would need a second covariance per model carried
+under the sea's learned level (not done).
+
 Why these weights. The classic multiple-model weights, each model's innovation likelihood
 (summed with forgetting), put all the weight on the lowest model (0.04 Hz, the worst one: 8.9
 mm; also with ``heave_margin`` 1): at the sample rate the innovations judge the models where
