@@ -108,8 +108,14 @@ through a second-order Butterworth high-pass at the lowest centre, their mean sq
 ``adapt_time`` (less the channels' stated white noise), ``f_p = (var h' / var h)^(1/2) / (2
 pi)``, a spread sea's mean frequency ``(m2 / m0)^(1/2)`` (the head sea: 0.123 Hz over 1200 s,
 its spectral peak 0.120; over 30 s windows 0.11-0.13). Until a middle-centre period of samples
-is in (8 s), the weights sit on the middle centre (0.14 Hz); each is floored at ``bank_floor``
-before the weights are normalised again (so a floored weight ends a little below it; 0.001: at
+is in (8 s), the weights sit on the middle centre (0.14 Hz: the peak measured over the first
+2-7 s swings 0.12-0.30 Hz on the head sea, and weighing after a quarter or half of that
+period gave the same 15 s run, 94.3 % of the peak heave removed over 7.5-15 s, estimator
+alone, high-grade: the models run whatever their weights, which mix their outputs at their
+instant only, and the window's first 0.6 s cost nothing; what costs is the peak's scatter
+while the 30 s memory fills, 0.114-0.148 Hz over 9-14 s, where weights fixed at 0.12 Hz gave
+95.6 % and at the middle 90.0 %); each is floored at ``bank_floor`` before the weights are
+normalised again (so a floored weight ends a little below it; 0.001: at
 0.01 the floor put 8 % on the far models of an 11-model bank, 11-12 % of a 15-model one, and
 cost 0.3 mm). The estimate is the mixture:
 ``(q, q', q'')`` the weighted means of the models' own (each moved over the latency by its own
