@@ -567,6 +567,8 @@ def _perfect_split(sensing: dict) -> bool:
 
 def _split_table(sensing: dict) -> str:
     """The residual's split (RMS after the transient) as a plain table."""
+    from .simulation.metrics import CONFIDENCE_LEVEL
+
     dofs = list(sensing["residual_tracking_rms"])
     lines = ["residual RMS split (mm, deg): " + " ".join(f"{d:>9}" for d in dofs)]
     for label, key in (
@@ -579,7 +581,8 @@ def _split_table(sensing: dict) -> str:
         for label, key in (
             ("  confidence gate, mean (1: passes)", "estimator_confidence_mean"),
             ("  confidence gate, least", "estimator_confidence_min"),
-            ("  confidence gate, time below 0.99", "estimator_confidence_below_fraction"),
+            (f"  confidence gate, time below {CONFIDENCE_LEVEL:g}",
+             "estimator_confidence_below_fraction"),
         ):
             lines.append(f"{label:<40}" + " ".join(f"{sensing[key][d]:9.4g}" for d in dofs))
     tracking = ", ".join(f"{e:.3g}" for e in sensing["leg_error_tracking_amplitude_mm"])

@@ -135,6 +135,7 @@ from ._step import (
     HYD_SUPPLY,
     MECH_SIZE,
     MECH_VALID,
+    ROW_CONFIDENCE,
     ROW_LOOP_RESIDUAL,
     ROW_POSE_ROTATION,
     ROW_POSE_TRANSLATION,
@@ -1146,11 +1147,10 @@ class Simulator:
             self._last_loop_residual = float(np.abs(position_residual).max())
             after = i
         chunk[after:, ROW_LOOP_RESIDUAL] = self._last_loop_residual
-        confidence = _ROW_COLUMNS["estimator_confidence"]
         if self._confidence_steps is not None:
-            chunk[:, confidence : confidence + 6] = self._confidence_steps[steps - block]
+            chunk[:, ROW_CONFIDENCE : ROW_CONFIDENCE + 6] = self._confidence_steps[steps - block]
         else:
-            chunk[:, confidence : confidence + 6] = self._confidence_now
+            chunk[:, ROW_CONFIDENCE : ROW_CONFIDENCE + 6] = self._confidence_now
         columns = {}
         for name, (width, _, _) in SERIES.items():
             column = _ROW_COLUMNS[name]

@@ -390,3 +390,49 @@ def test_sensor_faults_across_a_block_boundary_ahead_equal_one_sample_at_a_time(
         np.testing.assert_array_equal(a[4], b[4])
     _assert_same_memory(fast_sim.faults.get_state(), full_sim.faults.get_state())
     assert fast_sim.compiled_steps >= 1900, fast_sim.compiled_steps
+
+
+def test_after_the_heave_bank_has_weighed_sensor_faults_run_compiled_as_in_the_general_loop():
+    """The heave bank weighs the sea once a middle-centre period of samples is in (7.1 s of
+    weight, by about 8.1 s with the 30 s memory): at 10 s its weights have left the middle
+    centre (asserted: at least 0.2 of the weight moved, the total variation from a fresh
+    estimator's; roll-sine has no heave at the ship frame, so the unit's heave is its own slow
+    error and the weights go to the low models). Then a dropout, a freeze and NaN readings:
+    the compiled loop on the same readings and estimator block as the general composition,
+    every series (the estimator's confidence gains too) and event bit for bit, the
+    estimator's state (the bank's weights among it) equal."""
+    from stewart_pin.estimation import estimator_from_spec
+
+    faults = (
+        {"type": "sensor_dropout", "time": 10.1, "duration": 0.03},
+        {"type": "sensor_freeze", "time": 10.25, "duration": 0.03},
+        {"type": "sensor_nan", "time": 10.4, "duration": 0.02},
+    )
+    spec = _spec(10.6, faults)
+    runs, weights = [], []
+    for compiled in (True, False):
+        controller = build_controller(spec)
+        if not compiled:
+            controller.compiled_law = lambda dt: None
+        simulator = Simulator(spec, controller)
+        seen = []
+
+        def progress(time, simulator=simulator, seen=seen):
+            if time >= 10.0 and not seen:  # (the estimator's state is a block ahead: 10 s)
+                seen.append(simulator.estimator.heave_models.weights.copy())
+
+        runs.append((simulator, simulator.run(progress=progress)))
+        weights.append(seen[0])
+    (fast_sim, fast), (full_sim, full) = runs
+    middle = estimator_from_spec({}, fast_sim.sensor.params).heave_models.weights
+    assert 0.5 * np.abs(weights[0] - middle).sum() > 0.2, (weights[0], middle)
+    np.testing.assert_array_equal(weights[0], weights[1])
+    assert fast_sim.compiled_steps > 9000 and full_sim.compiled_steps == 0
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    kinds = [event["kind"] for event in full.events]
+    assert kinds.count("fault_injected") == 3 and kinds.count("fault_cleared") == 3, kinds
+    assert fast_sim.estimator.rejected_samples == 20  # (the NaN's 20 ms at 1 kHz)
+    for name, value in full_sim.estimator.get_state().items():
+        np.testing.assert_array_equal(fast_sim.estimator.get_state()[name], value, err_msg=name)
