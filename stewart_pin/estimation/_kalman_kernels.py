@@ -259,6 +259,7 @@ class ReadingArrays(NamedTuple):
     out_twists: np.ndarray  # (m, 6)
     out_accelerations: np.ndarray  # (m, 6)
     out_nan: np.ndarray  # (m,) bool: rejected (the raw sample goes on, flagged)
+    out_confidence: np.ndarray  # (m, 6) the confidence gate's gains after the sample
 
 
 class BlockScratch(NamedTuple):
@@ -902,8 +903,9 @@ def _sample(constants, translation, rotation, state, readings, i, scratch):
 
 @njit(cache=True)
 def estimate_block(constants, translation, rotation, state, readings, start, scratch):
-    """The estimates of readings ``start..`` in order, ``state`` updated in place
-    (``scratch``: a :class:`BlockScratch`, the estimator's own). Returns
+    """The estimates of readings ``start..`` in order (and the confidence gate's gains after
+    each), ``state`` updated in place (``scratch``: a :class:`BlockScratch`, the estimator's
+    own). Returns
     ``(status, sample, table, key)``: :attr:`BlockStatus.DONE`, or
     :attr:`BlockStatus.MISSING` with the sample that needs table ``table``'s ``key`` [ns]
     (the state as before that sample)."""
@@ -913,4 +915,6 @@ def estimate_block(constants, translation, rotation, state, readings, start, scr
             return _REFUSED, i, _NONE, key
         if table >= 0:
             return _MISSING, i, table, key
+        for c in range(6):
+            readings.out_confidence[i, c] = state.gate[3, c]
     return _DONE, readings.times.shape[0], _NONE, np.int64(0)

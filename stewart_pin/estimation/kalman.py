@@ -109,8 +109,15 @@ at the lowest centre, their mean squares over ``adapt_time`` (less the channels'
 noise), ``f_p = (var h' / var h)^(1/2) / (2
 pi)``, a spread sea's mean frequency ``(m2 / m0)^(1/2)`` (the head sea: 0.123 Hz over 1200 s,
 its spectral peak 0.120; over 30 s windows 0.11-0.13). Until a middle-centre period of samples
-is in (5.9 s), the weights sit on the middle centre (0.17 Hz); each is floored at ``bank_floor``
-before the weights are normalised again (so a floored weight ends a little below it; 0.001: at
+is in (5.9 s), the weights sit on the middle centre (0.17 Hz; measured with the 15-model bank,
+whose wait was 8 s at 0.14 Hz: the peak measured over the first 2-7 s swings 0.12-0.30 Hz on
+the head sea, and weighing after a quarter or half of that period gave the same 15 s run,
+94.3 % of the peak heave removed over 7.5-15 s, estimator alone, high-grade: the models run
+whatever their weights, which mix their outputs at their instant only, and the window's first
+0.6 s cost nothing; what costs is the peak's scatter while the 30 s memory fills,
+0.114-0.148 Hz over 9-14 s, where weights fixed at 0.12 Hz gave 95.6 % and at the middle
+90.0 %); each is floored at ``bank_floor`` before the weights are normalised again (so a
+floored weight ends a little below it; 0.001: at
 0.01 the floor put 8 % on the far models of an 11-model bank, 11-12 % of a 15-model one, and
 cost 0.3 mm). The estimate is the mixture:
 ``(q, q', q'')`` the weighted means of the models' own (each moved over the latency by its own
@@ -118,6 +125,21 @@ transition), the jerk the weighted jerks, the covariance the weighted covariance
 spread of the means (:meth:`~WaveKalmanEstimator.coordinates`; the NEES tests hold), and the
 confidence gate judges the mixture's heave. :attr:`~WaveKalmanEstimator.heave_models` shows the
 models, their weights and estimates.
+
+The heave covariance is conservative with an MRU's high-passed heave: on the head sea (15-60
+s, the filter's own estimate, high-grade / standard / basic) its sigma is 17.7 / 24.7 / 33.1
+mm against an error of 2.0 / 9.3 / 8.5 mm RMS (mean NEES 0.013 / 0.14 / 0.07, against 1).
+Not the mixture: the spread of the means is 1.3 mm of it (high-grade), the models' own
+covariances 17.7 (the best model's 17.6 mm against its 1.8 mm error). The models are sized
+for more than the sea holds: the slow error ``b`` keeps in z the size of the gravity leak
+(``g`` times the attitude's bias instability, 1.2e-3 against the accelerometers' 5e-5 m/s^2,
+high-grade), which the unit's heave and acceleration cannot tell from slow ship motion, and
+``heave_margin`` sets the model at 4 times the learned sea. Measured, (sigma, error) [mm]:
+as it is (17.7, 2.0); margin 1 (9.1, 4.1); no ``b`` (the model's bias instabilities at 1e-9,
+the readings as they are) (4.5, 5.7); both (3.0, 3.1). Either consistent covariance comes
+with a worse estimate (the gains follow the covariance), so both allowances stay; a
+covariance to report beside the gains' would need a second covariance per model carried
+under the sea's learned level (not done).
 
 Why these weights. The classic multiple-model weights, each model's innovation likelihood
 (summed with forgetting), put all the weight on the lowest model (0.04 Hz, the worst one: 8.9
@@ -672,6 +694,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             out["heave_bank_state"] = np.stack([g.x[0] for g in self._bank.members])
             out["heave_bank_covariance"] = np.stack([g.p[0] for g in self._bank.members])
             out["heave_bank_peak"] = np.concatenate([self._bank.unit, self._bank.weights])
+            out["heave_bank_intensity"] = np.concatenate([g.intensity for g in self._bank.members])
         out.update(self._output.get_state())
         return out
 
@@ -680,10 +703,19 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         states and symmetric covariances; times and the last sample may be NaN: not set yet)
         before any is set.
 
+        A state saved before the heave bank's noise intensities were (``heave_bank_intensity``
+        missing, every other name there) is taken with them derived from the saved
+        ``translation_intensity``: each model's forcing at its design intensity times the
+        heave level's ratio to its design, the bias and unit-noise sources at their design
+        values: exactly what the bank's last sample had set (the intensities follow the
+        learned level and nothing else), so the restored estimator continues bit for bit.
+
         Raises:
             EstimatorSpecError: the first bad field, named.
         """
         expected = set(self.get_state())
+        if self._bank is not None and set(state) == expected - {"heave_bank_intensity"}:
+            state = {**state, "heave_bank_intensity": self._bank_intensity(state)}
         if set(state) != expected:
             missing, unknown = sorted(expected - set(state)), sorted(set(state) - expected)
             hint = ""
@@ -766,6 +798,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
                     "its sums (entries 4-6) must be >= 0 and its weights (from entry 7) > 0 "
                     "summing to 1", "estimator.heave_bank_peak",
                 )  # fmt: skip
+            sources = self._bank.members[0].intensity.shape[1]
+            bank_intensity = _state_array(state, "heave_bank_intensity", (count, sources), True)
+            if not np.all(bank_intensity > 0.0):
+                raise EstimatorSpecError("every intensity must be > 0",
+                                         "estimator.heave_bank_intensity")  # fmt: skip
         for name, (x, p) in new.items():
             self._groups[name].x, self._groups[name].p = x, p
         self._tau, self._stamp, self._hold_from, self._last_time = (float(v) for v in times)
@@ -777,8 +814,23 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         if bank is not None:
             for i, member in enumerate(self._bank.members):
                 member.x, member.p = bank[0][i : i + 1].copy(), bank[1][i : i + 1].copy()
+                member.intensity = bank_intensity[i : i + 1].copy()
             self._bank.unit, self._bank.weights = bank[2][:7].copy(), bank[2][7:].copy()
         self._output.set_state(output)
+
+    def _bank_intensity(self, state: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The heave bank's intensities (models, sources) an older state (without them)
+        implies (:meth:`set_state`): :meth:`_HeaveBank.step`'s, at the heave level of its
+        ``translation_intensity`` (the design's where that field is malformed: it is then
+        refused by its own check)."""
+        heave = self._groups["translation"]
+        saved = np.asarray(state.get("translation_intensity"))
+        scale = 1.0
+        if saved.shape == heave.intensity.shape and saved.dtype.kind == "f":
+            scale = float(saved[2, 0]) / heave.design[2, 0]
+        out = np.concatenate([g.design for g in self._bank.members])
+        out[:, 0] = out[:, 0] * scale
+        return out
 
     # ------------------------------------------------------------------ the filter
     def update(self, stamp: float, coordinates: np.ndarray) -> None:
@@ -1060,7 +1112,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         rounding, see the tests). A flagged (``nan``) or non-finite reading goes on
         unchanged with ``nan`` set and never enters the state. ``fresh`` (a new message
         arrived) changes nothing here: the filter takes a sample as new by its stamp (a
-        dropout's held reading repeats the last stamp; a freeze's repeats the values)."""
+        dropout's held reading repeats the last stamp; a freeze's repeats the values). The
+        confidence gate's gains after each sample (m, 6): :attr:`block_confidence`."""
         times = np.ascontiguousarray(times, dtype=float)
         m = times.shape[0]
         arrays = ReadingArrays(
@@ -1071,7 +1124,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             np.ascontiguousarray(readings.stamps, dtype=float),
             np.ascontiguousarray(readings.nan, dtype=np.bool_),
             np.empty((m, 3, 3)), np.empty((m, 3)), np.empty((m, 6)), np.empty((m, 6)),
-            np.empty(m, dtype=np.bool_),
+            np.empty(m, dtype=np.bool_), np.empty((m, 6)),
         )  # fmt: skip
         block = self._block_tables()
         state = self._kernel_state()
@@ -1089,6 +1142,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
                 raise AssertionError("the kernel refused a period the stage accepts")
             block.add(self, int(table), int(key))
         self._set_kernel_state(state)
+        self.block_confidence = arrays.out_confidence
         rejected = arrays.out_nan
         out = ShipSamples(
             arrays.out_rotations, arrays.out_positions, arrays.out_twists,
