@@ -874,7 +874,12 @@ class AdaptiveRobustController(BaseController):
     def compiled_law(self, dt: float) -> CompiledLaw | None:
         """The law for the simulator's compiled loop (:class:`~controllers.base.CompiledLaw`:
         :func:`~controllers._adaptive_robust_kernels.arc_interval`), from the second sample
-        on (the observer and the command filter started at ``dt``); None before."""
+        on (the observer and the command filter started at ``dt``); None before. A subclass
+        or an instance that changes a method of the law (:data:`_LAW_METHODS`: :meth:`step`,
+        :meth:`_command`, :meth:`_velocity`) is stepped from Python unless it offers its own
+        ``compiled_law``."""
+        if self._changes_law(AdaptiveRobustController, _LAW_METHODS):
+            return None
         observer = self._compiled_observer()
         if observer is None or self._filter_gains[2] < 0.5 or dt != self._filter_dt:
             return None
@@ -1008,6 +1013,11 @@ class AdaptiveRobustController(BaseController):
             }
         )
         return out
+
+
+_LAW_METHODS = ("step", "_command", "_velocity")
+"""The methods whose arithmetic :func:`~controllers._adaptive_robust_kernels.arc_interval`
+copies."""
 
 
 def build_adaptive_robust(spec: ArcSpec, context: ControllerContext) -> AdaptiveRobustController:

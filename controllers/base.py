@@ -268,6 +268,17 @@ class BaseController(abc.ABC):
         None (the controller is stepped from Python)."""
         return None
 
+    def _changes_law(self, owner: type, names: tuple[str, ...]) -> bool:
+        """Whether this controller's class (a subclass of ``owner``) or this instance replaces
+        any of the methods ``names`` whose arithmetic ``owner``'s compiled law copies: then
+        the compiled kernel would run ``owner``'s law instead of this one, so a
+        :meth:`compiled_law` offers none (the controller is stepped from Python) unless the
+        subclass offers its own."""
+        return any(
+            name in vars(self) or getattr(type(self), name) is not getattr(owner, name)
+            for name in names
+        )
+
     def _compiled_observer(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The observer's ``(position, rate, previous reference acceleration)`` as arrays of
         the controller's own, for a compiled law to update in place, when the observer runs

@@ -275,10 +275,7 @@ class PIDController(BaseController):
         :meth:`_command`, :meth:`_velocity`, :meth:`flow_factor`, :meth:`feedforward_current`,
         :meth:`_filtered_pressure`, :meth:`_after_saturation`) is stepped from Python unless
         it offers its own ``compiled_law``."""
-        if any(
-            name in vars(self) or getattr(type(self), name) is not getattr(PIDController, name)
-            for name in _LAW_METHODS
-        ):
+        if self._changes_law(PIDController, _LAW_METHODS):
             return None
         g = self.gains
         filtered = self.feedforward and g.feedforward_pressure == "filtered"

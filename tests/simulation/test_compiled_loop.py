@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from stewart_helpers import stopped_and_resumed
 
+from controllers.adaptive_robust import AdaptiveRobustController
 from stewart_pin.runner import build_controller, build_simulator
 from stewart_pin.simulation import SERIES, Simulator, load_results, paper_run_spec
 from stewart_pin.simulation._step import (
@@ -348,3 +349,51 @@ def test_a_subclass_that_acts_otherwise_does_not_inherit_its_parents_compiled_tw
     assert fast_sim.compiled_steps == 0
     for name, values in full.series.items():
         np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+
+
+class _DoubledCommand(AdaptiveRobustController):
+    def _command(self, measurement, reference, dt, lengths, velocity, load_pressure):
+        u, u_sat = super()._command(measurement, reference, dt, lengths, velocity, load_pressure)
+        return 2.0 * u, np.clip(2.0 * u_sat, -self.rated_current, self.rated_current)
+
+
+class _HalvedStep(AdaptiveRobustController):
+    def step(self, measurement, reference, dt):
+        return 0.5 * super().step(measurement, reference, dt)
+
+
+def _as(cls):
+    def make(controller):
+        controller.__class__ = cls  # (the same controller, built by the spec, of a subclass)
+        return controller
+
+    return make
+
+
+def _instance_velocity(controller):
+    velocity = controller._velocity
+    controller._velocity = lambda *args: 1.5 * velocity(*args)
+    return controller
+
+
+@pytest.mark.parametrize(
+    "name, make",
+    [
+        ("a subclass's _command", _as(_DoubledCommand)),
+        ("a subclass's step", _as(_HalvedStep)),
+        ("an instance's velocity observer", _instance_velocity),
+    ],
+)  # fmt: skip
+def test_an_adaptive_robust_controller_that_changes_its_law_is_stepped_from_python(name, make):
+    """A subclass or an instance that changes a method of the adaptive robust law offers no
+    compiled law, so :func:`arc_interval` never runs in its place: its own law is what acts
+    (its currents differ from the plain controller's, and no step was compiled)."""
+    spec = _spec(0.4)
+    changed = make(build_controller(spec))
+    simulator = Simulator(spec, changed)
+    result = simulator.run()
+    assert simulator.compiled_steps == 0, name
+    plain = Simulator(spec, build_controller(spec))
+    reference = plain.run()
+    assert plain.compiled_steps > 0
+    assert not np.array_equal(result.series["currents"], reference.series["currents"]), name
