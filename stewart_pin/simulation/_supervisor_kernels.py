@@ -20,6 +20,8 @@ __all__ = [
     "Q_LAST_TIME",
     "Q_LOAD_BASELINE",
     "Q_LOAD_FILTERED",
+    "Q_MOVED",
+    "Q_UNCHANGED_SINCE",
     "Q_SIZE",
     "Q_TAKEN",
     "Q_TIME_BEFORE",
@@ -33,6 +35,7 @@ __all__ = [
     "quiet_checks",
     "reading_values",
     "tracking_check",
+    "unchanged_may_be_quiet",
     "within",
 ]
 
@@ -125,17 +128,29 @@ def guard_check(
 
 
 @njit(cache=True)
+def unchanged_may_be_quiet(t, moved, unchanged_since, last_time, frozen_time):
+    """Whether a reading bit-identical to the last one at ``t`` [s] is not yet *frozen* for
+    :meth:`.Supervisor.reading` (a sensor sampled slower than the loop repeats its reading
+    between samples): not ``moved`` yet, or unchanged (since ``unchanged_since``; NaN: since
+    the last sample, ``last_time``) for no longer than ``frozen_time`` [s]."""
+    since = last_time if math.isnan(unchanged_since) else unchanged_since
+    return not (moved and t - since > frozen_time)
+
+
+@njit(cache=True)
 def quiet_checks(
     values, previous, rotation, translation, twist, acceleration, pressures, relief, cavitation,
     area_1, area_2, lengths, last_legs, tracking_limit, tracking_since, reference_legs, low,
-    high,
+    high, unchanged_quiet,
 ):  # fmt: skip
     """Whether one sample is quiet for the supervisor, and the measured leg-force sum: the
-    reading finite and moving (:func:`reading_values` code 0 against ``previous``), no chamber
-    at a pressure bound (:func:`pressure_check`), no tracking error nor timer
+    reading finite and moving (:func:`reading_values` code 0 against ``previous``), or
+    unchanged when ``unchanged_quiet`` (:func:`unchanged_may_be_quiet`), no chamber at a
+    pressure bound (:func:`pressure_check`), no tracking error nor timer
     (:func:`tracking_check`), the reference inside the stroke margin (:func:`within`).
     ``values`` receives the packed reading. Returns ``(quiet, load)``."""
-    if reading_values(values, previous, rotation, translation, twist, acceleration) != 0:
+    code = reading_values(values, previous, rotation, translation, twist, acceleration)
+    if code == 1 or (code == 2 and not unchanged_quiet):
         return False, 0.0
     at_limit, load = pressure_check(pressures, relief, cavitation, area_1, area_2)
     if at_limit or tracking_check(lengths, last_legs, tracking_limit, tracking_since):
@@ -146,7 +161,9 @@ def quiet_checks(
 # ---------------------------------------------------------------------- the compiled loop
 # entries of SupervisorQuiet.scalars
 (Q_LOAD_FILTERED, Q_LOAD_BASELINE, Q_LAST_TIME, Q_TIME_BEFORE, Q_TAKEN, Q_LAST_SAMPLE,
- Q_SIZE) = range(7)  # fmt: skip
+ Q_MOVED, Q_UNCHANGED_SINCE, Q_SIZE) = range(9)  # fmt: skip
+# (Q_MOVED: 1.0 once the reading has moved; Q_UNCHANGED_SINCE: when the reading last
+# stopped changing [s], NaN while it changes: Supervisor._moved and _unchanged_since)
 
 
 class SupervisorQuiet(NamedTuple):
@@ -175,6 +192,7 @@ class SupervisorQuiet(NamedTuple):
     reference_high: float
     load_change: float  # relative
     stale_time: float  # [s]
+    frozen_time: float  # [s]
     supply_low: float  # [Pa]
     length_min: float  # [m]
     length_max: float
@@ -192,10 +210,15 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
         return False, 0.0, 0.0
     if math.isfinite(supply) and supply < sq.supply_low:
         return False, 0.0, 0.0
+    s = sq.scalars
+    unchanged_quiet = unchanged_may_be_quiet(
+        t, s[Q_MOVED] != 0.0, s[Q_UNCHANGED_SINCE], s[Q_LAST_TIME], sq.frozen_time
+    )
     quiet, load = quiet_checks(
         sq.spare, sq.previous, rotation, position, twist, acceleration, pressures, sq.relief,
         sq.cavitation, sq.area_1, sq.area_2, lengths, sq.last_legs, sq.tracking_limit,
         sq.tracking_since, reference_legs, sq.reference_low, sq.reference_high,
+        unchanged_quiet,
     )  # fmt: skip
     if not quiet:
         return False, 0.0, 0.0
@@ -213,11 +236,22 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
 @njit(cache=True, inline="always")
 def quiet_commit(sq, filtered, baseline, reference_legs, t, sample):
     """What :meth:`.Supervisor.quiet_sample` updates on a quiet sample (the two reading
-    buffers swapped by value; ``sample``: its index in the block, for the sync)."""
+    buffers swapped by value, the reading's unchanged timer; ``sample``: its index in the
+    block, for the sync)."""
+    same = True  # (the new reading, in spare, bit-identical to the last: both are finite)
     for i in range(sq.previous.shape[0]):
         value = sq.spare[i]
+        if value != sq.previous[i]:
+            same = False
         sq.spare[i] = sq.previous[i]
         sq.previous[i] = value
+    s = sq.scalars
+    if same:
+        if math.isnan(s[Q_UNCHANGED_SINCE]):
+            s[Q_UNCHANGED_SINCE] = s[Q_LAST_TIME]
+    else:
+        s[Q_MOVED] = 1.0
+        s[Q_UNCHANGED_SINCE] = math.nan
     for i in range(sq.last_legs.shape[0]):
         sq.last_legs[i] = reference_legs[i]
     sq.scalars[Q_LOAD_FILTERED] = filtered

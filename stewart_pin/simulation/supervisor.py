@@ -75,15 +75,18 @@ from ._supervisor_kernels import (
     Q_LAST_TIME,
     Q_LOAD_BASELINE,
     Q_LOAD_FILTERED,
+    Q_MOVED,
     Q_SIZE,
     Q_TAKEN,
     Q_TIME_BEFORE,
+    Q_UNCHANGED_SINCE,
     SupervisorQuiet,
     guard_check,
     pressure_check,
     quiet_checks,
     reading_values,
     tracking_check,
+    unchanged_may_be_quiet,
     within,
 )
 
@@ -391,12 +394,17 @@ class Supervisor:
         if math.isfinite(supply) and supply < p.supply_low * self.supply_nominal:
             return False
         rotation, position, twist, acceleration = ship.arrays()
+        unchanged = self._unchanged_since
+        unchanged_quiet = unchanged_may_be_quiet(
+            t, self._moved, math.nan if unchanged is None else unchanged, self._last_time,
+            self.frozen_time,
+        )  # fmt: skip
         quiet, load = quiet_checks(
             self._spare_values, self._previous_values, rotation, position, twist, acceleration,
             pressures,
             self.relief, self.cavitation, self._a1, self._a2, lengths, self._last_legs,
             p.tracking_limit, self._tracking_since, reference.leg_lengths, self._lo_ref,
-            self._hi_ref,
+            self._hi_ref, unchanged_quiet,
         )  # fmt: skip
         if not quiet:
             return False
@@ -407,9 +415,14 @@ class Supervisor:
                 baseline = filtered
             if abs(baseline) > 0 and abs(filtered - baseline) > p.load_change * abs(baseline):
                 return False
-        # what reading() and reference() do with such a sample
-        self._moved = True
-        self._unchanged_since = None
+        # what reading() and reference() do with such a sample (an unchanged reading, within
+        # frozen_time, starts or keeps the unchanged timer; a moved one stops it)
+        if np.array_equal(self._spare_values, self._previous_values):
+            if unchanged is None:
+                self._unchanged_since = self._last_time
+        else:
+            self._moved = True
+            self._unchanged_since = None
         self._spare_values, self._previous_values = self._previous_values, self._spare_values
         self._good = ship
         self._pressure_reported = False
@@ -442,13 +455,16 @@ class Supervisor:
         scalars[Q_LAST_TIME] = self._last_time
         scalars[Q_TIME_BEFORE] = self._time_before
         scalars[Q_LAST_SAMPLE] = -1.0
+        scalars[Q_MOVED] = 1.0 if self._moved else 0.0
+        unchanged = self._unchanged_since
+        scalars[Q_UNCHANGED_SINCE] = math.nan if unchanged is None else unchanged
         speed, margin_low, margin_high, cut = self._guard_buffers
         return SupervisorQuiet(
             self._previous_values, self._spare_values, self._last_legs, self._tracking_since,
             self._lengths_before, speed, margin_low, margin_high, cut, scalars,
             float(self.relief), float(self.cavitation), float(self._a1), float(self._a2),
             float(p.tracking_limit), float(self._lo_ref), float(self._hi_ref),
-            float(p.load_change), float(self.stale_time),
+            float(p.load_change), float(self.stale_time), float(self.frozen_time),
             float(p.supply_low * self.supply_nominal), float(self.lmin), float(self.lmax),
             float(p.guard_margin), float(p.guard_time),
         )  # fmt: skip
@@ -462,8 +478,9 @@ class Supervisor:
         self._time_before = float(s[Q_TIME_BEFORE])
         if s[Q_TAKEN] == 0.0:
             return
-        self._moved = True
-        self._unchanged_since = None
+        self._moved = bool(s[Q_MOVED])
+        since = float(s[Q_UNCHANGED_SINCE])
+        self._unchanged_since = None if math.isnan(since) else since
         self._pressure_reported = False
         self._good = ship()
         self._last_pose = pose()

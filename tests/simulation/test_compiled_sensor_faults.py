@@ -37,8 +37,8 @@ _MRU = {"preset": "mru-standard", "seed": 3}
 
 def _spec(duration: float, faults, **changes):
     spec = paper_run_spec("roll-sine", "adaptive-robust", duration)
-    return spec.replace(transient=min(1.5, duration / 2), output_rate=250.0, sensor=_MRU,
-                        faults=tuple(faults), **changes)  # fmt: skip
+    return spec.replace(**{"transient": min(1.5, duration / 2), "output_rate": 250.0,
+                           "sensor": _MRU, "faults": tuple(faults), **changes})  # fmt: skip
 
 
 def _run(spec, ahead: bool = True, compiled: bool = True):
@@ -203,9 +203,7 @@ def test_a_run_resumed_from_a_checkpoint_inside_a_sensor_fault_equals_the_whole_
 def test_without_an_estimator_the_faulty_readings_ahead_equal_one_sample_at_a_time(fault):
     """``[estimator] name = "none"``: the raw readings, through the faults ahead, go to the
     supervisor and the controller as one sample at a time gives them (no estimator block to
-    sum in another order): every series and event bit for bit. (Such a run takes few steps
-    in the compiled loop: a 200 Hz reading repeats over five 1 kHz samples, which the
-    supervisor's quiet check refuses as unchanged, with or without faults.)"""
+    sum in another order): every series and event bit for bit."""
     spec = _spec(0.6, (fault,), estimator={"name": "none"})
     fast_sim, fast = _run(spec)
     one_sim, one = _run(spec, ahead=False)
@@ -390,3 +388,68 @@ def test_sensor_faults_across_a_block_boundary_ahead_equal_one_sample_at_a_time(
         np.testing.assert_array_equal(a[4], b[4])
     _assert_same_memory(fast_sim.faults.get_state(), full_sim.faults.get_state())
     assert fast_sim.compiled_steps >= 1900, fast_sim.compiled_steps
+
+
+def _assert_same_supervisor(fast_sim, full_sim) -> None:
+    """The supervisor's state bit for bit, its reading timers included."""
+    fast, full = fast_sim.supervisor.get_state(), full_sim.supervisor.get_state()
+    assert fast.keys() == full.keys()
+    for name, value in full.items():
+        _assert_same(fast[name], value, name)
+
+
+def _assert_same(fast, full, name: str) -> None:
+    if isinstance(full, (tuple, list)):
+        assert isinstance(fast, type(full)) and len(fast) == len(full), name
+        for a, b in zip(fast, full, strict=True):
+            _assert_same(a, b, name)
+    elif isinstance(full, np.ndarray):
+        np.testing.assert_array_equal(fast, full, err_msg=name)
+    elif isinstance(full, (float, int, bool, str, set, dict)) or full is None:
+        assert fast == full, name  # (floats, flags, timers: exactly)
+
+
+@pytest.mark.parametrize("preset, repeats", [("mru-high-grade", 5), ("mru-standard", 10)])
+def test_raw_readings_of_a_sensor_slower_than_the_loop_take_the_compiled_loop(preset, repeats):
+    """``[estimator] name = "none"``: a 200 Hz (100 Hz) reading repeats, bit-identical, over
+    five (ten) 1 kHz controller samples. Such a repeat is not *frozen* (the supervisor
+    allows ``frozen_time``, at least 2.5 sensor periods), so the compiled loop takes it: all
+    but the first samples compiled (before: only the one sample in ``repeats`` that brought a
+    new reading), and every series, event and the supervisor's state (its unchanged timer
+    too) bit for bit as one sample at a time."""
+    spec = _spec(0.6, (), estimator={"name": "none"}, sensor={"preset": preset, "seed": 3})
+    fast_sim, fast = _run(spec)
+    one_sim, one = _run(spec, ahead=False)
+    for name, values in one.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == one.events == []
+    steps = 600
+    assert fast_sim.compiled_steps >= steps - 2 * repeats, fast_sim.compiled_steps
+    _assert_same_supervisor(fast_sim, one_sim)
+
+
+@pytest.mark.parametrize("duration, frozen", [(0.08, False), (0.16, True)])
+def test_a_raw_reading_frozen_is_reported_when_one_sample_at_a_time_reports_it(duration, frozen):
+    """A freeze of the raw readings (no estimator) shorter than the supervisor's 100 ms
+    ``frozen_time`` is not reported; a longer one is, at the same sample and with the same
+    text as one sample at a time: the unchanged timer runs through the compiled samples'
+    repeats and is taken back into the supervisor between them (series and supervisor state
+    bit for bit)."""
+    fault = {"type": "sensor_freeze", "time": 0.3, "duration": duration}
+    spec = _spec(0.6, (fault,), estimator={"name": "none"}, sensor={"preset": "mru-high-grade",
+                 "seed": 3})  # fmt: skip
+    fast_sim, fast = _run(spec)
+    one_sim, one = _run(spec, ahead=False)
+    for name, values in one.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == one.events
+    reported = [e for e in one.events if e["kind"] == "sensor_fault"]
+    assert bool(reported) == frozen, one.events
+    if frozen:
+        assert "frozen" in reported[0]["detail"]
+        # (unchanged since the last fresh reading, at most one 5 ms period before the freeze)
+        assert 0.3 - 0.005 + 0.1 <= reported[0]["time"] < 0.3 + duration
+    # (the fault's own samples go through the general composition; a frozen reading puts the
+    # supervisor in hold for its 1 s recover_time: one sample at a time from there)
+    assert fast_sim.compiled_steps > (250 if frozen else 450), fast_sim.compiled_steps
+    _assert_same_supervisor(fast_sim, one_sim)
