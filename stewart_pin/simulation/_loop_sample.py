@@ -69,7 +69,7 @@ def sample_command(loop, j, t, u_sat, output, lengths, filtered, baseline):
     command_faults(faults.command, t, u_sat, sent)
     if pc.supervised and guard_cuts(sq, lengths, sent, t) > 0:
         return False
-    quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j)
+    quiet_commit(sq, filtered, baseline, lengths, r.leg_lengths[j], t, j)
     guard_commit(sq, lengths, t)
     for i in range(6):
         output[i] = u_sat[i]

@@ -21,6 +21,8 @@ __all__ = [
     "Q_LOAD_BASELINE",
     "Q_LOAD_FILTERED",
     "Q_MOVED",
+    "Q_PRESSURE_REPORTED",
+    "Q_PRESSURE_SINCE",
     "Q_UNCHANGED_SINCE",
     "Q_SIZE",
     "Q_TAKEN",
@@ -28,6 +30,7 @@ __all__ = [
     "guard_cuts",
     "SupervisorQuiet",
     "guard_check",
+    "limit_may_be_quiet",
     "guard_commit",
     "quiet_commit",
     "quiet_sample_check",
@@ -35,6 +38,7 @@ __all__ = [
     "quiet_checks",
     "reading_values",
     "tracking_check",
+    "tracking_timers",
     "unchanged_may_be_quiet",
     "within",
 ]
@@ -93,6 +97,44 @@ def tracking_check(lengths, last_legs, limit, tracking_since):
 
 
 @njit(cache=True)
+def limit_may_be_quiet(t, since, reported, limit_time):
+    """Whether a chamber at a pressure bound at ``t`` [s] is not reported by
+    :meth:`.Supervisor.reference` (reported once per stay at the bounds, after
+    ``limit_time`` [s]): already reported, or at the bounds (since ``since``; NaN: from
+    ``t`` on) for less than ``limit_time``."""
+    start = t if math.isnan(since) else since
+    return reported or not t - start >= limit_time
+
+
+@njit(cache=True)
+def tracking_late(lengths, last_legs, limit, tracking_since, t, tracking_time):
+    """True when :meth:`.Supervisor.reference` would report a tracking error at ``t`` [s]: a
+    leg more than ``limit`` [m] from its last reference whose timer (``tracking_since``, NaN:
+    none runs; started at ``t`` if none) has run ``tracking_time`` [s] or longer."""
+    for k in range(lengths.shape[0]):
+        if abs(lengths[k] - last_legs[k]) > limit:
+            since = tracking_since[k]
+            if math.isnan(since):
+                since = t
+            if t - since >= tracking_time:
+                return True
+    return False
+
+
+@njit(cache=True)
+def tracking_timers(lengths, last_legs, limit, tracking_since, t):
+    """The tracking timers after a sample at ``t`` [s] that reports no tracking error, in
+    place (as :meth:`.Supervisor.reference`): started at ``t`` for a leg more than ``limit``
+    [m] from its last reference (kept if it runs), stopped (NaN) for the others."""
+    for k in range(lengths.shape[0]):
+        if abs(lengths[k] - last_legs[k]) > limit:
+            if math.isnan(tracking_since[k]):
+                tracking_since[k] = t
+        else:
+            tracking_since[k] = math.nan
+
+
+@njit(cache=True)
 def within(lengths, low, high):
     """Every length in ``[low, high]``."""
     for k in range(lengths.shape[0]):
@@ -141,29 +183,37 @@ def unchanged_may_be_quiet(t, moved, unchanged_since, last_time, frozen_time):
 def quiet_checks(
     values, previous, rotation, translation, twist, acceleration, pressures, relief, cavitation,
     area_1, area_2, lengths, last_legs, tracking_limit, tracking_since, reference_legs, low,
-    high, unchanged_quiet,
+    high, unchanged_quiet, limit_quiet, t, tracking_time,
 ):  # fmt: skip
     """Whether one sample is quiet for the supervisor, and the measured leg-force sum: the
     reading finite and moving (:func:`reading_values` code 0 against ``previous``), or
     unchanged when ``unchanged_quiet`` (:func:`unchanged_may_be_quiet`), no chamber at a
-    pressure bound (:func:`pressure_check`), no tracking error nor timer
-    (:func:`tracking_check`), the reference inside the stroke margin (:func:`within`).
-    ``values`` receives the packed reading. Returns ``(quiet, load)``."""
+    pressure bound (:func:`pressure_check`) unless ``limit_quiet``
+    (:func:`limit_may_be_quiet`), no tracking error due at ``t`` [s]
+    (:func:`tracking_late`; a timer may run), the reference inside the stroke margin
+    (:func:`within`).
+    ``values`` receives the packed reading. Returns ``(quiet, load, at_limit)``."""
     code = reading_values(values, previous, rotation, translation, twist, acceleration)
     if code == 1 or (code == 2 and not unchanged_quiet):
-        return False, 0.0
+        return False, 0.0, False
     at_limit, load = pressure_check(pressures, relief, cavitation, area_1, area_2)
-    if at_limit or tracking_check(lengths, last_legs, tracking_limit, tracking_since):
-        return False, load
-    return within(reference_legs, low, high), load
+    if (at_limit and not limit_quiet) or tracking_late(
+        lengths, last_legs, tracking_limit, tracking_since, t, tracking_time
+    ):
+        return False, load, at_limit
+    return within(reference_legs, low, high), load, at_limit
 
 
 # ---------------------------------------------------------------------- the compiled loop
 # entries of SupervisorQuiet.scalars
 (Q_LOAD_FILTERED, Q_LOAD_BASELINE, Q_LAST_TIME, Q_TIME_BEFORE, Q_TAKEN, Q_LAST_SAMPLE,
- Q_MOVED, Q_UNCHANGED_SINCE, Q_SIZE) = range(9)  # fmt: skip
+ Q_MOVED, Q_UNCHANGED_SINCE, Q_PRESSURE_SINCE, Q_PRESSURE_REPORTED, Q_AT_LIMIT,
+ Q_SIZE) = range(12)  # fmt: skip
 # (Q_MOVED: 1.0 once the reading has moved; Q_UNCHANGED_SINCE: when the reading last
-# stopped changing [s], NaN while it changes: Supervisor._moved and _unchanged_since)
+# stopped changing [s], NaN while it changes: Supervisor._moved and _unchanged_since;
+# Q_PRESSURE_SINCE: since when a chamber is at a bound [s], NaN: none is;
+# Q_PRESSURE_REPORTED: 1.0 once that stay was reported: Supervisor._pressure_since and
+# _pressure_reported; Q_AT_LIMIT: the last check's pressure_check, for quiet_commit)
 
 
 class SupervisorQuiet(NamedTuple):
@@ -188,6 +238,7 @@ class SupervisorQuiet(NamedTuple):
     area_1: float  # [m^2]
     area_2: float  # [m^2]
     tracking_limit: float  # [m]
+    tracking_time: float  # [s]
     reference_low: float  # the stroke margin's ends [m]
     reference_high: float
     load_change: float  # relative
@@ -198,6 +249,7 @@ class SupervisorQuiet(NamedTuple):
     length_max: float
     guard_margin: float  # [m]
     guard_time: float  # [s]
+    pressure_limit_time: float  # [s]
 
 
 @njit(cache=True, inline="always")
@@ -205,7 +257,7 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
                        lengths, reference_legs, dt, supply):  # fmt: skip
     """:meth:`.Supervisor.quiet_sample`'s checks after its state's (which the caller made
     when it built ``sq``): ``(quiet, filtered load, load baseline)``; nothing is updated (see
-    :func:`quiet_commit`)."""
+    :func:`quiet_commit`) but the scratch entry ``Q_AT_LIMIT``."""
     if not t - stamp <= sq.stale_time + 1e-12:
         return False, 0.0, 0.0
     if math.isfinite(supply) and supply < sq.supply_low:
@@ -214,12 +266,16 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
     unchanged_quiet = unchanged_may_be_quiet(
         t, s[Q_MOVED] != 0.0, s[Q_UNCHANGED_SINCE], s[Q_LAST_TIME], sq.frozen_time
     )
-    quiet, load = quiet_checks(
+    limit_quiet = limit_may_be_quiet(
+        t, s[Q_PRESSURE_SINCE], s[Q_PRESSURE_REPORTED] != 0.0, sq.pressure_limit_time
+    )
+    quiet, load, at_limit = quiet_checks(
         sq.spare, sq.previous, rotation, position, twist, acceleration, pressures, sq.relief,
         sq.cavitation, sq.area_1, sq.area_2, lengths, sq.last_legs, sq.tracking_limit,
         sq.tracking_since, reference_legs, sq.reference_low, sq.reference_high,
-        unchanged_quiet,
+        unchanged_quiet, limit_quiet, t, sq.tracking_time,
     )  # fmt: skip
+    s[Q_AT_LIMIT] = 1.0 if at_limit else 0.0
     if not quiet:
         return False, 0.0, 0.0
     current = sq.scalars[Q_LOAD_FILTERED]
@@ -234,10 +290,13 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
 
 
 @njit(cache=True, inline="always")
-def quiet_commit(sq, filtered, baseline, reference_legs, t, sample):
+def quiet_commit(sq, filtered, baseline, lengths, reference_legs, t, sample):
     """What :meth:`.Supervisor.quiet_sample` updates on a quiet sample (the two reading
-    buffers swapped by value, the reading's unchanged timer; ``sample``: its index in the
-    block, for the sync)."""
+    buffers swapped by value, the reading's unchanged timer, the pressure-bound timer, the
+    tracking timers of the
+    measured ``lengths`` [m] against the last reference; ``sample``: its index in the block,
+    for the sync)."""
+    tracking_timers(lengths, sq.last_legs, sq.tracking_limit, sq.tracking_since, t)
     same = True  # (the new reading, in spare, bit-identical to the last: both are finite)
     for i in range(sq.previous.shape[0]):
         value = sq.spare[i]
@@ -252,6 +311,12 @@ def quiet_commit(sq, filtered, baseline, reference_legs, t, sample):
     else:
         s[Q_MOVED] = 1.0
         s[Q_UNCHANGED_SINCE] = math.nan
+    if s[Q_AT_LIMIT] != 0.0:
+        if math.isnan(s[Q_PRESSURE_SINCE]):
+            s[Q_PRESSURE_SINCE] = t
+    else:
+        s[Q_PRESSURE_SINCE] = math.nan
+        s[Q_PRESSURE_REPORTED] = 0.0
     for i in range(sq.last_legs.shape[0]):
         sq.last_legs[i] = reference_legs[i]
     sq.scalars[Q_LOAD_FILTERED] = filtered

@@ -47,8 +47,10 @@ block boundary, where checkpoints are written, are the same (to rounding: below)
 sensor fault acts on is marked not valid and goes through the general composition with its
 estimate computed ahead (the supervisor's full checks, not its one-check path). A sample
 on which the supervisor has nothing to do goes through its one-check path
-(:meth:`.Supervisor.quiet_sample`,
-which also refuses a stale stamp). Tests run each case with ``block_ahead`` and without (one
+(:meth:`.Supervisor.quiet_sample`, which also refuses a stale stamp; its timers that run
+without it acting are carried through: a chamber at a pressure bound, a leg beyond the
+tracking limit, a reading repeated between a slower sensor's samples, until one would
+report). Tests run each case with ``block_ahead`` and without (one
 sample at a time through the general composition) and find the series and events equal, bit for
 bit on the ideal, supervisor-reduced and perfect-sensor-fault cases; with the estimator computed
 ahead (sensor, sensor and supervisor-reduced, a valve fault, each sensor fault) its block is
@@ -1779,7 +1781,7 @@ def _unsupervised_quiet() -> SupervisorQuiet:
     scalars[Q_LAST_SAMPLE] = -1.0
     return SupervisorQuiet(
         np.zeros(24), np.zeros(24), six, np.full(6, math.nan), six.copy(), six.copy(),
-        six.copy(), six.copy(), np.zeros(6, dtype=bool), scalars, *(0.0,) * 15,
+        six.copy(), six.copy(), np.zeros(6, dtype=bool), scalars, *(0.0,) * 17,
     )  # fmt: skip
 
 

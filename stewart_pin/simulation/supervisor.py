@@ -76,16 +76,20 @@ from ._supervisor_kernels import (
     Q_LOAD_BASELINE,
     Q_LOAD_FILTERED,
     Q_MOVED,
+    Q_PRESSURE_REPORTED,
+    Q_PRESSURE_SINCE,
     Q_SIZE,
     Q_TAKEN,
     Q_TIME_BEFORE,
     Q_UNCHANGED_SINCE,
     SupervisorQuiet,
     guard_check,
+    limit_may_be_quiet,
     pressure_check,
     quiet_checks,
     reading_values,
     tracking_check,
+    tracking_timers,
     unchanged_may_be_quiet,
     within,
 )
@@ -353,8 +357,8 @@ class Supervisor:
 
     def _may_be_quiet(self) -> bool:
         """What a quiet sample needs of the supervisor's own state: normal mode, no blend, the
-        sensor healthy, no reduced gain, a reading, a reference and a load filter held, no
-        pressure timer (:meth:`quiet_sample` and :meth:`quiet_bundle`)."""
+        sensor healthy, no reduced gain, a reading, a reference and a load filter held
+        (:meth:`quiet_sample` and :meth:`quiet_bundle`)."""
         return not (
             self.mode != NORMAL
             or self._blend is not None
@@ -363,7 +367,6 @@ class Supervisor:
             or self._previous_values is None
             or self._last_pose is None
             or self._load_filtered is None
-            or self._pressure_since is not None
         )
 
     def quiet_sample(
@@ -377,9 +380,11 @@ class Supervisor:
         dt: float,
         stamp: float | None = None,
     ) -> bool:
-        """The common sample in one check: :meth:`reading` of a fresh ``ship`` (stamped
-        ``stamp``; None: ``t``, on time) followed by :meth:`reference` of ``reference``, when
-        neither would report, change mode or change the reference. Then their state updates
+        """The common sample in one check: :meth:`reading` of ``ship`` (stamped ``stamp``;
+        None: ``t``, on time; fresh, or the last reading repeated, not yet frozen) followed by
+        :meth:`reference` of ``reference``, when neither would report, change mode or change
+        the reference (its timers may run: the reading's unchanged timer, a chamber at a
+        pressure bound, the tracking timers). Then their state updates
         are made and True returned: the loop uses ``ship`` and ``reference`` as they are.
         Otherwise nothing changes and False is returned: call :meth:`reading` and
         :meth:`reference`.
@@ -399,12 +404,17 @@ class Supervisor:
             t, self._moved, math.nan if unchanged is None else unchanged, self._last_time,
             self.frozen_time,
         )  # fmt: skip
-        quiet, load = quiet_checks(
+        since = self._pressure_since
+        limit_quiet = limit_may_be_quiet(
+            t, math.nan if since is None else since, self._pressure_reported,
+            p.pressure_limit_time,
+        )  # fmt: skip
+        quiet, load, at_limit = quiet_checks(
             self._spare_values, self._previous_values, rotation, position, twist, acceleration,
             pressures,
             self.relief, self.cavitation, self._a1, self._a2, lengths, self._last_legs,
             p.tracking_limit, self._tracking_since, reference.leg_lengths, self._lo_ref,
-            self._hi_ref, unchanged_quiet,
+            self._hi_ref, unchanged_quiet, limit_quiet, t, p.tracking_time,
         )  # fmt: skip
         if not quiet:
             return False
@@ -424,8 +434,14 @@ class Supervisor:
             self._moved = True
             self._unchanged_since = None
         self._spare_values, self._previous_values = self._previous_values, self._spare_values
+        tracking_timers(lengths, self._last_legs, p.tracking_limit, self._tracking_since, t)
         self._good = ship
-        self._pressure_reported = False
+        if at_limit:
+            if since is None:
+                self._pressure_since = t
+        else:
+            self._pressure_since = None
+            self._pressure_reported = False
         self._load_filtered = filtered
         self._load_baseline = baseline
         self._remember(reference)
@@ -436,7 +452,7 @@ class Supervisor:
         """The state the compiled loop's quiet samples read and update, as arrays
         (:class:`~._supervisor_kernels.SupervisorQuiet`), when the supervisor is in the state
         :meth:`quiet_sample` requires (normal mode, no blend, the sensor healthy, a reading, a
-        reference and a load filter held, no pressure timer, no leg guarded, a command
+        reference and a load filter held, no leg guarded, a command
         before); else None. The arrays are the supervisor's own: call :meth:`quiet_sync` before
         anything else reads or changes it."""
         if (
@@ -458,15 +474,19 @@ class Supervisor:
         scalars[Q_MOVED] = 1.0 if self._moved else 0.0
         unchanged = self._unchanged_since
         scalars[Q_UNCHANGED_SINCE] = math.nan if unchanged is None else unchanged
+        since = self._pressure_since
+        scalars[Q_PRESSURE_SINCE] = math.nan if since is None else since
+        scalars[Q_PRESSURE_REPORTED] = 1.0 if self._pressure_reported else 0.0
         speed, margin_low, margin_high, cut = self._guard_buffers
         return SupervisorQuiet(
             self._previous_values, self._spare_values, self._last_legs, self._tracking_since,
             self._lengths_before, speed, margin_low, margin_high, cut, scalars,
             float(self.relief), float(self.cavitation), float(self._a1), float(self._a2),
-            float(p.tracking_limit), float(self._lo_ref), float(self._hi_ref),
+            float(p.tracking_limit), float(p.tracking_time), float(self._lo_ref),
+            float(self._hi_ref),
             float(p.load_change), float(self.stale_time), float(self.frozen_time),
             float(p.supply_low * self.supply_nominal), float(self.lmin), float(self.lmax),
-            float(p.guard_margin), float(p.guard_time),
+            float(p.guard_margin), float(p.guard_time), float(p.pressure_limit_time),
         )  # fmt: skip
 
     def quiet_sync(self, bundle: SupervisorQuiet, ship: Any, pose: Any) -> None:
@@ -481,7 +501,9 @@ class Supervisor:
         self._moved = bool(s[Q_MOVED])
         since = float(s[Q_UNCHANGED_SINCE])
         self._unchanged_since = None if math.isnan(since) else since
-        self._pressure_reported = False
+        since = float(s[Q_PRESSURE_SINCE])
+        self._pressure_since = None if math.isnan(since) else since
+        self._pressure_reported = bool(s[Q_PRESSURE_REPORTED])
         self._good = ship()
         self._last_pose = pose()
         self._load_filtered = float(s[Q_LOAD_FILTERED])

@@ -1,0 +1,112 @@
+"""The supervisor's timers that run without it acting, in the compiled loop: a chamber at a
+pressure bound (reported once per stay, after ``pressure_limit_time``), a leg beyond
+``tracking_limit`` (a tracking error after ``tracking_time``), and a raw reading repeated
+between a slower sensor's samples (frozen after ``frozen_time``; its tests are in
+``test_compiled_sensor_faults.py``). While a timer runs the samples are quiet (nothing to
+report yet), so the compiled loop takes them and carries the timer; the sample at which the
+general composition would report goes back to it. The reference is ``Simulator(block_ahead=
+False)``, one sample at a time: the same arithmetic, so every series, event and the
+supervisor's state are compared bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stewart_pin.runner import build_controller
+from stewart_pin.simulation import Simulator, paper_run_spec
+
+
+def _runs(controller: str, duration: float, supervisor: dict):
+    spec = paper_run_spec("roll-sine", controller, duration).replace(
+        transient=min(1.5, duration / 2), output_rate=250.0, supervisor=supervisor
+    )
+    fast_sim = Simulator(spec, build_controller(spec))
+    full_sim = Simulator(spec, build_controller(spec), block_ahead=False)
+    return (fast_sim, fast_sim.run()), (full_sim, full_sim.run())
+
+
+def _assert_same(fast, full, name: str) -> None:
+    if isinstance(full, (tuple, list)):
+        assert type(fast) is type(full) and len(fast) == len(full), name
+        for a, b in zip(fast, full, strict=True):
+            _assert_same(a, b, name)
+    elif isinstance(full, np.ndarray):
+        np.testing.assert_array_equal(fast, full, err_msg=name)
+    elif isinstance(full, (float, int, bool, str, set, dict)) or full is None:
+        assert fast == full, name
+
+
+def _assert_bit_for_bit(fast_sim, fast, full_sim, full) -> None:
+    for name, values in full.series.items():
+        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
+    assert fast.events == full.events
+    fast_state, full_state = fast_sim.supervisor.get_state(), full_sim.supervisor.get_state()
+    assert fast_state.keys() == full_state.keys()
+    for name, value in full_state.items():
+        _assert_same(fast_state[name], value, name)
+    for name, value in full_sim.controller.get_state().items():
+        np.testing.assert_array_equal(fast_sim.controller.get_state()[name], value, err_msg=name)
+
+
+def test_a_chamber_at_its_bound_runs_the_pressure_timer_in_the_compiled_loop():
+    """The paper's PID touches the relief and cavitation bounds in normal work (its chambers
+    from 0.6 s on, a few hundred ms at a time): with the default 0.5 s nothing is reported,
+    and the samples at a bound, whose timer runs, take the compiled loop (before: 146 of
+    4000 went one at a time)."""
+    (fast_sim, fast), (full_sim, full) = _runs("pid", 4.0, {})
+    _assert_bit_for_bit(fast_sim, fast, full_sim, full)
+    assert full.events == []
+    assert fast_sim.compiled_steps >= 4000 - 2
+
+
+def test_a_pressure_bound_reported_in_the_compiled_loop_is_reported_once_at_the_same_sample():
+    """``pressure_limit_time`` 20 ms: each stay at a bound longer than that is reported once,
+    by the general composition at the sample where the timer reaches it, and the compiled
+    loop takes the samples before and after it (the report's flag carried through them: no
+    second report within one stay)."""
+    (fast_sim, fast), (full_sim, full) = _runs("pid", 4.0, {"pressure_limit_time": 0.02})
+    _assert_bit_for_bit(fast_sim, fast, full_sim, full)
+    reported = [e for e in full.events if e["kind"] == "chamber_pressure_limit"]
+    assert len(reported) >= 2, full.events  # (several stays: the flag is cleared between)
+    assert fast_sim.compiled_steps >= 4000 - 2 - 2 * len(reported)
+
+
+@pytest.mark.parametrize("tracking_time, reported", [(0.5, False), (0.02, True)])
+def test_a_tracking_timer_runs_in_the_compiled_loop_until_it_is_due(tracking_time, reported):
+    """A ``tracking_limit`` of 3 mm, which the PID's legs (its lag) cross in normal work, for
+    at most about 0.2 s at a time (60 % of the first 1.5 s beyond it): with a 0.5 s
+    ``tracking_time`` the timers start, stop and restart in the compiled loop with nothing
+    reported; with 20 ms a tracking error is reported at the same sample as one sample at a
+    time, and the supervisor holds (one sample at a time from there on)."""
+    supervisor = {"tracking_limit": 3e-3, "tracking_time": tracking_time}
+    (fast_sim, fast), (full_sim, full) = _runs("pid", 1.5, supervisor)
+    _assert_bit_for_bit(fast_sim, fast, full_sim, full)
+    errors = [e for e in full.events if e["kind"] == "tracking_error"]
+    assert bool(errors) == reported, full.events
+    if reported:
+        assert fast_sim.compiled_steps > 0.9 * 1000 * errors[0]["time"]
+    else:
+        assert fast_sim.compiled_steps >= 1500 - 2
+
+
+def test_a_sync_inside_a_reported_stay_at_a_bound_keeps_the_reports_flag():
+    """A load shift at 2.990 s, 6 ms after the 20 ms pressure timer reported a stay at a
+    bound (2.984 s; the stay lasts to 2.999 s), takes its step through the general
+    composition: the supervisor takes back the timer and its report's flag as the compiled
+    samples left them, so that stay is reported once, as one sample at a time reports it.
+    (The shift is to the payload's own mass: its step, not its effect, is what this test
+    needs.)"""
+    spec = paper_run_spec("roll-sine", "pid", 3.2)
+    fault = {"type": "load_shift", "time": 2.99, "mass": spec.plant_payload.mass}
+    spec = spec.replace(transient=1.5, output_rate=250.0, faults=(fault,),
+                        supervisor={"pressure_limit_time": 0.02})  # fmt: skip
+    fast_sim = Simulator(spec, build_controller(spec))
+    fast = fast_sim.run()
+    full_sim = Simulator(spec, build_controller(spec), block_ahead=False)
+    full = full_sim.run()
+    kinds = [(e["time"], e["kind"]) for e in full.events]
+    assert kinds == [(2.984, "chamber_pressure_limit"), (2.99, "payload_changed"),
+                     (2.99, "fault_injected")], kinds  # fmt: skip
+    _assert_bit_for_bit(fast_sim, fast, full_sim, full)
+    assert fast_sim.compiled_steps >= 3200 - 4
