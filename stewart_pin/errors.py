@@ -25,6 +25,7 @@ __all__ = [
     "ShipSpecError",
     "RecordedMotionError",
     "SensorSpecError",
+    "EstimatorError",
     "EstimatorSpecError",
     "ControllerError",
     "SimulationError",
@@ -124,6 +125,11 @@ class RecordedMotionError(ShipMotionError, ConfigFileError):
 
 class SensorSpecError(ParameterError, ShipMotionError):
     """A motion-sensor spec is invalid (a field out of range, an unknown preset or key)."""
+
+
+class EstimatorError(StewartPinError):
+    """A ship-motion estimator broke its interface in a run (a plugin's block gave the wrong
+    shapes or left out what the simulator needs)."""
 
 
 class EstimatorSpecError(ParameterError):

@@ -46,11 +46,21 @@ def _number(value: Any) -> float:
     return math.nan if value is None else float(value)
 
 
+_HIGHER_IS_BETTER = ("sensing.estimator_confidence_mean", "sensing.estimator_confidence_min")
+"""Metrics a limit cannot bound (a criterion is ``value <= limit``, a group its largest
+entry): the confidence gate's mean and least gain, where more is better; its
+``estimator_confidence_below_fraction`` is a criterion."""
+
+
+def _higher_is_better(name: str) -> bool:
+    return any(name == group or name.startswith(group + ".") for group in _HIGHER_IS_BETTER)
+
+
 def metric_names() -> tuple[list[str], list[str]]:
     """The flattened metric names and the grouped ones (per-DOF and per-leg metrics, at any
     depth: ``sensing.residual_tracking_amplitude`` is a group)."""
     data = {k: v for k, v in metrics_template().to_dict().items() if k != "units"}
-    names = list(flatten_metrics(data))
+    names = [name for name in flatten_metrics(data) if not _higher_is_better(name)]
     groups = sorted({name.rsplit(".", 1)[0] for name in names if "." in name}
                     | {name.split(".", 1)[0] for name in names if "." in name})  # fmt: skip
     return names, groups

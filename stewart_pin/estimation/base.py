@@ -50,12 +50,17 @@ class ShipMotionEstimator(abc.ABC):
     """The confidence gains (m, 6) after each sample of the last :meth:`readings_block` (None:
     the estimator reports no :attr:`confidence`)."""
 
+    confidence: np.ndarray | None = None
+    """The gain (6,) per coordinate (x, y, z, roll, pitch, yaw) by which the estimator shrinks
+    its output when it is not confident of it, 1 passing it whole (None: the estimator has no
+    such gate; the run's metrics then report none). A plain attribute a plugin may set, or a
+    property (:class:`~.kalman.WaveKalmanEstimator`'s)."""
+
     @property
-    def confidence(self) -> np.ndarray | None:
-        """The gain (6,) per coordinate (x, y, z, roll, pitch, yaw) by which the estimator
-        shrinks its output when it is not confident of it, 1 passing it whole (None: the
-        estimator has no such gate; the run's metrics then report none)."""
-        return None
+    def gated(self) -> bool:
+        """Whether the estimator has a confidence gate (its :attr:`confidence` is not None);
+        the run's metrics then report it."""
+        return self.confidence is not None
 
     @abc.abstractmethod
     def reading(self, t: float, reading) -> EstimatedReading:

@@ -443,6 +443,7 @@ class HeaveModels(NamedTuple):
     weights: np.ndarray  # (models,) summing to 1
     heave: np.ndarray  # (models,) each model's heave estimate [m]
     variance: np.ndarray  # (models,) its variance [m^2]
+    peak: float  # the sea's peak the weights are centred on [Hz] (module docstring)
 
 
 def ship_coordinates(ship: ShipState) -> np.ndarray:
@@ -729,6 +730,14 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             raise EstimatorSpecError(
                 f"state names differ: missing {missing}, unknown {unknown}{hint}", "estimator"
             )
+        saved = np.shape(state.get("heave_bank_state", ()))
+        if self._bank is not None and len(saved) == 2 and saved[0] != len(self._bank.members):
+            raise EstimatorSpecError(
+                f"a state of a bank of {saved[0]} models, not this estimator's "
+                f"{len(self._bank.members)} (15: the default before issue 18's seventh "
+                f"session); set [estimator] heave_bank = {saved[0]} to restore it",
+                "estimator.heave_bank",
+            )
         new = {}
         for name, group in self._groups.items():
             x = _state_array(state, f"{name}_state", group.x.shape, finite=True)
@@ -939,8 +948,8 @@ class WaveKalmanEstimator(ShipMotionEstimator):
     @property
     def heave_models(self) -> HeaveModels | None:
         """The heave bank (module docstring, *Heave bank*) as it stands: its models' centres
-        [Hz], weights, heave estimates [m] and variances [m^2] at the last sample's instant
-        (None without a bank)."""
+        [Hz], weights, heave estimates [m] and variances [m^2] at the last sample's instant,
+        and the measured peak [Hz] the weights are centred on (None without a bank)."""
         bank = self._bank
         if bank is None:
             return None
@@ -948,7 +957,7 @@ class WaveKalmanEstimator(ShipMotionEstimator):
         return HeaveModels(
             bank.centres.copy(), bank.weights.copy(),
             np.array([g.x[0, k] for g in bank.members]),
-            np.array([g.p[0, k, k] for g in bank.members]),
+            np.array([g.p[0, k, k] for g in bank.members]), float(bank.peak()),
         )  # fmt: skip
 
     @property
@@ -1002,6 +1011,11 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             out[:2] = self.params.design_rms_translation[:2] ** 2
         out[2] = self._sea[13] ** 2
         return out
+
+    @property
+    def gated(self) -> bool:
+        """Whether the confidence gate acts (``gate_time > 0``)."""
+        return self.params.gate_time > 0.0
 
     @property
     def confidence(self) -> np.ndarray:
@@ -1280,6 +1294,9 @@ class _KernelTables:
         self._bank_fixed = self._bank_model(estimator)
         n_t, n_r = (estimator._groups[name].a.shape[0] for name in ("translation", "rotation"))
         n = max(n_t, n_r)
+        bank = estimator._bank
+        if bank is not None and bank.members[0].x.shape[1] != n_t:  # (the scratch's sizes)
+            raise AssertionError("a heave bank model's state is not the translations' size")
         self.scratch = BlockScratch(
             coordinates=np.empty((3, 6)), target=np.empty((3, 6)), jerk=np.empty(6),
             moved_translation=np.empty((3, n_t)), moved_rotation=np.empty((3, n_r)),

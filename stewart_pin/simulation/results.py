@@ -405,8 +405,14 @@ class ResultsWriter:
     ) -> Metrics:  # fmt: skip
         """The metrics of everything written so far, read back ``block`` samples at a time
         (``gate``: report the estimator's confidence gate, see
-        :class:`~.metrics.MetricsAccumulator`)."""
+        :class:`~.metrics.MetricsAccumulator`; kept as the file's ``estimator_gate``
+        attribute, so that :func:`metrics_from_file` recomputes the same metrics)."""
         self.flush()
+        try:
+            self._file.attrs[GATE_ATTRIBUTE] = bool(gate)
+        except (OSError, RuntimeError, ValueError) as error:
+            self.broken = True
+            raise write_error(self._partial, error) from None
         return _metrics_of(self._datasets, window_start, rated_current, stroke, block, gate)
 
     def read_series(self) -> dict[str, np.ndarray]:
@@ -626,10 +632,22 @@ def _open_series(directory: Path):
         ) from None
 
 
+GATE_ATTRIBUTE = "estimator_gate"
+"""The series file's attribute: whether the run's metrics report the estimator's confidence
+gate (:meth:`ResultsWriter.metrics`)."""
+
+OPTIONAL_SERIES = {"estimator_confidence": 1.0}
+"""Series a file from an earlier version may lack, with the value they read as (the
+estimator's confidence gains came with the seventh session: before, no gate was reported)."""
+
+
 def _check_datasets(directory: Path, handle) -> int:
-    """The common length of the series; ResultsError naming the bad series otherwise."""
+    """The common length of the series; ResultsError naming the bad series otherwise (a
+    series of :data:`OPTIONAL_SERIES` may be missing)."""
     lengths = {}
     for name, (width, _, _) in SERIES.items():
+        if name in OPTIONAL_SERIES and name not in handle:
+            continue
         if name not in handle:
             missing = [n for n in SERIES if n not in handle]
             raise ResultsError(f"{directory}/{_SERIES} lacks the series {missing}")
@@ -666,8 +684,8 @@ def load_results(directory: str | Path, allow_partial: bool = True) -> Results:
     handle = _open_series(directory)
     try:
         with handle:
-            _check_datasets(directory, handle)
-            series = {name: np.asarray(handle[name][...], dtype=float) for name in SERIES}
+            n = _check_datasets(directory, handle)
+            series = {name: _read(handle, name, n, slice(None)) for name in SERIES}
     except ResultsError:
         raise
     except Exception as error:  # noqa: BLE001 - a corrupt file: h5py raises many kinds
@@ -696,6 +714,15 @@ def load_results(directory: str | Path, allow_partial: bool = True) -> Results:
     return Results(directory, status, series, metrics, events, spec_toml)
 
 
+def _read(handle, name: str, n: int, rows: slice) -> np.ndarray:
+    """Series ``name``'s ``rows`` as floats (a missing optional one: its default value)."""
+    if name in OPTIONAL_SERIES and name not in handle:
+        width = SERIES[name][0]
+        count = len(range(*rows.indices(n)))
+        return np.full((count, width) if width else (count,), OPTIONAL_SERIES[name])
+    return np.asarray(handle[name][rows], dtype=float)
+
+
 def load_series(
     directory: str | Path, max_samples: int | None = None, names=None
 ) -> dict[str, np.ndarray]:
@@ -707,10 +734,8 @@ def load_series(
         with _open_series(directory) as handle:
             n = _check_datasets(directory, handle)
             stride = 1 if not max_samples or n <= max_samples else -(-n // max_samples)
-            return {
-                name: np.asarray(handle[name][::stride], dtype=float)
-                for name in (names or SERIES)
-            }
+            return {name: _read(handle, name, n, slice(None, None, stride))
+                    for name in (names or SERIES)}  # fmt: skip
     except ResultsError:
         raise
     except Exception as error:  # noqa: BLE001 - a corrupt file: h5py raises many kinds
@@ -772,12 +797,15 @@ def check_series_for_resume(
 
 def metrics_from_file(
     path: str | Path, window_start: float, rated_current: float, stroke, block: int = 100_000,
-    gate: bool = False,
+    gate: bool | None = None,
 ) -> Metrics:  # fmt: skip
     """The metrics of a series file, read back ``block`` samples at a time (``gate``: report
-    the estimator's confidence gate)."""
+    the estimator's confidence gate; None: as the run reported it, the file's
+    ``estimator_gate`` attribute, False when absent)."""
     try:
         with h5py.File(path, "r") as handle:
+            if gate is None:
+                gate = bool(handle.attrs.get(GATE_ATTRIBUTE, False))
             return _metrics_of(handle, window_start, rated_current, stroke, block, gate)
     except ResultsError:
         raise

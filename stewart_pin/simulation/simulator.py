@@ -118,6 +118,7 @@ from ..compiled_entry import entry_point as _entry_point
 from ..dynamics import StewartDynamics
 from ..errors import (
     DynamicsError,
+    EstimatorError,
     NonFiniteError,
     ResultsError,
     SimulationDivergedError,
@@ -1244,8 +1245,8 @@ class Simulator:
         )
 
     def _has_gate(self) -> bool:
-        """Whether the run's estimator reports a confidence gate (its metrics then do)."""
-        return getattr(self.estimator, "confidence", None) is not None
+        """Whether the run's estimator has a confidence gate (its metrics then report it)."""
+        return self.estimator is not None and bool(getattr(self.estimator, "gated", False))
 
     def resume(
         self,
@@ -1506,6 +1507,8 @@ class Simulator:
             if faulted is None:  # (a reading the arrays cannot hold: one sample at a time)
                 return
             given, fresh, faulty = faulted
+        if estimator is not None:
+            estimator.block_confidence = None  # (a block that sets none leaves none)
         if estimator is None:
             estimated = given
         elif fresh is None or fresh.all():  # (the two-argument form a plugin may have)
@@ -1513,6 +1516,15 @@ class Simulator:
         else:
             estimated = estimator.readings_block(times[controller], given, fresh)
         gains = None if estimator is None else getattr(estimator, "block_confidence", None)
+        if estimator is not None and self._has_gate() and (
+            gains is None or np.shape(gains) != (controller.size, 6)
+        ):
+            raise EstimatorError(
+                f"{type(estimator).__name__}.readings_block left block_confidence "
+                f"{None if gains is None else np.shape(gains)}: an estimator with a confidence "
+                f"gate must give its gains after each of the block's {controller.size} "
+                "samples, (m, 6) (ShipMotionEstimator.readings_block does)"
+            )
         if gains is not None:  # (per step: the last controller sample's, at or before it)
             last = np.searchsorted(controller, np.arange(n), side="right")
             self._confidence_steps = np.vstack([self._confidence_now[None], gains])[last]

@@ -3,6 +3,8 @@ the unit's own heave and heave rate show, their mixture the heave estimate."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -34,21 +36,23 @@ def _heave_run(frequency: float, spec: dict, duration: float = 40.0):
 
 @pytest.mark.parametrize("frequency", [0.082, 0.24])
 def test_on_a_heave_sine_the_bank_weighs_the_nearest_model_and_beats_the_broad_model(frequency):
-    """A sine's rate has exactly ``w^2`` times its variance through the bank's high-pass, so
-    the measured peak is the sine's frequency (the unit's heave is the sine through its
-    100 s high-pass: gain 1.000 here) and the largest weight goes to the centre nearest it in
-    log frequency (the default 8 centres over 0.04-0.5 Hz, ratio 1.43: the nearest gets most
-    of a Gaussian 0.5 spacings wide when the frequency is near a centre, as both sines are,
-    0.082 and 0.243 Hz; midway between two centres they share it: 0.57 on 0.082 Hz for a
-    0.07 Hz sine, and a 0.2 Hz sine, 0.2 % below the midway 0.203 Hz, went to the upper
-    centre, 0.53 on 0.243 Hz; measured here 0.78 on the nearest for both sines, 0.74 and
-    0.77 for the 0.07 and 0.2 Hz sines of the 15-model bank the tests had before). The narrow
+    """A sine's rate has ``w^2`` times its variance through the bank's high-pass, so the
+    measured peak is near the sine's frequency (within 5 %: measured -0.9 % at 0.082 Hz and
+    +3.3 % at 0.24 Hz, the window's edges and the stated noise subtracted) and the largest
+    weight goes to the centre nearest it in log frequency (8 centres over 0.04-0.5 Hz,
+    pinned here, ratio 1.43: the nearest gets most of a Gaussian 0.5 spacings wide when the
+    frequency is near a centre, as both sines are, 0.082 and 0.243 Hz; midway between two
+    centres they share it: 0.57 on 0.082 Hz for a 0.07 Hz sine, and a 0.2 Hz sine, 1.4 %
+    below the midway 0.203 Hz but measured 3 % high, went to the upper centre, 0.53 on
+    0.243 Hz; measured here 0.78 on the nearest for both sines, 0.74 and 0.77 for the 0.07
+    and 0.2 Hz sines of the 15-model bank the tests had before). The narrow
     models there hold the sine's band, which the single broad model (0.1 Hz, damping 0.7)
     spreads over 4-25 s: the heave error falls (measured 0.082 Hz: 3.76 against 6.42 mm RMS;
     0.24 Hz: 1.57 against 4.97 mm); held to less than 0.7 of the broad model's."""
-    bank, bank_error = _heave_run(frequency, {})
+    bank, bank_error = _heave_run(frequency, {"heave_bank": 8})
     _, broad_error = _heave_run(frequency, {"heave_bank": 0})
     models = bank.heave_models
+    assert abs(math.log(models.peak / frequency)) < 0.05, models.peak
     nearest = int(np.argmin(np.abs(np.log(models.centres / frequency))))
     assert int(np.argmax(models.weights)) == nearest, (models.centres, models.weights)
     assert models.weights[nearest] > 0.5

@@ -141,9 +141,10 @@ def test_the_confidence_gate_is_reported_per_dof_where_it_acts_and_where_it_does
     """Roll-sine has no heave, pitch or yaw at the ship frame: through mru-standard their
     estimates are mostly the unit's drift and noise, and with a 4 s gate memory (judged after
     2 s of samples) the gate shrinks them (at 8 s, estimator alone: gains 0.04 / 0.05 / 0.004,
-    tests/estimation/test_kalman_block.py); roll, surge and sway are well observed and keep a
-    gain of exactly 1 (the gate's margin). Over the window (2.5-6 s): heave's least gain below
-    0.5 and its gain below 0.99 most of the window (more than half); roll's mean and least
+    tests/estimation/test_kalman_block.py); roll and surge are well observed and keep a gain
+    of exactly 1 (the gate's margin; sway, with no wave motion either, is gated like heave).
+    Over the window (2.5-6 s): heave's least gain below 0.5 and its gain below 0.99 most of
+    the window (more than half); roll's mean and least
     exactly 1, never below. The metrics are the series' own figures (the mean of the window's
     samples, to rounding), the series the estimator's gains (its last sample's, exactly, at the
     run's last controller sample), and the printed table shows them. A run whose gate never
