@@ -6,7 +6,9 @@ A law's interval kernel (:class:`controllers.base.CompiledLaw`, e.g.
 :meth:`.Simulator._control` and :meth:`.Simulator._command` do, on arrays:
 
 1. :func:`sample_inputs`: the leg sensors' measurement and, with a supervisor, its quiet
-   checks of the sample (nothing updated yet);
+   checks of the sample, or on a planned sample (the supervisor acting: its reading, supply
+   check and reference computed ahead, :mod:`._supervisor_plan`) its plant-dependent checks
+   (nothing updated yet);
 2. the law's own sample, its command into an array of its state;
 3. :func:`sample_command`: the command faults, the supervisor's end-stop guard, then the
    supervisor's and the valves' updates (after the valve faults) and the reference the
@@ -22,7 +24,15 @@ from __future__ import annotations
 from numba import njit
 
 from ._step import measurement_arrays, take_given
-from ._supervisor_kernels import guard_commit, guard_cuts, quiet_commit, quiet_sample_check
+from ._supervisor_kernels import (
+    SUPERVISION_PLANNED_TRACKED,
+    SUPERVISION_QUIET,
+    guard_commit,
+    guard_cuts,
+    planned_sample_check,
+    quiet_commit,
+    quiet_sample_check,
+)
 from .faults._command_kernels import command_faults
 from .faults._valve_kernels import valve_faults
 
@@ -44,10 +54,16 @@ def sample_inputs(loop, j, t, dt, supply):
         return False, lengths, pressures, 0.0, 0.0
     filtered = baseline = 0.0
     if pc.supervised:
-        quiet, filtered, baseline = quiet_sample_check(
-            sq, t, m.rotation[j], m.position[j], m.twist[j], m.acceleration[j], m.stamp[j],
-            pressures, lengths, r.leg_lengths[j], dt, supply,
-        )  # fmt: skip
+        supervision = m.supervision[j]
+        if supervision == SUPERVISION_QUIET:
+            quiet, filtered, baseline = quiet_sample_check(
+                sq, t, m.rotation[j], m.position[j], m.twist[j], m.acceleration[j], m.stamp[j],
+                pressures, lengths, r.leg_lengths[j], dt, supply,
+            )  # fmt: skip
+        else:  # (the reading, the supply and the reference: the plan's)
+            quiet, filtered, baseline = planned_sample_check(
+                sq, t, pressures, lengths, dt, supervision == SUPERVISION_PLANNED_TRACKED
+            )
         if not quiet:
             return False, lengths, pressures, 0.0, 0.0
     return True, lengths, pressures, filtered, baseline
@@ -69,7 +85,8 @@ def sample_command(loop, j, t, u_sat, output, lengths, filtered, baseline):
     command_faults(faults.command, t, u_sat, sent)
     if pc.supervised and guard_cuts(sq, lengths, sent, t) > 0:
         return False
-    quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j)
+    quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j,
+                 m.supervision[j] == SUPERVISION_QUIET)
     guard_commit(sq, lengths, t)
     for i in range(6):
         output[i] = u_sat[i]

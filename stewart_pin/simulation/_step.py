@@ -723,6 +723,8 @@ class MeasuredShip(NamedTuple):
     acceleration: FloatArray2  # (n, 6)
     stamp: FloatArray1  # (n,) the reading's time stamp [s]
     valid: BoolArray1  # (n,) bool: a finite reading computed ahead
+    supervision: IntArray1  # (n,) int64: the supervisor's part (SUPERVISION_* of
+    # _supervisor_kernels: its quiet checks, or a planned sample's plant-dependent ones)
 
 
 class ReferenceArrays(NamedTuple):

@@ -20,11 +20,17 @@ __all__ = [
     "Q_LAST_TIME",
     "Q_LOAD_BASELINE",
     "Q_LOAD_FILTERED",
+    "Q_PRESSURE_REPORTED",
+    "Q_PRESSURE_SINCE",
     "Q_SIZE",
     "Q_TAKEN",
     "Q_TIME_BEFORE",
     "guard_cuts",
+    "SUPERVISION_PLANNED",
+    "SUPERVISION_PLANNED_TRACKED",
+    "SUPERVISION_QUIET",
     "SupervisorQuiet",
+    "planned_sample_check",
     "guard_check",
     "guard_commit",
     "quiet_commit",
@@ -146,7 +152,12 @@ def quiet_checks(
 # ---------------------------------------------------------------------- the compiled loop
 # entries of SupervisorQuiet.scalars
 (Q_LOAD_FILTERED, Q_LOAD_BASELINE, Q_LAST_TIME, Q_TIME_BEFORE, Q_TAKEN, Q_LAST_SAMPLE,
- Q_SIZE) = range(7)  # fmt: skip
+ Q_PRESSURE_SINCE, Q_PRESSURE_REPORTED, Q_PRESSURE_NEXT, Q_SIZE) = range(10)  # fmt: skip
+# (the pressure timer's start, NaN: none, and whether it was reported; Q_PRESSURE_NEXT: a
+# planned sample's value of the timer, taken with the sample)
+# a controller sample's supervision in the compiled loop (MeasuredShip.supervision): the quiet
+# checks; planned (:mod:`._supervisor_plan`), with the tracking check; planned, without it
+SUPERVISION_QUIET, SUPERVISION_PLANNED_TRACKED, SUPERVISION_PLANNED = 0, 1, 2
 
 
 class SupervisorQuiet(NamedTuple):
@@ -176,6 +187,7 @@ class SupervisorQuiet(NamedTuple):
     load_change: float  # relative
     stale_time: float  # [s]
     supply_low: float  # [Pa]
+    pressure_limit_time: float  # [s]
     length_min: float  # [m]
     length_max: float
     guard_margin: float  # [m]
@@ -199,6 +211,13 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
     )  # fmt: skip
     if not quiet:
         return False, 0.0, 0.0
+    return _load_step(sq, t, load, dt)
+
+
+@njit(cache=True, inline="always")
+def _load_step(sq, t, load, dt):
+    """The load filter's step on the measured leg-force sum ``load`` [N]: ``(no load change
+    to report, filtered load, load baseline)`` (nothing updated)."""
     current = sq.scalars[Q_LOAD_FILTERED]
     filtered = current + min(1.0, dt / 2.0) * (load - current)
     baseline = sq.scalars[Q_LOAD_BASELINE]
@@ -211,13 +230,44 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
 
 
 @njit(cache=True, inline="always")
-def quiet_commit(sq, filtered, baseline, reference_legs, t, sample):
-    """What :meth:`.Supervisor.quiet_sample` updates on a quiet sample (the two reading
-    buffers swapped by value; ``sample``: its index in the block, for the sync)."""
-    for i in range(sq.previous.shape[0]):
-        value = sq.spare[i]
-        sq.spare[i] = sq.previous[i]
-        sq.previous[i] = value
+def planned_sample_check(sq, t, pressures, lengths, dt, tracked):
+    """The plant-dependent checks of :meth:`.Supervisor.reference` on a planned sample (its
+    reading, supply check and composed reference are the plan's, :mod:`._supervisor_plan`):
+    no chamber at a pressure bound for ``pressure_limit_time`` unreported (the pressure
+    timer's next value into ``Q_PRESSURE_NEXT``), no load change to report and, when
+    ``tracked`` (the sample is one on which the supervisor makes its tracking check), no leg
+    beyond the tracking limit from the last reference. Returns ``(quiet, filtered load, load
+    baseline)``; nothing of the state is updated (see :func:`quiet_commit`)."""
+    at_limit, load = pressure_check(pressures, sq.relief, sq.cavitation, sq.area_1, sq.area_2)
+    since = math.nan
+    if at_limit:  # (the pressure timer: its report is the general composition's)
+        since = sq.scalars[Q_PRESSURE_SINCE]
+        if math.isnan(since):
+            since = t
+        if sq.scalars[Q_PRESSURE_REPORTED] == 0.0 and t - since >= sq.pressure_limit_time:
+            return False, 0.0, 0.0
+    sq.scalars[Q_PRESSURE_NEXT] = since
+    if tracked and tracking_check(lengths, sq.last_legs, sq.tracking_limit, sq.tracking_since):
+        return False, 0.0, 0.0
+    return _load_step(sq, t, load, dt)
+
+
+@njit(cache=True, inline="always")
+def quiet_commit(sq, filtered, baseline, reference_legs, t, sample, quiet):
+    """What :meth:`.Supervisor.quiet_sample` updates on a ``quiet`` sample (the two reading
+    buffers swapped by value), and on a planned one (not ``quiet``: its readings are the
+    plan's; the pressure timer the sample's, :func:`planned_sample_check`); ``sample``: its
+    index in the block, for the sync."""
+    if quiet:
+        for i in range(sq.previous.shape[0]):
+            value = sq.spare[i]
+            sq.spare[i] = sq.previous[i]
+            sq.previous[i] = value
+    else:
+        since = sq.scalars[Q_PRESSURE_NEXT]
+        sq.scalars[Q_PRESSURE_SINCE] = since
+        if math.isnan(since):
+            sq.scalars[Q_PRESSURE_REPORTED] = 0.0
     for i in range(sq.last_legs.shape[0]):
         sq.last_legs[i] = reference_legs[i]
     sq.scalars[Q_LOAD_FILTERED] = filtered

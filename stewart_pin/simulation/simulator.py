@@ -136,6 +136,7 @@ from ._step import (
     MECH_SIZE,
     MECH_VALID,
     ROW_LOOP_RESIDUAL,
+    ROW_MODE,
     ROW_POSE_ROTATION,
     ROW_POSE_TRANSLATION,
     ROW_TIME,
@@ -167,6 +168,7 @@ from ._step import (
     state_check,
 )
 from ._supervisor_kernels import Q_LAST_SAMPLE, Q_SIZE, Q_TAKEN, SupervisorQuiet
+from ._supervisor_plan import SupervisorPlan, plan_samples
 from .checkpoint import (
     CHECKPOINT,
     CheckpointError,
@@ -210,6 +212,10 @@ _OFFSET_BOUND = 1.0
 _BLOCK = 2000
 """Integration steps per block (ship motion sampled per block; checkpoints at block starts)."""
 
+_PLAN_LEAST, _PLAN_MOST = 32, 4096
+"""The controller samples of the supervisor's first plan after one cut short, and of the
+longest (:mod:`._supervisor_plan`; each plan taken whole doubles the next)."""
+
 
 def _row_columns() -> dict[str, int]:
     """The first column of each series in the compiled loop's output rows (``ROW_*``)."""
@@ -236,6 +242,7 @@ class _CompiledSet(NamedTuple):
     supervisor: Any  # its views
     state: Any  # the views of the law's state
     faults: FaultTables  # the views of the fault tables (the stuck spools' memory)
+    plan: SupervisorPlan | None  # the supervisor's plan (None: its quiet checks, or none)
 
 
 # the plant bundle's arrays that the simulator writes before a compiled call (the Pinocchio
@@ -458,6 +465,7 @@ class Simulator:
         self._time_now = 0.0  # the step the loop is at (for the messages of a failure)
         self._imax = self.hydraulics.params.rated_current
         self._interval_entry = None  # (a law's interval kernel, its entry point)
+        self._plan_limit = _PLAN_LEAST  # the samples of the supervisor's next plan
         self.compiled_steps = 0
         """Integration steps this Simulator took in the compiled loop (the rest: one at a
         time through the general composition; see ``block_ahead``)."""
@@ -727,7 +735,8 @@ class Simulator:
             if faults is not None and faults.acts_on_sensor:
                 valid &= [not faults.sensor_fault_at(t) for t in times]
             self._measured_block = MeasuredShip(
-                ship.rotation, ship.position, ship.twist, ship.acceleration, times_array, valid
+                ship.rotation, ship.position, ship.twist, ship.acceleration, times_array, valid,
+                np.zeros(count, dtype=np.int64),
             )
         self._sensor_block = self._readings = None
         if not self._perfect and (faults is None or self.block_ahead):
@@ -838,23 +847,30 @@ class Simulator:
             return None
         return offer
 
-    def _compiled_bundles(self, ahead, buffers: list, rows: np.ndarray, inputs, samples):
+    def _compiled_bundles(self, ahead, buffers: list, rows: np.ndarray, inputs, samples,
+                          start: int):  # fmt: skip
         """The compiled loop's bundles from the present state (``None`` when the controller
         or the supervisor is not in a state the compiled samples start from): a
         :class:`_CompiledSet`. ``inputs`` is the block's :meth:`_compiled_block_inputs`, or
-        None before the block's first set (then made for the controller ``samples`` left).
+        None before the block's first quiet set (then made for the controller ``samples``
+        left); a set of the supervisor's plan (:meth:`_supervisor_plan`, the set starting at
+        step ``start`` of the block) has inputs of its own.
         The bundles are packed (:func:`stewart_pin.packed.pack`): copies of the loop's and
         its parts' arrays, which :meth:`_compiled_sync` copies back."""
-        quiet = (
-            self.supervisor.quiet_bundle() if self.supervisor is not None
-            else _unsupervised_quiet()
-        )  # fmt: skip
+        supervisor = self.supervisor
+        quiet = supervisor.quiet_bundle() if supervisor is not None else _unsupervised_quiet()
         given = self._given_arrays()
-        if quiet is None or given is None:  # (before the law's: a supervisor that acts
-            return None  # refuses every step of its hold or blend)
+        if given is None or (quiet is None and not supervisor.plannable()):
+            return None  # (before the law's: a supervisor not in a state to plan from)
         law = self.controller.compiled_law(self.controller_period)
         if law is None:
             return None
+        plan = None
+        if quiet is None:  # (the supervisor acts: its plan of the samples, ahead)
+            plan = self._supervisor_plan(ahead, samples, start)
+            if plan is None:
+                return None
+            quiet = supervisor.planned_bundle()
         current, spare, (lengths, rates, force), u = buffers
         nv = self.plant_model.nv
         plant = PlantBuffers(
@@ -874,14 +890,65 @@ class Simulator:
         call, views = pack_loop_set(
             (constants, plant, taken, quiet, self._fault_tables()), (law.constants, law.state)
         )
-        if inputs is None:  # (after the copies: the law's block may use the model's buffers)
+        # (after the copies: the law's block may use the model's buffers)
+        if plan is not None:  # (the law's terms ahead at the references the plan gives)
             inputs = self._compiled_block_inputs(
-                ahead, law.block(samples, self._references, self._measured_block), rows
-            )
+                ahead, plan.measured, plan.references,
+                law.block(plan.samples, plan.references, plan.measured), rows,
+            )  # fmt: skip
+        elif inputs is None:
+            references = self._references
+            inputs = self._compiled_block_inputs(
+                ahead, self._measured_block, ReferenceArrays(
+                    references.rotations, references.translations, references.twists,
+                    references.accelerations, references.leg_lengths, references.leg_rates,
+                    references.leg_accelerations,
+                ), law.block(samples, references, self._measured_block), rows,
+            )  # fmt: skip
         _, plant_views, given_views, quiet_views, fault_views, _, state_views = views
         return _CompiledSet(
             law, (inputs[0], call, self.dynamics.tree.packed), inputs, plant, plant_views,
-            given_views, quiet, quiet_views, state_views, fault_views,
+            given_views, quiet, quiet_views, state_views, fault_views, plan,
+        )  # fmt: skip
+
+    def _supervisor_plan(self, ahead, samples: np.ndarray, start: int) -> SupervisorPlan | None:
+        """The supervisor's plan of the block's controller ``samples`` left
+        (:func:`._supervisor_plan.plan_samples`; None: its first sample cannot be planned):
+        each sample's reading as :meth:`_control` gives it (the block's readings computed
+        ahead; with a perfect sensor the true state, a sample a sensor fault acts on not
+        planned), the supply it measures (the step's before) and the reference of the ship
+        state the supervisor passes on (computed ahead for the reading's, else by the
+        generator)."""
+        ship = ahead[0]
+        references, readings = self._references, self._readings
+        valid = self._measured_block.valid
+        supply_before = self._supply  # (a sample at the set's first step: the step before)
+        supply_block = self._supply_block
+        generator = self.reference
+
+        def sample_input(j: int):
+            if readings is not None:
+                reading = readings[j]
+                if reading is None:
+                    return None
+            elif not valid[j]:  # (a sensor fault's sample: the injector reads it itself)
+                return None
+            else:
+                reading = SensorReading(self._ship_at(ship, j), float(self._times_block[j]))
+
+            def reference_of(measured: ShipState, needed: bool) -> Reference:
+                if measured is reading.ship or not needed:
+                    return references.at(j)  # (not read when not needed)
+                return generator(measured)
+
+            return reading, reference_of
+
+        def supply_at(j: int) -> float:
+            return supply_before if j == start else float(supply_block[j - 1])
+
+        return plan_samples(
+            self.supervisor, samples, self._times_block, sample_input, supply_at,
+            self.controller_period, self._measured_block, references, self._plan_limit,
         )  # fmt: skip
 
     def _fault_tables(self) -> FaultTables:
@@ -898,24 +965,20 @@ class Simulator:
         return FaultTables(self._supply_block, command, valve, held, holding, np.zeros(6),
                            h.spool.start, h.spool_rate.start)  # fmt: skip
 
-    def _compiled_block_inputs(self, ahead, law_block, rows: np.ndarray) -> tuple:
-        """What the compiled calls of a block read only, packed once per block in one set
-        (:data:`._step.LOOP_BLOCK_BUNDLES`): the true ship motion, the measured ship states,
+    def _compiled_block_inputs(self, ahead, measured: MeasuredShip,
+                               references: ReferenceArrays, law_block,
+                               rows: np.ndarray) -> tuple:  # fmt: skip
+        """What the compiled calls of a block read only, packed in one set
+        (:data:`._step.LOOP_BLOCK_BUNDLES`; once per block with the supervisor quiet, once
+        per plan of it): the true ship motion, the ship states the controller gets and
         their references, the step times and the output ``rows`` (written by the calls),
         then the law's block inputs (``law_block``). Returns ``(packed, rows)``: the set and
         its view of the rows (where the calls write theirs)."""
         ship = ahead[0]
-        references = self._references
         packed, views = pack_loop_set((
             ShipBlock(ship.rotation, ship.position, ship.rpy, ahead[3], ship.twist,
                       ship.acceleration),
-            self._measured_block,
-            ReferenceArrays(
-                references.rotations, references.translations, references.twists,
-                references.accelerations, references.leg_lengths, references.leg_rates,
-                references.leg_accelerations,
-            ),
-            BlockSteps(self._times_block, rows),
+            measured, references, BlockSteps(self._times_block, rows),
         ), (law_block,))  # fmt: skip
         return packed, views[3].rows
 
@@ -938,6 +1001,14 @@ class Simulator:
         if self.faults is not None:
             self._fault_sync(compiled, j)
         if self.supervisor is None:
+            return
+        plan = compiled.plan
+        if plan is not None:
+            # (a plan taken to its last sample: the next one twice as long; one cut short by
+            # the plant: the shortest again)
+            whole = int(plan.samples[-1]) == j and compiled.supervisor.scalars[Q_TAKEN] > 0.0
+            self._plan_limit = min(2 * self._plan_limit, _PLAN_MOST) if whole else _PLAN_LEAST
+            plan.take(self.supervisor, compiled.supervisor_originals)
             return
         self.supervisor.quiet_sync(
             compiled.supervisor_originals,
@@ -1019,10 +1090,14 @@ class Simulator:
                     and not self._invalid_sample_from(block, j, count, valid)
                 ):  # fmt: skip
                     compiled = self._compiled_bundles(ahead, buffers, rows, law_inputs,
-                                                      samples[samples >= j])  # fmt: skip
-                    if compiled is not None and law_inputs is None:
+                                                      samples[samples >= j], j)  # fmt: skip
+                    if compiled is not None and compiled.plan is None and law_inputs is None:
                         law_inputs = compiled.inputs
-                        rows = law_inputs[1]  # (where the compiled calls write their rows)
+                    if compiled is not None and compiled.inputs[1] is not rows:
+                        # (the set's inputs, and where its calls write their rows: those of
+                        # the calls before out first)
+                        pushed = self._emit_rows(rows, pushed, k, block, ship_qs, sink)
+                        rows = compiled.inputs[1]
                     # new bundle objects: their first call is typed by the dispatcher, which
                     # checks every argument (and compiles if a type differs); the entry point
                     # (no checks) serves only the later calls on these same objects
@@ -1059,15 +1134,20 @@ class Simulator:
                     plant.mass[...] = mass
                     plant.bias[...] = bias
                     plant.g_map[...] = self.dynamics.tree.G
-                started = j
+                started, row = j, k
                 interval = self._interval_entry
                 if interval is None or interval[0] is not law.interval:
                     interval = (law.interval, law.interval)
+                plan = compiled.plan
+                until = stop if plan is None else min(stop, plan.until)
                 status, j, k = interval[1](
-                    *compiled.arguments, j, stop, block, k, evaluate,
+                    *compiled.arguments, j, until, block, k, evaluate,
                     float(plant.hyd_constants[HYD_SUPPLY]), self.controller_period,
                 )  # fmt: skip
                 self.compiled_steps += j - started
+                if plan is not None and k > row:  # (the kernel writes the normal mode's code)
+                    steps = np.rint(rows[row:k, ROW_TIME] / h).astype(np.int64) - block
+                    rows[row:k, ROW_MODE] = plan.modes[steps]
                 if interval[1] is law.interval:  # (compiled or loaded now: its entry point)
                     self._interval_entry = (law.interval, _entry_point(law.interval))
                 self._time_now = times[min(j, count - 1)]
@@ -1076,6 +1156,13 @@ class Simulator:
                 if status == LoopStatus.DONE and logged >= 0 and j == logged + 1:
                     events.extend(self.faults.events(times[logged]))
                     stop, logged = self._fault_stop(block, j, last)
+                    if j < until:
+                        continue
+                if status == LoopStatus.DONE and j == until < stop:
+                    # the plan's end (the supervisor may be quiet from here, or a longer
+                    # plan): the supervisor in its state there, and a new set
+                    self._compiled_sync(compiled, buffers)
+                    compiled = None
                     continue
                 if status == LoopStatus.MECHANISM_MAPPED:
                     mapped = True  # (the next iteration is this set's pass and call: j < stop)
@@ -1111,7 +1198,13 @@ class Simulator:
         set built for them would be given back at that sample: every bundle packed and a
         kernel called for nothing, per faulty sample)."""
         sample = j + (-(block + j)) % self.substeps
-        return sample < count and not valid[sample]
+        if sample >= count or valid[sample]:
+            return False
+        # (a supervisor that plans passes the block's readings on itself, a sensor fault's
+        # too; with a perfect sensor the injector reads the faulty samples itself)
+        supervisor = self.supervisor
+        return not (self._readings is not None and supervisor is not None
+                    and supervisor.plannable())  # fmt: skip
 
     def _emit_rows(self, rows: np.ndarray, start: int, stop: int, block: int, ship_qs,
                    sink) -> int:  # fmt: skip
@@ -1506,7 +1599,7 @@ class Simulator:
         self._references = self.reference.block(rotations, positions, twists, accelerations)
         # the compiled loop's view of the readings (see _compiled_law)
         self._measured_block = MeasuredShip(rotations, positions, twists, accelerations,
-                                            stamps, valid)  # fmt: skip
+                                            stamps, valid, np.zeros(n, dtype=np.int64))  # fmt: skip
 
     def _faulty_readings(self, times: np.ndarray, controller: np.ndarray, healthy: ShipSamples):
         """The block's controller samples ``controller`` (their ``healthy`` readings, from the
@@ -1779,7 +1872,7 @@ def _unsupervised_quiet() -> SupervisorQuiet:
     scalars[Q_LAST_SAMPLE] = -1.0
     return SupervisorQuiet(
         np.zeros(24), np.zeros(24), six, np.full(6, math.nan), six.copy(), six.copy(),
-        six.copy(), six.copy(), np.zeros(6, dtype=bool), scalars, *(0.0,) * 14,
+        six.copy(), six.copy(), np.zeros(6, dtype=bool), scalars, *(0.0,) * 15,
     )  # fmt: skip
 
 

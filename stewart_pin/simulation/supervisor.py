@@ -75,6 +75,8 @@ from ._supervisor_kernels import (
     Q_LAST_TIME,
     Q_LOAD_BASELINE,
     Q_LOAD_FILTERED,
+    Q_PRESSURE_REPORTED,
+    Q_PRESSURE_SINCE,
     Q_SIZE,
     Q_TAKEN,
     Q_TIME_BEFORE,
@@ -432,6 +434,10 @@ class Supervisor:
             or self._lengths_before is None
         ):
             return None
+        return self._bundle()
+
+    def _bundle(self) -> SupervisorQuiet:
+        """:meth:`quiet_bundle`'s arrays (also :meth:`planned_bundle`'s)."""
         p = self.params
         # (owned arrays: the reference's legs were a view of the block's references)
         self._last_legs = np.array(self._last_legs, dtype=float)
@@ -442,6 +448,9 @@ class Supervisor:
         scalars[Q_LAST_TIME] = self._last_time
         scalars[Q_TIME_BEFORE] = self._time_before
         scalars[Q_LAST_SAMPLE] = -1.0
+        since = self._pressure_since
+        scalars[Q_PRESSURE_SINCE] = math.nan if since is None else since
+        scalars[Q_PRESSURE_REPORTED] = float(self._pressure_reported)
         speed, margin_low, margin_high, cut = self._guard_buffers
         return SupervisorQuiet(
             self._previous_values, self._spare_values, self._last_legs, self._tracking_since,
@@ -449,7 +458,8 @@ class Supervisor:
             float(self.relief), float(self.cavitation), float(self._a1), float(self._a2),
             float(p.tracking_limit), float(self._lo_ref), float(self._hi_ref),
             float(p.load_change), float(self.stale_time),
-            float(p.supply_low * self.supply_nominal), float(self.lmin), float(self.lmax),
+            float(p.supply_low * self.supply_nominal), float(p.pressure_limit_time),
+            float(self.lmin), float(self.lmax),
             float(p.guard_margin), float(p.guard_time),
         )  # fmt: skip
 
@@ -473,6 +483,95 @@ class Supervisor:
         self._last_time = float(s[Q_LAST_TIME])
         s[Q_TAKEN] = 0.0
 
+    # ------------------------------------------------------------------ the compiled loop's plan
+    def plannable(self) -> bool:
+        """Whether the compiled loop may run this supervisor's samples from a plan
+        (:mod:`._supervisor_plan`): it is not quiet (:meth:`quiet_bundle` is None: a mode other
+        than normal, a blend, the sensor unhealthy, a reduced gain, a pressure timer), and
+        no tracking timer runs, no leg is guarded, a reading, a reference, a load filter and
+        a command are held."""
+        return (
+            not self._may_be_quiet()
+            and not self._guarded
+            and self._lengths_before is not None
+            and self._load_filtered is not None
+            and self._last_pose is not None
+            and self._previous_values is not None
+            and bool(np.isnan(self._tracking_since).all())
+        )
+
+    def planned_bundle(self) -> SupervisorQuiet:
+        """The arrays the compiled loop's planned samples read and update (those of
+        :meth:`quiet_bundle`, which the planned samples use for the plant-dependent checks
+        only: the pressure bounds, the load filter, the tracking check and the guard); call
+        :meth:`take_planned` before anything else reads or changes the supervisor."""
+        self._last_legs = np.array(self._last_legs, dtype=float)
+        return self._bundle()
+
+    def plan_copy(self) -> Supervisor:
+        """A second supervisor in this one's state, for a plan: what :meth:`planned_sample`
+        changes in place (the reading buffers, the events) its own, the rest shared (the
+        plan's samples only replace those values)."""
+        copy = object.__new__(Supervisor)
+        copy.__dict__.update(self.__dict__)
+        copy.events = []
+        copy._previous_values = self._previous_values.copy()
+        copy._spare_values = self._spare_values.copy()
+        return copy
+
+    def planned_sample(self, t: float, reading, reference_of, dt: float,
+                       supply: float) -> tuple[ShipState, Reference, bool]:  # fmt: skip
+        """The parts of one sample that do not depend on the plant: :meth:`reading` of
+        ``reading``, the supply check of ``supply`` [Pa] (measured, exogenous) and the
+        reference composed from ``reference_of(ship, needed)`` (the loop's reference of the
+        ship state the controller gets; ``needed`` False when this mode does not read it:
+        any reference will do); the pressure timer, the load filter and the tracking check
+        left to the caller (they pass a sample quietly or the sample is not planned), which
+        also makes the command's guard. Returns ``(ship state, reference, tracking checked)``
+        (the last: whether :meth:`reference` would make its tracking check on this sample)."""
+        ship = self.reading(t, reading)
+        self._supply_check(t, supply)
+        tracked = self._last_pose is not None and self._blend is None
+        needed = self.mode in (NORMAL, REDUCED) or (
+            self.mode == HOLD and self._hold_pose is None
+        )
+        out = self._compose(t, reference_of(ship, needed), dt)
+        self._last_time = t
+        return ship, out, tracked
+
+    def plan_snapshot(self) -> dict[str, Any]:
+        """The plan's state after a sample (:meth:`take_planned`; its reading buffers
+        copied, the rest replaced, never changed in place, by the plan's samples)."""
+        state = dict(self.__dict__)
+        state["_previous_values"] = self._previous_values.copy()
+        state["_spare_values"] = self._spare_values.copy()
+        return state
+
+    def may_be_quiet(self) -> bool:
+        """What a quiet sample needs of the supervisor's own state (see :meth:`quiet_bundle`;
+        a plan ends at the sample after which it holds)."""
+        return self._may_be_quiet()
+
+    def take_planned(self, bundle: SupervisorQuiet, snapshot: dict[str, Any] | None) -> None:
+        """Take the state after the last planned sample the compiled loop took: the plan's
+        ``snapshot`` after it (:meth:`plan_snapshot`; None: none was taken) and what the
+        compiled samples changed in ``bundle`` (:meth:`planned_bundle`: the load filter, the
+        pressure timer, the guard's time and legs)."""
+        s = bundle.scalars
+        self._time_before = float(s[Q_TIME_BEFORE])
+        if snapshot is None or s[Q_TAKEN] == 0.0:
+            return
+        for key, value in snapshot.items():
+            if key not in _PLANT_KEYS:
+                setattr(self, key, value)
+        self._load_filtered = float(s[Q_LOAD_FILTERED])
+        baseline = float(s[Q_LOAD_BASELINE])
+        self._load_baseline = None if math.isnan(baseline) else baseline
+        since = float(s[Q_PRESSURE_SINCE])
+        self._pressure_since = None if math.isnan(since) else since
+        self._pressure_reported = bool(s[Q_PRESSURE_REPORTED] != 0.0)
+        s[Q_TAKEN] = 0.0
+
     def _park(self, t: float, which: str, reason: str) -> None:
         if self.mode == PARK:
             return
@@ -489,12 +588,7 @@ class Supervisor:
         p = self.params
         lengths = np.asarray(measurement.leg_lengths, dtype=float)
         # pressure health
-        supply = measurement.supply_pressure
-        if math.isfinite(supply) and supply < p.supply_low * self.supply_nominal:
-            if self.mode != PARK:
-                detail = f"supply {supply / 1e6:.2f} MPa < {p.supply_low:g} x nominal"
-                self._event(t, "supply_pressure_low", detail)
-            self._park(t, "low", "supply pressure lost")
+        self._supply_check(t, measurement.supply_pressure)
         pressures = np.asarray(measurement.chamber_pressures, dtype=float)
         at_limit, load = pressure_check(pressures, self.relief, self.cavitation, self._a1, self._a2)
         if at_limit:
@@ -548,6 +642,15 @@ class Supervisor:
         out = self._compose(t, reference, dt)
         self._last_time = t
         return out
+
+    def _supply_check(self, t: float, supply: float) -> None:
+        """The measured ``supply`` [Pa] below ``supply_low`` times nominal: park (low pose)."""
+        p = self.params
+        if math.isfinite(supply) and supply < p.supply_low * self.supply_nominal:
+            if self.mode != PARK:
+                detail = f"supply {supply / 1e6:.2f} MPa < {p.supply_low:g} x nominal"
+                self._event(t, "supply_pressure_low", detail)
+            self._park(t, "low", "supply pressure lost")
 
     def _hold_at_measured(self, t: float, lengths: np.ndarray, reason: str) -> None:
         guess = self._last_pose if self._last_pose is not None else self.neutral
@@ -722,6 +825,15 @@ class Supervisor:
         for key, value in state.items():
             setattr(self, key, _pose_in(value))
         self.mode = Mode(self.mode)
+
+
+_PLANT_KEYS = frozenset((
+    "events", "_load_filtered", "_load_baseline", "_time_before", "_lengths_before",
+    "_guard_buffers", "_tracking_since", "_guarded", "_pressure_since", "_pressure_reported",
+))  # fmt: skip
+"""What a plan's snapshot does not give back (:meth:`Supervisor.take_planned`): the events
+(a planned sample has none), the state of the plant-dependent checks (the compiled samples'),
+the arrays the compiled loop updated in place."""
 
 
 def _pose_out(value):
