@@ -81,7 +81,8 @@ def test_the_output_row_layout_follows_the_series_table():
         # (against the general steps on the same estimator block: the per-sample estimator
         # of block_ahead=False sums in another order, see the bound test below)
         ("MRU and Kalman", {"sensor": _MRU}, None),
-        # the supervisor reduces and changes the reference: those samples are given back
+        # the supervisor reduces and changes the reference: its plan in the compiled loop
+        # (tests/simulation/test_compiled_supervisor.py), the sample it reports on given back
         ("supervisor reduced", {"ship_motion": _BEYOND}, "reference_beyond_stroke"),
         # a fault: its compiled twin in the compiled loop (more kinds in the test below)
         ("valve fault", {"faults": ({"type": "valve_stuck", "time": 0.5, "leg": 2},)},
@@ -98,10 +99,8 @@ def test_the_compiled_loop_equals_the_general_composition_bit_for_bit(case, chan
     assert (expected in kinds) if expected else not kinds, kinds
     steps = int(round(duration / fast.spec.step))
     assert full_sim.compiled_steps == 0
-    if case == "supervisor reduced":
-        assert 0 < fast_sim.compiled_steps < steps - 100  # samples given back, loop resumed
-    else:
-        assert fast_sim.compiled_steps >= steps - 2  # all but the first sample(s)
+    # all but the first sample(s) (and the reduced case's report of the sea beyond the stroke)
+    assert fast_sim.compiled_steps >= steps - (4 if case == "supervisor reduced" else 2)
     # the controller's state and its last sample's signals: the arrays the kernel updated
     fast_state, full_state = fast_sim.controller.get_state(), full_sim.controller.get_state()
     assert fast_state.keys() == full_state.keys()

@@ -52,8 +52,12 @@ def test_a_sample_the_end_stop_guard_cuts_is_given_back_and_retaken_bit_for_bit(
     assert guards, [event["kind"] for event in events]
     first_cut = int(round(guards[0]["time"] / spec.step))
     # every step before the cut in the compiled loop but the run's first sample (the
-    # supervisor has no history yet: the general path takes it)
-    assert first_cut - 2 <= fast_sim.compiled_steps <= first_cut + 1
+    # supervisor has no history yet: the general path takes it); from the cut, the general
+    # path while a leg is guarded (each sample may cut again or release it: 30 ms here), then
+    # the hold at the measured pose from the supervisor's plan in the compiled loop again
+    steps = int(round(spec.duration / spec.step))
+    assert fast_sim.compiled_steps >= steps - 40, fast_sim.compiled_steps
+    assert fast_sim.supervisor.mode == 2  # (hold)
 
 
 def test_a_controller_slower_than_the_step_runs_in_the_compiled_loop_bit_for_bit():

@@ -54,7 +54,7 @@ def _assert_same(fast_sim, fast, full_sim, full):
     [
         ("ideal sensor", {}, None),
         ("MRU and Kalman", {"sensor": _MRU}, None),
-        # the supervisor reduces and changes the reference: those samples are given back
+        # the supervisor reduces and changes the reference (from its plan)
         ("supervisor reduced", {"ship_motion": _BEYOND}, "reference_beyond_stroke"),
         ("valve fault", {"faults": ({"type": "valve_stuck", "time": 0.5, "leg": 2},)},
          "fault_injected"),
@@ -74,12 +74,10 @@ def test_the_pid_family_in_the_compiled_loop_equals_the_general_composition_bit_
     assert (expected in kinds) if expected else not kinds, kinds
     steps = int(round(duration / spec.step))
     assert full_sim.compiled_steps == 0
-    if case == "supervisor reduced":
-        assert 0 < fast_sim.compiled_steps < steps - 100  # samples given back, loop resumed
-    else:
-        # all but the first sample and, with the plain PID's lag, the 16 samples after the
-        # metrics' start (0.6 s) where the supervisor's quiet check hands them back
-        assert fast_sim.compiled_steps >= steps - 20, fast_sim.compiled_steps
+    # all but the first sample and, with the plain PID's lag, the 16 samples after the
+    # metrics' start (0.6 s) where the supervisor's quiet check hands them back (reduced: the
+    # supervisor's plan, tests/simulation/test_compiled_supervisor.py, but its report)
+    assert fast_sim.compiled_steps >= steps - 20, fast_sim.compiled_steps
 
 
 _HEAVE = {"type": "sine", "dof": "heave", "amplitude": 0.33, "frequency": 0.4}
