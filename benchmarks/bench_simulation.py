@@ -32,12 +32,16 @@ Cases (issue 18):
   freeze's 100th (a frozen one) until the sensor has been healthy for 1 s, then blends back to
   the moving reference: those 5.0 s of a 10 s run go one step at a time (the supervisor
   acts), the rest, the faults' other samples aside, in the compiled loop;
+* ``reduced`` (on demand): roll-sine beyond the workspace (0.3 rad at 0.25 Hz, the adaptive
+  robust controller, a perfect sensor): the supervisor reduces the compensation (``alpha`` < 1)
+  from the first sample the reference leaves the stroke margin to the end, its plan of the
+  reference computed ahead and the samples in the compiled loop;
 * ``pid`` and ``pid-ff`` (on demand): roll-sine with the paper's baselines (their compiled law,
   :mod:`controllers._pid_kernels`), which a campaign comparing controllers runs beside the
   adaptive robust one.
 
 Targets (issue 18): at most 1500 calls per simulated second on roll-sine, 1800 on head-sea
-(and on ``faults``, ``pid`` and ``pid-ff`` roll-sine's).
+(and on ``faults``, ``reduced``, ``pid`` and ``pid-ff`` roll-sine's).
 """
 
 from __future__ import annotations
@@ -61,7 +65,7 @@ from stewart_pin.runner import build_simulator  # noqa: E402
 from stewart_pin.simulation import paper_run_spec  # noqa: E402
 
 TARGETS = {"roll-sine": 1500.0, "head-sea": 1800.0, "faults": 1500.0, "sensor-faults": 1800.0,
-           "pid": 1500.0, "pid-ff": 1500.0}
+           "reduced": 1500.0, "pid": 1500.0, "pid-ff": 1500.0}
 DEFAULT_CASES = ("roll-sine", "head-sea")
 FAULTS = (
     {"type": "valve_drift", "time": 1.0, "leg": 2, "rate": 0.05, "limit": 0.2},
@@ -73,6 +77,8 @@ SENSOR_FAULTS = (
     {"type": "sensor_freeze", "time": 6.0, "duration": 0.2},
 )
 """The ``sensor-faults`` case's faults."""
+BEYOND = {"type": "sine", "dof": "roll", "amplitude": 0.3, "frequency": 0.25}
+"""The ``reduced`` case's sea: a roll beyond the workspace."""
 
 
 def case_spec(case: str, duration: float):
@@ -84,6 +90,8 @@ def case_spec(case: str, duration: float):
         spec = spec.replace(ship_motion=HEAD_SEA, sensor={"preset": "mru-high-grade"})
     if case == "faults":
         spec = spec.replace(faults=FAULTS)
+    if case == "reduced":
+        spec = spec.replace(ship_motion=BEYOND)
     if case == "sensor-faults":
         spec = spec.replace(ship_motion=HEAD_SEA, sensor={"preset": "mru-standard"},
                             faults=SENSOR_FAULTS)  # fmt: skip

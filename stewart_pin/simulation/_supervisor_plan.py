@@ -21,10 +21,11 @@ samples' load filter and guard memory). A plan ends before a sample on which the
 reports (an event: a mode change, a sensor fault, the supply lost...; that sample is not valid
 in the plan's arrays, so the general composition takes it and reports), before a sample it
 cannot plan (a sensor fault's reading of a perfect sensor: the injector reads it itself), after
-a sample from which the supervisor may be quiet again (the compiled call stops there, and the
-quiet checks take over), or after ``limit`` samples (a plan cut short by the plant is planned
-again from there: the plans grow while none is cut, so that a run of samples given back one
-after another costs a short plan each, not the block's rest).
+a sample from which the supervisor may be quiet again and the next reading is one the quiet
+checks take (the compiled call stops there, and they take over), or after ``limit`` samples
+(a plan cut short by the plant is planned again from there: the plans grow while none is cut,
+so that a run of samples given back one after another costs a short plan each, not the
+block's rest).
 """
 
 from __future__ import annotations
@@ -128,8 +129,9 @@ def plan_samples(
         snapshots[j] = copy.plan_snapshot()
         planned.append(j)
         mode_after.append(float(copy.mode))
-        if copy.may_be_quiet():  # (the quiet checks from the next sample on)
-            until = samples[i + 1] if i + 1 < len(samples) else n
+        following = samples[i + 1] if i + 1 < len(samples) else n
+        if copy.may_be_quiet() and (following == n or measured.valid[following]):
+            until = following  # (the quiet checks from the next sample on)
             break
     if not planned:
         return None

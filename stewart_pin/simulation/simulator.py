@@ -860,13 +860,18 @@ class Simulator:
         supervisor = self.supervisor
         quiet = supervisor.quiet_bundle() if supervisor is not None else _unsupervised_quiet()
         given = self._given_arrays()
-        if given is None or (quiet is None and not supervisor.plannable()):
+        # the supervisor's plan when it acts, or when a sensor fault acts on the next reading
+        # (computed ahead: the supervisor's full checks of it, from the plan)
+        planned = supervisor is not None and (
+            quiet is None or (len(samples) > 0 and not self._measured_block.valid[samples[0]])
+        )
+        if given is None or (planned and not supervisor.plannable()):
             return None  # (before the law's: a supervisor not in a state to plan from)
         law = self.controller.compiled_law(self.controller_period)
         if law is None:
             return None
         plan = None
-        if quiet is None:  # (the supervisor acts: its plan of the samples, ahead)
+        if planned:  # (its plan of the samples, ahead)
             plan = self._supervisor_plan(ahead, samples, start)
             if plan is None:
                 return None

@@ -486,13 +486,13 @@ class Supervisor:
     # ------------------------------------------------------------------ the compiled loop's plan
     def plannable(self) -> bool:
         """Whether the compiled loop may run this supervisor's samples from a plan
-        (:mod:`._supervisor_plan`): it is not quiet (:meth:`quiet_bundle` is None: a mode other
-        than normal, a blend, the sensor unhealthy, a reduced gain, a pressure timer), and
-        no tracking timer runs, no leg is guarded, a reading, a reference, a load filter and
-        a command are held."""
+        (:mod:`._supervisor_plan`; it does when the supervisor is not quiet, :meth:`quiet_bundle`
+        None: a mode other than normal, a blend, the sensor unhealthy, a reduced gain, a
+        pressure timer; or when a sensor fault acts on the next reading): no tracking timer
+        runs, no leg is guarded, a reading, a reference, a load filter and a command are
+        held."""
         return (
-            not self._may_be_quiet()
-            and not self._guarded
+            not self._guarded
             and self._lengths_before is not None
             and self._load_filtered is not None
             and self._last_pose is not None

@@ -56,6 +56,7 @@ def test_a_sample_the_end_stop_guard_cuts_is_given_back_and_retaken_bit_for_bit(
     # path while a leg is guarded (each sample may cut again or release it: 30 ms here), then
     # the hold at the measured pose from the supervisor's plan in the compiled loop again
     steps = int(round(spec.duration / spec.step))
+    assert first_cut < steps // 2  # (the hold is most of the run)
     assert fast_sim.compiled_steps >= steps - 40, fast_sim.compiled_steps
     assert fast_sim.supervisor.mode == 2  # (hold)
 
