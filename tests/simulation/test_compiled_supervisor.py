@@ -169,18 +169,25 @@ def test_a_hold_that_times_out_parks_in_the_compiled_loop():
     assert fast_sim.compiled_steps >= steps - 5, fast_sim.compiled_steps
 
 
-def test_a_supply_lost_parks_low_in_the_compiled_loop():
-    """A pump trip (0.9 s decay) takes the measured supply below 0.8 of nominal at 0.502 s:
-    the supervisor parks at the low pose; the supply (exogenous, computed per step ahead) is
-    checked by the plan, the chambers' bounds by the compiled samples (a pressure timer runs
-    and is reported at 1.324 s, through the general composition)."""
-    spec = _spec(2.0, faults=({"type": "pump_trip", "time": 0.3, "time_constant": 0.9},))
+def test_a_supply_lost_while_reducing_parks_low_in_the_compiled_loop():
+    """The sea beyond the workspace (reduced from 0.735 s) and a pump trip at 1 s (0.9 s
+    decay), which takes the measured supply below 0.8 of nominal at 1.202 s: the plan's supply
+    check (the supply is exogenous, computed per step ahead; a sample measures its step's
+    before) parks the platform low, reported on that sample. The park then touches the
+    chambers' bounds (their timer, run by the compiled samples, reported at 1.705 s) and the
+    guard cuts legs (a guarded leg keeps its samples in the general composition until it is
+    released)."""
+    spec = _spec(2.5, ship_motion=_BEYOND,
+                 faults=({"type": "pump_trip", "time": 1.0, "time_constant": 0.9},))
     fast_sim, fast = _runs(spec)
-    assert _kinds(fast) == ["fault_injected", "supply_pressure_low", "mode_change",
-                            "chamber_pressure_limit"]  # fmt: skip
+    lost = [event for event in fast.events if event["kind"] == "supply_pressure_low"]
+    assert [event["time"] for event in lost] == [1.202]
+    details = [event["detail"] for event in fast.events if event["kind"] == "mode_change"]
+    assert details == ["normal -> reduced: sea beyond the workspace",
+                       "reduced -> park: supply pressure lost"]  # fmt: skip
+    assert "chamber_pressure_limit" in _kinds(fast)
     assert fast_sim.supervisor.mode == 3
-    steps = int(round(spec.duration / spec.step))
-    assert fast_sim.compiled_steps >= steps - 5, fast_sim.compiled_steps
+    assert fast_sim.compiled_steps >= 1300, fast_sim.compiled_steps
 
 
 def test_a_plan_cut_short_by_the_plant_gives_its_sample_back_and_plans_again():
