@@ -73,7 +73,8 @@ def sample_inputs(loop, j, t, dt, supply):
 def sample_command(loop, j, t, u_sat, output, lengths, filtered, baseline):
     """The law's saturated command ``u_sat`` [mA] of sample ``j`` through the command faults
     and the end-stop guard to the valves: returns False, with nothing of the supervisor, the
-    plant or ``output`` changed, when the guard would cut a leg (the law then restores its
+    plant or ``output`` changed, when the guard would report (cut a leg not guarded yet; a
+    guarded leg's command is cut silently, as by the supervisor) (the law then restores its
     state and the general composition takes the sample); else the supervisor's quiet updates
     (``filtered``, ``baseline``: :func:`sample_inputs`'), ``output`` (the controller's held
     command) <- ``u_sat``, the valves' currents after the valve faults, and the sample's
@@ -83,11 +84,11 @@ def sample_command(loop, j, t, u_sat, output, lengths, filtered, baseline):
     faults = loop.faults
     sent = faults.sent
     command_faults(faults.command, t, u_sat, sent)
-    if pc.supervised and guard_cuts(sq, lengths, sent, t) > 0:
+    if pc.supervised and guard_cuts(sq, lengths, sent, t):
         return False
     quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j,
                  m.supervision[j] == SUPERVISION_QUIET)
-    guard_commit(sq, lengths, t)
+    guard_commit(sq, lengths, t, sent)  # (a guarded leg's command cut, silently)
     for i in range(6):
         output[i] = u_sat[i]
         plant.u_valve[i] = sent[i]

@@ -176,6 +176,7 @@ class SupervisorQuiet(NamedTuple):
     margin_low: FloatArray1
     margin_high: FloatArray1
     cut: BoolArray1
+    guarded: BoolArray1  # (6,) the legs the guard has cut and not released yet
     scalars: FloatArray1  # Q_* entries (the load baseline NaN: none yet)
     relief: float  # [Pa]
     cavitation: float  # [Pa]
@@ -279,18 +280,42 @@ def quiet_commit(sq, filtered, baseline, reference_legs, t, sample, quiet):
 
 @njit(cache=True, inline="always")
 def guard_cuts(sq, lengths, u, t):
-    """How many legs :meth:`.Supervisor.command`'s end-stop guard would cut (nothing of the
-    supervisor's state updated; the caller made sure no leg is guarded)."""
+    """Whether :meth:`.Supervisor.command`'s end-stop guard would report on this sample: a
+    leg it cuts that is not guarded already (a guarded leg is released first when it is 5 mm
+    out of the guard zone, as there). The guard's work arrays are written, nothing of the
+    supervisor's state (see :func:`guard_commit`)."""
     elapsed = t - sq.scalars[Q_TIME_BEFORE]
-    return guard_check(
+    count = guard_check(
         lengths, sq.lengths_before, elapsed, u, sq.length_min, sq.length_max, sq.guard_margin,
         sq.guard_time, sq.speed, sq.margin_low, sq.margin_high, sq.cut,
     )  # fmt: skip
+    if count == 0:
+        return False
+    for k in range(lengths.shape[0]):
+        if sq.cut[k] and not (sq.guarded[k] and not _released(sq, lengths, k)):
+            return True
+    return False
 
 
 @njit(cache=True, inline="always")
-def guard_commit(sq, lengths, t):
-    """What :meth:`.Supervisor.command` updates when it cuts nothing."""
+def _released(sq, lengths, k):
+    """Whether guarded leg ``k`` is 5 mm out of the guard zone (the margins of this
+    sample's :func:`guard_check`)."""
+    return (sq.length_min + sq.margin_low[k] + 0.005 < lengths[k]
+            < sq.length_max - sq.margin_high[k] - 0.005)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def guard_commit(sq, lengths, t, u):
+    """What :meth:`.Supervisor.command` updates when it reports nothing (after
+    :func:`guard_cuts`): the guarded legs released, the command ``u`` of those still guarded
+    that it cuts set to zero (in place), the legs and time of this command kept."""
+    for k in range(lengths.shape[0]):
+        if sq.guarded[k]:
+            if _released(sq, lengths, k):
+                sq.guarded[k] = False
+            elif sq.cut[k]:
+                u[k] = 0.0
     for i in range(lengths.shape[0]):
         sq.lengths_before[i] = lengths[i]
     sq.scalars[Q_TIME_BEFORE] = t

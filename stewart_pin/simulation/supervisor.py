@@ -452,9 +452,11 @@ class Supervisor:
         scalars[Q_PRESSURE_SINCE] = math.nan if since is None else since
         scalars[Q_PRESSURE_REPORTED] = float(self._pressure_reported)
         speed, margin_low, margin_high, cut = self._guard_buffers
+        guarded = np.zeros(6, dtype=bool)
+        guarded[sorted(self._guarded)] = True
         return SupervisorQuiet(
             self._previous_values, self._spare_values, self._last_legs, self._tracking_since,
-            self._lengths_before, speed, margin_low, margin_high, cut, scalars,
+            self._lengths_before, speed, margin_low, margin_high, cut, guarded, scalars,
             float(self.relief), float(self.cavitation), float(self._a1), float(self._a2),
             float(p.tracking_limit), float(self._lo_ref), float(self._hi_ref),
             float(p.load_change), float(self.stale_time),
@@ -488,12 +490,10 @@ class Supervisor:
         """Whether the compiled loop may run this supervisor's samples from a plan
         (:mod:`._supervisor_plan`; it does when the supervisor is not quiet, :meth:`quiet_bundle`
         None: a mode other than normal, a blend, the sensor unhealthy, a reduced gain, a
-        pressure timer; or when a sensor fault acts on the next reading): no tracking timer
-        runs, no leg is guarded, a reading, a reference, a load filter and a command are
-        held."""
+        pressure timer, a guarded leg; or when a sensor fault acts on the next reading): no
+        tracking timer runs, a reading, a reference, a load filter and a command are held."""
         return (
-            not self._guarded
-            and self._lengths_before is not None
+            self._lengths_before is not None
             and self._load_filtered is not None
             and self._last_pose is not None
             and self._previous_values is not None
@@ -503,7 +503,8 @@ class Supervisor:
     def planned_bundle(self) -> SupervisorQuiet:
         """The arrays the compiled loop's planned samples read and update (those of
         :meth:`quiet_bundle`, which the planned samples use for the plant-dependent checks
-        only: the pressure bounds, the load filter, the tracking check and the guard); call
+        only: the pressure timer, the load filter, the tracking check and the guard, which
+        cuts a guarded leg's command and releases it as :meth:`command` does); call
         :meth:`take_planned` before anything else reads or changes the supervisor."""
         self._last_legs = np.array(self._last_legs, dtype=float)
         return self._bundle()
@@ -548,17 +549,18 @@ class Supervisor:
         return state
 
     def may_be_quiet(self) -> bool:
-        """What a quiet sample needs of the supervisor's own state (see :meth:`quiet_bundle`;
-        a plan ends at the sample after which it holds)."""
-        return self._may_be_quiet()
+        """What a quiet sample needs of the supervisor's own state, no leg guarded (see
+        :meth:`quiet_bundle`; a plan ends at the sample after which it holds)."""
+        return self._may_be_quiet() and not self._guarded
 
     def take_planned(self, bundle: SupervisorQuiet, snapshot: dict[str, Any] | None) -> None:
         """Take the state after the last planned sample the compiled loop took: the plan's
         ``snapshot`` after it (:meth:`plan_snapshot`; None: none was taken) and what the
         compiled samples changed in ``bundle`` (:meth:`planned_bundle`: the load filter, the
-        pressure timer, the guard's time and legs)."""
+        pressure timer, the guard's time and legs, the guarded legs released)."""
         s = bundle.scalars
         self._time_before = float(s[Q_TIME_BEFORE])
+        self._guarded = {int(leg) for leg in np.flatnonzero(bundle.guarded)}
         if snapshot is None or s[Q_TAKEN] == 0.0:
             return
         for key, value in snapshot.items():

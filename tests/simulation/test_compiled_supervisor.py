@@ -1,5 +1,6 @@
-"""The supervisor that acts, in the compiled loop (its plan, :mod:`stewart_pin.simulation._supervisor_plan`)
-against the general composition one sample at a time (``Simulator(block_ahead=False)``).
+"""The supervisor that acts, in the compiled loop (its plan,
+:mod:`stewart_pin.simulation._supervisor_plan`) against the general composition one sample at a
+time (``Simulator(block_ahead=False)``).
 
 While the supervisor reduces, holds, parks or blends, what it does to the reference depends
 on the plant only through its pressure, load, tracking and guard checks; the rest is planned
