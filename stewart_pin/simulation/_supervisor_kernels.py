@@ -171,6 +171,7 @@ class SupervisorQuiet(NamedTuple):
     spare: FloatArray1  # (24,) the other buffer
     last_legs: FloatArray1  # the last reference's leg lengths [m]
     tracking_since: FloatArray1  # tracking timers (NaN: none runs)
+    tracking_next: FloatArray1  # a planned sample's timers, taken with the sample
     lengths_before: FloatArray1  # the legs at the last command [m]
     speed: FloatArray1  # the guard's work arrays (guard_check)
     margin_low: FloatArray1
@@ -183,6 +184,7 @@ class SupervisorQuiet(NamedTuple):
     area_1: float  # [m^2]
     area_2: float  # [m^2]
     tracking_limit: float  # [m]
+    tracking_time: float  # [s]
     reference_low: float  # the stroke margin's ends [m]
     reference_high: float
     load_change: float  # relative
@@ -236,8 +238,8 @@ def planned_sample_check(sq, t, pressures, lengths, dt, tracked):
     reading, supply check and composed reference are the plan's, :mod:`._supervisor_plan`):
     no chamber at a pressure bound for ``pressure_limit_time`` unreported (the pressure
     timer's next value into ``Q_PRESSURE_NEXT``), no load change to report and, when
-    ``tracked`` (the sample is one on which the supervisor makes its tracking check), no leg
-    beyond the tracking limit from the last reference. Returns ``(quiet, filtered load, load
+    ``tracked`` (the sample is one on which the supervisor makes its tracking check), no
+    tracking timer run out (:func:`_tracking_timers`). Returns ``(quiet, filtered load, load
     baseline)``; nothing of the state is updated (see :func:`quiet_commit`)."""
     at_limit, load = pressure_check(pressures, sq.relief, sq.cavitation, sq.area_1, sq.area_2)
     since = math.nan
@@ -248,16 +250,38 @@ def planned_sample_check(sq, t, pressures, lengths, dt, tracked):
         if sq.scalars[Q_PRESSURE_REPORTED] == 0.0 and t - since >= sq.pressure_limit_time:
             return False, 0.0, 0.0
     sq.scalars[Q_PRESSURE_NEXT] = since
-    if tracked and tracking_check(lengths, sq.last_legs, sq.tracking_limit, sq.tracking_since):
+    if not _tracking_timers(sq, t, lengths, tracked):
         return False, 0.0, 0.0
     return _load_step(sq, t, load, dt)
+
+
+@njit(cache=True, inline="always")
+def _tracking_timers(sq, t, lengths, tracked):
+    """:meth:`.Supervisor.reference`'s tracking check on a planned sample: when ``tracked``,
+    each leg beyond the tracking limit from the last reference starts its timer (or keeps it
+    running), the others stop theirs, into ``sq.tracking_next``; False when a timer has run
+    ``tracking_time`` (the report is the general composition's). Not ``tracked``: the timers
+    as they are."""
+    for k in range(lengths.shape[0]):
+        since = sq.tracking_since[k]
+        if tracked:
+            if abs(lengths[k] - sq.last_legs[k]) > sq.tracking_limit:
+                if math.isnan(since):
+                    since = t
+                if t - since >= sq.tracking_time:
+                    return False
+            else:
+                since = math.nan
+        sq.tracking_next[k] = since
+    return True
 
 
 @njit(cache=True, inline="always")
 def quiet_commit(sq, filtered, baseline, reference_legs, t, sample, quiet):
     """What :meth:`.Supervisor.quiet_sample` updates on a ``quiet`` sample (the two reading
     buffers swapped by value), and on a planned one (not ``quiet``: its readings are the
-    plan's; the pressure timer the sample's, :func:`planned_sample_check`); ``sample``: its
+    plan's; the pressure and tracking timers the sample's, :func:`planned_sample_check`);
+    ``sample``: its
     index in the block, for the sync."""
     if quiet:
         for i in range(sq.previous.shape[0]):
@@ -269,6 +293,8 @@ def quiet_commit(sq, filtered, baseline, reference_legs, t, sample, quiet):
         sq.scalars[Q_PRESSURE_SINCE] = since
         if math.isnan(since):
             sq.scalars[Q_PRESSURE_REPORTED] = 0.0
+        for i in range(sq.tracking_since.shape[0]):
+            sq.tracking_since[i] = sq.tracking_next[i]
     for i in range(sq.last_legs.shape[0]):
         sq.last_legs[i] = reference_legs[i]
     sq.scalars[Q_LOAD_FILTERED] = filtered

@@ -1876,9 +1876,9 @@ def _unsupervised_quiet() -> SupervisorQuiet:
     scalars = np.zeros(Q_SIZE)
     scalars[Q_LAST_SAMPLE] = -1.0
     return SupervisorQuiet(
-        np.zeros(24), np.zeros(24), six, np.full(6, math.nan), six.copy(), six.copy(),
-        six.copy(), six.copy(), np.zeros(6, dtype=bool), np.zeros(6, dtype=bool), scalars,
-        *(0.0,) * 15,
+        np.zeros(24), np.zeros(24), six, np.full(6, math.nan), np.full(6, math.nan),
+        six.copy(), six.copy(), six.copy(), six.copy(), np.zeros(6, dtype=bool),
+        np.zeros(6, dtype=bool), scalars, *(0.0,) * 16,
     )  # fmt: skip
 
 

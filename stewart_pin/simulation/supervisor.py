@@ -425,14 +425,10 @@ class Supervisor:
         """The state the compiled loop's quiet samples read and update, as arrays
         (:class:`~._supervisor_kernels.SupervisorQuiet`), when the supervisor is in the state
         :meth:`quiet_sample` requires (normal mode, no blend, the sensor healthy, a reading, a
-        reference and a load filter held, no pressure timer, no leg guarded, a command
-        before); else None. The arrays are the supervisor's own: call :meth:`quiet_sync` before
-        anything else reads or changes it."""
-        if (
-            not self._may_be_quiet()
-            or self._guarded
-            or self._lengths_before is None
-        ):
+        reference and a load filter held, no pressure or tracking timer, no leg guarded, a
+        command before); else None. The arrays are the supervisor's own: call
+        :meth:`quiet_sync` before anything else reads or changes it."""
+        if not self.may_be_quiet() or self._lengths_before is None:
             return None
         return self._bundle()
 
@@ -454,11 +450,14 @@ class Supervisor:
         speed, margin_low, margin_high, cut = self._guard_buffers
         guarded = np.zeros(6, dtype=bool)
         guarded[sorted(self._guarded)] = True
+        # (owned: a restored state's timers may be a read-only or shared array)
+        self._tracking_since = np.array(self._tracking_since, dtype=float)
         return SupervisorQuiet(
             self._previous_values, self._spare_values, self._last_legs, self._tracking_since,
-            self._lengths_before, speed, margin_low, margin_high, cut, guarded, scalars,
-            float(self.relief), float(self.cavitation), float(self._a1), float(self._a2),
-            float(p.tracking_limit), float(self._lo_ref), float(self._hi_ref),
+            self._tracking_since.copy(), self._lengths_before, speed, margin_low, margin_high,
+            cut, guarded, scalars, float(self.relief), float(self.cavitation), float(self._a1),
+            float(self._a2), float(p.tracking_limit), float(p.tracking_time),
+            float(self._lo_ref), float(self._hi_ref),
             float(p.load_change), float(self.stale_time),
             float(p.supply_low * self.supply_nominal), float(p.pressure_limit_time),
             float(self.lmin), float(self.lmax),
@@ -490,20 +489,19 @@ class Supervisor:
         """Whether the compiled loop may run this supervisor's samples from a plan
         (:mod:`._supervisor_plan`; it does when the supervisor is not quiet, :meth:`quiet_bundle`
         None: a mode other than normal, a blend, the sensor unhealthy, a reduced gain, a
-        pressure timer, a guarded leg; or when a sensor fault acts on the next reading): no
-        tracking timer runs, a reading, a reference, a load filter and a command are held."""
+        pressure timer, a guarded leg; or when a sensor fault acts on the next reading): a
+        reading, a reference, a load filter and a command are held."""
         return (
             self._lengths_before is not None
             and self._load_filtered is not None
             and self._last_pose is not None
             and self._previous_values is not None
-            and bool(np.isnan(self._tracking_since).all())
         )
 
     def planned_bundle(self) -> SupervisorQuiet:
         """The arrays the compiled loop's planned samples read and update (those of
         :meth:`quiet_bundle`, which the planned samples use for the plant-dependent checks
-        only: the pressure timer, the load filter, the tracking check and the guard, which
+        only: the pressure timer, the load filter, the tracking timers and the guard, which
         cuts a guarded leg's command and releases it as :meth:`command` does); call
         :meth:`take_planned` before anything else reads or changes the supervisor."""
         self._last_legs = np.array(self._last_legs, dtype=float)
@@ -549,15 +547,19 @@ class Supervisor:
         return state
 
     def may_be_quiet(self) -> bool:
-        """What a quiet sample needs of the supervisor's own state, no leg guarded (see
-        :meth:`quiet_bundle`; a plan ends at the sample after which it holds)."""
-        return self._may_be_quiet() and not self._guarded
+        """What a quiet sample needs of the supervisor's own state, no leg guarded and no
+        tracking timer running (see :meth:`quiet_bundle`; a plan ends at the sample after
+        which it holds)."""
+        return (
+            self._may_be_quiet() and not self._guarded
+            and bool(np.isnan(self._tracking_since).all())
+        )  # fmt: skip
 
     def take_planned(self, bundle: SupervisorQuiet, snapshot: dict[str, Any] | None) -> None:
         """Take the state after the last planned sample the compiled loop took: the plan's
         ``snapshot`` after it (:meth:`plan_snapshot`; None: none was taken) and what the
         compiled samples changed in ``bundle`` (:meth:`planned_bundle`: the load filter, the
-        pressure timer, the guard's time and legs, the guarded legs released)."""
+        pressure and tracking timers, the guard's time and legs, the guarded legs released)."""
         s = bundle.scalars
         self._time_before = float(s[Q_TIME_BEFORE])
         self._guarded = {int(leg) for leg in np.flatnonzero(bundle.guarded)}

@@ -176,8 +176,8 @@ def test_a_supply_lost_while_reducing_parks_low_in_the_compiled_loop():
     check (the supply is exogenous, computed per step ahead; a sample measures its step's
     before) parks the platform low, reported on that sample. The park then touches the
     chambers' bounds (their timer, run by the compiled samples, reported at 1.705 s) and the
-    guard cuts legs (a guarded leg keeps its samples in the general composition until it is
-    released)."""
+    guard cuts legs (reported through the general composition; a guarded leg's later cuts
+    and its release are the compiled samples')."""
     spec = _spec(2.5, ship_motion=_BEYOND,
                  faults=({"type": "pump_trip", "time": 1.0, "time_constant": 0.9},))
     fast_sim, fast = _runs(spec)
@@ -188,16 +188,18 @@ def test_a_supply_lost_while_reducing_parks_low_in_the_compiled_loop():
                        "reduced -> park: supply pressure lost"]  # fmt: skip
     assert "chamber_pressure_limit" in _kinds(fast)
     assert fast_sim.supervisor.mode == 3
-    assert fast_sim.compiled_steps >= 1300, fast_sim.compiled_steps
+    assert fast_sim.compiled_steps >= int(round(spec.duration / spec.step)) - 15
 
 
 def test_a_plan_cut_short_by_the_plant_gives_its_sample_back_and_plans_again():
     """Reduced from 0.735 s, then a spool stuck at zero on leg 2 (1.2 s): the leg falls
     behind, and at 2.089 s the compiled samples' tracking check finds it beyond the limit
-    for 0.2 s, in the middle of a plan. That sample and those of the running timer go back
-    to the general composition (which reports it and holds at the measured pose); the hold
-    is planned again, cut by the next tracking error (park), and the park by the guard's and
-    the pressure timer's samples. Bit for bit through all of it, most steps compiled."""
+    for 0.2 s, in the middle of a plan (the compiled samples ran its timer). That sample goes
+    back to the general composition, which reports it and holds at the measured pose; the
+    hold is planned again and cut by the next tracking error (park), the park by the
+    chambers' bound reported and the guard's cuts (the guarded leg's later cuts and its
+    release are the compiled samples'). Bit for bit through all of it; the samples reported
+    on, and no other, go through the general composition."""
     spec = _spec(3.0, ship_motion=_BEYOND,
                  faults=({"type": "valve_stuck", "time": 1.2, "leg": 2, "current": 0.0},))
     fast_sim, fast = _runs(spec)
@@ -207,9 +209,7 @@ def test_a_plan_cut_short_by_the_plant_gives_its_sample_back_and_plans_again():
                        "hold -> park: tracking error on leg 4 while holding"]  # fmt: skip
     kinds = _kinds(fast)
     assert "end_stop_guard" in kinds and "chamber_pressure_limit" in kinds, kinds
-    # (the timers' samples, 200 ms before each tracking error, and the guarded legs' go
-    # through the general composition)
-    assert fast_sim.compiled_steps >= 2300, fast_sim.compiled_steps
+    assert fast_sim.compiled_steps >= int(round(spec.duration / spec.step)) - 10
 
 
 def test_a_run_resumed_inside_a_planned_block_equals_the_whole_run(tmp_path):
