@@ -48,7 +48,8 @@ sensor fault acts on is marked not valid and goes through the general compositio
 estimate computed ahead (the supervisor's full checks, not its one-check path). A sample
 on which the supervisor has nothing to do goes through its one-check path
 (:meth:`.Supervisor.quiet_sample`,
-which also refuses a stale stamp). Tests run each case with ``block_ahead`` and without (one
+which also refuses a stale stamp); while it acts, in the compiled loop, through its plan
+(below). Tests run each case with ``block_ahead`` and without (one
 sample at a time through the general composition) and find the series and events equal, bit for
 bit on the ideal, supervisor-reduced and perfect-sensor-fault cases; with the estimator computed
 ahead (sensor, sensor and supervisor-reduced, a valve fault, each sensor fault) its block is
@@ -61,7 +62,13 @@ The compiled loop (README, "The compiled loop"): with a controller that offers a
 between two of the plant's Pinocchio passes run in one compiled call (:meth:`_block_compiled`:
 the measurement, the supervisor's quiet checks, the law, the command faults, the guard, the
 valve faults, the RK4 step with the step's supply pressure, the output rows); a sample it
-gives back goes through :meth:`_general_step`, the one-step-at-a-time composition. With faults
+gives back goes through :meth:`_general_step`, the one-step-at-a-time composition. The
+supervisor that acts (reduced, hold, park, a blend, the sensor unhealthy or a sensor fault's
+reading ahead) runs from a plan (:mod:`._supervisor_plan`, :meth:`_supervisor_plan`): its
+reading checks, supply check and composed references computed ahead on a copy of it, the
+law's terms ahead at those references (a block input set per plan), its plant-dependent checks
+(pressure and tracking timers, load filter, guard) in the compiled samples, a sample it
+reports on given back, its state after the last sample taken back from the plan. With faults
 (:mod:`.faults.compiled`): the command and valve faults run as their compiled twins from small
 tables, a pump trip's supply pressure is computed per step ahead, a sensor fault's readings
 with the block's (above); a sample a sensor fault acts on, a load shift's step (the model is
@@ -70,9 +77,10 @@ sample is not valid ahead: :meth:`_invalid_sample_from`); a controller sample th
 fault's injection or clearance ends a compiled call, whose events are logged after it (so
 they keep their order). Without a supervisor the compiled samples skip its checks. Not in it:
 the legs locked, a fault type without a compiled twin (a plugin's), a plugin sensor fault
-whose reading is not a ship state (the block's readings are then not computed ahead), the
-steps while the supervisor acts. ``tests/simulation/test_compiled_loop.py`` and
-``test_compiled_sensor_faults.py`` check it against ``block_ahead=False``.
+whose reading is not a ship state (the block's readings are then not computed ahead), a
+perfect sensor's samples a sensor fault acts on, the samples the supervisor reports on.
+``tests/simulation/test_compiled_loop.py``, ``test_compiled_sensor_faults.py`` and
+``test_compiled_supervisor.py`` check it against ``block_ahead=False``.
 
 One controller sample, with faults (:mod:`.faults`) and the supervisor (:mod:`.supervisor`):
 sensor reading (sensor faults) -> supervisor's sensor check -> measurement -> reference (Eq. 14)
@@ -347,7 +355,8 @@ class Simulator:
         block_ahead: Compute what is exogenous to the plant a block ahead (the sensor's
             readings, the estimator's estimates and their references, for the controller
             samples of each block of ``2000`` steps) and let a sample on which the supervisor
-            has nothing to do through its one-check path (:meth:`.Supervisor.quiet_sample`).
+            has nothing to do through its one-check path (:meth:`.Supervisor.quiet_sample`);
+            with a compiled law, the compiled loop, the supervisor that acts from its plan.
             False: one sample at a time through the general composition (the reference the
             tests compare the fast path against; the results are the same, bit for bit).
         blas_threads: The threads the BLAS and OpenMP pools (NumPy's OpenBLAS, MKL) may use

@@ -53,6 +53,14 @@ Detection (defaults in :class:`SupervisorParams`):
 
 Each detection and each mode change is an event ``{"time", "kind", "detail", ...}`` (the
 simulator writes them to ``events.json``).
+
+In the simulator's compiled loop a quiet sample (normal mode, nothing to report) is one
+compiled check (:meth:`Supervisor.quiet_bundle`); while the supervisor acts, its samples run
+from a plan (:mod:`._supervisor_plan`): what does not depend on the plant (:meth:`reading`,
+the supply check, the composed reference) computed ahead on a copy
+(:meth:`Supervisor.planned_sample`), the pressure and tracking timers, the load filter and
+the guard in the compiled samples, and a sample on which it would report given back to
+:meth:`reading`, :meth:`reference` and :meth:`command` here.
 """
 
 from __future__ import annotations
