@@ -82,6 +82,8 @@ def plan_samples(
     first sample cannot be planned.
 
     Args:
+        supervisor: The :class:`.Supervisor` (its state read, not changed).
+        samples: The block's controller samples left (step indices, in order).
         times: The block's step times [s].
         sample_input: ``sample_input(j) -> (reading, reference_of)`` for the sample at step
             ``j``: the reading the supervisor checks and ``reference_of(ship, needed)``, the
@@ -92,6 +94,7 @@ def plan_samples(
         measured: The block's measured ship states (:class:`~._step.MeasuredShip`; the plan's
             arrays start as copies, the planned rows overwritten).
         references: Their references (the arrays of :class:`~._step.ReferenceArrays`).
+        limit: The most samples the plan takes.
     """
     copy = supervisor.plan_copy()
     n = len(times)
