@@ -6,7 +6,9 @@ A law's interval kernel (:class:`controllers.base.CompiledLaw`, e.g.
 :meth:`.Simulator._control` and :meth:`.Simulator._command` do, on arrays:
 
 1. :func:`sample_inputs`: the leg sensors' measurement and, with a supervisor, its quiet
-   checks of the sample (nothing updated yet);
+   checks of the sample, or on a planned sample (the supervisor acting: its reading, supply
+   check and reference computed ahead, :mod:`._supervisor_plan`) its plant-dependent checks
+   (nothing updated yet);
 2. the law's own sample, its command into an array of its state;
 3. :func:`sample_command`: the command faults, the supervisor's end-stop guard, then the
    supervisor's and the valves' updates (after the valve faults) and the reference the
@@ -22,7 +24,15 @@ from __future__ import annotations
 from numba import njit
 
 from ._step import measurement_arrays, take_given
-from ._supervisor_kernels import guard_commit, guard_cuts, quiet_commit, quiet_sample_check
+from ._supervisor_kernels import (
+    SUPERVISION_PLANNED_TRACKED,
+    SUPERVISION_QUIET,
+    guard_commit,
+    guard_cuts,
+    planned_sample_check,
+    quiet_commit,
+    quiet_sample_check,
+)
 from .faults._command_kernels import command_faults
 from .faults._valve_kernels import valve_faults
 
@@ -44,10 +54,16 @@ def sample_inputs(loop, j, t, dt, supply):
         return False, lengths, pressures, 0.0, 0.0
     filtered = baseline = 0.0
     if pc.supervised:
-        quiet, filtered, baseline = quiet_sample_check(
-            sq, t, m.rotation[j], m.position[j], m.twist[j], m.acceleration[j], m.stamp[j],
-            pressures, lengths, r.leg_lengths[j], dt, supply,
-        )  # fmt: skip
+        supervision = m.supervision[j]
+        if supervision == SUPERVISION_QUIET:
+            quiet, filtered, baseline = quiet_sample_check(
+                sq, t, m.rotation[j], m.position[j], m.twist[j], m.acceleration[j], m.stamp[j],
+                pressures, lengths, r.leg_lengths[j], dt, supply,
+            )  # fmt: skip
+        else:  # (the reading, the supply and the reference: the plan's)
+            quiet, filtered, baseline = planned_sample_check(
+                sq, t, pressures, lengths, dt, supervision == SUPERVISION_PLANNED_TRACKED
+            )
         if not quiet:
             return False, lengths, pressures, 0.0, 0.0
     return True, lengths, pressures, filtered, baseline
@@ -57,7 +73,8 @@ def sample_inputs(loop, j, t, dt, supply):
 def sample_command(loop, j, t, u_sat, output, lengths, filtered, baseline):
     """The law's saturated command ``u_sat`` [mA] of sample ``j`` through the command faults
     and the end-stop guard to the valves: returns False, with nothing of the supervisor, the
-    plant or ``output`` changed, when the guard would cut a leg (the law then restores its
+    plant or ``output`` changed, when the guard would report (cut a leg not guarded yet; a
+    guarded leg's command is cut silently, as by the supervisor) (the law then restores its
     state and the general composition takes the sample); else the supervisor's quiet updates
     (``filtered``, ``baseline``: :func:`sample_inputs`'), ``output`` (the controller's held
     command) <- ``u_sat``, the valves' currents after the valve faults, and the sample's
@@ -67,10 +84,11 @@ def sample_command(loop, j, t, u_sat, output, lengths, filtered, baseline):
     faults = loop.faults
     sent = faults.sent
     command_faults(faults.command, t, u_sat, sent)
-    if pc.supervised and guard_cuts(sq, lengths, sent, t) > 0:
+    if pc.supervised and guard_cuts(sq, lengths, sent, t):
         return False
-    quiet_commit(sq, filtered, baseline, lengths, r.leg_lengths[j], t, j)
-    guard_commit(sq, lengths, t)
+    quiet_commit(sq, filtered, baseline, r.leg_lengths[j], t, j,
+                 m.supervision[j] == SUPERVISION_QUIET)
+    guard_commit(sq, lengths, t, sent)  # (a guarded leg's command cut, silently)
     for i in range(6):
         output[i] = u_sat[i]
         plant.u_valve[i] = sent[i]

@@ -23,14 +23,17 @@ __all__ = [
     "Q_MOVED",
     "Q_PRESSURE_REPORTED",
     "Q_PRESSURE_SINCE",
-    "Q_UNCHANGED_SINCE",
     "Q_SIZE",
     "Q_TAKEN",
     "Q_TIME_BEFORE",
+    "Q_UNCHANGED_SINCE",
     "guard_cuts",
+    "SUPERVISION_PLANNED",
+    "SUPERVISION_PLANNED_TRACKED",
+    "SUPERVISION_QUIET",
     "SupervisorQuiet",
+    "planned_sample_check",
     "guard_check",
-    "limit_may_be_quiet",
     "guard_commit",
     "quiet_commit",
     "quiet_sample_check",
@@ -38,7 +41,6 @@ __all__ = [
     "quiet_checks",
     "reading_values",
     "tracking_check",
-    "tracking_timers",
     "unchanged_may_be_quiet",
     "within",
 ]
@@ -97,44 +99,6 @@ def tracking_check(lengths, last_legs, limit, tracking_since):
 
 
 @njit(cache=True)
-def limit_may_be_quiet(t, since, reported, limit_time):
-    """Whether a chamber at a pressure bound at ``t`` [s] is not reported by
-    :meth:`.Supervisor.reference` (reported once per stay at the bounds, after
-    ``limit_time`` [s]): already reported, or at the bounds (since ``since``; NaN: from
-    ``t`` on) for less than ``limit_time``."""
-    start = t if math.isnan(since) else since
-    return reported or not t - start >= limit_time
-
-
-@njit(cache=True)
-def tracking_late(lengths, last_legs, limit, tracking_since, t, tracking_time):
-    """True when :meth:`.Supervisor.reference` would report a tracking error at ``t`` [s]: a
-    leg more than ``limit`` [m] from its last reference whose timer (``tracking_since``, NaN:
-    none runs; started at ``t`` if none) has run ``tracking_time`` [s] or longer."""
-    for k in range(lengths.shape[0]):
-        if abs(lengths[k] - last_legs[k]) > limit:
-            since = tracking_since[k]
-            if math.isnan(since):
-                since = t
-            if t - since >= tracking_time:
-                return True
-    return False
-
-
-@njit(cache=True)
-def tracking_timers(lengths, last_legs, limit, tracking_since, t):
-    """The tracking timers after a sample at ``t`` [s] that reports no tracking error, in
-    place (as :meth:`.Supervisor.reference`): started at ``t`` for a leg more than ``limit``
-    [m] from its last reference (kept if it runs), stopped (NaN) for the others."""
-    for k in range(lengths.shape[0]):
-        if abs(lengths[k] - last_legs[k]) > limit:
-            if math.isnan(tracking_since[k]):
-                tracking_since[k] = t
-        else:
-            tracking_since[k] = math.nan
-
-
-@njit(cache=True)
 def within(lengths, low, high):
     """Every length in ``[low, high]``."""
     for k in range(lengths.shape[0]):
@@ -183,37 +147,36 @@ def unchanged_may_be_quiet(t, moved, unchanged_since, last_time, frozen_time):
 def quiet_checks(
     values, previous, rotation, translation, twist, acceleration, pressures, relief, cavitation,
     area_1, area_2, lengths, last_legs, tracking_limit, tracking_since, reference_legs, low,
-    high, unchanged_quiet, limit_quiet, t, tracking_time,
+    high, unchanged_quiet,
 ):  # fmt: skip
     """Whether one sample is quiet for the supervisor, and the measured leg-force sum: the
     reading finite and moving (:func:`reading_values` code 0 against ``previous``), or
     unchanged when ``unchanged_quiet`` (:func:`unchanged_may_be_quiet`), no chamber at a
-    pressure bound (:func:`pressure_check`) unless ``limit_quiet``
-    (:func:`limit_may_be_quiet`), no tracking error due at ``t`` [s]
-    (:func:`tracking_late`; a timer may run), the reference inside the stroke margin
-    (:func:`within`).
-    ``values`` receives the packed reading. Returns ``(quiet, load, at_limit)``."""
+    pressure bound (:func:`pressure_check`), no tracking error nor timer
+    (:func:`tracking_check`), the reference inside the stroke margin (:func:`within`).
+    ``values`` receives the packed reading. Returns ``(quiet, load)``."""
     code = reading_values(values, previous, rotation, translation, twist, acceleration)
     if code == 1 or (code == 2 and not unchanged_quiet):
-        return False, 0.0, False
+        return False, 0.0
     at_limit, load = pressure_check(pressures, relief, cavitation, area_1, area_2)
-    if (at_limit and not limit_quiet) or tracking_late(
-        lengths, last_legs, tracking_limit, tracking_since, t, tracking_time
-    ):
-        return False, load, at_limit
-    return within(reference_legs, low, high), load, at_limit
+    if at_limit or tracking_check(lengths, last_legs, tracking_limit, tracking_since):
+        return False, load
+    return within(reference_legs, low, high), load
 
 
 # ---------------------------------------------------------------------- the compiled loop
 # entries of SupervisorQuiet.scalars
 (Q_LOAD_FILTERED, Q_LOAD_BASELINE, Q_LAST_TIME, Q_TIME_BEFORE, Q_TAKEN, Q_LAST_SAMPLE,
- Q_MOVED, Q_UNCHANGED_SINCE, Q_PRESSURE_SINCE, Q_PRESSURE_REPORTED, Q_AT_LIMIT,
+ Q_PRESSURE_SINCE, Q_PRESSURE_REPORTED, Q_PRESSURE_NEXT, Q_MOVED, Q_UNCHANGED_SINCE,
  Q_SIZE) = range(12)  # fmt: skip
-# (Q_MOVED: 1.0 once the reading has moved; Q_UNCHANGED_SINCE: when the reading last
-# stopped changing [s], NaN while it changes: Supervisor._moved and _unchanged_since;
-# Q_PRESSURE_SINCE: since when a chamber is at a bound [s], NaN: none is;
-# Q_PRESSURE_REPORTED: 1.0 once that stay was reported: Supervisor._pressure_since and
-# _pressure_reported; Q_AT_LIMIT: the last check's pressure_check, for quiet_commit)
+# (Q_MOVED: 1.0 once the reading has moved; Q_UNCHANGED_SINCE: when the reading last stopped
+# changing [s], NaN while it changes: Supervisor._moved and _unchanged_since, which the quiet
+# samples carry)
+# (the pressure timer's start, NaN: none, and whether it was reported; Q_PRESSURE_NEXT: a
+# planned sample's value of the timer, taken with the sample)
+# a controller sample's supervision in the compiled loop (MeasuredShip.supervision): the quiet
+# checks; planned (:mod:`._supervisor_plan`), with the tracking check; planned, without it
+SUPERVISION_QUIET, SUPERVISION_PLANNED_TRACKED, SUPERVISION_PLANNED = 0, 1, 2
 
 
 class SupervisorQuiet(NamedTuple):
@@ -227,11 +190,13 @@ class SupervisorQuiet(NamedTuple):
     spare: FloatArray1  # (24,) the other buffer
     last_legs: FloatArray1  # the last reference's leg lengths [m]
     tracking_since: FloatArray1  # tracking timers (NaN: none runs)
+    tracking_next: FloatArray1  # a planned sample's timers, taken with the sample
     lengths_before: FloatArray1  # the legs at the last command [m]
     speed: FloatArray1  # the guard's work arrays (guard_check)
     margin_low: FloatArray1
     margin_high: FloatArray1
     cut: BoolArray1
+    guarded: BoolArray1  # (6,) the legs the guard has cut and not released yet
     scalars: FloatArray1  # Q_* entries (the load baseline NaN: none yet)
     relief: float  # [Pa]
     cavitation: float  # [Pa]
@@ -245,11 +210,11 @@ class SupervisorQuiet(NamedTuple):
     stale_time: float  # [s]
     frozen_time: float  # [s]
     supply_low: float  # [Pa]
+    pressure_limit_time: float  # [s]
     length_min: float  # [m]
     length_max: float
     guard_margin: float  # [m]
     guard_time: float  # [s]
-    pressure_limit_time: float  # [s]
 
 
 @njit(cache=True, inline="always")
@@ -257,7 +222,7 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
                        lengths, reference_legs, dt, supply):  # fmt: skip
     """:meth:`.Supervisor.quiet_sample`'s checks after its state's (which the caller made
     when it built ``sq``): ``(quiet, filtered load, load baseline)``; nothing is updated (see
-    :func:`quiet_commit`) but the scratch entry ``Q_AT_LIMIT``."""
+    :func:`quiet_commit`)."""
     if not t - stamp <= sq.stale_time + 1e-12:
         return False, 0.0, 0.0
     if math.isfinite(supply) and supply < sq.supply_low:
@@ -266,18 +231,21 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
     unchanged_quiet = unchanged_may_be_quiet(
         t, s[Q_MOVED] != 0.0, s[Q_UNCHANGED_SINCE], s[Q_LAST_TIME], sq.frozen_time
     )
-    limit_quiet = limit_may_be_quiet(
-        t, s[Q_PRESSURE_SINCE], s[Q_PRESSURE_REPORTED] != 0.0, sq.pressure_limit_time
-    )
-    quiet, load, at_limit = quiet_checks(
+    quiet, load = quiet_checks(
         sq.spare, sq.previous, rotation, position, twist, acceleration, pressures, sq.relief,
         sq.cavitation, sq.area_1, sq.area_2, lengths, sq.last_legs, sq.tracking_limit,
         sq.tracking_since, reference_legs, sq.reference_low, sq.reference_high,
-        unchanged_quiet, limit_quiet, t, sq.tracking_time,
+        unchanged_quiet,
     )  # fmt: skip
-    s[Q_AT_LIMIT] = 1.0 if at_limit else 0.0
     if not quiet:
         return False, 0.0, 0.0
+    return _load_step(sq, t, load, dt)
+
+
+@njit(cache=True, inline="always")
+def _load_step(sq, t, load, dt):
+    """The load filter's step on the measured leg-force sum ``load`` [N]: ``(no load change
+    to report, filtered load, load baseline)`` (nothing updated)."""
     current = sq.scalars[Q_LOAD_FILTERED]
     filtered = current + min(1.0, dt / 2.0) * (load - current)
     baseline = sq.scalars[Q_LOAD_BASELINE]
@@ -290,33 +258,76 @@ def quiet_sample_check(sq, t, rotation, position, twist, acceleration, stamp, pr
 
 
 @njit(cache=True, inline="always")
-def quiet_commit(sq, filtered, baseline, lengths, reference_legs, t, sample):
-    """What :meth:`.Supervisor.quiet_sample` updates on a quiet sample (the two reading
-    buffers swapped by value, the reading's unchanged timer, the pressure-bound timer, the
-    tracking timers of the
-    measured ``lengths`` [m] against the last reference; ``sample``: its index in the block,
-    for the sync)."""
-    tracking_timers(lengths, sq.last_legs, sq.tracking_limit, sq.tracking_since, t)
-    same = True  # (the new reading, in spare, bit-identical to the last: both are finite)
-    for i in range(sq.previous.shape[0]):
-        value = sq.spare[i]
-        if value != sq.previous[i]:
-            same = False
-        sq.spare[i] = sq.previous[i]
-        sq.previous[i] = value
-    s = sq.scalars
-    if same:
-        if math.isnan(s[Q_UNCHANGED_SINCE]):
-            s[Q_UNCHANGED_SINCE] = s[Q_LAST_TIME]
+def planned_sample_check(sq, t, pressures, lengths, dt, tracked):
+    """The plant-dependent checks of :meth:`.Supervisor.reference` on a planned sample (its
+    reading, supply check and composed reference are the plan's, :mod:`._supervisor_plan`):
+    no chamber at a pressure bound for ``pressure_limit_time`` unreported (the pressure
+    timer's next value into ``Q_PRESSURE_NEXT``), no load change to report and, when
+    ``tracked`` (the sample is one on which the supervisor makes its tracking check), no
+    tracking timer run out (:func:`_tracking_timers`). Returns ``(quiet, filtered load, load
+    baseline)``; nothing of the state is updated (see :func:`quiet_commit`)."""
+    at_limit, load = pressure_check(pressures, sq.relief, sq.cavitation, sq.area_1, sq.area_2)
+    since = math.nan
+    if at_limit:  # (the pressure timer: its report is the general composition's)
+        since = sq.scalars[Q_PRESSURE_SINCE]
+        if math.isnan(since):
+            since = t
+        if sq.scalars[Q_PRESSURE_REPORTED] == 0.0 and t - since >= sq.pressure_limit_time:
+            return False, 0.0, 0.0
+    sq.scalars[Q_PRESSURE_NEXT] = since
+    if not _tracking_timers(sq, t, lengths, tracked):
+        return False, 0.0, 0.0
+    return _load_step(sq, t, load, dt)
+
+
+@njit(cache=True, inline="always")
+def _tracking_timers(sq, t, lengths, tracked):
+    """:meth:`.Supervisor.reference`'s tracking check on a planned sample: when ``tracked``,
+    each leg beyond the tracking limit from the last reference starts its timer (or keeps it
+    running), the others stop theirs, into ``sq.tracking_next``; False when a timer has run
+    ``tracking_time`` (the report is the general composition's). Not ``tracked``: the timers
+    as they are."""
+    for k in range(lengths.shape[0]):
+        since = sq.tracking_since[k]
+        if tracked:
+            if abs(lengths[k] - sq.last_legs[k]) > sq.tracking_limit:
+                if math.isnan(since):
+                    since = t
+                if t - since >= sq.tracking_time:
+                    return False
+            else:
+                since = math.nan
+        sq.tracking_next[k] = since
+    return True
+
+
+@njit(cache=True, inline="always")
+def quiet_commit(sq, filtered, baseline, reference_legs, t, sample, quiet):
+    """What :meth:`.Supervisor.quiet_sample` updates on a ``quiet`` sample (the two reading
+    buffers swapped by value, the reading's unchanged timer), and on a planned one (not
+    ``quiet``: its readings are the plan's; the pressure and tracking timers the sample's,
+    :func:`planned_sample_check`); ``sample``: its index in the block, for the sync."""
+    if quiet:
+        same = True  # (the new reading, in spare, bit-identical to the last: both finite)
+        for i in range(sq.previous.shape[0]):
+            value = sq.spare[i]
+            if value != sq.previous[i]:
+                same = False
+            sq.spare[i] = sq.previous[i]
+            sq.previous[i] = value
+        if same:
+            if math.isnan(sq.scalars[Q_UNCHANGED_SINCE]):
+                sq.scalars[Q_UNCHANGED_SINCE] = sq.scalars[Q_LAST_TIME]
+        else:
+            sq.scalars[Q_MOVED] = 1.0
+            sq.scalars[Q_UNCHANGED_SINCE] = math.nan
     else:
-        s[Q_MOVED] = 1.0
-        s[Q_UNCHANGED_SINCE] = math.nan
-    if s[Q_AT_LIMIT] != 0.0:
-        if math.isnan(s[Q_PRESSURE_SINCE]):
-            s[Q_PRESSURE_SINCE] = t
-    else:
-        s[Q_PRESSURE_SINCE] = math.nan
-        s[Q_PRESSURE_REPORTED] = 0.0
+        since = sq.scalars[Q_PRESSURE_NEXT]
+        sq.scalars[Q_PRESSURE_SINCE] = since
+        if math.isnan(since):
+            sq.scalars[Q_PRESSURE_REPORTED] = 0.0
+        for i in range(sq.tracking_since.shape[0]):
+            sq.tracking_since[i] = sq.tracking_next[i]
     for i in range(sq.last_legs.shape[0]):
         sq.last_legs[i] = reference_legs[i]
     sq.scalars[Q_LOAD_FILTERED] = filtered
@@ -328,18 +339,42 @@ def quiet_commit(sq, filtered, baseline, lengths, reference_legs, t, sample):
 
 @njit(cache=True, inline="always")
 def guard_cuts(sq, lengths, u, t):
-    """How many legs :meth:`.Supervisor.command`'s end-stop guard would cut (nothing of the
-    supervisor's state updated; the caller made sure no leg is guarded)."""
+    """Whether :meth:`.Supervisor.command`'s end-stop guard would report on this sample: a
+    leg it cuts that is not guarded already (a guarded leg is released first when it is 5 mm
+    out of the guard zone, as there). The guard's work arrays are written, nothing of the
+    supervisor's state (see :func:`guard_commit`)."""
     elapsed = t - sq.scalars[Q_TIME_BEFORE]
-    return guard_check(
+    count = guard_check(
         lengths, sq.lengths_before, elapsed, u, sq.length_min, sq.length_max, sq.guard_margin,
         sq.guard_time, sq.speed, sq.margin_low, sq.margin_high, sq.cut,
     )  # fmt: skip
+    if count == 0:
+        return False
+    for k in range(lengths.shape[0]):
+        if sq.cut[k] and not (sq.guarded[k] and not _released(sq, lengths, k)):
+            return True
+    return False
 
 
 @njit(cache=True, inline="always")
-def guard_commit(sq, lengths, t):
-    """What :meth:`.Supervisor.command` updates when it cuts nothing."""
+def _released(sq, lengths, k):
+    """Whether guarded leg ``k`` is 5 mm out of the guard zone (the margins of this
+    sample's :func:`guard_check`)."""
+    return (sq.length_min + sq.margin_low[k] + 0.005 < lengths[k]
+            < sq.length_max - sq.margin_high[k] - 0.005)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def guard_commit(sq, lengths, t, u):
+    """What :meth:`.Supervisor.command` updates when it reports nothing (after
+    :func:`guard_cuts`): the guarded legs released, the command ``u`` of those still guarded
+    that it cuts set to zero (in place), the legs and time of this command kept."""
+    for k in range(lengths.shape[0]):
+        if sq.guarded[k]:
+            if _released(sq, lengths, k):
+                sq.guarded[k] = False
+            elif sq.cut[k]:
+                u[k] = 0.0
     for i in range(lengths.shape[0]):
         sq.lengths_before[i] = lengths[i]
     sq.scalars[Q_TIME_BEFORE] = t

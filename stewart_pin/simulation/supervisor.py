@@ -53,6 +53,14 @@ Detection (defaults in :class:`SupervisorParams`):
 
 Each detection and each mode change is an event ``{"time", "kind", "detail", ...}`` (the
 simulator writes them to ``events.json``).
+
+In the simulator's compiled loop a quiet sample (normal mode, nothing to report) is one
+compiled check (:meth:`Supervisor.quiet_bundle`); while the supervisor acts, its samples run
+from a plan (:mod:`._supervisor_plan`): what does not depend on the plant (:meth:`reading`,
+the supply check, the composed reference) computed ahead on a copy
+(:meth:`Supervisor.planned_sample`), the pressure and tracking timers, the load filter and
+the guard in the compiled samples, and a sample on which it would report given back to
+:meth:`reading`, :meth:`reference` and :meth:`command` here.
 """
 
 from __future__ import annotations
@@ -84,12 +92,10 @@ from ._supervisor_kernels import (
     Q_UNCHANGED_SINCE,
     SupervisorQuiet,
     guard_check,
-    limit_may_be_quiet,
     pressure_check,
     quiet_checks,
     reading_values,
     tracking_check,
-    tracking_timers,
     unchanged_may_be_quiet,
     within,
 )
@@ -357,8 +363,8 @@ class Supervisor:
 
     def _may_be_quiet(self) -> bool:
         """What a quiet sample needs of the supervisor's own state: normal mode, no blend, the
-        sensor healthy, no reduced gain, a reading, a reference and a load filter held
-        (:meth:`quiet_sample` and :meth:`quiet_bundle`)."""
+        sensor healthy, no reduced gain, a reading, a reference and a load filter held, no
+        pressure timer (:meth:`quiet_sample` and :meth:`quiet_bundle`)."""
         return not (
             self.mode != NORMAL
             or self._blend is not None
@@ -367,6 +373,7 @@ class Supervisor:
             or self._previous_values is None
             or self._last_pose is None
             or self._load_filtered is None
+            or self._pressure_since is not None
         )
 
     def quiet_sample(
@@ -383,8 +390,7 @@ class Supervisor:
         """The common sample in one check: :meth:`reading` of ``ship`` (stamped ``stamp``;
         None: ``t``, on time; fresh, or the last reading repeated, not yet frozen) followed by
         :meth:`reference` of ``reference``, when neither would report, change mode or change
-        the reference (its timers may run: the reading's unchanged timer, a chamber at a
-        pressure bound, the tracking timers). Then their state updates
+        the reference. Then their state updates
         are made and True returned: the loop uses ``ship`` and ``reference`` as they are.
         Otherwise nothing changes and False is returned: call :meth:`reading` and
         :meth:`reference`.
@@ -404,17 +410,12 @@ class Supervisor:
             t, self._moved, math.nan if unchanged is None else unchanged, self._last_time,
             self.frozen_time,
         )  # fmt: skip
-        since = self._pressure_since
-        limit_quiet = limit_may_be_quiet(
-            t, math.nan if since is None else since, self._pressure_reported,
-            p.pressure_limit_time,
-        )  # fmt: skip
-        quiet, load, at_limit = quiet_checks(
+        quiet, load = quiet_checks(
             self._spare_values, self._previous_values, rotation, position, twist, acceleration,
             pressures,
             self.relief, self.cavitation, self._a1, self._a2, lengths, self._last_legs,
             p.tracking_limit, self._tracking_since, reference.leg_lengths, self._lo_ref,
-            self._hi_ref, unchanged_quiet, limit_quiet, t, p.tracking_time,
+            self._hi_ref, unchanged_quiet,
         )  # fmt: skip
         if not quiet:
             return False
@@ -434,14 +435,8 @@ class Supervisor:
             self._moved = True
             self._unchanged_since = None
         self._spare_values, self._previous_values = self._previous_values, self._spare_values
-        tracking_timers(lengths, self._last_legs, p.tracking_limit, self._tracking_since, t)
         self._good = ship
-        if at_limit:
-            if since is None:
-                self._pressure_since = t
-        else:
-            self._pressure_since = None
-            self._pressure_reported = False
+        self._pressure_reported = False
         self._load_filtered = filtered
         self._load_baseline = baseline
         self._remember(reference)
@@ -452,15 +447,15 @@ class Supervisor:
         """The state the compiled loop's quiet samples read and update, as arrays
         (:class:`~._supervisor_kernels.SupervisorQuiet`), when the supervisor is in the state
         :meth:`quiet_sample` requires (normal mode, no blend, the sensor healthy, a reading, a
-        reference and a load filter held, no leg guarded, a command
-        before); else None. The arrays are the supervisor's own: call :meth:`quiet_sync` before
-        anything else reads or changes it."""
-        if (
-            not self._may_be_quiet()
-            or self._guarded
-            or self._lengths_before is None
-        ):
+        reference and a load filter held, no pressure or tracking timer, no leg guarded, a
+        command before); else None. The arrays are the supervisor's own: call
+        :meth:`quiet_sync` before anything else reads or changes it."""
+        if not self.may_be_quiet() or self._lengths_before is None:
             return None
+        return self._bundle()
+
+    def _bundle(self) -> SupervisorQuiet:
+        """:meth:`quiet_bundle`'s arrays (also :meth:`planned_bundle`'s)."""
         p = self.params
         # (owned arrays: the reference's legs were a view of the block's references)
         self._last_legs = np.array(self._last_legs, dtype=float)
@@ -471,22 +466,27 @@ class Supervisor:
         scalars[Q_LAST_TIME] = self._last_time
         scalars[Q_TIME_BEFORE] = self._time_before
         scalars[Q_LAST_SAMPLE] = -1.0
+        since = self._pressure_since
+        scalars[Q_PRESSURE_SINCE] = math.nan if since is None else since
+        scalars[Q_PRESSURE_REPORTED] = float(self._pressure_reported)
         scalars[Q_MOVED] = 1.0 if self._moved else 0.0
         unchanged = self._unchanged_since
         scalars[Q_UNCHANGED_SINCE] = math.nan if unchanged is None else unchanged
-        since = self._pressure_since
-        scalars[Q_PRESSURE_SINCE] = math.nan if since is None else since
-        scalars[Q_PRESSURE_REPORTED] = 1.0 if self._pressure_reported else 0.0
         speed, margin_low, margin_high, cut = self._guard_buffers
+        guarded = np.zeros(6, dtype=bool)
+        guarded[sorted(self._guarded)] = True
+        # (owned: a restored state's timers may be a read-only or shared array)
+        self._tracking_since = np.array(self._tracking_since, dtype=float)
         return SupervisorQuiet(
             self._previous_values, self._spare_values, self._last_legs, self._tracking_since,
-            self._lengths_before, speed, margin_low, margin_high, cut, scalars,
-            float(self.relief), float(self.cavitation), float(self._a1), float(self._a2),
-            float(p.tracking_limit), float(p.tracking_time), float(self._lo_ref),
-            float(self._hi_ref),
+            self._tracking_since.copy(), self._lengths_before, speed, margin_low, margin_high,
+            cut, guarded, scalars, float(self.relief), float(self.cavitation), float(self._a1),
+            float(self._a2), float(p.tracking_limit), float(p.tracking_time),
+            float(self._lo_ref), float(self._hi_ref),
             float(p.load_change), float(self.stale_time), float(self.frozen_time),
-            float(p.supply_low * self.supply_nominal), float(self.lmin), float(self.lmax),
-            float(p.guard_margin), float(p.guard_time), float(p.pressure_limit_time),
+            float(p.supply_low * self.supply_nominal), float(p.pressure_limit_time),
+            float(self.lmin), float(self.lmax),
+            float(p.guard_margin), float(p.guard_time),
         )  # fmt: skip
 
     def quiet_sync(self, bundle: SupervisorQuiet, ship: Any, pose: Any) -> None:
@@ -501,15 +501,105 @@ class Supervisor:
         self._moved = bool(s[Q_MOVED])
         since = float(s[Q_UNCHANGED_SINCE])
         self._unchanged_since = None if math.isnan(since) else since
-        since = float(s[Q_PRESSURE_SINCE])
-        self._pressure_since = None if math.isnan(since) else since
-        self._pressure_reported = bool(s[Q_PRESSURE_REPORTED])
+        self._pressure_reported = False
         self._good = ship()
         self._last_pose = pose()
         self._load_filtered = float(s[Q_LOAD_FILTERED])
         baseline = float(s[Q_LOAD_BASELINE])
         self._load_baseline = None if math.isnan(baseline) else baseline
         self._last_time = float(s[Q_LAST_TIME])
+        s[Q_TAKEN] = 0.0
+
+    # ------------------------------------------------------------------ the compiled loop's plan
+    def plannable(self) -> bool:
+        """Whether the compiled loop may run this supervisor's samples from a plan
+        (:mod:`._supervisor_plan`; it does when the supervisor is not quiet, :meth:`quiet_bundle`
+        None: a mode other than normal, a blend, the sensor unhealthy, a reduced gain, a
+        pressure timer, a guarded leg; or when a sensor fault acts on the next reading): a
+        reading, a reference, a load filter and a command are held."""
+        return (
+            self._lengths_before is not None
+            and self._load_filtered is not None
+            and self._last_pose is not None
+            and self._previous_values is not None
+        )
+
+    def planned_bundle(self) -> SupervisorQuiet:
+        """The arrays the compiled loop's planned samples read and update (those of
+        :meth:`quiet_bundle`, which the planned samples use for the plant-dependent checks
+        only: the pressure timer, the load filter, the tracking timers and the guard, which
+        cuts a guarded leg's command and releases it as :meth:`command` does); call
+        :meth:`take_planned` before anything else reads or changes the supervisor."""
+        self._last_legs = np.array(self._last_legs, dtype=float)
+        return self._bundle()
+
+    def plan_copy(self) -> Supervisor:
+        """A second supervisor in this one's state, for a plan: what :meth:`planned_sample`
+        changes in place (the reading buffers, the events) its own, the rest shared (the
+        plan's samples only replace those values)."""
+        copy = object.__new__(Supervisor)
+        copy.__dict__.update(self.__dict__)
+        copy.events = []
+        copy._previous_values = self._previous_values.copy()
+        copy._spare_values = self._spare_values.copy()
+        return copy
+
+    def planned_sample(self, t: float, reading, reference_of, dt: float,
+                       supply: float) -> tuple[ShipState, Reference, bool]:  # fmt: skip
+        """The parts of one sample that do not depend on the plant: :meth:`reading` of
+        ``reading``, the supply check of ``supply`` [Pa] (measured, exogenous) and the
+        reference composed from ``reference_of(ship, needed)`` (the loop's reference of the
+        ship state the controller gets; ``needed`` False when this mode does not read it:
+        any reference will do); the pressure timer, the load filter and the tracking check
+        left to the caller (they pass a sample quietly or the sample is not planned), which
+        also makes the command's guard. Returns ``(ship state, reference, tracking checked)``
+        (the last: whether :meth:`reference` would make its tracking check on this sample)."""
+        ship = self.reading(t, reading)
+        self._supply_check(t, supply)
+        tracked = self._last_pose is not None and self._blend is None
+        needed = self.mode in (NORMAL, REDUCED) or (
+            self.mode == HOLD and self._hold_pose is None
+        )
+        out = self._compose(t, reference_of(ship, needed), dt)
+        self._last_time = t
+        return ship, out, tracked
+
+    def plan_snapshot(self) -> dict[str, Any]:
+        """The plan's state after a sample (:meth:`take_planned`; its reading buffers
+        copied, the rest replaced, never changed in place, by the plan's samples)."""
+        state = dict(self.__dict__)
+        state["_previous_values"] = self._previous_values.copy()
+        state["_spare_values"] = self._spare_values.copy()
+        return state
+
+    def may_be_quiet(self) -> bool:
+        """What a quiet sample needs of the supervisor's own state, no leg guarded and no
+        tracking timer running (see :meth:`quiet_bundle`; a plan ends at the sample after
+        which it holds)."""
+        return (
+            self._may_be_quiet() and not self._guarded
+            and bool(np.isnan(self._tracking_since).all())
+        )  # fmt: skip
+
+    def take_planned(self, bundle: SupervisorQuiet, snapshot: dict[str, Any] | None) -> None:
+        """Take the state after the last planned sample the compiled loop took: the plan's
+        ``snapshot`` after it (:meth:`plan_snapshot`; None: none was taken) and what the
+        compiled samples changed in ``bundle`` (:meth:`planned_bundle`: the load filter, the
+        pressure and tracking timers, the guard's time and legs, the guarded legs released)."""
+        s = bundle.scalars
+        self._time_before = float(s[Q_TIME_BEFORE])
+        self._guarded = {int(leg) for leg in np.flatnonzero(bundle.guarded)}
+        if snapshot is None or s[Q_TAKEN] == 0.0:
+            return
+        for key, value in snapshot.items():
+            if key not in _PLANT_KEYS:
+                setattr(self, key, value)
+        self._load_filtered = float(s[Q_LOAD_FILTERED])
+        baseline = float(s[Q_LOAD_BASELINE])
+        self._load_baseline = None if math.isnan(baseline) else baseline
+        since = float(s[Q_PRESSURE_SINCE])
+        self._pressure_since = None if math.isnan(since) else since
+        self._pressure_reported = bool(s[Q_PRESSURE_REPORTED] != 0.0)
         s[Q_TAKEN] = 0.0
 
     def _park(self, t: float, which: str, reason: str) -> None:
@@ -528,12 +618,7 @@ class Supervisor:
         p = self.params
         lengths = np.asarray(measurement.leg_lengths, dtype=float)
         # pressure health
-        supply = measurement.supply_pressure
-        if math.isfinite(supply) and supply < p.supply_low * self.supply_nominal:
-            if self.mode != PARK:
-                detail = f"supply {supply / 1e6:.2f} MPa < {p.supply_low:g} x nominal"
-                self._event(t, "supply_pressure_low", detail)
-            self._park(t, "low", "supply pressure lost")
+        self._supply_check(t, measurement.supply_pressure)
         pressures = np.asarray(measurement.chamber_pressures, dtype=float)
         at_limit, load = pressure_check(pressures, self.relief, self.cavitation, self._a1, self._a2)
         if at_limit:
@@ -587,6 +672,15 @@ class Supervisor:
         out = self._compose(t, reference, dt)
         self._last_time = t
         return out
+
+    def _supply_check(self, t: float, supply: float) -> None:
+        """The measured ``supply`` [Pa] below ``supply_low`` times nominal: park (low pose)."""
+        p = self.params
+        if math.isfinite(supply) and supply < p.supply_low * self.supply_nominal:
+            if self.mode != PARK:
+                detail = f"supply {supply / 1e6:.2f} MPa < {p.supply_low:g} x nominal"
+                self._event(t, "supply_pressure_low", detail)
+            self._park(t, "low", "supply pressure lost")
 
     def _hold_at_measured(self, t: float, lengths: np.ndarray, reason: str) -> None:
         guess = self._last_pose if self._last_pose is not None else self.neutral
@@ -761,6 +855,15 @@ class Supervisor:
         for key, value in state.items():
             setattr(self, key, _pose_in(value))
         self.mode = Mode(self.mode)
+
+
+_PLANT_KEYS = frozenset((
+    "events", "_load_filtered", "_load_baseline", "_time_before", "_lengths_before",
+    "_guard_buffers", "_tracking_since", "_guarded", "_pressure_since", "_pressure_reported",
+))  # fmt: skip
+"""What a plan's snapshot does not give back (:meth:`Supervisor.take_planned`): the events
+(a planned sample has none), the state of the plant-dependent checks (the compiled samples'),
+the arrays the compiled loop updated in place."""
 
 
 def _pose_out(value):

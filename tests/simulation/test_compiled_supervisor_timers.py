@@ -2,8 +2,10 @@
 pressure bound (reported once per stay, after ``pressure_limit_time``), a leg beyond
 ``tracking_limit`` (a tracking error after ``tracking_time``), and a raw reading repeated
 between a slower sensor's samples (frozen after ``frozen_time``; its tests are in
-``test_compiled_sensor_faults.py``). While a timer runs the samples are quiet (nothing to
-report yet), so the compiled loop takes them and carries the timer; the sample at which the
+``test_compiled_sensor_faults.py``). While a timer runs there is nothing to report yet, so
+the compiled loop takes those samples (a repeated reading as a quiet sample; the pressure
+and tracking timers through the supervisor's plan, ``test_compiled_supervisor.py``, from the
+sample after the one a timer starts on) and carries the timer; the sample at which the
 general composition would report goes back to it. The reference is ``Simulator(block_ahead=
 False)``, one sample at a time: the same arithmetic, so every series, event and the
 supervisor's state are compared bit for bit."""
@@ -57,7 +59,9 @@ def test_a_chamber_at_its_bound_runs_the_pressure_timer_in_the_compiled_loop():
     (fast_sim, fast), (full_sim, full) = _runs("pid", 4.0, {})
     _assert_bit_for_bit(fast_sim, fast, full_sim, full)
     assert full.events == []
-    assert fast_sim.compiled_steps >= 4000 - 2
+    # (the sample a stay at a bound starts on goes through the general composition, 6 stays
+    # here; the supervisor's plan takes the rest)
+    assert fast_sim.compiled_steps >= 4000 - 10
 
 
 def test_a_pressure_bound_reported_in_the_compiled_loop_is_reported_once_at_the_same_sample():
@@ -69,7 +73,7 @@ def test_a_pressure_bound_reported_in_the_compiled_loop_is_reported_once_at_the_
     _assert_bit_for_bit(fast_sim, fast, full_sim, full)
     reported = [e for e in full.events if e["kind"] == "chamber_pressure_limit"]
     assert len(reported) >= 2, full.events  # (several stays: the flag is cleared between)
-    assert fast_sim.compiled_steps >= 4000 - 2 - 2 * len(reported)
+    assert fast_sim.compiled_steps >= 4000 - 10 - 2 * len(reported)
 
 
 @pytest.mark.parametrize("tracking_time, reported", [(0.5, False), (0.02, True)])
@@ -87,7 +91,7 @@ def test_a_tracking_timer_runs_in_the_compiled_loop_until_it_is_due(tracking_tim
     if reported:
         assert fast_sim.compiled_steps > 0.9 * 1000 * errors[0]["time"]
     else:
-        assert fast_sim.compiled_steps >= 1500 - 2
+        assert fast_sim.compiled_steps >= 1500 - 10  # (a timer's first sample: general)
 
 
 def test_a_sync_inside_a_reported_stay_at_a_bound_keeps_the_reports_flag():
@@ -109,4 +113,4 @@ def test_a_sync_inside_a_reported_stay_at_a_bound_keeps_the_reports_flag():
     assert kinds == [(2.984, "chamber_pressure_limit"), (2.99, "payload_changed"),
                      (2.99, "fault_injected")], kinds  # fmt: skip
     _assert_bit_for_bit(fast_sim, fast, full_sim, full)
-    assert fast_sim.compiled_steps >= 3200 - 4
+    assert fast_sim.compiled_steps >= 3200 - 10
