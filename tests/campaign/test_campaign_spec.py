@@ -177,3 +177,11 @@ def test_only_a_random_sea_gets_a_seed_per_case():
     assert spectrum.run["ship_motion"]["seed"] == case_seed(
         0, {"ship_motion.name": "heave-spectrum"}, "ship_motion.seed"
     )
+
+
+def test_the_confidence_gates_mean_and_least_gain_are_not_criteria_but_its_time_below_is():
+    """A criterion is ``value <= limit``: the gate's mean and least gain, where more is
+    better, cannot be one (refused naming the field); its fraction of time below 0.99 can."""
+    with pytest.raises(ParameterError, match="names no metric"):
+        Criteria.from_dict({"sensing.estimator_confidence_min.Z": 0.5})
+    Criteria.from_dict({"sensing.estimator_confidence_below_fraction.Z": 0.1})

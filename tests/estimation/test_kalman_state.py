@@ -178,3 +178,15 @@ def test_a_state_saved_without_the_bank_intensities_is_restored_with_the_ones_it
     t = float(state["times"][0]) + 0.004
     for got, wanted in zip(restored.coordinates(t), whole.coordinates(t), strict=True):
         np.testing.assert_array_equal(got, wanted)
+
+
+def test_a_state_of_another_bank_size_is_refused_naming_the_size_that_restores_it(estimator):
+    """A state of a 15-model bank (the default before the seventh session) given to the
+    default 8-model estimator is refused naming ``heave_bank = 15``, which restores it."""
+    params = sensor_params_from_spec({"preset": "mru-standard"})
+    fifteen = estimator_from_spec({"heave_bank": 15}, params)
+    eight = estimator_from_spec({"heave_bank": 8}, params)
+    with pytest.raises(EstimatorSpecError, match="heave_bank = 15") as info:
+        eight.set_state(fifteen.get_state())
+    assert info.value.field == "estimator.heave_bank"
+    estimator_from_spec({"heave_bank": 15}, params).set_state(fifteen.get_state())

@@ -112,3 +112,26 @@ def test_a_complete_run_whose_checkpoint_cannot_be_removed_stays_complete(tmp_pa
     assert directory_state(out)["state"] == "complete"
     assert load_results(out).status["status"] == "complete"
     assert not (out / LOCK_FILE).exists()
+
+
+def test_a_series_file_from_before_the_confidence_series_loads_with_gains_of_one(
+    finished, tmp_path
+):
+    """A run written before the estimator's confidence series existed (the dataset absent)
+    still loads: that series reads as ones (no gate acted), every other as written."""
+    from stewart_pin.simulation import load_results
+    from stewart_pin.simulation.results import load_series
+
+    out = tmp_path / "run"
+    shutil.copytree(finished, out)
+    whole = load_results(out)
+    with h5py.File(out / "series.h5", "a") as handle:
+        del handle["estimator_confidence"]
+    old = load_results(out)
+    n = whole.series["time"].shape[0]
+    assert old.series["estimator_confidence"].shape == (n, 6)
+    assert (old.series["estimator_confidence"] == 1.0).all()
+    for name, values in whole.series.items():
+        assert (old.series[name] == values).all(), name
+    thinned = load_series(out, max_samples=10)
+    assert thinned["estimator_confidence"].shape == thinned["time"].shape + (6,)

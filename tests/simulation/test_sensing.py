@@ -171,3 +171,86 @@ def test_the_confidence_gate_is_reported_per_dof_where_it_acts_and_where_it_does
     for key in ("mean", "min"):
         assert set(passing.metrics.sensing[f"estimator_confidence_{key}"].values()) == {1.0}
     assert set(passing.metrics.sensing["estimator_confidence_below_fraction"].values()) == {0.0}
+
+
+def test_a_gate_switched_off_is_not_reported_as_a_gate():
+    """``gate_time = 0`` turns the confidence gate off (its gains stay 1): the run's metrics
+    then report no gate, as for an estimator without one, rather than a gate of mean 1."""
+    simulator, result = _run("pid", MRU, {"gate_time": "0 s"}, duration=3.0)
+    assert not simulator.estimator.gated
+    assert not any(key.startswith("estimator_confidence") for key in result.metrics.sensing)
+    assert np.all(result.series["estimator_confidence"] == 1.0)
+
+
+def test_the_metrics_recomputed_from_the_series_file_are_the_runs_own(tmp_path):
+    """The series file keeps whether the run reported its estimator's gate, so
+    :func:`metrics_from_file` recomputes the metrics.json of an MRU run, gate figures
+    included, without being told."""
+    import json
+
+    from stewart_pin.simulation.results import metrics_from_file
+
+    spec = paper_run_spec("roll-sine", "pid", 3.0).replace(
+        sensor=MRU, estimator={"gate_time": "4 s"}, transient=2.5
+    )
+    simulator = build_simulator(spec)
+    result = simulator.run(tmp_path / "run")
+    on_disk = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    again = metrics_from_file(
+        tmp_path / "run" / "series.h5", 2.5, simulator.controller.rated_current,
+        (spec.platform.legs.length_min, spec.platform.legs.length_max),
+    ).to_dict()  # fmt: skip
+    assert "estimator_confidence_min" in on_disk["sensing"]
+    assert again["sensing"].keys() == on_disk["sensing"].keys() == result.metrics.sensing.keys()
+    for key, per_dof in on_disk["sensing"].items():  # (per DOF; JSON rounds nothing)
+        assert again["sensing"][key] == pytest.approx(per_dof, rel=1e-12, nan_ok=True), key
+
+
+def test_a_plugin_estimator_may_set_its_gate_and_a_block_without_its_gains_is_refused():
+    """:attr:`ShipMotionEstimator.confidence` is an attribute a plugin may set (it was a
+    read-only property); a gated estimator whose ``readings_block`` gives no gains after its
+    samples (``block_confidence``) is refused with the library's error naming it (the run
+    stops there, marked partial, as on any library error in the loop), rather than reporting
+    the gains of another time."""
+    from stewart_pin.errors import StewartPinError
+    from stewart_pin.estimation import (
+        ESTIMATORS,
+        WaveKalmanEstimator,
+        WaveKalmanParams,
+        register_estimator,
+    )
+    from stewart_pin.estimation.base import ShipMotionEstimator
+
+    class Settable(ShipMotionEstimator):
+        def __init__(self):
+            self.confidence = np.ones(6)
+
+        def reading(self, t, reading):
+            raise NotImplementedError
+
+        def reset(self):
+            pass
+
+        def get_state(self):
+            return {}
+
+        def set_state(self, state):
+            pass
+
+    assert Settable().gated
+
+    class NoGains(WaveKalmanEstimator):
+        def readings_block(self, times, readings, fresh=None):
+            out = super().readings_block(times, readings, fresh)
+            self.block_confidence = None
+            return out
+
+    register_estimator("no-gains", WaveKalmanParams, NoGains)
+    try:
+        spec = paper_run_spec("roll-sine", "pid", 1.0).replace(
+            sensor=MRU, estimator={"name": "no-gains"}, transient=0.5
+        )
+        with pytest.raises(StewartPinError, match="NoGains.readings_block left block_conf"):
+            build_simulator(spec).run()
+    finally:
+        ESTIMATORS.unregister("no-gains")
