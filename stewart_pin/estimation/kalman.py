@@ -730,12 +730,15 @@ class WaveKalmanEstimator(ShipMotionEstimator):
             raise EstimatorSpecError(
                 f"state names differ: missing {missing}, unknown {unknown}{hint}", "estimator"
             )
-        saved = np.shape(state.get("heave_bank_state", ()))
-        if self._bank is not None and len(saved) == 2 and saved[0] != len(self._bank.members):
+        saved = {np.shape(state.get(name, ()))[:1] for name in
+                 ("heave_bank_state", "heave_bank_covariance", "heave_bank_intensity")}
+        saved = next(iter(saved))[0] if len(saved) == 1 and () not in saved else None
+        if self._bank is not None and saved is not None and saved != len(self._bank.members):
+            # (a whole bank of another size, each array agreeing: else the fields' own checks)
             raise EstimatorSpecError(
-                f"a state of a bank of {saved[0]} models, not this estimator's "
+                f"a state of a bank of {saved} models, not this estimator's "
                 f"{len(self._bank.members)} (15: the default before issue 18's seventh "
-                f"session); set [estimator] heave_bank = {saved[0]} to restore it",
+                f"session); set [estimator] heave_bank = {saved} to restore it",
                 "estimator.heave_bank",
             )
         new = {}
