@@ -66,6 +66,7 @@ __all__ = [
     "Results",
     "load_results",
     "load_series",
+    "metrics_from_file",
     "read_status",
     "ResultsWriteError",
     "write_error",
