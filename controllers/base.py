@@ -90,7 +90,9 @@ class CompiledLaw(NamedTuple):
         block: ``block(samples, references, measured)``: the law's inputs for one block
             computed ahead (the block's controller samples, their
             :class:`~stewart_pin.reference.ReferenceBlock` and
-            :class:`~stewart_pin.simulation._step.MeasuredShip`), a NamedTuple.
+            :class:`~stewart_pin.simulation._step.MeasuredShip`), a NamedTuple; called once
+            per block, and once per plan of the supervisor with the plan's samples and the
+            references it composed.
         sync: Take back what the compiled samples changed beyond the arrays (counters, the
             signals of the last sample); the simulator calls it before anything else reads
             or steps the controller.

@@ -180,7 +180,8 @@ SUPERVISION_QUIET, SUPERVISION_PLANNED_TRACKED, SUPERVISION_PLANNED = 0, 1, 2
 
 
 class SupervisorQuiet(NamedTuple):
-    """The supervisor's state and thresholds that its quiet samples read and update, as
+    """The supervisor's state and thresholds that its quiet samples, and its planned ones
+    (:meth:`.Supervisor.planned_bundle`: the plant-dependent checks), read and update, as
     arrays (:meth:`.Supervisor.quiet_bundle`; the arrays are the supervisor's own: the
     simulator packs them for the compiled loop (:mod:`stewart_pin.packed`) and copies them
     back before :meth:`.Supervisor.quiet_sync` takes back ``scalars``, so that

@@ -44,8 +44,9 @@ sensor faults, in order, as one sample at a time: :meth:`_faulty_readings`), the
 estimates of the block's controller samples and their references, so the estimator sees the
 same readings, stamps and flags at the same times and its state and the faults' memory at a
 block boundary, where checkpoints are written, are the same (to rounding: below); a sample a
-sensor fault acts on is marked not valid and goes through the general composition with its
-estimate computed ahead (the supervisor's full checks, not its one-check path). A sample
+sensor fault acts on is marked not valid, and the supervisor's plan makes its full checks of
+it (not its one-check path) with its estimate computed ahead; the sample on which it would
+report goes through the general composition. A sample
 on which the supervisor has nothing to do goes through its one-check path
 (:meth:`.Supervisor.quiet_sample`, which also refuses a stale stamp and takes a reading
 repeated between a slower sensor's samples, not yet frozen); while it acts, in the compiled
@@ -136,7 +137,7 @@ from ..hydraulics import HydraulicPlant
 from ..model import StewartModel
 from ..packed import copy_back
 from ..params import PayloadParams
-from ..reference import Measurement, Reference, ReferenceGenerator
+from ..reference import Measurement, Reference, ReferenceBlock, ReferenceGenerator
 from ..ship import motion_from_spec, sensor_from_spec
 from ..small_linalg import quaternions_xyzw
 from ..states import ShipSamples, ShipState
@@ -883,7 +884,7 @@ class Simulator:
         planned = supervisor is not None and (
             quiet is None or (len(samples) > 0 and not self._measured_block.valid[samples[0]])
         )
-        if given is None or (planned and not supervisor.plannable()):
+        if given is None or (planned and not _plannable(supervisor)):
             return None  # (before the law's: a supervisor not in a state to plan from)
         law = self.controller.compiled_law(self.controller_period)
         if law is None:
@@ -917,7 +918,8 @@ class Simulator:
         if plan is not None:  # (the law's terms ahead at the references the plan gives)
             inputs = self._compiled_block_inputs(
                 ahead, plan.measured, plan.references,
-                law.block(plan.samples, plan.references, plan.measured), rows,
+                law.block(plan.samples, ReferenceBlock(tuple(plan.references)),
+                          plan.measured), rows,  # fmt: skip
             )  # fmt: skip
         elif inputs is None:
             references = self._references
@@ -1227,7 +1229,7 @@ class Simulator:
         # too; with a perfect sensor the injector reads the faulty samples itself)
         supervisor = self.supervisor
         return not (self._readings is not None and supervisor is not None
-                    and supervisor.plannable())  # fmt: skip
+                    and _plannable(supervisor))  # fmt: skip
 
     def _emit_rows(self, rows: np.ndarray, start: int, stop: int, block: int, ship_qs,
                    sink) -> int:  # fmt: skip
@@ -1918,6 +1920,13 @@ class Simulator:
             time_now,
             {"translation": translation.tolist()},
         )
+
+
+def _plannable(supervisor) -> bool:
+    """Whether the compiled loop may run ``supervisor``'s samples from a plan (a supervisor
+    object without the plan's protocol: never)."""
+    plannable = getattr(supervisor, "plannable", None)
+    return plannable is not None and bool(plannable())
 
 
 def _unsupervised_quiet() -> SupervisorQuiet:

@@ -397,7 +397,7 @@ class Supervisor:
 
         The simulator's tests check that a run is the same, bit for bit, with and without it.
         """
-        if not self._may_be_quiet():
+        if not self._may_be_quiet() or not self.runs_as_supervisor():
             return False
         if stamp is not None and not t - stamp <= self.stale_time + 1e-12:
             return False  # (stale: reading() reports it)
@@ -450,7 +450,11 @@ class Supervisor:
         reference and a load filter held, no pressure or tracking timer, no leg guarded, a
         command before); else None. The arrays are the supervisor's own: call
         :meth:`quiet_sync` before anything else reads or changes it."""
-        if not self.may_be_quiet() or self._lengths_before is None:
+        if (
+            not self.may_be_quiet()
+            or self._lengths_before is None
+            or not self.runs_as_supervisor()
+        ):
             return None
         return self._bundle()
 
@@ -511,14 +515,30 @@ class Supervisor:
         s[Q_TAKEN] = 0.0
 
     # ------------------------------------------------------------------ the compiled loop's plan
+    def runs_as_supervisor(self) -> bool:
+        """Whether this supervisor acts as :class:`Supervisor` itself: no subclass or instance
+        replaces a method (:data:`_MIRRORED`) whose arithmetic the compiled loop's quiet
+        samples and plans copy. Otherwise every sample goes through its own methods (the
+        general composition), so that a plugin's supervisor is what acts."""
+        if any(name in vars(self) for name in _MIRRORED):
+            return False
+        cls = type(self)
+        own = _AS_BASE.get(cls)
+        if own is None:
+            own = _AS_BASE[cls] = all(getattr(cls, name) is getattr(Supervisor, name)
+                                      for name in _MIRRORED)  # fmt: skip
+        return own
+
     def plannable(self) -> bool:
         """Whether the compiled loop may run this supervisor's samples from a plan
         (:mod:`._supervisor_plan`; it does when the supervisor is not quiet, :meth:`quiet_bundle`
         None: a mode other than normal, a blend, the sensor unhealthy, a reduced gain, a
         pressure timer, a guarded leg; or when a sensor fault acts on the next reading): a
-        reading, a reference, a load filter and a command are held."""
+        reading, a reference, a load filter and a command are held, and it
+        :meth:`runs_as_supervisor`."""
         return (
-            self._lengths_before is not None
+            self.runs_as_supervisor()
+            and self._lengths_before is not None
             and self._load_filtered is not None
             and self._last_pose is not None
             and self._previous_values is not None
@@ -864,6 +884,19 @@ _PLANT_KEYS = frozenset((
 """What a plan's snapshot does not give back (:meth:`Supervisor.take_planned`): the events
 (a planned sample has none), the state of the plant-dependent checks (the compiled samples'),
 the arrays the compiled loop updated in place."""
+
+
+_MIRRORED = (
+    "reading", "reference", "command", "quiet_sample", "quiet_bundle", "quiet_sync",
+    "may_be_quiet", "_may_be_quiet", "_compose", "_supply_check", "_blended",
+    "_alpha_for_stroke", "_set_mode", "_park", "_hold_at_measured", "_remember", "_make",
+    "_legs", "_event", "plannable", "planned_bundle", "plan_copy", "planned_sample",
+    "plan_snapshot", "take_planned",
+)  # fmt: skip
+"""The methods whose arithmetic the compiled loop copies (:meth:`Supervisor.runs_as_supervisor`)."""
+
+_AS_BASE: dict[type, bool] = {}
+"""Per class: whether it replaces none of :data:`_MIRRORED`."""
 
 
 def _pose_out(value):

@@ -51,13 +51,13 @@ def test_a_sample_the_end_stop_guard_cuts_is_given_back_and_retaken_bit_for_bit(
     guards = [event for event in events if event["kind"] == "end_stop_guard"]
     assert guards, [event["kind"] for event in events]
     first_cut = int(round(guards[0]["time"] / spec.step))
-    # every step before the cut in the compiled loop but the run's first sample (the
-    # supervisor has no history yet: the general path takes it); from the cut, the general
-    # path while a leg is guarded (each sample may cut again or release it: 30 ms here), then
-    # the hold at the measured pose from the supervisor's plan in the compiled loop again
+    # every step in the compiled loop but the run's first sample (the supervisor has no
+    # history yet: the general path takes it) and the cut's own (reported by the general
+    # composition); while a leg is guarded the compiled guard cuts its command silently and
+    # releases it, and the hold at the measured pose runs from the supervisor's plan
     steps = int(round(spec.duration / spec.step))
     assert first_cut < steps // 2  # (the hold is most of the run)
-    assert fast_sim.compiled_steps >= steps - 40, fast_sim.compiled_steps
+    assert fast_sim.compiled_steps >= steps - 3, fast_sim.compiled_steps
     assert fast_sim.supervisor.mode == 2  # (hold)
 
 

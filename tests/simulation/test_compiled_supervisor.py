@@ -22,6 +22,7 @@ from stewart_helpers import stopped_and_resumed
 
 from stewart_pin.runner import build_controller, build_simulator
 from stewart_pin.simulation import Simulator, paper_run_spec
+from stewart_pin.simulation.supervisor import REDUCED, Supervisor
 from stewart_pin.states import ShipState
 
 _BEYOND = {"type": "sine", "dof": "roll", "amplitude": 0.3, "frequency": 0.25}
@@ -241,3 +242,36 @@ def test_the_pid_controller_is_reduced_in_the_compiled_loop_bit_for_bit():
     assert 1 in _modes(fast)
     # (all but the first sample, the report's and those of the PID's pressure timer reports)
     assert fast_sim.compiled_steps >= int(round(spec.duration / spec.step)) - 20
+
+
+class _Gentle(Supervisor):
+    """A plugin's supervisor: a reduced mode that never scales by more than 0.8."""
+
+    def _compose(self, t, reference, dt):
+        if self.mode == REDUCED:
+            self._alpha = min(self._alpha, 0.8)
+        return super()._compose(t, reference, dt)
+
+
+def _gentle(spec) -> _Gentle:
+    plain = Simulator(spec, build_controller(spec)).supervisor
+    return _Gentle(plain.params, spec.platform, spec.hydraulics, 0.0)
+
+
+def test_a_subclass_of_the_supervisor_acts_with_its_own_code_not_the_compiled_copy():
+    """The compiled loop's quiet samples and plans copy :class:`Supervisor`'s own arithmetic;
+    a subclass that changes a method of it (here the reduced mode's composition) is run
+    through the general composition, its own code acting: the same run as one sample at a
+    time, bit for bit, and not the plain supervisor's (its reduced gain stays at most 0.8)."""
+    spec = _spec(1.5, ship_motion=_BEYOND)
+    fast_sim = Simulator(spec, build_controller(spec), supervisor=_gentle(spec))
+    fast = fast_sim.run()
+    full_sim = Simulator(spec, build_controller(spec), supervisor=_gentle(spec),
+                         block_ahead=False)  # fmt: skip
+    full = full_sim.run()
+    _assert_same(fast_sim, fast, full_sim, full)
+    assert not fast_sim.supervisor.runs_as_supervisor()
+    plain = Simulator(spec, build_controller(spec)).run()
+    assert REDUCED in _modes(full)
+    assert not np.array_equal(full.series["leg_lengths"], plain.series["leg_lengths"])
+    assert Simulator(spec, build_controller(spec)).supervisor.runs_as_supervisor()
