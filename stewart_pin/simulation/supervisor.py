@@ -906,6 +906,8 @@ def _pose_out(value):
         return ("__se3__", value.rotation.copy(), value.translation.copy())
     if isinstance(value, tuple):
         return tuple(_pose_out(v) for v in value)
+    if isinstance(value, (set, list, dict)):  # (the guarded legs, the events: copies too)
+        return type(value)(value)
     return value
 
 

@@ -163,3 +163,20 @@ def test_the_one_check_path_refuses_a_stale_reading_and_takes_a_fresh_one():
     assert supervisor.quiet_sample(t, ship, measured, pressures, math.nan, reference, dt,
                                    stamp=t - 0.5 * supervisor.stale_time)  # fmt: skip
     assert supervisor.mode == NORMAL and not supervisor.events
+
+
+def test_a_state_taken_is_a_snapshot_that_the_supervisor_going_on_does_not_change():
+    """``get_state()`` gives copies: the guarded legs' set and the events taken before a guard
+    cut stay as they were after it (they were the supervisor's live set and list)."""
+    supervisor = Supervisor(SupervisorParams(), PLATFORM, HydraulicParams.paper())
+    lengths = np.full(6, 0.5 * (LMIN + LMAX))
+    lengths[2] = LMAX - 0.5 * GUARD
+    ship = ShipState()
+    pressures = np.column_stack([np.full(6, 8e6), np.full(6, 4e6)])
+    u = np.full(6, 2.0)
+    before = supervisor.get_state()
+    supervisor.command(0.0, u, Measurement(0.0, lengths, pressures, ship))
+    supervisor.command(0.01, u, Measurement(0.01, lengths, pressures, ship))
+    after = supervisor.get_state()
+    assert after["_guarded"] == {2} and before["_guarded"] == set()
+    assert before["events"] == [] and after["events"]
