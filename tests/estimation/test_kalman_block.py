@@ -134,21 +134,30 @@ def test_the_compiled_block_gives_the_per_sample_estimates_and_state(
     for end in (700, 2000, len(times)):
         block = slice(start, end)
         part = ShipSamples(*(array[block] for array in samples))
-        expected, expected_nan, expected_stamps = _per_sample(reference, times[block], part)
-        estimated = compiled.readings_block(times[block], part)
-        np.testing.assert_array_equal(estimated.nan, expected_nan)
-        np.testing.assert_array_equal(estimated.stamps, expected_stamps)
-        for name, actual, wanted in zip(estimated._fields[:4], estimated[:4], expected,
-                                        strict=True):  # fmt: skip
-            _close(actual, wanted, name)
-        state, wanted_state = compiled.get_state(), reference.get_state()
-        assert set(state) == set(wanted_state)
-        for name, value in wanted_state.items():
-            _close(state[name], value, name)
+        estimated, expected_nan = _block_as_per_sample(reference, compiled, times[block], part)
         start = end
     assert compiled.rejected_samples == reference.rejected_samples >= 2
     assert np.all(reference.confidence[list(gated)] < 0.9), reference.confidence
     assert estimated.nan.sum() == 0 and expected_nan.sum() == 0  # (the last block: none)
+
+
+def _block_as_per_sample(reference, compiled, times, part):
+    """One block of readings ``part`` at ``times``: through ``reference`` one sample at a
+    time and through ``compiled``'s block, the same flags and stamps exactly, the estimates
+    and both estimators' states within the module's bound (:func:`_close`). Returns the
+    block's estimates and the per-sample path's flags."""
+    expected, expected_nan, expected_stamps = _per_sample(reference, times, part)
+    estimated = compiled.readings_block(times, part)
+    np.testing.assert_array_equal(estimated.nan, expected_nan)
+    np.testing.assert_array_equal(estimated.stamps, expected_stamps)
+    for name, actual, wanted in zip(estimated._fields[:4], estimated[:4], expected,
+                                    strict=True):  # fmt: skip
+        _close(actual, wanted, name)
+    state, wanted_state = compiled.get_state(), reference.get_state()
+    assert set(state) == set(wanted_state)
+    for name, value in wanted_state.items():
+        _close(state[name], value, name)
+    return estimated, expected_nan
 
 
 @pytest.mark.parametrize(
@@ -180,17 +189,7 @@ def test_after_the_bank_has_weighed_the_sea_its_faults_run_compiled_as_per_sampl
     for end in (9000, 10300, 11000, len(times)):
         block = slice(start, end)
         part = ShipSamples(*(array[block] for array in samples))
-        expected, expected_nan, expected_stamps = _per_sample(reference, times[block], part)
-        estimated = compiled.readings_block(times[block], part)
-        np.testing.assert_array_equal(estimated.nan, expected_nan)
-        np.testing.assert_array_equal(estimated.stamps, expected_stamps)
-        for name, actual, wanted in zip(estimated._fields[:4], estimated[:4], expected,
-                                        strict=True):  # fmt: skip
-            _close(actual, wanted, name)
-        state, wanted_state = compiled.get_state(), reference.get_state()
-        assert set(state) == set(wanted_state)
-        for name, value in wanted_state.items():
-            _close(state[name], value, name)
+        estimated, expected_nan = _block_as_per_sample(reference, compiled, times[block], part)
         if start == 0:  # (the weights moved off the middle centre before any fault)
             moved = compiled.heave_models.weights
             middle = fresh.heave_models.weights

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from stewart_helpers import stopped_and_resumed
+from stewart_helpers import assert_same_controller, stopped_and_resumed
 
 from controllers.adaptive_robust import AdaptiveRobustController
 from stewart_pin.runner import build_controller, build_simulator
@@ -103,14 +103,7 @@ def test_the_compiled_loop_equals_the_general_composition_bit_for_bit(case, chan
     # all but the first sample(s) (and the reduced case's report of the sea beyond the stroke)
     assert fast_sim.compiled_steps >= steps - (4 if case == "supervisor reduced" else 2)
     # the controller's state and its last sample's signals: the arrays the kernel updated
-    fast_state, full_state = fast_sim.controller.get_state(), full_sim.controller.get_state()
-    assert fast_state.keys() == full_state.keys()
-    for name, value in full_state.items():
-        np.testing.assert_array_equal(fast_state[name], value, err_msg=name)
-    fast_signals, full_signals = fast_sim.controller.signals(), full_sim.controller.signals()
-    assert fast_signals.keys() == full_signals.keys()
-    for name, value in full_signals.items():
-        np.testing.assert_array_equal(fast_signals[name], value, err_msg=name)
+    assert_same_controller(fast_sim, full_sim)
     fast_sup, full_sup = fast_sim.supervisor.get_state(), full_sim.supervisor.get_state()
     for name in ("_load_filtered", "_load_baseline", "_last_time", "_time_before", "mode"):
         assert fast_sup[name] == full_sup[name], name

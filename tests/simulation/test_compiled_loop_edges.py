@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stewart_helpers import assert_same_controller, assert_same_series
 
 from stewart_pin.errors import SimulationDivergedError
 from stewart_pin.runner import build_controller
@@ -30,15 +31,23 @@ def _assert_same_runs(spec) -> tuple[Simulator, Simulator, list]:
     fast = fast_sim.run()
     full_sim = Simulator(spec, build_controller(spec), block_ahead=False)
     full = full_sim.run()
-    for name, values in full.series.items():
-        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
-    assert fast.events == full.events
-    fast_state, full_state = fast_sim.controller.get_state(), full_sim.controller.get_state()
-    assert fast_state.keys() == full_state.keys()
-    for name, value in full_state.items():
-        np.testing.assert_array_equal(fast_state[name], value, err_msg=name)
+    assert_same_series(fast, full)
+    assert_same_controller(fast_sim, full_sim, signals=False)
     assert full_sim.compiled_steps == 0
     return fast_sim, full_sim, full.events
+
+
+def _stopped_runs(spec, directory, match: str) -> list:
+    """``spec`` run into ``directory`` by the compiled loop and one sample at a time, each
+    stopped by a :class:`SimulationDivergedError` matching ``match``: ``[(simulator, error,
+    results on disk)]``, the compiled loop's first."""
+    runs = []
+    for ahead in (True, False):
+        simulator = Simulator(spec, build_controller(spec), block_ahead=ahead)
+        with pytest.raises(SimulationDivergedError, match=match) as stopped:
+            simulator.run(directory / str(ahead))
+        runs.append((simulator, stopped.value, load_results(directory / str(ahead))))
+    return runs
 
 
 def test_a_sample_the_end_stop_guard_cuts_is_given_back_and_retaken_bit_for_bit():
@@ -87,13 +96,7 @@ def test_a_faults_event_is_kept_when_the_step_right_after_its_sample_diverges(tm
     spec = _spec(2.0, ship_motion={"type": "sine", "dof": "heave", "amplitude": 0.3,
                                    "frequency": 0.4},
                  supervisor={"enabled": False}, faults=faults, force=True)  # fmt: skip
-    runs = []
-    for ahead in (True, False):
-        simulator = Simulator(spec, build_controller(spec), block_ahead=ahead)
-        with pytest.raises(SimulationDivergedError, match="twist") as diverged:
-            simulator.run(tmp_path / str(ahead))
-        runs.append((simulator, diverged.value, load_results(tmp_path / str(ahead))))
-    (fast_sim, fast_error, fast), (_, full_error, full) = runs
+    (fast_sim, fast_error, fast), (_, full_error, full) = _stopped_runs(spec, tmp_path, "twist")
     assert fast_error.time == full_error.time == pytest.approx(1.201)
     assert fast_sim.compiled_steps >= 1195, fast_sim.compiled_steps
     assert fast.status["status"] == full.status["status"] == "partial"
@@ -116,13 +119,9 @@ def test_a_desired_state_beyond_the_joints_range_stops_the_run_at_its_own_sample
     spec = _spec(2.0, ship_motion={"type": "sine", "dof": "roll", "amplitude": 0.1,
                                    "frequency": 0.4},
                  supervisor={"enabled": False}, faults=faults, force=True)  # fmt: skip
-    runs = []
-    for ahead in (True, False):
-        simulator = Simulator(spec, build_controller(spec), block_ahead=ahead)
-        with pytest.raises(SimulationDivergedError, match="universal joint") as stopped:
-            simulator.run(tmp_path / str(ahead))
-        runs.append((simulator, stopped.value, load_results(tmp_path / str(ahead))))
-    (fast_sim, fast_error, fast), (_, full_error, full) = runs
+    (fast_sim, fast_error, fast), (_, full_error, full) = _stopped_runs(
+        spec, tmp_path, "universal joint"
+    )
     assert str(fast_error) == str(full_error)
     assert fast_error.time == full_error.time == pytest.approx(1.77)
     assert fast_sim.compiled_steps >= 1765, fast_sim.compiled_steps

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from stewart_helpers import stopped_and_resumed
+from stewart_helpers import assert_same_controller, assert_same_series, stopped_and_resumed
 
 from controllers import PIDController
 from controllers._pid_kernels import flow_factor
@@ -35,17 +35,8 @@ def _reference(spec, ahead: bool) -> Simulator:
 
 
 def _assert_same(fast_sim, fast, full_sim, full):
-    for name, values in full.series.items():
-        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
-    assert fast.events == full.events
-    fast_state, full_state = fast_sim.controller.get_state(), full_sim.controller.get_state()
-    assert fast_state.keys() == full_state.keys()
-    for name, value in full_state.items():
-        np.testing.assert_array_equal(fast_state[name], value, err_msg=name)
-    fast_signals, full_signals = fast_sim.controller.signals(), full_sim.controller.signals()
-    assert fast_signals.keys() == full_signals.keys()
-    for name, value in full_signals.items():
-        np.testing.assert_array_equal(fast_signals[name], value, err_msg=name)
+    assert_same_series(fast, full)
+    assert_same_controller(fast_sim, full_sim)
 
 
 @pytest.mark.parametrize("controller", ["pid", "pid-ff"])

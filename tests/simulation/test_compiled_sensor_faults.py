@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from stewart_helpers import stopped_and_resumed
+from stewart_helpers import assert_same_supervisor, stopped_and_resumed
 
 from stewart_pin.estimation import (
     ESTIMATORS,
@@ -233,6 +233,17 @@ class _RecordingKalman(WaveKalmanEstimator):
         return super().reading(t, reading)
 
 
+def _assert_same_seen(fast_sim, full_sim, count: int) -> list:
+    """The two runs' :class:`_RecordingKalman` were given the same ``count`` readings (time,
+    stamp, flags and ship state, exactly); returns the reference run's."""
+    seen, expected = fast_sim.estimator.seen, full_sim.estimator.seen
+    assert len(seen) == len(expected) == count
+    for got, wanted in zip(seen, expected, strict=True):
+        assert got[:4] == wanted[:4], (got[:4], wanted[:4])
+        np.testing.assert_array_equal(got[4], wanted[4])
+    return expected
+
+
 @pytest.fixture
 def recording_kalman():
     register_estimator("recording-kalman", WaveKalmanParams, _RecordingKalman)
@@ -264,11 +275,7 @@ def test_an_estimator_is_given_the_faulty_readings_flags_and_stamps_of_one_sampl
     for name, values in one.series.items():
         np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
     assert fast.events == one.events
-    seen, expected = fast_sim.estimator.seen, one_sim.estimator.seen
-    assert len(seen) == len(expected) == 1000
-    for got, wanted in zip(seen, expected, strict=True):
-        assert got[:4] == wanted[:4], (got[:4], wanted[:4])
-        np.testing.assert_array_equal(got[4], wanted[4])
+    expected = _assert_same_seen(fast_sim, one_sim, 1000)
     flags = {(fresh, nan) for _, _, fresh, nan, _ in expected}
     assert flags == {(True, False), (False, False), (True, True)}  # (dropout: not fresh)
 
@@ -381,11 +388,7 @@ def test_sensor_faults_across_a_block_boundary_ahead_equal_one_sample_at_a_time(
     for name, values in full.series.items():
         np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
     assert fast.events == full.events
-    seen_fast, seen_full = fast_sim.estimator.seen, full_sim.estimator.seen
-    assert len(seen_fast) == len(seen_full) == 1300
-    for a, b in zip(seen_fast, seen_full, strict=True):
-        assert a[:4] == b[:4]
-        np.testing.assert_array_equal(a[4], b[4])
+    _assert_same_seen(fast_sim, full_sim, 1300)
     _assert_same_memory(fast_sim.faults.get_state(), full_sim.faults.get_state())
     assert fast_sim.compiled_steps >= 1900, fast_sim.compiled_steps
 
@@ -436,25 +439,6 @@ def test_after_the_heave_bank_has_weighed_sensor_faults_run_compiled_as_in_the_g
         np.testing.assert_array_equal(fast_sim.estimator.get_state()[name], value, err_msg=name)
 
 
-def _assert_same_supervisor(fast_sim, full_sim) -> None:
-    """The supervisor's state bit for bit, its reading timers included."""
-    fast, full = fast_sim.supervisor.get_state(), full_sim.supervisor.get_state()
-    assert fast.keys() == full.keys()
-    for name, value in full.items():
-        _assert_same(fast[name], value, name)
-
-
-def _assert_same(fast, full, name: str) -> None:
-    if isinstance(full, (tuple, list)):
-        assert isinstance(fast, type(full)) and len(fast) == len(full), name
-        for a, b in zip(fast, full, strict=True):
-            _assert_same(a, b, name)
-    elif isinstance(full, np.ndarray):
-        np.testing.assert_array_equal(fast, full, err_msg=name)
-    elif isinstance(full, (float, int, bool, str, set, dict)) or full is None:
-        assert fast == full, name  # (floats, flags, timers: exactly)
-
-
 @pytest.mark.parametrize("preset, repeats", [("mru-high-grade", 5), ("mru-standard", 10)])
 def test_raw_readings_of_a_sensor_slower_than_the_loop_take_the_compiled_loop(preset, repeats):
     """``[estimator] name = "none"``: a 200 Hz (100 Hz) reading repeats, bit-identical, over
@@ -471,7 +455,7 @@ def test_raw_readings_of_a_sensor_slower_than_the_loop_take_the_compiled_loop(pr
     assert fast.events == one.events == []
     steps = 600
     assert fast_sim.compiled_steps >= steps - 2 * repeats, fast_sim.compiled_steps
-    _assert_same_supervisor(fast_sim, one_sim)
+    assert_same_supervisor(fast_sim, one_sim)
 
 
 @pytest.mark.parametrize("duration, frozen", [(0.08, False), (0.16, True)])
@@ -498,4 +482,4 @@ def test_a_raw_reading_frozen_is_reported_when_one_sample_at_a_time_reports_it(d
     # (the fault's own samples go through the general composition; a frozen reading puts the
     # supervisor in hold for its 1 s recover_time: one sample at a time from there)
     assert fast_sim.compiled_steps > (250 if frozen else 450), fast_sim.compiled_steps
-    _assert_same_supervisor(fast_sim, one_sim)
+    assert_same_supervisor(fast_sim, one_sim)

@@ -18,12 +18,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from stewart_helpers import stopped_and_resumed
+from stewart_helpers import (
+    assert_same_controller,
+    assert_same_series,
+    assert_same_supervisor,
+    same_value,
+    stopped_and_resumed,
+)
 
 from stewart_pin.runner import build_controller, build_simulator
 from stewart_pin.simulation import Simulator, paper_run_spec
 from stewart_pin.simulation.supervisor import REDUCED, Supervisor
-from stewart_pin.states import ShipState
 
 _BEYOND = {"type": "sine", "dof": "roll", "amplitude": 0.3, "frequency": 0.25}
 _MRU = {"preset": "mru-standard", "seed": 3}
@@ -34,38 +39,11 @@ def _spec(duration: float, controller: str = "adaptive-robust", **changes):
     return spec.replace(transient=min(1.5, duration / 2), output_rate=250.0, **changes)
 
 
-def _same(a, b) -> bool:
-    """Equality of two values of ``Supervisor.get_state`` (arrays with their NaNs, poses as
-    tuples of arrays, ship states by their arrays)."""
-    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-        return (
-            isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape
-            and np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
-        )  # fmt: skip
-    if isinstance(a, tuple) and isinstance(b, tuple):
-        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
-    if isinstance(a, ShipState) and isinstance(b, ShipState):
-        return _same(tuple(a.arrays()), tuple(b.arrays()))
-    return type(a) is type(b) and a == b
-
-
 def _assert_same(fast_sim, fast, full_sim, full) -> None:
-    for name, values in full.series.items():
-        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
-    assert fast.events == full.events
+    assert_same_series(fast, full)
     assert full_sim.compiled_steps == 0
-    fast_state, full_state = fast_sim.controller.get_state(), full_sim.controller.get_state()
-    assert fast_state.keys() == full_state.keys()
-    for name, value in full_state.items():
-        np.testing.assert_array_equal(fast_state[name], value, err_msg=name)
-    fast_signals, full_signals = fast_sim.controller.signals(), full_sim.controller.signals()
-    assert fast_signals.keys() == full_signals.keys()
-    for name, value in full_signals.items():
-        np.testing.assert_array_equal(fast_signals[name], value, err_msg=name)
-    fast_sup, full_sup = fast_sim.supervisor.get_state(), full_sim.supervisor.get_state()
-    assert fast_sup.keys() == full_sup.keys()
-    for name, value in full_sup.items():
-        assert _same(fast_sup[name], value), (name, fast_sup[name], value)
+    assert_same_controller(fast_sim, full_sim)
+    assert_same_supervisor(fast_sim, full_sim)
 
 
 def _runs(spec, same_readings: bool = False):
@@ -226,11 +204,9 @@ def test_a_run_resumed_inside_a_planned_block_equals_the_whole_run(tmp_path):
     assert resumed.status == "complete"
     assert simulator.compiled_steps >= 999  # (the resumed second, reduced throughout)
     assert simulator.supervisor.mode == 1
-    for name, values in whole.series.items():
-        np.testing.assert_array_equal(resumed.series[name], values, err_msg=name)
-    assert resumed.events == whole.events
+    assert_same_series(resumed, whole)
     for name, value in whole_sim.supervisor.get_state().items():
-        assert _same(simulator.supervisor.get_state()[name], value), name
+        assert same_value(simulator.supervisor.get_state()[name], value), name
 
 
 def test_the_pid_controller_is_reduced_in_the_compiled_loop_bit_for_bit():

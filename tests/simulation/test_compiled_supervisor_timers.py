@@ -12,8 +12,8 @@ supervisor's state are compared bit for bit."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
+from stewart_helpers import assert_same_controller, assert_same_series, assert_same_supervisor
 
 from stewart_pin.runner import build_controller
 from stewart_pin.simulation import Simulator, paper_run_spec
@@ -28,27 +28,10 @@ def _runs(controller: str, duration: float, supervisor: dict):
     return (fast_sim, fast_sim.run()), (full_sim, full_sim.run())
 
 
-def _assert_same(fast, full, name: str) -> None:
-    if isinstance(full, (tuple, list)):
-        assert type(fast) is type(full) and len(fast) == len(full), name
-        for a, b in zip(fast, full, strict=True):
-            _assert_same(a, b, name)
-    elif isinstance(full, np.ndarray):
-        np.testing.assert_array_equal(fast, full, err_msg=name)
-    elif isinstance(full, (float, int, bool, str, set, dict)) or full is None:
-        assert fast == full, name
-
-
 def _assert_bit_for_bit(fast_sim, fast, full_sim, full) -> None:
-    for name, values in full.series.items():
-        np.testing.assert_array_equal(fast.series[name], values, err_msg=name)
-    assert fast.events == full.events
-    fast_state, full_state = fast_sim.supervisor.get_state(), full_sim.supervisor.get_state()
-    assert fast_state.keys() == full_state.keys()
-    for name, value in full_state.items():
-        _assert_same(fast_state[name], value, name)
-    for name, value in full_sim.controller.get_state().items():
-        np.testing.assert_array_equal(fast_sim.controller.get_state()[name], value, err_msg=name)
+    assert_same_series(fast, full)
+    assert_same_supervisor(fast_sim, full_sim)
+    assert_same_controller(fast_sim, full_sim, signals=False)
 
 
 def test_a_chamber_at_its_bound_runs_the_pressure_timer_in_the_compiled_loop():
