@@ -163,7 +163,7 @@ def _block_as_per_sample(reference, compiled, times, part):
 @pytest.mark.parametrize(
     "sensor, estimator",
     [
-        ({"preset": "mru-high-grade", "seed": 3}, {}),
+        ({"preset": "mru-high-grade", "seed": 3}, {"heave_bank": 15}),
         ({"preset": "mru-basic", "seed": 3}, {"heave_bank": 4, "bank_damping": 0.3}),
     ],
     ids=["bank of 15, high-grade", "bank of 4, basic"],
